@@ -1,0 +1,19 @@
+//! The ESAA plant of Zolfaghari et al. (Electronics 2025): `n` electromagnetic soft actuators in
+//! series, each two masses joined by a soft internal link, adjacent actuators and the wall joined by
+//! stiffer external links.
+//!
+//! Units are cm, cN and s throughout. They give exactly the same matrices as (m, N) because every
+//! coefficient (N/m, N s/m) is a force per length ratio, so the paper's noise variances and its MSE
+//! in cm² apply literally. Pure numerics: nothing here knows of FMI, Zenoh or files.
+
+mod discretize;
+mod matrices;
+mod params;
+mod plant;
+mod thermal;
+
+pub use discretize::{discretize, Discrete};
+pub use matrices::{chain_matrix, incidence, Lti};
+pub use params::{InvalidParam, Params};
+pub use plant::{Plant, StepError};
+pub use thermal::Thermal;

@@ -1,0 +1,186 @@
+//! Plant parameters with the paper's values as defaults.
+
+use serde::{Deserialize, Serialize};
+
+/// A parameter that failed validation: which one and why.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{field}: {reason}")]
+pub struct InvalidParam {
+    pub field: &'static str,
+    pub reason: String,
+}
+
+impl InvalidParam {
+    pub fn new(field: &'static str, reason: impl Into<String>) -> Self {
+        Self {
+            field,
+            reason: reason.into(),
+        }
+    }
+}
+
+/// Physical, noise and thermal parameters of the array. Field names are the scenario keys (and,
+/// later, the FMU variable names). Every field has the paper's value as its default.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Params {
+    /// Number of actuators in series, n >= 1 (2n masses, 4n states).
+    pub actuators: usize,
+    /// Parallel strands, rigidly linked: m~ = alpha m, k~ = alpha k, c~ = alpha c.
+    pub alpha: f64,
+    /// External link stiffness (between actuators, and actuator 1 to the wall), N/m = cN/cm.
+    pub k1: f64,
+    /// Internal link stiffness (the two masses of one actuator), N/m.
+    pub k2: f64,
+    /// External link damping, N s/m.
+    pub c1: f64,
+    /// Internal link damping, N s/m.
+    pub c2: f64,
+    /// Mass of one coil, kg.
+    pub m: f64,
+    /// Master switch for process and measurement noise; `false` gives a deterministic run.
+    pub noise: bool,
+    /// Continuous process-noise intensity on every one of the 4n states (V = zeta² V I).
+    #[serde(rename = "V")]
+    pub v: f64,
+    /// Measurement-noise variance of each sample of y, cm².
+    #[serde(rename = "W")]
+    pub w: f64,
+    /// Seed of the noise generator (ChaCha8): same seed, same noise sequence.
+    pub seed: u64,
+    /// Thermal decay rate a of dT/dt = -a (T - T_amb) + b u², 1/s.
+    pub a: f64,
+    /// Heating gain b per cN² of force.
+    pub b: f64,
+    /// Ambient temperature (temperatures are rises above it unless calibrated).
+    #[serde(rename = "T_amb")]
+    pub t_amb: f64,
+    /// Optional force limit |u_i| <= u_max, cN; forces beyond it are saturated and counted.
+    pub u_max: Option<f64>,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            actuators: 10,
+            alpha: 1.0,
+            k1: 4.0,
+            k2: 0.343,
+            c1: 0.318,
+            c2: 0.053,
+            m: 2.94e-3,
+            noise: true,
+            v: 0.002,
+            w: 0.01,
+            seed: 1,
+            a: 0.1,
+            b: 1.0,
+            t_amb: 0.0,
+            u_max: None,
+        }
+    }
+}
+
+impl Params {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), InvalidParam> {
+        if self.actuators == 0 {
+            return Err(InvalidParam::new("actuators", "must be at least 1"));
+        }
+        for (field, value) in [
+            ("alpha", self.alpha),
+            ("k1", self.k1),
+            ("k2", self.k2),
+            ("m", self.m),
+        ] {
+            positive(field, value)?;
+        }
+        for (field, value) in [
+            ("c1", self.c1),
+            ("c2", self.c2),
+            ("V", self.v),
+            ("W", self.w),
+            ("a", self.a),
+            ("b", self.b),
+        ] {
+            non_negative(field, value)?;
+        }
+        finite("T_amb", self.t_amb)?;
+        if let Some(u_max) = self.u_max {
+            positive("u_max", u_max)?;
+        }
+        Ok(())
+    }
+
+    /// Number of states, 4n: 2n positions then 2n velocities.
+    pub fn states(&self) -> usize {
+        4 * self.actuators
+    }
+
+    /// Whether the plant draws any noise at all.
+    pub fn noisy(&self) -> bool {
+        self.noise && (self.v > 0.0 || self.w > 0.0)
+    }
+}
+
+pub(crate) fn finite(field: &'static str, value: f64) -> Result<(), InvalidParam> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(InvalidParam::new(field, format!("must be finite, got {value}")))
+    }
+}
+
+pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), InvalidParam> {
+    finite(field, value)?;
+    if value > 0.0 {
+        Ok(())
+    } else {
+        Err(InvalidParam::new(field, format!("must be > 0, got {value}")))
+    }
+}
+
+pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<(), InvalidParam> {
+    finite(field, value)?;
+    if value >= 0.0 {
+        Ok(())
+    } else {
+        Err(InvalidParam::new(field, format!("must be >= 0, got {value}")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_and_valid() {
+        let p = Params::default();
+        assert_eq!((p.actuators, p.k1, p.k2, p.c1, p.c2), (10, 4.0, 0.343, 0.318, 0.053));
+        assert_eq!(p.m, 2.94e-3);
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn bad_values_name_the_field() {
+        let cases: [(fn(&mut Params), &str); 6] = [
+            (|p| p.actuators = 0, "actuators"),
+            (|p| p.m = -1.0, "m"),
+            (|p| p.k2 = f64::NAN, "k2"),
+            (|p| p.c1 = -0.1, "c1"),
+            (|p| p.w = f64::INFINITY, "W"),
+            (|p| p.u_max = Some(0.0), "u_max"),
+        ];
+        for (break_it, field) in cases {
+            let mut p = Params::default();
+            break_it(&mut p);
+            assert_eq!(p.validate().unwrap_err().field, field);
+        }
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected() {
+        let err = toml::from_str::<Params>("k3 = 1.0").unwrap_err();
+        assert!(err.to_string().contains("k3"), "{err}");
+    }
+}

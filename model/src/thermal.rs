@@ -1,0 +1,51 @@
+//! Per-actuator temperature, dT/dt = -a (T - T_amb) + b u² (paper eq. 30).
+
+/// Thermal constants of one actuator (all actuators share them).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Thermal {
+    pub a: f64,
+    pub b: f64,
+    pub t_amb: f64,
+}
+
+impl Thermal {
+    /// Exact solution over a step h with u held constant: T relaxes to T_ss = T_amb + b u² / a
+    /// with factor e^{-a h}; `decay` is that factor, precomputed per step size. With a = 0 the
+    /// actuator only accumulates heat, T += b u² h.
+    pub fn step(&self, t: f64, u: f64, h: f64, decay: f64) -> f64 {
+        let heat = self.b * u * u;
+        if self.a > 0.0 {
+            let steady = self.t_amb + heat / self.a;
+            steady + (t - steady) * decay
+        } else {
+            t + heat * h
+        }
+    }
+
+    /// e^{-a h}.
+    pub fn decay(&self, h: f64) -> f64 {
+        (-self.a * h).exp()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_step_matches_the_closed_form_and_composes() {
+        let th = Thermal {
+            a: 0.1,
+            b: 1.0,
+            t_amb: 20.0,
+        };
+        // Two half steps equal one full step (the solution is exact, not an integrator).
+        let full = th.step(25.0, 2.0, 1.0, th.decay(1.0));
+        let half = th.step(th.step(25.0, 2.0, 0.5, th.decay(0.5)), 2.0, 0.5, th.decay(0.5));
+        assert!((full - half).abs() < 1e-12);
+        // T(t) = T_ss + (T0 - T_ss) e^{-a t}, T_ss = 20 + 4 / 0.1 = 60.
+        assert!((full - (60.0 + (25.0 - 60.0) * (-0.1f64).exp())).abs() < 1e-12);
+        let no_decay = Thermal { a: 0.0, ..th };
+        assert_eq!(no_decay.step(1.0, 2.0, 0.5, 1.0), 3.0);
+    }
+}
