@@ -1,0 +1,240 @@
+//! Continuous algebraic Riccati equation A'X + XA - X B R^-1 B' X + Q = 0.
+
+use super::lyapunov::{is_hurwitz, lyap};
+use super::sign::sign_iteration;
+use super::{asymmetry, check_shape, relative, symmetrize, SolveError, RESIDUAL_TOL};
+use nalgebra::DMatrix;
+
+/// The stabilising solution of a CARE and what was checked of it.
+#[derive(Clone, Debug)]
+pub struct Care {
+    /// X = X' >= 0 with A - B K Hurwitz.
+    pub x: DMatrix<f64>,
+    /// Optimal gain K = R^-1 B' X for u = -K x.
+    pub k: DMatrix<f64>,
+    /// ||A'X + XA - XSX + Q||_F / (2 ||A'X||_F + ||XSX||_F + ||Q||_F).
+    pub residual: f64,
+    /// Sign-function iterations plus Newton-Kleinman refinements.
+    pub iterations: usize,
+}
+
+/// Newton-Kleinman refinements after the sign function, at most.
+const MAX_REFINEMENTS: usize = 4;
+/// Residual at which refinement stops early (well below the acceptance tolerance).
+const REFINED: f64 = 1e-13;
+
+/// Solves the CARE for the stabilising X (python-control's `care(A, B, Q, R)`; u = -K x).
+///
+/// Route: the stable invariant subspace [I; X] of the Hamiltonian [[A, -S], [-Q, -A']],
+/// S = B R^-1 B', from its matrix sign W by the least-squares solve
+/// [W12; W22 + I] X = -[W11 + I; W21]; then Newton-Kleinman refinement (each step a Lyapunov
+/// solve of the closed loop) until the residual stops improving. The answer is verified: relative
+/// residual <= 1e-9, symmetry, and A - S X Hurwitz.
+pub fn care(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<Care, SolveError> {
+    let (n, m) = (a.nrows(), b.ncols());
+    check_shape("A", a, (n, n))?;
+    check_shape("B", b, (n, m))?;
+    check_shape("Q", q, (n, n))?;
+    check_shape("R", r, (m, m))?;
+    let chol = r
+        .clone()
+        .cholesky()
+        .ok_or(SolveError::NotPositiveDefinite { matrix: "R" })?;
+    let rinv_bt = chol.solve(&b.transpose());
+    let s = b * &rinv_bt;
+    let (x, iterations) = solve_with_s(a, &s, q)?;
+    let k = rinv_bt * &x;
+    let residual = care_residual(a, &s, q, &x);
+    Ok(Care {
+        x,
+        k,
+        residual,
+        iterations,
+    })
+}
+
+/// The CARE with S = B R^-1 B' given, returning X and the iteration count.
+pub(crate) fn solve_with_s(
+    a: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, usize), SolveError> {
+    let stage = "care";
+    let n = a.nrows();
+    let mut h = DMatrix::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(a);
+    h.view_mut((0, n), (n, n)).copy_from(&(-s));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
+    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    let (w, mut iterations) = sign_iteration(stage, h, |_, _| {})?;
+
+    let mut lhs = w.view((0, n), (2 * n, n)).into_owned();
+    let mut rhs = -w.view((0, 0), (2 * n, n)).into_owned();
+    for i in 0..n {
+        lhs[(n + i, i)] += 1.0;
+        rhs[(i, i)] -= 1.0;
+    }
+    let qr = lhs.qr();
+    let qt_rhs = qr.q().transpose() * rhs;
+    let mut x = qr
+        .r()
+        .solve_upper_triangular(&qt_rhs)
+        .filter(|x| x.iter().all(|v| v.is_finite()))
+        .ok_or(SolveError::Singular {
+            stage: "care: stable subspace has no graph form (not stabilisable or detectable)",
+        })?;
+    let raw_asymmetry = asymmetry(&x);
+    symmetrize(&mut x);
+
+    let mut residual = care_residual(a, s, q, &x);
+    for _ in 0..MAX_REFINEMENTS {
+        if residual <= REFINED {
+            break;
+        }
+        let acl = a - s * &x;
+        let rhs = q + &x * s * &x;
+        let Ok(next) = lyap(&acl.transpose(), &rhs) else {
+            break; // the sign-function answer stands or falls by its own verification
+        };
+        let next_residual = care_residual(a, s, q, &next);
+        iterations += 1;
+        if next_residual >= residual {
+            break;
+        }
+        x = next;
+        residual = next_residual;
+    }
+    let stable = is_hurwitz(&(a - s * &x));
+    if !(residual <= RESIDUAL_TOL) || raw_asymmetry > 1e-6 || !stable {
+        return Err(SolveError::Unverified {
+            stage,
+            residual,
+            asymmetry: raw_asymmetry,
+            stable,
+        });
+    }
+    Ok((x, iterations))
+}
+
+pub(crate) fn care_residual(
+    a: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+) -> f64 {
+    let atx = a.transpose() * x;
+    let xsx = x * s * x;
+    let res = &atx + atx.transpose() - &xsx + q;
+    relative(&res, 2.0 * atx.norm() + xsx.norm() + q.norm())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use proptest::prelude::*;
+
+    fn scalar(v: f64) -> DMatrix<f64> {
+        DMatrix::from_element(1, 1, v)
+    }
+
+    #[test]
+    fn scalar_closed_form() {
+        // 2 a x - b² x² / r + q = 0  =>  x = r (a + sqrt(a² + b² q / r)) / b².
+        for (a, b, q, r) in [(1.0, 1.0, 1.0, 1.0), (-2.0, 0.5, 3.0, 0.01), (0.0, 2.0, 60.0, 0.01)] {
+            let sol = care(&scalar(a), &scalar(b), &scalar(q), &scalar(r)).unwrap();
+            let expected = r * (a + (a * a + b * b * q / r).sqrt()) / (b * b);
+            assert_relative_eq!(sol.x[(0, 0)], expected, max_relative = 1e-12);
+            assert_relative_eq!(sol.k[(0, 0)], b * expected / r, max_relative = 1e-12);
+        }
+    }
+
+    #[test]
+    fn double_integrator_closed_form() {
+        // x'' = u, Q = I, R = 1: X = [[sqrt 3, 1], [1, sqrt 3]], K = [1, sqrt 3].
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+        let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+        let sol = care(&a, &b, &DMatrix::identity(2, 2), &scalar(1.0)).unwrap();
+        let s3 = 3f64.sqrt();
+        let expected = DMatrix::from_row_slice(2, 2, &[s3, 1.0, 1.0, s3]);
+        assert!((&sol.x - expected).amax() < 1e-12);
+        assert!(sol.residual < 1e-14);
+    }
+
+    #[test]
+    fn unstabilisable_input_is_a_typed_failure() {
+        // An unstable mode that B cannot reach.
+        let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
+        let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+        assert!(care(&a, &b, &DMatrix::identity(2, 2), &scalar(1.0)).is_err());
+        // An undamped oscillator with no input: Hamiltonian eigenvalues on the imaginary axis.
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
+        let b = DMatrix::zeros(2, 1);
+        assert!(care(&a, &b, &DMatrix::identity(2, 2), &scalar(1.0)).is_err());
+    }
+
+    #[test]
+    fn bad_r_and_shapes_are_errors() {
+        let a = DMatrix::identity(2, 2);
+        let b = DMatrix::identity(2, 2);
+        let q = DMatrix::identity(2, 2);
+        assert_eq!(
+            care(&a, &b, &q, &(-DMatrix::identity(2, 2))).unwrap_err(),
+            SolveError::NotPositiveDefinite { matrix: "R" }
+        );
+        assert!(matches!(
+            care(&a, &DMatrix::identity(3, 2), &q, &q),
+            Err(SolveError::Dimension { matrix: "B", .. })
+        ));
+    }
+
+    /// Random stabilisable systems: a random controllable companion pair (one input always
+    /// reaches every mode), extra random inputs, a well-conditioned random change of basis, and
+    /// Q = C'C + eps I.
+    fn system(n: usize, m: usize) -> impl Strategy<Value = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
+        (
+            proptest::collection::vec(-2.0f64..2.0, n),
+            proptest::collection::vec(-1.0f64..1.0, n * (m - 1)),
+            proptest::collection::vec(-0.3f64..0.3, n * n),
+            proptest::collection::vec(-1.0f64..1.0, n * n),
+        )
+            .prop_map(move |(coeffs, extra, basis, c)| {
+                let mut ac = DMatrix::zeros(n, n);
+                for i in 0..n - 1 {
+                    ac[(i, i + 1)] = 1.0;
+                }
+                for (j, v) in coeffs.iter().enumerate() {
+                    ac[(n - 1, j)] = *v;
+                }
+                let mut bc = DMatrix::zeros(n, m);
+                bc[(n - 1, 0)] = 1.0;
+                for (j, v) in extra.iter().enumerate() {
+                    bc[(j % n, 1 + j / n)] = *v;
+                }
+                let t = DMatrix::identity(n, n) + DMatrix::from_vec(n, n, basis);
+                let tinv = t.clone().try_inverse().unwrap();
+                let c = DMatrix::from_vec(n, n, c);
+                let q = c.transpose() * c + DMatrix::identity(n, n) * 1e-3;
+                (&t * ac * tinv, t * bc, q)
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn random_systems_are_solved_and_verified((a, b, q) in (1usize..8, 1usize..4).prop_flat_map(|(n, m)| system(n, m))) {
+            let r = DMatrix::identity(b.ncols(), b.ncols());
+            let sol = care(&a, &b, &q, &r).unwrap();
+            prop_assert!(sol.residual < 1e-10, "residual {}", sol.residual);
+            prop_assert_eq!(asymmetry(&sol.x), 0.0);
+            prop_assert!(is_hurwitz(&(&a - &b * &sol.k)));
+            // Stabilising solution of a CARE with Q > 0 is positive definite.
+            prop_assert!(sol.x.clone().cholesky().is_some());
+        }
+    }
+}
