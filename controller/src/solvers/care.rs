@@ -98,9 +98,10 @@ pub(crate) fn solve_with_s(
         }
         let acl = a - s * &x;
         let rhs = q + &x * s * &x;
-        let Ok(next) = lyap(&acl.transpose(), &rhs) else {
+        let Ok(mut next) = lyap(&acl.transpose(), &rhs) else {
             break; // the sign-function answer stands or falls by its own verification
         };
+        symmetrize(&mut next);
         let next_residual = care_residual(a, s, q, &next);
         iterations += 1;
         if next_residual >= residual {
