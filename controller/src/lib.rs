@@ -1,6 +1,20 @@
 //! The ESAA controller: a Kalman filter, a discounted LQG tracker on the state augmented with a
 //! reference generator, and the paper's two-phase actuator selection.
 //!
-//! Sign convention: u = -K Z, Z = [z; r] the augmented (estimated) state.
+//! Sign convention: u = -K Z, Z = [z; r] the augmented (estimated) state. Actuators are 0-based
+//! in code and 1-based in everything a user reads.
 
+pub mod estimator;
+mod plan;
+mod reference;
+mod runtime;
+pub mod selection;
+mod settings;
 pub mod solvers;
+mod tracker;
+
+pub use plan::{plan, Plan, PlanError, Segment};
+pub use reference::Reference;
+pub use runtime::{Command, Controller, TickError};
+pub use settings::{Design, InvalidSetting, Mode, Selection};
+pub use tracker::{Tracker, TrackingProblem};

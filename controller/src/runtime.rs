@@ -1,0 +1,154 @@
+//! The control tick: estimator update, tracking law, mask, prediction. Allocation-free.
+
+use crate::estimator::{kalman_gains, KalmanGains};
+use crate::{Design, Plan, Reference};
+use esaa_model::{discretize, Lti};
+use nalgebra::{DMatrix, DVector};
+
+/// What the controller answers to measurement k.
+#[derive(Clone, Copy, Debug)]
+pub struct Command<'a> {
+    pub step: u64,
+    /// Forces, cN, zero for inactive actuators.
+    pub u: &'a [f64],
+    pub active: &'a [bool],
+    /// Estimated output C z^ after the measurement update, cm.
+    pub y_hat: f64,
+    /// Reference y_d(t_k), cm.
+    pub y_ref: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TickError {
+    #[error("measurement for step {got} arrived, step {expected} was expected")]
+    OutOfOrder { expected: u64, got: u64 },
+    #[error("measurement for step {step} is not finite ({value})")]
+    NonFinite { step: u64, value: f64 },
+}
+
+struct Segment {
+    start: u64,
+    gain: usize,
+    mask: Vec<bool>,
+}
+
+/// The controller of one run, with everything prepared by [`Plan`].
+pub struct Controller {
+    ad: DMatrix<f64>,
+    bd: DMatrix<f64>,
+    output: usize,
+    kalman: KalmanGains,
+    fd: DMatrix<f64>,
+    gains: Vec<DMatrix<f64>>,
+    segments: Vec<Segment>,
+    u_max: Option<f64>,
+    // Per-tick state and scratch.
+    step: u64,
+    segment: usize,
+    zhat: DVector<f64>,
+    aug: DVector<f64>,
+    r: DVector<f64>,
+    r_next: DVector<f64>,
+    u: DVector<f64>,
+}
+
+impl Controller {
+    /// Prepares a run of `steps` ticks of length `h`. `u_max`, if any, is applied to the command
+    /// so that the estimator knows the force the plant really gets.
+    pub fn new(
+        plan: &Plan,
+        lti: &Lti,
+        reference: &Reference,
+        design: &Design,
+        h: f64,
+        steps: u64,
+        u_max: Option<f64>,
+    ) -> Self {
+        let disc = discretize(lti, design.v, h);
+        let ns = lti.states();
+        let n = lti.inputs();
+        let output = ns / 2 - 1;
+        let kalman = kalman_gains(&disc, output, design.w, design.p0, steps as usize);
+        let segments = plan
+            .segments
+            .iter()
+            .map(|s| Segment {
+                start: (s.t_start / h - 1e-9).ceil().max(0.0) as u64,
+                gain: s.tracker,
+                mask: (0..n).map(|i| s.set.contains(&i)).collect(),
+            })
+            .collect();
+        let p = reference.dim();
+        Self {
+            fd: (reference.f() * h).exp(),
+            ad: disc.ad,
+            bd: disc.bd,
+            output,
+            kalman,
+            gains: plan.trackers.iter().map(|t| t.gain.clone()).collect(),
+            segments,
+            u_max,
+            step: 0,
+            segment: 0,
+            zhat: DVector::zeros(ns),
+            aug: DVector::zeros(ns + p),
+            r: reference.r0(),
+            r_next: DVector::zeros(p),
+            u: DVector::zeros(n),
+        }
+    }
+
+    /// Answers measurement y[k] with the command for [t_k, t_k + h). Ticks come in order.
+    pub fn tick(&mut self, step: u64, y: f64) -> Result<Command<'_>, TickError> {
+        if step != self.step {
+            return Err(TickError::OutOfOrder {
+                expected: self.step,
+                got: step,
+            });
+        }
+        if !y.is_finite() {
+            return Err(TickError::NonFinite { step, value: y });
+        }
+        // Measurement update of the prior (zhat holds the prediction from the last tick).
+        let innovation = y - self.zhat[self.output];
+        let l = self.kalman.at(step as usize);
+        self.zhat.axpy(innovation, l, 1.0);
+
+        while self.segment + 1 < self.segments.len()
+            && self.segments[self.segment + 1].start <= step
+        {
+            self.segment += 1;
+        }
+        let seg = &self.segments[self.segment];
+        let ns = self.zhat.len();
+        self.aug.rows_mut(0, ns).copy_from(&self.zhat);
+        self.aug.rows_mut(ns, self.r.len()).copy_from(&self.r);
+        self.u.gemv(-1.0, &self.gains[seg.gain], &self.aug, 0.0);
+        if let Some(lim) = self.u_max {
+            self.u.apply(|v| *v = v.clamp(-lim, lim));
+        }
+        let y_hat = self.zhat[self.output];
+        let y_ref = self.r[0];
+
+        // Prediction to the next sample with the force actually applied.
+        self.aug.rows_mut(0, ns).copy_from(&self.zhat);
+        self.zhat
+            .gemv(1.0, &self.ad, &self.aug.rows(0, ns), 0.0);
+        self.zhat.gemv(1.0, &self.bd, &self.u, 1.0);
+        self.r_next.gemv(1.0, &self.fd, &self.r, 0.0);
+        std::mem::swap(&mut self.r, &mut self.r_next);
+        self.step += 1;
+        Ok(Command {
+            step,
+            u: self.u.as_slice(),
+            active: &seg.mask,
+            y_hat,
+            y_ref,
+        })
+    }
+
+    /// Number of Kalman gains precomputed before steady state (or the cap).
+    pub fn kalman_steps(&self) -> (usize, bool) {
+        (self.kalman.gains.len(), self.kalman.converged)
+    }
+}

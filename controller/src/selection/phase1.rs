@@ -1,0 +1,199 @@
+//! Phase 1: the number K* of actuators, by greedy search over k = 1..n/2.
+
+use serde::Serialize;
+
+/// The greedy set of size k and its total cost J_k = J*(G) + beta k.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Phase1Step {
+    pub k: usize,
+    /// 0-based, ascending.
+    pub set: Vec<usize>,
+    pub performance: f64,
+    pub jstar: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Phase1 {
+    pub kstar: usize,
+    pub steps: Vec<Phase1Step>,
+}
+
+/// Largest set Phase 1 considers: n/2, so at least two disjoint sets exist (at least 1).
+pub fn kmax(n: usize) -> usize {
+    (n / 2).max(1)
+}
+
+/// Greedy Phase 1 in one pass. Algorithm 1 restarts the greedy build for every k, but each build
+/// repeats the same choices, so the greedy sets are nested and the pass to n/2 yields every k.
+/// Ties go to the lowest index, K* = argmin_k J_k (the smallest k on a tie).
+pub fn phase1<E>(
+    n: usize,
+    beta: f64,
+    mut cost: impl FnMut(&[usize]) -> Result<f64, E>,
+) -> Result<Phase1, E> {
+    let mut set: Vec<usize> = Vec::new();
+    let mut steps = Vec::new();
+    for k in 1..=kmax(n) {
+        let (choice, performance) = best_addition(n, &set, &mut cost)?;
+        set.push(choice);
+        set.sort_unstable();
+        steps.push(Phase1Step {
+            k,
+            set: set.clone(),
+            performance,
+            jstar: performance + beta * k as f64,
+        });
+    }
+    Ok(finish(steps))
+}
+
+/// Algorithm 1 as written: for every k, build the set from empty by greedy additions.
+pub fn phase1_restart<E>(
+    n: usize,
+    beta: f64,
+    mut cost: impl FnMut(&[usize]) -> Result<f64, E>,
+) -> Result<Phase1, E> {
+    let mut steps = Vec::new();
+    for k in 1..=kmax(n) {
+        let mut set: Vec<usize> = Vec::new();
+        let mut performance = f64::NAN;
+        while set.len() < k {
+            let (choice, j) = best_addition(n, &set, &mut cost)?;
+            set.push(choice);
+            set.sort_unstable();
+            performance = j;
+        }
+        steps.push(Phase1Step {
+            k,
+            set,
+            performance,
+            jstar: performance + beta * k as f64,
+        });
+    }
+    Ok(finish(steps))
+}
+
+fn finish(steps: Vec<Phase1Step>) -> Phase1 {
+    let kstar = steps
+        .iter()
+        .fold(None::<&Phase1Step>, |best, s| match best {
+            Some(b) if b.jstar <= s.jstar => Some(b),
+            _ => Some(s),
+        })
+        .map_or(1, |s| s.k);
+    Phase1 { kstar, steps }
+}
+
+/// The actuator outside `set` whose addition gives the lowest cost (lowest index on a tie).
+pub(crate) fn best_addition<E>(
+    n: usize,
+    set: &[usize],
+    cost: &mut impl FnMut(&[usize]) -> Result<f64, E>,
+) -> Result<(usize, f64), E> {
+    best_addition_among(&(0..n).collect::<Vec<_>>(), set, |trial| cost(trial))
+}
+
+/// As [`best_addition`], over the candidates given, with a cost of the trial set.
+pub(crate) fn best_addition_among<E>(
+    candidates: &[usize],
+    set: &[usize],
+    mut cost: impl FnMut(&[usize]) -> Result<f64, E>,
+) -> Result<(usize, f64), E> {
+    let mut best: Option<(usize, f64)> = None;
+    let mut trial = Vec::with_capacity(set.len() + 1);
+    for &i in candidates {
+        if set.contains(&i) {
+            continue;
+        }
+        trial.clear();
+        trial.extend_from_slice(set);
+        trial.push(i);
+        trial.sort_unstable();
+        let j = cost(&trial)?;
+        // NaN costs never win; strict < keeps the lowest index on a tie.
+        if best.is_none_or(|(_, b)| j < b) {
+            best = Some((i, j));
+        }
+    }
+    Ok(best.expect("a candidate outside the set"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use std::convert::Infallible;
+
+    fn subsets(n: usize, k: usize) -> Vec<Vec<usize>> {
+        (0u32..1 << n)
+            .filter(|m| m.count_ones() as usize == k)
+            .map(|m| (0..n).filter(|i| m >> i & 1 == 1).collect())
+            .collect()
+    }
+
+    /// A random set function: modular weights plus random pairwise interactions.
+    fn random_cost(rng: &mut ChaCha8Rng, n: usize, pair: f64) -> impl Fn(&[usize]) -> f64 {
+        let w: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..0.0)).collect();
+        let p: Vec<f64> = (0..n * n).map(|_| rng.random_range(0.0..=pair)).collect();
+        move |s: &[usize]| {
+            let mut c = 10.0;
+            for &i in s {
+                c += w[i];
+                for &j in s {
+                    if i < j {
+                        c += p[i * n + j];
+                    }
+                }
+            }
+            c
+        }
+    }
+
+    #[test]
+    fn one_pass_equals_algorithm_1_with_restarts() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..200 {
+            let n = rng.random_range(1..12);
+            let cost = random_cost(&mut rng, n, 0.5);
+            let beta = rng.random_range(0.0..0.3);
+            let a = phase1(n, beta, |s| Ok::<_, Infallible>(cost(s))).unwrap();
+            let b = phase1_restart(n, beta, |s| Ok::<_, Infallible>(cost(s))).unwrap();
+            assert_eq!(a, b);
+        }
+    }
+
+    #[test]
+    fn equals_exhaustive_search_where_greedy_is_exact() {
+        // Greedy is exact for k = 1 always, and for every k on a modular cost (no interactions).
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for pair in [0.0, 0.5] {
+            for _ in 0..50 {
+                let n = rng.random_range(2..9);
+                let cost = random_cost(&mut rng, n, pair);
+                let res = phase1(n, 0.1, |s| Ok::<_, Infallible>(cost(s))).unwrap();
+                for step in &res.steps {
+                    if pair > 0.0 && step.k > 1 {
+                        continue;
+                    }
+                    let best = subsets(n, step.k)
+                        .into_iter()
+                        .map(|s| cost(&s))
+                        .fold(f64::INFINITY, f64::min);
+                    assert!((step.performance - best).abs() < 1e-12);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn kstar_is_the_argmin_and_ties_go_low() {
+        // J*(G) = 1/|G|: J_k = 1/k + beta k, minimised at k = 1/sqrt(beta).
+        let res = phase1(10, 0.04, |s| Ok::<_, Infallible>(1.0 / s.len() as f64)).unwrap();
+        assert_eq!(res.kstar, 5);
+        assert_eq!(res.steps.len(), 5);
+        assert_eq!(res.steps[2].set, vec![0, 1, 2]);
+        let flat = phase1(6, 0.0, |_| Ok::<_, Infallible>(1.0)).unwrap();
+        assert_eq!(flat.kstar, 1);
+    }
+}

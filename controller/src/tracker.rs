@@ -1,0 +1,227 @@
+//! The discounted LQG tracker on the state augmented with the reference generator.
+//!
+//! Z = [z; r], A_aug = diag(A, F), B_aug = [B G; 0], e = C_aug Z with C_aug = [C, -H]. The
+//! discount e^{-gamma t} is absorbed by shifting A_aug by -gamma/2 I (paper eqs. 17-22), giving
+//! the ARE A_g' P + P A_g - P S_aug P + Q~ = 0 with Q~ = C_aug' Q C_aug.
+//!
+//! The reference modes cannot be controlled, so the ARE is solved by blocks: the plant CARE for
+//! P11, a Sylvester equation (A_g - S P11)' P12 + P12 F_g = C' Q H for the coupling, and a
+//! Lyapunov equation F_g' P22 + P22 F_g + H'QH - P12' S P12 = 0 for the reference block.
+
+use crate::solvers::{care, lyap, sylvester, SolveError};
+use crate::{Design, Reference};
+use esaa_model::Lti;
+use nalgebra::DMatrix;
+
+/// One design: plant, reference, weights. Solving it for an actuator set gives the gain.
+#[derive(Clone, Debug)]
+pub struct TrackingProblem {
+    a_g: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    f_g: DMatrix<f64>,
+    h: DMatrix<f64>,
+    q: f64,
+    r: f64,
+}
+
+/// The tracker for one actuator set.
+#[derive(Clone, Debug)]
+pub struct Tracker {
+    /// Active actuators, 0-based, ascending.
+    pub set: Vec<usize>,
+    pub p11: DMatrix<f64>,
+    pub p12: DMatrix<f64>,
+    pub p22: DMatrix<f64>,
+    /// u = -K Z, K (n x (4n + p)) with zero rows for inactive actuators.
+    pub gain: DMatrix<f64>,
+    /// J*(G) = Tr(Q~ P) + Tr(P B~ R^-1 B~' P), the paper's performance cost.
+    pub cost: f64,
+    /// Relative residual of the plant CARE.
+    pub residual: f64,
+}
+
+impl TrackingProblem {
+    pub fn new(lti: &Lti, reference: &Reference, design: &Design) -> Self {
+        let shift = design.gamma / 2.0;
+        let ns = lti.states();
+        let p = reference.dim();
+        Self {
+            a_g: &lti.a - DMatrix::identity(ns, ns) * shift,
+            b: lti.b.clone(),
+            c: lti.c.clone(),
+            f_g: reference.f() - DMatrix::identity(p, p) * shift,
+            h: reference.h(),
+            q: design.q,
+            r: design.r,
+        }
+    }
+
+    /// (states 4n, reference dimension p).
+    pub fn dims(&self) -> (usize, usize) {
+        (self.a_g.nrows(), self.h.ncols())
+    }
+
+    pub fn actuators(&self) -> usize {
+        self.b.ncols()
+    }
+
+    /// Solves the tracking ARE with actuators `set` (0-based) active.
+    pub fn solve(&self, set: &[usize]) -> Result<Tracker, SolveError> {
+        let (ns, n, p) = (self.a_g.nrows(), self.b.ncols(), self.h.ncols());
+        let bg = self.b.select_columns(set);
+        let k = set.len();
+        let ctq = self.c.transpose() * self.q;
+        let plant = care(
+            &self.a_g,
+            &bg,
+            &(&ctq * &self.c),
+            &(DMatrix::identity(k, k) * self.r),
+        )?;
+        let p11 = plant.x;
+        let s = &bg * bg.transpose() / self.r;
+        let acl_t = (&self.a_g - &s * &p11).transpose();
+        let p12 = sylvester(&acl_t, &self.f_g, &(&ctq * &self.h))?;
+        let m22 = self.h.transpose() * self.q * &self.h - p12.transpose() * &s * &p12;
+        let p22 = lyap(&self.f_g.transpose(), &m22)?;
+
+        let mut top = DMatrix::zeros(ns, ns + p);
+        top.view_mut((0, 0), (ns, ns)).copy_from(&p11);
+        top.view_mut((0, ns), (ns, p)).copy_from(&p12);
+        let active_gain = bg.transpose() * &top / self.r;
+        let mut gain = DMatrix::zeros(n, ns + p);
+        for (row, &i) in set.iter().enumerate() {
+            gain.row_mut(i).copy_from(&active_gain.row(row));
+        }
+        // Tr(Q~ P) = Q C_aug P C_aug'; Tr(P S_aug P) = ||G B' [P11 P12]||_F² / R.
+        let tracking = self.q
+            * ((&self.c * &p11 * self.c.transpose())[0]
+                - 2.0 * (&self.c * &p12 * self.h.transpose())[0]
+                + (&self.h * &p22 * self.h.transpose())[0]);
+        let effort = (bg.transpose() * &top).norm_squared() / self.r;
+        Ok(Tracker {
+            set: set.to_vec(),
+            p11,
+            p12,
+            p22,
+            gain,
+            cost: tracking + effort,
+            residual: plant.residual,
+        })
+    }
+
+    /// The augmented matrices (A_g, B~, Q~) of the full ARE, for checking a solution directly.
+    pub fn augmented(&self, set: &[usize]) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let (ns, p) = (self.a_g.nrows(), self.h.ncols());
+        let mut a = DMatrix::zeros(ns + p, ns + p);
+        a.view_mut((0, 0), (ns, ns)).copy_from(&self.a_g);
+        a.view_mut((ns, ns), (p, p)).copy_from(&self.f_g);
+        let mut b = DMatrix::zeros(ns + p, set.len());
+        b.view_mut((0, 0), (ns, set.len()))
+            .copy_from(&self.b.select_columns(set));
+        let mut c_aug = DMatrix::zeros(1, ns + p);
+        c_aug.view_mut((0, 0), (1, ns)).copy_from(&self.c);
+        c_aug.view_mut((0, ns), (1, p)).copy_from(&(-&self.h));
+        let q = c_aug.transpose() * self.q * c_aug;
+        (a, b, q)
+    }
+}
+
+impl Tracker {
+    /// The full augmented P = [[P11, P12], [P12', P22]].
+    pub fn p(&self) -> DMatrix<f64> {
+        let (ns, p) = (self.p11.nrows(), self.p22.nrows());
+        let mut m = DMatrix::zeros(ns + p, ns + p);
+        m.view_mut((0, 0), (ns, ns)).copy_from(&self.p11);
+        m.view_mut((0, ns), (ns, p)).copy_from(&self.p12);
+        m.view_mut((ns, 0), (p, ns)).copy_from(&self.p12.transpose());
+        m.view_mut((ns, ns), (p, p)).copy_from(&self.p22);
+        m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use esaa_model::Params;
+
+    fn augmented_residual(problem: &TrackingProblem, t: &Tracker, r: f64) -> f64 {
+        let (a, b, q) = problem.augmented(&t.set);
+        let p = t.p();
+        let atp = a.transpose() * &p;
+        let psp = &p * &b * b.transpose() * &p / r;
+        let res = &atp + atp.transpose() - &psp + &q;
+        res.norm() / (2.0 * atp.norm() + psp.norm() + q.norm())
+    }
+
+    #[test]
+    fn augmented_are_holds_for_step_and_sinusoid_at_several_discounts() {
+        let lti = Lti::new(&Params::default());
+        for reference in [
+            Reference::default(),
+            Reference::Sinusoid {
+                amplitude: 1.0,
+                frequency: 0.2,
+            },
+        ] {
+            for gamma in [0.5, 0.05, 1e-3] {
+                let design = Design {
+                    gamma,
+                    ..Design::default()
+                };
+                let problem = TrackingProblem::new(&lti, &reference, &design);
+                for set in [vec![0, 1, 2], (0..10).collect(), vec![9]] {
+                    let t = problem.solve(&set).unwrap();
+                    let res = augmented_residual(&problem, &t, design.r);
+                    assert!(res < 1e-10, "{reference:?} gamma {gamma} set {set:?}: {res:e}");
+                    assert!(t.cost.is_finite() && t.cost > 0.0);
+                    // Inactive actuators get no gain.
+                    for i in 0..10 {
+                        if !set.contains(&i) {
+                            assert_eq!(t.gain.row(i).amax(), 0.0);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn blockwise_solution_equals_the_direct_augmented_care() {
+        // The augmented pair is stabilisable after the discount shift (the reference modes sit
+        // at -gamma/2 ± i w), so the generic CARE can solve it whole: both routes must agree.
+        let lti = Lti::new(&Params {
+            actuators: 3,
+            ..Params::default()
+        });
+        let reference = Reference::Sinusoid {
+            amplitude: 1.0,
+            frequency: 0.2,
+        };
+        let design = Design::default();
+        let problem = TrackingProblem::new(&lti, &reference, &design);
+        let set = [0, 2];
+        let t = problem.solve(&set).unwrap();
+        let (a, b, q) = problem.augmented(&set);
+        let direct = care(&a, &b, &q, &(DMatrix::identity(2, 2) * design.r)).unwrap();
+        let err = (&direct.x - t.p()).amax() / direct.x.amax();
+        assert!(err < 1e-8, "relative difference {err:e}");
+    }
+
+    #[test]
+    fn closed_loop_tracks_a_step_without_offset() {
+        // u = -K [z; r] on the exact model: the end settles near the 1 cm reference.
+        let lti = Lti::new(&Params {
+            actuators: 2,
+            ..Params::default()
+        });
+        let problem = TrackingProblem::new(&lti, &Reference::default(), &Design::default());
+        let t = problem.solve(&[0, 1]).unwrap();
+        let kz = t.gain.columns(0, 8).into_owned();
+        let kr = t.gain.column(8).into_owned();
+        let acl = &lti.a - &lti.b * kz;
+        let z_ss = acl.lu().solve(&(&lti.b * kr)).unwrap();
+        let y_ss = (&lti.c * z_ss)[0];
+        assert!((y_ss - 1.0).abs() < 0.05, "steady output {y_ss}");
+    }
+}
