@@ -1,0 +1,145 @@
+//! The lockstep closed loop, written against two traits so that the same loop drives the
+//! in-process plant and controller, an FMU, or a controller across the network:
+//! measurement(k) -> command(k) -> step(t_k, h), with t_k = t0 + k h (no drift).
+
+use crate::trace::Trace;
+use std::io::{IsTerminal, Write};
+use std::time::Instant;
+
+/// Boxed error of either side, carrying its own message.
+pub type Error = Box<dyn std::error::Error + Send + Sync>;
+
+/// Outputs of the plant at the current communication point.
+#[derive(Clone, Debug, Default)]
+pub struct Sample {
+    /// Measured end displacement (noisy), cm.
+    pub y: f64,
+    /// True end displacement, cm.
+    pub y_true: f64,
+    pub temperatures: Vec<f64>,
+}
+
+/// A plant the loop can sample and advance.
+pub trait Plant {
+    fn actuators(&self) -> usize;
+    /// Writes the outputs at the current time into `out`.
+    fn sample(&mut self, out: &mut Sample) -> Result<(), Error>;
+    /// Advances from t to t + h with forces `u` held.
+    fn step(&mut self, t: f64, h: f64, u: &[f64]) -> Result<(), Error>;
+}
+
+/// The controller's answer to one measurement.
+#[derive(Clone, Debug, Default)]
+pub struct Reply {
+    pub u: Vec<f64>,
+    pub active: Vec<bool>,
+    pub y_hat: f64,
+    pub y_ref: f64,
+}
+
+/// The way to the controller: in process, or over a transport.
+pub trait ControllerLink {
+    /// Sends measurement `y` of step `k` (time t) and writes the command into `reply`.
+    fn command(&mut self, k: u64, t: f64, y: f64, reply: &mut Reply) -> Result<(), Error>;
+}
+
+/// A finished or failed run: the trace holds every step completed before any failure.
+pub struct Outcome {
+    pub trace: Trace,
+    pub error: Option<Error>,
+    pub wall_time_s: f64,
+}
+
+/// Runs `steps` lockstep steps of length `h` from `t0`, showing progress on a terminal.
+pub fn run(
+    plant: &mut dyn Plant,
+    link: &mut dyn ControllerLink,
+    t0: f64,
+    h: f64,
+    steps: u64,
+    label: &str,
+) -> Outcome {
+    let n = plant.actuators();
+    let mut trace = Trace::new(n, steps as usize);
+    let mut sample = Sample {
+        temperatures: vec![0.0; n],
+        ..Sample::default()
+    };
+    let mut reply = Reply {
+        u: vec![0.0; n],
+        active: vec![false; n],
+        ..Reply::default()
+    };
+    let mut progress = Progress::new(label, steps);
+    let start = Instant::now();
+    let mut error = None;
+    for k in 0..steps {
+        let t = t0 + k as f64 * h;
+        let result = plant
+            .sample(&mut sample)
+            .map_err(|e| format!("plant at t = {t} s (step {k}): {e}").into())
+            .and_then(|()| {
+                link.command(k, t, sample.y, &mut reply)
+                    .map_err(|e| Error::from(format!("controller at step {k}: {e}")))
+            })
+            .and_then(|()| {
+                if reply.u.len() != n || reply.active.len() != n {
+                    return Err(format!(
+                        "controller at step {k}: {} forces and {} flags for {n} actuators",
+                        reply.u.len(),
+                        reply.active.len()
+                    )
+                    .into());
+                }
+                trace.push(t, &sample, &reply);
+                plant
+                    .step(t, h, &reply.u)
+                    .map_err(|e| format!("plant step at t = {t} s (step {k}): {e}").into())
+            });
+        if let Err(e) = result {
+            error = Some(e);
+            break;
+        }
+        progress.update(k + 1);
+    }
+    progress.finish();
+    Outcome {
+        trace,
+        error,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// A one-line progress report on stderr, only when it is a terminal.
+struct Progress {
+    label: String,
+    total: u64,
+    shown: u64,
+    enabled: bool,
+}
+
+impl Progress {
+    fn new(label: &str, total: u64) -> Self {
+        Self {
+            label: label.into(),
+            total,
+            shown: 0,
+            enabled: std::io::stderr().is_terminal(),
+        }
+    }
+
+    fn update(&mut self, done: u64) {
+        let pct = done * 100 / self.total.max(1);
+        if self.enabled && pct > self.shown {
+            self.shown = pct;
+            eprint!("\r{}: {pct:3}% ({done}/{} steps)", self.label, self.total);
+            let _ = std::io::stderr().flush();
+        }
+    }
+
+    fn finish(&self) {
+        if self.enabled {
+            eprintln!();
+        }
+    }
+}

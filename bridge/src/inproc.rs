@@ -1,0 +1,38 @@
+//! The in-process ends of the loop: the esaa-model plant and the esaa-controller tick.
+
+use crate::closed_loop::{ControllerLink, Error, Plant, Reply, Sample};
+use esaa_controller::Controller;
+
+/// The model's plant stepper as a loop [`Plant`].
+pub struct ModelPlant(pub esaa_model::Plant);
+
+impl Plant for ModelPlant {
+    fn actuators(&self) -> usize {
+        self.0.params().actuators
+    }
+
+    fn sample(&mut self, out: &mut Sample) -> Result<(), Error> {
+        out.y = self.0.y();
+        out.y_true = self.0.y_true();
+        out.temperatures.copy_from_slice(self.0.temperatures());
+        Ok(())
+    }
+
+    fn step(&mut self, _t: f64, h: f64, u: &[f64]) -> Result<(), Error> {
+        Ok(self.0.step(u, h)?)
+    }
+}
+
+/// The controller called directly, in this process.
+pub struct InProcess(pub Controller);
+
+impl ControllerLink for InProcess {
+    fn command(&mut self, k: u64, _t: f64, y: f64, reply: &mut Reply) -> Result<(), Error> {
+        let c = self.0.tick(k, y)?;
+        reply.u.copy_from_slice(c.u);
+        reply.active.copy_from_slice(c.active);
+        reply.y_hat = c.y_hat;
+        reply.y_ref = c.y_ref;
+        Ok(())
+    }
+}

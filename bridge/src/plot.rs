@@ -1,0 +1,171 @@
+//! PNG plots in the spirit of the paper's figures 6-13.
+
+use crate::trace::Trace;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+type PlotResult = Result<(), Box<dyn std::error::Error>>;
+
+const SIZE: (u32, u32) = (1200, 520);
+/// Points drawn per line at most; longer traces are decimated for drawing only.
+const MAX_POINTS: usize = 3000;
+
+fn fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // Embedded DejaVu Sans, so plots render the same on any machine.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+    });
+}
+
+fn stride(len: usize) -> usize {
+    len.div_ceil(MAX_POINTS).max(1)
+}
+
+fn palette(i: usize) -> RGBColor {
+    let c = Palette99::pick(i).to_rgba();
+    RGBColor(c.0, c.1, c.2)
+}
+
+/// Writes tracking.png, effort.png, activation.png and temperature.png into `dir`.
+pub fn all(dir: &Path, title: &str, trace: &Trace) -> PlotResult {
+    if trace.is_empty() {
+        return Ok(());
+    }
+    fonts();
+    tracking(&dir.join("tracking.png"), title, trace)?;
+    per_actuator(&dir.join("effort.png"), title, "control effort u_i (cN)", trace, &trace.u)?;
+    per_actuator(
+        &dir.join("temperature.png"),
+        title,
+        "temperature rise T_i",
+        trace,
+        &trace.temps,
+    )?;
+    activation(&dir.join("activation.png"), title, trace)
+}
+
+fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let pad = ((hi - lo) * 0.05).max(1e-9);
+    (lo - pad, hi + pad)
+}
+
+fn tracking(path: &Path, title: &str, tr: &Trace) -> PlotResult {
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE)?;
+    let t_end = *tr.t.last().unwrap();
+    let (lo, hi) = bounds(tr.y.iter().chain(&tr.y_ref).chain(&tr.y_true).copied());
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{title}: output tracking"), ("sans-serif", 24))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t_end, lo..hi)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("displacement (cm)")
+        .draw()?;
+    let s = stride(tr.len());
+    let series = |v: &[f64]| -> Vec<(f64, f64)> { (0..tr.len()).step_by(s).map(|k| (tr.t[k], v[k])).collect() };
+    chart
+        .draw_series(LineSeries::new(series(&tr.y), RGBColor(150, 150, 150)))?
+        .label("measurement y")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RGBColor(150, 150, 150)));
+    chart
+        .draw_series(LineSeries::new(series(&tr.y_ref), BLUE.stroke_width(2)))?
+        .label("reference y_d")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
+    chart
+        .draw_series(LineSeries::new(series(&tr.y_true), RED.stroke_width(2)))?
+        .label("true output y_true")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
+    chart
+        .draw_series(LineSeries::new(series(&tr.y_hat), GREEN))?
+        .label("estimate y^")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], GREEN));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// One line per actuator of a row-major n-per-step column block.
+fn per_actuator(path: &Path, title: &str, what: &str, tr: &Trace, values: &[f64]) -> PlotResult {
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE)?;
+    let t_end = *tr.t.last().unwrap();
+    let (lo, hi) = bounds(values.iter().copied());
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{title}: {what}"), ("sans-serif", 24))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t_end, lo..hi)?;
+    chart.configure_mesh().x_desc("t (s)").y_desc(what).draw()?;
+    let s = stride(tr.len());
+    for i in 0..tr.n {
+        let color = palette(i);
+        let pts: Vec<(f64, f64)> = (0..tr.len()).step_by(s).map(|k| (tr.t[k], values[k * tr.n + i])).collect();
+        chart
+            .draw_series(LineSeries::new(pts, color))?
+            .label(format!("{}", i + 1))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// Actuator activation timeline: a bar where g_i = 1.
+fn activation(path: &Path, title: &str, tr: &Trace) -> PlotResult {
+    let root = BitMapBackend::new(path, (SIZE.0, 80 + 30 * tr.n as u32)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let t_end = *tr.t.last().unwrap();
+    let h = if tr.len() > 1 { tr.t[1] - tr.t[0] } else { 1.0 };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{title}: actuator activation"), ("sans-serif", 24))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t_end + h, 0.5..tr.n as f64 + 0.5)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("actuator")
+        .y_labels(tr.n)
+        .y_label_formatter(&|v| format!("{}", v.round() as i64))
+        .draw()?;
+    for i in 0..tr.n {
+        let color = palette(i);
+        let mut k = 0;
+        while k < tr.len() {
+            if tr.g[k * tr.n + i] {
+                let start = k;
+                while k < tr.len() && tr.g[k * tr.n + i] {
+                    k += 1;
+                }
+                let y = (i + 1) as f64;
+                let t1 = tr.t[k - 1] + h;
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(tr.t[start], y - 0.35), (t1, y + 0.35)],
+                    color.filled(),
+                )))?;
+            } else {
+                k += 1;
+            }
+        }
+    }
+    root.present()?;
+    Ok(())
+}
