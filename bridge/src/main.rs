@@ -8,7 +8,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "esaa", version, about = "Control of an electromagnetic soft actuator array")]
+#[command(
+    name = "esaa",
+    version,
+    about = "Control of an electromagnetic soft actuator array"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -79,7 +83,11 @@ fn run_one(s: &Scenario, dir: &Path) -> Result<Report, ExitCode> {
     if let Some(e) = &outcome.error {
         return Err(fail(
             RUN_FAILED,
-            &format!("{}: {e} (trace up to the failure in {})", s.name, dir.display()),
+            &format!(
+                "{}: {e} (trace up to the failure in {})",
+                s.name,
+                dir.display()
+            ),
         ));
     }
     eprintln!("{}: results in {}", s.name, dir.display());
@@ -97,7 +105,10 @@ fn paper(out: &Path) -> ExitCode {
     }
     let summary = serde_json::to_string_pretty(&reports).expect("reports serialise");
     if let Err(e) = std::fs::write(out.join("summary.json"), summary + "\n") {
-        return fail(RUN_FAILED, &format!("{}: {e}", out.join("summary.json").display()));
+        return fail(
+            RUN_FAILED,
+            &format!("{}: {e}", out.join("summary.json").display()),
+        );
     }
     print_table(&reports);
     eprintln!("summary in {}", out.join("summary.json").display());
@@ -132,7 +143,10 @@ fn phase1(file: &Path, json: bool) -> ExitCode {
     let lti = esaa_model::Lti::new(&s.plant);
     let problem = esaa_controller::TrackingProblem::new(&lti, &s.reference, &s.controller);
     let result = esaa_controller::selection::phase1(lti.inputs(), s.selection.beta, |set| {
-        problem.solve(set).map(|t| t.cost).map_err(|e| (set.to_vec(), e))
+        problem
+            .solve(set)
+            .map(|t| t.cost)
+            .map_err(|e| (set.to_vec(), e))
     });
     match result {
         Ok(p) => {
@@ -142,7 +156,10 @@ fn phase1(file: &Path, json: bool) -> ExitCode {
             } else {
                 println!("{:>3} {:>14} {:>14}  set", "k", "J*(G)", "J_k");
                 for st in &report.steps {
-                    println!("{:>3} {:>14.6} {:>14.6}  {:?}", st.k, st.performance, st.jstar, st.set);
+                    println!(
+                        "{:>3} {:>14.6} {:>14.6}  {:?}",
+                        st.k, st.performance, st.jstar, st.set
+                    );
                 }
                 println!("K* = {}", report.kstar);
             }
@@ -150,7 +167,11 @@ fn phase1(file: &Path, json: bool) -> ExitCode {
         }
         Err((set, e)) => fail(
             RUN_FAILED,
-            &format!("{}: tracker for actuators {:?}: {e}", file.display(), one_based(&set)),
+            &format!(
+                "{}: tracker for actuators {:?}: {e}",
+                file.display(),
+                one_based(&set)
+            ),
         ),
     }
 }

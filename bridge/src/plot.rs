@@ -15,7 +15,11 @@ fn fonts() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // Embedded DejaVu Sans, so plots render the same on any machine.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
     });
 }
 
@@ -35,7 +39,13 @@ pub fn all(dir: &Path, title: &str, trace: &Trace) -> PlotResult {
     }
     fonts();
     tracking(&dir.join("tracking.png"), title, trace)?;
-    per_actuator(&dir.join("effort.png"), title, "control effort u_i (cN)", trace, &trace.u)?;
+    per_actuator(
+        &dir.join("effort.png"),
+        title,
+        "control effort u_i (cN)",
+        trace,
+        &trace.u,
+    )?;
     per_actuator(
         &dir.join("temperature.png"),
         title,
@@ -47,7 +57,9 @@ pub fn all(dir: &Path, title: &str, trace: &Trace) -> PlotResult {
 }
 
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
     let pad = ((hi - lo) * 0.05).max(1e-9);
     (lo - pad, hi + pad)
 }
@@ -69,7 +81,9 @@ fn tracking(path: &Path, title: &str, tr: &Trace) -> PlotResult {
         .y_desc("displacement (cm)")
         .draw()?;
     let s = stride(tr.len());
-    let series = |v: &[f64]| -> Vec<(f64, f64)> { (0..tr.len()).step_by(s).map(|k| (tr.t[k], v[k])).collect() };
+    let series = |v: &[f64]| -> Vec<(f64, f64)> {
+        (0..tr.len()).step_by(s).map(|k| (tr.t[k], v[k])).collect()
+    };
     chart
         .draw_series(LineSeries::new(series(&tr.y), RGBColor(150, 150, 150)))?
         .label("measurement y")
@@ -111,7 +125,10 @@ fn per_actuator(path: &Path, title: &str, what: &str, tr: &Trace, values: &[f64]
     let s = stride(tr.len());
     for i in 0..tr.n {
         let color = palette(i);
-        let pts: Vec<(f64, f64)> = (0..tr.len()).step_by(s).map(|k| (tr.t[k], values[k * tr.n + i])).collect();
+        let pts: Vec<(f64, f64)> = (0..tr.len())
+            .step_by(s)
+            .map(|k| (tr.t[k], values[k * tr.n + i]))
+            .collect();
         chart
             .draw_series(LineSeries::new(pts, color))?
             .label(format!("{}", i + 1))

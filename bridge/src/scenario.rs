@@ -68,7 +68,10 @@ impl Scenario {
     /// Checks every value; the message starts with the field's path.
     pub fn validate(&self) -> Result<(), String> {
         if !(self.duration.is_finite() && self.duration > 0.0) {
-            return Err(format!("duration: must be finite and > 0, got {}", self.duration));
+            return Err(format!(
+                "duration: must be finite and > 0, got {}",
+                self.duration
+            ));
         }
         if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= self.duration) {
             return Err(format!(
@@ -97,11 +100,26 @@ impl Scenario {
 
 /// The paper's five cases, embedded so `esaa paper` needs no files.
 pub const PAPER_CASES: [(&str, &str); 5] = [
-    ("paper-case1", include_str!("../../scenarios/paper-case1.toml")),
-    ("paper-case2", include_str!("../../scenarios/paper-case2.toml")),
-    ("paper-case3", include_str!("../../scenarios/paper-case3.toml")),
-    ("paper-case4", include_str!("../../scenarios/paper-case4.toml")),
-    ("paper-case5", include_str!("../../scenarios/paper-case5.toml")),
+    (
+        "paper-case1",
+        include_str!("../../scenarios/paper-case1.toml"),
+    ),
+    (
+        "paper-case2",
+        include_str!("../../scenarios/paper-case2.toml"),
+    ),
+    (
+        "paper-case3",
+        include_str!("../../scenarios/paper-case3.toml"),
+    ),
+    (
+        "paper-case4",
+        include_str!("../../scenarios/paper-case4.toml"),
+    ),
+    (
+        "paper-case5",
+        include_str!("../../scenarios/paper-case5.toml"),
+    ),
 ];
 
 /// Loads an embedded paper case by index 0..5.
@@ -142,7 +160,10 @@ mod tests {
             ("[selection]\nkstar = 11", "selection.kstar"),
             ("[plant]\nmass = 1.0", "mass"),
             ("dt = 0.0", "dt"),
-            ("[reference]\nkind = \"sinusoid\"\nfrequency = -1.0", "reference.frequency"),
+            (
+                "[reference]\nkind = \"sinusoid\"\nfrequency = -1.0",
+                "reference.frequency",
+            ),
             ("duration = \"long\"", "duration"),
             ("[controller\n", "bad.toml"),
         ];

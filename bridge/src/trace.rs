@@ -117,7 +117,11 @@ impl Metrics {
                 .sum::<f64>()
                 / n
         };
-        let peak = trace.temps.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let peak = trace
+            .temps
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
         let mean_t = trace.temps.iter().sum::<f64>() / trace.temps.len().max(1) as f64;
         let u_sq: f64 = trace.u.iter().map(|v| v * v).sum();
         Self {

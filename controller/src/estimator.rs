@@ -96,6 +96,9 @@ mod tests {
             z = &disc.ad * &z + &disc.bd * &u;
         }
         let mse = sq / (steps / 2) as f64;
-        assert!(mse < 0.2 * 0.01, "estimate mse {mse} vs noise variance 0.01");
+        assert!(
+            mse < 0.2 * 0.01,
+            "estimate mse {mse} vs noise variance 0.01"
+        );
     }
 }

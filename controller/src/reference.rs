@@ -98,7 +98,10 @@ impl Reference {
             return Err(("amplitude", format!("must be finite, got {amplitude}")));
         }
         if !(frequency.is_finite() && frequency >= 0.0) {
-            return Err(("frequency", format!("must be finite and >= 0, got {frequency}")));
+            return Err((
+                "frequency",
+                format!("must be finite and >= 0, got {frequency}"),
+            ));
         }
         Ok(())
     }

@@ -64,7 +64,12 @@ impl Design {
         check("R", self.r, self.r > 0.0, "> 0")?;
         check("P0", self.p0, self.p0 >= 0.0, ">= 0")?;
         check("V", self.v, self.v >= 0.0, ">= 0")?;
-        check("W", self.w, self.w > 0.0, "> 0 (the estimator divides by it)")?;
+        check(
+            "W",
+            self.w,
+            self.w > 0.0,
+            "> 0 (the estimator divides by it)",
+        )?;
         Ok(())
     }
 }
@@ -115,7 +120,12 @@ impl Default for Selection {
 impl Selection {
     pub fn validate(&self, actuators: usize) -> Result<(), InvalidSetting> {
         check("beta", self.beta, self.beta >= 0.0, ">= 0")?;
-        check("active_time", self.active_time, self.active_time > 0.0, "> 0")?;
+        check(
+            "active_time",
+            self.active_time,
+            self.active_time > 0.0,
+            "> 0",
+        )?;
         check(
             "rest_time",
             self.rest_time,

@@ -134,7 +134,8 @@ impl Tracker {
         let mut m = DMatrix::zeros(ns + p, ns + p);
         m.view_mut((0, 0), (ns, ns)).copy_from(&self.p11);
         m.view_mut((0, ns), (ns, p)).copy_from(&self.p12);
-        m.view_mut((ns, 0), (p, ns)).copy_from(&self.p12.transpose());
+        m.view_mut((ns, 0), (p, ns))
+            .copy_from(&self.p12.transpose());
         m.view_mut((ns, ns), (p, p)).copy_from(&self.p22);
         m
     }
@@ -173,7 +174,10 @@ mod tests {
                 for set in [vec![0, 1, 2], (0..10).collect(), vec![9]] {
                     let t = problem.solve(&set).unwrap();
                     let res = augmented_residual(&problem, &t, design.r);
-                    assert!(res < 1e-10, "{reference:?} gamma {gamma} set {set:?}: {res:e}");
+                    assert!(
+                        res < 1e-10,
+                        "{reference:?} gamma {gamma} set {set:?}: {res:e}"
+                    );
                     assert!(t.cost.is_finite() && t.cost > 0.0);
                     // Inactive actuators get no gain.
                     for i in 0..10 {

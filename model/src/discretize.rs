@@ -31,8 +31,7 @@ pub fn discretize(lti: &Lti, v: f64, h: f64) -> Discrete {
     let (qd, qd_factor) = if v > 0.0 {
         let mut vl = DMatrix::zeros(2 * ns, 2 * ns);
         vl.view_mut((0, 0), (ns, ns)).copy_from(&(-&lti.a));
-        vl.view_mut((0, ns), (ns, ns))
-            .fill_diagonal(v);
+        vl.view_mut((0, ns), (ns, ns)).fill_diagonal(v);
         vl.view_mut((ns, ns), (ns, ns))
             .copy_from(&lti.a.transpose());
         let f = (vl * h).exp();
@@ -75,7 +74,13 @@ mod tests {
     use nalgebra::DVector;
 
     /// Classical RK4 on z' = A z + B u with a fine step, as an independent reference.
-    fn rk4(lti: &Lti, z0: &DVector<f64>, u: &DVector<f64>, h: f64, substeps: usize) -> DVector<f64> {
+    fn rk4(
+        lti: &Lti,
+        z0: &DVector<f64>,
+        u: &DVector<f64>,
+        h: f64,
+        substeps: usize,
+    ) -> DVector<f64> {
         let f = |z: &DVector<f64>| &lti.a * z + &lti.b * u;
         let dt = h / substeps as f64;
         let mut z = z0.clone();

@@ -6,6 +6,9 @@
 //! coefficient (N/m, N s/m) is a force per length ratio, so the paper's noise variances and its MSE
 //! in cm² apply literally. Pure numerics: nothing here knows of FMI, Zenoh or files.
 
+// c1 = 0.318 N s/m is the paper's measured damping, not an approximation of 1/pi.
+#![allow(clippy::approx_constant)]
+
 mod discretize;
 mod matrices;
 mod params;

@@ -127,7 +127,10 @@ pub(crate) fn finite(field: &'static str, value: f64) -> Result<(), InvalidParam
     if value.is_finite() {
         Ok(())
     } else {
-        Err(InvalidParam::new(field, format!("must be finite, got {value}")))
+        Err(InvalidParam::new(
+            field,
+            format!("must be finite, got {value}"),
+        ))
     }
 }
 
@@ -136,7 +139,10 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), InvalidPar
     if value > 0.0 {
         Ok(())
     } else {
-        Err(InvalidParam::new(field, format!("must be > 0, got {value}")))
+        Err(InvalidParam::new(
+            field,
+            format!("must be > 0, got {value}"),
+        ))
     }
 }
 
@@ -145,7 +151,10 @@ pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<(), Invali
     if value >= 0.0 {
         Ok(())
     } else {
-        Err(InvalidParam::new(field, format!("must be >= 0, got {value}")))
+        Err(InvalidParam::new(
+            field,
+            format!("must be >= 0, got {value}"),
+        ))
     }
 }
 
@@ -156,14 +165,18 @@ mod tests {
     #[test]
     fn defaults_are_the_papers_and_valid() {
         let p = Params::default();
-        assert_eq!((p.actuators, p.k1, p.k2, p.c1, p.c2), (10, 4.0, 0.343, 0.318, 0.053));
+        assert_eq!(
+            (p.actuators, p.k1, p.k2, p.c1, p.c2),
+            (10, 4.0, 0.343, 0.318, 0.053)
+        );
         assert_eq!(p.m, 2.94e-3);
         p.validate().unwrap();
     }
 
     #[test]
     fn bad_values_name_the_field() {
-        let cases: [(fn(&mut Params), &str); 6] = [
+        type Break = fn(&mut Params);
+        let cases: [(Break, &str); 6] = [
             (|p| p.actuators = 0, "actuators"),
             (|p| p.m = -1.0, "m"),
             (|p| p.k2 = f64::NAN, "k2"),

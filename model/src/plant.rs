@@ -249,7 +249,10 @@ mod tests {
         p.step(&[0.1, 0.1], 1e-3).unwrap();
         let before = p.state().clone();
         assert_eq!(p.step(&[0.1, 0.1], 0.0), Err(StepError::BadStep(0.0)));
-        assert!(matches!(p.step(&[0.1], 1e-3), Err(StepError::InputLength { .. })));
+        assert!(matches!(
+            p.step(&[0.1], 1e-3),
+            Err(StepError::InputLength { .. })
+        ));
         assert!(matches!(
             p.step(&[0.1, f64::NAN], 1e-3),
             Err(StepError::NonFiniteInput { index: 1, .. })

@@ -41,7 +41,12 @@ mod tests {
         };
         // Two half steps equal one full step (the solution is exact, not an integrator).
         let full = th.step(25.0, 2.0, 1.0, th.decay(1.0));
-        let half = th.step(th.step(25.0, 2.0, 0.5, th.decay(0.5)), 2.0, 0.5, th.decay(0.5));
+        let half = th.step(
+            th.step(25.0, 2.0, 0.5, th.decay(0.5)),
+            2.0,
+            0.5,
+            th.decay(0.5),
+        );
         assert!((full - half).abs() < 1e-12);
         // T(t) = T_ss + (T0 - T_ss) e^{-a t}, T_ss = 20 + 4 / 0.1 = 60.
         assert!((full - (60.0 + (25.0 - 60.0) * (-0.1f64).exp())).abs() < 1e-12);

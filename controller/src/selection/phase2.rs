@@ -59,7 +59,7 @@ pub fn phase2<E>(
         return Err(SelectionError::OverlapTooLong { overlap, limit });
     }
     let period = selection.switch_period();
-    if !(period > 0.0) {
+    if period.is_nan() || period <= 0.0 {
         return Err(SelectionError::NoPeriod(period));
     }
     let on_time = selection.on_time();

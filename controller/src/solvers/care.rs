@@ -2,7 +2,7 @@
 
 use super::lyapunov::{is_hurwitz, lyap};
 use super::sign::sign_iteration;
-use super::{asymmetry, check_shape, relative, symmetrize, SolveError, RESIDUAL_TOL};
+use super::{accepted, asymmetry, check_shape, relative, symmetrize, SolveError};
 use nalgebra::DMatrix;
 
 /// The stabilising solution of a CARE and what was checked of it.
@@ -111,7 +111,7 @@ pub(crate) fn solve_with_s(
         residual = next_residual;
     }
     let stable = is_hurwitz(&(a - s * &x));
-    if !(residual <= RESIDUAL_TOL) || raw_asymmetry > 1e-6 || !stable {
+    if !accepted(residual) || raw_asymmetry > 1e-6 || !stable {
         return Err(SolveError::Unverified {
             stage,
             residual,
@@ -147,7 +147,11 @@ mod tests {
     #[test]
     fn scalar_closed_form() {
         // 2 a x - b² x² / r + q = 0  =>  x = r (a + sqrt(a² + b² q / r)) / b².
-        for (a, b, q, r) in [(1.0, 1.0, 1.0, 1.0), (-2.0, 0.5, 3.0, 0.01), (0.0, 2.0, 60.0, 0.01)] {
+        for (a, b, q, r) in [
+            (1.0, 1.0, 1.0, 1.0),
+            (-2.0, 0.5, 3.0, 0.01),
+            (0.0, 2.0, 60.0, 0.01),
+        ] {
             let sol = care(&scalar(a), &scalar(b), &scalar(q), &scalar(r)).unwrap();
             let expected = r * (a + (a * a + b * b * q / r).sqrt()) / (b * b);
             assert_relative_eq!(sol.x[(0, 0)], expected, max_relative = 1e-12);
@@ -197,7 +201,10 @@ mod tests {
     /// Random stabilisable systems: a random controllable companion pair (one input always
     /// reaches every mode), extra random inputs, a well-conditioned random change of basis, and
     /// Q = C'C + eps I.
-    fn system(n: usize, m: usize) -> impl Strategy<Value = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
+    fn system(
+        n: usize,
+        m: usize,
+    ) -> impl Strategy<Value = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
         (
             proptest::collection::vec(-2.0f64..2.0, n),
             proptest::collection::vec(-1.0f64..1.0, n * (m - 1)),

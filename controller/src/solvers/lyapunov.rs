@@ -1,7 +1,7 @@
 //! Continuous Lyapunov equation A X + X A' + Q = 0 for Hurwitz A.
 
 use super::sign::sign_iteration;
-use super::{asymmetry, check_shape, relative, symmetrize, SolveError, RESIDUAL_TOL};
+use super::{accepted, asymmetry, check_shape, relative, symmetrize, SolveError};
 use nalgebra::DMatrix;
 
 /// Solves A X + X A' + Q = 0 (python-control's `lyap(A, Q)` convention) for Hurwitz A.
@@ -35,7 +35,7 @@ pub fn lyap(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, SolveErr
     }
     let ax = a * &x;
     let residual = relative(&(&ax + ax.transpose() + q), 2.0 * ax.norm() + q.norm());
-    if !(residual <= RESIDUAL_TOL) {
+    if !accepted(residual) {
         return Err(SolveError::Unverified {
             stage,
             residual,
@@ -68,7 +68,7 @@ fn refined(
         }
         let next = &x + solve(&res)?;
         let (next_res, next_residual) = residual_of(&next);
-        if !(next_residual < residual) {
+        if next_residual.is_nan() || next_residual >= residual {
             break;
         }
         (x, res, residual) = (next, next_res, next_residual);
@@ -91,7 +91,11 @@ fn blocks(t: &DMatrix<f64>) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < n {
-        let size = if i + 1 < n && t[(i + 1, i)] != 0.0 { 2 } else { 1 };
+        let size = if i + 1 < n && t[(i + 1, i)] != 0.0 {
+            2
+        } else {
+            1
+        };
         out.push((i, size));
         i += size;
     }
@@ -149,7 +153,9 @@ fn small_sylvester(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>) -> Opti
             }
         }
     }
-    let sol = k.lu().solve(&DMatrix::from_column_slice(n * p, 1, c.as_slice()))?;
+    let sol = k
+        .lu()
+        .solve(&DMatrix::from_column_slice(n * p, 1, c.as_slice()))?;
     Some(DMatrix::from_column_slice(n, p, sol.as_slice()))
 }
 
@@ -197,7 +203,11 @@ mod tests {
     #[test]
     fn scalar_closed_form() {
         // 2 a x + q = 0  =>  x = -q / (2 a).
-        let x = lyap(&DMatrix::from_element(1, 1, -3.0), &DMatrix::from_element(1, 1, 2.0)).unwrap();
+        let x = lyap(
+            &DMatrix::from_element(1, 1, -3.0),
+            &DMatrix::from_element(1, 1, 2.0),
+        )
+        .unwrap();
         assert_relative_eq!(x[(0, 0)], 1.0 / 3.0, max_relative = 1e-14);
     }
 

@@ -40,7 +40,9 @@ pub enum SolveError {
     },
     #[error("{stage}: singular matrix (an eigenvalue on or near the imaginary axis, or a mode that cannot be stabilised)")]
     Singular { stage: &'static str },
-    #[error("{stage}: no convergence after {iterations} iterations (last relative change {change:.3e})")]
+    #[error(
+        "{stage}: no convergence after {iterations} iterations (last relative change {change:.3e})"
+    )]
     NotConverged {
         stage: &'static str,
         iterations: usize,
@@ -57,6 +59,11 @@ pub enum SolveError {
 
 /// Relative residual below which a solution is accepted.
 pub const RESIDUAL_TOL: f64 = 1e-9;
+
+/// Whether a relative residual passes verification (NaN never does).
+pub(crate) fn accepted(residual: f64) -> bool {
+    residual <= RESIDUAL_TOL
+}
 
 /// ||res||_F / scale, guarding against a zero scale.
 pub(crate) fn relative(res: &DMatrix<f64>, scale: f64) -> f64 {

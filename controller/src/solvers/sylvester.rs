@@ -1,6 +1,6 @@
 //! Sylvester equation A X + X B = C.
 
-use super::{check_shape, relative, SolveError, RESIDUAL_TOL};
+use super::{accepted, check_shape, relative, SolveError};
 use nalgebra::DMatrix;
 
 /// Largest N p handled by the direct Kronecker solve (an LU of size N p).
@@ -46,7 +46,7 @@ pub fn sylvester(
         &(a * &x + &x * b - c),
         (a * &x).norm() + (&x * b).norm() + c.norm(),
     );
-    if !(residual <= RESIDUAL_TOL) {
+    if !accepted(residual) {
         return Err(SolveError::Unverified {
             stage,
             residual,
