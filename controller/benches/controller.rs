@@ -1,1 +1,66 @@
-fn main() {}
+//! CARE on the augmented tracking problem, Phase 1, and one control tick.
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use esaa_controller::selection::phase1;
+use esaa_controller::{plan, Controller, Design, Reference, Selection, TrackingProblem};
+use esaa_model::{Lti, Params};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn sinusoid() -> Reference {
+    Reference::Sinusoid {
+        amplitude: 1.0,
+        frequency: 0.2,
+    }
+}
+
+fn lti(n: usize) -> Lti {
+    Lti::new(&Params {
+        actuators: n,
+        ..Params::default()
+    })
+}
+
+fn care(c: &mut Criterion) {
+    let mut g = c.benchmark_group("care_augmented");
+    g.sample_size(10).measurement_time(Duration::from_secs(5));
+    for n in [10, 25, 50, 100] {
+        let problem = TrackingProblem::new(&lti(n), &sinusoid(), &Design::default());
+        let set: Vec<usize> = (0..n).collect();
+        let residual = problem.solve(&set).unwrap().residual;
+        eprintln!("care_augmented n={n}: relative residual {residual:.2e}");
+        g.bench_with_input(BenchmarkId::from_parameter(n), &set, |b, set| {
+            b.iter(|| black_box(problem.solve(set).unwrap()))
+        });
+    }
+    g.finish();
+}
+
+fn phase1_bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("phase1");
+    g.sample_size(10).measurement_time(Duration::from_secs(5));
+    for n in [10, 25] {
+        let problem = TrackingProblem::new(&lti(n), &sinusoid(), &Design::default());
+        g.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter(|| phase1(n, 0.004, |s| problem.solve(s).map(|t| t.cost)).unwrap())
+        });
+    }
+    g.finish();
+}
+
+fn tick(c: &mut Criterion) {
+    let lti = lti(10);
+    let (design, selection) = (Design::default(), Selection::default());
+    let p = plan(&lti, &sinusoid(), &design, &selection, 1e6).unwrap();
+    let mut ctl = Controller::new(&p, &lti, &sinusoid(), &design, 1e-3, 1 << 40, None);
+    let mut k = 0u64;
+    c.bench_function("tick/n=10", |b| {
+        b.iter(|| {
+            let cmd = ctl.tick(k, black_box(0.5)).unwrap();
+            k += 1;
+            black_box(cmd.u[0])
+        })
+    });
+}
+
+criterion_group!(benches, care, phase1_bench, tick);
+criterion_main!(benches);
