@@ -50,11 +50,17 @@ fn phase1_bench(c: &mut Criterion) {
 fn tick(c: &mut Criterion) {
     let lti = lti(10);
     let (design, selection) = (Design::default(), Selection::default());
-    let p = plan(&lti, &sinusoid(), &design, &selection, 1e6).unwrap();
-    let mut ctl = Controller::new(&p, &lti, &sinusoid(), &design, 1e-3, 1 << 40, None);
+    let steps = 30_000;
+    let p = plan(&lti, &sinusoid(), &design, &selection, 30.0).unwrap();
+    let fresh = Controller::new(&p, &lti, &sinusoid(), &design, 1e-3, steps, None);
+    let mut ctl = fresh.clone();
     let mut k = 0u64;
     c.bench_function("tick/n=10", |b| {
         b.iter(|| {
+            if k == steps {
+                // A new run every 30 s of simulated time; the clone is amortised over 30 000 ticks.
+                (ctl, k) = (fresh.clone(), 0);
+            }
             let cmd = ctl.tick(k, black_box(0.5)).unwrap();
             k += 1;
             black_box(cmd.u[0])

@@ -13,14 +13,11 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let dump = args
-        .iter()
-        .position(|a| a == "--dump")
-        .map(|i| {
-            let d = args.remove(i + 1);
-            args.remove(i);
-            d
-        });
+    let dump = args.iter().position(|a| a == "--dump").map(|i| {
+        let d = args.remove(i + 1);
+        args.remove(i);
+        d
+    });
     for arg in args {
         let n: usize = arg.parse().expect("n must be a whole number");
         let lti = Lti::new(&Params {
@@ -37,7 +34,8 @@ fn main() {
         if let Some(dir) = &dump {
             let (a, b, q) = problem.augmented(&set);
             let r = DMatrix::<f64>::identity(n, n) * design.r;
-            let json = serde_json::json!({"a": rows(&a), "b": rows(&b), "q": rows(&q), "r": rows(&r)});
+            let json =
+                serde_json::json!({"a": rows(&a), "b": rows(&b), "q": rows(&q), "r": rows(&r)});
             std::fs::write(format!("{dir}/care_n{n}.json"), json.to_string()).expect("write");
         }
         let mut times = Vec::new();

@@ -26,6 +26,7 @@ pub enum TickError {
     NonFinite { step: u64, value: f64 },
 }
 
+#[derive(Clone)]
 struct Segment {
     start: u64,
     gain: usize,
@@ -33,6 +34,7 @@ struct Segment {
 }
 
 /// The controller of one run, with everything prepared by [`Plan`].
+#[derive(Clone)]
 pub struct Controller {
     ad: DMatrix<f64>,
     bd: DMatrix<f64>,

@@ -40,5 +40,10 @@ fn tick_does_not_allocate() {
     }
     let after = ALLOCATIONS.load(Ordering::SeqCst);
     assert!(sum.is_finite());
-    assert_eq!(after - before, 0, "{} allocations in {steps} ticks", after - before);
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in {steps} ticks",
+        after - before
+    );
 }
