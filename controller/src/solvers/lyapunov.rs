@@ -1,6 +1,7 @@
 //! Continuous Lyapunov equation A X + X A' + Q = 0 for Hurwitz A.
 
 use super::sign::sign_iteration;
+use super::sylvester::kronecker;
 use super::{accepted, asymmetry, check_shape, relative, symmetrize, SolveError};
 use nalgebra::DMatrix;
 
@@ -134,29 +135,11 @@ fn quasi_triangular_lyap(t: &DMatrix<f64>, c: DMatrix<f64>) -> Option<DMatrix<f6
             }
             let tkk = t.view((k, k), (sk, sk)).into_owned();
             let tll = t.view((l, l), (sl, sl)).into_owned();
-            let block = small_sylvester(&tkk, &tll.transpose(), &rhs)?;
+            let block = kronecker(&tkk, &tll.transpose(), &rhs)?;
             y.view_mut((k, l), (sk, sl)).copy_from(&block);
         }
     }
     Some(y)
-}
-
-/// A X + X B = C for blocks of size <= 2, by the Kronecker system.
-fn small_sylvester(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let (n, p) = (a.nrows(), b.nrows());
-    let mut k = DMatrix::zeros(n * p, n * p);
-    for j in 0..p {
-        k.view_mut((j * n, j * n), (n, n)).copy_from(a);
-        for i in 0..p {
-            for d in 0..n {
-                k[(j * n + d, i * n + d)] += b[(i, j)];
-            }
-        }
-    }
-    let sol = k
-        .lu()
-        .solve(&DMatrix::from_column_slice(n * p, 1, c.as_slice()))?;
-    Some(DMatrix::from_column_slice(n, p, sol.as_slice()))
 }
 
 /// The sign-function route, for when the Schur iteration does not converge.

@@ -29,19 +29,7 @@ pub fn sylvester(
             limit: SYLVESTER_LIMIT,
         });
     }
-    // Block row j of the Kronecker system: A x_j + sum_i B[i, j] x_i = c_j.
-    let mut k = DMatrix::zeros(size, size);
-    for j in 0..p {
-        k.view_mut((j * n, j * n), (n, n)).copy_from(a);
-        for i in 0..p {
-            for d in 0..n {
-                k[(j * n + d, i * n + d)] += b[(i, j)];
-            }
-        }
-    }
-    let rhs = DMatrix::from_column_slice(size, 1, c.as_slice());
-    let sol = k.lu().solve(&rhs).ok_or(SolveError::Singular { stage })?;
-    let x = DMatrix::from_column_slice(n, p, sol.as_slice());
+    let x = kronecker(a, b, c).ok_or(SolveError::Singular { stage })?;
     let residual = relative(
         &(a * &x + &x * b - c),
         (a * &x).norm() + (&x * b).norm() + c.norm(),
@@ -55,6 +43,29 @@ pub fn sylvester(
         });
     }
     Ok(x)
+}
+
+/// A X + X B = C by the Kronecker system (I_p ⊗ A + B' ⊗ I_N) vec X = vec C; `None` if singular.
+pub(crate) fn kronecker(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let (n, p) = (a.nrows(), b.nrows());
+    // Block row j: A x_j + sum_i B[i, j] x_i = c_j.
+    let mut k = DMatrix::zeros(n * p, n * p);
+    for j in 0..p {
+        k.view_mut((j * n, j * n), (n, n)).copy_from(a);
+        for i in 0..p {
+            for d in 0..n {
+                k[(j * n + d, i * n + d)] += b[(i, j)];
+            }
+        }
+    }
+    let sol = k
+        .lu()
+        .solve(&DMatrix::from_column_slice(n * p, 1, c.as_slice()))?;
+    Some(DMatrix::from_column_slice(n, p, sol.as_slice()))
 }
 
 #[cfg(test)]
