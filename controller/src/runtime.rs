@@ -132,8 +132,7 @@ impl Controller {
         let y_hat = self.zhat[self.output];
         let y_ref = self.r[0];
 
-        // Prediction to the next sample with the force actually applied.
-        self.aug.rows_mut(0, ns).copy_from(&self.zhat);
+        // Prediction to the next sample with the force actually applied; aug still holds z^.
         self.zhat.gemv(1.0, &self.ad, &self.aug.rows(0, ns), 0.0);
         self.zhat.gemv(1.0, &self.bd, &self.u, 1.0);
         self.r_next.gemv(1.0, &self.fd, &self.r, 0.0);
