@@ -1,5 +1,6 @@
 //! Continuous algebraic Riccati equation A'X + XA - X B R^-1 B' X + Q = 0.
 
+use super::dense::lstsq;
 use super::lyapunov::{is_hurwitz, lyap};
 use super::sign::sign_iteration;
 use super::{accepted, asymmetry, check_shape, relative, symmetrize, SolveError};
@@ -20,8 +21,8 @@ pub struct Care {
 
 /// Newton-Kleinman refinements after the sign function, at most.
 const MAX_REFINEMENTS: usize = 4;
-/// Residual at which refinement stops early (well below the acceptance tolerance).
-const REFINED: f64 = 1e-13;
+/// Residual below which no refinement is tried (two orders below the acceptance tolerance).
+const REFINED: f64 = 1e-12;
 
 /// Solves the CARE for the stabilising X (python-control's `care(A, B, Q, R)`; u = -K x).
 ///
@@ -79,15 +80,9 @@ pub(crate) fn solve_with_s(
         lhs[(n + i, i)] += 1.0;
         rhs[(i, i)] -= 1.0;
     }
-    let qr = lhs.qr();
-    let qt_rhs = qr.q().transpose() * rhs;
-    let mut x = qr
-        .r()
-        .solve_upper_triangular(&qt_rhs)
-        .filter(|x| x.iter().all(|v| v.is_finite()))
-        .ok_or(SolveError::Singular {
-            stage: "care: stable subspace has no graph form (not stabilisable or detectable)",
-        })?;
+    let mut x = lstsq(&lhs, &rhs).ok_or(SolveError::Singular {
+        stage: "care: stable subspace has no graph form (not stabilisable or detectable)",
+    })?;
     let raw_asymmetry = asymmetry(&x);
     symmetrize(&mut x);
 

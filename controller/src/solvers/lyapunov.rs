@@ -1,5 +1,6 @@
 //! Continuous Lyapunov equation A X + X A' + Q = 0 for Hurwitz A.
 
+use super::dense::hurwitz_by_eigenvalues;
 use super::sign::sign_iteration;
 use super::sylvester::kronecker;
 use super::{accepted, asymmetry, check_shape, relative, symmetrize, SolveError};
@@ -165,9 +166,12 @@ fn roberts(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, SolveErro
 const MAX_REFINEMENTS: usize = 6;
 const REFINED: f64 = 1e-14;
 
-/// Whether every eigenvalue of `a` has a negative real part: from the Schur form, or by the sign
-/// iteration when that does not converge.
+/// Whether every eigenvalue of `a` has a negative real part: from faer's eigenvalues, else the
+/// Schur form, else the sign iteration.
 pub(crate) fn is_hurwitz(a: &DMatrix<f64>) -> bool {
+    if let Some(stable) = hurwitz_by_eigenvalues(a) {
+        return stable;
+    }
     if let Some((_, t)) = schur(a) {
         return quasi_triangular_is_hurwitz(&t);
     }

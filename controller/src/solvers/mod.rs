@@ -7,6 +7,7 @@
 //! decomposition does not always converge on these stiff chains).
 
 mod care;
+mod dense;
 mod lyapunov;
 mod sign;
 mod sylvester;

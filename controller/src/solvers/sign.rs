@@ -1,28 +1,18 @@
 //! The matrix sign function by the scaled Newton iteration Z <- (Z / c + c Z^-1) / 2.
 
+use super::dense::inverse_logdet;
 use super::SolveError;
 use nalgebra::DMatrix;
 
 pub(crate) const MAX_ITERATIONS: usize = 100;
 /// Relative change at which the iteration has converged.
 const TOL: f64 = 1e-14;
+/// Unscaled Newton converges quadratically: a change below sqrt(TOL) leaves an error of about
+/// TOL in the new iterate, so the confirming step that would show it is skipped (Higham,
+/// Functions of Matrices, 5.8). Callers verify their answer anyway.
+const QUADRATIC: f64 = 1e-7;
 /// Below this change, a change that no longer shrinks means rounding has been reached.
 const STAGNATION: f64 = 1e-10;
-
-/// Inverse and ln|det| from one LU factorisation; `None` when singular.
-pub(crate) fn inverse_logdet(m: &DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
-    let lu = m.clone().lu();
-    let u = lu.u();
-    let mut logdet = 0.0;
-    for d in u.diagonal().iter() {
-        if *d == 0.0 || !d.is_finite() {
-            return None;
-        }
-        logdet += d.abs().ln();
-    }
-    let inv = lu.try_inverse()?;
-    inv.iter().all(|v| v.is_finite()).then_some((inv, logdet))
-}
 
 /// One scaled Newton step applied to a block-upper-triangular pair: returns the new Z and, through
 /// `coupled`, lets the caller update its coupling block with Z^-1 and the scale c.
@@ -39,11 +29,8 @@ pub(crate) fn sign_iteration(
         let (inv, logdet) = inverse_logdet(&z).ok_or(SolveError::Singular { stage })?;
         // Determinant scaling while far from convergence; plain Newton near the end keeps the
         // quadratic convergence.
-        let c = if change > 1e-2 {
-            (logdet / n).exp()
-        } else {
-            1.0
-        };
+        let scaled = change > 1e-2;
+        let c = if scaled { (logdet / n).exp() } else { 1.0 };
         coupled(&inv, c);
         let next = (&z / c + &inv * c) * 0.5;
         let previous = change;
@@ -52,7 +39,10 @@ pub(crate) fn sign_iteration(
         if !change.is_finite() {
             return Err(SolveError::Singular { stage });
         }
-        if change < TOL || (change < STAGNATION && change >= previous) {
+        if change < TOL
+            || (!scaled && change < QUADRATIC)
+            || (change < STAGNATION && change >= previous)
+        {
             return Ok((z, it));
         }
     }

@@ -1,0 +1,69 @@
+//! The dense kernels whose cost dominates the solvers, done by faer (blocked, SIMD) on copies of
+//! nalgebra matrices. nalgebra stays the API type; a copy is O(n²) beside O(n³) work.
+
+use faer::linalg::solvers::{DenseSolveCore, SolveLstsq};
+use faer::MatRef;
+use nalgebra::DMatrix;
+
+fn view(m: &DMatrix<f64>) -> MatRef<'_, f64> {
+    MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols())
+}
+
+fn back(m: MatRef<'_, f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
+
+/// Inverse and ln|det| from one LU factorisation with partial pivoting; `None` when singular.
+pub(crate) fn inverse_logdet(m: &DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
+    let lu = view(m).partial_piv_lu();
+    let mut logdet = 0.0;
+    for d in lu.U().diagonal().column_vector().iter() {
+        if *d == 0.0 || !d.is_finite() {
+            return None;
+        }
+        logdet += d.abs().ln();
+    }
+    let inv = back(lu.inverse().as_ref());
+    inv.iter().all(|v| v.is_finite()).then_some((inv, logdet))
+}
+
+/// The least-squares solution of A X = B by Householder QR (A tall, full column rank);
+/// `None` when the answer is not finite.
+pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let x = back(view(a).qr().solve_lstsq(view(b)).as_ref());
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// Whether every eigenvalue has a negative real part; `None` when the eigenvalue iteration
+/// does not converge.
+pub(crate) fn hurwitz_by_eigenvalues(m: &DMatrix<f64>) -> Option<bool> {
+    let ev = view(m).eigenvalues().ok()?;
+    Some(ev.iter().all(|z| z.re < 0.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_logdet_and_lstsq_agree_with_closed_forms() {
+        let m = DMatrix::from_row_slice(2, 2, &[4.0, 1.0, 2.0, 3.0]);
+        let (inv, logdet) = inverse_logdet(&m).unwrap();
+        assert!((&m * inv - DMatrix::identity(2, 2)).amax() < 1e-15);
+        assert!((logdet - 10f64.ln()).abs() < 1e-15);
+        assert!(inverse_logdet(&DMatrix::zeros(2, 2)).is_none());
+        // Fit of y = 1 + 2 t at t = 0, 1, 2 (exact data).
+        let a = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 1.0, 1.0, 1.0, 2.0]);
+        let b = DMatrix::from_row_slice(3, 1, &[1.0, 3.0, 5.0]);
+        let x = lstsq(&a, &b).unwrap();
+        assert!((x[0] - 1.0).abs() < 1e-14 && (x[1] - 2.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn hurwitz_by_eigenvalues_sees_the_sign_of_the_real_parts() {
+        let damped = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, -0.1]);
+        assert_eq!(hurwitz_by_eigenvalues(&damped), Some(true));
+        let unstable = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, 0.1]);
+        assert_eq!(hurwitz_by_eigenvalues(&unstable), Some(false));
+    }
+}
