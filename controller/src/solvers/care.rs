@@ -2,6 +2,7 @@
 
 use super::dense::lstsq;
 use super::lyapunov::{is_hurwitz, lyap};
+use super::sda::sda;
 use super::sign::sign_iteration;
 use super::{accepted, asymmetry, check_shape, relative, symmetrize, SolveError};
 use nalgebra::DMatrix;
@@ -15,7 +16,7 @@ pub struct Care {
     pub k: DMatrix<f64>,
     /// ||A'X + XA - XSX + Q||_F / (2 ||A'X||_F + ||XSX||_F + ||Q||_F).
     pub residual: f64,
-    /// Sign-function iterations plus Newton-Kleinman refinements.
+    /// Doubling steps (or sign-function iterations) plus Newton-Kleinman refinements.
     pub iterations: usize,
 }
 
@@ -26,10 +27,10 @@ const REFINED: f64 = 1e-12;
 
 /// Solves the CARE for the stabilising X (python-control's `care(A, B, Q, R)`; u = -K x).
 ///
-/// Route: the stable invariant subspace [I; X] of the Hamiltonian [[A, -S], [-Q, -A']],
-/// S = B R^-1 B', from its matrix sign W by the least-squares solve
-/// [W12; W22 + I] X = -[W11 + I; W21]; then Newton-Kleinman refinement (each step a Lyapunov
-/// solve of the closed loop) until the residual stops improving. The answer is verified: relative
+/// Route: structure-preserving doubling on the Cayley transform of the Hamiltonian
+/// [[A, -S], [-Q, -A']], S = B R^-1 B'; where that fails, the stable invariant subspace from
+/// the Hamiltonian's matrix sign. Then Newton-Kleinman refinement (each step a Lyapunov solve of
+/// the closed loop) while the residual is above 1e-12 and improving. The answer is verified: relative
 /// residual <= 1e-9, symmetry, and A - S X Hurwitz.
 pub fn care(
     a: &DMatrix<f64>,
@@ -65,24 +66,25 @@ pub(crate) fn solve_with_s(
     s: &DMatrix<f64>,
     q: &DMatrix<f64>,
 ) -> Result<(DMatrix<f64>, usize), SolveError> {
-    let stage = "care";
-    let n = a.nrows();
-    let mut h = DMatrix::zeros(2 * n, 2 * n);
-    h.view_mut((0, 0), (n, n)).copy_from(a);
-    h.view_mut((0, n), (n, n)).copy_from(&(-s));
-    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
-    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    let (w, mut iterations) = sign_iteration(stage, h, |_, _| {})?;
-
-    let mut lhs = w.view((0, n), (2 * n, n)).into_owned();
-    let mut rhs = -w.view((0, 0), (2 * n, n)).into_owned();
-    for i in 0..n {
-        lhs[(n + i, i)] += 1.0;
-        rhs[(i, i)] -= 1.0;
+    if let Some((x, steps)) = sda(a, s, q) {
+        if let Ok(done) = refine_and_verify(a, s, q, x, steps) {
+            return Ok(done);
+        }
     }
-    let mut x = lstsq(&lhs, &rhs).ok_or(SolveError::Singular {
-        stage: "care: stable subspace has no graph form (not stabilisable or detectable)",
-    })?;
+    let (x, iterations) = sign_subspace(a, s, q)?;
+    refine_and_verify(a, s, q, x, iterations)
+}
+
+/// Newton-Kleinman refinement while it helps, then the verification: relative residual,
+/// symmetry of the raw answer, A - S X Hurwitz.
+fn refine_and_verify(
+    a: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    mut x: DMatrix<f64>,
+    mut iterations: usize,
+) -> Result<(DMatrix<f64>, usize), SolveError> {
+    let stage = "care";
     let raw_asymmetry = asymmetry(&x);
     symmetrize(&mut x);
 
@@ -94,7 +96,7 @@ pub(crate) fn solve_with_s(
         let acl = a - s * &x;
         let rhs = q + &x * s * &x;
         let Ok(mut next) = lyap(&acl.transpose(), &rhs) else {
-            break; // the sign-function answer stands or falls by its own verification
+            break; // the answer stands or falls by its own verification
         };
         symmetrize(&mut next);
         let next_residual = care_residual(a, s, q, &next);
@@ -114,6 +116,33 @@ pub(crate) fn solve_with_s(
             stable,
         });
     }
+    Ok((x, iterations))
+}
+
+/// The fallback route: X from the stable invariant subspace [I; X] of the Hamiltonian
+/// [[A, -S], [-Q, -A']], read off its matrix sign W by the least-squares solve
+/// [W12; W22 + I] X = -[W11 + I; W21].
+fn sign_subspace(
+    a: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, usize), SolveError> {
+    let n = a.nrows();
+    let mut h = DMatrix::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(a);
+    h.view_mut((0, n), (n, n)).copy_from(&(-s));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
+    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    let (w, iterations) = sign_iteration("care", h, |_, _| {})?;
+    let mut lhs = w.view((0, n), (2 * n, n)).into_owned();
+    let mut rhs = -w.view((0, 0), (2 * n, n)).into_owned();
+    for i in 0..n {
+        lhs[(n + i, i)] += 1.0;
+        rhs[(i, i)] -= 1.0;
+    }
+    let x = lstsq(&lhs, &rhs).ok_or(SolveError::Singular {
+        stage: "care: stable subspace has no graph form (not stabilisable or detectable)",
+    })?;
     Ok((x, iterations))
 }
 
@@ -164,6 +193,20 @@ mod tests {
         let expected = DMatrix::from_row_slice(2, 2, &[s3, 1.0, 1.0, s3]);
         assert!((&sol.x - expected).amax() < 1e-12);
         assert!(sol.residual < 1e-14);
+    }
+
+    #[test]
+    fn doubling_solves_the_paper_plant_and_a_singular_a_falls_back_to_the_sign_route() {
+        let lti = esaa_model::Lti::new(&esaa_model::Params::default());
+        let a = &lti.a - DMatrix::identity(40, 40) * 0.25;
+        let q = lti.c.transpose() * 60.0 * &lti.c;
+        let s = &lti.b * lti.b.transpose() / 0.01;
+        let (x, steps) = sda(&a, &s, &q).unwrap();
+        assert!(steps < 20 && care_residual(&a, &s, &q, &x) < 1e-12);
+        // The double integrator's A is singular: no Cayley shift, yet care() solves it.
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+        let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+        assert!(sda(&a, &(&b * b.transpose()), &DMatrix::identity(2, 2)).is_none());
     }
 
     #[test]
@@ -238,6 +281,18 @@ mod tests {
             prop_assert!(is_hurwitz(&(&a - &b * &sol.k)));
             // Stabilising solution of a CARE with Q > 0 is positive definite.
             prop_assert!(sol.x.clone().cholesky().is_some());
+        }
+
+        #[test]
+        fn doubling_and_sign_routes_agree((a, b, q) in (1usize..8, 1usize..4).prop_flat_map(|(n, m)| system(n, m))) {
+            let s = &b * b.transpose();
+            let sign = refine_and_verify(&a, &s, &q, sign_subspace(&a, &s, &q).unwrap().0, 0);
+            let (x, _) = sign.unwrap();
+            // Doubling needs A invertible; where it gives an answer, it is the same one.
+            if let Some((y, _)) = sda(&a, &s, &q) {
+                let scale = x.amax().max(1.0);
+                prop_assert!((&x - &y).amax() / scale < 1e-8, "{:e}", (&x - &y).amax() / scale);
+            }
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The dense kernels whose cost dominates the solvers, done by faer (blocked, SIMD) on copies of
 //! nalgebra matrices. nalgebra stays the API type; a copy is O(n²) beside O(n³) work.
 
-use faer::linalg::solvers::{DenseSolveCore, SolveLstsq};
+use faer::linalg::solvers::{DenseSolveCore, Solve, SolveLstsq};
 use faer::MatRef;
 use nalgebra::DMatrix;
 
@@ -25,6 +25,24 @@ pub(crate) fn inverse_logdet(m: &DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
     }
     let inv = back(lu.inverse().as_ref());
     inv.iter().all(|v| v.is_finite()).then_some((inv, logdet))
+}
+
+/// The inverse by LU with partial pivoting; `None` when singular.
+pub(crate) fn inverse(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    inverse_logdet(m).map(|(inv, _)| inv)
+}
+
+/// Largest column sum of |m|.
+pub(crate) fn norm1(m: &DMatrix<f64>) -> f64 {
+    m.column_iter()
+        .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// The solution of A X = B by LU with partial pivoting; `None` when it is not finite.
+pub(crate) fn lu_solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let x = back(view(a).partial_piv_lu().solve(view(b)).as_ref());
+    x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
 /// The least-squares solution of A X = B by Householder QR (A tall, full column rank);

@@ -1,6 +1,7 @@
 //! Continuous Lyapunov equation A X + X A' + Q = 0 for Hurwitz A.
 
-use super::dense::hurwitz_by_eigenvalues;
+use super::dense::{hurwitz_by_eigenvalues, lu_solve};
+use super::sda::cayley_shift;
 use super::sign::sign_iteration;
 use super::sylvester::kronecker;
 use super::{accepted, asymmetry, check_shape, relative, symmetrize, SolveError};
@@ -166,9 +167,12 @@ fn roberts(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, SolveErro
 const MAX_REFINEMENTS: usize = 6;
 const REFINED: f64 = 1e-14;
 
-/// Whether every eigenvalue of `a` has a negative real part: from faer's eigenvalues, else the
-/// Schur form, else the sign iteration.
+/// Whether every eigenvalue of `a` has a negative real part: certified by the Cayley transform
+/// when it can be, else from faer's eigenvalues, else the Schur form, else the sign iteration.
 pub(crate) fn is_hurwitz(a: &DMatrix<f64>) -> bool {
+    if cayley_certifies_hurwitz(a) {
+        return true;
+    }
     if let Some(stable) = hurwitz_by_eigenvalues(a) {
         return stable;
     }
@@ -180,6 +184,34 @@ pub(crate) fn is_hurwitz(a: &DMatrix<f64>) -> bool {
         Ok((sign, _)) => (sign + DMatrix::identity(n, n)).norm() <= 1e-6 * (n as f64).sqrt(),
         Err(_) => false,
     }
+}
+
+/// Squarings of the Cayley transform at most (contraction by rho^(2^60) covers any rho < 1 - 1e-17).
+const MAX_SQUARINGS: usize = 60;
+
+/// Proves every eigenvalue of `a` in the open left half-plane, or says nothing (`false`): the
+/// Cayley transform T = (A - gI)^-1 (A + gI) maps exactly those eigenvalues into the unit disc,
+/// and rho(T)^(2^k) <= ||T^(2^k)||_F, so a power of norm below 1/2 proves it. A handful of
+/// matrix products, where an eigenvalue solver costs about 10 n³ flops.
+fn cayley_certifies_hurwitz(a: &DMatrix<f64>) -> bool {
+    let Some(gamma) = cayley_shift(a) else {
+        return false;
+    };
+    let id = DMatrix::<f64>::identity(a.nrows(), a.ncols());
+    let Some(mut t) = lu_solve(&(a - &id * gamma), &(a + &id * gamma)) else {
+        return false;
+    };
+    for _ in 0..MAX_SQUARINGS {
+        let norm = t.norm();
+        if !norm.is_finite() {
+            return false;
+        }
+        if norm < 0.5 {
+            return true;
+        }
+        t = &t * &t;
+    }
+    false
 }
 
 #[cfg(test)]
@@ -218,6 +250,23 @@ mod tests {
         let centre = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
         assert!(lyap(&centre, &DMatrix::identity(2, 2)).is_err());
         assert!(!is_hurwitz(&centre));
+    }
+
+    #[test]
+    fn the_cayley_certificate_proves_only_stable_matrices() {
+        // Lightly damped (needs many squarings), strongly non-normal, and unstable cases.
+        let light = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1e4, -1e-2]);
+        assert!(cayley_certifies_hurwitz(&light));
+        let jordan = DMatrix::from_row_slice(2, 2, &[-1.0, 1e3, 0.0, -1.0]);
+        assert!(cayley_certifies_hurwitz(&jordan));
+        for unstable in [
+            DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1e4, 1e-2]),
+            DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, 1e-9]),
+            DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]),
+        ] {
+            assert!(!cayley_certifies_hurwitz(&unstable));
+            assert!(!is_hurwitz(&unstable));
+        }
     }
 
     #[test]

@@ -9,6 +9,7 @@
 mod care;
 mod dense;
 mod lyapunov;
+mod sda;
 mod sign;
 mod sylvester;
 

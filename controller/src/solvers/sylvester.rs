@@ -1,5 +1,6 @@
 //! Sylvester equation A X + X B = C.
 
+use super::dense::lu_solve;
 use super::{accepted, check_shape, relative, SolveError};
 use nalgebra::DMatrix;
 
@@ -62,9 +63,7 @@ pub(crate) fn kronecker(
             }
         }
     }
-    let sol = k
-        .lu()
-        .solve(&DMatrix::from_column_slice(n * p, 1, c.as_slice()))?;
+    let sol = lu_solve(&k, &DMatrix::from_column_slice(n * p, 1, c.as_slice()))?;
     Some(DMatrix::from_column_slice(n, p, sol.as_slice()))
 }
 

@@ -1,0 +1,61 @@
+//! Structure-preserving doubling (SDA) for the CARE A'X + XA - XSX + Q = 0.
+//!
+//! The Cayley transform (H - gI)^-1 (H + gI) of the Hamiltonian maps its stable eigenvalues
+//! into the unit disc; written in standard symplectic form it is a discrete Riccati problem
+//! X = H0 + E0' X (I + G0 X)^-1 E0 with the same stabilising X, which doubling solves with
+//! error ~ rho(T)^(2^k), T = (A_cl - gI)^-1 (A_cl + gI). Every matrix is n x n, where the sign
+//! function works on 2n x 2n, so one step costs about a third as much (Chu, Fan and Lin 2005).
+
+use super::dense::{inverse, lu_solve, norm1};
+use nalgebra::DMatrix;
+
+const MAX_STEPS: usize = 60;
+/// H_k changes by about ||E_k||² per step and E_k squares, so a change of 1e-10 leaves an error
+/// far below rounding: one more step would only confirm it.
+const TOL: f64 = 1e-10;
+
+/// The stabilising X and the number of doubling steps; `None` when A - gI or the Cayley form is
+/// singular, a value is not finite, or the steps run out. The caller verifies X.
+pub(crate) fn sda(
+    a: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Option<(DMatrix<f64>, usize)> {
+    let n = a.nrows();
+    let id = DMatrix::<f64>::identity(n, n);
+    let gamma = cayley_shift(a)?;
+    let am = a - &id * gamma;
+    let am_inv = inverse(&am)?;
+    let w_inv = inverse(&(am.transpose() + q * &am_inv * s))?;
+    let mut e = &id + w_inv.transpose() * (2.0 * gamma);
+    let mut g = &am_inv * s * &w_inv * (2.0 * gamma);
+    let mut h = &w_inv * q * &am_inv * (2.0 * gamma);
+    let mut rhs = DMatrix::zeros(n, 2 * n);
+    for step in 1..=MAX_STEPS {
+        // [Y1 Y2] = (I + G H)^-1 [E G].
+        rhs.view_mut((0, 0), (n, n)).copy_from(&e);
+        rhs.view_mut((0, n), (n, n)).copy_from(&g);
+        let y = lu_solve(&(&id + &g * &h), &rhs)?;
+        let (y1, y2) = (y.view((0, 0), (n, n)), y.view((0, n), (n, n)));
+        let dh = e.transpose() * &h * y1;
+        g += &e * y2 * e.transpose();
+        e = &e * y1;
+        h += &dh;
+        let change = dh.norm() / h.norm();
+        if !change.is_finite() {
+            return None;
+        }
+        if change < TOL {
+            return Some((h, step));
+        }
+    }
+    None
+}
+
+/// The Cayley shift g: near the geometric mean of A's largest and smallest eigenvalue moduli
+/// (bounded by ||A||_1 and 1 / ||A^-1||_1), which balances the contraction of fast and slow
+/// modes. `None` when A is singular.
+pub(crate) fn cayley_shift(a: &DMatrix<f64>) -> Option<f64> {
+    let gamma = (norm1(a) / norm1(&inverse(a)?)).sqrt();
+    (gamma.is_finite() && gamma > 0.0).then_some(gamma)
+}
