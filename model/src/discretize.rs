@@ -9,6 +9,8 @@ pub struct Discrete {
     pub h: f64,
     pub ad: DMatrix<f64>,
     pub bd: DMatrix<f64>,
+    /// Gamma = int_0^h e^{As} ds: the effect of a constant force on every state (Bd = Gamma B).
+    pub gamma: DMatrix<f64>,
     /// Covariance of the noise accumulated over one step, int_0^h e^{As} V e^{A's} ds.
     pub qd: DMatrix<f64>,
     /// A factor L with L L' = Qd, used to draw w = L xi with xi ~ N(0, I).
@@ -17,16 +19,19 @@ pub struct Discrete {
 
 /// Discretises `lti` for step `h` with process-noise intensity `v` I on every state.
 ///
-/// Ad, Bd come from exp([[A, B], [0, 0]] h); Qd from Van Loan's exp([[-A, V], [0, A']] h) =
+/// Ad, Bd, Gamma come from exp([[A, B, I], [0, 0, 0]] h); Qd from Van Loan's exp([[-A, V], [0, A']] h) =
 /// [[., F12], [0, F22]] with Ad = F22' and Qd = F22' F12.
 pub fn discretize(lti: &Lti, v: f64, h: f64) -> Discrete {
     let (ns, ni) = (lti.states(), lti.inputs());
-    let mut m = DMatrix::zeros(ns + ni, ns + ni);
+    let size = 2 * ns + ni;
+    let mut m = DMatrix::zeros(size, size);
     m.view_mut((0, 0), (ns, ns)).copy_from(&lti.a);
     m.view_mut((0, ns), (ns, ni)).copy_from(&lti.b);
+    m.view_mut((0, ns + ni), (ns, ns)).fill_diagonal(1.0);
     let e = (m * h).exp();
     let ad = e.view((0, 0), (ns, ns)).into_owned();
     let bd = e.view((0, ns), (ns, ni)).into_owned();
+    let gamma = e.view((0, ns + ni), (ns, ns)).into_owned();
 
     let (qd, qd_factor) = if v > 0.0 {
         let mut vl = DMatrix::zeros(2 * ns, 2 * ns);
@@ -47,6 +52,7 @@ pub fn discretize(lti: &Lti, v: f64, h: f64) -> Discrete {
         h,
         ad,
         bd,
+        gamma,
         qd,
         qd_factor,
     }
@@ -109,6 +115,19 @@ mod tests {
             let err = (&exact - &fine).amax() / fine.amax();
             assert!(err < 1e-9, "h = {h}: relative error {err}");
         }
+    }
+
+    #[test]
+    fn gamma_is_the_integral_of_the_transition() {
+        // A Gamma = Ad - I and Gamma B = Bd, both exact identities of int_0^h e^{As} ds.
+        let lti = Lti::new(&Params {
+            actuators: 3,
+            ..Params::default()
+        });
+        let d = discretize(&lti, 0.0, 2e-3);
+        let id = DMatrix::<f64>::identity(12, 12);
+        assert!((&lti.a * &d.gamma - (&d.ad - id)).amax() < 1e-12);
+        assert!((&d.gamma * &lti.b - &d.bd).amax() < 1e-15);
     }
 
     #[test]

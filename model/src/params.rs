@@ -46,6 +46,10 @@ pub struct Params {
     /// Measurement-noise variance of each sample of y, cm².
     #[serde(rename = "W")]
     pub w: f64,
+    /// Sample time of the noise, s: process noise is band-limited white noise of intensity V held
+    /// for each interval of this length, and each interval has one measurement-noise sample. The
+    /// noise is thus a function of time alone, the same whatever steps the plant is advanced by.
+    pub noise_step: f64,
     /// Seed of the noise generator (ChaCha8): same seed, same noise sequence.
     pub seed: u64,
     /// Thermal decay rate a of dT/dt = -a (T - T_amb) + b u², 1/s.
@@ -72,6 +76,7 @@ impl Default for Params {
             noise: true,
             v: 0.002,
             w: 0.01,
+            noise_step: 1e-3,
             seed: 1,
             a: 0.1,
             b: 1.0,
@@ -92,6 +97,7 @@ impl Params {
             ("k1", self.k1),
             ("k2", self.k2),
             ("m", self.m),
+            ("noise_step", self.noise_step),
         ] {
             positive(field, value)?;
         }

@@ -1,13 +1,21 @@
 //! The plant stepper: advances (state, temperatures) by h with the input held constant.
+//!
+//! Noise lives on a fixed time grid of `noise_step` intervals, not on the caller's steps: on
+//! interval j the process noise is a constant force w_j ~ N(0, V / noise_step) on every state
+//! (band-limited white noise of intensity V), and y carries one measurement sample v_j ~ N(0, W).
+//! The draws for interval j are made in order when time enters it, so a run stepped at 1 ms, at
+//! 0.5 ms or at irregular steps sees the same noise path, and an FMU master cannot change the
+//! physics by its choice of communication steps.
 
 use crate::{discretize, Discrete, InvalidParam, Lti, Params, Thermal};
 use nalgebra::DVector;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
-/// Why a step was refused; the plant is left unchanged.
+/// Why a step or a restore was refused; the plant is left unchanged.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum StepError {
     #[error("step size must be finite and > 0, got {0}")]
@@ -16,11 +24,32 @@ pub enum StepError {
     InputLength { expected: usize, got: usize },
     #[error("input u[{index}] is not finite ({value})")]
     NonFiniteInput { index: usize, value: f64 },
+    #[error("snapshot does not fit this plant: {0}")]
+    Snapshot(String),
 }
 
 /// How many step sizes keep their discretisation cached (fixed-step masters use one; variable
-/// ones shorten steps now and then).
-const CACHE: usize = 4;
+/// ones shorten steps now and then, and a step that crosses a noise interval is split in two).
+const CACHE: usize = 6;
+/// A step ending within this fraction of a noise interval of its end is taken to end on it, so
+/// that rounding in a master's t(k+1) - t(k) cannot shift the noise grid.
+const SNAP: f64 = 1e-9;
+
+/// Everything that evolves in a plant, for saving and restoring it (FMU state, replays).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    pub z: Vec<f64>,
+    pub temperatures: Vec<f64>,
+    pub applied: Vec<f64>,
+    pub saturations: u64,
+    /// Index of the current noise interval and the time already spent in it, s.
+    pub interval: u64,
+    pub offset: f64,
+    /// Position of the noise generator in its stream (the seed comes from the parameters).
+    pub rng_word_pos: u128,
+    pub process_noise: Vec<f64>,
+    pub measurement_noise: f64,
+}
 
 /// The simulated array: true state z, temperatures, seeded noise, measured output.
 #[derive(Clone, Debug)]
@@ -33,12 +62,15 @@ pub struct Plant {
     temps: DVector<f64>,
     applied: DVector<f64>,
     rng: ChaCha8Rng,
-    /// Measurement noise of the current sample, drawn once per step so y is stable between reads.
+    interval: u64,
+    offset: f64,
+    /// w_j of the current interval (zero when process noise is off).
+    process_noise: DVector<f64>,
+    /// v_j of the current interval, so y is stable between reads.
     meas_noise: f64,
     saturations: u64,
     // Scratch, so that a step allocates nothing once its h is cached.
     next: DVector<f64>,
-    xi: DVector<f64>,
 }
 
 impl Plant {
@@ -60,23 +92,27 @@ impl Plant {
             z: DVector::zeros(ns),
             temps: DVector::zeros(n),
             applied: DVector::zeros(n),
+            interval: 0,
+            offset: 0.0,
+            process_noise: DVector::zeros(ns),
             meas_noise: 0.0,
             saturations: 0,
             next: DVector::zeros(ns),
-            xi: DVector::zeros(ns),
         };
         plant.reset();
         Ok(plant)
     }
 
-    /// Back to rest: z = 0, T = T_amb, the noise generator re-seeded.
+    /// Back to rest: z = 0, T = T_amb, time 0, the noise generator re-seeded.
     pub fn reset(&mut self) {
         self.z.fill(0.0);
         self.temps.fill(self.params.t_amb);
         self.applied.fill(0.0);
         self.saturations = 0;
         self.rng = ChaCha8Rng::seed_from_u64(self.params.seed);
-        self.meas_noise = self.draw_measurement_noise();
+        self.interval = 0;
+        self.offset = 0.0;
+        self.draw_interval_noise();
     }
 
     /// Advances by `h` with `u` (cN) held constant. Forces beyond `u_max` are saturated.
@@ -103,29 +139,61 @@ impl Plant {
                 _ => src,
             };
         }
-        let (disc, decay) = self.discrete(h);
-        self.next.gemv(1.0, &disc.ad, &self.z, 0.0);
-        self.next.gemv(1.0, &disc.bd, &self.applied, 1.0);
-        if self.params.noise && self.params.v > 0.0 {
-            for x in self.xi.iter_mut() {
-                *x = StandardNormal.sample(&mut self.rng);
+        // Split the step at noise-interval boundaries; each piece is exact for constant forces.
+        let delta = self.params.noise_step;
+        let mut remaining = h;
+        while remaining > 0.0 {
+            let room = delta - self.offset;
+            let crosses = remaining >= room - SNAP * delta;
+            let tau = if crosses { room } else { remaining };
+            self.advance(tau);
+            remaining -= tau;
+            if remaining < SNAP * delta {
+                remaining = 0.0;
             }
-            self.next.gemv(1.0, &disc.qd_factor, &self.xi, 1.0);
+            if crosses {
+                self.interval += 1;
+                self.offset = 0.0;
+                self.draw_interval_noise();
+            } else {
+                self.offset += tau;
+            }
         }
-        std::mem::swap(&mut self.z, &mut self.next);
-        for (t, &ui) in self.temps.iter_mut().zip(self.applied.iter()) {
-            *t = self.thermal.step(*t, ui, h, decay);
-        }
-        self.meas_noise = self.draw_measurement_noise();
         Ok(())
     }
 
-    fn draw_measurement_noise(&mut self) -> f64 {
-        if self.params.noise && self.params.w > 0.0 {
+    /// z <- Ad z + Bd u + Gamma w_j and the thermal update, over tau within one noise interval.
+    fn advance(&mut self, tau: f64) {
+        let (disc, decay) = self.discrete(tau);
+        self.next.gemv(1.0, &disc.ad, &self.z, 0.0);
+        self.next.gemv(1.0, &disc.bd, &self.applied, 1.0);
+        if self.process_noise_on() {
+            self.next.gemv(1.0, &disc.gamma, &self.process_noise, 1.0);
+        }
+        std::mem::swap(&mut self.z, &mut self.next);
+        for (t, &ui) in self.temps.iter_mut().zip(self.applied.iter()) {
+            *t = self.thermal.step(*t, ui, tau, decay);
+        }
+    }
+
+    fn process_noise_on(&self) -> bool {
+        self.params.noise && self.params.v > 0.0
+    }
+
+    /// The draws of a new interval, always in the same order: v_j, then w_j.
+    fn draw_interval_noise(&mut self) {
+        self.meas_noise = if self.params.noise && self.params.w > 0.0 {
             let xi: f64 = StandardNormal.sample(&mut self.rng);
             self.params.w.sqrt() * xi
         } else {
             0.0
+        };
+        if self.process_noise_on() {
+            let scale = (self.params.v / self.params.noise_step).sqrt();
+            for x in self.process_noise.iter_mut() {
+                let xi: f64 = StandardNormal.sample(&mut self.rng);
+                *x = scale * xi;
+            }
         }
     }
 
@@ -134,13 +202,70 @@ impl Plant {
         if let Some((d, decay)) = self.cache.iter().find(|(d, _)| d.h == h) {
             return (d.clone(), *decay);
         }
-        let d = Arc::new(discretize(&self.lti, self.params.v, h));
+        let d = Arc::new(discretize(&self.lti, 0.0, h));
         if self.cache.len() == CACHE {
             self.cache.remove(0);
         }
         let decay = self.thermal.decay(h);
         self.cache.push((d.clone(), decay));
         (d, decay)
+    }
+
+    /// Everything needed to continue exactly from here later.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            z: self.z.as_slice().to_vec(),
+            temperatures: self.temps.as_slice().to_vec(),
+            applied: self.applied.as_slice().to_vec(),
+            saturations: self.saturations,
+            interval: self.interval,
+            offset: self.offset,
+            rng_word_pos: self.rng.get_word_pos(),
+            process_noise: self.process_noise.as_slice().to_vec(),
+            measurement_noise: self.meas_noise,
+        }
+    }
+
+    /// Continues from a snapshot of a plant with the same parameters; checks the sizes and
+    /// that every number is finite, and changes nothing when it refuses.
+    pub fn restore(&mut self, s: &Snapshot) -> Result<(), StepError> {
+        let (ns, n) = (self.lti.states(), self.params.actuators);
+        for (what, len, expected) in [
+            ("z", s.z.len(), ns),
+            ("temperatures", s.temperatures.len(), n),
+            ("applied", s.applied.len(), n),
+            ("process_noise", s.process_noise.len(), ns),
+        ] {
+            if len != expected {
+                return Err(StepError::Snapshot(format!(
+                    "{what} has {len} values, this plant needs {expected}"
+                )));
+            }
+        }
+        let values = s.z.iter().chain(&s.temperatures).chain(&s.applied);
+        let values = values
+            .chain(&s.process_noise)
+            .chain([&s.offset, &s.measurement_noise]);
+        if values.into_iter().any(|v| !v.is_finite()) {
+            return Err(StepError::Snapshot("a value is not finite".into()));
+        }
+        if !(0.0..self.params.noise_step).contains(&s.offset) {
+            return Err(StepError::Snapshot(format!(
+                "offset {} lies outside the noise interval",
+                s.offset
+            )));
+        }
+        self.z.copy_from_slice(&s.z);
+        self.temps.copy_from_slice(&s.temperatures);
+        self.applied.copy_from_slice(&s.applied);
+        self.saturations = s.saturations;
+        self.interval = s.interval;
+        self.offset = s.offset;
+        self.rng = ChaCha8Rng::seed_from_u64(self.params.seed);
+        self.rng.set_word_pos(s.rng_word_pos);
+        self.process_noise.copy_from_slice(&s.process_noise);
+        self.meas_noise = s.measurement_noise;
+        Ok(())
     }
 
     pub fn params(&self) -> &Params {
@@ -151,7 +276,13 @@ impl Plant {
         &self.lti
     }
 
-    /// Measured end displacement y = x_2n + w, cm.
+    /// Time since the last reset, s: whole noise intervals plus the offset into the current one
+    /// (no drift from summing steps).
+    pub fn time(&self) -> f64 {
+        self.interval as f64 * self.params.noise_step + self.offset
+    }
+
+    /// Measured end displacement y = x_2n + v_j, cm.
     pub fn y(&self) -> f64 {
         self.y_true() + self.meas_noise
     }
@@ -270,6 +401,74 @@ mod tests {
         p.step(&[2.0, -0.1], 1e-3).unwrap();
         assert_eq!(p.applied(), &[0.5, -0.1]);
         assert_eq!(p.saturations(), 1);
+    }
+
+    #[test]
+    fn the_noise_path_does_not_depend_on_the_steps() {
+        // 10 ms in one step, at 1 ms, at 0.5 ms and at irregular steps that straddle the noise
+        // grid: the same state, output and temperatures at the end.
+        let params = Params {
+            actuators: 2,
+            ..Params::default()
+        };
+        let end = |steps: &[f64]| {
+            let mut p = Plant::new(params.clone()).unwrap();
+            for &h in steps {
+                p.step(&[0.2, -0.1], h).unwrap();
+            }
+            (
+                p.time(),
+                p.y(),
+                p.y_true(),
+                p.state().clone(),
+                p.temperatures()[0],
+            )
+        };
+        let fixed = end(&[1e-3; 10]);
+        assert!((fixed.1 - fixed.2).abs() > 1e-6, "measurement noise is on");
+        let irregular = [
+            3e-4, 7e-4, 2.5e-4, 2.5e-4, 5e-4, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 3e-3,
+        ];
+        for steps in [vec![5e-4; 20], irregular.to_vec(), vec![1e-2]] {
+            let other = end(&steps);
+            assert!((other.0 - 1e-2).abs() < 1e-15, "time {}", other.0);
+            assert!(
+                (fixed.1 - other.1).abs() < 1e-12,
+                "y {} vs {}",
+                fixed.1,
+                other.1
+            );
+            assert!((&fixed.3 - &other.3).amax() < 1e-12);
+            assert!((fixed.4 - other.4).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn snapshot_and_restore_continue_bit_identically() {
+        let params = Params {
+            actuators: 3,
+            ..Params::default()
+        };
+        let mut a = Plant::new(params.clone()).unwrap();
+        for _ in 0..7 {
+            a.step(&[0.1, 0.2, 0.3], 7e-4).unwrap();
+        }
+        let snap = a.snapshot();
+        let run = |p: &mut Plant| {
+            (0..50)
+                .map(|_| {
+                    p.step(&[0.3, 0.0, -0.2], 1e-3).unwrap();
+                    p.y()
+                })
+                .collect::<Vec<_>>()
+        };
+        let first = run(&mut a);
+        let mut b = Plant::new(params).unwrap();
+        b.restore(&snap).unwrap();
+        assert_eq!(run(&mut b), first);
+        let mut bad = snap.clone();
+        bad.z.pop();
+        assert!(matches!(b.restore(&bad), Err(StepError::Snapshot(_))));
     }
 
     #[test]
