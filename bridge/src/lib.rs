@@ -4,7 +4,9 @@
 pub mod closed_loop;
 pub mod experiment;
 pub mod inproc;
+pub mod package;
 pub mod plot;
+pub mod replay;
 pub mod scenario;
 pub mod trace;
 

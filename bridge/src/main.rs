@@ -32,6 +32,36 @@ enum Command {
         #[arg(long, default_value = "results")]
         out: PathBuf,
     },
+    /// Package the plant as an FMI 2.0 Co-Simulation FMU (builds the plant library if needed).
+    Fmu {
+        /// Number of actuators n of the FMU.
+        #[arg(long, default_value_t = 10)]
+        actuators: usize,
+        #[arg(long, default_value = "esaa_plant.fmu")]
+        out: PathBuf,
+        /// Use this shared library instead of building libesaa_plant.so.
+        #[arg(long)]
+        binary: Option<PathBuf>,
+        /// Write only modelDescription.xml to this file (e.g. the committed
+        /// modelDescription/modelDescription.xml), no FMU.
+        #[arg(long)]
+        description: Option<PathBuf>,
+    },
+    /// Step the plant alone through a force schedule (CSV time,u[1..n]); prints
+    /// time,y,y_true,T[1..n] every DT and at each schedule change.
+    Replay {
+        schedule: PathBuf,
+        /// Plant parameter, as in a scenario's [plant] section (repeatable): --set noise=false.
+        #[arg(long = "set")]
+        set: Vec<String>,
+        #[arg(long, default_value_t = 1e-3)]
+        dt: f64,
+        #[arg(long)]
+        stop: f64,
+        /// Output CSV [default: stdout].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Phase 1 only: the greedy sets, their costs and K*.
     Phase1 {
         file: PathBuf,
@@ -63,6 +93,87 @@ fn main() -> ExitCode {
         },
         Command::Paper { out } => paper(&out),
         Command::Phase1 { file, json } => phase1(&file, json),
+        Command::Fmu {
+            actuators,
+            out,
+            binary,
+            description,
+        } => fmu(actuators, &out, binary.as_deref(), description.as_deref()),
+        Command::Replay {
+            schedule,
+            set,
+            dt,
+            stop,
+            out,
+        } => replay(&schedule, &set, dt, stop, out.as_deref()),
+    }
+}
+
+fn fmu(
+    actuators: usize,
+    out: &Path,
+    binary: Option<&Path>,
+    description: Option<&Path>,
+) -> ExitCode {
+    use esaa_bridge::package;
+    if let Some(file) = description {
+        if !(1..=esaa_plant::variables::MAX_ACTUATORS).contains(&actuators) {
+            return fail(BAD_INPUT, &package::PackageError::Actuators(actuators));
+        }
+        let xml = esaa_plant::description::model_description(actuators);
+        return match std::fs::write(file, xml) {
+            Ok(()) => {
+                eprintln!("wrote {}", file.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(RUN_FAILED, &format!("{}: {e}", file.display())),
+        };
+    }
+    let result =
+        package::plant_binary(binary).and_then(|lib| package::write_fmu(actuators, &lib, out));
+    match result {
+        Ok(()) => {
+            eprintln!(
+                "wrote {} ({actuators} actuators, GUID {})",
+                out.display(),
+                esaa_plant::description::guid(actuators)
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e @ package::PackageError::Actuators(_)) => fail(BAD_INPUT, &e),
+        Err(e) => fail(RUN_FAILED, &e),
+    }
+}
+
+fn replay(schedule: &Path, set: &[String], dt: f64, stop: f64, out: Option<&Path>) -> ExitCode {
+    use esaa_bridge::replay;
+    if !(dt.is_finite() && dt > 0.0 && stop.is_finite() && stop > 0.0) {
+        return fail(
+            BAD_INPUT,
+            &format!("--dt {dt} and --stop {stop} must be finite and > 0"),
+        );
+    }
+    let params = match replay::params_from(set) {
+        Ok(p) => p,
+        Err(e) => return fail(BAD_INPUT, &e),
+    };
+    let rows = match replay::read_schedule(schedule, params.actuators) {
+        Ok(r) => r,
+        Err(e) => return fail(BAD_INPUT, &e),
+    };
+    let csv = match replay::replay(params, &rows, dt, stop) {
+        Ok(c) => c,
+        Err(e) => return fail(RUN_FAILED, &e),
+    };
+    match out {
+        Some(file) => match std::fs::write(file, csv) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(RUN_FAILED, &format!("{}: {e}", file.display())),
+        },
+        None => {
+            print!("{csv}");
+            ExitCode::SUCCESS
+        }
     }
 }
 

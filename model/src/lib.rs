@@ -18,5 +18,5 @@ mod thermal;
 pub use discretize::{discretize, Discrete};
 pub use matrices::{chain_matrix, incidence, Lti};
 pub use params::{InvalidParam, Params};
-pub use plant::{Plant, StepError};
+pub use plant::{Plant, Snapshot, StepError};
 pub use thermal::Thermal;

@@ -1,0 +1,131 @@
+//! Replays a force schedule through esaa-model's plant alone: the in-process reference that an
+//! FMU run of the same schedule must match.
+//!
+//! Schedule CSV: `time,u[1],...,u[n]`; each row's forces hold from its time until the next row.
+//! The plant is sampled every `dt` and at every row time (where forces change), as an FMI master
+//! that steps to input events would.
+
+use esaa_model::{Params, Plant};
+use std::fmt::Write as _;
+use std::path::Path;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    #[error("{file}: line {line}: {reason}")]
+    Schedule {
+        file: String,
+        line: usize,
+        reason: String,
+    },
+    #[error("parameter {0}")]
+    Param(String),
+    #[error("{0}")]
+    Step(#[from] esaa_model::StepError),
+}
+
+/// Rows (time, forces) of a schedule file, checked: increasing times from 0, n forces each.
+pub fn read_schedule(file: &Path, n: usize) -> Result<Vec<(f64, Vec<f64>)>, ReplayError> {
+    let name = file.display().to_string();
+    let err = |line: usize, reason: String| ReplayError::Schedule {
+        file: name.clone(),
+        line,
+        reason,
+    };
+    let text = std::fs::read_to_string(file).map_err(|e| err(0, e.to_string()))?;
+    let mut rows: Vec<(f64, Vec<f64>)> = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let values: Result<Vec<f64>, _> =
+            line.split(',').map(|f| f.trim().parse::<f64>()).collect();
+        let values = values.map_err(|e| err(i + 1, format!("not a number: {e}")))?;
+        if values.len() != n + 1 {
+            return Err(err(
+                i + 1,
+                format!("{} values, expected time and {n} forces", values.len()),
+            ));
+        }
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(err(i + 1, "values must be finite".into()));
+        }
+        let t = values[0];
+        let expected_first = rows.is_empty() && t != 0.0;
+        if expected_first || rows.last().is_some_and(|(p, _)| t <= *p) {
+            return Err(err(
+                i + 1,
+                format!("times must start at 0 and increase, got {t}"),
+            ));
+        }
+        rows.push((t, values[1..].to_vec()));
+    }
+    if rows.is_empty() {
+        return Err(err(1, "no rows".into()));
+    }
+    Ok(rows)
+}
+
+/// Parameters from `name=value` pairs (the scenario's [plant] keys, which are also the FMU's
+/// parameter names).
+pub fn params_from(pairs: &[String]) -> Result<Params, ReplayError> {
+    let mut toml_text = String::new();
+    for p in pairs {
+        let (k, v) = p
+            .split_once('=')
+            .ok_or_else(|| ReplayError::Param(format!("{p:?}: expected name=value")))?;
+        let _ = writeln!(toml_text, "{} = {}", k.trim(), v.trim());
+    }
+    let params: Params =
+        toml::from_str(&toml_text).map_err(|e| ReplayError::Param(e.message().to_string()))?;
+    params
+        .validate()
+        .map_err(|e| ReplayError::Param(format!("{}: {}", e.field, e.reason)))?;
+    Ok(params)
+}
+
+/// Steps the plant through the schedule to `stop`; returns the CSV `time,y,y_true,T[1..n]`.
+pub fn replay(
+    params: Params,
+    rows: &[(f64, Vec<f64>)],
+    dt: f64,
+    stop: f64,
+) -> Result<String, ReplayError> {
+    let n = params.actuators;
+    let mut plant =
+        Plant::new(params).map_err(|e| ReplayError::Param(format!("{}: {}", e.field, e.reason)))?;
+    let mut out = String::from("time,y,y_true");
+    for i in 1..=n {
+        let _ = write!(out, ",T[{i}]");
+    }
+    out.push('\n');
+    let sample = |out: &mut String, t: f64, p: &Plant| {
+        let _ = write!(out, "{t:?},{:?},{:?}", p.y(), p.y_true());
+        for v in p.temperatures() {
+            let _ = write!(out, ",{v:?}");
+        }
+        out.push('\n');
+    };
+    sample(&mut out, 0.0, &plant);
+    // Communication points: the regular grid k dt, and the schedule's change times between.
+    let (mut t, mut k, mut row) = (0.0f64, 0u64, 0usize);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0);
+    while t < stop && !close(t, stop) {
+        while row + 1 < rows.len() && (rows[row + 1].0 < t || close(rows[row + 1].0, t)) {
+            row += 1;
+        }
+        let regular = (k + 1) as f64 * dt;
+        let mut next = regular.min(stop);
+        if let Some((change, _)) = rows.get(row + 1) {
+            if *change < next && !close(*change, next) {
+                next = *change;
+            }
+        }
+        plant.step(&rows[row].1, next - t)?;
+        if close(next, regular) {
+            k += 1;
+        }
+        t = next;
+        sample(&mut out, t, &plant);
+    }
+    Ok(out)
+}

@@ -1,0 +1,260 @@
+//! The ESAA plant of esaa-model behind the [`Model`] contract.
+
+use crate::description::guid;
+use crate::model::Model;
+use crate::variables::{esaa_variables, vr, Variable, MAX_ACTUATORS};
+use esaa_model::{Params, Plant, Snapshot};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Name of the configuration file in the FMU's resources folder: `{"actuators": n}`.
+pub const CONFIG_FILE: &str = "config.json";
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    pub actuators: usize,
+}
+
+pub struct EsaaPlant {
+    n: usize,
+    vars: Vec<Variable>,
+    params: Params,
+    inputs: Vec<f64>,
+    /// Built from `params` when first needed; dropped whenever a parameter changes.
+    plant: Option<Plant>,
+}
+
+/// The evolving part, as saved in an FMU state.
+#[derive(Serialize, Deserialize)]
+struct Saved {
+    params: Params,
+    inputs: Vec<f64>,
+    plant: Option<Snapshot>,
+}
+
+impl EsaaPlant {
+    pub fn new(n: usize) -> Result<Self, String> {
+        if !(1..=MAX_ACTUATORS).contains(&n) {
+            return Err(format!("actuators must be 1..={MAX_ACTUATORS}, got {n}"));
+        }
+        Ok(Self {
+            n,
+            vars: esaa_variables(n),
+            params: Params {
+                actuators: n,
+                ..Params::default()
+            },
+            inputs: vec![0.0; n],
+            plant: None,
+        })
+    }
+
+    fn plant(&mut self) -> Result<&mut Plant, String> {
+        if self.plant.is_none() {
+            let plant = Plant::new(self.params.clone())
+                .map_err(|e| format!("parameter {}: {}", e.field, e.reason))?;
+            self.plant = Some(plant);
+        }
+        Ok(self.plant.as_mut().expect("built above"))
+    }
+
+    fn real_param(&mut self, vr: u32) -> Option<&mut f64> {
+        let p = &mut self.params;
+        Some(match vr {
+            vr::K1 => &mut p.k1,
+            vr::K2 => &mut p.k2,
+            vr::C1 => &mut p.c1,
+            vr::C2 => &mut p.c2,
+            vr::M => &mut p.m,
+            vr::ALPHA => &mut p.alpha,
+            vr::V => &mut p.v,
+            vr::W => &mut p.w,
+            vr::NOISE_STEP => &mut p.noise_step,
+            vr::A => &mut p.a,
+            vr::B => &mut p.b,
+            vr::T_AMB => &mut p.t_amb,
+            _ => return None,
+        })
+    }
+
+    /// 0-based index into a block of `len` starting at `base` + 1.
+    fn index(vr: u32, base: u32, len: usize) -> Option<usize> {
+        let i = vr.checked_sub(base + 1)? as usize;
+        (i < len).then_some(i)
+    }
+}
+
+fn unknown(vr: u32) -> String {
+    format!("value reference {vr} is not one of this model's")
+}
+
+impl Model for EsaaPlant {
+    fn instantiate(resources: Option<&Path>) -> Result<Self, String> {
+        let n = match resources.map(|r| r.join(CONFIG_FILE)) {
+            Some(file) if file.exists() => {
+                let text = std::fs::read_to_string(&file)
+                    .map_err(|e| format!("{}: {e}", file.display()))?;
+                let config: Config =
+                    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+                config.actuators
+            }
+            _ => Params::default().actuators,
+        };
+        Self::new(n)
+    }
+
+    fn guid(&self) -> String {
+        guid(self.n)
+    }
+
+    fn variables(&self) -> &[Variable] {
+        &self.vars
+    }
+
+    fn get_real(&mut self, r: u32) -> Result<f64, String> {
+        if let Some(p) = self.real_param(r) {
+            return Ok(*p);
+        }
+        let n = self.n;
+        if r == vr::U_MAX {
+            return Ok(self.params.u_max.unwrap_or(0.0));
+        }
+        if let Some(i) = Self::index(r, vr::U, n) {
+            return Ok(self.inputs[i]);
+        }
+        let plant = self.plant()?;
+        Ok(match r {
+            vr::Y => plant.y(),
+            vr::Y_TRUE => plant.y_true(),
+            _ => {
+                if let Some(i) = Self::index(r, vr::T, n) {
+                    plant.temperatures()[i]
+                } else if let Some(j) = Self::index(r, vr::X, 2 * n) {
+                    plant.positions()[j]
+                } else if let Some(j) = Self::index(r, vr::VEL, 2 * n) {
+                    plant.velocities()[j]
+                } else {
+                    return Err(unknown(r));
+                }
+            }
+        })
+    }
+
+    fn set_real(&mut self, r: u32, value: f64) -> Result<(), String> {
+        let name = self
+            .vars
+            .iter()
+            .find(|v| v.vr == r)
+            .map_or_else(|| r.to_string(), |v| v.name.clone());
+        if !value.is_finite() {
+            return Err(format!("{name} = {value} is not finite"));
+        }
+        if let Some(i) = Self::index(r, vr::U, self.n) {
+            self.inputs[i] = value;
+            return Ok(());
+        }
+        if r == vr::U_MAX {
+            if value < 0.0 {
+                return Err(format!("u_max must be >= 0 (0 = no limit), got {value}"));
+            }
+            self.params.u_max = (value > 0.0).then_some(value);
+        } else {
+            *self.real_param(r).ok_or_else(|| unknown(r))? = value;
+        }
+        self.plant = None;
+        Ok(())
+    }
+
+    fn get_integer(&mut self, r: u32) -> Result<i32, String> {
+        match r {
+            // The start values fit: the seed is set through this interface.
+            vr::SEED => Ok(self.params.seed as i32),
+            vr::ACTUATORS => Ok(self.n as i32),
+            vr::SATURATIONS => Ok(self.plant()?.saturations().min(i32::MAX as u64) as i32),
+            _ => Err(unknown(r)),
+        }
+    }
+
+    fn set_integer(&mut self, r: u32, value: i32) -> Result<(), String> {
+        if r != vr::SEED {
+            return Err(unknown(r));
+        }
+        if value < 0 {
+            return Err(format!("seed must be >= 0, got {value}"));
+        }
+        self.params.seed = value as u64;
+        self.plant = None;
+        Ok(())
+    }
+
+    fn get_boolean(&mut self, r: u32) -> Result<bool, String> {
+        match r {
+            vr::NOISE => Ok(self.params.noise),
+            _ => Err(unknown(r)),
+        }
+    }
+
+    fn set_boolean(&mut self, r: u32, value: bool) -> Result<(), String> {
+        if r != vr::NOISE {
+            return Err(unknown(r));
+        }
+        self.params.noise = value;
+        self.plant = None;
+        Ok(())
+    }
+
+    fn initialize(&mut self) -> Result<(), String> {
+        self.plant().map(|_| ())
+    }
+
+    fn do_step(&mut self, h: f64) -> Result<(), String> {
+        let inputs = std::mem::take(&mut self.inputs);
+        let result = self
+            .plant()
+            .and_then(|p| p.step(&inputs, h).map_err(|e| e.to_string()));
+        self.inputs = inputs;
+        result
+    }
+
+    fn elapsed(&self) -> f64 {
+        self.plant.as_ref().map_or(0.0, Plant::time)
+    }
+
+    fn reset(&mut self) {
+        *self = Self::new(self.n).expect("n was valid at instantiation");
+    }
+
+    fn save(&self) -> Vec<u8> {
+        let saved = Saved {
+            params: self.params.clone(),
+            inputs: self.inputs.clone(),
+            plant: self.plant.as_ref().map(Plant::snapshot),
+        };
+        serde_json::to_vec(&saved).expect("plain data serialises")
+    }
+
+    fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let saved: Saved =
+            serde_json::from_slice(bytes).map_err(|e| format!("not an esaa_plant state: {e}"))?;
+        if saved.params.actuators != self.n || saved.inputs.len() != self.n {
+            return Err(format!(
+                "the state is of a plant with {} actuators, this one has {}",
+                saved.params.actuators, self.n
+            ));
+        }
+        let plant = match &saved.plant {
+            Some(snapshot) => {
+                let mut plant = Plant::new(saved.params.clone())
+                    .map_err(|e| format!("parameter {}: {}", e.field, e.reason))?;
+                plant.restore(snapshot).map_err(|e| e.to_string())?;
+                Some(plant)
+            }
+            None => None,
+        };
+        self.params = saved.params;
+        self.inputs = saved.inputs;
+        self.plant = plant;
+        Ok(())
+    }
+}

@@ -1,0 +1,805 @@
+//! The C ABI: every `extern "C"` function and every `unsafe` of the crate. Each exported body
+//! runs inside [`guard`] or [`with`]: handles are checked against the registry of live instances
+//! before any dereference, pointers and lengths are checked, and a panic is caught, logged
+//! through the host's logger and answered with fmi2Fatal. Pointer ownership: the host owns every
+//! pointer it passes (strings are copied before fmi2Instantiate returns); the FMU owns the
+//! instance and FMU-state handles it returns, until fmi2FreeInstance / fmi2FreeFMUstate.
+#![allow(non_camel_case_types, non_snake_case, clippy::missing_safety_doc)]
+
+use crate::esaa::EsaaPlant;
+use crate::instance::{Instance, Log, State, Status};
+use std::collections::{HashMap, HashSet};
+use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
+use std::sync::{LazyLock, Mutex};
+
+pub type fmi2Component = *mut c_void;
+pub type fmi2ComponentEnvironment = *mut c_void;
+pub type fmi2FMUstate = *mut c_void;
+pub type fmi2ValueReference = c_uint;
+pub type fmi2Real = f64;
+pub type fmi2Integer = c_int;
+pub type fmi2Boolean = c_int;
+pub type fmi2Char = c_char;
+pub type fmi2String = *const fmi2Char;
+pub type fmi2Byte = c_char;
+/// The C enum fmi2Status (int-sized); values as [`Status`].
+pub type fmi2Status = c_int;
+pub type fmi2Type = c_int;
+pub type fmi2StatusKind = c_int;
+
+pub type fmi2CallbackLogger = unsafe extern "C" fn(
+    fmi2ComponentEnvironment,
+    fmi2String,
+    fmi2Status,
+    fmi2String,
+    fmi2String,
+    ...
+);
+pub type fmi2CallbackAllocateMemory = unsafe extern "C" fn(usize, usize) -> *mut c_void;
+pub type fmi2CallbackFreeMemory = unsafe extern "C" fn(*mut c_void);
+pub type fmi2StepFinished = unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2Status);
+
+#[repr(C)]
+pub struct fmi2CallbackFunctions {
+    pub logger: Option<fmi2CallbackLogger>,
+    pub allocateMemory: Option<fmi2CallbackAllocateMemory>,
+    pub freeMemory: Option<fmi2CallbackFreeMemory>,
+    pub stepFinished: Option<fmi2StepFinished>,
+    pub componentEnvironment: fmi2ComponentEnvironment,
+}
+
+const FMI2_CO_SIMULATION: fmi2Type = 1;
+const FMI2_LAST_SUCCESSFUL_TIME: fmi2StatusKind = 2;
+const FMI2_TERMINATED: fmi2StatusKind = 3;
+
+/// The host's logger with the copied instance name and environment.
+struct HostLog {
+    logger: Option<fmi2CallbackLogger>,
+    env: usize,
+    name: CString,
+}
+
+impl Log for HostLog {
+    fn log(&self, status: Status, category: &str, message: &str) {
+        let Some(logger) = self.logger else { return };
+        let clean = |s: &str| CString::new(s.replace('\0', " ")).expect("NULs replaced");
+        let (category, message) = (clean(category), clean(message));
+        // SAFETY: the host gave this callback for this instance; "%s" with one C string.
+        unsafe {
+            logger(
+                self.env as fmi2ComponentEnvironment,
+                self.name.as_ptr(),
+                status as fmi2Status,
+                category.as_ptr(),
+                c"%s".as_ptr(),
+                message.as_ptr(),
+            )
+        }
+    }
+}
+
+/// An instance as the host sees it: the FMI instance and the FMU states it handed out.
+struct Component {
+    instance: Instance<EsaaPlant>,
+    states: HashSet<usize>,
+}
+
+/// Live component addresses, and for freed ones the logger to report a second free with.
+#[derive(Default)]
+struct Registry {
+    live: HashSet<usize>,
+    freed: HashMap<usize, Box<dyn Log>>,
+}
+
+/// Tombstones kept at most; beyond, the oldest knowledge of freed handles is dropped.
+const MAX_FREED: usize = 4096;
+
+static REGISTRY: LazyLock<Mutex<Registry>> = LazyLock::new(Mutex::default);
+
+fn registry() -> std::sync::MutexGuard<'static, Registry> {
+    REGISTRY
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+fn status(s: Status) -> fmi2Status {
+    s as fmi2Status
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// Runs `f` on the live component `c`: an unknown or freed handle is refused without a
+/// dereference; a panic is logged and becomes fmi2Fatal (the instance is then in error).
+fn with(c: fmi2Component, function: &str, f: impl FnOnce(&mut Component) -> Status) -> fmi2Status {
+    let known = {
+        let reg = registry();
+        if reg.live.contains(&(c as usize)) {
+            true
+        } else {
+            if let Some(log) = reg.freed.get(&(c as usize)) {
+                log.log(
+                    Status::Error,
+                    "logStatusError",
+                    &format!("{function}: the instance has been freed"),
+                );
+            }
+            false
+        }
+    };
+    if !known {
+        return status(Status::Error);
+    }
+    // SAFETY: `c` is live in the registry, so it is a Box<Component> we made and not yet freed;
+    // FMI forbids concurrent calls on one instance.
+    let component = unsafe { &mut *(c as *mut Component) };
+    match catch_unwind(AssertUnwindSafe(|| f(component))) {
+        Ok(s) => status(s),
+        Err(payload) => {
+            let message = format!(
+                "{function}: internal error (panic): {}",
+                panic_message(&*payload)
+            );
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                component.instance.error(&message);
+                component.instance.force_error();
+            }));
+            status(Status::Fatal)
+        }
+    }
+}
+
+/// A slice from a C array, or `None` when the pointer is null with a non-zero length.
+unsafe fn slice<'a, T>(ptr: *const T, len: usize) -> Option<&'a [T]> {
+    if len == 0 {
+        Some(&[])
+    } else if ptr.is_null() {
+        None
+    } else {
+        Some(std::slice::from_raw_parts(ptr, len))
+    }
+}
+
+unsafe fn slice_mut<'a, T>(ptr: *mut T, len: usize) -> Option<&'a mut [T]> {
+    if len == 0 {
+        Some(&mut [])
+    } else if ptr.is_null() {
+        None
+    } else {
+        Some(std::slice::from_raw_parts_mut(ptr, len))
+    }
+}
+
+unsafe fn string(ptr: fmi2String) -> Option<String> {
+    (!ptr.is_null()).then(|| CStr::from_ptr(ptr).to_string_lossy().into_owned())
+}
+
+/// The folder of a `file:` resource URI (`file:///p`, `file:/p`, `file://localhost/p`), with
+/// %-escapes decoded; `None` for other schemes.
+fn resource_path(uri: &str) -> Option<PathBuf> {
+    let rest = uri.strip_prefix("file:")?;
+    let rest = rest
+        .strip_prefix("//localhost")
+        .or_else(|| rest.strip_prefix("//"))
+        .unwrap_or(rest);
+    let bytes = rest.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let hex = (bytes[i] == b'%' && i + 2 < bytes.len())
+            .then(|| std::str::from_utf8(&bytes[i + 1..i + 3]).ok())
+            .flatten()
+            .and_then(|h| u8::from_str_radix(h, 16).ok());
+        match hex {
+            Some(b) => {
+                out.push(b);
+                i += 3;
+            }
+            None => {
+                out.push(bytes[i]);
+                i += 1;
+            }
+        }
+    }
+    Some(PathBuf::from(String::from_utf8(out).ok()?))
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+/// Copies every string it is given; returns NULL (after logging why) on a wrong type or GUID,
+/// missing arguments or a bad configuration.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instanceName: fmi2String,
+    fmuType: fmi2Type,
+    fmuGUID: fmi2String,
+    fmuResourceLocation: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    visible: fmi2Boolean,
+    loggingOn: fmi2Boolean,
+) -> fmi2Component {
+    let _ = visible;
+    let made = catch_unwind(AssertUnwindSafe(|| {
+        let (logger, env) = if functions.is_null() {
+            (None, 0)
+        } else {
+            let f = &*functions;
+            (f.logger, f.componentEnvironment as usize)
+        };
+        let name = string(instanceName).unwrap_or_default();
+        let log = Box::new(HostLog {
+            logger,
+            env,
+            name: CString::new(name.replace('\0', " ")).expect("NULs replaced"),
+        });
+        let fail = |log: Box<dyn Log>, message: &str| {
+            log.log(Status::Error, "logStatusError", message);
+            std::ptr::null_mut()
+        };
+        if instanceName.is_null() || name.is_empty() {
+            return fail(
+                log,
+                "fmi2Instantiate: instanceName must be a non-empty string",
+            );
+        }
+        if functions.is_null() {
+            return fail(log, "fmi2Instantiate: functions must not be NULL");
+        }
+        if fmuType != FMI2_CO_SIMULATION {
+            return fail(log, &format!("fmi2Instantiate: fmuType {fmuType} requested; this FMU supports Co-Simulation (1) only"));
+        }
+        let Some(guid) = string(fmuGUID) else {
+            return fail(log, "fmi2Instantiate: fmuGUID must not be NULL");
+        };
+        let resources = string(fmuResourceLocation).and_then(|uri| resource_path(&uri));
+        match Instance::<EsaaPlant>::new(&guid, resources.as_deref(), log) {
+            Ok(mut instance) => {
+                instance.set_debug_logging(loggingOn != 0, &[]);
+                let component = Box::new(Component {
+                    instance,
+                    states: HashSet::new(),
+                });
+                let ptr = Box::into_raw(component) as fmi2Component;
+                let mut reg = registry();
+                reg.freed.remove(&(ptr as usize));
+                reg.live.insert(ptr as usize);
+                ptr
+            }
+            Err((log, message)) => fail(log, &message),
+        }
+    }));
+    made.unwrap_or(std::ptr::null_mut())
+}
+
+/// Frees the instance and every FMU state it handed out. A second call on the same handle is
+/// logged and ignored.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        let mut reg = registry();
+        if !reg.live.remove(&(c as usize)) {
+            if let Some(log) = reg.freed.get(&(c as usize)) {
+                log.log(
+                    Status::Error,
+                    "logStatusError",
+                    "fmi2FreeInstance: the instance has already been freed",
+                );
+            }
+            return;
+        }
+        // SAFETY: it was live, so it is our Box; removed from the registry first.
+        let component = Box::from_raw(c as *mut Component);
+        for s in &component.states {
+            drop(Box::from_raw(*s as *mut Vec<u8>));
+        }
+        if reg.freed.len() >= MAX_FREED {
+            reg.freed.clear();
+        }
+        let Component { instance, .. } = *component;
+        reg.freed.insert(c as usize, instance.into_log());
+    }));
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: fmi2Component,
+    loggingOn: fmi2Boolean,
+    nCategories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    with(c, "fmi2SetDebugLogging", |comp| {
+        let Some(cats) = slice(categories, nCategories) else {
+            return comp
+                .instance
+                .error("fmi2SetDebugLogging: categories is NULL");
+        };
+        let mut names = Vec::with_capacity(cats.len());
+        for &p in cats {
+            match string(p) {
+                Some(s) => names.push(s),
+                None => {
+                    return comp
+                        .instance
+                        .error("fmi2SetDebugLogging: a category is NULL")
+                }
+            }
+        }
+        comp.instance.set_debug_logging(loggingOn != 0, &names)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetupExperiment(
+    c: fmi2Component,
+    toleranceDefined: fmi2Boolean,
+    tolerance: fmi2Real,
+    startTime: fmi2Real,
+    stopTimeDefined: fmi2Boolean,
+    stopTime: fmi2Real,
+) -> fmi2Status {
+    let _ = (toleranceDefined, tolerance);
+    with(c, "fmi2SetupExperiment", |comp| {
+        comp.instance
+            .setup_experiment(startTime, (stopTimeDefined != 0).then_some(stopTime))
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+    with(c, "fmi2EnterInitializationMode", |comp| {
+        comp.instance.enter_initialization_mode()
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+    with(c, "fmi2ExitInitializationMode", |comp| {
+        comp.instance.exit_initialization_mode()
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+    with(c, "fmi2Terminate", |comp| comp.instance.terminate())
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+    with(c, "fmi2Reset", |comp| comp.instance.reset())
+}
+
+macro_rules! get_set {
+    ($get:ident, $set:ident, $t:ty, $rust:ty, $iget:ident, $iset:ident, $to:expr, $from:expr) => {
+        #[no_mangle]
+        pub unsafe extern "C" fn $get(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *mut $t,
+        ) -> fmi2Status {
+            with(c, stringify!($get), |comp| {
+                let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
+                    return comp
+                        .instance
+                        .error(concat!(stringify!($get), ": vr or value is NULL"));
+                };
+                let mut tmp: Vec<$rust> = vec![Default::default(); nvr];
+                let s = comp.instance.$iget(vrs, &mut tmp);
+                if s == Status::Ok {
+                    for (o, v) in out.iter_mut().zip(tmp) {
+                        *o = $to(v);
+                    }
+                }
+                s
+            })
+        }
+
+        #[no_mangle]
+        pub unsafe extern "C" fn $set(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *const $t,
+        ) -> fmi2Status {
+            with(c, stringify!($set), |comp| {
+                let (Some(vrs), Some(values)) = (slice(vr, nvr), slice(value, nvr)) else {
+                    return comp
+                        .instance
+                        .error(concat!(stringify!($set), ": vr or value is NULL"));
+                };
+                let values: Vec<$rust> = values.iter().map(|&v| $from(v)).collect();
+                comp.instance.$iset(vrs, &values)
+            })
+        }
+    };
+}
+
+get_set!(
+    fmi2GetReal,
+    fmi2SetReal,
+    fmi2Real,
+    f64,
+    get_real,
+    set_real,
+    |v| v,
+    |v| v
+);
+get_set!(
+    fmi2GetInteger,
+    fmi2SetInteger,
+    fmi2Integer,
+    i32,
+    get_integer,
+    set_integer,
+    |v| v,
+    |v| v
+);
+get_set!(
+    fmi2GetBoolean,
+    fmi2SetBoolean,
+    fmi2Boolean,
+    bool,
+    get_boolean,
+    set_boolean,
+    |v: bool| v as fmi2Boolean,
+    |v: fmi2Boolean| v != 0
+);
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    with(c, "fmi2GetString", |comp| {
+        match (slice(vr, nvr), slice_mut(value, nvr)) {
+            (Some(vrs), Some(_)) => comp.instance.strings("fmi2GetString", vrs),
+            _ => comp.instance.error("fmi2GetString: vr or value is NULL"),
+        }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
+    with(c, "fmi2SetString", |comp| {
+        match (slice(vr, nvr), slice(value, nvr)) {
+            (Some(vrs), Some(_)) => comp.instance.strings("fmi2SetString", vrs),
+            _ => comp.instance.error("fmi2SetString: vr or value is NULL"),
+        }
+    })
+}
+
+/// Saves into `*FMUstate`: a new state when it is NULL, else the given one (of this instance)
+/// is overwritten.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetFMUstate(
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
+    with(c, "fmi2GetFMUstate", |comp| {
+        if FMUstate.is_null() {
+            return comp.instance.error("fmi2GetFMUstate: FMUstate is NULL");
+        }
+        let bytes = comp.instance.save();
+        let existing = *FMUstate as usize;
+        if existing != 0 {
+            if !comp.states.contains(&existing) {
+                return comp.instance.error(
+                    "fmi2GetFMUstate: *FMUstate is not NULL and not a state of this instance",
+                );
+            }
+            *(existing as *mut Vec<u8>) = bytes;
+        } else {
+            let ptr = Box::into_raw(Box::new(bytes)) as usize;
+            comp.states.insert(ptr);
+            *FMUstate = ptr as fmi2FMUstate;
+        }
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
+    with(c, "fmi2SetFMUstate", |comp| {
+        if !comp.states.contains(&(FMUstate as usize)) {
+            return comp
+                .instance
+                .error("fmi2SetFMUstate: not a state of this instance");
+        }
+        let bytes = &*(FMUstate as *const Vec<u8>);
+        comp.instance.load("fmi2SetFMUstate", bytes)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeFMUstate(
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
+    with(c, "fmi2FreeFMUstate", |comp| {
+        if FMUstate.is_null() || (*FMUstate).is_null() {
+            return Status::Ok;
+        }
+        if !comp.states.remove(&(*FMUstate as usize)) {
+            return comp
+                .instance
+                .error("fmi2FreeFMUstate: not a state of this instance (freed already?)");
+        }
+        drop(Box::from_raw(*FMUstate as *mut Vec<u8>));
+        *FMUstate = std::ptr::null_mut();
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    with(c, "fmi2SerializedFMUstateSize", |comp| {
+        if size.is_null() || !comp.states.contains(&(FMUstate as usize)) {
+            return comp.instance.error("fmi2SerializedFMUstateSize: size is NULL or FMUstate is not a state of this instance");
+        }
+        *size = (*(FMUstate as *const Vec<u8>)).len();
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    serializedState: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    with(c, "fmi2SerializeFMUstate", |comp| {
+        if !comp.states.contains(&(FMUstate as usize)) {
+            return comp
+                .instance
+                .error("fmi2SerializeFMUstate: not a state of this instance");
+        }
+        let bytes = &*(FMUstate as *const Vec<u8>);
+        let Some(out) = slice_mut(serializedState as *mut u8, size) else {
+            return comp
+                .instance
+                .error("fmi2SerializeFMUstate: serializedState is NULL");
+        };
+        if out.len() < bytes.len() {
+            return comp.instance.error(&format!(
+                "fmi2SerializeFMUstate: buffer of {size} bytes, the state needs {}",
+                bytes.len()
+            ));
+        }
+        out[..bytes.len()].copy_from_slice(bytes);
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: fmi2Component,
+    serializedState: *const fmi2Byte,
+    size: usize,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
+    with(c, "fmi2DeSerializeFMUstate", |comp| {
+        let Some(bytes) = slice(serializedState as *const u8, size) else {
+            return comp
+                .instance
+                .error("fmi2DeSerializeFMUstate: serializedState is NULL");
+        };
+        if FMUstate.is_null() {
+            return comp
+                .instance
+                .error("fmi2DeSerializeFMUstate: FMUstate is NULL");
+        }
+        // Check the bytes now, so a bad buffer is refused here: load them, then go back.
+        let current = comp.instance.save();
+        let s = comp.instance.load("fmi2DeSerializeFMUstate", bytes);
+        if s != Status::Ok {
+            return s; // a refused load changes nothing
+        }
+        let _ = comp.instance.load("fmi2DeSerializeFMUstate", &current);
+        let trial = bytes.to_vec();
+        let existing = *FMUstate as usize;
+        if existing != 0 && comp.states.contains(&existing) {
+            *(existing as *mut Vec<u8>) = trial;
+        } else {
+            let ptr = Box::into_raw(Box::new(trial)) as usize;
+            comp.states.insert(ptr);
+            *FMUstate = ptr as fmi2FMUstate;
+        }
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetDirectionalDerivative(
+    c: fmi2Component,
+    vUnknown_ref: *const fmi2ValueReference,
+    nUnknown: usize,
+    vKnown_ref: *const fmi2ValueReference,
+    nKnown: usize,
+    dvKnown: *const fmi2Real,
+    dvUnknown: *mut fmi2Real,
+) -> fmi2Status {
+    let _ = (
+        vUnknown_ref,
+        nUnknown,
+        vKnown_ref,
+        nKnown,
+        dvKnown,
+        dvUnknown,
+    );
+    with(c, "fmi2GetDirectionalDerivative", |comp| {
+        comp.instance.error(
+            "fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative = false)",
+        )
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetRealInputDerivatives(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    let _ = (vr, nvr, order, value);
+    with(c, "fmi2SetRealInputDerivatives", |comp| {
+        comp.instance.error("fmi2SetRealInputDerivatives: inputs are held constant over a step (canInterpolateInputs = false)")
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetRealOutputDerivatives(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    let _ = (vr, nvr, order, value);
+    with(c, "fmi2GetRealOutputDerivatives", |comp| {
+        comp.instance
+            .error("fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder = 0)")
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2DoStep(
+    c: fmi2Component,
+    currentCommunicationPoint: fmi2Real,
+    communicationStepSize: fmi2Real,
+    noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+) -> fmi2Status {
+    let _ = noSetFMUStatePriorToCurrentPoint;
+    with(c, "fmi2DoStep", |comp| {
+        comp.instance
+            .do_step(currentCommunicationPoint, communicationStepSize)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+    with(c, "fmi2CancelStep", |comp| {
+        comp.instance
+            .error("fmi2CancelStep: steps are synchronous, there is none to cancel")
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Status,
+) -> fmi2Status {
+    let _ = (s, value);
+    with(c, "fmi2GetStatus", |comp| {
+        comp.instance
+            .error("fmi2GetStatus: steps are synchronous, no status is pending")
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    with(c, "fmi2GetRealStatus", |comp| {
+        if s != FMI2_LAST_SUCCESSFUL_TIME || value.is_null() {
+            return comp
+                .instance
+                .error("fmi2GetRealStatus: only fmi2LastSuccessfulTime, into a non-NULL value");
+        }
+        *value = comp.instance.last_successful_time();
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    let _ = (s, value);
+    with(c, "fmi2GetIntegerStatus", |comp| {
+        comp.instance
+            .error("fmi2GetIntegerStatus: no Integer status is defined for Co-Simulation")
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    with(c, "fmi2GetBooleanStatus", |comp| {
+        if s != FMI2_TERMINATED || value.is_null() {
+            return comp
+                .instance
+                .error("fmi2GetBooleanStatus: only fmi2Terminated, into a non-NULL value");
+        }
+        *value = (comp.instance.state() == State::Terminated) as fmi2Boolean;
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStringStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    let _ = (s, value);
+    with(c, "fmi2GetStringStatus", |comp| {
+        comp.instance
+            .error("fmi2GetStringStatus: steps are synchronous, no status is pending")
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::resource_path;
+    use std::path::PathBuf;
+
+    #[test]
+    fn resource_uris_become_paths() {
+        assert_eq!(
+            resource_path("file:///tmp/a%20b/resources"),
+            Some(PathBuf::from("/tmp/a b/resources"))
+        );
+        assert_eq!(resource_path("file:/tmp/r"), Some(PathBuf::from("/tmp/r")));
+        assert_eq!(
+            resource_path("file://localhost/tmp/r"),
+            Some(PathBuf::from("/tmp/r"))
+        );
+        assert_eq!(resource_path("http://x/r"), None);
+    }
+}

@@ -1,0 +1,15 @@
+//! The ESAA plant as an FMI 2.0 Co-Simulation FMU.
+//!
+//! Layers, from the host inwards: [`ffi`] (the C ABI: all `unsafe`, handle checks, panics caught),
+//! [`instance`] (the generic FMI 2.0 CS state machine and variable rules over any [`Model`]),
+//! [`esaa`] (esaa-model's plant as a [`Model`]). [`variables`] is the one table that names every
+//! variable; [`description`] renders modelDescription.xml and the GUID from it.
+
+pub mod description;
+pub mod esaa;
+pub mod ffi;
+pub mod instance;
+pub mod model;
+pub mod variables;
+
+pub use model::Model;

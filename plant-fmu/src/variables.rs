@@ -1,0 +1,314 @@
+//! The variable table: the one source of truth for names, value references, causality,
+//! variability, initial, start values, units and descriptions. modelDescription.xml, the GUID
+//! and every get/set check of the FMI layer are derived from it.
+
+/// FMI 2.0 causality.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+    Local,
+}
+
+/// FMI 2.0 variability.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// FMI 2.0 `initial`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Calculated,
+}
+
+/// Type and start value (`None` for calculated variables).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value {
+    Real(Option<f64>),
+    Integer(Option<i32>),
+    Boolean(Option<bool>),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub vr: u32,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Initial,
+    pub value: Value,
+    /// A unit of [`UNITS`], or none.
+    pub unit: Option<&'static str>,
+    pub description: String,
+}
+
+/// (name, SI exponents kg m s, factor to SI): the units the table uses.
+pub const UNITS: &[(&str, [i8; 3], f64)] = &[
+    ("cm", [0, 1, 0], 0.01),
+    ("cm/s", [0, 1, -1], 0.01),
+    ("cm2", [0, 2, 0], 1e-4),
+    ("cN", [1, 1, -2], 0.01),
+    ("kg", [1, 0, 0], 1.0),
+    ("N/m", [1, 0, -2], 1.0),
+    ("N.s/m", [1, 0, -1], 1.0),
+    ("s", [0, 0, 1], 1.0),
+    ("1/s", [0, 0, -1], 1.0),
+];
+
+/// The largest array the value-reference layout below supports.
+pub const MAX_ACTUATORS: usize = 999;
+
+/// Value references: scalars below 100, arrays in blocks of 1000 (index i at base + i).
+pub mod vr {
+    pub const K1: u32 = 1;
+    pub const K2: u32 = 2;
+    pub const C1: u32 = 3;
+    pub const C2: u32 = 4;
+    pub const M: u32 = 5;
+    pub const ALPHA: u32 = 6;
+    pub const V: u32 = 7;
+    pub const W: u32 = 8;
+    pub const NOISE_STEP: u32 = 9;
+    pub const A: u32 = 10;
+    pub const B: u32 = 11;
+    pub const T_AMB: u32 = 12;
+    pub const U_MAX: u32 = 13;
+    pub const SEED: u32 = 20;
+    pub const ACTUATORS: u32 = 21;
+    pub const SATURATIONS: u32 = 22;
+    pub const NOISE: u32 = 30;
+    pub const Y: u32 = 40;
+    pub const Y_TRUE: u32 = 41;
+    pub const U: u32 = 1000;
+    pub const T: u32 = 2000;
+    pub const X: u32 = 3000;
+    pub const VEL: u32 = 5000;
+}
+
+/// The ESAA plant's variables for `n` actuators (1 <= n <= MAX_ACTUATORS), in the order of
+/// modelDescription.xml. Start values are esaa-model's defaults.
+pub fn esaa_variables(n: usize) -> Vec<Variable> {
+    use Causality::*;
+    let d = esaa_model::Params::default();
+    let mut v = Vec::new();
+    let mut param = |name: &str, vr: u32, start: f64, unit: Option<&'static str>, desc: &str| {
+        v.push(Variable {
+            name: name.into(),
+            vr,
+            causality: Parameter,
+            variability: Variability::Fixed,
+            initial: Initial::Exact,
+            value: Value::Real(Some(start)),
+            unit,
+            description: desc.into(),
+        })
+    };
+    param(
+        "k1",
+        vr::K1,
+        d.k1,
+        Some("N/m"),
+        "External link stiffness (between actuators, and actuator 1 to the wall)",
+    );
+    param(
+        "k2",
+        vr::K2,
+        d.k2,
+        Some("N/m"),
+        "Internal link stiffness (the two masses of one actuator)",
+    );
+    param("c1", vr::C1, d.c1, Some("N.s/m"), "External link damping");
+    param("c2", vr::C2, d.c2, Some("N.s/m"), "Internal link damping");
+    param("m", vr::M, d.m, Some("kg"), "Mass of one coil");
+    param(
+        "alpha",
+        vr::ALPHA,
+        d.alpha,
+        None,
+        "Parallel strands, rigidly linked (scales m, k and c)",
+    );
+    param(
+        "V",
+        vr::V,
+        d.v,
+        None,
+        "Continuous process-noise intensity on every state",
+    );
+    param(
+        "W",
+        vr::W,
+        d.w,
+        Some("cm2"),
+        "Measurement-noise variance of each sample of y",
+    );
+    param(
+        "noise_step",
+        vr::NOISE_STEP,
+        d.noise_step,
+        Some("s"),
+        "Sample time of the band-limited process noise and of the measurement noise",
+    );
+    param(
+        "a",
+        vr::A,
+        d.a,
+        Some("1/s"),
+        "Thermal decay rate of dT/dt = -a (T - T_amb) + b u^2",
+    );
+    param("b", vr::B, d.b, None, "Heating gain per cN^2 of force");
+    param(
+        "T_amb",
+        vr::T_AMB,
+        d.t_amb,
+        None,
+        "Ambient temperature (temperatures are rises above it unless calibrated)",
+    );
+    param(
+        "u_max",
+        vr::U_MAX,
+        0.0,
+        Some("cN"),
+        "Force limit |u_i| <= u_max; 0 means no limit",
+    );
+    let mut push = |var: Variable| v.push(var);
+    push(Variable {
+        name: "seed".into(),
+        vr: vr::SEED,
+        causality: Parameter,
+        variability: Variability::Fixed,
+        initial: Initial::Exact,
+        value: Value::Integer(Some(d.seed as i32)),
+        unit: None,
+        description: "Seed of the noise generator (>= 0): same seed, same noise".into(),
+    });
+    push(Variable {
+        name: "noise".into(),
+        vr: vr::NOISE,
+        causality: Parameter,
+        variability: Variability::Fixed,
+        initial: Initial::Exact,
+        value: Value::Boolean(Some(d.noise)),
+        unit: None,
+        description: "Process and measurement noise on (false gives a deterministic plant)".into(),
+    });
+    push(Variable {
+        name: "actuators".into(),
+        vr: vr::ACTUATORS,
+        causality: Local,
+        variability: Variability::Constant,
+        initial: Initial::Exact,
+        value: Value::Integer(Some(n as i32)),
+        unit: None,
+        description: "Number of actuators n, fixed when the FMU is generated".into(),
+    });
+    let output =
+        |name: String, vr: u32, unit: Option<&'static str>, description: String| Variable {
+            name,
+            vr,
+            causality: Output,
+            variability: Variability::Continuous,
+            initial: Initial::Calculated,
+            value: Value::Real(None),
+            unit,
+            description,
+        };
+    push(output(
+        "y".into(),
+        vr::Y,
+        Some("cm"),
+        "Measured end displacement (contraction), with measurement noise".into(),
+    ));
+    push(output(
+        "y_true".into(),
+        vr::Y_TRUE,
+        Some("cm"),
+        "True end displacement x[2n]".into(),
+    ));
+    for i in 1..=n {
+        push(output(
+            format!("T[{i}]"),
+            vr::T + i as u32,
+            None,
+            format!("Temperature of actuator {i}"),
+        ));
+    }
+    for i in 1..=n {
+        push(Variable {
+            name: format!("u[{i}]"),
+            vr: vr::U + i as u32,
+            causality: Input,
+            variability: Variability::Continuous,
+            initial: Initial::Exact,
+            value: Value::Real(Some(0.0)),
+            unit: Some("cN"),
+            description: format!("Force of actuator {i}; > 0 contracts it"),
+        });
+    }
+    let local = |name: String, vr: u32, unit: &'static str, description: String| Variable {
+        name,
+        vr,
+        causality: Local,
+        variability: Variability::Continuous,
+        initial: Initial::Calculated,
+        value: Value::Real(None),
+        unit: Some(unit),
+        description,
+    };
+    for j in 1..=2 * n {
+        push(local(
+            format!("x[{j}]"),
+            vr::X + j as u32,
+            "cm",
+            format!("Displacement of mass {j} towards the wall"),
+        ));
+    }
+    for j in 1..=2 * n {
+        push(local(
+            format!("v[{j}]"),
+            vr::VEL + j as u32,
+            "cm/s",
+            format!("Velocity of mass {j}"),
+        ));
+    }
+    push(Variable {
+        name: "saturations".into(),
+        vr: vr::SATURATIONS,
+        causality: Local,
+        variability: Variability::Discrete,
+        initial: Initial::Calculated,
+        value: Value::Integer(None),
+        unit: None,
+        description: "Force samples clipped by u_max since the start".into(),
+    });
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashSet;
+
+    #[test]
+    fn names_and_value_references_are_unique_and_units_declared() {
+        for n in [1, 10, MAX_ACTUATORS] {
+            let vars = esaa_variables(n);
+            assert_eq!(vars.len(), 19 + 6 * n);
+            let names: HashSet<_> = vars.iter().map(|v| v.name.as_str()).collect();
+            let vrs: HashSet<_> = vars.iter().map(|v| v.vr).collect();
+            assert_eq!(names.len(), vars.len());
+            assert_eq!(vrs.len(), vars.len());
+            for v in &vars {
+                if let Some(u) = v.unit {
+                    assert!(UNITS.iter().any(|(name, ..)| *name == u), "{u}");
+                }
+            }
+        }
+    }
+}
