@@ -1,0 +1,366 @@
+//! The FMU through its real C ABI: libesaa_plant.so loaded with libloading, called as an FMI
+//! host would, misuse included. Each refusal must come with the right status and a logged reason.
+#![allow(non_snake_case)]
+
+use esaa_plant::description::guid;
+use esaa_plant::variables::vr;
+use libloading::Library;
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, OnceLock};
+
+type Comp = *mut c_void;
+type Status = c_int;
+const OK: Status = 0;
+const ERROR: Status = 3;
+
+/// What the host receives through the logger: (status, category, message).
+type Messages = Mutex<Vec<(Status, String, String)>>;
+
+/// The host logger. FMI declares it variadic; the FMU always calls it with "%s" and one string,
+/// which on the x86_64 and aarch64 Linux calling conventions arrives exactly like a sixth
+/// ordinary argument, so this non-variadic function can stand in for it (stable Rust cannot
+/// define variadic functions).
+unsafe extern "C" fn logger(
+    env: *mut c_void,
+    _name: *const c_char,
+    status: Status,
+    category: *const c_char,
+    fmt: *const c_char,
+    message: *const c_char,
+) {
+    let messages = &*(env as *const Messages);
+    assert_eq!(CStr::from_ptr(fmt).to_str().unwrap(), "%s");
+    let category = CStr::from_ptr(category).to_string_lossy().into_owned();
+    let message = CStr::from_ptr(message).to_string_lossy().into_owned();
+    messages.lock().unwrap().push((status, category, message));
+}
+
+#[repr(C)]
+struct Callbacks {
+    logger: *const c_void,
+    allocate: *const c_void,
+    free: *const c_void,
+    step_finished: *const c_void,
+    env: *mut c_void,
+}
+
+macro_rules! symbols {
+    ($($name:ident: $t:ty;)*) => {
+        struct Api { _lib: Library, $($name: $t,)* }
+        impl Api {
+            fn load(path: &PathBuf) -> Api {
+                // SAFETY: our own library; the types are FMI 2.0's.
+                unsafe {
+                    let lib = Library::new(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                    $(let $name = *lib.get::<$t>(concat!(stringify!($name), "\0").as_bytes()).unwrap();)*
+                    Api { _lib: lib, $($name,)* }
+                }
+            }
+        }
+    };
+}
+
+symbols! {
+    fmi2Instantiate: unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp;
+    fmi2FreeInstance: unsafe extern "C" fn(Comp);
+    fmi2SetupExperiment: unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> Status;
+    fmi2EnterInitializationMode: unsafe extern "C" fn(Comp) -> Status;
+    fmi2ExitInitializationMode: unsafe extern "C" fn(Comp) -> Status;
+    fmi2Terminate: unsafe extern "C" fn(Comp) -> Status;
+    fmi2Reset: unsafe extern "C" fn(Comp) -> Status;
+    fmi2GetReal: unsafe extern "C" fn(Comp, *const u32, usize, *mut f64) -> Status;
+    fmi2SetReal: unsafe extern "C" fn(Comp, *const u32, usize, *const f64) -> Status;
+    fmi2SetBoolean: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int) -> Status;
+    fmi2SetInteger: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int) -> Status;
+    fmi2DoStep: unsafe extern "C" fn(Comp, f64, f64, c_int) -> Status;
+    fmi2GetFMUstate: unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status;
+    fmi2SetFMUstate: unsafe extern "C" fn(Comp, *mut c_void) -> Status;
+    fmi2FreeFMUstate: unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status;
+    fmi2SerializedFMUstateSize: unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> Status;
+    fmi2SerializeFMUstate: unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> Status;
+    fmi2DeSerializeFMUstate: unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> Status;
+}
+
+/// The cdylib of this package in the target folder the test runs from.
+fn library() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    // deps/ first: `cargo test` rebuilds the cdylib there, `cargo build` copies it one level up.
+    let candidates = [deps.join("libesaa_plant.so"), deps.parent().unwrap().join("libesaa_plant.so")];
+    candidates
+        .iter()
+        .find(|p| p.exists())
+        .cloned()
+        .unwrap_or_else(|| panic!("libesaa_plant.so not found beside {}; `cargo build -p esaa-plant-fmu` (scripts/test.sh does) builds it", deps.display()))
+}
+
+fn api() -> &'static Api {
+    static API: OnceLock<Api> = OnceLock::new();
+    API.get_or_init(|| Api::load(&library()))
+}
+
+/// One instance with its captured log.
+struct Fmu {
+    c: Comp,
+    log: Arc<Messages>,
+    _callbacks: Box<Callbacks>,
+}
+
+// The test drives each instance from one thread at a time, as FMI requires.
+unsafe impl Send for Fmu {}
+
+impl Fmu {
+    fn try_new(guid_text: &str) -> (Comp, Arc<Messages>, Box<Callbacks>) {
+        let log: Arc<Messages> = Arc::default();
+        let callbacks = Box::new(Callbacks {
+            logger: logger as *const c_void,
+            allocate: std::ptr::null(),
+            free: std::ptr::null(),
+            step_finished: std::ptr::null(),
+            env: Arc::as_ptr(&log) as *mut c_void,
+        });
+        let name = CString::new("plant").unwrap();
+        let g = CString::new(guid_text).unwrap();
+        let c = unsafe { (api().fmi2Instantiate)(name.as_ptr(), 1, g.as_ptr(), std::ptr::null(), &*callbacks, 0, 0) };
+        (c, log, callbacks)
+    }
+
+    /// Instantiated, with noise on or off, initialised at t = 0.
+    fn started(noise: bool) -> Fmu {
+        let (c, log, callbacks) = Self::try_new(&guid(10));
+        assert!(!c.is_null(), "{:?}", log.lock().unwrap());
+        let f = Fmu { c, log, _callbacks: callbacks };
+        unsafe {
+            assert_eq!((api().fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert_eq!((api().fmi2EnterInitializationMode)(c), OK);
+            assert_eq!((api().fmi2SetBoolean)(c, &vr::NOISE, 1, &(noise as c_int)), OK);
+            assert_eq!((api().fmi2ExitInitializationMode)(c), OK);
+        }
+        f
+    }
+
+    fn set_u(&self, u: &[f64]) -> Status {
+        let vrs: Vec<u32> = (1..=u.len() as u32).map(|i| vr::U + i).collect();
+        unsafe { (api().fmi2SetReal)(self.c, vrs.as_ptr(), vrs.len(), u.as_ptr()) }
+    }
+
+    fn get(&self, vrs: &[u32]) -> Vec<f64> {
+        let mut out = vec![0.0; vrs.len()];
+        assert_eq!(unsafe { (api().fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }, OK);
+        out
+    }
+
+    fn step(&self, t: f64, h: f64) -> Status {
+        unsafe { (api().fmi2DoStep)(self.c, t, h, 0) }
+    }
+
+    /// Steps k0..k0+steps at 1 ms with a force pattern; the outputs y, y_true, T[1] after each.
+    fn run(&self, k0: usize, steps: usize) -> Vec<[f64; 3]> {
+        (k0..k0 + steps)
+            .map(|k| {
+                let u: Vec<f64> = (0..10).map(|i| 0.1 * ((k + i) % 7) as f64).collect();
+                assert_eq!(self.set_u(&u), OK);
+                assert_eq!(self.step(k as f64 * 1e-3, 1e-3), OK);
+                let v = self.get(&[vr::Y, vr::Y_TRUE, vr::T + 1]);
+                [v[0], v[1], v[2]]
+            })
+            .collect()
+    }
+
+    fn last_error(&self) -> String {
+        let log = self.log.lock().unwrap();
+        let (status, category, message) = log.last().expect("a logged reason").clone();
+        assert_eq!((status, category.as_str()), (ERROR, "logStatusError"), "{message}");
+        message
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        unsafe { (api().fmi2FreeInstance)(self.c) }
+    }
+}
+
+#[test]
+fn wrong_guid_and_missing_arguments_are_refused_with_a_reason() {
+    let (c, log, _cb) = Fmu::try_new("{not-our-guid}");
+    assert!(c.is_null());
+    assert!(log.lock().unwrap()[0].2.contains("GUID {not-our-guid} does not match"));
+    let g = CString::new(guid(10)).unwrap();
+    let null = unsafe { (api().fmi2Instantiate)(std::ptr::null(), 1, g.as_ptr(), std::ptr::null(), std::ptr::null(), 0, 0) };
+    assert!(null.is_null());
+    // Model Exchange is not offered.
+    let (_, _, cb) = Fmu::try_new(&guid(10));
+    let name = CString::new("me").unwrap();
+    let me = unsafe { (api().fmi2Instantiate)(name.as_ptr(), 0, g.as_ptr(), std::ptr::null(), &*cb, 0, 0) };
+    assert!(me.is_null());
+}
+
+#[test]
+fn the_state_machine_and_the_step_are_enforced() {
+    let (c, log, cb) = Fmu::try_new(&guid(10));
+    let f = Fmu { c, log, _callbacks: cb };
+    assert_eq!(f.step(0.0, 1e-3), ERROR);
+    assert!(f.last_error().contains("fmi2DoStep must not be called in the instantiated state"));
+    let f = Fmu::started(false);
+    assert_eq!(f.step(0.0, 0.0), ERROR);
+    assert!(f.last_error().contains("communicationStepSize must be finite and > 0"));
+    assert_eq!(f.step(0.0, -1e-3), ERROR);
+    assert_eq!(f.step(0.0, f64::NAN), ERROR);
+    assert_eq!(f.step(0.5, 1e-3), ERROR);
+    assert!(f.last_error().contains("is not the instance's time 0"));
+    assert_eq!(f.step(0.0, 1e-3), OK);
+    assert_eq!(f.step(1e-3, 1e-3), OK);
+    assert_eq!(unsafe { (api().fmi2Terminate)(f.c) }, OK);
+    assert_eq!(f.step(2e-3, 1e-3), ERROR);
+    assert!(f.last_error().contains("in the terminated state"));
+}
+
+#[test]
+fn bad_values_and_references_are_refused_and_change_nothing() {
+    let f = Fmu::started(false);
+    assert_eq!(f.set_u(&[0.5; 10]), OK);
+    let mut u = vec![0.1; 10];
+    u[3] = f64::NAN;
+    assert_eq!(f.set_u(&u), ERROR);
+    assert!(f.last_error().contains("u[4] = NaN is not finite"));
+    assert_eq!(f.get(&[vr::U + 1, vr::U + 4]), vec![0.5, 0.5], "a refused call sets nothing");
+    let mut out = 0.0;
+    assert_eq!(unsafe { (api().fmi2GetReal)(f.c, &777_777, 1, &mut out) }, ERROR);
+    assert!(f.last_error().contains("777777 is not the value reference of a Real variable"));
+    assert_eq!(unsafe { (api().fmi2GetReal)(f.c, std::ptr::null(), 1, &mut out) }, ERROR);
+    assert!(f.last_error().contains("vr or value is NULL"));
+    // A fixed parameter after initialisation; an output at any time.
+    assert_eq!(unsafe { (api().fmi2SetReal)(f.c, &vr::K1, 1, &5.0) }, ERROR);
+    assert!(f.last_error().contains("k1 cannot be set: not in step-complete mode"));
+    assert_eq!(unsafe { (api().fmi2SetReal)(f.c, &vr::Y, 1, &5.0) }, ERROR);
+    assert!(f.last_error().contains("y cannot be set: it is calculated by the FMU"));
+    assert_eq!(unsafe { (api().fmi2SetInteger)(f.c, &vr::SEED, 1, &3) }, ERROR);
+    assert_eq!(unsafe { (api().fmi2GetFMUstate)(f.c, std::ptr::null_mut()) }, ERROR);
+    assert!(f.last_error().contains("FMUstate is NULL"));
+}
+
+#[test]
+fn a_bad_parameter_is_named_at_initialisation() {
+    let (c, log, cb) = Fmu::try_new(&guid(10));
+    let f = Fmu { c, log, _callbacks: cb };
+    unsafe {
+        assert_eq!((api().fmi2EnterInitializationMode)(c), OK);
+        assert_eq!((api().fmi2SetReal)(c, &vr::M, 1, &-1.0), OK);
+        assert_eq!((api().fmi2ExitInitializationMode)(c), ERROR);
+    }
+    assert!(f.last_error().contains("parameter m: must be > 0, got -1"));
+}
+
+#[test]
+fn double_free_and_calls_after_free_are_logged_not_fatal() {
+    let (c, log, _cb) = Fmu::try_new(&guid(10));
+    unsafe {
+        (api().fmi2FreeInstance)(c);
+        (api().fmi2FreeInstance)(c);
+        assert_eq!((api().fmi2Terminate)(c), ERROR);
+    }
+    let log = log.lock().unwrap();
+    assert!(log.iter().any(|m| m.2.contains("fmi2FreeInstance: the instance has already been freed")));
+    assert!(log.iter().any(|m| m.2.contains("fmi2Terminate: the instance has been freed")));
+    assert_eq!(unsafe { (api().fmi2Reset)(std::ptr::null_mut()) }, ERROR);
+}
+
+#[test]
+fn get_step_set_step_is_bit_identical() {
+    let f = Fmu::started(true);
+    f.run(0, 100);
+    let mut state = std::ptr::null_mut();
+    assert_eq!(unsafe { (api().fmi2GetFMUstate)(f.c, &mut state) }, OK);
+    let first = f.run(100, 200);
+    assert_eq!(unsafe { (api().fmi2SetFMUstate)(f.c, state) }, OK);
+    assert_eq!(f.run(100, 200), first);
+    assert_eq!(unsafe { (api().fmi2FreeFMUstate)(f.c, &mut state) }, OK);
+    assert!(state.is_null());
+}
+
+#[test]
+fn serialized_state_continues_in_another_instance() {
+    let (a, b) = (Fmu::started(true), Fmu::started(true));
+    a.run(0, 150);
+    let mut state = std::ptr::null_mut();
+    let mut size = 0;
+    let bytes = unsafe {
+        assert_eq!((api().fmi2GetFMUstate)(a.c, &mut state), OK);
+        assert_eq!((api().fmi2SerializedFMUstateSize)(a.c, state, &mut size), OK);
+        let mut bytes = vec![0 as c_char; size];
+        assert_eq!((api().fmi2SerializeFMUstate)(a.c, state, bytes.as_mut_ptr(), size), OK);
+        assert_eq!((api().fmi2SerializeFMUstate)(a.c, state, bytes.as_mut_ptr(), size - 1), ERROR);
+        bytes
+    };
+    let mut copy = std::ptr::null_mut();
+    unsafe {
+        assert_eq!((api().fmi2DeSerializeFMUstate)(b.c, bytes.as_ptr(), size, &mut copy), OK);
+        assert_eq!((api().fmi2SetFMUstate)(b.c, copy), OK);
+        // A state of another instance is not this one's.
+        assert_eq!((api().fmi2SetFMUstate)(b.c, state), ERROR);
+        let garbage = [7 as c_char; 40];
+        let mut bad = std::ptr::null_mut();
+        assert_eq!((api().fmi2DeSerializeFMUstate)(b.c, garbage.as_ptr(), 40, &mut bad), ERROR);
+        assert!(bad.is_null());
+    }
+    assert!(b.last_error().contains("not a state saved by this FMU"));
+    assert_eq!(a.run(150, 100), b.run(150, 100));
+}
+
+#[test]
+fn reset_returns_to_the_start_values() {
+    let f = Fmu::started(true);
+    let first = f.run(0, 50);
+    unsafe {
+        assert_eq!((api().fmi2Reset)(f.c), OK);
+        assert_eq!((api().fmi2EnterInitializationMode)(f.c), OK);
+        assert_eq!(f.get(&[vr::K1, vr::U + 1, vr::Y_TRUE]), vec![4.0, 0.0, 0.0]);
+        assert_eq!((api().fmi2ExitInitializationMode)(f.c), OK);
+    }
+    assert_eq!(f.run(0, 50), first);
+}
+
+#[test]
+fn instances_are_independent_alternately_and_in_threads() {
+    let alone = Fmu::started(true).run(0, 300);
+    let (a, b) = (Fmu::started(true), Fmu::started(true));
+    let mut ra = Vec::new();
+    let mut rb = Vec::new();
+    for k in 0..300 {
+        ra.extend(a.run(k, 1));
+        rb.extend(b.run(k, 1));
+    }
+    assert_eq!(ra, alone);
+    assert_eq!(rb, alone);
+    let threads: Vec<_> = (0..2)
+        .map(|_| {
+            let f = Fmu::started(true);
+            std::thread::spawn(move || f.run(0, 300))
+        })
+        .collect();
+    for t in threads {
+        assert_eq!(t.join().unwrap(), alone);
+    }
+}
+
+/// Resident memory of this process, bytes.
+fn rss() -> usize {
+    let statm = std::fs::read_to_string("/proc/self/statm").unwrap();
+    let pages: usize = statm.split_whitespace().nth(1).unwrap().parse().unwrap();
+    pages * 4096
+}
+
+#[test]
+fn a_hundred_live_instances_work_and_each_holds_under_a_mebibyte() {
+    let before = rss();
+    let fmus: Vec<Fmu> = (0..100).map(|_| Fmu::started(false)).collect();
+    for f in &fmus {
+        f.run(0, 3);
+    }
+    let per_instance = rss().saturating_sub(before) / 100;
+    assert!(per_instance <= 1 << 20, "{per_instance} bytes per instance");
+    let reference = fmus[0].get(&[vr::Y_TRUE]);
+    assert!(fmus.iter().all(|f| f.get(&[vr::Y_TRUE]) == reference));
+}
