@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="esaa_plant" guid="{8e8fa6eb-b3f5-0630-8029-0a61e8575c93}" description="Array of 10 electromagnetic soft actuators: mass-spring-damper chain with thermal dynamics and seeded noise (cm, cN, s)" author="esaa" version="0.1.0" generationTool="esaa-plant-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="esaa_plant" guid="{6d68e9c4-6dd0-7858-252b-2100b97e2e70}" description="Array of 10 electromagnetic soft actuators: mass-spring-damper chain with thermal dynamics and seeded noise (cm, cN, s)" author="esaa" version="0.1.0" generationTool="esaa-plant-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="esaa_plant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="cm"><BaseUnit m="1" factor="0.01"/></Unit>
@@ -15,7 +15,7 @@
   <LogCategories>
     <Category name="logStatusError" description="Calls refused with fmi2Error or fmi2Fatal, with the reason"/>
     <Category name="logStatusWarning" description="Calls answered with fmi2Warning"/>
-    <Category name="logCalls" description="Every FMI call (verbose)"/>
+    <Category name="logCalls" description="Every fmi2SetupExperiment and fmi2DoStep call (verbose; enable it with fmi2SetDebugLogging)"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="30.0" stepSize="0.001"/>
   <ModelVariables>

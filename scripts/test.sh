@@ -1,8 +1,14 @@
 #!/usr/bin/env bash
-# Runs every check CI runs: formatting, clippy with warnings as errors, all tests (release
-# profile, the same build `esaa paper` uses). Installs nothing beyond what cargo fetches.
+# Runs every check CI runs: formatting, clippy with warnings as errors, the Rust tests (release
+# profile, the build `esaa paper` uses) and the Python tests against the packaged FMU (fmpy,
+# libcosim, the C header check). Installs what the tests need: cargo fetches the crates, and
+# scripts/python-env.sh makes the pinned venv in target/py.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo fmt --all -- --check
 cargo clippy --release --workspace --all-targets -- -D warnings
+# The plant's cdylib and the esaa binary, which the C ABI and Python tests load and run.
+cargo build --release -p esaa-plant-fmu -p esaa-bridge
 cargo test --release --workspace
+python=$(scripts/python-env.sh)
+(cd tests/python && "$python" -m pytest -q)

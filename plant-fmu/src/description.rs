@@ -12,7 +12,7 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
         "Calls refused with fmi2Error or fmi2Fatal, with the reason",
     ),
     ("logStatusWarning", "Calls answered with fmi2Warning"),
-    ("logCalls", "Every FMI call (verbose)"),
+    ("logCalls", "Every fmi2SetupExperiment and fmi2DoStep call (verbose; enable it with fmi2SetDebugLogging)"),
 ];
 const GUID_PLACEHOLDER: &str = "{00000000-0000-0000-0000-000000000000}";
 

@@ -268,8 +268,10 @@ pub unsafe extern "C" fn fmi2Instantiate(
         };
         let resources = string(fmuResourceLocation).and_then(|uri| resource_path(&uri));
         match Instance::<EsaaPlant>::new(&guid, resources.as_deref(), log) {
-            Ok(mut instance) => {
-                instance.set_debug_logging(loggingOn != 0, &[]);
+            Ok(instance) => {
+                // Errors and warnings are always logged; the verbose logCalls category waits
+                // for fmi2SetDebugLogging, so a host's loggingOn does not flood its log.
+                let _ = loggingOn;
                 let component = Box::new(Component {
                     instance,
                     states: HashSet::new(),

@@ -87,7 +87,10 @@ fn library() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     let deps = exe.parent().unwrap();
     // deps/ first: `cargo test` rebuilds the cdylib there, `cargo build` copies it one level up.
-    let candidates = [deps.join("libesaa_plant.so"), deps.parent().unwrap().join("libesaa_plant.so")];
+    let candidates = [
+        deps.join("libesaa_plant.so"),
+        deps.parent().unwrap().join("libesaa_plant.so"),
+    ];
     candidates
         .iter()
         .find(|p| p.exists())
@@ -122,7 +125,17 @@ impl Fmu {
         });
         let name = CString::new("plant").unwrap();
         let g = CString::new(guid_text).unwrap();
-        let c = unsafe { (api().fmi2Instantiate)(name.as_ptr(), 1, g.as_ptr(), std::ptr::null(), &*callbacks, 0, 0) };
+        let c = unsafe {
+            (api().fmi2Instantiate)(
+                name.as_ptr(),
+                1,
+                g.as_ptr(),
+                std::ptr::null(),
+                &*callbacks,
+                0,
+                0,
+            )
+        };
         (c, log, callbacks)
     }
 
@@ -130,11 +143,18 @@ impl Fmu {
     fn started(noise: bool) -> Fmu {
         let (c, log, callbacks) = Self::try_new(&guid(10));
         assert!(!c.is_null(), "{:?}", log.lock().unwrap());
-        let f = Fmu { c, log, _callbacks: callbacks };
+        let f = Fmu {
+            c,
+            log,
+            _callbacks: callbacks,
+        };
         unsafe {
             assert_eq!((api().fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
             assert_eq!((api().fmi2EnterInitializationMode)(c), OK);
-            assert_eq!((api().fmi2SetBoolean)(c, &vr::NOISE, 1, &(noise as c_int)), OK);
+            assert_eq!(
+                (api().fmi2SetBoolean)(c, &vr::NOISE, 1, &(noise as c_int)),
+                OK
+            );
             assert_eq!((api().fmi2ExitInitializationMode)(c), OK);
         }
         f
@@ -147,7 +167,10 @@ impl Fmu {
 
     fn get(&self, vrs: &[u32]) -> Vec<f64> {
         let mut out = vec![0.0; vrs.len()];
-        assert_eq!(unsafe { (api().fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }, OK);
+        assert_eq!(
+            unsafe { (api().fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) },
+            OK
+        );
         out
     }
 
@@ -171,7 +194,11 @@ impl Fmu {
     fn last_error(&self) -> String {
         let log = self.log.lock().unwrap();
         let (status, category, message) = log.last().expect("a logged reason").clone();
-        assert_eq!((status, category.as_str()), (ERROR, "logStatusError"), "{message}");
+        assert_eq!(
+            (status, category.as_str()),
+            (ERROR, "logStatusError"),
+            "{message}"
+        );
         message
     }
 }
@@ -186,26 +213,48 @@ impl Drop for Fmu {
 fn wrong_guid_and_missing_arguments_are_refused_with_a_reason() {
     let (c, log, _cb) = Fmu::try_new("{not-our-guid}");
     assert!(c.is_null());
-    assert!(log.lock().unwrap()[0].2.contains("GUID {not-our-guid} does not match"));
+    assert!(log.lock().unwrap()[0]
+        .2
+        .contains("GUID {not-our-guid} does not match"));
     let g = CString::new(guid(10)).unwrap();
-    let null = unsafe { (api().fmi2Instantiate)(std::ptr::null(), 1, g.as_ptr(), std::ptr::null(), std::ptr::null(), 0, 0) };
+    let null = unsafe {
+        (api().fmi2Instantiate)(
+            std::ptr::null(),
+            1,
+            g.as_ptr(),
+            std::ptr::null(),
+            std::ptr::null(),
+            0,
+            0,
+        )
+    };
     assert!(null.is_null());
     // Model Exchange is not offered.
     let (_, _, cb) = Fmu::try_new(&guid(10));
     let name = CString::new("me").unwrap();
-    let me = unsafe { (api().fmi2Instantiate)(name.as_ptr(), 0, g.as_ptr(), std::ptr::null(), &*cb, 0, 0) };
+    let me = unsafe {
+        (api().fmi2Instantiate)(name.as_ptr(), 0, g.as_ptr(), std::ptr::null(), &*cb, 0, 0)
+    };
     assert!(me.is_null());
 }
 
 #[test]
 fn the_state_machine_and_the_step_are_enforced() {
     let (c, log, cb) = Fmu::try_new(&guid(10));
-    let f = Fmu { c, log, _callbacks: cb };
+    let f = Fmu {
+        c,
+        log,
+        _callbacks: cb,
+    };
     assert_eq!(f.step(0.0, 1e-3), ERROR);
-    assert!(f.last_error().contains("fmi2DoStep must not be called in the instantiated state"));
+    assert!(f
+        .last_error()
+        .contains("fmi2DoStep must not be called in the instantiated state"));
     let f = Fmu::started(false);
     assert_eq!(f.step(0.0, 0.0), ERROR);
-    assert!(f.last_error().contains("communicationStepSize must be finite and > 0"));
+    assert!(f
+        .last_error()
+        .contains("communicationStepSize must be finite and > 0"));
     assert_eq!(f.step(0.0, -1e-3), ERROR);
     assert_eq!(f.step(0.0, f64::NAN), ERROR);
     assert_eq!(f.step(0.5, 1e-3), ERROR);
@@ -225,26 +274,52 @@ fn bad_values_and_references_are_refused_and_change_nothing() {
     u[3] = f64::NAN;
     assert_eq!(f.set_u(&u), ERROR);
     assert!(f.last_error().contains("u[4] = NaN is not finite"));
-    assert_eq!(f.get(&[vr::U + 1, vr::U + 4]), vec![0.5, 0.5], "a refused call sets nothing");
+    assert_eq!(
+        f.get(&[vr::U + 1, vr::U + 4]),
+        vec![0.5, 0.5],
+        "a refused call sets nothing"
+    );
     let mut out = 0.0;
-    assert_eq!(unsafe { (api().fmi2GetReal)(f.c, &777_777, 1, &mut out) }, ERROR);
-    assert!(f.last_error().contains("777777 is not the value reference of a Real variable"));
-    assert_eq!(unsafe { (api().fmi2GetReal)(f.c, std::ptr::null(), 1, &mut out) }, ERROR);
+    assert_eq!(
+        unsafe { (api().fmi2GetReal)(f.c, &777_777, 1, &mut out) },
+        ERROR
+    );
+    assert!(f
+        .last_error()
+        .contains("777777 is not the value reference of a Real variable"));
+    assert_eq!(
+        unsafe { (api().fmi2GetReal)(f.c, std::ptr::null(), 1, &mut out) },
+        ERROR
+    );
     assert!(f.last_error().contains("vr or value is NULL"));
     // A fixed parameter after initialisation; an output at any time.
     assert_eq!(unsafe { (api().fmi2SetReal)(f.c, &vr::K1, 1, &5.0) }, ERROR);
-    assert!(f.last_error().contains("k1 cannot be set: not in step-complete mode"));
+    assert!(f
+        .last_error()
+        .contains("k1 cannot be set: not in step-complete mode"));
     assert_eq!(unsafe { (api().fmi2SetReal)(f.c, &vr::Y, 1, &5.0) }, ERROR);
-    assert!(f.last_error().contains("y cannot be set: it is calculated by the FMU"));
-    assert_eq!(unsafe { (api().fmi2SetInteger)(f.c, &vr::SEED, 1, &3) }, ERROR);
-    assert_eq!(unsafe { (api().fmi2GetFMUstate)(f.c, std::ptr::null_mut()) }, ERROR);
+    assert!(f
+        .last_error()
+        .contains("y cannot be set: it is calculated by the FMU"));
+    assert_eq!(
+        unsafe { (api().fmi2SetInteger)(f.c, &vr::SEED, 1, &3) },
+        ERROR
+    );
+    assert_eq!(
+        unsafe { (api().fmi2GetFMUstate)(f.c, std::ptr::null_mut()) },
+        ERROR
+    );
     assert!(f.last_error().contains("FMUstate is NULL"));
 }
 
 #[test]
 fn a_bad_parameter_is_named_at_initialisation() {
     let (c, log, cb) = Fmu::try_new(&guid(10));
-    let f = Fmu { c, log, _callbacks: cb };
+    let f = Fmu {
+        c,
+        log,
+        _callbacks: cb,
+    };
     unsafe {
         assert_eq!((api().fmi2EnterInitializationMode)(c), OK);
         assert_eq!((api().fmi2SetReal)(c, &vr::M, 1, &-1.0), OK);
@@ -262,8 +337,12 @@ fn double_free_and_calls_after_free_are_logged_not_fatal() {
         assert_eq!((api().fmi2Terminate)(c), ERROR);
     }
     let log = log.lock().unwrap();
-    assert!(log.iter().any(|m| m.2.contains("fmi2FreeInstance: the instance has already been freed")));
-    assert!(log.iter().any(|m| m.2.contains("fmi2Terminate: the instance has been freed")));
+    assert!(log.iter().any(|m| m
+        .2
+        .contains("fmi2FreeInstance: the instance has already been freed")));
+    assert!(log
+        .iter()
+        .any(|m| m.2.contains("fmi2Terminate: the instance has been freed")));
     assert_eq!(unsafe { (api().fmi2Reset)(std::ptr::null_mut()) }, ERROR);
 }
 
@@ -288,21 +367,36 @@ fn serialized_state_continues_in_another_instance() {
     let mut size = 0;
     let bytes = unsafe {
         assert_eq!((api().fmi2GetFMUstate)(a.c, &mut state), OK);
-        assert_eq!((api().fmi2SerializedFMUstateSize)(a.c, state, &mut size), OK);
+        assert_eq!(
+            (api().fmi2SerializedFMUstateSize)(a.c, state, &mut size),
+            OK
+        );
         let mut bytes = vec![0 as c_char; size];
-        assert_eq!((api().fmi2SerializeFMUstate)(a.c, state, bytes.as_mut_ptr(), size), OK);
-        assert_eq!((api().fmi2SerializeFMUstate)(a.c, state, bytes.as_mut_ptr(), size - 1), ERROR);
+        assert_eq!(
+            (api().fmi2SerializeFMUstate)(a.c, state, bytes.as_mut_ptr(), size),
+            OK
+        );
+        assert_eq!(
+            (api().fmi2SerializeFMUstate)(a.c, state, bytes.as_mut_ptr(), size - 1),
+            ERROR
+        );
         bytes
     };
     let mut copy = std::ptr::null_mut();
     unsafe {
-        assert_eq!((api().fmi2DeSerializeFMUstate)(b.c, bytes.as_ptr(), size, &mut copy), OK);
+        assert_eq!(
+            (api().fmi2DeSerializeFMUstate)(b.c, bytes.as_ptr(), size, &mut copy),
+            OK
+        );
         assert_eq!((api().fmi2SetFMUstate)(b.c, copy), OK);
         // A state of another instance is not this one's.
         assert_eq!((api().fmi2SetFMUstate)(b.c, state), ERROR);
         let garbage = [7 as c_char; 40];
         let mut bad = std::ptr::null_mut();
-        assert_eq!((api().fmi2DeSerializeFMUstate)(b.c, garbage.as_ptr(), 40, &mut bad), ERROR);
+        assert_eq!(
+            (api().fmi2DeSerializeFMUstate)(b.c, garbage.as_ptr(), 40, &mut bad),
+            ERROR
+        );
         assert!(bad.is_null());
     }
     assert!(b.last_error().contains("not a state saved by this FMU"));

@@ -1,0 +1,74 @@
+"""Shared fixtures: the esaa binary, the packaged plant FMU, and the in-process reference."""
+
+import csv
+import io
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+N = 10
+
+
+def esaa_binary() -> Path:
+    exe = Path(os.environ.get("ESAA_BIN", ROOT / "target" / "release" / "esaa"))
+    if not exe.exists():
+        pytest.fail(f"{exe} not found: build it with `cargo build --release -p esaa-bridge` (scripts/test.sh does)")
+    return exe
+
+
+@pytest.fixture(scope="session")
+def esaa() -> Path:
+    return esaa_binary()
+
+
+@pytest.fixture(scope="session")
+def fmu(tmp_path_factory, esaa) -> str:
+    """esaa_plant.fmu for n = 10, packaged by `esaa fmu` as a user would."""
+    out = tmp_path_factory.mktemp("fmu") / "esaa_plant.fmu"
+    subprocess.run([esaa, "fmu", "--out", out], check=True, cwd=ROOT)
+    return str(out)
+
+
+def schedule(seed: int = 0):
+    """Forces that change at irregular times (off the 1 ms grid): [(t, [u1..u10]), ...]."""
+    rng = np.random.default_rng(seed)
+    times = [0.0, 0.0123, 0.0371, 0.05, 0.0777, 0.0901]
+    return [(t, [float(u) for u in rng.uniform(-0.5, 1.0, N)]) for t in times]
+
+
+def fmpy_input(rows, stop):
+    """The schedule as an fmpy input table: a repeated time marks each change as an event, so
+    fmpy shortens its step to land on it and the forces are held constant in between."""
+    names = ["time"] + [f"u[{i}]" for i in range(1, N + 1)]
+    points = [(0.0, rows[0][1])]
+    for (t, u), (_, previous) in zip(rows[1:], rows[:-1]):
+        points += [(t, previous), (t, u)]
+    points.append((stop, rows[-1][1]))
+    table = np.zeros(len(points), dtype=[(n, np.float64) for n in names])
+    for k, (t, u) in enumerate(points):
+        table[k] = (t, *u)
+    return table
+
+
+def replay(esaa: Path, rows, settings, stop, tmp_path: Path):
+    """esaa-model's plant stepped in process through the same schedule (`esaa replay`)."""
+    sched = tmp_path / "schedule.csv"
+    with open(sched, "w") as f:
+        f.write("time," + ",".join(f"u[{i}]" for i in range(1, N + 1)) + "\n")
+        for t, u in rows:
+            f.write(",".join(repr(v) for v in [t, *u]) + "\n")
+    cmd = [esaa, "replay", sched, "--stop", repr(stop)]
+    for s in settings:
+        cmd += ["--set", s]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    reader = csv.reader(io.StringIO(out))
+    header = next(reader)
+    data = np.array([[float(v) for v in row] for row in reader])
+    return {name: data[:, j] for j, name in enumerate(header)}
+
+
+OUTPUTS = ["y", "y_true"] + [f"T[{i}]" for i in range(1, N + 1)]
