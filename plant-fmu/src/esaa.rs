@@ -142,13 +142,13 @@ impl Model for EsaaPlant {
     }
 
     fn set_real(&mut self, r: u32, value: f64) -> Result<(), String> {
-        let name = self
-            .vars
-            .iter()
-            .find(|v| v.vr == r)
-            .map_or_else(|| r.to_string(), |v| v.name.clone());
         if !value.is_finite() {
-            return Err(format!("{name} = {value} is not finite"));
+            let name = self
+                .vars
+                .iter()
+                .find(|v| v.vr == r)
+                .map(|v| v.name.as_str());
+            return Err(format!("{} = {value} is not finite", name.unwrap_or("?")));
         }
         if let Some(i) = Self::index(r, vr::U, self.n) {
             self.inputs[i] = value;

@@ -788,8 +788,72 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 
 #[cfg(test)]
 mod tests {
-    use super::resource_path;
-    use std::path::PathBuf;
+    use super::*;
+    use crate::description::guid;
+    use std::sync::Mutex;
+
+    /// Stands in for the host's variadic logger: the FMU passes "%s" and one string, which the
+    /// x86_64/aarch64 Linux conventions deliver like a sixth ordinary argument.
+    unsafe extern "C" fn capture(
+        env: *mut c_void,
+        _name: *const c_char,
+        _status: fmi2Status,
+        _category: *const c_char,
+        _fmt: *const c_char,
+        message: *const c_char,
+    ) {
+        let log = &*(env as *const Mutex<Vec<String>>);
+        log.lock()
+            .unwrap()
+            .push(CStr::from_ptr(message).to_string_lossy().into_owned());
+    }
+
+    #[test]
+    fn a_panic_inside_a_call_becomes_fatal_and_is_logged() {
+        let log: Mutex<Vec<String>> = Mutex::new(Vec::new());
+        let callbacks = fmi2CallbackFunctions {
+            // SAFETY: see `capture`.
+            logger: Some(unsafe {
+                std::mem::transmute::<_, fmi2CallbackLogger>(
+                    capture as unsafe extern "C" fn(_, _, _, _, _, _),
+                )
+            }),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: &log as *const _ as *mut c_void,
+        };
+        let (name, g) = (CString::new("p").unwrap(), CString::new(guid(10)).unwrap());
+        let c = unsafe {
+            fmi2Instantiate(
+                name.as_ptr(),
+                1,
+                g.as_ptr(),
+                std::ptr::null(),
+                &callbacks,
+                0,
+                0,
+            )
+        };
+        assert!(!c.is_null());
+        let s = with(c, "fmi2Probe", |_| panic!("boom"));
+        assert_eq!(s, Status::Fatal as fmi2Status);
+        assert!(log
+            .lock()
+            .unwrap()
+            .iter()
+            .any(|m| m == "fmi2Probe: internal error (panic): boom"));
+        assert_eq!(fmi2EnterInitializationMode(c), Status::Error as fmi2Status);
+        assert!(log
+            .lock()
+            .unwrap()
+            .last()
+            .unwrap()
+            .contains("in the error state"));
+        assert_eq!(fmi2Reset(c), Status::Ok as fmi2Status);
+        assert_eq!(fmi2EnterInitializationMode(c), Status::Ok as fmi2Status);
+        unsafe { fmi2FreeInstance(c) };
+    }
 
     #[test]
     fn resource_uris_become_paths() {

@@ -454,6 +454,7 @@ fn a_hundred_live_instances_work_and_each_holds_under_a_mebibyte() {
         f.run(0, 3);
     }
     let per_instance = rss().saturating_sub(before) / 100;
+    eprintln!("resident memory per live instance: {per_instance} bytes");
     assert!(per_instance <= 1 << 20, "{per_instance} bytes per instance");
     let reference = fmus[0].get(&[vr::Y_TRUE]);
     assert!(fmus.iter().all(|f| f.get(&[vr::Y_TRUE]) == reference));
