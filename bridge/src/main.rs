@@ -1,8 +1,11 @@
 //! `esaa`: run scenarios, reproduce the paper, inspect Phase 1.
 
 use clap::{Parser, Subcommand};
+use esaa_bridge::cosim::{self, ChildController, CosimOptions, TimeoutSettings};
 use esaa_bridge::experiment::{self, one_based, Phase1Report, Report};
+use esaa_bridge::peer::ControllerArgs;
 use esaa_bridge::scenario::{paper_case, PAPER_CASES};
+use esaa_bridge::transport::NetworkArgs;
 use esaa_bridge::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -20,17 +23,27 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run one scenario file; writes trace.csv, metrics.json and plots.
+    /// Run one scenario file as a co-simulation (plant FMU here, controller peer over Zenoh);
+    /// writes trace.csv, metrics.json and plots.
     Run {
         file: PathBuf,
         /// Output folder [default: results/<scenario name>].
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        link: LinkArgs,
     },
     /// Reproduce the paper's five cases; writes one folder per case and summary.json.
     Paper {
         #[arg(long, default_value = "results")]
         out: PathBuf,
+        #[command(flatten)]
+        link: LinkArgs,
+    },
+    /// Serve as the controller peer (the same as the esaa-controller binary).
+    Controller {
+        #[command(flatten)]
+        args: ControllerArgs,
     },
     /// Package the plant as an FMI 2.0 Co-Simulation FMU (builds the plant library if needed).
     Fmu {
@@ -71,6 +84,92 @@ enum Command {
     },
 }
 
+/// How plant and controller are coupled.
+#[derive(Clone, Debug, clap::Args)]
+struct LinkArgs {
+    /// Plant and controller in this process (no FMU, no Zenoh).
+    #[arg(long)]
+    in_process: bool,
+    /// Without --connect or --zenoh-config, a controller peer is started as a child process on
+    /// loopback; with them, the master looks for one there.
+    #[command(flatten)]
+    network: NetworkArgs,
+    /// Seconds to wait for a controller peer to appear.
+    #[arg(long, default_value_t = 20.0)]
+    controller_timeout: f64,
+    /// Seconds without a command after which the controller counts as dead.
+    #[arg(long, default_value_t = 1.0)]
+    command_timeout: f64,
+}
+
+impl LinkArgs {
+    fn options(&self) -> Result<CosimOptions, String> {
+        for (name, v) in [
+            ("--controller-timeout", self.controller_timeout),
+            ("--command-timeout", self.command_timeout),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} must be > 0, got {v}"));
+            }
+        }
+        Ok(CosimOptions {
+            network: self.network.network(),
+            timeouts: TimeoutSettings {
+                controller_s: self.controller_timeout,
+                command_s: self.command_timeout,
+            },
+        })
+    }
+}
+
+/// Where the runs of one command get their plant FMU and controller.
+enum Link {
+    InProcess,
+    Cosim {
+        options: CosimOptions,
+        work: tempfile::TempDir,
+        _child: Option<ChildController>,
+    },
+}
+
+impl Link {
+    /// For co-simulation, one controller child (unless the user named one) serves every run.
+    fn new(args: &LinkArgs) -> Result<Self, String> {
+        if args.in_process {
+            return Ok(Link::InProcess);
+        }
+        let mut options = args.options()?;
+        let work = tempfile::Builder::new()
+            .prefix("esaa-run-")
+            .tempdir()
+            .map_err(|e| format!("temporary folder: {e}"))?;
+        let child = if options.network.connect.is_empty() && options.network.config.is_none() {
+            let (child, endpoint) = ChildController::spawn(&options.network.namespace)?;
+            options.network.connect = vec![endpoint];
+            Some(child)
+        } else {
+            None
+        };
+        Ok(Link::Cosim {
+            options,
+            work,
+            _child: child,
+        })
+    }
+
+    fn run(&self, s: &Scenario) -> Result<(Report, esaa_bridge::closed_loop::Outcome), String> {
+        match self {
+            Link::InProcess => experiment::run_in_process(s).map_err(|e| e.to_string()),
+            Link::Cosim { options, work, .. } => {
+                let dir = work.path().join(format!("n{}", s.plant.actuators));
+                std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+                let fmu = cosim::scenario_fmu(s, &dir)?;
+                cosim::run(s, &fmu, options)
+            }
+        }
+    }
+}
+
 /// Exit code for input the user must fix (a scenario, a setting).
 const BAD_INPUT: u8 = 2;
 /// Exit code for a run that started and failed.
@@ -78,10 +177,14 @@ const RUN_FAILED: u8 = 1;
 
 fn main() -> ExitCode {
     match Cli::parse().command {
-        Command::Run { file, out } => match Scenario::load(&file) {
+        Command::Run { file, out, link } => match Scenario::load(&file) {
             Ok(s) => {
                 let dir = out.unwrap_or_else(|| Path::new("results").join(&s.name));
-                match run_one(&s, &dir) {
+                let link = match Link::new(&link) {
+                    Ok(l) => l,
+                    Err(e) => return fail(BAD_INPUT, &e),
+                };
+                match run_one(&link, &s, &dir) {
                     Ok(r) => {
                         print_table(&[r]);
                         ExitCode::SUCCESS
@@ -91,7 +194,14 @@ fn main() -> ExitCode {
             }
             Err(e) => fail(BAD_INPUT, &e),
         },
-        Command::Paper { out } => paper(&out),
+        Command::Paper { out, link } => match Link::new(&link) {
+            Ok(link) => paper(&link, &out),
+            Err(e) => fail(BAD_INPUT, &e),
+        },
+        Command::Controller { args } => match args.serve() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(RUN_FAILED, &e),
+        },
         Command::Phase1 { file, json } => phase1(&file, json),
         Command::Fmu {
             actuators,
@@ -183,10 +293,10 @@ fn fail(code: u8, e: &dyn std::fmt::Display) -> ExitCode {
 }
 
 /// Runs, writes results (also after a failure: the trace so far is kept), returns the report.
-fn run_one(s: &Scenario, dir: &Path) -> Result<Report, ExitCode> {
-    let (report, outcome) = match experiment::run_in_process(s) {
+fn run_one(link: &Link, s: &Scenario, dir: &Path) -> Result<Report, ExitCode> {
+    let (report, outcome) = match link.run(s) {
         Ok(r) => r,
-        Err(e) => return Err(fail(BAD_INPUT, &format!("{}: {e}", s.name))),
+        Err(e) => return Err(fail(RUN_FAILED, &format!("{}: {e}", s.name))),
     };
     if let Err(e) = experiment::write_results(dir, s, &report, &outcome) {
         return Err(fail(RUN_FAILED, &e));
@@ -205,11 +315,11 @@ fn run_one(s: &Scenario, dir: &Path) -> Result<Report, ExitCode> {
     Ok(report)
 }
 
-fn paper(out: &Path) -> ExitCode {
+fn paper(link: &Link, out: &Path) -> ExitCode {
     let mut reports = Vec::new();
     for (i, (name, _)) in PAPER_CASES.iter().enumerate() {
         let s = paper_case(i);
-        match run_one(&s, &out.join(name)) {
+        match run_one(link, &s, &out.join(name)) {
             Ok(r) => reports.push(r),
             Err(code) => return code,
         }

@@ -19,6 +19,41 @@ pub struct Scenario {
     pub reference: Reference,
     pub controller: Design,
     pub selection: Selection,
+    /// The plant FMU of a co-simulation and how its variables map to the loop's signals.
+    pub fmu: FmuSection,
+}
+
+/// `[fmu]`: which FMU plays the plant. Variable names are patterns in which `{i}` stands for
+/// the actuator number 1..n.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FmuSection {
+    /// Path of an FMI 2.0 Co-Simulation FMU, relative to the scenario file; empty: esaa's own
+    /// plant FMU, packaged for `plant.actuators`.
+    pub path: String,
+    /// Force input of actuator i.
+    pub input: String,
+    /// Measured output fed to the controller.
+    pub output: String,
+    /// True output for the trace (empty: none; the trace then repeats `output`).
+    pub true_output: String,
+    /// Temperature of actuator i (empty: none; the trace then holds zeros).
+    pub temperature: String,
+    /// Set the [plant] values on FMU parameters of the same names (k1, V, seed, noise, ...).
+    pub parameters: bool,
+}
+
+impl Default for FmuSection {
+    fn default() -> Self {
+        Self {
+            path: String::new(),
+            input: "u[{i}]".into(),
+            output: "y".into(),
+            true_output: "y_true".into(),
+            temperature: "T[{i}]".into(),
+            parameters: true,
+        }
+    }
 }
 
 impl Default for Scenario {
@@ -32,6 +67,7 @@ impl Default for Scenario {
             reference: Reference::default(),
             controller: Design::default(),
             selection: Selection::default(),
+            fmu: FmuSection::default(),
         }
     }
 }
@@ -60,8 +96,12 @@ impl Scenario {
             file: origin.into(),
             message,
         };
-        let s: Scenario = toml::from_str(text).map_err(|e| fail(e.to_string()))?;
+        let mut s: Scenario = toml::from_str(text).map_err(|e| fail(e.to_string()))?;
         s.validate().map_err(fail)?;
+        if !s.fmu.path.is_empty() && Path::new(&s.fmu.path).is_relative() {
+            let dir = origin.parent().unwrap_or(Path::new(""));
+            s.fmu.path = dir.join(&s.fmu.path).to_string_lossy().into_owned();
+        }
         Ok(s)
     }
 
@@ -89,6 +129,19 @@ impl Scenario {
         self.selection
             .validate(self.plant.actuators)
             .map_err(|e| format!("selection.{e}"))?;
+        for (field, pattern) in [
+            ("input", &self.fmu.input),
+            ("temperature", &self.fmu.temperature),
+        ] {
+            if !pattern.is_empty() && !pattern.contains("{i}") {
+                return Err(format!(
+                    "fmu.{field}: {pattern:?} must contain {{i}}, the actuator number"
+                ));
+            }
+        }
+        if self.fmu.output.is_empty() {
+            return Err("fmu.output: must name the measured output".into());
+        }
         Ok(())
     }
 

@@ -1,0 +1,26 @@
+//! `esaa-controller`: the LQG controller with actuator selection as a Zenoh peer (the same as
+//! `esaa controller`).
+use clap::Parser;
+use esaa_bridge::peer::ControllerArgs;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "esaa-controller",
+    version,
+    about = "The ESAA controller as a Zenoh peer: waits for runs, plans them, answers every measurement with a command"
+)]
+struct Cli {
+    #[command(flatten)]
+    args: ControllerArgs,
+}
+
+fn main() -> ExitCode {
+    match Cli::parse().args.serve() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("esaa-controller: error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}

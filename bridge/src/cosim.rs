@@ -1,0 +1,309 @@
+//! The co-simulation: the plant in an FMU stepped by this master, the controller a separate
+//! Zenoh peer (a child process on loopback unless the user points at one), both coupled by the
+//! foundation's lockstep loop.
+
+use crate::closed_loop::{self, Error, Outcome, Plant, Sample};
+use crate::experiment::{Report, WindowReport};
+use crate::fmi::schema::Kind;
+use crate::fmi::{Fmu, Instance};
+use crate::package;
+use crate::protocol::PlantInfo;
+use crate::remote::{RemoteController, Timeouts};
+use crate::scenario::FmuSection;
+use crate::trace::Metrics;
+use crate::transport::{self, Network};
+use crate::Scenario;
+use esaa_model::Params;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+/// An FMU as the loop's [`Plant`]: forces in, measured (and, when present, true) output and
+/// temperatures out, drift-free communication points t0 + k h.
+pub struct FmuPlant {
+    instance: Instance,
+    inputs: Vec<u32>,
+    output: u32,
+    true_output: Option<u32>,
+    temperatures: Option<Vec<u32>>,
+    saturations: Option<u32>,
+    buf: Vec<f64>,
+}
+
+fn pattern(p: &str, i: usize) -> String {
+    p.replace("{i}", &i.to_string())
+}
+
+/// The [plant] parameters under the names the esaa FMU (and any FMU that follows it) uses.
+fn parameter_values(p: &Params) -> Vec<(&'static str, f64)> {
+    vec![
+        ("k1", p.k1),
+        ("k2", p.k2),
+        ("c1", p.c1),
+        ("c2", p.c2),
+        ("m", p.m),
+        ("alpha", p.alpha),
+        ("V", p.v),
+        ("W", p.w),
+        ("noise_step", p.noise_step),
+        ("a", p.a),
+        ("b", p.b),
+        ("T_amb", p.t_amb),
+        ("u_max", p.u_max.unwrap_or(0.0)),
+        ("seed", p.seed as f64),
+        ("noise", if p.noise { 1.0 } else { 0.0 }),
+    ]
+}
+
+impl FmuPlant {
+    /// Instantiates and initialises the FMU for a run from 0 to `stop`, with `params` set on
+    /// its parameters of the same names when `section.parameters`.
+    pub fn new(
+        fmu: &Fmu,
+        n: usize,
+        params: &Params,
+        section: &FmuSection,
+        stop: f64,
+    ) -> Result<Self, String> {
+        let md = &fmu.description;
+        let at = |e: &dyn std::fmt::Display| format!("{}: {e}", fmu.source.display());
+        let real = |name: &str, causality: &[&str]| -> Result<u32, String> {
+            let v = md.variable(name).ok_or_else(|| {
+                at(&format!(
+                    "no variable {name:?} (see the scenario's [fmu] section)"
+                ))
+            })?;
+            if v.kind() != Kind::Real || !causality.contains(&v.causality.as_str()) {
+                return Err(at(&format!(
+                    "{name:?} must be a Real {}",
+                    causality.join(" or ")
+                )));
+            }
+            Ok(v.value_reference)
+        };
+        let outputs = ["output", "local"];
+        let inputs = (1..=n)
+            .map(|i| real(&pattern(&section.input, i), &["input"]))
+            .collect::<Result<Vec<_>, _>>()?;
+        let output = real(&section.output, &outputs)?;
+        let true_output = (!section.true_output.is_empty())
+            .then(|| real(&section.true_output, &outputs))
+            .transpose()?;
+        let temperatures = (!section.temperature.is_empty())
+            .then(|| {
+                (1..=n)
+                    .map(|i| real(&pattern(&section.temperature, i), &outputs))
+                    .collect::<Result<Vec<_>, _>>()
+            })
+            .transpose()?;
+        let saturations = md
+            .variable("saturations")
+            .filter(|v| v.kind() == Kind::Integer)
+            .map(|v| v.value_reference);
+        let mut instance = Instance::new(fmu, "plant").map_err(|e| at(&e))?;
+        instance
+            .setup_experiment(0.0, Some(stop))
+            .map_err(|e| at(&e))?;
+        instance.enter_initialization_mode().map_err(|e| at(&e))?;
+        if section.parameters {
+            for (name, value) in parameter_values(params) {
+                let Some(v) = md.variable(name).filter(|v| v.causality == "parameter") else {
+                    continue;
+                };
+                let vr = [v.value_reference];
+                let result = match v.kind() {
+                    Kind::Real => instance.set_real(&vr, &[value]),
+                    Kind::Integer => instance.set_integer(&vr, &[value as i32]),
+                    Kind::Boolean => instance.set_boolean(&vr, &[value != 0.0]),
+                    Kind::Other => continue,
+                };
+                result.map_err(|e| at(&format!("setting {name}: {e}")))?;
+            }
+        }
+        instance.exit_initialization_mode().map_err(|e| at(&e))?;
+        Ok(Self {
+            instance,
+            inputs,
+            output,
+            true_output,
+            temperatures,
+            saturations,
+            buf: vec![0.0; n.max(2)],
+        })
+    }
+
+    /// Force samples the FMU reports as clipped (0 when it has no `saturations` variable).
+    pub fn saturations(&mut self) -> u64 {
+        let Some(vr) = self.saturations else { return 0 };
+        let mut v = [0];
+        self.instance
+            .get_integer(&[vr], &mut v)
+            .map_or(0, |()| v[0].max(0) as u64)
+    }
+}
+
+impl Plant for FmuPlant {
+    fn actuators(&self) -> usize {
+        self.inputs.len()
+    }
+
+    fn sample(&mut self, out: &mut Sample) -> Result<(), Error> {
+        let mut v = [0.0];
+        self.instance.get_real(&[self.output], &mut v)?;
+        out.y = v[0];
+        out.y_true = match self.true_output {
+            Some(vr) => {
+                self.instance.get_real(&[vr], &mut v)?;
+                v[0]
+            }
+            None => out.y,
+        };
+        match &self.temperatures {
+            Some(vrs) => self.instance.get_real(vrs, &mut out.temperatures)?,
+            None => out.temperatures.fill(0.0),
+        }
+        Ok(())
+    }
+
+    fn step(&mut self, t: f64, h: f64, u: &[f64]) -> Result<(), Error> {
+        self.buf[..u.len()].copy_from_slice(u);
+        self.instance.set_real(&self.inputs, &self.buf[..u.len()])?;
+        Ok(self.instance.do_step(t, h)?)
+    }
+}
+
+/// How the master reaches (or starts) the controller.
+#[derive(Clone, Debug, Default)]
+pub struct CosimOptions {
+    /// Connect to these endpoints instead of starting a controller child process.
+    pub network: Network,
+    pub timeouts: TimeoutSettings,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct TimeoutSettings {
+    pub controller_s: f64,
+    pub command_s: f64,
+}
+
+impl Default for TimeoutSettings {
+    fn default() -> Self {
+        Self {
+            controller_s: transport::WAIT_FOR_CONTROLLER.as_secs_f64(),
+            command_s: transport::WAIT_FOR_COMMAND.as_secs_f64(),
+        }
+    }
+}
+
+/// A controller peer started for this master, stopped when dropped.
+pub struct ChildController(Child);
+
+impl ChildController {
+    /// Starts `esaa controller` (this same binary) listening on a free loopback port, and
+    /// returns it with the endpoint to connect to.
+    pub fn spawn(namespace: &str) -> Result<(Self, String), String> {
+        let port = transport::free_loopback_port()?;
+        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let exe =
+            std::env::current_exe().map_err(|e| format!("cannot locate the esaa binary: {e}"))?;
+        let child = Command::new(exe)
+            .args([
+                "controller",
+                "--listen",
+                &endpoint,
+                "--namespace",
+                namespace,
+                "--quiet",
+            ])
+            .stdin(Stdio::null())
+            .spawn()
+            .map_err(|e| format!("cannot start the controller peer: {e}"))?;
+        Ok((Self(child), endpoint))
+    }
+}
+
+impl Drop for ChildController {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// The FMU a scenario names, or esaa's plant FMU packaged for it into `work`.
+pub fn scenario_fmu(s: &Scenario, work: &Path) -> Result<PathBuf, String> {
+    if !s.fmu.path.is_empty() {
+        return Ok(PathBuf::from(&s.fmu.path));
+    }
+    let out = work.join("esaa_plant.fmu");
+    if !out.exists() {
+        let lib = package::plant_binary(None).map_err(|e| e.to_string())?;
+        package::write_fmu(s.plant.actuators, &lib, &out).map_err(|e| e.to_string())?;
+    }
+    Ok(out)
+}
+
+/// Runs a scenario as a co-simulation: FMU plant here, controller over Zenoh.
+pub fn run(
+    s: &Scenario,
+    fmu_path: &Path,
+    options: &CosimOptions,
+) -> Result<(Report, Outcome), String> {
+    let fmu = Fmu::open(fmu_path)?;
+    let n = s.plant.actuators;
+    let mut plant = FmuPlant::new(&fmu, n, &s.plant, &s.fmu, s.duration)?;
+    let mut network = options.network.clone();
+    let _child = if network.connect.is_empty() && network.config.is_none() {
+        let (child, endpoint) = ChildController::spawn(&network.namespace)?;
+        network.connect = vec![endpoint];
+        Some(child)
+    } else {
+        None
+    };
+    let timeouts = Timeouts {
+        controller: std::time::Duration::from_secs_f64(options.timeouts.controller_s),
+        command: std::time::Duration::from_secs_f64(options.timeouts.command_s),
+        ..Timeouts::default()
+    };
+    let info = PlantInfo {
+        actuators: n,
+        dt: s.dt,
+        steps: s.steps(),
+        model: fmu.description.model_name.clone(),
+    };
+    let (mut link, ready) = RemoteController::start(&network, s, info, &timeouts)?;
+    let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), &s.name);
+    link.stop();
+    let report = Report {
+        scenario: s.name.clone(),
+        metrics: Metrics::of(&outcome.trace),
+        kstar: ready.kstar,
+        kstar_pinned: ready.kstar_pinned,
+        phase1: crate::experiment::Phase1Report {
+            kstar: ready.phase1.kstar,
+            steps: ready
+                .phase1
+                .steps
+                .iter()
+                .map(|p| crate::experiment::Phase1StepReport {
+                    k: p.k,
+                    set: p.set.clone(),
+                    jstar: p.jstar,
+                    performance: p.performance,
+                })
+                .collect(),
+        },
+        sets: ready
+            .sets
+            .iter()
+            .map(|w| WindowReport {
+                t_on: w.t_on,
+                t_off: w.t_off,
+                set: w.set.clone(),
+            })
+            .collect(),
+        saturations: plant.saturations(),
+        wall_time_s: outcome.wall_time_s,
+        plan_time_s: ready.plan_time_s,
+        error: outcome.error.as_ref().map(|e| e.to_string()),
+    };
+    Ok((report, outcome))
+}

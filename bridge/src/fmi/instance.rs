@@ -1,0 +1,242 @@
+//! A safe, typed FMI 2.0 Co-Simulation instance over any FMU's binary: raw statuses become
+//! results carrying the FMU's own logged reason, and the instance frees itself on drop.
+
+use super::archive::Fmu;
+use super::library::{Api, CallbackFunctions, Component, Status};
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::sync::{Arc, Mutex};
+
+/// A refused or failed FMI call.
+#[derive(Debug, thiserror::Error)]
+pub enum FmiError {
+    #[error("{function} returned {status}{}", if log.is_empty() { String::new() } else { format!(": {log}") })]
+    Call {
+        function: &'static str,
+        status: &'static str,
+        /// What the FMU logged during the call.
+        log: String,
+    },
+    #[error("{0}")]
+    Load(String),
+}
+
+fn status_name(s: Status) -> &'static str {
+    match s {
+        0 => "fmi2OK",
+        1 => "fmi2Warning",
+        2 => "fmi2Discard",
+        3 => "fmi2Error",
+        4 => "fmi2Fatal",
+        5 => "fmi2Pending",
+        _ => "an unknown status",
+    }
+}
+
+extern "C" {
+    /// The C shim (logger.c): formats the variadic message and calls `LogEnv::sink`.
+    fn esaa_fmi2_logger(
+        env: *mut c_void,
+        instance: *const c_char,
+        status: Status,
+        category: *const c_char,
+        fmt: *const c_char,
+        ...
+    );
+}
+
+/// What the shim gets as componentEnvironment; the layout matches `esaa_log_env` in logger.c.
+#[repr(C)]
+struct LogEnv {
+    sink: extern "C" fn(*mut c_void, Status, *const c_char, *const c_char),
+    ctx: *const Messages,
+}
+
+/// Messages logged by the FMU since the last call started: (status, category, message).
+type Messages = Mutex<Vec<(Status, String, String)>>;
+
+extern "C" fn sink(
+    ctx: *mut c_void,
+    status: Status,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    let _ = std::panic::catch_unwind(|| {
+        // SAFETY: ctx is the Messages this instance owns; the strings are the shim's, valid for
+        // the call.
+        let messages = unsafe { &*(ctx as *const Messages) };
+        let text = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
+        if let Ok(mut m) = messages.lock() {
+            m.push((status, text(category), text(message)));
+        }
+    });
+}
+
+pub struct Instance {
+    // Field order is drop order: the instance is freed (in Drop) before the library unloads.
+    c: Component,
+    api: Api,
+    _env: Box<LogEnv>,
+    _callbacks: Box<CallbackFunctions>,
+    messages: Arc<Messages>,
+}
+
+// One thread drives an instance at a time, as FMI requires; the raw pointers are the FMU's.
+unsafe impl Send for Instance {}
+
+impl Instance {
+    /// Loads the FMU's binary and instantiates it for Co-Simulation.
+    pub fn new(fmu: &Fmu, name: &str) -> Result<Self, FmiError> {
+        let api = Api::load(&fmu.binary()).map_err(FmiError::Load)?;
+        let messages: Arc<Messages> = Arc::default();
+        let env = Box::new(LogEnv {
+            sink,
+            ctx: Arc::as_ptr(&messages),
+        });
+        let callbacks = Box::new(CallbackFunctions {
+            logger: Some(esaa_fmi2_logger),
+            allocate_memory: Some(calloc),
+            free_memory: Some(free),
+            step_finished: std::ptr::null(),
+            component_environment: &*env as *const LogEnv as *mut c_void,
+        });
+        let cstr =
+            |s: &str| CString::new(s).map_err(|_| FmiError::Load(format!("{s:?} contains a NUL")));
+        let (name_c, guid, uri) = (
+            cstr(name)?,
+            cstr(&fmu.description.guid)?,
+            cstr(&fmu.resource_uri())?,
+        );
+        // SAFETY: valid C strings and callbacks that outlive the instance (owned by it).
+        let c = unsafe {
+            (api.fmi2Instantiate)(
+                name_c.as_ptr(),
+                1,
+                guid.as_ptr(),
+                uri.as_ptr(),
+                &*callbacks,
+                0,
+                0,
+            )
+        };
+        let mut instance = Self {
+            c,
+            api,
+            _env: env,
+            _callbacks: callbacks,
+            messages,
+        };
+        if c.is_null() {
+            return Err(FmiError::Call {
+                function: "fmi2Instantiate",
+                status: "NULL",
+                log: instance.take_log(),
+            });
+        }
+        instance.take_log();
+        Ok(instance)
+    }
+
+    fn take_log(&mut self) -> String {
+        let mut m = self.messages.lock().unwrap_or_else(|p| p.into_inner());
+        let text = m
+            .iter()
+            .map(|(_, c, msg)| format!("[{c}] {msg}"))
+            .collect::<Vec<_>>()
+            .join("; ");
+        m.clear();
+        text
+    }
+
+    fn check(&mut self, function: &'static str, status: Status) -> Result<(), FmiError> {
+        if status == 0 || status == 1 {
+            if status == 1 {
+                eprintln!("esaa: {function}: fmi2Warning: {}", self.take_log());
+            }
+            return Ok(());
+        }
+        Err(FmiError::Call {
+            function,
+            status: status_name(status),
+            log: self.take_log(),
+        })
+    }
+
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), FmiError> {
+        let s = unsafe {
+            (self.api.fmi2SetupExperiment)(
+                self.c,
+                0,
+                0.0,
+                start,
+                stop.is_some() as c_int,
+                stop.unwrap_or(0.0),
+            )
+        };
+        self.check("fmi2SetupExperiment", s)
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Result<(), FmiError> {
+        let s = unsafe { (self.api.fmi2EnterInitializationMode)(self.c) };
+        self.check("fmi2EnterInitializationMode", s)
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Result<(), FmiError> {
+        let s = unsafe { (self.api.fmi2ExitInitializationMode)(self.c) };
+        self.check("fmi2ExitInitializationMode", s)
+    }
+
+    pub fn terminate(&mut self) -> Result<(), FmiError> {
+        let s = unsafe { (self.api.fmi2Terminate)(self.c) };
+        self.check("fmi2Terminate", s)
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmiError> {
+        let s = unsafe { (self.api.fmi2DoStep)(self.c, t, h, 1) };
+        self.check("fmi2DoStep", s)
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmiError> {
+        assert_eq!(vrs.len(), out.len(), "one value per reference");
+        let s =
+            unsafe { (self.api.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        self.check("fmi2GetReal", s)
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        let s = unsafe { (self.api.fmi2SetReal)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetReal", s)
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError> {
+        assert_eq!(vrs.len(), out.len(), "one value per reference");
+        let s =
+            unsafe { (self.api.fmi2GetInteger)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        self.check("fmi2GetInteger", s)
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
+        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        let s =
+            unsafe { (self.api.fmi2SetInteger)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetInteger", s)
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmiError> {
+        let raw: Vec<c_int> = values.iter().map(|&b| b as c_int).collect();
+        let s = unsafe { (self.api.fmi2SetBoolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_ptr()) };
+        self.check("fmi2SetBoolean", s)
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        // SAFETY: our live instance, freed once.
+        unsafe { (self.api.fmi2FreeInstance)(self.c) }
+    }
+}
+
+extern "C" {
+    fn calloc(n: usize, size: usize) -> *mut c_void;
+    fn free(p: *mut c_void);
+}

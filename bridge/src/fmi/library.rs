@@ -1,0 +1,64 @@
+//! The symbol table of an FMI 2.0 Co-Simulation binary, resolved once with libloading.
+#![allow(non_snake_case)]
+
+use libloading::Library;
+use std::ffi::{c_char, c_int, c_void};
+use std::path::Path;
+
+pub type Component = *mut c_void;
+pub type Status = c_int;
+
+#[repr(C)]
+pub struct CallbackFunctions {
+    pub logger: Option<
+        unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...),
+    >,
+    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
+    pub step_finished: *const c_void,
+    pub component_environment: *mut c_void,
+}
+
+macro_rules! api {
+    ($($name:ident: fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
+        /// The functions of the binary, with the library kept alive beside them.
+        pub struct Api {
+            _lib: Library,
+            $(pub $name: unsafe extern "C" fn($($arg),*) $(-> $ret)?,)*
+        }
+
+        impl Api {
+            /// Loads `path` and resolves every function a Co-Simulation master calls; a missing
+            /// one is an error naming it.
+            pub fn load(path: &Path) -> Result<Self, String> {
+                // SAFETY: loading runs the library's initialisers, as any FMI host must; each
+                // symbol is given the signature of the FMI 2.0 standard.
+                unsafe {
+                    let lib = Library::new(path).map_err(|e| format!("{}: {e}", path.display()))?;
+                    $(
+                        let $name = *lib
+                            .get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>(concat!(stringify!($name), "\0").as_bytes())
+                            .map_err(|e| format!("{}: missing FMI function {}: {e}", path.display(), stringify!($name)))?;
+                    )*
+                    Ok(Self { _lib: lib, $($name,)* })
+                }
+            }
+        }
+    };
+}
+
+api! {
+    fmi2Instantiate: fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component;
+    fmi2FreeInstance: fn(Component);
+    fmi2SetupExperiment: fn(Component, c_int, f64, f64, c_int, f64) -> Status;
+    fmi2EnterInitializationMode: fn(Component) -> Status;
+    fmi2ExitInitializationMode: fn(Component) -> Status;
+    fmi2Terminate: fn(Component) -> Status;
+    fmi2GetReal: fn(Component, *const u32, usize, *mut f64) -> Status;
+    fmi2SetReal: fn(Component, *const u32, usize, *const f64) -> Status;
+    fmi2GetInteger: fn(Component, *const u32, usize, *mut c_int) -> Status;
+    fmi2SetInteger: fn(Component, *const u32, usize, *const c_int) -> Status;
+    fmi2GetBoolean: fn(Component, *const u32, usize, *mut c_int) -> Status;
+    fmi2SetBoolean: fn(Component, *const u32, usize, *const c_int) -> Status;
+    fmi2DoStep: fn(Component, f64, f64, c_int) -> Status;
+}

@@ -1,0 +1,160 @@
+//! Zenoh sessions for the master and the controller peer: configuration from an optional zenoh
+//! config file plus explicit endpoints, and one event channel per side into which the message
+//! subscriber and the liveliness watch both feed (so one blocking receive sees either).
+
+use std::path::PathBuf;
+use std::sync::mpsc;
+use std::time::Duration;
+use zenoh::sample::SampleKind;
+use zenoh::{Session, Wait};
+
+/// Where and how to reach the other side.
+#[derive(Clone, Debug)]
+pub struct Network {
+    /// Separates independent deployments on one network (key prefix `esaa/<namespace>/`).
+    pub namespace: String,
+    /// A zenoh JSON5 config file; the options below override it.
+    pub config: Option<PathBuf>,
+    pub listen: Vec<String>,
+    pub connect: Vec<String>,
+    /// UDP multicast scouting; off by default so runs stay on their explicit endpoints.
+    pub multicast: bool,
+}
+
+impl Default for Network {
+    fn default() -> Self {
+        Self {
+            namespace: "default".into(),
+            config: None,
+            listen: Vec::new(),
+            connect: Vec::new(),
+            multicast: false,
+        }
+    }
+}
+
+/// What a side's receive loop can see.
+#[derive(Debug)]
+pub enum Event {
+    /// A payload on this side's message key.
+    Message(Vec<u8>),
+    /// A liveliness token of the other side appeared (key given).
+    Alive(String),
+    /// It disappeared: that process or its session is gone.
+    Gone(String),
+}
+
+pub fn open(net: &Network) -> Result<Session, String> {
+    let mut config = match &net.config {
+        Some(path) => {
+            zenoh::Config::from_file(path).map_err(|e| format!("{}: {e}", path.display()))?
+        }
+        None => zenoh::Config::default(),
+    };
+    let set = |config: &mut zenoh::Config, key: &str, value: String| {
+        config
+            .insert_json5(key, &value)
+            .map_err(|e| format!("zenoh config {key} = {value}: {e}"))
+    };
+    set(&mut config, "mode", "\"peer\"".into())?;
+    set(
+        &mut config,
+        "scouting/multicast/enabled",
+        net.multicast.to_string(),
+    )?;
+    if !net.listen.is_empty() {
+        set(
+            &mut config,
+            "listen/endpoints",
+            serde_json::to_string(&net.listen).expect("strings"),
+        )?;
+    }
+    if !net.connect.is_empty() {
+        set(
+            &mut config,
+            "connect/endpoints",
+            serde_json::to_string(&net.connect).expect("strings"),
+        )?;
+    }
+    zenoh::open(config)
+        .wait()
+        .map_err(|e| format!("cannot open a zenoh session: {e}"))
+}
+
+/// Subscribers feeding `tx`: messages on `key`, liveliness changes of tokens matching `watch`.
+/// They live as long as the returned guards.
+pub fn feed(
+    session: &Session,
+    key: &str,
+    watch: &str,
+    tx: mpsc::Sender<Event>,
+) -> Result<(zenoh::pubsub::Subscriber<()>, zenoh::pubsub::Subscriber<()>), String> {
+    let messages = {
+        let tx = tx.clone();
+        session
+            .declare_subscriber(key)
+            .callback(move |sample| {
+                let _ = tx.send(Event::Message(sample.payload().to_bytes().into_owned()));
+            })
+            .wait()
+            .map_err(|e| format!("subscribe {key}: {e}"))?
+    };
+    let liveliness = session
+        .liveliness()
+        .declare_subscriber(watch)
+        .history(true)
+        .callback(move |sample| {
+            let key = sample.key_expr().to_string();
+            let _ = tx.send(match sample.kind() {
+                SampleKind::Put => Event::Alive(key),
+                SampleKind::Delete => Event::Gone(key),
+            });
+        })
+        .wait()
+        .map_err(|e| format!("watch {watch}: {e}"))?;
+    Ok((messages, liveliness))
+}
+
+/// A free TCP port on loopback for a child controller to listen on.
+pub fn free_loopback_port() -> Result<u16, String> {
+    let l = std::net::TcpListener::bind("127.0.0.1:0")
+        .map_err(|e| format!("no free loopback port: {e}"))?;
+    l.local_addr().map(|a| a.port()).map_err(|e| e.to_string())
+}
+
+/// Default waits: for a controller to appear, for its plan, and for each command.
+pub const WAIT_FOR_CONTROLLER: Duration = Duration::from_secs(20);
+pub const WAIT_FOR_PLAN: Duration = Duration::from_secs(300);
+pub const WAIT_FOR_COMMAND: Duration = Duration::from_secs(1);
+
+/// The command-line form of [`Network`], shared by `esaa` and `esaa-controller`.
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct NetworkArgs {
+    /// Key prefix esaa/<NAMESPACE>/ of this deployment.
+    #[arg(long, default_value = "default")]
+    pub namespace: String,
+    /// A zenoh JSON5 config file (for routers, TLS, ...); the options below override it.
+    #[arg(long = "zenoh-config")]
+    pub zenoh_config: Option<PathBuf>,
+    /// Endpoint to listen on, e.g. tcp/0.0.0.0:7447 (repeatable).
+    #[arg(long)]
+    pub listen: Vec<String>,
+    /// Endpoint of a peer or router to connect to, e.g. tcp/192.168.1.5:7447 (repeatable).
+    #[arg(long)]
+    pub connect: Vec<String>,
+    /// Turn on UDP multicast scouting (off by default).
+    #[arg(long)]
+    pub multicast: bool,
+}
+
+impl NetworkArgs {
+    pub fn network(&self) -> Network {
+        Network {
+            namespace: self.namespace.clone(),
+            config: self.zenoh_config.clone(),
+            listen: self.listen.clone(),
+            connect: self.connect.clone(),
+            multicast: self.multicast,
+        }
+    }
+}
