@@ -241,7 +241,8 @@ pub fn scenario_fmu(s: &Scenario, work: &Path) -> Result<PathBuf, String> {
     Ok(out)
 }
 
-/// Runs a scenario as a co-simulation: FMU plant here, controller over Zenoh.
+/// Runs a scenario as a co-simulation: FMU plant here, the controller a peer reachable through
+/// `options.network` (see [`ChildController`] to start one).
 pub fn run(
     s: &Scenario,
     fmu_path: &Path,
@@ -250,14 +251,6 @@ pub fn run(
     let fmu = Fmu::open(fmu_path)?;
     let n = s.plant.actuators;
     let mut plant = FmuPlant::new(&fmu, n, &s.plant, &s.fmu, s.duration)?;
-    let mut network = options.network.clone();
-    let _child = if network.connect.is_empty() && network.config.is_none() {
-        let (child, endpoint) = ChildController::spawn(&network.namespace)?;
-        network.connect = vec![endpoint];
-        Some(child)
-    } else {
-        None
-    };
     let timeouts = Timeouts {
         controller: std::time::Duration::from_secs_f64(options.timeouts.controller_s),
         command: std::time::Duration::from_secs_f64(options.timeouts.command_s),
@@ -269,7 +262,7 @@ pub fn run(
         steps: s.steps(),
         model: fmu.description.model_name.clone(),
     };
-    let (mut link, ready) = RemoteController::start(&network, s, info, &timeouts)?;
+    let (mut link, ready) = RemoteController::start(&options.network, s, info, &timeouts)?;
     let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), &s.name);
     link.stop();
     let report = Report {

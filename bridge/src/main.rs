@@ -90,8 +90,8 @@ struct LinkArgs {
     /// Plant and controller in this process (no FMU, no Zenoh).
     #[arg(long)]
     in_process: bool,
-    /// Without --connect or --zenoh-config, a controller peer is started as a child process on
-    /// loopback; with them, the master looks for one there.
+    /// Without --connect, --listen or --zenoh-config, a controller peer is started as a child
+    /// process on loopback; with them, the master waits for one to appear there.
     #[command(flatten)]
     network: NetworkArgs,
     /// Seconds to wait for a controller peer to appear.
@@ -143,7 +143,8 @@ impl Link {
             .prefix("esaa-run-")
             .tempdir()
             .map_err(|e| format!("temporary folder: {e}"))?;
-        let child = if options.network.connect.is_empty() && options.network.config.is_none() {
+        let net = &options.network;
+        let child = if net.connect.is_empty() && net.listen.is_empty() && net.config.is_none() {
             let (child, endpoint) = ChildController::spawn(&options.network.namespace)?;
             options.network.connect = vec![endpoint];
             Some(child)

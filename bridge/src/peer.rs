@@ -36,6 +36,7 @@ struct Run {
     id: String,
     controller: Controller,
     next: u64,
+    steps: u64,
 }
 
 fn log(message: &str) {

@@ -110,7 +110,10 @@ mod tests {
         let xml = include_str!("../../../modelDescription/modelDescription.xml");
         let md = ModelDescription::parse(xml).unwrap();
         assert_eq!(md.fmi_version, "2.0");
-        assert_eq!(md.co_simulation.unwrap().model_identifier, "esaa_plant");
+        assert_eq!(
+            md.co_simulation.as_ref().unwrap().model_identifier,
+            "esaa_plant"
+        );
         let u3 = md.variable("u[3]").unwrap();
         assert_eq!(
             (u3.value_reference, u3.causality.as_str(), u3.kind()),
