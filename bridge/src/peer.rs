@@ -225,6 +225,7 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
                             id: run,
                             controller,
                             next: 0,
+                            steps: plant.steps,
                         });
                     }
                     Err(e) => error(&run, None, format!("cannot plan: {e}")),
