@@ -174,10 +174,17 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
             Event::Gone(key) => {
                 if let Some(run) = &current {
                     if key == protocol::master_token(&ns, &run.id) {
-                        log(&format!(
-                            "run {}: the master went away at step {}; waiting for the next run",
-                            run.id, run.next
-                        ));
+                        if run.next < run.steps {
+                            log(&format!(
+                                "run {}: the master went away at step {}; waiting for the next run",
+                                run.id, run.next
+                            ));
+                        } else if opts.verbose {
+                            log(&format!(
+                                "run {}: finished after {} steps",
+                                run.id, run.next
+                            ));
+                        }
                         current = None;
                         served += 1;
                     }
