@@ -1,0 +1,62 @@
+"""The Python master (fmpy + eclipse-zenoh) against the Rust controller peer: the same trace as
+the in-process loop."""
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+sys.path.insert(0, str(Path(__file__).parent))
+import esaa_master  # noqa: E402
+
+
+def free_port():
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def controller(esaa):
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    p = subprocess.Popen([esaa, "controller", "--listen", endpoint, "--quiet"])
+    yield endpoint
+    p.kill()
+    p.wait()
+
+
+def read(path):
+    return np.loadtxt(path, delimiter=",", skiprows=1)
+
+
+@pytest.mark.parametrize("case,noise", [(1, "false"), (4, "false"), (4, "true")])
+def test_python_master_trace_equals_the_in_process_run(esaa, fmu, controller, tmp_path, case, noise):
+    text = (ROOT / "scenarios" / f"paper-case{case}.toml").read_text()
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(text.replace("duration = 30.0", "duration = 2.0").replace("noise = true", f"noise = {noise}"))
+    esaa_master.run(str(scenario), fmu, [controller], str(tmp_path / "py"))
+    subprocess.run([esaa, "run", "--in-process", scenario, "--out", tmp_path / "rs"], check=True,
+                   capture_output=True)
+    py, rs = read(tmp_path / "py" / "trace.csv"), read(tmp_path / "rs" / "trace.csv")
+    assert py.shape == rs.shape == (2000, 5 + 3 * 10)
+    assert np.max(np.abs(py - rs)) <= 1e-9
+
+
+def test_python_master_reports_a_dead_controller(esaa, fmu, tmp_path):
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    p = subprocess.Popen([esaa, "controller", "--listen", endpoint, "--quiet"])
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("duration = 30.0\n")
+    import threading
+    threading.Timer(3.0, p.kill).start()
+    with pytest.raises(esaa_master.ControllerGone):
+        esaa_master.run(str(scenario), fmu, [endpoint], str(tmp_path / "py"))
+    p.wait()
+    lines = (tmp_path / "py" / "trace.csv").read_text().splitlines()
+    assert 1 < len(lines) < 30001
