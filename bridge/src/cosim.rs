@@ -21,6 +21,8 @@ use std::process::{Child, Command, Stdio};
 /// temperatures out, drift-free communication points t0 + k h.
 pub struct FmuPlant {
     instance: Instance,
+    /// Libraries preloaded for the FMU's binary; unloaded after the instance (field order).
+    _preloaded: Vec<libloading::os::unix::Library>,
     inputs: Vec<u32>,
     output: u32,
     true_output: Option<u32>,
@@ -99,7 +101,23 @@ impl FmuPlant {
             .variable("saturations")
             .filter(|v| v.kind() == Kind::Integer)
             .map(|v| v.value_reference);
-        let mut instance = Instance::new(fmu, "plant").map_err(|e| at(&e))?;
+        let mut preloaded = Vec::new();
+        for lib in &section.preload {
+            use libloading::os::unix::{Library, RTLD_GLOBAL, RTLD_NOW};
+            // SAFETY: a library the user names for this FMU; loading runs its initialisers.
+            let l = unsafe { Library::open(Some(lib), RTLD_NOW | RTLD_GLOBAL) }
+                .map_err(|e| format!("fmu.preload {lib}: {e}"))?;
+            preloaded.push(l);
+        }
+        let mut instance = Instance::new(fmu, "plant").map_err(|e| {
+            let text = e.to_string();
+            let hint = if text.contains("undefined symbol: _Py") || text.contains("undefined symbol: Py") {
+                " (a pythonfmu FMU: set fmu.preload = [\"<path of libpython3.X.so>\"] in the scenario)"
+            } else {
+                ""
+            };
+            at(&format!("{text}{hint}"))
+        })?;
         instance
             .setup_experiment(0.0, Some(stop))
             .map_err(|e| at(&e))?;
@@ -122,6 +140,7 @@ impl FmuPlant {
         instance.exit_initialization_mode().map_err(|e| at(&e))?;
         Ok(Self {
             instance,
+            _preloaded: preloaded,
             inputs,
             output,
             true_output,

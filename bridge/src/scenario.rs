@@ -41,6 +41,9 @@ pub struct FmuSection {
     pub temperature: String,
     /// Set the [plant] values on FMU parameters of the same names (k1, V, seed, noise, ...).
     pub parameters: bool,
+    /// Shared libraries to load, with their symbols global, before the FMU's binary: for FMUs
+    /// that expect their host to provide them, e.g. pythonfmu FMUs need libpython3.X.so.
+    pub preload: Vec<String>,
 }
 
 impl Default for FmuSection {
@@ -52,6 +55,7 @@ impl Default for FmuSection {
             true_output: "y_true".into(),
             temperature: "T[{i}]".into(),
             parameters: true,
+            preload: Vec::new(),
         }
     }
 }
