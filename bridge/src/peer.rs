@@ -10,7 +10,9 @@ use crate::Scenario;
 use esaa_controller::Controller;
 use esaa_model::Lti;
 use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use zenoh::pubsub::Publisher;
 use zenoh::Wait;
 
 pub struct PeerOptions {
@@ -104,22 +106,103 @@ fn plan_run(plant: &PlantInfo, scenario: &Scenario) -> Result<(Controller, Messa
     Ok((controller, ready))
 }
 
+/// The run being served, shared by the main loop (start, stop, faults) and the subscriber
+/// callback, which answers in-order measurements itself: the command goes out from zenoh's own
+/// thread without a hop to another thread, as fast as a raw ping-pong.
+struct Shared {
+    current: Option<Run>,
+    last_activity: Option<Instant>,
+    /// The command message, reused step after step.
+    reply: Message,
+}
+
+/// Answers `bytes` if it is the next measurement of the current run; `false` leaves it to the
+/// main loop (anything else, and every error case).
+fn fast_path(shared: &Mutex<Shared>, bytes: &[u8], publisher: &Publisher<'_>) -> bool {
+    let Ok(Message::Measurement { run, step, y, .. }) = Message::decode(bytes) else {
+        return false;
+    };
+    let mut guard = shared.lock().unwrap_or_else(|p| p.into_inner());
+    let st = &mut *guard;
+    let Some(r) = st
+        .current
+        .as_mut()
+        .filter(|r| r.id == run && r.next == step)
+    else {
+        return false;
+    };
+    let Ok(c) = r.controller.tick(step, y) else {
+        return false;
+    };
+    if let Message::Command {
+        run: rr,
+        step: s,
+        u,
+        active,
+        y_hat,
+        y_ref,
+        ..
+    } = &mut st.reply
+    {
+        rr.clone_from(&run);
+        *s = step;
+        u.clear();
+        u.extend_from_slice(c.u);
+        active.clear();
+        active.extend_from_slice(c.active);
+        *y_hat = c.y_hat;
+        *y_ref = c.y_ref;
+    }
+    r.next += 1;
+    st.last_activity = Some(Instant::now());
+    let bytes = st.reply.encode();
+    drop(guard);
+    if let Err(e) = publisher.put(bytes).wait() {
+        log(&format!("publish failed: {e}"));
+    }
+    true
+}
+
 /// Serves runs until `opts.runs` are done (or forever); errors only when the session fails.
 pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
     let session = transport::open(net)?;
     let ns = net.namespace.clone();
+    let publisher = Arc::new(
+        session
+            .declare_publisher(protocol::to_master(&ns))
+            .express(true)
+            .wait()
+            .map_err(|e| format!("publisher: {e}"))?,
+    );
+    let shared = Arc::new(Mutex::new(Shared {
+        current: None,
+        last_activity: None,
+        reply: Message::Command {
+            v: VERSION,
+            run: String::new(),
+            step: 0,
+            u: Vec::new(),
+            active: Vec::new(),
+            y_hat: 0.0,
+            y_ref: 0.0,
+        },
+    }));
     let (tx, rx) = mpsc::channel();
-    let _subscribers = transport::feed(
-        &session,
-        &protocol::to_controller(&ns),
-        &format!("esaa/{ns}/alive/master/**"),
-        tx,
-    )?;
-    let publisher = session
-        .declare_publisher(protocol::to_master(&ns))
-        .express(true)
-        .wait()
-        .map_err(|e| format!("publisher: {e}"))?;
+    let _messages = {
+        let (shared, publisher, tx) = (shared.clone(), publisher.clone(), tx.clone());
+        session
+            .declare_subscriber(protocol::to_controller(&ns))
+            .callback(move |sample| {
+                let bytes = sample.payload().to_bytes();
+                if !fast_path(&shared, &bytes, &publisher) {
+                    let _ = tx.send(Event::Message(bytes.into_owned()));
+                }
+            })
+            .wait()
+            .map_err(|e| format!("subscribe: {e}"))?
+    };
+    let _masters =
+        transport::watch_liveliness(&session, &format!("esaa/{ns}/alive/master/**"), tx)?;
     let _token = session
         .liveliness()
         .declare_token(protocol::controller_token(&ns))
@@ -142,53 +225,71 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
     if opts.verbose {
         log(&format!("waiting for runs on namespace {ns:?}"));
     }
-    let mut current: Option<Run> = None;
+    let lock = || shared.lock().unwrap_or_else(|p| p.into_inner());
+    // Ends the current run (whatever the reason) and counts it.
     let mut served = 0u64;
-    let mut reply = Message::Stop {
-        v: VERSION,
-        run: String::new(),
+    let mut end = |why: Option<String>| {
+        let mut st = lock();
+        if let Some(run) = st.current.take() {
+            served += 1;
+            match why {
+                Some(w) => log(&format!("run {}: {w}", run.id)),
+                None if opts.verbose => log(&format!(
+                    "run {}: finished after {} steps",
+                    run.id, run.next
+                )),
+                None => {}
+            }
+        }
+        served
     };
+    let poll = opts.idle_timeout.min(Duration::from_millis(200));
     loop {
-        if opts.runs.is_some_and(|r| served >= r) && current.is_none() {
+        let in_run = lock().current.is_some();
+        if !in_run && opts.runs.is_some_and(|r| end(None) >= r) {
             return Ok(());
         }
-        let event = match &current {
-            Some(_) => rx.recv_timeout(opts.idle_timeout),
-            None => rx.recv().map_err(|_| RecvTimeoutError::Disconnected),
-        };
-        let event = match event {
-            Ok(e) => e,
-            Err(RecvTimeoutError::Timeout) => {
-                let run = current.take().expect("timeouts only in a run");
-                log(&format!(
-                    "run {}: no message for {:.1} s, abandoned; waiting for the next run",
-                    run.id,
-                    opts.idle_timeout.as_secs_f64()
-                ));
-                served += 1;
-                continue;
+        let event = if in_run {
+            match rx.recv_timeout(poll) {
+                Ok(e) => e,
+                Err(RecvTimeoutError::Timeout) => {
+                    let idle = lock()
+                        .last_activity
+                        .is_some_and(|t| t.elapsed() > opts.idle_timeout);
+                    if idle {
+                        end(Some(format!(
+                            "no message for {:.1} s, abandoned; waiting for the next run",
+                            opts.idle_timeout.as_secs_f64()
+                        )));
+                    }
+                    continue;
+                }
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err("the zenoh session closed".into())
+                }
             }
-            Err(RecvTimeoutError::Disconnected) => return Err("the zenoh session closed".into()),
+        } else {
+            rx.recv()
+                .map_err(|_| "the zenoh session closed".to_string())?
         };
         let bytes = match event {
             Event::Gone(key) => {
-                if let Some(run) = &current {
-                    if key == protocol::master_token(&ns, &run.id) {
-                        if run.next < run.steps {
-                            log(&format!(
-                                "run {}: the master went away at step {}; waiting for the next run",
-                                run.id, run.next
-                            ));
-                        } else if opts.verbose {
-                            log(&format!(
-                                "run {}: finished after {} steps",
-                                run.id, run.next
-                            ));
-                        }
-                        current = None;
-                        served += 1;
-                    }
-                }
+                let st = lock();
+                let Some(run) = st
+                    .current
+                    .as_ref()
+                    .filter(|r| key == protocol::master_token(&ns, &r.id))
+                else {
+                    continue;
+                };
+                let why = (run.next < run.steps).then(|| {
+                    format!(
+                        "the master went away at step {}; waiting for the next run",
+                        run.next
+                    )
+                });
+                drop(st);
+                end(why);
                 continue;
             }
             Event::Alive(_) => continue,
@@ -197,7 +298,10 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
         let message = match Message::decode(&bytes) {
             Ok(m) => m,
             Err(e) => {
-                let run = current.as_ref().map_or(String::new(), |r| r.id.clone());
+                let run = lock()
+                    .current
+                    .as_ref()
+                    .map_or(String::new(), |r| r.id.clone());
                 error(&run, None, format!("rejected: {e}"));
                 continue;
             }
@@ -209,8 +313,8 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
                 scenario,
                 ..
             } => {
-                if let Some(busy) = &current {
-                    error(&run, None, format!("busy with run {}", busy.id));
+                if let Some(busy) = lock().current.as_ref().map(|r| r.id.clone()) {
+                    error(&run, None, format!("busy with run {busy}"));
                     continue;
                 }
                 match plan_run(&plant, &scenario) {
@@ -224,86 +328,52 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
                         {
                             r.clone_from(&run);
                             if opts.verbose {
-                                log(&format!("run {run} ({}): planned in {plan_time_s:.2} s, K* = {kstar}, {} steps", scenario.name, plant.steps));
+                                log(&format!(
+                                    "run {run} ({}): planned in {plan_time_s:.2} s, K* = {kstar}, {} steps",
+                                    scenario.name, plant.steps
+                                ));
                             }
                         }
-                        send(&ready);
-                        current = Some(Run {
+                        let mut st = lock();
+                        st.current = Some(Run {
                             id: run,
                             controller,
                             next: 0,
                             steps: plant.steps,
                         });
+                        st.last_activity = Some(Instant::now());
+                        drop(st);
+                        send(&ready);
                     }
                     Err(e) => error(&run, None, format!("cannot plan: {e}")),
                 }
             }
             Message::Measurement { run, step, y, .. } => {
-                let Some(active) = current.as_mut().filter(|r| r.id == run) else {
+                // Only what the fast path declined arrives here.
+                let mut st = lock();
+                let Some(active) = st.current.as_mut().filter(|r| r.id == run) else {
+                    drop(st);
                     error(&run, Some(step), "no such run on this controller".into());
                     continue;
                 };
-                if step != active.next {
-                    error(
-                        &run,
-                        Some(step),
-                        format!(
-                            "measurement for step {step}, expected step {}; run abandoned",
-                            active.next
-                        ),
-                    );
-                    current = None;
-                    served += 1;
-                    continue;
-                }
-                match active.controller.tick(step, y) {
-                    Ok(c) => {
-                        if let Message::Command {
-                            run: r,
-                            step: s,
-                            u,
-                            active: a,
-                            y_hat,
-                            y_ref,
-                            ..
-                        } = &mut reply
-                        {
-                            r.clone_from(&run);
-                            *s = step;
-                            u.clear();
-                            u.extend_from_slice(c.u);
-                            a.clear();
-                            a.extend_from_slice(c.active);
-                            *y_hat = c.y_hat;
-                            *y_ref = c.y_ref;
-                        } else {
-                            reply = Message::Command {
-                                v: VERSION,
-                                run: run.clone(),
-                                step,
-                                u: c.u.to_vec(),
-                                active: c.active.to_vec(),
-                                y_hat: c.y_hat,
-                                y_ref: c.y_ref,
-                            };
-                        }
-                        send(&reply);
-                        active.next += 1;
+                let why = if step != active.next {
+                    format!(
+                        "measurement for step {step}, expected step {}; run abandoned",
+                        active.next
+                    )
+                } else {
+                    match active.controller.tick(step, y) {
+                        Ok(_) => "answered out of order".into(),
+                        Err(e) => format!("{e}; run abandoned"),
                     }
-                    Err(e) => {
-                        error(&run, Some(step), format!("{e}; run abandoned"));
-                        current = None;
-                        served += 1;
-                    }
-                }
+                };
+                drop(st);
+                error(&run, Some(step), why);
+                end(None);
             }
             Message::Stop { run, .. } => {
-                if current.as_ref().is_some_and(|r| r.id == run) {
-                    let done = current.take().expect("checked");
-                    if opts.verbose {
-                        log(&format!("run {run}: finished after {} steps", done.next));
-                    }
-                    served += 1;
+                if lock().current.as_ref().is_some_and(|r| r.id == run) {
+                    end(None);
                 }
             }
             Message::Ready { .. } | Message::Command { .. } | Message::Error { .. } => {}

@@ -99,7 +99,17 @@ pub fn feed(
             .wait()
             .map_err(|e| format!("subscribe {key}: {e}"))?
     };
-    let liveliness = session
+    Ok((messages, watch_liveliness(session, watch, tx)?))
+}
+
+/// Liveliness changes of the tokens matching `pattern` (those already there included), into `tx`.
+pub fn watch_liveliness(
+    session: &Session,
+    pattern: &str,
+    tx: mpsc::Sender<Event>,
+) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+    let watch = pattern;
+    session
         .liveliness()
         .declare_subscriber(watch)
         .history(true)
@@ -111,8 +121,7 @@ pub fn feed(
             });
         })
         .wait()
-        .map_err(|e| format!("watch {watch}: {e}"))?;
-    Ok((messages, liveliness))
+        .map_err(|e| format!("watch {watch}: {e}"))
 }
 
 /// A free TCP port on loopback for a child controller to listen on.

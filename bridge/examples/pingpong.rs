@@ -1,0 +1,107 @@
+//! Raw Zenoh round trips with the payload sizes of the lockstep protocol (a measurement out, a
+//! command back), on the same session settings as esaa's master and controller: the baseline
+//! the co-simulation's per-step cost is compared with (docs/benchmarks.md).
+//! `cargo run --release -p esaa-bridge --example pingpong -- [STEPS]` starts the pong side as a
+//! child process and prints the round-trip median and percentiles in microseconds.
+use esaa_bridge::protocol::{Message, VERSION};
+use esaa_bridge::transport::{self, Network};
+use std::time::{Duration, Instant};
+use zenoh::Wait;
+
+fn command() -> Vec<u8> {
+    Message::Command {
+        v: VERSION,
+        run: "bench-run-0123456789".into(),
+        step: 12345,
+        u: vec![0.123456789012345; 10],
+        active: vec![true; 10],
+        y_hat: 0.123456789012345,
+        y_ref: 0.987654321098765,
+    }
+    .encode()
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.get(1).map(String::as_str) == Some("pong") {
+        let net = Network {
+            listen: vec![args[2].clone()],
+            ..Network::default()
+        };
+        let session = transport::open(&net).unwrap();
+        let publisher = session
+            .declare_publisher("esaa/bench/pong")
+            .express(true)
+            .wait()
+            .unwrap();
+        let reply = command();
+        let _sub = session
+            .declare_subscriber("esaa/bench/ping")
+            .callback(move |_| publisher.put(reply.clone()).wait().unwrap())
+            .wait()
+            .unwrap();
+        std::thread::sleep(Duration::from_secs(3600));
+        return;
+    }
+    let steps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20_000);
+    let endpoint = format!("tcp/127.0.0.1:{}", transport::free_loopback_port().unwrap());
+    let mut pong = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["pong", &endpoint])
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    let net = Network {
+        connect: vec![endpoint],
+        ..Network::default()
+    };
+    let session = transport::open(&net).unwrap();
+    let subscriber = session
+        .declare_subscriber("esaa/bench/pong")
+        .wait()
+        .unwrap();
+    let publisher = session
+        .declare_publisher("esaa/bench/ping")
+        .express(true)
+        .wait()
+        .unwrap();
+    let ping = Message::Measurement {
+        v: VERSION,
+        run: "bench-run-0123456789".into(),
+        step: 12345,
+        t: 12.345,
+        y: 0.123456789012345,
+    }
+    .encode();
+    // Warm up until the pong side answers.
+    loop {
+        publisher.put(ping.clone()).wait().unwrap();
+        if subscriber
+            .recv_timeout(Duration::from_millis(200))
+            .unwrap()
+            .is_some()
+        {
+            break;
+        }
+    }
+    let mut rtt = Vec::with_capacity(steps);
+    for _ in 0..steps {
+        let t = Instant::now();
+        publisher.put(ping.clone()).wait().unwrap();
+        subscriber
+            .recv_timeout(Duration::from_secs(5))
+            .unwrap()
+            .expect("pong");
+        rtt.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    pong.kill().unwrap();
+    rtt.sort_by(f64::total_cmp);
+    let q = |p: f64| rtt[((rtt.len() - 1) as f64 * p) as usize];
+    println!(
+        "raw zenoh round trip ({} B out, {} B back), {steps} samples: p50 {:.1} us, p90 {:.1} us, p99 {:.1} us",
+        ping.len(),
+        command().len(),
+        q(0.5),
+        q(0.9),
+        q(0.99)
+    );
+}
