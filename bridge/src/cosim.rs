@@ -8,7 +8,7 @@ use crate::fmi::schema::Kind;
 use crate::fmi::{Fmu, Instance};
 use crate::package;
 use crate::protocol::PlantInfo;
-use crate::remote::{RemoteController, Timeouts};
+use crate::remote::{RemoteController, StartError, Timeouts};
 use crate::scenario::FmuSection;
 use crate::trace::Metrics;
 use crate::transport::{self, Network};
@@ -16,6 +16,21 @@ use crate::Scenario;
 use esaa_model::Params;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+
+/// Why a co-simulation did not run: input the user must fix, or a failure.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("{0}")]
+    BadInput(String),
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl From<String> for RunError {
+    fn from(s: String) -> Self {
+        RunError::Failed(s)
+    }
+}
 
 /// An FMU as the loop's [`Plant`]: forces in, measured (and, when present, true) output and
 /// temperatures out, drift-free communication points t0 + k h.
@@ -234,6 +249,8 @@ impl ChildController {
                 "--quiet",
             ])
             .stdin(Stdio::null())
+            // The master reports what goes wrong (the peer sends its errors over the protocol).
+            .stderr(Stdio::null())
             .spawn()
             .map_err(|e| format!("cannot start the controller peer: {e}"))?;
         Ok((Self(child), endpoint))
@@ -266,8 +283,8 @@ pub fn run(
     s: &Scenario,
     fmu_path: &Path,
     options: &CosimOptions,
-) -> Result<(Report, Outcome), String> {
-    let fmu = Fmu::open(fmu_path)?;
+) -> Result<(Report, Outcome), RunError> {
+    let fmu = Fmu::open(fmu_path).map_err(RunError::BadInput)?;
     let n = s.plant.actuators;
     let mut plant = FmuPlant::new(&fmu, n, &s.plant, &s.fmu, s.duration)?;
     let timeouts = Timeouts {
@@ -281,7 +298,11 @@ pub fn run(
         steps: s.steps(),
         model: fmu.description.model_name.clone(),
     };
-    let (mut link, ready) = RemoteController::start(&options.network, s, info, &timeouts)?;
+    let (mut link, ready) =
+        RemoteController::start(&options.network, s, info, &timeouts).map_err(|e| match e {
+            StartError::Refused(_) => RunError::BadInput(e.to_string()),
+            StartError::Failed(m) => RunError::Failed(m),
+        })?;
     let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), &s.name);
     link.stop();
     let report = Report {

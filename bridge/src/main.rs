@@ -1,7 +1,7 @@
 //! `esaa`: run scenarios, reproduce the paper, inspect Phase 1.
 
 use clap::{Parser, Subcommand};
-use esaa_bridge::cosim::{self, ChildController, CosimOptions, TimeoutSettings};
+use esaa_bridge::cosim::{self, ChildController, CosimOptions, RunError, TimeoutSettings};
 use esaa_bridge::experiment::{self, one_based, Phase1Report, Report};
 use esaa_bridge::peer::ControllerArgs;
 use esaa_bridge::scenario::{paper_case, PAPER_CASES};
@@ -158,9 +158,11 @@ impl Link {
         })
     }
 
-    fn run(&self, s: &Scenario) -> Result<(Report, esaa_bridge::closed_loop::Outcome), String> {
+    fn run(&self, s: &Scenario) -> Result<(Report, esaa_bridge::closed_loop::Outcome), RunError> {
         match self {
-            Link::InProcess => experiment::run_in_process(s).map_err(|e| e.to_string()),
+            Link::InProcess => {
+                experiment::run_in_process(s).map_err(|e| RunError::BadInput(e.to_string()))
+            }
             Link::Cosim { options, work, .. } => {
                 let dir = work.path().join(format!("n{}", s.plant.actuators));
                 std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -297,6 +299,7 @@ fn fail(code: u8, e: &dyn std::fmt::Display) -> ExitCode {
 fn run_one(link: &Link, s: &Scenario, dir: &Path) -> Result<Report, ExitCode> {
     let (report, outcome) = match link.run(s) {
         Ok(r) => r,
+        Err(e @ RunError::BadInput(_)) => return Err(fail(BAD_INPUT, &format!("{}: {e}", s.name))),
         Err(e) => return Err(fail(RUN_FAILED, &format!("{}: {e}", s.name))),
     };
     if let Err(e) = experiment::write_results(dir, s, &report, &outcome) {

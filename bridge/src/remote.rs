@@ -21,6 +21,22 @@ pub struct Ready {
     pub plan_time_s: f64,
 }
 
+/// Why a run could not start: the controller refused its scenario (the user's to fix), or the
+/// controller could not be reached or failed.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    #[error("the controller refused the run: {0}")]
+    Refused(String),
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl From<String> for StartError {
+    fn from(s: String) -> Self {
+        StartError::Failed(s)
+    }
+}
+
 pub struct Timeouts {
     pub controller: Duration,
     pub plan: Duration,
@@ -63,7 +79,7 @@ impl RemoteController {
         scenario: &Scenario,
         plant: PlantInfo,
         timeouts: &Timeouts,
-    ) -> Result<(Self, Ready), String> {
+    ) -> Result<(Self, Ready), StartError> {
         let session = transport::open(net)?;
         let ns = &net.namespace;
         let run = new_run_id();
@@ -129,7 +145,7 @@ impl RemoteController {
         }
     }
 
-    fn wait_for_ready(&mut self, timeout: Duration) -> Result<Ready, String> {
+    fn wait_for_ready(&mut self, timeout: Duration) -> Result<Ready, StartError> {
         let deadline = Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
@@ -153,17 +169,21 @@ impl RemoteController {
                         })
                     }
                     Message::Error { run, message, .. } if run == self.run => {
-                        return Err(format!("the controller refused the run: {message}"))
+                        return Err(StartError::Refused(message))
                     }
                     _ => continue, // another run's traffic
                 },
-                Ok(Event::Gone(_)) => return Err("the controller went away while planning".into()),
+                Ok(Event::Gone(_)) => {
+                    return Err(StartError::Failed(
+                        "the controller went away while planning".into(),
+                    ))
+                }
                 Ok(Event::Alive(_)) => continue,
                 Err(_) => {
-                    return Err(format!(
+                    return Err(StartError::Failed(format!(
                         "no plan from the controller after {:.0} s",
                         timeout.as_secs_f64()
-                    ))
+                    )))
                 }
             }
         }
