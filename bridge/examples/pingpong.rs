@@ -94,6 +94,7 @@ fn main() {
         rtt.push(t.elapsed().as_secs_f64() * 1e6);
     }
     pong.kill().unwrap();
+    pong.wait().unwrap();
     rtt.sort_by(f64::total_cmp);
     let q = |p: f64| rtt[((rtt.len() - 1) as f64 * p) as usize];
     println!(

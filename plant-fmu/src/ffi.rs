@@ -808,16 +808,21 @@ mod tests {
             .push(CStr::from_ptr(message).to_string_lossy().into_owned());
     }
 
+    type Capture = unsafe extern "C" fn(
+        *mut c_void,
+        *const c_char,
+        fmi2Status,
+        *const c_char,
+        *const c_char,
+        *const c_char,
+    );
+
     #[test]
     fn a_panic_inside_a_call_becomes_fatal_and_is_logged() {
         let log: Mutex<Vec<String>> = Mutex::new(Vec::new());
         let callbacks = fmi2CallbackFunctions {
             // SAFETY: see `capture`.
-            logger: Some(unsafe {
-                std::mem::transmute::<_, fmi2CallbackLogger>(
-                    capture as unsafe extern "C" fn(_, _, _, _, _, _),
-                )
-            }),
+            logger: Some(unsafe { std::mem::transmute::<Capture, fmi2CallbackLogger>(capture) }),
             allocateMemory: None,
             freeMemory: None,
             stepFinished: None,
