@@ -336,6 +336,7 @@ pub fn run(
         saturations: plant.saturations(),
         wall_time_s: outcome.wall_time_s,
         plan_time_s: ready.plan_time_s,
+        peak_rss_mib: crate::experiment::peak_rss_mib(),
         error: outcome.error.as_ref().map(|e| e.to_string()),
     };
     Ok((report, outcome))

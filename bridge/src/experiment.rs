@@ -69,7 +69,17 @@ pub struct Report {
     pub wall_time_s: f64,
     /// Time spent before the first tick (Phase 1, Phase 2, gains, Kalman gains), s.
     pub plan_time_s: f64,
+    /// Peak resident memory of this process (the master, or plant and controller in process), MiB.
+    pub peak_rss_mib: Option<f64>,
     pub error: Option<String>,
+}
+
+/// Peak resident set size of this process so far (VmHWM), MiB; `None` off Linux.
+pub fn peak_rss_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
 }
 
 /// Phase 1, Phase 2 and every gain of a scenario.
@@ -121,6 +131,7 @@ pub fn run_in_process(s: &Scenario) -> Result<(Report, Outcome), PlanError> {
         saturations: plant.0.saturations(),
         wall_time_s: outcome.wall_time_s,
         plan_time_s,
+        peak_rss_mib: peak_rss_mib(),
         error: outcome.error.as_ref().map(|e| e.to_string()),
     };
     Ok((report, outcome))

@@ -235,8 +235,10 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
             match why {
                 Some(w) => log(&format!("run {}: {w}", run.id)),
                 None if opts.verbose => log(&format!(
-                    "run {}: finished after {} steps",
-                    run.id, run.next
+                    "run {}: finished after {} steps (peak resident memory {:.1} MiB)",
+                    run.id,
+                    run.next,
+                    crate::experiment::peak_rss_mib().unwrap_or(f64::NAN)
                 )),
                 None => {}
             }

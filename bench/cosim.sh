@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Co-simulation costs, in one run: raw Zenoh round trips with the protocol's payload sizes beside
+# the lockstep per-step cost of the Rust master (case 4, 30 s at 1 kHz), both pinned to one core
+# and spread by the scheduler; the Python master's per-step cost; peak memory of master and
+# controller. Figures go to docs/benchmarks.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build -q --release -p esaa-bridge --example pingpong
+cargo build -q --release -p esaa-bridge -p esaa-plant-fmu
+esaa=target/release/esaa
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+per_step() { python3 -c "import json,sys; m=json.load(open(sys.argv[1])); print(f'{m[\"wall_time_s\"]:.3f} s wall, {m[\"wall_time_s\"]/m[\"steps\"]*1e6:.1f} us per step, master peak RSS {m[\"peak_rss_mib\"]:.1f} MiB')" "$1"; }
+for placement in pinned spread; do
+  if [ $placement = pinned ]; then run=(taskset -c 0); else run=(); fi
+  echo "== $placement"
+  "${run[@]}" target/release/examples/pingpong 20000
+  "${run[@]}" $esaa run scenarios/paper-case4.toml --out "$work/$placement" > /dev/null 2>&1
+  echo "Rust master, case 4: $(per_step "$work/$placement/metrics.json")"
+done
+echo "== controller peak memory (case 4, spread)"
+port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+$esaa controller --listen "tcp/127.0.0.1:$port" --runs 1 2> "$work/controller.log" &
+$esaa run scenarios/paper-case4.toml --connect "tcp/127.0.0.1:$port" --out "$work/mem" > /dev/null 2>&1
+wait
+grep "finished" "$work/controller.log"
+echo "master: $(per_step "$work/mem/metrics.json")"
+echo "== Python master (fmpy + eclipse-zenoh), case 4 shortened to 5 s, spread"
+python=$(scripts/python-env.sh)
+$esaa fmu --out "$work/esaa_plant.fmu" 2> /dev/null
+sed 's/^duration = 30.0/duration = 5.0/' scenarios/paper-case4.toml > "$work/case4-5s.toml"
+$esaa controller --listen "tcp/127.0.0.1:$port" --runs 1 --quiet &
+"$python" - "$work" "$port" <<'PY'
+import sys, time
+sys.path.insert(0, "tests/python")
+import esaa_master
+work, port = sys.argv[1], sys.argv[2]
+t = time.perf_counter()
+rows = esaa_master.run(f"{work}/case4-5s.toml", f"{work}/esaa_plant.fmu", [f"tcp/127.0.0.1:{port}"], f"{work}/py")
+dt = time.perf_counter() - t
+print(f"Python master: {dt:.2f} s for {len(rows)} steps (with planning and FMU load), {dt / len(rows) * 1e6:.1f} us per step")
+PY
+wait
