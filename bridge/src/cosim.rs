@@ -50,25 +50,21 @@ fn pattern(p: &str, i: usize) -> String {
     p.replace("{i}", &i.to_string())
 }
 
-/// The [plant] parameters under the names the esaa FMU (and any FMU that follows it) uses.
-fn parameter_values(p: &Params) -> Vec<(&'static str, f64)> {
-    vec![
-        ("k1", p.k1),
-        ("k2", p.k2),
-        ("c1", p.c1),
-        ("c2", p.c2),
-        ("m", p.m),
-        ("alpha", p.alpha),
-        ("V", p.v),
-        ("W", p.w),
-        ("noise_step", p.noise_step),
-        ("a", p.a),
-        ("b", p.b),
-        ("T_amb", p.t_amb),
-        ("u_max", p.u_max.unwrap_or(0.0)),
-        ("seed", p.seed as f64),
-        ("noise", if p.noise { 1.0 } else { 0.0 }),
-    ]
+/// The [plant] values as (name, number) under their scenario keys, which are also the esaa
+/// FMU's parameter names (both come from the serde names of [`Params`]); booleans as 0/1, an
+/// unset option left out.
+fn parameter_values(p: &Params) -> Vec<(String, f64)> {
+    let serde_json::Value::Object(fields) = serde_json::to_value(p).expect("plain data") else {
+        return Vec::new();
+    };
+    fields
+        .into_iter()
+        .filter_map(|(name, v)| match v {
+            serde_json::Value::Number(x) => x.as_f64().map(|x| (name, x)),
+            serde_json::Value::Bool(b) => Some((name, f64::from(u8::from(b)))),
+            _ => None,
+        })
+        .collect()
 }
 
 impl FmuPlant {
@@ -139,7 +135,7 @@ impl FmuPlant {
         instance.enter_initialization_mode().map_err(|e| at(&e))?;
         if section.parameters {
             for (name, value) in parameter_values(params) {
-                let Some(v) = md.variable(name).filter(|v| v.causality == "parameter") else {
+                let Some(v) = md.variable(&name).filter(|v| v.causality == "parameter") else {
                     continue;
                 };
                 let vr = [v.value_reference];
