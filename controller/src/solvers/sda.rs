@@ -10,9 +10,9 @@ use super::dense::{inverse, lu_solve, norm1};
 use nalgebra::DMatrix;
 
 const MAX_STEPS: usize = 60;
-/// H_k changes by about ||E_k||² per step and E_k squares, so a change of 1e-10 leaves an error
-/// far below rounding: one more step would only confirm it.
-const TOL: f64 = 1e-10;
+/// H_k changes by about ||E_k||² per step and E_k squares, so a change of 1e-8 leaves an error of
+/// about 1e-16 in the new iterate: one more step would only confirm it.
+const TOL: f64 = 1e-8;
 
 /// The stabilising X and the number of doubling steps; `None` when A - gI or the Cayley form is
 /// singular, a value is not finite, or the steps run out. The caller verifies X.
