@@ -25,12 +25,14 @@ $esaa run scenarios/paper-case4.toml --connect "tcp/127.0.0.1:$port" --out "$wor
 wait
 grep "finished" "$work/controller.log"
 echo "master: $(per_step "$work/mem/metrics.json")"
-echo "== Python master (fmpy + eclipse-zenoh), case 4 shortened to 5 s, spread"
 python=$(scripts/python-env.sh)
 $esaa fmu --out "$work/esaa_plant.fmu" 2> /dev/null
 sed 's/^duration = 30.0/duration = 5.0/' scenarios/paper-case4.toml > "$work/case4-5s.toml"
-$esaa controller --listen "tcp/127.0.0.1:$port" --runs 1 --quiet &
-"$python" - "$work" "$port" <<'PY'
+for placement in pinned spread; do
+  if [ $placement = pinned ]; then run=(taskset -c 0); else run=(); fi
+  echo "== Python master (fmpy + eclipse-zenoh), case 4 shortened to 5 s, $placement"
+  "${run[@]}" $esaa controller --listen "tcp/127.0.0.1:$port" --runs 1 --quiet &
+  "${run[@]}" "$python" - "$work" "$port" <<'PY'
 import sys, time
 sys.path.insert(0, "tests/python")
 import esaa_master
@@ -40,4 +42,5 @@ rows = esaa_master.run(f"{work}/case4-5s.toml", f"{work}/esaa_plant.fmu", [f"tcp
 dt = time.perf_counter() - t
 print(f"Python master: {dt:.2f} s for {len(rows)} steps (with planning and FMU load), {dt / len(rows) * 1e6:.1f} us per step")
 PY
-wait
+  wait
+done
