@@ -65,13 +65,17 @@ pub fn plant_binary(explicit: Option<&Path>) -> Result<PathBuf, PackageError> {
         if let Some(target_dir) = target_profile.parent() {
             cmd.arg("--target-dir").arg(target_dir);
         }
-        let status = cmd.status().map_err(|e| {
-            PackageError::Binary(format!("cannot run cargo to build the plant library: {e}"))
-        })?;
-        if !status.success() {
-            return Err(PackageError::Binary(format!(
-                "cargo build -p esaa-plant-fmu failed ({status})"
-            )));
+        match cmd.status() {
+            Ok(status) if !status.success() => {
+                return Err(PackageError::Binary(format!(
+                    "cargo build -p esaa-plant-fmu failed ({status})"
+                )))
+            }
+            Ok(_) => {}
+            // No cargo here: a library built earlier beside this binary will do.
+            Err(e) => eprintln!(
+                "esaa: cannot run cargo to refresh the plant library ({e}); using the built one"
+            ),
         }
     }
     let lib = target_profile.join(LIBRARY);
