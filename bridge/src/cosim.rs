@@ -39,11 +39,13 @@ pub struct FmuPlant {
     /// Libraries preloaded for the FMU's binary; unloaded after the instance (field order).
     _preloaded: Vec<libloading::os::unix::Library>,
     inputs: Vec<u32>,
-    output: u32,
     true_output: Option<u32>,
     temperatures: Option<Vec<u32>>,
     saturations: Option<u32>,
     buf: Vec<f64>,
+    /// y, y_true (if mapped), T[1..n] (if mapped): read in one call per step.
+    outputs: Vec<u32>,
+    outputs_buf: Vec<f64>,
 }
 
 fn pattern(p: &str, i: usize) -> String {
@@ -149,15 +151,19 @@ impl FmuPlant {
             }
         }
         instance.exit_initialization_mode().map_err(|e| at(&e))?;
+        let mut outputs = vec![output];
+        outputs.extend(true_output);
+        outputs.extend(temperatures.iter().flatten());
         Ok(Self {
             instance,
             _preloaded: preloaded,
             inputs,
-            output,
             true_output,
             temperatures,
             saturations,
             buf: vec![0.0; n.max(2)],
+            outputs_buf: vec![0.0; outputs.len()],
+            outputs,
         })
     }
 
@@ -176,19 +182,19 @@ impl Plant for FmuPlant {
         self.inputs.len()
     }
 
+    /// One fmi2GetReal for all outputs: y, then y_true and the temperatures when mapped.
     fn sample(&mut self, out: &mut Sample) -> Result<(), Error> {
-        let mut v = [0.0];
-        self.instance.get_real(&[self.output], &mut v)?;
-        out.y = v[0];
-        out.y_true = match self.true_output {
-            Some(vr) => {
-                self.instance.get_real(&[vr], &mut v)?;
-                v[0]
-            }
-            None => out.y,
+        let values = &mut self.outputs_buf[..self.outputs.len()];
+        self.instance.get_real(&self.outputs, values)?;
+        out.y = values[0];
+        let rest = &values[1..];
+        let (y_true, temps) = match self.true_output {
+            Some(_) => (rest[0], &rest[1..]),
+            None => (out.y, rest),
         };
-        match &self.temperatures {
-            Some(vrs) => self.instance.get_real(vrs, &mut out.temperatures)?,
+        out.y_true = y_true;
+        match self.temperatures {
+            Some(_) => out.temperatures.copy_from_slice(temps),
             None => out.temperatures.fill(0.0),
         }
         Ok(())
