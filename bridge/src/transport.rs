@@ -142,7 +142,7 @@ pub struct NetworkArgs {
     /// Key prefix esaa/<NAMESPACE>/ of this deployment.
     #[arg(long, default_value = "default")]
     pub namespace: String,
-    /// A zenoh JSON5 config file (for routers, TLS, ...); the options below override it.
+    /// A zenoh JSON5 config file (routers, timeouts, ...); the options below override it.
     #[arg(long = "zenoh-config")]
     pub zenoh_config: Option<PathBuf>,
     /// Endpoint to listen on, e.g. tcp/0.0.0.0:7447 (repeatable).
