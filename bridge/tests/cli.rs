@@ -107,3 +107,75 @@ fn bad_input_gets_a_clear_error_and_exit_code() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/x.toml"));
 }
+
+#[test]
+fn fmu_and_replay_refuse_bad_input_clearly() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = esaa(&[
+        "fmu",
+        "--actuators",
+        "0",
+        "--out",
+        dir.path().join("x.fmu").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("actuators must be 1..=999, got 0"));
+    let o = esaa(&[
+        "fmu",
+        "--binary",
+        "/nonexistent.so",
+        "--out",
+        dir.path().join("x.fmu").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent.so: no such file"));
+    assert!(
+        !dir.path().join("x.fmu").exists(),
+        "no half-written FMU is left behind"
+    );
+    let schedule = write(
+        dir.path(),
+        "s.csv",
+        "time,u[1],u[2]\n0.0,0.1,0.2\n0.001,oops,0\n",
+    );
+    let o = esaa(&[
+        "replay",
+        &schedule,
+        "--stop",
+        "0.01",
+        "--set",
+        "actuators=2",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("s.csv: line 3: not a number"), "{err}");
+    let o = esaa(&["replay", &schedule, "--stop", "0.01", "--set", "k1=-4"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("parameter k1"));
+    let good = write(
+        dir.path(),
+        "g.csv",
+        "time,u[1],u[2]\n0.0,0.1,0.2\n0.0025,0.0,0.3\n",
+    );
+    let o = esaa(&[
+        "replay",
+        &good,
+        "--stop",
+        "0.005",
+        "--set",
+        "actuators=2",
+        "--set",
+        "noise=false",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = String::from_utf8(o.stdout).unwrap();
+    let times: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(
+        times,
+        ["0.0", "0.001", "0.002", "0.0025", "0.003", "0.004", "0.005"]
+    );
+}
