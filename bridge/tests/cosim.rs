@@ -374,9 +374,9 @@ fn wrong_steps_versions_and_garbage_are_rejected_and_the_controller_lives_on() {
     assert!(matches!(raw.reply(), Message::Command { step: 0, .. }));
 }
 
-#[test]
-fn a_controller_answering_the_wrong_step_fails_the_master_clearly() {
-    // A fake controller: ready at once, then always answers step 7.
+/// A fake controller: ready at once, then answering every measurement with `answer(run)`; the
+/// master's exit code and stderr.
+fn master_against_fake(answer: fn(String) -> Vec<u8>) -> (Option<i32>, String) {
     let port = transport::free_loopback_port().unwrap();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let net = Network {
@@ -416,19 +416,12 @@ fn a_controller_answering_the_wrong_step_fails_the_master_clearly() {
                     },
                     sets: vec![],
                     plan_time_s: 0.0,
-                },
-                Message::Measurement { run, .. } => Message::Command {
-                    v: VERSION,
-                    run,
-                    step: 7,
-                    u: vec![0.0; 10],
-                    active: vec![false; 10],
-                    y_hat: 0.0,
-                    y_ref: 0.0,
-                },
+                }
+                .encode(),
+                Message::Measurement { run, .. } => answer(run),
                 _ => return,
             };
-            publisher.put(reply.encode()).wait().unwrap();
+            publisher.put(reply).wait().unwrap();
         }
     });
     let dir = tempfile::tempdir().unwrap();
@@ -436,11 +429,46 @@ fn a_controller_answering_the_wrong_step_fails_the_master_clearly() {
     let o = master(&file, &endpoint, &dir.path().join("out"), &[])
         .wait_with_output()
         .unwrap();
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    fake.join().unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_controller_answering_the_wrong_step_fails_the_master_clearly() {
+    let (code, stderr) = master_against_fake(|run| {
+        Message::Command {
+            v: VERSION,
+            run,
+            step: 7,
+            u: vec![0.0; 10],
+            active: vec![false; 10],
+            y_hat: 0.0,
+            y_ref: 0.0,
+        }
+        .encode()
+    });
+    assert_eq!(code, Some(1), "{stderr}");
     assert!(
         stderr.contains("command for step 7 while step 0 was asked"),
         "{stderr}"
     );
-    fake.join().unwrap();
+}
+
+#[test]
+fn malformed_or_old_replies_fail_the_master_clearly_not_fatally() {
+    let (code, stderr) =
+        master_against_fake(|_| b"{\"type\": \"command\", \"v\": 1, \"u\": ".to_vec());
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.contains("malformed message"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let (code, stderr) =
+        master_against_fake(|run| format!(r#"{{"type":"stop","v":2,"run":"{run}"}}"#).into_bytes());
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr.contains("protocol version 2 received, this peer speaks version 1"),
+        "{stderr}"
+    );
 }
