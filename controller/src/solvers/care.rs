@@ -66,13 +66,13 @@ pub(crate) fn solve_with_s(
     s: &DMatrix<f64>,
     q: &DMatrix<f64>,
 ) -> Result<(DMatrix<f64>, usize), SolveError> {
-    if let Some((x, steps)) = sda(a, s, q) {
-        if let Ok(done) = refine_and_verify(a, s, q, x, steps) {
+    if let Some((x, shift, steps)) = sda(a, s, q) {
+        if let Ok(done) = refine_and_verify(a, s, q, x, steps, Some(shift)) {
             return Ok(done);
         }
     }
     let (x, iterations) = sign_subspace(a, s, q)?;
-    refine_and_verify(a, s, q, x, iterations)
+    refine_and_verify(a, s, q, x, iterations, None)
 }
 
 /// Newton-Kleinman refinement while it helps, then the verification: relative residual,
@@ -83,6 +83,7 @@ fn refine_and_verify(
     q: &DMatrix<f64>,
     mut x: DMatrix<f64>,
     mut iterations: usize,
+    shift: Option<f64>,
 ) -> Result<(DMatrix<f64>, usize), SolveError> {
     let stage = "care";
     let raw_asymmetry = asymmetry(&x);
@@ -107,7 +108,7 @@ fn refine_and_verify(
         x = next;
         residual = next_residual;
     }
-    let stable = is_hurwitz(&(a - s * &x));
+    let stable = is_hurwitz(&(a - s * &x), shift);
     if !accepted(residual) || raw_asymmetry > 1e-6 || !stable {
         return Err(SolveError::Unverified {
             stage,
@@ -201,7 +202,7 @@ mod tests {
         let a = &lti.a - DMatrix::identity(40, 40) * 0.25;
         let q = lti.c.transpose() * 60.0 * &lti.c;
         let s = &lti.b * lti.b.transpose() / 0.01;
-        let (x, steps) = sda(&a, &s, &q).unwrap();
+        let (x, _, steps) = sda(&a, &s, &q).unwrap();
         assert!(steps < 20 && care_residual(&a, &s, &q, &x) < 1e-12);
         // The double integrator's A is singular: no Cayley shift, yet care() solves it.
         let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
@@ -278,7 +279,7 @@ mod tests {
             let sol = care(&a, &b, &q, &r).unwrap();
             prop_assert!(sol.residual < 1e-10, "residual {}", sol.residual);
             prop_assert_eq!(asymmetry(&sol.x), 0.0);
-            prop_assert!(is_hurwitz(&(&a - &b * &sol.k)));
+            prop_assert!(is_hurwitz(&(&a - &b * &sol.k), None));
             // Stabilising solution of a CARE with Q > 0 is positive definite.
             prop_assert!(sol.x.clone().cholesky().is_some());
         }
@@ -286,10 +287,10 @@ mod tests {
         #[test]
         fn doubling_and_sign_routes_agree((a, b, q) in (1usize..8, 1usize..4).prop_flat_map(|(n, m)| system(n, m))) {
             let s = &b * b.transpose();
-            let sign = refine_and_verify(&a, &s, &q, sign_subspace(&a, &s, &q).unwrap().0, 0);
+            let sign = refine_and_verify(&a, &s, &q, sign_subspace(&a, &s, &q).unwrap().0, 0, None);
             let (x, _) = sign.unwrap();
             // Doubling needs A invertible; where it gives an answer, it is the same one.
-            if let Some((y, _)) = sda(&a, &s, &q) {
+            if let Some((y, _, _)) = sda(&a, &s, &q) {
                 let scale = x.amax().max(1.0);
                 prop_assert!((&x - &y).amax() / scale < 1e-8, "{:e}", (&x - &y).amax() / scale);
             }

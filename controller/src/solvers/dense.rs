@@ -45,6 +45,19 @@ pub(crate) fn lu_solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
+/// Solves A X = B in place of B by LU with partial pivoting (no copies: faer works on the
+/// nalgebra storage); `false` when the answer is not finite.
+pub(crate) fn lu_solve_in_place(a: &DMatrix<f64>, b: &mut DMatrix<f64>) -> bool {
+    let (rows, cols) = b.shape();
+    let lu = view(a).partial_piv_lu();
+    lu.solve_in_place(faer::MatMut::from_column_major_slice_mut(
+        b.as_mut_slice(),
+        rows,
+        cols,
+    ));
+    b.iter().all(|v| v.is_finite())
+}
+
 /// The least-squares solution of A X = B by Householder QR (A tall, full column rank);
 /// `None` when the answer is not finite.
 pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {

@@ -169,8 +169,10 @@ const REFINED: f64 = 1e-14;
 
 /// Whether every eigenvalue of `a` has a negative real part: certified by the Cayley transform
 /// when it can be, else from faer's eigenvalues, else the Schur form, else the sign iteration.
-pub(crate) fn is_hurwitz(a: &DMatrix<f64>) -> bool {
-    if cayley_certifies_hurwitz(a) {
+/// `shift` is the Cayley shift to use, if the caller has one (any g > 0 proves the same; without
+/// it one is estimated, at the cost of an inverse).
+pub(crate) fn is_hurwitz(a: &DMatrix<f64>, shift: Option<f64>) -> bool {
+    if cayley_certifies_hurwitz(a, shift) {
         return true;
     }
     if let Some(stable) = hurwitz_by_eigenvalues(a) {
@@ -193,8 +195,11 @@ const MAX_SQUARINGS: usize = 60;
 /// Cayley transform T = (A - gI)^-1 (A + gI) maps exactly those eigenvalues into the unit disc,
 /// and rho(T)^(2^k) <= ||T^(2^k)||_F, so a power of norm below 1/2 proves it. A handful of
 /// matrix products, where an eigenvalue solver costs about 10 n³ flops.
-fn cayley_certifies_hurwitz(a: &DMatrix<f64>) -> bool {
-    let Some(gamma) = cayley_shift(a) else {
+fn cayley_certifies_hurwitz(a: &DMatrix<f64>, shift: Option<f64>) -> bool {
+    let Some(gamma) = shift
+        .filter(|g| g.is_finite() && *g > 0.0)
+        .or_else(|| cayley_shift(a))
+    else {
         return false;
     };
     let id = DMatrix::<f64>::identity(a.nrows(), a.ncols());
@@ -249,23 +254,24 @@ mod tests {
         assert_eq!(err, SolveError::NotHurwitz { stage: "lyap" });
         let centre = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
         assert!(lyap(&centre, &DMatrix::identity(2, 2)).is_err());
-        assert!(!is_hurwitz(&centre));
+        assert!(!is_hurwitz(&centre, None));
     }
 
     #[test]
     fn the_cayley_certificate_proves_only_stable_matrices() {
         // Lightly damped (needs many squarings), strongly non-normal, and unstable cases.
         let light = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1e4, -1e-2]);
-        assert!(cayley_certifies_hurwitz(&light));
+        assert!(cayley_certifies_hurwitz(&light, None));
         let jordan = DMatrix::from_row_slice(2, 2, &[-1.0, 1e3, 0.0, -1.0]);
-        assert!(cayley_certifies_hurwitz(&jordan));
+        assert!(cayley_certifies_hurwitz(&jordan, None));
         for unstable in [
             DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1e4, 1e-2]),
             DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, 1e-9]),
             DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]),
         ] {
-            assert!(!cayley_certifies_hurwitz(&unstable));
-            assert!(!is_hurwitz(&unstable));
+            assert!(!cayley_certifies_hurwitz(&unstable, None));
+            assert!(!cayley_certifies_hurwitz(&unstable, Some(10.0)));
+            assert!(!is_hurwitz(&unstable, None));
         }
     }
 
