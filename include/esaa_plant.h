@@ -51,6 +51,36 @@ fmi2Status fmi2Terminate(fmi2Component c);
 
 fmi2Status fmi2Reset(fmi2Component c);
 
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference *vr, size_t nvr, fmi2Real *value);
+
+fmi2Status fmi2SetReal(fmi2Component c,
+                       const fmi2ValueReference *vr,
+                       size_t nvr,
+                       const fmi2Real *value);
+
+fmi2Status fmi2GetInteger(fmi2Component c,
+                          const fmi2ValueReference *vr,
+                          size_t nvr,
+                          fmi2Integer *value);
+
+fmi2Status fmi2SetInteger(fmi2Component c,
+                          const fmi2ValueReference *vr,
+                          size_t nvr,
+                          const fmi2Integer *value);
+
+/*
+ fmi2Boolean is an int: values are converted to and from bool.
+ */
+fmi2Status fmi2GetBoolean(fmi2Component c,
+                          const fmi2ValueReference *vr,
+                          size_t nvr,
+                          fmi2Boolean *value);
+
+fmi2Status fmi2SetBoolean(fmi2Component c,
+                          const fmi2ValueReference *vr,
+                          size_t nvr,
+                          const fmi2Boolean *value);
+
 fmi2Status fmi2GetString(fmi2Component c,
                          const fmi2ValueReference *vr,
                          size_t nvr,

@@ -377,7 +377,7 @@ impl<M: Model> Instance<M> {
             if let Err(s) = self.check_set(function, v) {
                 return s;
             }
-            if !valid(&value) {
+            if !value.finite() {
                 return self.error(&format!("{function}: {} = {value:?} is not finite", v.name));
             }
             only_inputs &= v.causality == Causality::Input;
@@ -460,12 +460,6 @@ impl<M: Model> Instance<M> {
         self.stop = stop;
         Status::Ok
     }
-
-    /// fmi2Get*Status for Co-Simulation: steps are synchronous, so only the last successful
-    /// time is meaningful.
-    pub fn last_successful_time(&self) -> f64 {
-        self.time()
-    }
 }
 
 const STATE_MAGIC: &[u8; 8] = b"ESAAFMU1";
@@ -491,8 +485,4 @@ impl Finite for bool {
     fn finite(&self) -> bool {
         true
     }
-}
-
-fn valid<T: Finite>(v: &T) -> bool {
-    v.finite()
 }
