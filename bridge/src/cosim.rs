@@ -3,7 +3,7 @@
 //! foundation's lockstep loop.
 
 use crate::closed_loop::{self, Error, Outcome, Plant, Sample};
-use crate::experiment::{Report, WindowReport};
+use crate::experiment::Report;
 use crate::fmi::schema::Kind;
 use crate::fmi::{Fmu, Instance};
 use crate::package;
@@ -42,7 +42,6 @@ pub struct FmuPlant {
     true_output: Option<u32>,
     temperatures: Option<Vec<u32>>,
     saturations: Option<u32>,
-    buf: Vec<f64>,
     /// y, y_true (if mapped), T[1..n] (if mapped): read in one call per step.
     outputs: Vec<u32>,
     outputs_buf: Vec<f64>,
@@ -161,7 +160,6 @@ impl FmuPlant {
             true_output,
             temperatures,
             saturations,
-            buf: vec![0.0; n.max(2)],
             outputs_buf: vec![0.0; outputs.len()],
             outputs,
         })
@@ -201,8 +199,7 @@ impl Plant for FmuPlant {
     }
 
     fn step(&mut self, t: f64, h: f64, u: &[f64]) -> Result<(), Error> {
-        self.buf[..u.len()].copy_from_slice(u);
-        self.instance.set_real(&self.inputs, &self.buf[..u.len()])?;
+        self.instance.set_real(&self.inputs, u)?;
         Ok(self.instance.do_step(t, h)?)
     }
 }
@@ -212,22 +209,7 @@ impl Plant for FmuPlant {
 pub struct CosimOptions {
     /// Connect to these endpoints instead of starting a controller child process.
     pub network: Network,
-    pub timeouts: TimeoutSettings,
-}
-
-#[derive(Clone, Copy, Debug)]
-pub struct TimeoutSettings {
-    pub controller_s: f64,
-    pub command_s: f64,
-}
-
-impl Default for TimeoutSettings {
-    fn default() -> Self {
-        Self {
-            controller_s: transport::WAIT_FOR_CONTROLLER.as_secs_f64(),
-            command_s: transport::WAIT_FOR_COMMAND.as_secs_f64(),
-        }
-    }
+    pub timeouts: Timeouts,
 }
 
 /// A controller peer started for this master, stopped when dropped.
@@ -289,22 +271,17 @@ pub fn run(
     let fmu = Fmu::open(fmu_path).map_err(RunError::BadInput)?;
     let n = s.plant.actuators;
     let mut plant = FmuPlant::new(&fmu, n, &s.plant, &s.fmu, s.duration)?;
-    let timeouts = Timeouts {
-        controller: std::time::Duration::from_secs_f64(options.timeouts.controller_s),
-        command: std::time::Duration::from_secs_f64(options.timeouts.command_s),
-        ..Timeouts::default()
-    };
     let info = PlantInfo {
         actuators: n,
         dt: s.dt,
         steps: s.steps(),
         model: fmu.description.model_name.clone(),
     };
-    let (mut link, ready) =
-        RemoteController::start(&options.network, s, info, &timeouts).map_err(|e| match e {
-            StartError::Refused(_) => RunError::BadInput(e.to_string()),
-            StartError::Failed(m) => RunError::Failed(m),
-        })?;
+    let (mut link, ready) = RemoteController::start(&options.network, s, info, &options.timeouts)
+        .map_err(|e| match e {
+        StartError::Refused(_) => RunError::BadInput(e.to_string()),
+        StartError::Failed(m) => RunError::Failed(m),
+    })?;
     let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), &s.name);
     link.stop();
     let report = Report {
@@ -312,29 +289,8 @@ pub fn run(
         metrics: Metrics::of(&outcome.trace),
         kstar: ready.kstar,
         kstar_pinned: ready.kstar_pinned,
-        phase1: crate::experiment::Phase1Report {
-            kstar: ready.phase1.kstar,
-            steps: ready
-                .phase1
-                .steps
-                .iter()
-                .map(|p| crate::experiment::Phase1StepReport {
-                    k: p.k,
-                    set: p.set.clone(),
-                    jstar: p.jstar,
-                    performance: p.performance,
-                })
-                .collect(),
-        },
-        sets: ready
-            .sets
-            .iter()
-            .map(|w| WindowReport {
-                t_on: w.t_on,
-                t_off: w.t_off,
-                set: w.set.clone(),
-            })
-            .collect(),
+        phase1: ready.phase1,
+        sets: ready.sets,
         saturations: plant.saturations(),
         wall_time_s: outcome.wall_time_s,
         plan_time_s: ready.plan_time_s,

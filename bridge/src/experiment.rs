@@ -3,56 +3,11 @@
 use crate::closed_loop::{self, Outcome};
 use crate::inproc::{InProcess, ModelPlant};
 use crate::trace::Metrics;
-use crate::{plot, Scenario};
-use esaa_controller::selection::Phase1;
+use crate::{plot, protocol, Scenario};
 use esaa_controller::{plan, Controller, Plan, PlanError};
 use esaa_model::Lti;
 use serde::Serialize;
 use std::path::Path;
-
-/// 0-based actuator indices as users read them.
-pub fn one_based(set: &[usize]) -> Vec<usize> {
-    set.iter().map(|i| i + 1).collect()
-}
-
-#[derive(Serialize)]
-pub struct Phase1Report {
-    pub kstar: usize,
-    pub steps: Vec<Phase1StepReport>,
-}
-
-#[derive(Serialize)]
-pub struct Phase1StepReport {
-    pub k: usize,
-    pub set: Vec<usize>,
-    pub jstar: f64,
-    pub performance: f64,
-}
-
-impl From<&Phase1> for Phase1Report {
-    fn from(p: &Phase1) -> Self {
-        Self {
-            kstar: p.kstar,
-            steps: p
-                .steps
-                .iter()
-                .map(|s| Phase1StepReport {
-                    k: s.k,
-                    set: one_based(&s.set),
-                    jstar: s.jstar,
-                    performance: s.performance,
-                })
-                .collect(),
-        }
-    }
-}
-
-#[derive(Serialize)]
-pub struct WindowReport {
-    pub t_on: f64,
-    pub t_off: f64,
-    pub set: Vec<usize>,
-}
 
 /// Everything `metrics.json` holds.
 #[derive(Serialize)]
@@ -63,8 +18,8 @@ pub struct Report {
     /// The K* the run used.
     pub kstar: usize,
     pub kstar_pinned: bool,
-    pub phase1: Phase1Report,
-    pub sets: Vec<WindowReport>,
+    pub phase1: protocol::Phase1,
+    pub sets: Vec<protocol::Window>,
     pub saturations: u64,
     pub wall_time_s: f64,
     /// Time spent before the first tick (Phase 1, Phase 2, gains, Kalman gains), s.
@@ -118,16 +73,7 @@ pub fn run_in_process(s: &Scenario) -> Result<(Report, Outcome), PlanError> {
         kstar: plan.kstar,
         kstar_pinned: s.selection.kstar.is_some(),
         phase1: (&plan.phase1).into(),
-        sets: plan
-            .schedule
-            .windows
-            .iter()
-            .map(|w| WindowReport {
-                t_on: w.t_on,
-                t_off: w.t_off.min(s.duration),
-                set: one_based(&w.set),
-            })
-            .collect(),
+        sets: protocol::windows(&plan, s.duration),
         saturations: plant.0.saturations(),
         wall_time_s: outcome.wall_time_s,
         plan_time_s,

@@ -1,14 +1,17 @@
 //! `esaa`: run scenarios, reproduce the paper, inspect Phase 1.
 
 use clap::{Parser, Subcommand};
-use esaa_bridge::cosim::{self, ChildController, CosimOptions, RunError, TimeoutSettings};
-use esaa_bridge::experiment::{self, one_based, Phase1Report, Report};
+use esaa_bridge::cosim::{self, ChildController, CosimOptions, RunError};
+use esaa_bridge::experiment::{self, Report};
 use esaa_bridge::peer::ControllerArgs;
+use esaa_bridge::protocol::{self, one_based};
+use esaa_bridge::remote::Timeouts;
 use esaa_bridge::scenario::{paper_case, PAPER_CASES};
 use esaa_bridge::transport::NetworkArgs;
 use esaa_bridge::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Duration;
 
 #[derive(Parser)]
 #[command(
@@ -114,9 +117,10 @@ impl LinkArgs {
         }
         Ok(CosimOptions {
             network: self.network.network(),
-            timeouts: TimeoutSettings {
-                controller_s: self.controller_timeout,
-                command_s: self.command_timeout,
+            timeouts: Timeouts {
+                controller: Duration::from_secs_f64(self.controller_timeout),
+                command: Duration::from_secs_f64(self.command_timeout),
+                ..Timeouts::default()
             },
         })
     }
@@ -126,7 +130,8 @@ impl LinkArgs {
 enum Link {
     InProcess,
     Cosim {
-        options: CosimOptions,
+        // Boxed: the variant is built once per command and would otherwise dwarf InProcess.
+        options: Box<CosimOptions>,
         work: tempfile::TempDir,
         _child: Option<ChildController>,
     },
@@ -152,7 +157,7 @@ impl Link {
             None
         };
         Ok(Link::Cosim {
-            options,
+            options: Box::new(options),
             work,
             _child: child,
         })
@@ -375,7 +380,7 @@ fn phase1(file: &Path, json: bool) -> ExitCode {
     });
     match result {
         Ok(p) => {
-            let report = Phase1Report::from(&p);
+            let report = protocol::Phase1::from(&p);
             if json {
                 println!("{}", serde_json::to_string(&report).expect("serialises"));
             } else {

@@ -3,7 +3,7 @@
 //! falls silent; then waits for the next run. Bad messages are answered with an error message
 //! and never end the peer.
 
-use crate::experiment::{one_based, plan_scenario};
+use crate::experiment::plan_scenario;
 use crate::protocol::{self, Message, PlantInfo, VERSION};
 use crate::transport::{self, Event, Network};
 use crate::Scenario;
@@ -77,30 +77,8 @@ fn plan_run(plant: &PlantInfo, scenario: &Scenario) -> Result<(Controller, Messa
         run: String::new(),
         kstar: plan.kstar,
         kstar_pinned: scenario.selection.kstar.is_some(),
-        phase1: protocol::Phase1 {
-            kstar: plan.phase1.kstar,
-            steps: plan
-                .phase1
-                .steps
-                .iter()
-                .map(|s| protocol::Phase1Step {
-                    k: s.k,
-                    set: one_based(&s.set),
-                    performance: s.performance,
-                    jstar: s.jstar,
-                })
-                .collect(),
-        },
-        sets: plan
-            .schedule
-            .windows
-            .iter()
-            .map(|w| protocol::Window {
-                t_on: w.t_on,
-                t_off: w.t_off.min(scenario.duration),
-                set: one_based(&w.set),
-            })
-            .collect(),
+        phase1: (&plan.phase1).into(),
+        sets: protocol::windows(&plan, scenario.duration),
         plan_time_s: start.elapsed().as_secs_f64(),
     };
     Ok((controller, ready))

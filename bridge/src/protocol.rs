@@ -56,13 +56,50 @@ pub struct Phase1 {
     pub steps: Vec<Phase1Step>,
 }
 
-/// Phase 1's greedy step k: its set (1-based), performance and total cost J_k.
+/// Phase 1's greedy step k: its set (1-based), total cost J_k and performance J*(G).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Phase1Step {
     pub k: usize,
     pub set: Vec<usize>,
-    pub performance: f64,
     pub jstar: f64,
+    pub performance: f64,
+}
+
+impl From<&esaa_controller::selection::Phase1> for Phase1 {
+    fn from(p: &esaa_controller::selection::Phase1) -> Self {
+        Self {
+            kstar: p.kstar,
+            steps: p
+                .steps
+                .iter()
+                .map(|s| Phase1Step {
+                    k: s.k,
+                    set: one_based(&s.set),
+                    jstar: s.jstar,
+                    performance: s.performance,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The switching schedule of a plan as the protocol and metrics.json give it: 1-based sets,
+/// windows cut at the end of the run.
+pub fn windows(plan: &esaa_controller::Plan, duration: f64) -> Vec<Window> {
+    plan.schedule
+        .windows
+        .iter()
+        .map(|w| Window {
+            t_on: w.t_on,
+            t_off: w.t_off.min(duration),
+            set: one_based(&w.set),
+        })
+        .collect()
+}
+
+/// 0-based actuator indices as users read them.
+pub fn one_based(set: &[usize]) -> Vec<usize> {
+    set.iter().map(|i| i + 1).collect()
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

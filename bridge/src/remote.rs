@@ -37,6 +37,8 @@ impl From<String> for StartError {
     }
 }
 
+/// How long the master waits: for a controller to appear, for its plan, for each command.
+#[derive(Clone, Copy, Debug)]
 pub struct Timeouts {
     pub controller: Duration,
     pub plan: Duration,

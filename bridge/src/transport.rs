@@ -108,10 +108,9 @@ pub fn watch_liveliness(
     pattern: &str,
     tx: mpsc::Sender<Event>,
 ) -> Result<zenoh::pubsub::Subscriber<()>, String> {
-    let watch = pattern;
     session
         .liveliness()
-        .declare_subscriber(watch)
+        .declare_subscriber(pattern)
         .history(true)
         .callback(move |sample| {
             let key = sample.key_expr().to_string();
@@ -121,7 +120,7 @@ pub fn watch_liveliness(
             });
         })
         .wait()
-        .map_err(|e| format!("watch {watch}: {e}"))
+        .map_err(|e| format!("watch {pattern}: {e}"))
 }
 
 /// A free TCP port on loopback for a child controller to listen on.
