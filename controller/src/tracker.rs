@@ -8,7 +8,7 @@
 //! P11, a Sylvester equation (A_g - S P11)' P12 + P12 F_g = C' Q H for the coupling, and a
 //! Lyapunov equation F_g' P22 + P22 F_g + H'QH - P12' S P12 = 0 for the reference block.
 
-use crate::solvers::{care, lyap, sylvester, SolveError};
+use crate::solvers::{lyap, sylvester, CareFamily, SolveError};
 use crate::{Design, Reference};
 use esaa_model::Lti;
 use nalgebra::DMatrix;
@@ -16,6 +16,8 @@ use nalgebra::DMatrix;
 /// One design: plant, reference, weights. Solving it for an actuator set gives the gain.
 #[derive(Clone, Debug)]
 pub struct TrackingProblem {
+    /// The plant CAREs A_g' P11 + P11 A_g - P11 S P11 + C' Q C = 0, one per actuator set.
+    plant: CareFamily,
     a_g: DMatrix<f64>,
     b: DMatrix<f64>,
     c: DMatrix<f64>,
@@ -46,8 +48,11 @@ impl TrackingProblem {
         let shift = design.gamma / 2.0;
         let ns = lti.states();
         let p = reference.dim();
+        let a_g = &lti.a - DMatrix::identity(ns, ns) * shift;
+        let plant = CareFamily::new(a_g.clone(), lti.c.transpose() * design.q * &lti.c);
         Self {
-            a_g: &lti.a - DMatrix::identity(ns, ns) * shift,
+            plant,
+            a_g,
             b: lti.b.clone(),
             c: lti.c.clone(),
             f_g: reference.f() - DMatrix::identity(p, p) * shift,
@@ -71,17 +76,13 @@ impl TrackingProblem {
         let (ns, n, p) = (self.a_g.nrows(), self.b.ncols(), self.h.ncols());
         let bg = self.b.select_columns(set);
         let k = set.len();
-        let ctq = self.c.transpose() * self.q;
-        let plant = care(
-            &self.a_g,
-            &bg,
-            &(&ctq * &self.c),
-            &(DMatrix::identity(k, k) * self.r),
-        )?;
+        let plant = self.plant.solve(&bg, &(DMatrix::identity(k, k) * self.r))?;
         let p11 = plant.x;
-        let s = &bg * bg.transpose() / self.r;
-        let acl_t = (&self.a_g - &s * &p11).transpose();
+        // S P11 = B K with K = R^-1 B' P11: a rank-k product, not an n x n one.
+        let acl_t = (&self.a_g - &bg * &plant.k).transpose();
+        let ctq = self.c.transpose() * self.q;
         let p12 = sylvester(&acl_t, &self.f_g, &(&ctq * &self.h))?;
+        let s = &bg * bg.transpose() / self.r;
         let m22 = self.h.transpose() * self.q * &self.h - p12.transpose() * &s * &p12;
         let p22 = lyap(&self.f_g.transpose(), &m22)?;
 
@@ -144,6 +145,7 @@ impl Tracker {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solvers::care;
     use esaa_model::Params;
 
     fn augmented_residual(problem: &TrackingProblem, t: &Tracker, r: f64) -> f64 {

@@ -1,8 +1,8 @@
 //! Continuous algebraic Riccati equation A'X + XA - X B R^-1 B' X + Q = 0.
 
-use super::dense::lstsq;
+use super::dense::{lstsq, mul, mul_to_scaled, view};
 use super::lyapunov::{is_hurwitz, lyap};
-use super::sda::sda;
+use super::sda::{sda, Cayley};
 use super::sign::sign_iteration;
 use super::{accepted, asymmetry, check_shape, relative, symmetrize, SolveError};
 use nalgebra::DMatrix;
@@ -38,45 +38,77 @@ pub fn care(
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
 ) -> Result<Care, SolveError> {
-    let (n, m) = (a.nrows(), b.ncols());
-    check_shape("A", a, (n, n))?;
-    check_shape("B", b, (n, m))?;
-    check_shape("Q", q, (n, n))?;
-    check_shape("R", r, (m, m))?;
-    let chol = r
-        .clone()
-        .cholesky()
-        .ok_or(SolveError::NotPositiveDefinite { matrix: "R" })?;
-    let rinv_bt = chol.solve(&b.transpose());
-    let s = b * &rinv_bt;
-    let (x, iterations) = solve_with_s(a, &s, q)?;
-    let k = rinv_bt * &x;
-    let residual = care_residual(a, &s, q, &x);
-    Ok(Care {
-        x,
-        k,
-        residual,
-        iterations,
-    })
+    CareFamily::new(a.clone(), q.clone()).solve(b, r)
 }
 
-/// The CARE with S = B R^-1 B' given, returning X and the iteration count.
-pub(crate) fn solve_with_s(
-    a: &DMatrix<f64>,
-    s: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-) -> Result<(DMatrix<f64>, usize), SolveError> {
-    if let Some((x, shift, steps)) = sda(a, s, q) {
-        if let Ok(done) = refine_and_verify(a, s, q, x, steps, Some(shift)) {
-            return Ok(done);
+/// CAREs that share A and Q and differ in B and R, as Phase 1's candidate actuator sets do:
+/// what the doubling needs of A and Q alone is computed once, in [`CareFamily::new`].
+#[derive(Clone, Debug)]
+pub struct CareFamily {
+    a: DMatrix<f64>,
+    q: DMatrix<f64>,
+    /// Why A or Q is unusable (a wrong shape, a non-finite entry), reported by every solve.
+    defect: Option<SolveError>,
+    /// `None` when A has no Cayley form (singular A): the sign route then serves.
+    cayley: Option<Cayley>,
+}
+
+impl CareFamily {
+    pub fn new(a: DMatrix<f64>, q: DMatrix<f64>) -> Self {
+        let n = a.nrows();
+        let defect = check_shape("A", &a, (n, n))
+            .and_then(|()| check_shape("Q", &q, (n, n)))
+            .err();
+        let cayley = defect.is_none().then(|| Cayley::new(&a, &q)).flatten();
+        Self {
+            a,
+            q,
+            defect,
+            cayley,
         }
     }
-    let (x, iterations) = sign_subspace(a, s, q)?;
-    refine_and_verify(a, s, q, x, iterations, None)
+
+    /// The stabilising solution for input matrix `b` and weight `r`, as [`care`].
+    pub fn solve(&self, b: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<Care, SolveError> {
+        if let Some(defect) = &self.defect {
+            return Err(defect.clone());
+        }
+        let (n, m) = (self.a.nrows(), b.ncols());
+        check_shape("B", b, (n, m))?;
+        check_shape("R", r, (m, m))?;
+        let chol = r
+            .clone()
+            .cholesky()
+            .ok_or(SolveError::NotPositiveDefinite { matrix: "R" })?;
+        let rinv_bt = chol.solve(&b.transpose());
+        let s = b * &rinv_bt;
+        let (x, iterations, residual) = self.solve_with_s(&s)?;
+        let k = rinv_bt * &x;
+        Ok(Care {
+            x,
+            k,
+            residual,
+            iterations,
+        })
+    }
+
+    /// X, the iteration count and the verified residual, with S = B R^-1 B' given.
+    fn solve_with_s(&self, s: &DMatrix<f64>) -> Result<(DMatrix<f64>, usize, f64), SolveError> {
+        let (a, q) = (&self.a, &self.q);
+        if let Some(cayley) = &self.cayley {
+            if let Some((x, steps)) = sda(a, s, cayley) {
+                if let Ok(done) = refine_and_verify(a, s, q, x, steps, Some(cayley.gamma)) {
+                    return Ok(done);
+                }
+            }
+        }
+        let (x, iterations) = sign_subspace(a, s, q)?;
+        refine_and_verify(a, s, q, x, iterations, None)
+    }
 }
 
 /// Newton-Kleinman refinement while it helps, then the verification: relative residual,
-/// symmetry of the raw answer, A - S X Hurwitz.
+/// symmetry of the raw answer, A - S X Hurwitz. Returns (X, iterations, residual).
 fn refine_and_verify(
     a: &DMatrix<f64>,
     s: &DMatrix<f64>,
@@ -84,7 +116,7 @@ fn refine_and_verify(
     mut x: DMatrix<f64>,
     mut iterations: usize,
     shift: Option<f64>,
-) -> Result<(DMatrix<f64>, usize), SolveError> {
+) -> Result<(DMatrix<f64>, usize, f64), SolveError> {
     let stage = "care";
     let raw_asymmetry = asymmetry(&x);
     symmetrize(&mut x);
@@ -108,7 +140,9 @@ fn refine_and_verify(
         x = next;
         residual = next_residual;
     }
-    let stable = is_hurwitz(&(a - s * &x), shift);
+    let mut acl = a.clone();
+    mul_to_scaled(&mut acl, view(s), view(&x), -1.0);
+    let stable = is_hurwitz(&acl, shift);
     if !accepted(residual) || raw_asymmetry > 1e-6 || !stable {
         return Err(SolveError::Unverified {
             stage,
@@ -117,7 +151,7 @@ fn refine_and_verify(
             stable,
         });
     }
-    Ok((x, iterations))
+    Ok((x, iterations, residual))
 }
 
 /// The fallback route: X from the stable invariant subspace [I; X] of the Hamiltonian
@@ -153,9 +187,14 @@ pub(crate) fn care_residual(
     q: &DMatrix<f64>,
     x: &DMatrix<f64>,
 ) -> f64 {
-    let atx = a.transpose() * x;
-    let xsx = x * s * x;
-    let res = &atx + atx.transpose() - &xsx + q;
+    let atx = mul(view(a).transpose(), view(x));
+    let xsx = mul(view(&mul(view(x), view(s))), view(x));
+    let mut res = q.clone();
+    for j in 0..res.ncols() {
+        for i in 0..res.nrows() {
+            res[(i, j)] += atx[(i, j)] + atx[(j, i)] - xsx[(i, j)];
+        }
+    }
     relative(&res, 2.0 * atx.norm() + xsx.norm() + q.norm())
 }
 
@@ -202,12 +241,11 @@ mod tests {
         let a = &lti.a - DMatrix::identity(40, 40) * 0.25;
         let q = lti.c.transpose() * 60.0 * &lti.c;
         let s = &lti.b * lti.b.transpose() / 0.01;
-        let (x, _, steps) = sda(&a, &s, &q).unwrap();
+        let (x, steps) = sda(&a, &s, &Cayley::new(&a, &q).unwrap()).unwrap();
         assert!(steps < 20 && care_residual(&a, &s, &q, &x) < 1e-12);
         // The double integrator's A is singular: no Cayley shift, yet care() solves it.
         let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
-        let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
-        assert!(sda(&a, &(&b * b.transpose()), &DMatrix::identity(2, 2)).is_none());
+        assert!(Cayley::new(&a, &DMatrix::identity(2, 2)).is_none());
     }
 
     #[test]
@@ -288,9 +326,9 @@ mod tests {
         fn doubling_and_sign_routes_agree((a, b, q) in (1usize..8, 1usize..4).prop_flat_map(|(n, m)| system(n, m))) {
             let s = &b * b.transpose();
             let sign = refine_and_verify(&a, &s, &q, sign_subspace(&a, &s, &q).unwrap().0, 0, None);
-            let (x, _) = sign.unwrap();
+            let (x, _, _) = sign.unwrap();
             // Doubling needs A invertible; where it gives an answer, it is the same one.
-            if let Some((y, _, _)) = sda(&a, &s, &q) {
+            if let Some((y, _)) = Cayley::new(&a, &q).and_then(|c| sda(&a, &s, &c)) {
                 let scale = x.amax().max(1.0);
                 prop_assert!((&x - &y).amax() / scale < 1e-8, "{:e}", (&x - &y).amax() / scale);
             }

@@ -1,12 +1,49 @@
 //! The dense kernels whose cost dominates the solvers, done by faer (blocked, SIMD) on copies of
 //! nalgebra matrices. nalgebra stays the API type; a copy is O(n²) beside O(n³) work.
 
+use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::{DenseSolveCore, Solve, SolveLstsq};
-use faer::MatRef;
+use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
 
-fn view(m: &DMatrix<f64>) -> MatRef<'_, f64> {
+pub(crate) fn view(m: &DMatrix<f64>) -> MatRef<'_, f64> {
     MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols())
+}
+
+/// C = A B, or C += A B with `add`: faer's kernels, measured 1.5x faster than nalgebra's
+/// matrixmultiply on the 40 x 40 products of Phase 1, working in place on nalgebra storage.
+pub(crate) fn mul_to(c: &mut DMatrix<f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>, add: bool) {
+    let accum = if add { Accum::Add } else { Accum::Replace };
+    product(c, a, b, accum, 1.0);
+}
+
+/// C += alpha A B.
+pub(crate) fn mul_to_scaled(
+    c: &mut DMatrix<f64>,
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    alpha: f64,
+) {
+    product(c, a, b, Accum::Add, alpha);
+}
+
+/// A B, newly allocated.
+pub(crate) fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> DMatrix<f64> {
+    let mut c = DMatrix::zeros(a.nrows(), b.ncols());
+    mul_to(&mut c, a, b, false);
+    c
+}
+
+fn product(c: &mut DMatrix<f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>, accum: Accum, alpha: f64) {
+    let (rows, cols) = c.shape();
+    matmul(
+        MatMut::from_column_major_slice_mut(c.as_mut_slice(), rows, cols),
+        accum,
+        a,
+        b,
+        alpha,
+        Par::Seq,
+    );
 }
 
 fn back(m: MatRef<'_, f64>) -> DMatrix<f64> {
@@ -24,7 +61,10 @@ pub(crate) fn inverse_logdet(m: &DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
         logdet += d.abs().ln();
     }
     let inv = back(lu.inverse().as_ref());
-    inv.iter().all(|v| v.is_finite()).then_some((inv, logdet))
+    inv.as_slice()
+        .iter()
+        .all(|v| v.is_finite())
+        .then_some((inv, logdet))
 }
 
 /// The inverse by LU with partial pivoting; `None` when singular.
@@ -32,17 +72,10 @@ pub(crate) fn inverse(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     inverse_logdet(m).map(|(inv, _)| inv)
 }
 
-/// Largest column sum of |m|.
-pub(crate) fn norm1(m: &DMatrix<f64>) -> f64 {
-    m.column_iter()
-        .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
-        .fold(0.0, f64::max)
-}
-
 /// The solution of A X = B by LU with partial pivoting; `None` when it is not finite.
 pub(crate) fn lu_solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let x = back(view(a).partial_piv_lu().solve(view(b)).as_ref());
-    x.iter().all(|v| v.is_finite()).then_some(x)
+    x.as_slice().iter().all(|v| v.is_finite()).then_some(x)
 }
 
 /// Solves A X = B in place of B by LU with partial pivoting (no copies: faer works on the
@@ -50,19 +83,19 @@ pub(crate) fn lu_solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64
 pub(crate) fn lu_solve_in_place(a: &DMatrix<f64>, b: &mut DMatrix<f64>) -> bool {
     let (rows, cols) = b.shape();
     let lu = view(a).partial_piv_lu();
-    lu.solve_in_place(faer::MatMut::from_column_major_slice_mut(
+    lu.solve_in_place(MatMut::from_column_major_slice_mut(
         b.as_mut_slice(),
         rows,
         cols,
     ));
-    b.iter().all(|v| v.is_finite())
+    b.as_slice().iter().all(|v| v.is_finite())
 }
 
 /// The least-squares solution of A X = B by Householder QR (A tall, full column rank);
 /// `None` when the answer is not finite.
 pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let x = back(view(a).qr().solve_lstsq(view(b)).as_ref());
-    x.iter().all(|v| v.is_finite()).then_some(x)
+    x.as_slice().iter().all(|v| v.is_finite()).then_some(x)
 }
 
 /// Whether every eigenvalue has a negative real part; `None` when the eigenvalue iteration

@@ -1,6 +1,6 @@
 //! Continuous Lyapunov equation A X + X A' + Q = 0 for Hurwitz A.
 
-use super::dense::{hurwitz_by_eigenvalues, lu_solve};
+use super::dense::{hurwitz_by_eigenvalues, lu_solve, mul_to, view};
 use super::sda::cayley_shift;
 use super::sign::sign_iteration;
 use super::sylvester::kronecker;
@@ -206,6 +206,7 @@ fn cayley_certifies_hurwitz(a: &DMatrix<f64>, shift: Option<f64>) -> bool {
     let Some(mut t) = lu_solve(&(a - &id * gamma), &(a + &id * gamma)) else {
         return false;
     };
+    let mut square = DMatrix::zeros(a.nrows(), a.ncols());
     for _ in 0..MAX_SQUARINGS {
         let norm = t.norm();
         if !norm.is_finite() {
@@ -214,7 +215,8 @@ fn cayley_certifies_hurwitz(a: &DMatrix<f64>, shift: Option<f64>) -> bool {
         if norm < 0.5 {
             return true;
         }
-        t = &t * &t;
+        mul_to(&mut square, view(&t), view(&t), false);
+        std::mem::swap(&mut t, &mut square);
     }
     false
 }

@@ -13,7 +13,7 @@ mod sda;
 mod sign;
 mod sylvester;
 
-pub use care::{care, Care};
+pub use care::{care, Care, CareFamily};
 pub use lyapunov::lyap;
 pub use sylvester::sylvester;
 
