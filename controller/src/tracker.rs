@@ -49,7 +49,7 @@ impl TrackingProblem {
         let ns = lti.states();
         let p = reference.dim();
         let a_g = &lti.a - DMatrix::identity(ns, ns) * shift;
-        let plant = CareFamily::new(a_g.clone(), lti.c.transpose() * design.q * &lti.c);
+        let plant = CareFamily::with_factor(a_g.clone(), &(&lti.c * design.q.sqrt()));
         Self {
             plant,
             a_g,

@@ -55,11 +55,24 @@ pub struct CareFamily {
 
 impl CareFamily {
     pub fn new(a: DMatrix<f64>, q: DMatrix<f64>) -> Self {
+        Self::build(a, q, None)
+    }
+
+    /// The family with Q = F'F, F (r x n) given: where r is small (one tracked output gives
+    /// r = 1) the doubling keeps its iterate in factored form for its first steps.
+    pub fn with_factor(a: DMatrix<f64>, f: &DMatrix<f64>) -> Self {
+        Self::build(a, f.transpose() * f, Some(f))
+    }
+
+    fn build(a: DMatrix<f64>, q: DMatrix<f64>, factor: Option<&DMatrix<f64>>) -> Self {
         let n = a.nrows();
         let defect = check_shape("A", &a, (n, n))
             .and_then(|()| check_shape("Q", &q, (n, n)))
             .err();
-        let cayley = defect.is_none().then(|| Cayley::new(&a, &q)).flatten();
+        let cayley = defect
+            .is_none()
+            .then(|| Cayley::new(&a, &q, factor))
+            .flatten();
         Self {
             a,
             q,
@@ -241,11 +254,11 @@ mod tests {
         let a = &lti.a - DMatrix::identity(40, 40) * 0.25;
         let q = lti.c.transpose() * 60.0 * &lti.c;
         let s = &lti.b * lti.b.transpose() / 0.01;
-        let (x, steps) = sda(&a, &s, &Cayley::new(&a, &q).unwrap()).unwrap();
+        let (x, steps) = sda(&a, &s, &Cayley::new(&a, &q, None).unwrap()).unwrap();
         assert!(steps < 20 && care_residual(&a, &s, &q, &x) < 1e-12);
         // The double integrator's A is singular: no Cayley shift, yet care() solves it.
         let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
-        assert!(Cayley::new(&a, &DMatrix::identity(2, 2)).is_none());
+        assert!(Cayley::new(&a, &DMatrix::identity(2, 2), None).is_none());
     }
 
     #[test]
@@ -328,10 +341,31 @@ mod tests {
             let sign = refine_and_verify(&a, &s, &q, sign_subspace(&a, &s, &q).unwrap().0, 0, None);
             let (x, _, _) = sign.unwrap();
             // Doubling needs A invertible; where it gives an answer, it is the same one.
-            if let Some((y, _)) = Cayley::new(&a, &q).and_then(|c| sda(&a, &s, &c)) {
+            if let Some((y, _)) = Cayley::new(&a, &q, None).and_then(|c| sda(&a, &s, &c)) {
                 let scale = x.amax().max(1.0);
                 prop_assert!((&x - &y).amax() / scale < 1e-8, "{:e}", (&x - &y).amax() / scale);
             }
+        }
+
+        #[test]
+        fn a_low_rank_factor_of_q_gives_the_same_solution(
+            ((a, b, _), f) in (4usize..13, 1usize..4).prop_flat_map(|(n, m)| {
+                let rows = (n / 4).min(m);
+                (system(n, m), proptest::collection::vec(-1.0f64..1.0, rows * n))
+                    .prop_map(move |(sys, f)| (sys, DMatrix::from_vec(rows, n, f)))
+            }),
+        ) {
+            // rank(Q) = rows of F <= n / 4: the doubling starts from the factored form. A is
+            // shifted to be Hurwitz, so a low-rank Q leaves no unstable mode unobserved.
+            let n = a.nrows();
+            let a = &a - DMatrix::identity(n, n) * (a.norm() + 1.0);
+            // The doubling itself, not care(), whose fallbacks would mend a wrong answer.
+            let (s, q) = (&b * b.transpose(), f.transpose() * &f);
+            let solve = |factor| sda(&a, &s, &Cayley::new(&a, &q, factor).unwrap()).unwrap().0;
+            let (dense, factored) = (solve(None), solve(Some(&f)));
+            let err = (&dense - &factored).amax() / dense.amax().max(1e-300);
+            prop_assert!(err < 1e-8, "relative difference {:e}", err);
+            prop_assert!(care_residual(&a, &s, &q, &factored) < 1e-12);
         }
     }
 }

@@ -14,29 +14,43 @@ const MAX_STEPS: usize = 60;
 /// about 1e-16 in the new iterate: one more step would only confirm it.
 const TOL: f64 = 1e-8;
 
-/// What the doubling needs of A and Q alone: the Cayley shift g, (A - gI)^-1 and Q (A - gI)^-1.
-/// Computed once where many CAREs share A and Q (Phase 1 solves one per candidate actuator set).
+/// What the doubling needs of A and Q alone: the Cayley shift g, (A - gI)^-1, Q (A - gI)^-1 and,
+/// where Q = F'F is given by a low-rank factor, F (A - gI)^-1. Computed once where many CAREs
+/// share A and Q (Phase 1 solves one per candidate actuator set).
 #[derive(Clone, Debug)]
 pub(crate) struct Cayley {
     pub(crate) gamma: f64,
     am_inv: DMatrix<f64>,
     q_am_inv: DMatrix<f64>,
+    f_am_inv: Option<DMatrix<f64>>,
 }
 
 impl Cayley {
-    /// `None` when A or A - gI is singular.
-    pub(crate) fn new(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Option<Self> {
+    /// `None` when A or A - gI is singular. `factor` is F with Q = F'F, if known.
+    pub(crate) fn new(
+        a: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        factor: Option<&DMatrix<f64>>,
+    ) -> Option<Self> {
         let gamma = cayley_shift(a)?;
         let n = a.nrows();
         let am_inv = inverse(&(a - DMatrix::identity(n, n) * gamma))?;
         let q_am_inv = mul(view(q), view(&am_inv));
+        let f_am_inv = factor
+            .filter(|f| f.nrows() <= n / LOW_RANK)
+            .map(|f| mul(view(f), view(&am_inv)));
         Some(Self {
             gamma,
             am_inv,
             q_am_inv,
+            f_am_inv,
         })
     }
 }
+
+/// H_k is kept as a factor V V' while its rank is at most n / LOW_RANK: a step then costs
+/// about 6 n³ flops instead of 15 n³ and needs no LU.
+const LOW_RANK: usize = 4;
 
 /// The stabilising X and the number of doubling steps; `None` when the Cayley form is singular,
 /// a value is not finite, or the steps run out. The caller verifies X.
@@ -62,12 +76,43 @@ pub(crate) fn sda(
         e[(i, i)] += 1.0;
     }
     let mut g = mul(view(&mul(view(&cayley.am_inv), view(s))), view(&w_inv)) * two_g;
-    let mut h = mul(view(&w_inv), view(&cayley.q_am_inv)) * two_g;
+    // With Q = F'F and R = F (A - gI)^-1, H0 = 2g R' (I + R S R')^-1 R = V V'.
+    let mut factor = match &cayley.f_am_inv {
+        Some(r) => {
+            let rs = mul(view(r), view(s));
+            let inner =
+                DMatrix::identity(r.nrows(), r.nrows()) + mul(view(&rs), view(r).transpose());
+            let l = inner.cholesky()?.l();
+            let v = l.solve_lower_triangular(r)?.transpose() * two_g.sqrt();
+            Some(v)
+        }
+        None => None,
+    };
+    let mut h = match &factor {
+        Some(_) => DMatrix::zeros(n, n),
+        None => mul(view(&w_inv), view(&cayley.q_am_inv)) * two_g,
+    };
+    let mut steps = 0;
+    while let Some(v) = factor.take() {
+        steps += 1;
+        let (v, change) = low_rank_step(&mut e, &mut g, v)?;
+        if change < TOL || v.ncols() > n / LOW_RANK {
+            mul_to(&mut h, view(&v), view(&v).transpose(), false);
+            if change < TOL {
+                return Some((h, steps));
+            }
+        } else {
+            factor = Some(v);
+        }
+        if steps == MAX_STEPS {
+            return None;
+        }
+    }
     // Buffers reused every step: a step then allocates nothing but inside the LU.
     let zeros = || DMatrix::zeros(n, n);
     let (mut m, mut y2, mut he, mut y1, mut dh, mut t) =
         (zeros(), zeros(), zeros(), zeros(), zeros(), zeros());
-    for step in 1..=MAX_STEPS {
+    for step in steps + 1..=MAX_STEPS {
         // Y2 = (I + G H)^-1 G, and Y1 = (I + G H)^-1 E = E - Y2 H E (as (I + GH)^-1 = I -
         // (I + GH)^-1 G H): one solve with n right-hand sides instead of 2n.
         mul_to(&mut m, view(&g), view(&h), false);
@@ -97,6 +142,38 @@ pub(crate) fn sda(
         }
     }
     None
+}
+
+/// One doubling step with H = V V' (V thin), by the push-through identities with the small
+/// SPD M = I + V' G V >= I:
+///   (I + G H)^-1 G = G - G V M^-1 V' G,   (I + G H)^-1 E = E - G V M^-1 V' E,
+///   E' H (I + G H)^-1 E = Z Z' with Z = E' V L^-T, M = L L'.
+/// Updates E and G, returns the new factor [V Z] and the relative change ||ZZ'|| / ||H_new||.
+fn low_rank_step(
+    e: &mut DMatrix<f64>,
+    g: &mut DMatrix<f64>,
+    v: DMatrix<f64>,
+) -> Option<(DMatrix<f64>, f64)> {
+    let (n, r) = v.shape();
+    let gv = mul(view(g), view(&v));
+    let m = DMatrix::identity(r, r) + mul(view(&v).transpose(), view(&gv));
+    let chol = m.cholesky()?;
+    let vte = mul(view(&v).transpose(), view(e));
+    let mut y2 = g.clone();
+    mul_to_scaled(&mut y2, view(&gv), view(&chol.solve(&gv.transpose())), -1.0);
+    let mut y1 = e.clone();
+    mul_to_scaled(&mut y1, view(&gv), view(&chol.solve(&vte)), -1.0);
+    let z = chol.l().solve_lower_triangular(&vte)?.transpose();
+    let t = mul(view(e), view(&y2));
+    mul_to(g, view(&t), view(e).transpose(), true);
+    *e = mul(view(e), view(&y1));
+    let mut next = DMatrix::zeros(n, 2 * r);
+    next.view_mut((0, 0), (n, r)).copy_from(&v);
+    next.view_mut((0, r), (n, r)).copy_from(&z);
+    // ||V V'||_F = ||V' V||_F: the change is measured on r x r Gram matrices.
+    let dz = mul(view(&z).transpose(), view(&z)).norm();
+    let change = dz / mul(view(&next).transpose(), view(&next)).norm();
+    change.is_finite().then_some((next, change))
 }
 
 /// The Cayley shift g: the geometric mean of A's largest and smallest eigenvalue moduli, which
