@@ -3,7 +3,7 @@
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::{DenseSolveCore, Solve, SolveLstsq};
-use faer::{Accum, MatMut, MatRef, Par};
+use faer::{c64, Accum, Mat, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
 
 pub(crate) fn view(m: &DMatrix<f64>) -> MatRef<'_, f64> {
@@ -89,6 +89,27 @@ pub(crate) fn lu_solve_in_place(a: &DMatrix<f64>, b: &mut DMatrix<f64>) -> bool 
         cols,
     ));
     b.as_slice().iter().all(|v| v.is_finite())
+}
+
+/// The solution z of (A + d I) z = r for complex d and r, by complex LU with partial
+/// pivoting; `None` when it is not finite.
+pub(crate) fn shifted_complex_solve(a: &DMatrix<f64>, d: c64, r: &[c64]) -> Option<Vec<c64>> {
+    let n = a.nrows();
+    let m = Mat::<c64>::from_fn(n, n, |i, j| {
+        let v = c64::new(a[(i, j)], 0.0);
+        if i == j {
+            v + d
+        } else {
+            v
+        }
+    });
+    let z = m
+        .partial_piv_lu()
+        .solve(MatRef::from_column_major_slice(r, n, 1));
+    let z: Vec<c64> = (0..n).map(|i| z[(i, 0)]).collect();
+    z.iter()
+        .all(|v| v.re.is_finite() && v.im.is_finite())
+        .then_some(z)
 }
 
 /// The least-squares solution of A X = B by Householder QR (A tall, full column rank);

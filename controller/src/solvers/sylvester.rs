@@ -1,17 +1,21 @@
 //! Sylvester equation A X + X B = C.
 
-use super::dense::lu_solve;
+use super::dense::{lu_solve, shifted_complex_solve};
 use super::{accepted, check_shape, relative, SolveError};
+use faer::c64;
 use nalgebra::DMatrix;
 
-/// Largest N p handled by the direct Kronecker solve (an LU of size N p).
+/// Largest N p handled by the direct Kronecker solve (an LU of size N p), the fallback route.
 pub const SYLVESTER_LIMIT: usize = 4096;
 
 /// Solves A X + X B = C for X (N x p), scipy's `solve_sylvester` convention.
 ///
-/// Direct solve of (I_p ⊗ A + B' ⊗ I_N) vec X = vec C. Meant for a small second dimension p, as in
-/// the reference block of the tracking problem (p = 1 or 2); solvable whenever A and -B share no
-/// eigenvalue, otherwise the system is singular and a typed error is returned.
+/// Meant for a small second dimension p, as in the reference block of the tracking problem
+/// (p = 1 or 2): the real Schur form B = U T U' turns it into p shifted N x N solves, one per
+/// 1x1 block of T and one complex one per 2x2 block (Bartels-Stewart with the small side only).
+/// Where B's Schur iteration fails, the Kronecker system (I_p ⊗ A + B' ⊗ I_N) vec X = vec C is
+/// solved directly. Solvable whenever A and -B share no eigenvalue, otherwise the system is
+/// singular and a typed error is returned.
 pub fn sylvester(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -22,15 +26,24 @@ pub fn sylvester(
     check_shape("B", b, (p, p))?;
     check_shape("C", c, (n, p))?;
     let stage = "sylvester";
-    let size = n * p;
-    if size > SYLVESTER_LIMIT {
-        return Err(SolveError::TooLarge {
-            stage,
-            size,
-            limit: SYLVESTER_LIMIT,
-        });
-    }
-    let x = kronecker(a, b, c).ok_or(SolveError::Singular { stage })?;
+    let x = match b.clone().try_schur(f64::EPSILON, 100 * p.max(10)) {
+        Some(schur) => {
+            let (u, t) = schur.unpack();
+            let y = small_side(a, &t, &(c * &u)).ok_or(SolveError::Singular { stage })?;
+            y * u.transpose()
+        }
+        None => {
+            let size = n * p;
+            if size > SYLVESTER_LIMIT {
+                return Err(SolveError::TooLarge {
+                    stage,
+                    size,
+                    limit: SYLVESTER_LIMIT,
+                });
+            }
+            kronecker(a, b, c).ok_or(SolveError::Singular { stage })?
+        }
+    };
     let residual = relative(
         &(a * &x + &x * b - c),
         (a * &x).norm() + (&x * b).norm() + c.norm(),
@@ -44,6 +57,54 @@ pub fn sylvester(
         });
     }
     Ok(x)
+}
+
+/// A Y + Y T = C for quasi-upper-triangular T, block column by block column from the left:
+/// (A + t I) y_j = c_j - sum_{i<j} y_i t_ij for a 1x1 block; for a 2x2 block T_b with
+/// eigenvalues d, d̄ and T_b [v v̄] = [v v̄] diag(d, d̄), [y_j y_j+1] = 2 Re(z w'), where
+/// (A + d I) z = [r_j r_j+1] v and w' is the first row of [v v̄]^-1. `None` when singular.
+fn small_side(a: &DMatrix<f64>, t: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let (n, p) = c.shape();
+    let mut y = DMatrix::<f64>::zeros(n, p);
+    let mut j = 0;
+    while j < p {
+        let two = j + 1 < p && t[(j + 1, j)] != 0.0;
+        let width = if two { 2 } else { 1 };
+        let mut r = c.columns(j, width).into_owned();
+        if j > 0 {
+            r -= y.columns(0, j) * t.view((0, j), (j, width));
+        }
+        if two {
+            let (t11, t12, t21, t22) = (t[(j, j)], t[(j, j + 1)], t[(j + 1, j)], t[(j + 1, j + 1)]);
+            let half = 0.5 * (t11 + t22);
+            let disc = 0.25 * (t11 - t22).powi(2) + t12 * t21;
+            if disc >= 0.0 || t12 == 0.0 {
+                return None; // a standardised 2x2 Schur block has a complex pair
+            }
+            let d = c64::new(half, (-disc).sqrt());
+            // T_b v = d v with v = [t12, d - t11]; [v v̄]^-1 has first row [v̄1, -v̄0] / det
+            // with det = v0 v̄1 - v̄0 v1.
+            let v = [c64::new(t12, 0.0), d - t11];
+            let det = v[0] * v[1].conj() - v[0].conj() * v[1];
+            let w = [v[1].conj() / det, -v[0].conj() / det];
+            let rhs: Vec<c64> = (0..n)
+                .map(|i| r[(i, 0)] * v[0] + r[(i, 1)] * v[1])
+                .collect();
+            let z = shifted_complex_solve(a, d, &rhs)?;
+            for i in 0..n {
+                y[(i, j)] = 2.0 * (z[i] * w[0]).re;
+                y[(i, j + 1)] = 2.0 * (z[i] * w[1]).re;
+            }
+        } else {
+            let mut shifted = a.clone();
+            for i in 0..n {
+                shifted[(i, i)] += t[(j, j)];
+            }
+            y.set_column(j, &lu_solve(&shifted, &r)?.column(0));
+        }
+        j += width;
+    }
+    Some(y)
 }
 
 /// A X + X B = C by the Kronecker system (I_p ⊗ A + B' ⊗ I_N) vec X = vec C; `None` if singular.
@@ -90,6 +151,23 @@ mod tests {
         let c = DMatrix::from_row_slice(3, 2, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
         let x = sylvester(&a, &b, &c).unwrap();
         assert!((&a * &x + &x * &b - &c).amax() < 1e-13);
+    }
+
+    #[test]
+    fn schur_blocks_of_both_sizes_agree_with_the_kronecker_solve() {
+        // B has a real eigenvalue and a complex pair, in a non-normal basis.
+        let a = DMatrix::from_fn(6, 6, |i, j| {
+            ((i * 5 + j * 3) % 7) as f64 / 7.0 - if i == j { 4.0 } else { 0.0 }
+        });
+        let b = DMatrix::from_row_slice(3, 3, &[-0.5, 2.0, 0.3, -1.5, -0.1, 0.7, 0.2, 0.4, -2.0]);
+        let c = DMatrix::from_fn(6, 3, |i, j| (i as f64 - j as f64).sin());
+        let x = sylvester(&a, &b, &c).unwrap();
+        let k = kronecker(&a, &b, &c).unwrap();
+        assert!(
+            (&x - &k).amax() < 1e-12 * k.amax(),
+            "{:e}",
+            (&x - &k).amax()
+        );
     }
 
     #[test]
