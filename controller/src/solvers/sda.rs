@@ -63,31 +63,36 @@ pub(crate) fn sda(
     let two_g = 2.0 * cayley.gamma;
     // W = (A - gI)' + Q (A - gI)^-1 S;  E0 = I + 2g W^-T, G0 = 2g (A - gI)^-1 S W^-1,
     // H0 = 2g W^-1 Q (A - gI)^-1.
-    let mut w = mul(view(&cayley.q_am_inv), view(s));
-    for j in 0..n {
-        for i in 0..n {
-            w[(i, j)] += a[(j, i)];
+    let (w_inv, mut factor) = match &cayley.f_am_inv {
+        // With Q = F'F and R = F (A - gI)^-1, W = (A - gI)' (I + R'R S), so by Woodbury with
+        // the small SPD M = I + R S R' = L L': W^-1 = (A - gI)^-T - R' M^-1 R S (A - gI)^-T,
+        // and H0 = 2g R' M^-1 R = V V' with V = sqrt(2g) R' L^-T. No n x n inverse.
+        Some(r) => {
+            let rs = mul(view(r), view(s));
+            let m = DMatrix::identity(r.nrows(), r.nrows()) + mul(view(&rs), view(r).transpose());
+            let chol = m.cholesky()?;
+            let correction = chol.solve(&mul(view(&rs), view(&cayley.am_inv).transpose()));
+            let mut w_inv = cayley.am_inv.transpose();
+            mul_to_scaled(&mut w_inv, view(r).transpose(), view(&correction), -1.0);
+            let v = chol.l().solve_lower_triangular(r)?.transpose() * two_g.sqrt();
+            (w_inv, Some(v))
         }
-        w[(j, j)] -= cayley.gamma;
-    }
-    let w_inv = inverse(&w)?;
+        None => {
+            let mut w = mul(view(&cayley.q_am_inv), view(s));
+            for j in 0..n {
+                for i in 0..n {
+                    w[(i, j)] += a[(j, i)];
+                }
+                w[(j, j)] -= cayley.gamma;
+            }
+            (inverse(&w)?, None)
+        }
+    };
     let mut e = w_inv.transpose() * two_g;
     for i in 0..n {
         e[(i, i)] += 1.0;
     }
     let mut g = mul(view(&mul(view(&cayley.am_inv), view(s))), view(&w_inv)) * two_g;
-    // With Q = F'F and R = F (A - gI)^-1, H0 = 2g R' (I + R S R')^-1 R = V V'.
-    let mut factor = match &cayley.f_am_inv {
-        Some(r) => {
-            let rs = mul(view(r), view(s));
-            let inner =
-                DMatrix::identity(r.nrows(), r.nrows()) + mul(view(&rs), view(r).transpose());
-            let l = inner.cholesky()?.l();
-            let v = l.solve_lower_triangular(r)?.transpose() * two_g.sqrt();
-            Some(v)
-        }
-        None => None,
-    };
     let mut h = match &factor {
         Some(_) => DMatrix::zeros(n, n),
         None => mul(view(&w_inv), view(&cayley.q_am_inv)) * two_g,
