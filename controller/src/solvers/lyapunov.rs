@@ -1,6 +1,6 @@
 //! Continuous Lyapunov equation A X + X A' + Q = 0 for Hurwitz A.
 
-use super::dense::{hurwitz_by_eigenvalues, lu_solve, mul_to, view};
+use super::dense::{hurwitz_by_eigenvalues, lu_solve_in_place, mul_to, view};
 use super::sda::cayley_shift;
 use super::sign::sign_iteration;
 use super::sylvester::kronecker;
@@ -202,10 +202,14 @@ fn cayley_certifies_hurwitz(a: &DMatrix<f64>, shift: Option<f64>) -> bool {
     else {
         return false;
     };
-    let id = DMatrix::<f64>::identity(a.nrows(), a.ncols());
-    let Some(mut t) = lu_solve(&(a - &id * gamma), &(a + &id * gamma)) else {
+    let (mut minus, mut t) = (a.clone(), a.clone());
+    for i in 0..a.nrows() {
+        minus[(i, i)] -= gamma;
+        t[(i, i)] += gamma;
+    }
+    if !lu_solve_in_place(&minus, &mut t) {
         return false;
-    };
+    }
     let mut square = DMatrix::zeros(a.nrows(), a.ncols());
     for _ in 0..MAX_SQUARINGS {
         let norm = t.norm();

@@ -66,16 +66,17 @@ pub(crate) fn sda(
     let (w_inv, mut factor) = match &cayley.f_am_inv {
         // With Q = F'F and R = F (A - gI)^-1, W = (A - gI)' (I + R'R S), so by Woodbury with
         // the small SPD M = I + R S R' = L L': W^-1 = (A - gI)^-T - R' M^-1 R S (A - gI)^-T,
-        // and H0 = 2g R' M^-1 R = V V' with V = sqrt(2g) R' L^-T. No n x n inverse.
+        // and H0 = 2g R' M^-1 R = V V' with V = sqrt(2g) (L^-1 R)'. No n x n inverse.
         Some(r) => {
             let rs = mul(view(r), view(s));
             let m = DMatrix::identity(r.nrows(), r.nrows()) + mul(view(&rs), view(r).transpose());
-            let chol = m.cholesky()?;
-            let correction = chol.solve(&mul(view(&rs), view(&cayley.am_inv).transpose()));
+            let l_inv = cholesky_factor_inverse(m)?;
+            let lr = mul(view(&l_inv), view(r));
+            let lrs = mul(view(&l_inv), view(&rs));
+            let lrs_am = mul(view(&lrs), view(&cayley.am_inv).transpose());
             let mut w_inv = cayley.am_inv.transpose();
-            mul_to_scaled(&mut w_inv, view(r).transpose(), view(&correction), -1.0);
-            let v = chol.l().solve_lower_triangular(r)?.transpose() * two_g.sqrt();
-            (w_inv, Some(v))
+            mul_to_scaled(&mut w_inv, view(&lr).transpose(), view(&lrs_am), -1.0);
+            (w_inv, Some(lr.transpose() * two_g.sqrt()))
         }
         None => {
             let mut w = mul(view(&cayley.q_am_inv), view(s));
@@ -92,93 +93,131 @@ pub(crate) fn sda(
     for i in 0..n {
         e[(i, i)] += 1.0;
     }
-    let mut g = mul(view(&mul(view(&cayley.am_inv), view(s))), view(&w_inv)) * two_g;
-    let mut h = match &factor {
+    let g = mul(view(&mul(view(&cayley.am_inv), view(s))), view(&w_inv)) * two_g;
+    let h = match &factor {
         Some(_) => DMatrix::zeros(n, n),
         None => mul(view(&w_inv), view(&cayley.q_am_inv)) * two_g,
     };
-    let mut steps = 0;
-    while let Some(v) = factor.take() {
-        steps += 1;
-        let (v, change) = low_rank_step(&mut e, &mut g, v)?;
-        if change < TOL || v.ncols() > n / LOW_RANK {
-            mul_to(&mut h, view(&v), view(&v).transpose(), false);
-            if change < TOL {
-                return Some((h, steps));
+    let mut it = Doubling::new(e, g, h);
+    for step in 1..=MAX_STEPS {
+        let change = match factor.take() {
+            Some(v) => {
+                let (v, change) = it.low_rank_step(&v)?;
+                if change < TOL || v.ncols() > n / LOW_RANK {
+                    mul_to(&mut it.h, view(&v), view(&v).transpose(), false);
+                } else {
+                    factor = Some(v);
+                }
+                change
             }
-        } else {
-            factor = Some(v);
-        }
-        if steps == MAX_STEPS {
-            return None;
-        }
-    }
-    // Buffers reused every step: a step then allocates nothing but inside the LU.
-    let zeros = || DMatrix::zeros(n, n);
-    let (mut m, mut y2, mut he, mut y1, mut dh, mut t) =
-        (zeros(), zeros(), zeros(), zeros(), zeros(), zeros());
-    for step in steps + 1..=MAX_STEPS {
-        // Y2 = (I + G H)^-1 G, and Y1 = (I + G H)^-1 E = E - Y2 H E (as (I + GH)^-1 = I -
-        // (I + GH)^-1 G H): one solve with n right-hand sides instead of 2n.
-        mul_to(&mut m, view(&g), view(&h), false);
-        for i in 0..n {
-            m[(i, i)] += 1.0;
-        }
-        y2.copy_from(&g);
-        if !lu_solve_in_place(&m, &mut y2) {
-            return None;
-        }
-        mul_to(&mut he, view(&h), view(&e), false);
-        y1.copy_from(&e);
-        mul_to_scaled(&mut y1, view(&y2), view(&he), -1.0);
-        // dH = E' H Y1 = (H E)' Y1;  G += E Y2 E';  E <- E Y1.
-        mul_to(&mut dh, view(&he).transpose(), view(&y1), false);
-        mul_to(&mut t, view(&e), view(&y2), false);
-        mul_to(&mut g, view(&t), view(&e).transpose(), true);
-        mul_to(&mut t, view(&e), view(&y1), false);
-        std::mem::swap(&mut e, &mut t);
-        h += &dh;
-        let change = dh.norm() / h.norm();
-        if !change.is_finite() {
-            return None;
-        }
+            None => it.step()?,
+        };
         if change < TOL {
-            return Some((h, step));
+            return Some((it.h, step));
         }
     }
     None
 }
 
-/// One doubling step with H = V V' (V thin), by the push-through identities with the small
-/// SPD M = I + V' G V >= I:
-///   (I + G H)^-1 G = G - G V M^-1 V' G,   (I + G H)^-1 E = E - G V M^-1 V' E,
-///   E' H (I + G H)^-1 E = Z Z' with Z = E' V L^-T, M = L L'.
-/// Updates E and G, returns the new factor [V Z] and the relative change ||ZZ'|| / ||H_new||.
-fn low_rank_step(
-    e: &mut DMatrix<f64>,
-    g: &mut DMatrix<f64>,
-    v: DMatrix<f64>,
-) -> Option<(DMatrix<f64>, f64)> {
-    let (n, r) = v.shape();
-    let gv = mul(view(g), view(&v));
-    let m = DMatrix::identity(r, r) + mul(view(&v).transpose(), view(&gv));
-    let chol = m.cholesky()?;
-    let vte = mul(view(&v).transpose(), view(e));
-    let mut y2 = g.clone();
-    mul_to_scaled(&mut y2, view(&gv), view(&chol.solve(&gv.transpose())), -1.0);
-    let mut y1 = e.clone();
-    mul_to_scaled(&mut y1, view(&gv), view(&chol.solve(&vte)), -1.0);
-    let z = chol.l().solve_lower_triangular(&vte)?.transpose();
-    let t = mul(view(e), view(&y2));
-    mul_to(g, view(&t), view(e).transpose(), true);
-    *e = mul(view(e), view(&y1));
-    let mut next = DMatrix::zeros(n, 2 * r);
-    next.view_mut((0, 0), (n, r)).copy_from(&v);
-    next.view_mut((0, r), (n, r)).copy_from(&z);
-    // ||V V'||_F = ||V' V||_F: the change is measured on r x r Gram matrices.
-    let dz = mul(view(&z).transpose(), view(&z)).norm();
-    let change = dz / mul(view(&next).transpose(), view(&next)).norm();
-    change.is_finite().then_some((next, change))
+/// The doubling iterates E, G, H and the buffers a step works in (a dense step allocates
+/// nothing but inside the LU).
+struct Doubling {
+    e: DMatrix<f64>,
+    g: DMatrix<f64>,
+    h: DMatrix<f64>,
+    m: DMatrix<f64>,
+    y1: DMatrix<f64>,
+    y2: DMatrix<f64>,
+    he: DMatrix<f64>,
+    t: DMatrix<f64>,
+}
+
+impl Doubling {
+    fn new(e: DMatrix<f64>, g: DMatrix<f64>, h: DMatrix<f64>) -> Self {
+        let zeros = || DMatrix::zeros(e.nrows(), e.nrows());
+        Self {
+            m: zeros(),
+            y1: zeros(),
+            y2: zeros(),
+            he: zeros(),
+            t: zeros(),
+            e,
+            g,
+            h,
+        }
+    }
+
+    /// One step; returns the relative change of H.
+    ///   Y2 = (I + G H)^-1 G, and Y1 = (I + G H)^-1 E = E - Y2 H E (as (I + GH)^-1 = I -
+    ///   (I + GH)^-1 G H): one solve with n right-hand sides instead of 2n.
+    ///   H += E' H Y1 = (H E)' Y1;  G += E Y2 E';  E <- E Y1.
+    fn step(&mut self) -> Option<f64> {
+        let n = self.e.nrows();
+        mul_to(&mut self.m, view(&self.g), view(&self.h), false);
+        for i in 0..n {
+            self.m[(i, i)] += 1.0;
+        }
+        self.y2.copy_from(&self.g);
+        if !lu_solve_in_place(&self.m, &mut self.y2) {
+            return None;
+        }
+        mul_to(&mut self.he, view(&self.h), view(&self.e), false);
+        self.y1.copy_from(&self.e);
+        mul_to_scaled(&mut self.y1, view(&self.y2), view(&self.he), -1.0);
+        // m is free again: it takes the change of H.
+        mul_to(
+            &mut self.m,
+            view(&self.he).transpose(),
+            view(&self.y1),
+            false,
+        );
+        self.h += &self.m;
+        let change = self.m.norm() / self.h.norm();
+        self.update_e_and_g();
+        change.is_finite().then_some(change)
+    }
+
+    /// The step with H = V V' (V thin), by the push-through identities with the small SPD
+    /// M = I + V' G V = L L' (M >= I), G^ = G V L^-T and Z^ = L^-1 V' E:
+    ///   (I + G H)^-1 G = G - G^ G^',   (I + G H)^-1 E = E - G^ Z^,   E' H (I + G H)^-1 E = Z^' Z^.
+    /// Returns the new factor [V Z^'] and the relative change ||Z^' Z^|| / ||H_new||.
+    fn low_rank_step(&mut self, v: &DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
+        let (n, r) = v.shape();
+        let gv = mul(view(&self.g), view(v));
+        let m = DMatrix::identity(r, r) + mul(view(v).transpose(), view(&gv));
+        let l_inv = cholesky_factor_inverse(m)?;
+        let g_hat = mul(view(&gv), view(&l_inv).transpose());
+        let vte = mul(view(v).transpose(), view(&self.e));
+        let z_hat = mul(view(&l_inv), view(&vte));
+        self.y2.copy_from(&self.g);
+        mul_to_scaled(&mut self.y2, view(&g_hat), view(&g_hat).transpose(), -1.0);
+        self.y1.copy_from(&self.e);
+        mul_to_scaled(&mut self.y1, view(&g_hat), view(&z_hat), -1.0);
+        self.update_e_and_g();
+        let mut next = DMatrix::zeros(n, 2 * r);
+        next.view_mut((0, 0), (n, r)).copy_from(v);
+        next.view_mut((0, r), (n, r)).copy_from(&z_hat.transpose());
+        // ||V V'||_F = ||V' V||_F: the change is measured on the small Gram matrices.
+        let change = mul(view(&z_hat), view(&z_hat).transpose()).norm()
+            / mul(view(&next).transpose(), view(&next)).norm();
+        change.is_finite().then_some((next, change))
+    }
+
+    /// G += E Y2 E';  E <- E Y1.
+    fn update_e_and_g(&mut self) {
+        mul_to(&mut self.t, view(&self.e), view(&self.y2), false);
+        mul_to(&mut self.g, view(&self.t), view(&self.e).transpose(), true);
+        mul_to(&mut self.t, view(&self.e), view(&self.y1), false);
+        std::mem::swap(&mut self.e, &mut self.t);
+    }
+}
+
+/// L^-1 for the Cholesky factor L of a small SPD matrix (then applied by products).
+fn cholesky_factor_inverse(m: DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let r = m.nrows();
+    m.cholesky()?
+        .l()
+        .solve_lower_triangular(&DMatrix::identity(r, r))
 }
 
 /// The Cayley shift g: the geometric mean of A's largest and smallest eigenvalue moduli, which
