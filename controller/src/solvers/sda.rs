@@ -48,9 +48,10 @@ impl Cayley {
     }
 }
 
-/// H_k is kept as a factor V V' while its rank is at most n / LOW_RANK: a step then costs
-/// about 6 n³ flops instead of 15 n³ and needs no LU.
-const LOW_RANK: usize = 4;
+/// H_k is kept as a factor V V' (n x r) while r <= n / LOW_RANK: a step then costs about
+/// 6 n³ + 10 n² r flops instead of 17 n³ and needs no LU. n / 2 measured fastest on the paper
+/// chain (n = 40: ranks 1, 2, 4, 8, 16 factored, then dense).
+const LOW_RANK: usize = 2;
 
 /// The stabilising X and the number of doubling steps; `None` when the Cayley form is singular,
 /// a value is not finite, or the steps run out. The caller verifies X.
@@ -173,7 +174,9 @@ impl Doubling {
         );
         self.h += &self.m;
         let change = self.m.norm() / self.h.norm();
-        self.update_e_and_g();
+        if change >= TOL {
+            self.update_e_and_g(); // not needed after the last step
+        }
         change.is_finite().then_some(change)
     }
 
