@@ -93,9 +93,14 @@ impl CareFamily {
             .clone()
             .cholesky()
             .ok_or(SolveError::NotPositiveDefinite { matrix: "R" })?;
+        // S = B R^-1 B' = D D' with D' = L^-1 B', R = L L'.
+        let dt = chol
+            .l()
+            .solve_lower_triangular(&b.transpose())
+            .ok_or(SolveError::NotPositiveDefinite { matrix: "R" })?;
         let rinv_bt = chol.solve(&b.transpose());
-        let s = b * &rinv_bt;
-        let (x, iterations, residual) = self.solve_with_s(&s)?;
+        let s = dt.transpose() * &dt;
+        let (x, iterations, residual) = self.solve_with_s(&s, &dt.transpose())?;
         let k = rinv_bt * &x;
         Ok(Care {
             x,
@@ -106,10 +111,14 @@ impl CareFamily {
     }
 
     /// X, the iteration count and the verified residual, with S = B R^-1 B' given.
-    fn solve_with_s(&self, s: &DMatrix<f64>) -> Result<(DMatrix<f64>, usize, f64), SolveError> {
+    fn solve_with_s(
+        &self,
+        s: &DMatrix<f64>,
+        d: &DMatrix<f64>,
+    ) -> Result<(DMatrix<f64>, usize, f64), SolveError> {
         let (a, q) = (&self.a, &self.q);
         if let Some(cayley) = &self.cayley {
-            if let Some((x, steps)) = sda(a, s, cayley) {
+            if let Some((x, steps)) = sda(a, s, Some(d), cayley) {
                 if let Ok(done) = refine_and_verify(a, s, q, x, steps, Some(cayley.gamma)) {
                     return Ok(done);
                 }
@@ -254,7 +263,7 @@ mod tests {
         let a = &lti.a - DMatrix::identity(40, 40) * 0.25;
         let q = lti.c.transpose() * 60.0 * &lti.c;
         let s = &lti.b * lti.b.transpose() / 0.01;
-        let (x, steps) = sda(&a, &s, &Cayley::new(&a, &q, None).unwrap()).unwrap();
+        let (x, steps) = sda(&a, &s, None, &Cayley::new(&a, &q, None).unwrap()).unwrap();
         assert!(steps < 20 && care_residual(&a, &s, &q, &x) < 1e-12);
         // The double integrator's A is singular: no Cayley shift, yet care() solves it.
         let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
@@ -341,7 +350,7 @@ mod tests {
             let sign = refine_and_verify(&a, &s, &q, sign_subspace(&a, &s, &q).unwrap().0, 0, None);
             let (x, _, _) = sign.unwrap();
             // Doubling needs A invertible; where it gives an answer, it is the same one.
-            if let Some((y, _)) = Cayley::new(&a, &q, None).and_then(|c| sda(&a, &s, &c)) {
+            if let Some((y, _)) = Cayley::new(&a, &q, None).and_then(|c| sda(&a, &s, None, &c)) {
                 let scale = x.amax().max(1.0);
                 prop_assert!((&x - &y).amax() / scale < 1e-8, "{:e}", (&x - &y).amax() / scale);
             }
@@ -361,11 +370,14 @@ mod tests {
             let a = &a - DMatrix::identity(n, n) * (a.norm() + 1.0);
             // The doubling itself, not care(), whose fallbacks would mend a wrong answer.
             let (s, q) = (&b * b.transpose(), f.transpose() * &f);
-            let solve = |factor| sda(&a, &s, &Cayley::new(&a, &q, factor).unwrap()).unwrap().0;
-            let (dense, factored) = (solve(None), solve(Some(&f)));
-            let err = (&dense - &factored).amax() / dense.amax().max(1e-300);
-            prop_assert!(err < 1e-8, "relative difference {:e}", err);
-            prop_assert!(care_residual(&a, &s, &q, &factored) < 1e-12);
+            let solve = |f, d| sda(&a, &s, d, &Cayley::new(&a, &q, f).unwrap()).unwrap().0;
+            let dense = solve(None, None);
+            // H factored, then H and G factored (S = B B', so B is a factor of S).
+            for factored in [solve(Some(&f), None), solve(Some(&f), Some(&b))] {
+                let err = (&dense - &factored).amax() / dense.amax().max(1e-300);
+                prop_assert!(err < 1e-8, "relative difference {:e}", err);
+                prop_assert!(care_residual(&a, &s, &q, &factored) < 1e-12);
+            }
         }
     }
 }

@@ -54,20 +54,25 @@ impl Cayley {
 const LOW_RANK: usize = 2;
 
 /// The stabilising X and the number of doubling steps; `None` when the Cayley form is singular,
-/// a value is not finite, or the steps run out. The caller verifies X.
+/// a value is not finite, or the steps run out. `d` is a factor of S = D D', if known. The
+/// caller verifies X.
 pub(crate) fn sda(
     a: &DMatrix<f64>,
     s: &DMatrix<f64>,
+    d: Option<&DMatrix<f64>>,
     cayley: &Cayley,
 ) -> Option<(DMatrix<f64>, usize)> {
     let n = a.nrows();
+    let limit = n / LOW_RANK;
     let two_g = 2.0 * cayley.gamma;
     // W = (A - gI)' + Q (A - gI)^-1 S;  E0 = I + 2g W^-T, G0 = 2g (A - gI)^-1 S W^-1,
     // H0 = 2g W^-1 Q (A - gI)^-1.
-    let (w_inv, mut factor) = match &cayley.f_am_inv {
+    let (w_inv, mut factors) = match &cayley.f_am_inv {
         // With Q = F'F and R = F (A - gI)^-1, W = (A - gI)' (I + R'R S), so by Woodbury with
         // the small SPD M = I + R S R' = L L': W^-1 = (A - gI)^-T - R' M^-1 R S (A - gI)^-T,
         // and H0 = 2g R' M^-1 R = V V' with V = sqrt(2g) (L^-1 R)'. No n x n inverse.
+        // With S = D D' too, G0 = 2g P N^-1 P' = U U' with P = (A - gI)^-1 D,
+        // N = I + (R D)'(R D) = L_N L_N', U = sqrt(2g) P L_N^-T.
         Some(r) => {
             let rs = mul(view(r), view(s));
             let m = DMatrix::identity(r.nrows(), r.nrows()) + mul(view(&rs), view(r).transpose());
@@ -77,7 +82,19 @@ pub(crate) fn sda(
             let lrs_am = mul(view(&lrs), view(&cayley.am_inv).transpose());
             let mut w_inv = cayley.am_inv.transpose();
             mul_to_scaled(&mut w_inv, view(&lr).transpose(), view(&lrs_am), -1.0);
-            (w_inv, Some(lr.transpose() * two_g.sqrt()))
+            let v = lr.transpose() * two_g.sqrt();
+            match d.filter(|d| d.ncols() <= limit) {
+                Some(d) => {
+                    let rd = mul(view(r), view(d));
+                    let nm = DMatrix::identity(d.ncols(), d.ncols())
+                        + mul(view(&rd).transpose(), view(&rd));
+                    let ln_inv = cholesky_factor_inverse(nm)?;
+                    let p = mul(view(&cayley.am_inv), view(d));
+                    let u = mul(view(&p), view(&ln_inv).transpose()) * two_g.sqrt();
+                    (w_inv, Factors::Both(u, v))
+                }
+                None => (w_inv, Factors::H(v)),
+            }
         }
         None => {
             let mut w = mul(view(&cayley.q_am_inv), view(s));
@@ -87,37 +104,61 @@ pub(crate) fn sda(
                 }
                 w[(j, j)] -= cayley.gamma;
             }
-            (inverse(&w)?, None)
+            (inverse(&w)?, Factors::Dense)
         }
     };
     let mut e = w_inv.transpose() * two_g;
     for i in 0..n {
         e[(i, i)] += 1.0;
     }
-    let g = mul(view(&mul(view(&cayley.am_inv), view(s))), view(&w_inv)) * two_g;
-    let h = match &factor {
-        Some(_) => DMatrix::zeros(n, n),
-        None => mul(view(&w_inv), view(&cayley.q_am_inv)) * two_g,
+    let g = match &factors {
+        Factors::Both(..) => DMatrix::zeros(n, n),
+        _ => mul(view(&mul(view(&cayley.am_inv), view(s))), view(&w_inv)) * two_g,
+    };
+    let h = match &factors {
+        Factors::Dense => mul(view(&w_inv), view(&cayley.q_am_inv)) * two_g,
+        _ => DMatrix::zeros(n, n),
     };
     let mut it = Doubling::new(e, g, h);
     for step in 1..=MAX_STEPS {
-        let change = match factor.take() {
-            Some(v) => {
-                let (v, change) = it.low_rank_step(&v)?;
-                if change < TOL || v.ncols() > n / LOW_RANK {
-                    mul_to(&mut it.h, view(&v), view(&v).transpose(), false);
+        let change;
+        (factors, change) = match factors {
+            Factors::Both(u, v) => {
+                let (u, v, change) = it.factored_step(&u, &v)?;
+                if u.ncols() > limit || v.ncols() > limit {
+                    mul_to(&mut it.g, view(&u), view(&u).transpose(), false);
+                    (Factors::H(v), change)
                 } else {
-                    factor = Some(v);
+                    (Factors::Both(u, v), change)
                 }
-                change
             }
-            None => it.step()?,
+            Factors::H(v) => {
+                let (v, change) = it.low_rank_step(&v)?;
+                (Factors::H(v), change)
+            }
+            Factors::Dense => (Factors::Dense, it.step()?),
         };
+        if let Factors::H(v) = &factors {
+            if change < TOL || v.ncols() > limit {
+                mul_to(&mut it.h, view(v), view(v).transpose(), false);
+                factors = Factors::Dense;
+            }
+        }
         if change < TOL {
+            if let Factors::Both(_, v) = &factors {
+                mul_to(&mut it.h, view(v), view(v).transpose(), false);
+            }
             return Some((it.h, step));
         }
     }
     None
+}
+
+/// Which doubling iterates are held as thin factors (G = U U', H = V V').
+enum Factors {
+    Both(DMatrix<f64>, DMatrix<f64>),
+    H(DMatrix<f64>),
+    Dense,
 }
 
 /// The doubling iterates E, G, H and the buffers a step works in (a dense step allocates
@@ -204,6 +245,43 @@ impl Doubling {
         let change = mul(view(&z_hat), view(&z_hat).transpose()).norm()
             / mul(view(&next).transpose(), view(&next)).norm();
         change.is_finite().then_some((next, change))
+    }
+
+    /// The step with G = U U' and H = V V' both thin (ranks p, r): with C = U'V,
+    /// M = I + C'C = L L' and Z^ = L^-1 V'E as in [`Self::low_rank_step`],
+    ///   G_new = U U' + (E U) (I + C C')^-1 (E U)'  (Woodbury: I - C M^-1 C' = (I + C C')^-1),
+    ///   E_new = E (E - G V M^-1 V' E) = E E - (E U C L^-T) Z^,   H_new = V V' + Z^' Z^.
+    /// Only E E is an n x n product. Returns the new factors and the relative change of H.
+    fn factored_step(
+        &mut self,
+        u: &DMatrix<f64>,
+        v: &DMatrix<f64>,
+    ) -> Option<(DMatrix<f64>, DMatrix<f64>, f64)> {
+        let ((n, p), r) = (u.shape(), v.ncols());
+        let c = mul(view(u).transpose(), view(v));
+        let l_inv =
+            cholesky_factor_inverse(DMatrix::identity(r, r) + mul(view(&c).transpose(), view(&c)))?;
+        let l2_inv =
+            cholesky_factor_inverse(DMatrix::identity(p, p) + mul(view(&c), view(&c).transpose()))?;
+        let z_hat = mul(view(&l_inv), view(&mul(view(v).transpose(), view(&self.e))));
+        let eu = mul(view(&self.e), view(u));
+        let euc = mul(view(&eu), view(&mul(view(&c), view(&l_inv).transpose())));
+        mul_to(&mut self.t, view(&self.e), view(&self.e), false);
+        mul_to_scaled(&mut self.t, view(&euc), view(&z_hat), -1.0);
+        std::mem::swap(&mut self.e, &mut self.t);
+        let mut next_u = DMatrix::zeros(n, 2 * p);
+        next_u.view_mut((0, 0), (n, p)).copy_from(u);
+        next_u
+            .view_mut((0, p), (n, p))
+            .copy_from(&mul(view(&eu), view(&l2_inv).transpose()));
+        let mut next_v = DMatrix::zeros(n, 2 * r);
+        next_v.view_mut((0, 0), (n, r)).copy_from(v);
+        next_v
+            .view_mut((0, r), (n, r))
+            .copy_from(&z_hat.transpose());
+        let change = mul(view(&z_hat), view(&z_hat).transpose()).norm()
+            / mul(view(&next_v).transpose(), view(&next_v)).norm();
+        change.is_finite().then_some((next_u, next_v, change))
     }
 
     /// G += E Y2 E';  E <- E Y1.
