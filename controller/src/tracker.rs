@@ -82,24 +82,24 @@ impl TrackingProblem {
         let acl_t = (&self.a_g - &bg * &plant.k).transpose();
         let ctq = self.c.transpose() * self.q;
         let p12 = sylvester(&acl_t, &self.f_g, &(&ctq * &self.h))?;
-        let s = &bg * bg.transpose() / self.r;
-        let m22 = self.h.transpose() * self.q * &self.h - p12.transpose() * &s * &p12;
+        // P12' S P12 = (B'P12)'(B'P12) / R, and the active rows of the gain are
+        // R^-1 B' [P11 P12] = [K, B'P12 / R].
+        let bp12 = bg.transpose() * &p12;
+        let m22 = self.h.transpose() * self.q * &self.h - bp12.transpose() * &bp12 / self.r;
         let p22 = lyap(&self.f_g.transpose(), &m22)?;
 
-        let mut top = DMatrix::zeros(ns, ns + p);
-        top.view_mut((0, 0), (ns, ns)).copy_from(&p11);
-        top.view_mut((0, ns), (ns, p)).copy_from(&p12);
-        let active_gain = bg.transpose() * &top / self.r;
         let mut gain = DMatrix::zeros(n, ns + p);
         for (row, &i) in set.iter().enumerate() {
-            gain.row_mut(i).copy_from(&active_gain.row(row));
+            gain.view_mut((i, 0), (1, ns)).copy_from(&plant.k.row(row));
+            gain.view_mut((i, ns), (1, p))
+                .copy_from(&(bp12.row(row) / self.r));
         }
-        // Tr(Q~ P) = Q C_aug P C_aug'; Tr(P S_aug P) = ||G B' [P11 P12]||_F² / R.
+        // Tr(Q~ P) = Q C_aug P C_aug'; Tr(P S_aug P) = ||G B' [P11 P12]||_F² / R = R ||gain||_F².
         let tracking = self.q
             * ((&self.c * &p11 * self.c.transpose())[0]
                 - 2.0 * (&self.c * &p12 * self.h.transpose())[0]
                 + (&self.h * &p22 * self.h.transpose())[0]);
-        let effort = (bg.transpose() * &top).norm_squared() / self.r;
+        let effort = gain.norm_squared() * self.r;
         Ok(Tracker {
             set: set.to_vec(),
             p11,

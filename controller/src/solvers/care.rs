@@ -119,13 +119,13 @@ impl CareFamily {
         let (a, q) = (&self.a, &self.q);
         if let Some(cayley) = &self.cayley {
             if let Some((x, steps)) = sda(a, s, Some(d), cayley) {
-                if let Ok(done) = refine_and_verify(a, s, q, x, steps, Some(cayley.gamma)) {
+                if let Ok(done) = refine_and_verify(a, s, d, q, x, steps, Some(cayley.gamma)) {
                     return Ok(done);
                 }
             }
         }
         let (x, iterations) = sign_subspace(a, s, q)?;
-        refine_and_verify(a, s, q, x, iterations, None)
+        refine_and_verify(a, s, d, q, x, iterations, None)
     }
 }
 
@@ -134,6 +134,7 @@ impl CareFamily {
 fn refine_and_verify(
     a: &DMatrix<f64>,
     s: &DMatrix<f64>,
+    d: &DMatrix<f64>,
     q: &DMatrix<f64>,
     mut x: DMatrix<f64>,
     mut iterations: usize,
@@ -143,7 +144,7 @@ fn refine_and_verify(
     let raw_asymmetry = asymmetry(&x);
     symmetrize(&mut x);
 
-    let mut residual = care_residual(a, s, q, &x);
+    let mut residual = care_residual(a, d, q, &x);
     for _ in 0..MAX_REFINEMENTS {
         if residual <= REFINED {
             break;
@@ -154,7 +155,7 @@ fn refine_and_verify(
             break; // the answer stands or falls by its own verification
         };
         symmetrize(&mut next);
-        let next_residual = care_residual(a, s, q, &next);
+        let next_residual = care_residual(a, d, q, &next);
         iterations += 1;
         if next_residual >= residual {
             break;
@@ -162,8 +163,14 @@ fn refine_and_verify(
         x = next;
         residual = next_residual;
     }
+    // A - S X = A - D (X D)'.
     let mut acl = a.clone();
-    mul_to_scaled(&mut acl, view(s), view(&x), -1.0);
+    mul_to_scaled(
+        &mut acl,
+        view(d),
+        view(&mul(view(&x), view(d))).transpose(),
+        -1.0,
+    );
     let stable = is_hurwitz(&acl, shift);
     if !accepted(residual) || raw_asymmetry > 1e-6 || !stable {
         return Err(SolveError::Unverified {
@@ -203,14 +210,16 @@ fn sign_subspace(
     Ok((x, iterations))
 }
 
+/// The relative residual of X, with S = D D' given by its factor (X S X = (X D)(X D)').
 pub(crate) fn care_residual(
     a: &DMatrix<f64>,
-    s: &DMatrix<f64>,
+    d: &DMatrix<f64>,
     q: &DMatrix<f64>,
     x: &DMatrix<f64>,
 ) -> f64 {
     let atx = mul(view(a).transpose(), view(x));
-    let xsx = mul(view(&mul(view(x), view(s))), view(x));
+    let xd = mul(view(x), view(d));
+    let xsx = mul(view(&xd), view(&xd).transpose());
     let mut res = q.clone();
     for j in 0..res.ncols() {
         for i in 0..res.nrows() {
@@ -264,7 +273,7 @@ mod tests {
         let q = lti.c.transpose() * 60.0 * &lti.c;
         let s = &lti.b * lti.b.transpose() / 0.01;
         let (x, steps) = sda(&a, &s, None, &Cayley::new(&a, &q, None).unwrap()).unwrap();
-        assert!(steps < 20 && care_residual(&a, &s, &q, &x) < 1e-12);
+        assert!(steps < 20 && care_residual(&a, &(&lti.b * 10.0), &q, &x) < 1e-12);
         // The double integrator's A is singular: no Cayley shift, yet care() solves it.
         let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
         assert!(Cayley::new(&a, &DMatrix::identity(2, 2), None).is_none());
@@ -347,7 +356,7 @@ mod tests {
         #[test]
         fn doubling_and_sign_routes_agree((a, b, q) in (1usize..8, 1usize..4).prop_flat_map(|(n, m)| system(n, m))) {
             let s = &b * b.transpose();
-            let sign = refine_and_verify(&a, &s, &q, sign_subspace(&a, &s, &q).unwrap().0, 0, None);
+            let sign = refine_and_verify(&a, &s, &b, &q, sign_subspace(&a, &s, &q).unwrap().0, 0, None);
             let (x, _, _) = sign.unwrap();
             // Doubling needs A invertible; where it gives an answer, it is the same one.
             if let Some((y, _)) = Cayley::new(&a, &q, None).and_then(|c| sda(&a, &s, None, &c)) {
@@ -376,7 +385,7 @@ mod tests {
             for factored in [solve(Some(&f), None), solve(Some(&f), Some(&b))] {
                 let err = (&dense - &factored).amax() / dense.amax().max(1e-300);
                 prop_assert!(err < 1e-8, "relative difference {:e}", err);
-                prop_assert!(care_residual(&a, &s, &q, &factored) < 1e-12);
+                prop_assert!(care_residual(&a, &b, &q, &factored) < 1e-12);
             }
         }
     }
