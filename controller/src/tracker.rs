@@ -8,16 +8,18 @@
 //! P11, a Sylvester equation (A_g - S P11)' P12 + P12 F_g = C' Q H for the coupling, and a
 //! Lyapunov equation F_g' P22 + P22 F_g + H'QH - P12' S P12 = 0 for the reference block.
 
-use crate::solvers::{lyap, sylvester, CareFamily, SolveError};
+use crate::solvers::{lyap, sylvester, sylvester_verified, CareFamily, SmallSide, SolveError};
 use crate::{Design, Reference};
 use esaa_model::Lti;
-use nalgebra::DMatrix;
+use nalgebra::{Complex, DMatrix, DVector};
 
 /// One design: plant, reference, weights. Solving it for an actuator set gives the gain.
 #[derive(Clone, Debug)]
 pub struct TrackingProblem {
     /// The plant CAREs A_g' P11 + P11 A_g - P11 S P11 + C' Q C = 0, one per actuator set.
     plant: CareFamily,
+    /// F_g in real Schur form and, per block shift s, (A_g' + s I)^-1: see [`Self::p12`].
+    reference_side: Option<(SmallSide, Vec<ShiftedInverse>)>,
     a_g: DMatrix<f64>,
     b: DMatrix<f64>,
     c: DMatrix<f64>,
@@ -25,6 +27,13 @@ pub struct TrackingProblem {
     h: DMatrix<f64>,
     q: f64,
     r: f64,
+}
+
+/// M^-1 and B' M^-1 for M = A_g' + s I, one shift s of F_g.
+#[derive(Clone, Debug)]
+struct ShiftedInverse {
+    inv: DMatrix<Complex<f64>>,
+    b_inv: DMatrix<Complex<f64>>,
 }
 
 /// The tracker for one actuator set.
@@ -50,12 +59,27 @@ impl TrackingProblem {
         let p = reference.dim();
         let a_g = &lti.a - DMatrix::identity(ns, ns) * shift;
         let plant = CareFamily::with_factor(a_g.clone(), &(&lti.c * design.q.sqrt()));
+        let f_g = reference.f() - DMatrix::identity(p, p) * shift;
+        let reference_side = SmallSide::new(&f_g).and_then(|side| {
+            let b_t = lti.b.transpose().map(Complex::from);
+            let inverses = side
+                .shifts()
+                .map(|s| {
+                    let m = a_g.transpose().map(Complex::from) + DMatrix::identity(ns, ns) * s;
+                    let inv = m.try_inverse()?;
+                    let b_inv = &b_t * &inv;
+                    Some(ShiftedInverse { inv, b_inv })
+                })
+                .collect::<Option<Vec<_>>>()?;
+            Some((side, inverses))
+        });
         Self {
             plant,
+            reference_side,
             a_g,
             b: lti.b.clone(),
             c: lti.c.clone(),
-            f_g: reference.f() - DMatrix::identity(p, p) * shift,
+            f_g,
             h: reference.h(),
             q: design.q,
             r: design.r,
@@ -81,7 +105,7 @@ impl TrackingProblem {
         // S P11 = B K with K = R^-1 B' P11: a rank-k product, not an n x n one.
         let acl_t = (&self.a_g - &bg * &plant.k).transpose();
         let ctq = self.c.transpose() * self.q;
-        let p12 = sylvester(&acl_t, &self.f_g, &(&ctq * &self.h))?;
+        let p12 = self.p12(&acl_t, &plant.k, set, &(&ctq * &self.h))?;
         // P12' S P12 = (B'P12)'(B'P12) / R, and the active rows of the gain are
         // R^-1 B' [P11 P12] = [K, B'P12 / R].
         let bp12 = bg.transpose() * &p12;
@@ -108,6 +132,44 @@ impl TrackingProblem {
             gain,
             cost: tracking + effort,
             residual: plant.residual,
+        })
+    }
+
+    /// P12 of (A_g - B K)' P12 + P12 F_g = C'QH. Its operator differs from the open loop's
+    /// A_g' Y + Y F_g only by the rank-k term K'B'Y, so each shifted solve of Bartels-Stewart,
+    /// (A_g' - K'B' + s I) z = r, is by Woodbury z = M^-1 (r + K' g) with M = A_g' + s I and
+    /// (I - B'M^-1 K') g = B'M^-1 r: products with M^-1 and B'M^-1, kept for every actuator
+    /// set, and a k x k solve. Verified like any Sylvester solve, the direct one the fallback.
+    fn p12(
+        &self,
+        acl_t: &DMatrix<f64>,
+        gain: &DMatrix<f64>,
+        set: &[usize],
+        rhs: &DMatrix<f64>,
+    ) -> Result<DMatrix<f64>, SolveError> {
+        if let Some(x) = self.p12_by_woodbury(gain, set, rhs) {
+            if let Ok(x) = sylvester_verified(acl_t, &self.f_g, rhs, x) {
+                return Ok(x);
+            }
+        }
+        sylvester(acl_t, &self.f_g, rhs)
+    }
+
+    fn p12_by_woodbury(
+        &self,
+        gain: &DMatrix<f64>,
+        set: &[usize],
+        rhs: &DMatrix<f64>,
+    ) -> Option<DMatrix<f64>> {
+        let (side, inverses) = self.reference_side.as_ref()?;
+        let kt = gain.transpose().map(Complex::from);
+        side.solve(rhs, |block, _, r| {
+            let ShiftedInverse { inv, b_inv } = &inverses[block];
+            let bm = b_inv.select_rows(set);
+            let capacitance = DMatrix::identity(set.len(), set.len()) - &bm * &kt;
+            let r = DVector::from_column_slice(r);
+            let g = capacitance.lu().solve(&(&bm * &r))?;
+            Some((inv * (r + &kt * g)).as_slice().to_vec())
         })
     }
 
@@ -188,6 +250,31 @@ mod tests {
                         }
                     }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn p12_by_woodbury_equals_the_direct_sylvester_solve() {
+        let lti = Lti::new(&Params::default());
+        for reference in [
+            Reference::default(),
+            Reference::Sinusoid {
+                amplitude: 1.0,
+                frequency: 0.2,
+            },
+        ] {
+            let problem = TrackingProblem::new(&lti, &reference, &Design::default());
+            for set in [vec![9], vec![0, 4, 8], (0..10).collect()] {
+                let bg = problem.b.select_columns(&set);
+                let r = DMatrix::identity(set.len(), set.len()) * problem.r;
+                let k = problem.plant.solve(&bg, &r).unwrap().k;
+                let acl_t = (&problem.a_g - &bg * &k).transpose();
+                let rhs = problem.c.transpose() * problem.q * &problem.h;
+                let direct = sylvester(&acl_t, &problem.f_g, &rhs).unwrap();
+                let fast = problem.p12_by_woodbury(&k, &set, &rhs).unwrap();
+                let err = (&fast - &direct).amax() / direct.amax();
+                assert!(err < 1e-10, "{reference:?} {set:?}: {err:e}");
             }
         }
     }

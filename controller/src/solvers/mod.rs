@@ -16,6 +16,7 @@ mod sylvester;
 pub use care::{care, Care, CareFamily};
 pub use lyapunov::lyap;
 pub use sylvester::sylvester;
+pub(crate) use sylvester::{sylvester_verified, SmallSide};
 
 use nalgebra::DMatrix;
 

@@ -26,12 +26,10 @@ pub fn sylvester(
     check_shape("B", b, (p, p))?;
     check_shape("C", c, (n, p))?;
     let stage = "sylvester";
-    let x = match b.clone().try_schur(f64::EPSILON, 100 * p.max(10)) {
-        Some(schur) => {
-            let (u, t) = schur.unpack();
-            let y = small_side(a, &t, &(c * &u)).ok_or(SolveError::Singular { stage })?;
-            y * u.transpose()
-        }
+    let x = match SmallSide::new(b) {
+        Some(side) => side
+            .solve(c, |_, s, r| shifted_solve(a, s, r))
+            .ok_or(SolveError::Singular { stage })?,
         None => {
             let size = n * p;
             if size > SYLVESTER_LIMIT {
@@ -44,13 +42,21 @@ pub fn sylvester(
             kronecker(a, b, c).ok_or(SolveError::Singular { stage })?
         }
     };
-    let residual = relative(
-        &(a * &x + &x * b - c),
-        (a * &x).norm() + (&x * b).norm() + c.norm(),
-    );
+    sylvester_verified(a, b, c, x)
+}
+
+/// X if its relative residual in A X + X B = C passes, else the typed failure.
+pub(crate) fn sylvester_verified(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    x: DMatrix<f64>,
+) -> Result<DMatrix<f64>, SolveError> {
+    let (ax, xb) = (a * &x, &x * b);
+    let residual = relative(&(&ax + &xb - c), ax.norm() + xb.norm() + c.norm());
     if !accepted(residual) {
         return Err(SolveError::Unverified {
-            stage,
+            stage: "sylvester",
             residual,
             asymmetry: 0.0,
             stable: true,
@@ -59,52 +65,122 @@ pub fn sylvester(
     Ok(x)
 }
 
-/// A Y + Y T = C for quasi-upper-triangular T, block column by block column from the left:
-/// (A + t I) y_j = c_j - sum_{i<j} y_i t_ij for a 1x1 block; for a 2x2 block T_b with
-/// eigenvalues d, d̄ and T_b [v v̄] = [v v̄] diag(d, d̄), [y_j y_j+1] = 2 Re(z w'), where
-/// (A + d I) z = [r_j r_j+1] v and w' is the first row of [v v̄]^-1. `None` when singular.
-fn small_side(a: &DMatrix<f64>, t: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let (n, p) = c.shape();
-    let mut y = DMatrix::<f64>::zeros(n, p);
-    let mut j = 0;
-    while j < p {
-        let two = j + 1 < p && t[(j + 1, j)] != 0.0;
-        let width = if two { 2 } else { 1 };
-        let mut r = c.columns(j, width).into_owned();
-        if j > 0 {
-            r -= y.columns(0, j) * t.view((0, j), (j, width));
-        }
-        if two {
-            let (t11, t12, t21, t22) = (t[(j, j)], t[(j, j + 1)], t[(j + 1, j)], t[(j + 1, j + 1)]);
-            let half = 0.5 * (t11 + t22);
-            let disc = 0.25 * (t11 - t22).powi(2) + t12 * t21;
-            if disc >= 0.0 || t12 == 0.0 {
-                return None; // a standardised 2x2 Schur block has a complex pair
-            }
-            let d = c64::new(half, (-disc).sqrt());
-            // T_b v = d v with v = [t12, d - t11]; [v v̄]^-1 has first row [v̄1, -v̄0] / det
-            // with det = v0 v̄1 - v̄0 v1.
-            let v = [c64::new(t12, 0.0), d - t11];
-            let det = v[0] * v[1].conj() - v[0].conj() * v[1];
-            let w = [v[1].conj() / det, -v[0].conj() / det];
-            let rhs: Vec<c64> = (0..n)
-                .map(|i| r[(i, 0)] * v[0] + r[(i, 1)] * v[1])
-                .collect();
-            let z = shifted_complex_solve(a, d, &rhs)?;
-            for i in 0..n {
-                y[(i, j)] = 2.0 * (z[i] * w[0]).re;
-                y[(i, j + 1)] = 2.0 * (z[i] * w[1]).re;
-            }
-        } else {
-            let mut shifted = a.clone();
-            for i in 0..n {
-                shifted[(i, i)] += t[(j, j)];
-            }
-            y.set_column(j, &lu_solve(&shifted, &r)?.column(0));
-        }
-        j += width;
+/// (A + s I) z = r by LU: real when s and r are, complex otherwise.
+fn shifted_solve(a: &DMatrix<f64>, s: c64, r: &[c64]) -> Option<Vec<c64>> {
+    if s.im != 0.0 || r.iter().any(|v| v.im != 0.0) {
+        return shifted_complex_solve(a, s, r);
     }
-    Some(y)
+    let mut shifted = a.clone();
+    for i in 0..a.nrows() {
+        shifted[(i, i)] += s.re;
+    }
+    let rhs = DMatrix::from_iterator(r.len(), 1, r.iter().map(|v| v.re));
+    let z = lu_solve(&shifted, &rhs)?;
+    Some(z.iter().map(|&v| c64::new(v, 0.0)).collect())
+}
+
+/// The small side B of A X + X B = C in real Schur form B = U T U', with one shift per
+/// diagonal block of T: the equation then splits into shifted solves (A + s I) z = r.
+#[derive(Clone, Debug)]
+pub(crate) struct SmallSide {
+    u: DMatrix<f64>,
+    t: DMatrix<f64>,
+    blocks: Vec<Block>,
+}
+
+/// A diagonal block of T at `start`: 1x1 with real shift t_jj, or 2x2 T_b whose `pair` (v, w)
+/// has T_b [v v̄] = [v v̄] diag(s, s̄) and w the first row of [v v̄]^-1.
+#[derive(Clone, Debug)]
+struct Block {
+    start: usize,
+    shift: c64,
+    pair: Option<([c64; 2], [c64; 2])>,
+}
+
+impl SmallSide {
+    /// `None` when B's Schur iteration fails or a 2x2 block is not a complex pair.
+    pub(crate) fn new(b: &DMatrix<f64>) -> Option<Self> {
+        let p = b.nrows();
+        let (u, t) = b.clone().try_schur(f64::EPSILON, 100 * p.max(10))?.unpack();
+        let mut blocks = Vec::new();
+        let mut j = 0;
+        while j < p {
+            if j + 1 < p && t[(j + 1, j)] != 0.0 {
+                let (t11, t12, t21, t22) =
+                    (t[(j, j)], t[(j, j + 1)], t[(j + 1, j)], t[(j + 1, j + 1)]);
+                let disc = 0.25 * (t11 - t22).powi(2) + t12 * t21;
+                if disc >= 0.0 || t12 == 0.0 {
+                    return None; // a standardised 2x2 Schur block has a complex pair
+                }
+                let s = c64::new(0.5 * (t11 + t22), (-disc).sqrt());
+                // T_b v = s v with v = [t12, s - t11]; [v v̄]^-1 has first row [v̄1, -v̄0] / det,
+                // det = v0 v̄1 - v̄0 v1.
+                let v = [c64::new(t12, 0.0), s - t11];
+                let det = v[0] * v[1].conj() - v[0].conj() * v[1];
+                let w = [v[1].conj() / det, -v[0].conj() / det];
+                blocks.push(Block {
+                    start: j,
+                    shift: s,
+                    pair: Some((v, w)),
+                });
+                j += 2;
+            } else {
+                blocks.push(Block {
+                    start: j,
+                    shift: c64::new(t[(j, j)], 0.0),
+                    pair: None,
+                });
+                j += 1;
+            }
+        }
+        Some(Self { u, t, blocks })
+    }
+
+    /// The shift of each block, in the order `solve` asks for them.
+    pub(crate) fn shifts(&self) -> impl Iterator<Item = c64> + '_ {
+        self.blocks.iter().map(|b| b.shift)
+    }
+
+    /// X from A Y + Y T = C U, Y = X U, block column by block column from the left:
+    /// (A + t I) y_j = r_j, r_j = (C U)_j - sum_{i<j} y_i t_ij, for a 1x1 block; for a 2x2
+    /// block [y_j y_j+1] = 2 Re(z w') with (A + s I) z = [r_j r_j+1] v. `solve(block, s, r)`
+    /// does the shifted solves; `None` when one fails.
+    pub(crate) fn solve(
+        &self,
+        c: &DMatrix<f64>,
+        mut solve: impl FnMut(usize, c64, &[c64]) -> Option<Vec<c64>>,
+    ) -> Option<DMatrix<f64>> {
+        let (n, p) = c.shape();
+        let cu = c * &self.u;
+        let mut y = DMatrix::<f64>::zeros(n, p);
+        for (index, block) in self.blocks.iter().enumerate() {
+            let (j, width) = (block.start, if block.pair.is_some() { 2 } else { 1 });
+            let mut r = cu.columns(j, width).into_owned();
+            if j > 0 {
+                r -= y.columns(0, j) * self.t.view((0, j), (j, width));
+            }
+            match &block.pair {
+                Some((v, w)) => {
+                    let rhs: Vec<c64> = (0..n)
+                        .map(|i| r[(i, 0)] * v[0] + r[(i, 1)] * v[1])
+                        .collect();
+                    let z = solve(index, block.shift, &rhs)?;
+                    for i in 0..n {
+                        y[(i, j)] = 2.0 * (z[i] * w[0]).re;
+                        y[(i, j + 1)] = 2.0 * (z[i] * w[1]).re;
+                    }
+                }
+                None => {
+                    let rhs: Vec<c64> = r.iter().map(|&v| c64::new(v, 0.0)).collect();
+                    let z = solve(index, block.shift, &rhs)?;
+                    for i in 0..n {
+                        y[(i, j)] = z[i].re;
+                    }
+                }
+            }
+        }
+        Some(y * self.u.transpose())
+    }
 }
 
 /// A X + X B = C by the Kronecker system (I_p ⊗ A + B' ⊗ I_N) vec X = vec C; `None` if singular.
