@@ -1,5 +1,6 @@
-//! The dense kernels whose cost dominates the solvers, done by faer (blocked, SIMD) on copies of
-//! nalgebra matrices. nalgebra stays the API type; a copy is O(n²) beside O(n³) work.
+//! The dense kernels whose cost dominates the solvers, done by faer (blocked, SIMD) on views of
+//! nalgebra storage (an LU copies its input: O(n²) beside O(n³) work). nalgebra stays the API
+//! type.
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::{DenseSolveCore, Solve, SolveLstsq};

@@ -2,9 +2,10 @@
 //!
 //! Misuse (wrong shapes, non-finite entries) and numerical outcomes (no stabilising solution,
 //! no convergence within the iteration cap, a solution that fails verification) are both typed
-//! [`SolveError`]s; nothing here panics on bad numbers. The iterations are matrix sign function
-//! iterations with determinant scaling, which need only LU factorisations (nalgebra's Schur
-//! decomposition does not always converge on these stiff chains).
+//! [`SolveError`]s; nothing here panics on bad numbers. Every iteration is capped and needs only
+//! products, LU and Cholesky factorisations: structure-preserving doubling for the CARE, with
+//! the matrix sign function as the fallback (nalgebra's Schur decomposition does not always
+//! converge on these stiff chains).
 
 mod care;
 mod dense;

@@ -5,6 +5,8 @@
 //! X = H0 + E0' X (I + G0 X)^-1 E0 with the same stabilising X, which doubling solves with
 //! error ~ rho(T)^(2^k), T = (A_cl - gI)^-1 (A_cl + gI). Every matrix is n x n, where the sign
 //! function works on 2n x 2n, so one step costs about a third as much (Chu, Fan and Lin 2005).
+//! G_k and H_k start with the ranks of S and Q and at most double each step; while they are thin
+//! they are kept as factors, and a step costs O(n² r) beside the one product E E.
 
 use super::dense::{inverse, lu_solve_in_place, mul, mul_to, mul_to_scaled, view};
 use nalgebra::DMatrix;
