@@ -219,16 +219,21 @@ mod tests {
         res.norm() / (2.0 * atp.norm() + psp.norm() + q.norm())
     }
 
-    #[test]
-    fn augmented_are_holds_for_step_and_sinusoid_at_several_discounts() {
-        let lti = Lti::new(&Params::default());
-        for reference in [
+    /// The step and the sinusoid reference (p = 1 and p = 2).
+    fn references() -> [Reference; 2] {
+        [
             Reference::default(),
             Reference::Sinusoid {
                 amplitude: 1.0,
                 frequency: 0.2,
             },
-        ] {
+        ]
+    }
+
+    #[test]
+    fn augmented_are_holds_for_step_and_sinusoid_at_several_discounts() {
+        let lti = Lti::new(&Params::default());
+        for reference in references() {
             for gamma in [0.5, 0.05, 1e-3] {
                 let design = Design {
                     gamma,
@@ -257,13 +262,7 @@ mod tests {
     #[test]
     fn p12_by_woodbury_equals_the_direct_sylvester_solve() {
         let lti = Lti::new(&Params::default());
-        for reference in [
-            Reference::default(),
-            Reference::Sinusoid {
-                amplitude: 1.0,
-                frequency: 0.2,
-            },
-        ] {
+        for reference in references() {
             let problem = TrackingProblem::new(&lti, &reference, &Design::default());
             for set in [vec![9], vec![0, 4, 8], (0..10).collect()] {
                 let bg = problem.b.select_columns(&set);
