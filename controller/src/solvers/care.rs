@@ -110,7 +110,7 @@ impl CareFamily {
         })
     }
 
-    /// X, the iteration count and the verified residual, with S = B R^-1 B' given.
+    /// X, the iteration count and the verified residual, with S = B R^-1 B' = D D' given.
     fn solve_with_s(
         &self,
         s: &DMatrix<f64>,

@@ -50,8 +50,9 @@ impl Cayley {
     }
 }
 
-/// H_k is kept as a factor V V' (n x r) while r <= n / LOW_RANK: a step then costs about
-/// 6 n³ + 10 n² r flops instead of 17 n³ and needs no LU. n / 2 measured fastest on the paper
+/// G_k = U U' and H_k = V V' are kept as thin factors while their ranks are at most
+/// n / LOW_RANK. A step with H factored costs about 6 n³ + 10 n² r flops instead of 17 n³ and
+/// needs no LU; with both factored, 2 n³ + O(n² (p + r)). n / 2 measured fastest on the paper
 /// chain (n = 40: ranks 1, 2, 4, 8, 16 factored, then dense).
 const LOW_RANK: usize = 2;
 
