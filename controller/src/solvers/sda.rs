@@ -16,15 +16,23 @@ const MAX_STEPS: usize = 60;
 /// about 1e-16 in the new iterate: one more step would only confirm it.
 const TOL: f64 = 1e-8;
 
-/// What the doubling needs of A and Q alone: the Cayley shift g, (A - gI)^-1, Q (A - gI)^-1 and,
-/// where Q = F'F is given by a low-rank factor, F (A - gI)^-1. Computed once where many CAREs
-/// share A and Q (Phase 1 solves one per candidate actuator set).
+/// What the doubling needs of A and Q alone: the Cayley shift g, (A - gI)^-1 and Q's side of
+/// the start. Computed once where many CAREs share A and Q (Phase 1 solves one per candidate
+/// actuator set).
 #[derive(Clone, Debug)]
 pub(crate) struct Cayley {
     pub(crate) gamma: f64,
     am_inv: DMatrix<f64>,
-    q_am_inv: DMatrix<f64>,
-    f_am_inv: Option<DMatrix<f64>>,
+    q_side: QSide,
+}
+
+/// Q as the doubling's start uses it.
+#[derive(Clone, Debug)]
+enum QSide {
+    /// R = F (A - gI)^-1, where Q = F'F is given by a thin factor F.
+    Factor(DMatrix<f64>),
+    /// Q (A - gI)^-1.
+    Dense(DMatrix<f64>),
 }
 
 impl Cayley {
@@ -37,15 +45,14 @@ impl Cayley {
         let gamma = cayley_shift(a)?;
         let n = a.nrows();
         let am_inv = inverse(&(a - DMatrix::identity(n, n) * gamma))?;
-        let q_am_inv = mul(view(q), view(&am_inv));
-        let f_am_inv = factor
-            .filter(|f| f.nrows() <= n / LOW_RANK)
-            .map(|f| mul(view(f), view(&am_inv)));
+        let q_side = match factor.filter(|f| f.nrows() <= n / LOW_RANK) {
+            Some(f) => QSide::Factor(mul(view(f), view(&am_inv))),
+            None => QSide::Dense(mul(view(q), view(&am_inv))),
+        };
         Some(Self {
             gamma,
             am_inv,
-            q_am_inv,
-            f_am_inv,
+            q_side,
         })
     }
 }
@@ -70,13 +77,13 @@ pub(crate) fn sda(
     let two_g = 2.0 * cayley.gamma;
     // W = (A - gI)' + Q (A - gI)^-1 S;  E0 = I + 2g W^-T, G0 = 2g (A - gI)^-1 S W^-1,
     // H0 = 2g W^-1 Q (A - gI)^-1.
-    let (w_inv, mut factors) = match &cayley.f_am_inv {
+    let (w_inv, mut factors, h) = match &cayley.q_side {
         // With Q = F'F and R = F (A - gI)^-1, W = (A - gI)' (I + R'R S), so by Woodbury with
         // the small SPD M = I + R S R' = L L': W^-1 = (A - gI)^-T - R' M^-1 R S (A - gI)^-T,
         // and H0 = 2g R' M^-1 R = V V' with V = sqrt(2g) (L^-1 R)'. No n x n inverse.
         // With S = D D' too, G0 = 2g P N^-1 P' = U U' with P = (A - gI)^-1 D,
         // N = I + (R D)'(R D) = L_N L_N', U = sqrt(2g) P L_N^-T.
-        Some(r) => {
+        QSide::Factor(r) => {
             let rs = mul(view(r), view(s));
             let m = DMatrix::identity(r.nrows(), r.nrows()) + mul(view(&rs), view(r).transpose());
             let l_inv = cholesky_factor_inverse(m)?;
@@ -94,20 +101,22 @@ pub(crate) fn sda(
                     let ln_inv = cholesky_factor_inverse(nm)?;
                     let p = mul(view(&cayley.am_inv), view(d));
                     let u = mul(view(&p), view(&ln_inv).transpose()) * two_g.sqrt();
-                    (w_inv, Factors::Both(u, v))
+                    (w_inv, Factors::Both(u, v), DMatrix::zeros(n, n))
                 }
-                None => (w_inv, Factors::H(v)),
+                None => (w_inv, Factors::H(v), DMatrix::zeros(n, n)),
             }
         }
-        None => {
-            let mut w = mul(view(&cayley.q_am_inv), view(s));
+        QSide::Dense(q_am_inv) => {
+            let mut w = mul(view(q_am_inv), view(s));
             for j in 0..n {
                 for i in 0..n {
                     w[(i, j)] += a[(j, i)];
                 }
                 w[(j, j)] -= cayley.gamma;
             }
-            (inverse(&w)?, Factors::Dense)
+            let w_inv = inverse(&w)?;
+            let h = mul(view(&w_inv), view(q_am_inv)) * two_g;
+            (w_inv, Factors::Dense, h)
         }
     };
     let mut e = w_inv.transpose() * two_g;
@@ -117,10 +126,6 @@ pub(crate) fn sda(
     let g = match &factors {
         Factors::Both(..) => DMatrix::zeros(n, n),
         _ => mul(view(&mul(view(&cayley.am_inv), view(s))), view(&w_inv)) * two_g,
-    };
-    let h = match &factors {
-        Factors::Dense => mul(view(&w_inv), view(&cayley.q_am_inv)) * two_g,
-        _ => DMatrix::zeros(n, n),
     };
     let mut it = Doubling::new(e, g, h);
     for step in 1..=MAX_STEPS {
