@@ -55,24 +55,23 @@ class Link:
     def send(self, message):
         self.pub.put(json.dumps({"v": VERSION, "run": self.run, **message}).encode())
 
+    def _event(self, deadline, silence):
+        """The next (kind, payload) event before the deadline; ControllerGone(silence) after it."""
+        try:
+            return self.events.get(timeout=max(0.0, deadline - time.monotonic()))
+        except queue.Empty:
+            raise ControllerGone(silence) from None
+
     def wait_for_controller(self, timeout):
         deadline = time.monotonic() + timeout
-        while True:
-            try:
-                kind, _ = self.events.get(timeout=max(0.0, deadline - time.monotonic()))
-            except queue.Empty:
-                raise ControllerGone(f"no controller after {timeout} s")
-            if kind == "alive":
-                return
+        while self._event(deadline, f"no controller after {timeout} s")[0] != "alive":
+            pass
 
     def receive(self, timeout, what):
         """The next message of this run, decoded and checked."""
         deadline = time.monotonic() + timeout
         while True:
-            try:
-                kind, payload = self.events.get(timeout=max(0.0, deadline - time.monotonic()))
-            except queue.Empty:
-                raise ControllerGone(f"no {what} from the controller within {timeout} s")
+            kind, payload = self._event(deadline, f"no {what} from the controller within {timeout} s")
             if kind == "gone":
                 raise ControllerGone("the controller went away")
             if kind != "message":
