@@ -26,8 +26,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName,
                               fmi2Boolean loggingOn);
 
 /*
- Frees the instance and every FMU state it handed out. A second call on the same handle is
- logged and ignored.
+ Frees the instance and every FMU state it handed out; the handle's shell stays, tagged as
+ freed, so a second call (or any call) on it is logged and ignored.
  */
 void fmi2FreeInstance(fmi2Component c);
 

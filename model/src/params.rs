@@ -87,33 +87,32 @@ impl Default for Params {
 }
 
 impl Params {
-    /// Checks every field; the error names the first bad one.
+    /// Checks every field against [`RANGES`]; the error names the first bad one.
     pub fn validate(&self) -> Result<(), InvalidParam> {
         if self.actuators == 0 {
             return Err(InvalidParam::new("actuators", "must be at least 1"));
         }
-        for (field, value) in [
-            ("alpha", self.alpha),
-            ("k1", self.k1),
-            ("k2", self.k2),
-            ("m", self.m),
-            ("noise_step", self.noise_step),
-        ] {
-            positive(field, value)?;
-        }
-        for (field, value) in [
-            ("c1", self.c1),
-            ("c2", self.c2),
-            ("V", self.v),
-            ("W", self.w),
-            ("a", self.a),
-            ("b", self.b),
-        ] {
-            non_negative(field, value)?;
-        }
-        finite("T_amb", self.t_amb)?;
-        if let Some(u_max) = self.u_max {
-            positive("u_max", u_max)?;
+        for &(field, lo, hi, unit) in RANGES {
+            let value = match field {
+                "alpha" => self.alpha,
+                "k1" => self.k1,
+                "k2" => self.k2,
+                "c1" => self.c1,
+                "c2" => self.c2,
+                "m" => self.m,
+                "V" => self.v,
+                "W" => self.w,
+                "noise_step" => self.noise_step,
+                "a" => self.a,
+                "b" => self.b,
+                "T_amb" => self.t_amb,
+                "u_max" => match self.u_max {
+                    Some(u) => u,
+                    None => continue,
+                },
+                _ => unreachable!("RANGES names only fields of Params"),
+            };
+            within(field, value, lo, hi, unit)?;
         }
         Ok(())
     }
@@ -129,39 +128,44 @@ impl Params {
     }
 }
 
-pub(crate) fn finite(field: &'static str, value: f64) -> Result<(), InvalidParam> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(InvalidParam::new(
-            field,
-            format!("must be finite, got {value}"),
-        ))
-    }
-}
+/// Allowed range (inclusive) and unit of every numeric parameter: wide enough for any
+/// soft-actuator array, narrow enough that the chain's matrices, a step and the heating b u²
+/// stay finite, and that no parameter makes a step's work unbounded (noise_step).
+pub const RANGES: &[(&str, f64, f64, &str)] = &[
+    ("alpha", 1e-3, 1e3, ""),
+    ("k1", 1e-6, 1e6, "N/m"),
+    ("k2", 1e-6, 1e6, "N/m"),
+    ("c1", 0.0, 1e6, "N s/m"),
+    ("c2", 0.0, 1e6, "N s/m"),
+    ("m", 1e-9, 1e3, "kg"),
+    ("V", 0.0, 1e6, ""),
+    ("W", 0.0, 1e6, "cm2"),
+    ("noise_step", 1e-6, 1e3, "s"),
+    ("a", 0.0, 1e6, "1/s"),
+    ("b", 0.0, 1e6, ""),
+    ("T_amb", -1e6, 1e6, ""),
+    ("u_max", 1e-9, 1e9, "cN"),
+];
 
-pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), InvalidParam> {
-    finite(field, value)?;
-    if value > 0.0 {
-        Ok(())
-    } else {
-        Err(InvalidParam::new(
-            field,
-            format!("must be > 0, got {value}"),
-        ))
+fn within(
+    field: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    unit: &str,
+) -> Result<(), InvalidParam> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        return Ok(());
     }
-}
-
-pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<(), InvalidParam> {
-    finite(field, value)?;
-    if value >= 0.0 {
-        Ok(())
+    let unit = if unit.is_empty() {
+        String::new()
     } else {
-        Err(InvalidParam::new(
-            field,
-            format!("must be >= 0, got {value}"),
-        ))
-    }
+        format!(" {unit}")
+    };
+    Err(InvalidParam::new(
+        field,
+        format!("must be in [{lo:e}, {hi:e}]{unit}, got {value}"),
+    ))
 }
 
 #[cfg(test)]
@@ -182,13 +186,17 @@ mod tests {
     #[test]
     fn bad_values_name_the_field() {
         type Break = fn(&mut Params);
-        let cases: [(Break, &str); 6] = [
+        let cases: [(Break, &str); 10] = [
             (|p| p.actuators = 0, "actuators"),
             (|p| p.m = -1.0, "m"),
             (|p| p.k2 = f64::NAN, "k2"),
             (|p| p.c1 = -0.1, "c1"),
             (|p| p.w = f64::INFINITY, "W"),
             (|p| p.u_max = Some(0.0), "u_max"),
+            (|p| p.k1 = 1e300, "k1"),
+            (|p| p.m = 1e-300, "m"),
+            (|p| p.noise_step = 5e-324, "noise_step"),
+            (|p| p.b = 1e300, "b"),
         ];
         for (break_it, field) in cases {
             let mut p = Params::default();

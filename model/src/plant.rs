@@ -26,7 +26,22 @@ pub enum StepError {
     NonFiniteInput { index: usize, value: f64 },
     #[error("snapshot does not fit this plant: {0}")]
     Snapshot(String),
+    #[error("a step of {h} s spans {intervals:.3e} noise intervals of {noise_step} s; at most {MAX_INTERVALS_PER_STEP} per step (take shorter steps or a longer noise_step)")]
+    TooLong {
+        h: f64,
+        noise_step: f64,
+        intervals: f64,
+    },
+    #[error(
+        "the step made {what} non-finite ({value}); the plant is left as it was before the step"
+    )]
+    NonFinite { what: String, value: f64 },
 }
+
+/// The most noise intervals one step may span: with process noise each interval is one exact
+/// piece (a few hundred ns at n = 10), so this bounds the work of a single call to well under a
+/// second. Without process noise a step is one piece whatever its length.
+pub const MAX_INTERVALS_PER_STEP: f64 = 1e6;
 
 /// How many step sizes keep their discretisation cached (fixed-step masters use one; variable
 /// ones shorten steps now and then, and a step that crosses a noise interval is split in two).
@@ -71,6 +86,22 @@ pub struct Plant {
     saturations: u64,
     // Scratch, so that a step allocates nothing once its h is cached.
     next: DVector<f64>,
+    /// The state before the step in progress, to go back to when it turns non-finite.
+    before: Before,
+}
+
+/// What a step changes, kept so a step that fails leaves the plant as it was.
+#[derive(Clone, Debug)]
+struct Before {
+    z: DVector<f64>,
+    temps: DVector<f64>,
+    applied: DVector<f64>,
+    process_noise: DVector<f64>,
+    rng: ChaCha8Rng,
+    interval: u64,
+    offset: f64,
+    meas_noise: f64,
+    saturations: u64,
 }
 
 impl Plant {
@@ -98,6 +129,17 @@ impl Plant {
             meas_noise: 0.0,
             saturations: 0,
             next: DVector::zeros(ns),
+            before: Before {
+                z: DVector::zeros(ns),
+                temps: DVector::zeros(n),
+                applied: DVector::zeros(n),
+                process_noise: DVector::zeros(ns),
+                rng: ChaCha8Rng::seed_from_u64(0),
+                interval: 0,
+                offset: 0.0,
+                meas_noise: 0.0,
+                saturations: 0,
+            },
         };
         plant.reset();
         Ok(plant)
@@ -115,7 +157,8 @@ impl Plant {
         self.draw_interval_noise();
     }
 
-    /// Advances by `h` with `u` (cN) held constant. Forces beyond `u_max` are saturated.
+    /// Advances by `h` with `u` (cN) held constant. Forces beyond `u_max` are saturated. A step
+    /// that is refused or whose state turns non-finite leaves the plant unchanged.
     pub fn step(&mut self, u: &[f64], h: f64) -> Result<(), StepError> {
         if !(h.is_finite() && h > 0.0) {
             return Err(StepError::BadStep(h));
@@ -130,6 +173,16 @@ impl Plant {
         if let Some((index, &value)) = u.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(StepError::NonFiniteInput { index, value });
         }
+        let delta = self.params.noise_step;
+        let intervals = (self.offset + h) / delta;
+        if intervals > MAX_INTERVALS_PER_STEP {
+            return Err(StepError::TooLong {
+                h,
+                noise_step: delta,
+                intervals,
+            });
+        }
+        self.keep_before();
         for (dst, &src) in self.applied.iter_mut().zip(u) {
             *dst = match self.params.u_max {
                 Some(lim) if src.abs() > lim => {
@@ -139,7 +192,16 @@ impl Plant {
                 _ => src,
             };
         }
-        // Split the step at noise-interval boundaries; each piece is exact for constant forces.
+        if self.process_noise_on() {
+            self.step_in_intervals(h);
+        } else {
+            self.step_in_one_piece(h);
+        }
+        self.check_finite()
+    }
+
+    /// With process noise: one exact piece per noise interval (the force w_j changes there).
+    fn step_in_intervals(&mut self, h: f64) {
         let delta = self.params.noise_step;
         let mut remaining = h;
         while remaining > 0.0 {
@@ -159,7 +221,75 @@ impl Plant {
                 self.offset += tau;
             }
         }
-        Ok(())
+    }
+
+    /// Without process noise the forces are constant over the whole step: one exact piece. The
+    /// noise grid still advances (with the measurement samples of the intervals crossed, drawn
+    /// in order), so the noise path stays a function of time alone.
+    fn step_in_one_piece(&mut self, h: f64) {
+        let delta = self.params.noise_step;
+        self.advance(h);
+        let end = self.offset + h;
+        // Whole intervals crossed, with an end within SNAP of a boundary taken to lie on it.
+        let crossed = ((end / delta) + SNAP).floor();
+        // Checked in `step`: crossed <= MAX_INTERVALS_PER_STEP + 1.
+        let whole = crossed as u64;
+        self.offset = (end - crossed * delta).max(0.0);
+        if self.offset < SNAP * delta || self.offset >= delta {
+            self.offset = 0.0;
+        }
+        for _ in 0..whole {
+            self.interval += 1;
+            self.draw_interval_noise();
+        }
+    }
+
+    fn keep_before(&mut self) {
+        let b = &mut self.before;
+        b.z.copy_from(&self.z);
+        b.temps.copy_from(&self.temps);
+        b.applied.copy_from(&self.applied);
+        b.process_noise.copy_from(&self.process_noise);
+        b.rng.clone_from(&self.rng);
+        b.interval = self.interval;
+        b.offset = self.offset;
+        b.meas_noise = self.meas_noise;
+        b.saturations = self.saturations;
+    }
+
+    /// After a step: every state, temperature and the output finite, or back to before it.
+    fn check_finite(&mut self) -> Result<(), StepError> {
+        let n = self.params.actuators;
+        let bad = (self.z.iter().enumerate())
+            .find(|(_, v)| !v.is_finite())
+            .map(|(j, &v)| {
+                let name = if j < 2 * n {
+                    format!("x[{}]", j + 1)
+                } else {
+                    format!("v[{}]", j + 1 - 2 * n)
+                };
+                (name, v)
+            })
+            .or_else(|| {
+                (self.temps.iter().enumerate())
+                    .find(|(_, v)| !v.is_finite())
+                    .map(|(i, &v)| (format!("T[{}]", i + 1), v))
+            })
+            .or_else(|| (!self.y().is_finite()).then(|| ("y".to_string(), self.y())));
+        let Some((what, value)) = bad else {
+            return Ok(());
+        };
+        let b = &self.before;
+        self.z.copy_from(&b.z);
+        self.temps.copy_from(&b.temps);
+        self.applied.copy_from(&b.applied);
+        self.process_noise.copy_from(&b.process_noise);
+        self.rng.clone_from(&b.rng);
+        self.interval = b.interval;
+        self.offset = b.offset;
+        self.meas_noise = b.meas_noise;
+        self.saturations = b.saturations;
+        Err(StepError::NonFinite { what, value })
     }
 
     /// z <- Ad z + Bd u + Gamma w_j and the thermal update, over tau within one noise interval.
@@ -372,6 +502,44 @@ mod tests {
         assert_eq!(first, run(&mut a));
         let mut c = Plant::new(Params { seed: 2, ..params }).unwrap();
         assert_ne!(first, run(&mut c));
+    }
+
+    #[test]
+    fn a_step_that_turns_non_finite_is_refused_and_changes_nothing() {
+        let mut p = Plant::new(quiet(3)).unwrap();
+        p.step(&[0.1, 0.2, 0.3], 1e-3).unwrap();
+        let before = p.snapshot();
+        let err = p.step(&[1e308, 0.0, 0.0], 1e-3).unwrap_err();
+        assert!(matches!(err, StepError::NonFinite { .. }), "{err}");
+        assert!(err.to_string().contains("T[1]"), "{err}");
+        assert_eq!(p.snapshot(), before);
+        p.step(&[0.1, 0.2, 0.3], 1e-3).unwrap();
+    }
+
+    #[test]
+    fn a_step_over_too_many_noise_intervals_is_refused_at_once() {
+        for params in [Params::default(), quiet(10)] {
+            let mut p = Plant::new(params).unwrap();
+            let before = p.snapshot();
+            let err = p.step(&[0.0; 10], 1e308).unwrap_err();
+            assert!(matches!(err, StepError::TooLong { .. }), "{err}");
+            assert_eq!(p.snapshot(), before);
+        }
+    }
+
+    #[test]
+    fn without_process_noise_a_long_step_is_one_exact_piece() {
+        // 500 s in one step, 5e5 noise intervals: the static contraction, and the grid moved on.
+        let mut long = Plant::new(quiet(2)).unwrap();
+        let mut short = Plant::new(quiet(2)).unwrap();
+        long.step(&[0.3, 0.3], 500.0).unwrap();
+        for _ in 0..500 {
+            short.step(&[0.3, 0.3], 1.0).unwrap();
+        }
+        assert!((long.time() - 500.0).abs() < 1e-9, "{}", long.time());
+        for (a, b) in long.state().iter().zip(short.state().iter()) {
+            assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+        }
     }
 
     #[test]

@@ -154,6 +154,7 @@ impl Model for EsaaPlant {
             self.inputs[i] = value;
             return Ok(());
         }
+        let before = self.params.clone();
         if r == vr::U_MAX {
             if value < 0.0 {
                 return Err(format!("u_max must be >= 0 (0 = no limit), got {value}"));
@@ -161,6 +162,11 @@ impl Model for EsaaPlant {
             self.params.u_max = (value > 0.0).then_some(value);
         } else {
             *self.real_param(r).ok_or_else(|| unknown(r))? = value;
+        }
+        // Refused where it is set: a value outside its range never reaches a step.
+        if let Err(e) = self.params.validate() {
+            self.params = before;
+            return Err(format!("parameter {e}"));
         }
         self.plant = None;
         Ok(())

@@ -1,18 +1,22 @@
 //! The C ABI: every `extern "C"` function and every `unsafe` of the crate. Each exported body
-//! runs inside [`guard`] or [`with`]: handles are checked against the registry of live instances
-//! before any dereference, pointers and lengths are checked, and a panic is caught, logged
-//! through the host's logger and answered with fmi2Fatal. Pointer ownership: the host owns every
-//! pointer it passes (strings are copied before fmi2Instantiate returns); the FMU owns the
-//! instance and FMU-state handles it returns, until fmi2FreeInstance / fmi2FreeFMUstate.
+//! runs inside [`with`]: the handle's tag is checked before the instance is used, pointers and
+//! lengths are checked, and a panic is caught, logged through the host's logger and answered
+//! with fmi2Fatal. Pointer ownership: the host owns every pointer it passes (strings are copied
+//! before fmi2Instantiate returns); the FMU owns the instance and FMU-state handles it returns,
+//! until fmi2FreeInstance / fmi2FreeFMUstate.
+//!
+//! No process-wide state: the instance pointer is the handle, so a host that unloads and
+//! reloads the library between instantiations (ECOS does) keeps every instance working. The
+//! library is linked with `-z nodelete` (build.rs), so the code and the static data that live
+//! instances point into (the logger's vtable, unit names) stay mapped across a dlclose.
 #![allow(non_camel_case_types, non_snake_case, clippy::missing_safety_doc)]
 
 use crate::esaa::EsaaPlant;
 use crate::instance::{Instance, Log, State, Status};
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
-use std::sync::{LazyLock, Mutex};
 
 pub type fmi2Component = *mut c_void;
 pub type fmi2ComponentEnvironment = *mut c_void;
@@ -80,28 +84,25 @@ impl Log for HostLog {
     }
 }
 
-/// An instance as the host sees it: the FMI instance and the FMU states it handed out.
+/// Tag of a live instance ("ESAALIVE"), the first word of every [`Component`].
+const LIVE: u64 = u64::from_be_bytes(*b"ESAALIVE");
+/// Tag of a freed one ("ESAAFREE"): its shell stays allocated so later calls are logged.
+const FREED: u64 = u64::from_be_bytes(*b"ESAAFREE");
+
+/// An instance as the host sees it: the FMI instance and the FMU states it handed out. After
+/// fmi2FreeInstance only the tag and the host's logger remain (a few dozen bytes, never
+/// reused), so a call on a freed handle is reported instead of touching freed memory.
+#[repr(C)]
 struct Component {
+    tag: u64,
+    live: Option<Live>,
+    /// The logger of a freed instance.
+    freed: Option<Box<dyn Log>>,
+}
+
+struct Live {
     instance: Instance<EsaaPlant>,
     states: HashSet<usize>,
-}
-
-/// Live component addresses, and for freed ones the logger to report a second free with.
-#[derive(Default)]
-struct Registry {
-    live: HashSet<usize>,
-    freed: HashMap<usize, Box<dyn Log>>,
-}
-
-/// Tombstones kept at most; beyond, the oldest knowledge of freed handles is dropped.
-const MAX_FREED: usize = 4096;
-
-static REGISTRY: LazyLock<Mutex<Registry>> = LazyLock::new(Mutex::default);
-
-fn registry() -> std::sync::MutexGuard<'static, Registry> {
-    REGISTRY
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
 fn status(s: Status) -> fmi2Status {
@@ -116,31 +117,32 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".into())
 }
 
-/// Runs `f` on the live component `c`: an unknown or freed handle is refused without a
-/// dereference; a panic is logged and becomes fmi2Fatal (the instance is then in error).
-fn with(c: fmi2Component, function: &str, f: impl FnOnce(&mut Component) -> Status) -> fmi2Status {
-    let known = {
-        let reg = registry();
-        if reg.live.contains(&(c as usize)) {
-            true
-        } else {
-            if let Some(log) = reg.freed.get(&(c as usize)) {
+/// Runs `f` on the live component `c`: NULL or a freed handle is refused (a freed one with a
+/// logged reason); a panic is logged and becomes fmi2Fatal (the instance is then in error).
+/// A pointer this FMU never returned is the host's undefined behaviour, as everywhere in FMI.
+fn with(c: fmi2Component, function: &str, f: impl FnOnce(&mut Live) -> Status) -> fmi2Status {
+    if c.is_null() {
+        return status(Status::Error);
+    }
+    // SAFETY: a non-NULL handle is one fmi2Instantiate returned (FMI's contract); it stays
+    // allocated after fmi2FreeInstance, so the tag can always be read. FMI forbids concurrent
+    // calls on one instance.
+    let component = unsafe { &mut *(c as *mut Component) };
+    let live = match (component.tag, component.live.as_mut()) {
+        (LIVE, Some(live)) => live,
+        (FREED, _) => {
+            if let Some(log) = &component.freed {
                 log.log(
                     Status::Error,
                     "logStatusError",
                     &format!("{function}: the instance has been freed"),
                 );
             }
-            false
+            return status(Status::Error);
         }
+        _ => return status(Status::Error),
     };
-    if !known {
-        return status(Status::Error);
-    }
-    // SAFETY: `c` is live in the registry, so it is a Box<Component> we made and not yet freed;
-    // FMI forbids concurrent calls on one instance.
-    let component = unsafe { &mut *(c as *mut Component) };
-    match catch_unwind(AssertUnwindSafe(|| f(component))) {
+    match catch_unwind(AssertUnwindSafe(|| f(live))) {
         Ok(s) => status(s),
         Err(payload) => {
             let message = format!(
@@ -148,8 +150,8 @@ fn with(c: fmi2Component, function: &str, f: impl FnOnce(&mut Component) -> Stat
                 panic_message(&*payload)
             );
             let _ = catch_unwind(AssertUnwindSafe(|| {
-                component.instance.error(&message);
-                component.instance.force_error();
+                live.instance.error(&message);
+                live.instance.force_error();
             }));
             status(Status::Fatal)
         }
@@ -273,14 +275,14 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 // for fmi2SetDebugLogging, so a host's loggingOn does not flood its log.
                 let _ = loggingOn;
                 let component = Box::new(Component {
-                    instance,
-                    states: HashSet::new(),
+                    tag: LIVE,
+                    live: Some(Live {
+                        instance,
+                        states: HashSet::new(),
+                    }),
+                    freed: None,
                 });
-                let ptr = Box::into_raw(component) as fmi2Component;
-                let mut reg = registry();
-                reg.freed.remove(&(ptr as usize));
-                reg.live.insert(ptr as usize);
-                ptr
+                Box::into_raw(component) as fmi2Component
             }
             Err((log, message)) => fail(log, &message),
         }
@@ -288,32 +290,36 @@ pub unsafe extern "C" fn fmi2Instantiate(
     made.unwrap_or(std::ptr::null_mut())
 }
 
-/// Frees the instance and every FMU state it handed out. A second call on the same handle is
-/// logged and ignored.
+/// Frees the instance and every FMU state it handed out; the handle's shell stays, tagged as
+/// freed, so a second call (or any call) on it is logged and ignored.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        let mut reg = registry();
-        if !reg.live.remove(&(c as usize)) {
-            if let Some(log) = reg.freed.get(&(c as usize)) {
-                log.log(
-                    Status::Error,
-                    "logStatusError",
-                    "fmi2FreeInstance: the instance has already been freed",
-                );
-            }
+        if c.is_null() {
             return;
         }
-        // SAFETY: it was live, so it is our Box; removed from the registry first.
-        let component = Box::from_raw(c as *mut Component);
-        for s in &component.states {
-            drop(Box::from_raw(*s as *mut Vec<u8>));
+        // SAFETY: as in `with`.
+        let component = &mut *(c as *mut Component);
+        match (component.tag, component.live.take()) {
+            (LIVE, Some(live)) => {
+                for s in &live.states {
+                    // SAFETY: every entry is a Box<Vec<u8>> this instance made and still owns.
+                    drop(Box::from_raw(*s as *mut Vec<u8>));
+                }
+                component.tag = FREED;
+                component.freed = Some(live.instance.into_log());
+            }
+            (FREED, _) => {
+                if let Some(log) = &component.freed {
+                    log.log(
+                        Status::Error,
+                        "logStatusError",
+                        "fmi2FreeInstance: the instance has already been freed",
+                    );
+                }
+            }
+            _ => {}
         }
-        if reg.freed.len() >= MAX_FREED {
-            reg.freed.clear();
-        }
-        let Component { instance, .. } = *component;
-        reg.freed.insert(c as usize, instance.into_log());
     }));
 }
 

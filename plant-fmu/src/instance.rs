@@ -245,10 +245,27 @@ impl<M: Model> Instance<M> {
     fn variable(&self, function: &str, k: Kind, vr: u32) -> Result<&Variable, Status> {
         match self.by_vr.get(&(k as u8, vr)) {
             Some(&i) => Ok(&self.model.variables()[i]),
-            None => Err(self.error(&format!(
-                "{function}: {vr} is not the value reference of a {} variable",
-                k.name()
-            ))),
+            None => {
+                // Name what the reference is, so a host that sets a Boolean with fmi2SetReal
+                // (cofmpy does) learns which variable and type it hit.
+                let other = self
+                    .model
+                    .variables()
+                    .iter()
+                    .find(|v| v.vr == vr && kind(v) != k);
+                Err(self.error(&match other {
+                    Some(v) => format!(
+                        "{function}: value reference {vr} is {}, a {} variable, not a {}",
+                        v.name,
+                        kind(v).name(),
+                        k.name()
+                    ),
+                    None => format!(
+                        "{function}: {vr} is not the value reference of a {} variable",
+                        k.name()
+                    ),
+                }))
+            }
         }
     }
 

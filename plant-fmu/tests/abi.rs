@@ -313,7 +313,7 @@ fn bad_values_and_references_are_refused_and_change_nothing() {
 }
 
 #[test]
-fn a_bad_parameter_is_named_at_initialisation() {
+fn a_parameter_out_of_range_is_refused_where_it_is_set() {
     let (c, log, cb) = Fmu::try_new(&guid(10));
     let f = Fmu {
         c,
@@ -322,10 +322,138 @@ fn a_bad_parameter_is_named_at_initialisation() {
     };
     unsafe {
         assert_eq!((api().fmi2EnterInitializationMode)(c), OK);
-        assert_eq!((api().fmi2SetReal)(c, &vr::M, 1, &-1.0), OK);
-        assert_eq!((api().fmi2ExitInitializationMode)(c), ERROR);
+        for (r, value, text) in [
+            (
+                vr::M,
+                -1.0,
+                "parameter m: must be in [1e-9, 1e3] kg, got -1",
+            ),
+            (vr::M, 1e-300, "parameter m: must be in"),
+            (vr::K1, 1e300, "parameter k1: must be in"),
+            (vr::NOISE_STEP, 5e-324, "parameter noise_step: must be in"),
+        ] {
+            assert_eq!((api().fmi2SetReal)(c, &r, 1, &value), ERROR);
+            assert!(f.last_error().contains(text), "{}", f.last_error());
+        }
+        assert_eq!((api().fmi2ExitInitializationMode)(c), OK);
     }
-    assert!(f.last_error().contains("parameter m: must be > 0, got -1"));
+    // Nothing was set: the paper's mass is still there.
+    assert_eq!(f.get(&[vr::M]), [2.94e-3]);
+}
+
+#[test]
+fn a_boolean_set_as_a_real_is_named_with_its_type() {
+    let (c, log, cb) = Fmu::try_new(&guid(10));
+    let f = Fmu {
+        c,
+        log,
+        _callbacks: cb,
+    };
+    assert_eq!(
+        unsafe { (api().fmi2SetReal)(c, &vr::NOISE, 1, &1.0) },
+        ERROR
+    );
+    assert_eq!(
+        f.last_error(),
+        "fmi2SetReal: value reference 30 is noise, a Boolean variable, not a Real"
+    );
+}
+
+#[test]
+fn a_step_that_would_never_end_is_refused_with_a_reason() {
+    for noise in [true, false] {
+        let f = Fmu::started(noise);
+        assert_eq!(f.step(0.0, 1e308), ERROR);
+        assert!(
+            f.last_error().contains("noise intervals"),
+            "{}",
+            f.last_error()
+        );
+    }
+}
+
+#[test]
+fn a_step_that_turns_the_outputs_non_finite_is_an_error_not_ok() {
+    let f = Fmu::started(false);
+    let mut u = vec![0.0; 10];
+    u[0] = 1e308;
+    assert_eq!(f.set_u(&u), OK);
+    assert_eq!(f.step(0.0, 1e-3), ERROR);
+    assert!(f.last_error().contains("T[1]"), "{}", f.last_error());
+    // The outputs are those before the step, all finite.
+    assert!(f.get(&all_reals()).iter().all(|v| v.is_finite()));
+}
+
+/// Every Real variable of the n = 10 plant that evolves: x, v, y, y_true, T (52 values).
+fn all_reals() -> Vec<u32> {
+    let mut vrs: Vec<u32> = (1..=20).map(|j| vr::X + j).collect();
+    vrs.extend((1..=20).map(|j| vr::VEL + j));
+    vrs.extend([vr::Y, vr::Y_TRUE]);
+    vrs.extend((1..=10).map(|i| vr::T + i));
+    vrs
+}
+
+fn bits(values: &[f64]) -> Vec<u64> {
+    values.iter().map(|v| v.to_bits()).collect()
+}
+
+#[test]
+fn a_restored_state_continues_bit_for_bit() {
+    for noise in [false, true] {
+        for h in [1e-3, 0.5] {
+            let (a, b) = (Fmu::started(noise), Fmu::started(noise));
+            let u: Vec<f64> = (0..10).map(|i| 0.05 * i as f64).collect();
+            assert_eq!(a.set_u(&u), OK);
+            let mut t = 0.0;
+            for k in 0..7 {
+                assert_eq!(a.step(t, h), OK);
+                t = (k + 1) as f64 * h;
+            }
+            let here = bits(&a.get(&all_reals()));
+            let mut state = std::ptr::null_mut();
+            let mut size = 0;
+            unsafe {
+                assert_eq!((api().fmi2GetFMUstate)(a.c, &mut state), OK);
+                assert_eq!((api().fmi2SetFMUstate)(a.c, state), OK);
+            }
+            assert_eq!(bits(&a.get(&all_reals())), here, "noise {noise}, h {h}");
+            assert_eq!(a.step(t, h), OK);
+            let uninterrupted = bits(&a.get(&all_reals()));
+            // Back, and the same step again; then the serialized state in another instance.
+            unsafe {
+                assert_eq!((api().fmi2SetFMUstate)(a.c, state), OK);
+                assert_eq!(
+                    (api().fmi2SerializedFMUstateSize)(a.c, state, &mut size),
+                    OK
+                );
+                let mut bytes = vec![0 as c_char; size];
+                assert_eq!(
+                    (api().fmi2SerializeFMUstate)(a.c, state, bytes.as_mut_ptr(), size),
+                    OK
+                );
+                let mut copy = std::ptr::null_mut();
+                assert_eq!(
+                    (api().fmi2DeSerializeFMUstate)(b.c, bytes.as_ptr(), size, &mut copy),
+                    OK
+                );
+                assert_eq!((api().fmi2SetFMUstate)(b.c, copy), OK);
+                assert_eq!((api().fmi2FreeFMUstate)(b.c, &mut copy), OK);
+                assert_eq!((api().fmi2FreeFMUstate)(a.c, &mut state), OK);
+            }
+            assert_eq!(a.step(t, h), OK);
+            assert_eq!(
+                bits(&a.get(&all_reals())),
+                uninterrupted,
+                "noise {noise}, h {h}"
+            );
+            assert_eq!(b.step(t, h), OK);
+            assert_eq!(
+                bits(&b.get(&all_reals())),
+                uninterrupted,
+                "noise {noise}, h {h}"
+            );
+        }
+    }
 }
 
 #[test]
