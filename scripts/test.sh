@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 cargo fmt --all -- --check
 cargo clippy --release --workspace --all-targets -- -D warnings
 # The plant's cdylib and the esaa binary, which the C ABI and Python tests load and run.
-cargo build --release -p esaa-plant-fmu -p esaa-bridge
+cargo build --release
 cargo test --release --workspace
 python=$(scripts/python-env.sh)
 (cd tests/python && "$python" -m pytest -q)

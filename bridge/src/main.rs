@@ -1,17 +1,21 @@
 //! `esaa`: run scenarios, reproduce the paper, inspect Phase 1.
 
+mod experiment;
+mod master;
+mod plot;
+mod replay;
+
 use clap::{Parser, Subcommand};
-use esaa_bridge::cosim::{self, ChildController, CosimOptions, RunError};
-use esaa_bridge::experiment::{self, Report};
-use esaa_bridge::peer::ControllerArgs;
-use esaa_bridge::protocol::{self, one_based};
-use esaa_bridge::remote::Timeouts;
-use esaa_bridge::scenario::{paper_case, PAPER_CASES};
-use esaa_bridge::transport::NetworkArgs;
-use esaa_bridge::Scenario;
+use esaa_cosim::closed_loop::Outcome;
+use esaa_cosim::remote::Timeouts;
+use esaa_cosim::run::{self, Report};
+use esaa_cosim::scenario::{paper_case, PAPER_CASES};
+use esaa_cosim::transport::Network;
+use esaa_cosim::Scenario;
+use esaa_peer::ControllerArgs;
+use master::{ChildController, CosimOptions, RunError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Duration;
 
 #[derive(Parser)]
 #[command(
@@ -21,11 +25,11 @@ use std::time::Duration;
 )]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    action: Action,
 }
 
 #[derive(Subcommand)]
-enum Command {
+enum Action {
     /// Run one scenario file as a co-simulation (plant FMU here, controller peer over Zenoh);
     /// writes trace.csv, metrics.json and plots.
     Run {
@@ -48,14 +52,16 @@ enum Command {
         #[command(flatten)]
         args: ControllerArgs,
     },
-    /// Package the plant as an FMI 2.0 Co-Simulation FMU (builds the plant library if needed).
+    /// Package the plant as an FMI 2.0 Co-Simulation FMU from the plant library (beside this
+    /// binary, $ESAA_PLANT_LIBRARY or --binary).
     Fmu {
         /// Number of actuators n of the FMU.
         #[arg(long, default_value_t = 10)]
         actuators: usize,
         #[arg(long, default_value = "esaa_plant.fmu")]
         out: PathBuf,
-        /// Use this shared library instead of building libesaa_plant.so.
+        /// The plant library to package [default: $ESAA_PLANT_LIBRARY, else libesaa_plant.so
+        /// beside this binary].
         #[arg(long)]
         binary: Option<PathBuf>,
         /// Write only modelDescription.xml to this file (e.g. the committed
@@ -96,34 +102,9 @@ struct LinkArgs {
     /// Without --connect, --listen or --zenoh-config, a controller peer is started as a child
     /// process on loopback; with them, the master waits for one to appear there.
     #[command(flatten)]
-    network: NetworkArgs,
-    /// Seconds to wait for a controller peer to appear.
-    #[arg(long, default_value_t = 20.0)]
-    controller_timeout: f64,
-    /// Seconds without a command after which the controller counts as dead.
-    #[arg(long, default_value_t = 1.0)]
-    command_timeout: f64,
-}
-
-impl LinkArgs {
-    fn options(&self) -> Result<CosimOptions, String> {
-        for (name, v) in [
-            ("--controller-timeout", self.controller_timeout),
-            ("--command-timeout", self.command_timeout),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be > 0, got {v}"));
-            }
-        }
-        Ok(CosimOptions {
-            network: self.network.network(),
-            timeouts: Timeouts {
-                controller: Duration::from_secs_f64(self.controller_timeout),
-                command: Duration::from_secs_f64(self.command_timeout),
-                ..Timeouts::default()
-            },
-        })
-    }
+    network: Network,
+    #[command(flatten)]
+    timeouts: Timeouts,
 }
 
 /// Where the runs of one command get their plant FMU and controller.
@@ -143,13 +124,15 @@ impl Link {
         if args.in_process {
             return Ok(Link::InProcess);
         }
-        let mut options = args.options()?;
+        let mut options = CosimOptions {
+            network: args.network.clone(),
+            timeouts: args.timeouts,
+        };
         let work = tempfile::Builder::new()
             .prefix("esaa-run-")
             .tempdir()
             .map_err(|e| format!("temporary folder: {e}"))?;
-        let net = &options.network;
-        let child = if net.connect.is_empty() && net.listen.is_empty() && net.config.is_none() {
+        let child = if !options.network.is_explicit() {
             let (child, endpoint) = ChildController::spawn(&options.network.namespace)?;
             options.network.connect = vec![endpoint];
             Some(child)
@@ -163,16 +146,16 @@ impl Link {
         })
     }
 
-    fn run(&self, s: &Scenario) -> Result<(Report, esaa_bridge::closed_loop::Outcome), RunError> {
+    fn run(&self, s: &Scenario) -> Result<(Report, Outcome), RunError> {
         match self {
             Link::InProcess => {
-                experiment::run_in_process(s).map_err(|e| RunError::BadInput(e.to_string()))
+                run::run_in_process(s).map_err(|e| RunError::BadInput(e.to_string()))
             }
             Link::Cosim { options, work, .. } => {
                 let dir = work.path().join(format!("n{}", s.plant.actuators));
                 std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-                let fmu = cosim::scenario_fmu(s, &dir)?;
-                cosim::run(s, &fmu, options)
+                let fmu = master::scenario_fmu(s, &dir)?;
+                master::run(s, &fmu, options)
             }
         }
     }
@@ -184,8 +167,12 @@ const BAD_INPUT: u8 = 2;
 const RUN_FAILED: u8 = 1;
 
 fn main() -> ExitCode {
-    match Cli::parse().command {
-        Command::Run { file, out, link } => match Scenario::load(&file) {
+    // Warnings of the FMI importer (an FMU's fmi2Warning) and the like; RUST_LOG overrides.
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
+        .format_timestamp(None)
+        .init();
+    match Cli::parse().action {
+        Action::Run { file, out, link } => match Scenario::load(&file) {
             Ok(s) => {
                 let dir = out.unwrap_or_else(|| Path::new("results").join(&s.name));
                 let link = match Link::new(&link) {
@@ -202,22 +189,22 @@ fn main() -> ExitCode {
             }
             Err(e) => fail(BAD_INPUT, &e),
         },
-        Command::Paper { out, link } => match Link::new(&link) {
+        Action::Paper { out, link } => match Link::new(&link) {
             Ok(link) => paper(&link, &out),
             Err(e) => fail(BAD_INPUT, &e),
         },
-        Command::Controller { args } => match args.serve() {
+        Action::Controller { args } => match args.serve() {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => fail(RUN_FAILED, &e),
         },
-        Command::Phase1 { file, json } => phase1(&file, json),
-        Command::Fmu {
+        Action::Phase1 { file, json } => phase1(&file, json),
+        Action::Fmu {
             actuators,
             out,
             binary,
             description,
         } => fmu(actuators, &out, binary.as_deref(), description.as_deref()),
-        Command::Replay {
+        Action::Replay {
             schedule,
             set,
             dt,
@@ -233,12 +220,12 @@ fn fmu(
     binary: Option<&Path>,
     description: Option<&Path>,
 ) -> ExitCode {
-    use esaa_bridge::package;
+    use esaa_fmu_package::{self as package, PackageError};
     if let Some(file) = description {
-        if !(1..=esaa_plant::variables::MAX_ACTUATORS).contains(&actuators) {
-            return fail(BAD_INPUT, &package::PackageError::Actuators(actuators));
-        }
-        let xml = esaa_plant::description::model_description(actuators);
+        let xml = match package::description(actuators) {
+            Ok(xml) => xml,
+            Err(e) => return fail(BAD_INPUT, &e),
+        };
         return match std::fs::write(file, xml) {
             Ok(()) => {
                 eprintln!("wrote {}", file.display());
@@ -247,24 +234,24 @@ fn fmu(
             Err(e) => fail(RUN_FAILED, &format!("{}: {e}", file.display())),
         };
     }
-    let result =
-        package::plant_binary(binary).and_then(|lib| package::write_fmu(actuators, &lib, out));
+    let result = package::fmu_guid(actuators).and_then(|guid| {
+        let lib = package::plant_library(binary)?;
+        package::write_fmu(actuators, &lib, out).map(|()| guid)
+    });
     match result {
-        Ok(()) => {
+        Ok(guid) => {
             eprintln!(
-                "wrote {} ({actuators} actuators, GUID {})",
-                out.display(),
-                esaa_plant::description::guid(actuators)
+                "wrote {} ({actuators} actuators, GUID {guid})",
+                out.display()
             );
             ExitCode::SUCCESS
         }
-        Err(e @ package::PackageError::Actuators(_)) => fail(BAD_INPUT, &e),
+        Err(e @ PackageError::Actuators(_)) => fail(BAD_INPUT, &e),
         Err(e) => fail(RUN_FAILED, &e),
     }
 }
 
 fn replay(schedule: &Path, set: &[String], dt: f64, stop: f64, out: Option<&Path>) -> ExitCode {
-    use esaa_bridge::replay;
     if !(dt.is_finite() && dt > 0.0 && stop.is_finite() && stop > 0.0) {
         return fail(
             BAD_INPUT,
@@ -354,8 +341,8 @@ fn print_table(reports: &[Report]) {
         println!(
             "{:<12} {:>3} {:>7} {:>12.5} {:>12.5} {:>9.4} {:>9.4} {:>8.4}",
             r.scenario,
-            r.kstar,
-            if r.kstar_pinned { "yes" } else { "no" },
+            r.plan.kstar,
+            if r.plan.kstar_pinned { "yes" } else { "no" },
             r.metrics.mse_est_cm2,
             r.metrics.mse_true_cm2,
             r.metrics.peak_temperature,
@@ -370,17 +357,8 @@ fn phase1(file: &Path, json: bool) -> ExitCode {
         Ok(s) => s,
         Err(e) => return fail(BAD_INPUT, &e),
     };
-    let lti = esaa_model::Lti::new(&s.plant);
-    let problem = esaa_controller::TrackingProblem::new(&lti, &s.reference, &s.controller);
-    let result = esaa_controller::selection::phase1(lti.inputs(), s.selection.beta, |set| {
-        problem
-            .solve(set)
-            .map(|t| t.cost)
-            .map_err(|e| (set.to_vec(), e))
-    });
-    match result {
-        Ok(p) => {
-            let report = protocol::Phase1::from(&p);
+    match run::phase1(&s) {
+        Ok(report) => {
             if json {
                 println!("{}", serde_json::to_string(&report).expect("serialises"));
             } else {
@@ -388,20 +366,13 @@ fn phase1(file: &Path, json: bool) -> ExitCode {
                 for st in &report.steps {
                     println!(
                         "{:>3} {:>14.6} {:>14.6}  {:?}",
-                        st.k, st.performance, st.jstar, st.set
+                        st.k, st.performance, st.total, st.set
                     );
                 }
                 println!("K* = {}", report.kstar);
             }
             ExitCode::SUCCESS
         }
-        Err((set, e)) => fail(
-            RUN_FAILED,
-            &format!(
-                "{}: tracker for actuators {:?}: {e}",
-                file.display(),
-                one_based(&set)
-            ),
-        ),
+        Err(e) => fail(RUN_FAILED, &format!("{}: {e}", file.display())),
     }
 }

@@ -1,6 +1,6 @@
 //! PNG plots in the spirit of the paper's figures 6-13.
 
-use crate::trace::Trace;
+use esaa_cosim::trace::Trace;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;

@@ -74,7 +74,7 @@ fn phase1_prints_the_documented_json() {
     assert_eq!(steps.len(), 5);
     assert_eq!(steps[0]["k"], 1);
     assert_eq!(steps[0]["set"], serde_json::json!([10]));
-    assert!(steps[2]["jstar"].as_f64().unwrap() > 0.0);
+    assert!(steps[2]["total"].as_f64().unwrap() > 0.0);
 }
 
 #[test]

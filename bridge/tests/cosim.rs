@@ -2,9 +2,9 @@
 //! separate processes talking Zenoh over loopback TCP. Equality with the in-process loop, and
 //! the faults: a controller killed, late, a master killed, bad messages.
 
-use esaa_bridge::protocol::{self, Message, PlantInfo, VERSION};
-use esaa_bridge::scenario::paper_case;
-use esaa_bridge::transport::{self, Event, Network};
+use esaa_cosim::protocol::{self, Message, PlantInfo, VERSION};
+use esaa_cosim::scenario::paper_case;
+use esaa_cosim::transport::{self, Event, Network};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::mpsc;
@@ -397,7 +397,7 @@ fn master_against_fake(answer: fn(String) -> Vec<u8>) -> (Option<i32>, String) {
     let _subs = transport::feed(
         &session,
         &protocol::to_controller("default"),
-        "esaa/default/alive/master/**",
+        &protocol::master_tokens("default"),
         tx,
     )
     .unwrap();
@@ -408,14 +408,16 @@ fn master_against_fake(answer: fn(String) -> Vec<u8>) -> (Option<i32>, String) {
                 Message::Start { run, .. } => Message::Ready {
                     v: VERSION,
                     run,
-                    kstar: 1,
-                    kstar_pinned: false,
-                    phase1: protocol::Phase1 {
+                    plan: protocol::PlanSummary {
                         kstar: 1,
-                        steps: vec![],
+                        kstar_pinned: false,
+                        phase1: protocol::Phase1 {
+                            kstar: 1,
+                            steps: vec![],
+                        },
+                        sets: vec![],
+                        plan_time_s: 0.0,
                     },
-                    sets: vec![],
-                    plan_time_s: 0.0,
                 }
                 .encode(),
                 Message::Measurement { run, .. } => answer(run),

@@ -13,8 +13,8 @@ mod settings;
 pub mod solvers;
 mod tracker;
 
-pub use plan::{plan, Plan, PlanError, Segment};
+pub use plan::{plan, plan_phase1, Plan, PlanError, Segment};
 pub use reference::Reference;
-pub use runtime::{Command, Controller, TickError};
+pub use runtime::{Actuation, Controller, TickError};
 pub use settings::{Design, InvalidSetting, Mode, Selection};
 pub use tracker::{Tracker, TrackingProblem};

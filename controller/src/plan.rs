@@ -49,7 +49,29 @@ struct Trackers<'a> {
     solved: HashMap<Vec<usize>, Tracker>,
 }
 
+/// Phase 1 alone (what `esaa phase1` reports), by the same code path as [`plan`].
+pub fn plan_phase1(
+    lti: &Lti,
+    reference: &Reference,
+    design: &Design,
+    selection: &Selection,
+) -> Result<Phase1, PlanError> {
+    design.validate()?;
+    selection.validate(lti.inputs())?;
+    let problem = TrackingProblem::new(lti, reference, design);
+    Trackers {
+        problem: &problem,
+        solved: HashMap::new(),
+    }
+    .phase1(selection.beta)
+}
+
 impl Trackers<'_> {
+    fn phase1(&mut self, beta: f64) -> Result<Phase1, PlanError> {
+        let n = self.problem.actuators();
+        phase1(n, beta, |s| self.get(s).map(|t| t.cost))
+    }
+
     fn get(&mut self, set: &[usize]) -> Result<&Tracker, PlanError> {
         if !self.solved.contains_key(set) {
             let t = self.problem.solve(set).map_err(|source| PlanError::Solve {
@@ -78,7 +100,7 @@ pub fn plan(
         problem: &problem,
         solved: HashMap::new(),
     };
-    let phase1 = phase1(n, selection.beta, |s| memo.get(s).map(|t| t.cost))?;
+    let phase1 = memo.phase1(selection.beta)?;
     let kstar = selection.kstar.unwrap_or(phase1.kstar);
     let schedule = match selection.mode {
         Mode::Full => Schedule::full(n, duration),

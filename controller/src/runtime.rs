@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector};
 
 /// What the controller answers to measurement k.
 #[derive(Clone, Copy, Debug)]
-pub struct Command<'a> {
+pub struct Actuation<'a> {
     pub step: u64,
     /// Forces, cN, zero for inactive actuators.
     pub u: &'a [f64],
@@ -101,7 +101,7 @@ impl Controller {
     }
 
     /// Answers measurement y[k] with the command for [t_k, t_k + h). Ticks come in order.
-    pub fn tick(&mut self, step: u64, y: f64) -> Result<Command<'_>, TickError> {
+    pub fn tick(&mut self, step: u64, y: f64) -> Result<Actuation<'_>, TickError> {
         if step != self.step {
             return Err(TickError::OutOfOrder {
                 expected: self.step,
@@ -138,7 +138,7 @@ impl Controller {
         self.r_next.gemv(1.0, &self.fd, &self.r, 0.0);
         std::mem::swap(&mut self.r, &mut self.r_next);
         self.step += 1;
-        Ok(Command {
+        Ok(Actuation {
             step,
             u: self.u.as_slice(),
             active: &seg.mask,

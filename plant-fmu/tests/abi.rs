@@ -2,9 +2,9 @@
 //! host would, misuse included. Each refusal must come with the right status and a logged reason.
 #![allow(non_snake_case)]
 
+use esaa_fmi::library::{Api, CallbackFunctions};
 use esaa_plant::description::guid;
 use esaa_plant::variables::vr;
-use libloading::Library;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -36,50 +36,18 @@ unsafe extern "C" fn logger(
     messages.lock().unwrap().push((status, category, message));
 }
 
-#[repr(C)]
-struct Callbacks {
-    logger: *const c_void,
-    allocate: *const c_void,
-    free: *const c_void,
-    step_finished: *const c_void,
-    env: *mut c_void,
-}
-
-macro_rules! symbols {
-    ($($name:ident: $t:ty;)*) => {
-        struct Api { _lib: Library, $($name: $t,)* }
-        impl Api {
-            fn load(path: &PathBuf) -> Api {
-                // SAFETY: our own library; the types are FMI 2.0's.
-                unsafe {
-                    let lib = Library::new(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-                    $(let $name = *lib.get::<$t>(concat!(stringify!($name), "\0").as_bytes()).unwrap();)*
-                    Api { _lib: lib, $($name,)* }
-                }
-            }
-        }
-    };
-}
-
-symbols! {
-    fmi2Instantiate: unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp;
-    fmi2FreeInstance: unsafe extern "C" fn(Comp);
-    fmi2SetupExperiment: unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> Status;
-    fmi2EnterInitializationMode: unsafe extern "C" fn(Comp) -> Status;
-    fmi2ExitInitializationMode: unsafe extern "C" fn(Comp) -> Status;
-    fmi2Terminate: unsafe extern "C" fn(Comp) -> Status;
-    fmi2Reset: unsafe extern "C" fn(Comp) -> Status;
-    fmi2GetReal: unsafe extern "C" fn(Comp, *const u32, usize, *mut f64) -> Status;
-    fmi2SetReal: unsafe extern "C" fn(Comp, *const u32, usize, *const f64) -> Status;
-    fmi2SetBoolean: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int) -> Status;
-    fmi2SetInteger: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int) -> Status;
-    fmi2DoStep: unsafe extern "C" fn(Comp, f64, f64, c_int) -> Status;
-    fmi2GetFMUstate: unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status;
-    fmi2SetFMUstate: unsafe extern "C" fn(Comp, *mut c_void) -> Status;
-    fmi2FreeFMUstate: unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status;
-    fmi2SerializedFMUstateSize: unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> Status;
-    fmi2SerializeFMUstate: unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> Status;
-    fmi2DeSerializeFMUstate: unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> Status;
+/// The logger as the FMI callback type (see [`logger`] for why the cast is sound here).
+fn host_logger() -> esaa_fmi::library::Logger {
+    type Plain = unsafe extern "C" fn(
+        *mut c_void,
+        *const c_char,
+        Status,
+        *const c_char,
+        *const c_char,
+        *const c_char,
+    );
+    // SAFETY: see `logger`.
+    unsafe { std::mem::transmute::<Plain, esaa_fmi::library::Logger>(logger) }
 }
 
 /// The cdylib of this package in the target folder the test runs from.
@@ -98,30 +66,31 @@ fn library() -> PathBuf {
         .unwrap_or_else(|| panic!("libesaa_plant.so not found beside {}; `cargo build -p esaa-plant-fmu` (scripts/test.sh does) builds it", deps.display()))
 }
 
+/// The library through the FMI importer's symbol table, the one a master uses.
 fn api() -> &'static Api {
     static API: OnceLock<Api> = OnceLock::new();
-    API.get_or_init(|| Api::load(&library()))
+    API.get_or_init(|| Api::load(&library()).unwrap())
 }
 
 /// One instance with its captured log.
 struct Fmu {
     c: Comp,
     log: Arc<Messages>,
-    _callbacks: Box<Callbacks>,
+    _callbacks: Box<CallbackFunctions>,
 }
 
 // The test drives each instance from one thread at a time, as FMI requires.
 unsafe impl Send for Fmu {}
 
 impl Fmu {
-    fn try_new(guid_text: &str) -> (Comp, Arc<Messages>, Box<Callbacks>) {
+    fn try_new(guid_text: &str) -> (Comp, Arc<Messages>, Box<CallbackFunctions>) {
         let log: Arc<Messages> = Arc::default();
-        let callbacks = Box::new(Callbacks {
-            logger: logger as *const c_void,
-            allocate: std::ptr::null(),
-            free: std::ptr::null(),
+        let callbacks = Box::new(CallbackFunctions {
+            logger: Some(host_logger()),
+            allocate_memory: None,
+            free_memory: None,
             step_finished: std::ptr::null(),
-            env: Arc::as_ptr(&log) as *mut c_void,
+            component_environment: Arc::as_ptr(&log) as *mut c_void,
         });
         let name = CString::new("plant").unwrap();
         let g = CString::new(guid_text).unwrap();

@@ -16,7 +16,7 @@ N = 10
 def esaa_binary() -> Path:
     exe = Path(os.environ.get("ESAA_BIN", ROOT / "target" / "release" / "esaa"))
     if not exe.exists():
-        pytest.fail(f"{exe} not found: build it with `cargo build --release -p esaa-bridge` (scripts/test.sh does)")
+        pytest.fail(f"{exe} not found: build it with `cargo build --release` (scripts/test.sh does)")
     return exe
 
 

@@ -8,8 +8,10 @@ pub struct Phase1Step {
     pub k: usize,
     /// 0-based, ascending.
     pub set: Vec<usize>,
+    /// J*(G), the paper's performance cost of the set.
     pub performance: f64,
-    pub jstar: f64,
+    /// J_k = J*(G) + beta k, the cost Phase 1 minimises over k.
+    pub total: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -41,7 +43,7 @@ pub fn phase1<E>(
             k,
             set: set.clone(),
             performance,
-            jstar: performance + beta * k as f64,
+            total: performance + beta * k as f64,
         });
     }
     Ok(finish(steps))
@@ -67,7 +69,7 @@ pub fn phase1_restart<E>(
             k,
             set,
             performance,
-            jstar: performance + beta * k as f64,
+            total: performance + beta * k as f64,
         });
     }
     Ok(finish(steps))
@@ -77,7 +79,7 @@ fn finish(steps: Vec<Phase1Step>) -> Phase1 {
     let kstar = steps
         .iter()
         .fold(None::<&Phase1Step>, |best, s| match best {
-            Some(b) if b.jstar <= s.jstar => Some(b),
+            Some(b) if b.total <= s.total => Some(b),
             _ => Some(s),
         })
         .map_or(1, |s| s.k);

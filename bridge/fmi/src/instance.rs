@@ -1,5 +1,7 @@
 //! A safe, typed FMI 2.0 Co-Simulation instance over any FMU's binary: raw statuses become
-//! results carrying the FMU's own logged reason, and the instance frees itself on drop.
+//! results carrying the FMU's own logged reason, every array is length-checked before the call,
+//! and the lifecycle ends by itself: fmi2Terminate (when initialised) and fmi2FreeInstance on
+//! drop. fmi2Warning answers go to the `log` facade with what the FMU logged.
 
 use super::archive::Fmu;
 use super::library::{Api, CallbackFunctions, Component, Status};
@@ -18,6 +20,24 @@ pub enum FmiError {
     },
     #[error("{0}")]
     Load(String),
+    #[error("{function}: {references} value references but {values} values")]
+    Length {
+        function: &'static str,
+        references: usize,
+        values: usize,
+    },
+}
+
+fn lengths(function: &'static str, references: usize, values: usize) -> Result<(), FmiError> {
+    if references == values {
+        Ok(())
+    } else {
+        Err(FmiError::Length {
+            function,
+            references,
+            values,
+        })
+    }
 }
 
 fn status_name(s: Status) -> &'static str {
@@ -74,6 +94,8 @@ extern "C" fn sink(
 pub struct Instance {
     // Field order is drop order: the instance is freed (in Drop) before the library unloads.
     c: Component,
+    /// Initialised and not yet terminated: Drop then calls fmi2Terminate first.
+    running: bool,
     api: Api,
     _env: Box<LogEnv>,
     _callbacks: Box<CallbackFunctions>,
@@ -86,7 +108,7 @@ unsafe impl Send for Instance {}
 impl Instance {
     /// Loads the FMU's binary and instantiates it for Co-Simulation.
     pub fn new(fmu: &Fmu, name: &str) -> Result<Self, FmiError> {
-        let api = Api::load(&fmu.binary()).map_err(FmiError::Load)?;
+        let api = Api::load(fmu.binary()).map_err(FmiError::Load)?;
         let messages: Arc<Messages> = Arc::default();
         let env = Box::new(LogEnv {
             sink,
@@ -120,6 +142,7 @@ impl Instance {
         };
         let mut instance = Self {
             c,
+            running: false,
             api,
             _env: env,
             _callbacks: callbacks,
@@ -150,7 +173,7 @@ impl Instance {
     fn check(&mut self, function: &'static str, status: Status) -> Result<(), FmiError> {
         if status == 0 || status == 1 {
             if status == 1 {
-                eprintln!("esaa: {function}: fmi2Warning: {}", self.take_log());
+                log::warn!("{function}: fmi2Warning: {}", self.take_log());
             }
             return Ok(());
         }
@@ -182,10 +205,14 @@ impl Instance {
 
     pub fn exit_initialization_mode(&mut self) -> Result<(), FmiError> {
         let s = unsafe { (self.api.fmi2ExitInitializationMode)(self.c) };
-        self.check("fmi2ExitInitializationMode", s)
+        self.check("fmi2ExitInitializationMode", s)?;
+        self.running = true;
+        Ok(())
     }
 
+    /// Ends the simulation (also done on drop); the values stay readable.
     pub fn terminate(&mut self) -> Result<(), FmiError> {
+        self.running = false;
         let s = unsafe { (self.api.fmi2Terminate)(self.c) };
         self.check("fmi2Terminate", s)
     }
@@ -196,33 +223,34 @@ impl Instance {
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmiError> {
-        assert_eq!(vrs.len(), out.len(), "one value per reference");
+        lengths("fmi2GetReal", vrs.len(), out.len())?;
         let s =
             unsafe { (self.api.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         self.check("fmi2GetReal", s)
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
-        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        lengths("fmi2SetReal", vrs.len(), values.len())?;
         let s = unsafe { (self.api.fmi2SetReal)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check("fmi2SetReal", s)
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError> {
-        assert_eq!(vrs.len(), out.len(), "one value per reference");
+        lengths("fmi2GetInteger", vrs.len(), out.len())?;
         let s =
             unsafe { (self.api.fmi2GetInteger)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         self.check("fmi2GetInteger", s)
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
-        assert_eq!(vrs.len(), values.len(), "one value per reference");
+        lengths("fmi2SetInteger", vrs.len(), values.len())?;
         let s =
             unsafe { (self.api.fmi2SetInteger)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check("fmi2SetInteger", s)
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmiError> {
+        lengths("fmi2SetBoolean", vrs.len(), values.len())?;
         let raw: Vec<c_int> = values.iter().map(|&b| b as c_int).collect();
         let s = unsafe { (self.api.fmi2SetBoolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_ptr()) };
         self.check("fmi2SetBoolean", s)
@@ -231,6 +259,11 @@ impl Instance {
 
 impl Drop for Instance {
     fn drop(&mut self) {
+        if self.running {
+            if let Err(e) = self.terminate() {
+                log::warn!("{e}");
+            }
+        }
         // SAFETY: our live instance, freed once.
         unsafe { (self.api.fmi2FreeInstance)(self.c) }
     }

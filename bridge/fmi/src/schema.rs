@@ -44,8 +44,10 @@ pub struct ScalarVariable {
     pub name: String,
     #[serde(rename = "@valueReference")]
     pub value_reference: u32,
-    #[serde(rename = "@causality", default = "local")]
-    pub causality: String,
+    #[serde(rename = "@causality", default)]
+    pub causality: Causality,
+    #[serde(rename = "@variability", default)]
+    pub variability: Variability,
     #[serde(rename = "Real")]
     pub real: Option<Typed>,
     #[serde(rename = "Integer")]
@@ -54,8 +56,29 @@ pub struct ScalarVariable {
     pub boolean: Option<Typed>,
 }
 
-fn local() -> String {
-    "local".into()
+/// FMI 2.0 causality (default `local`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    #[default]
+    Local,
+    Independent,
+}
+
+/// FMI 2.0 variability (default `continuous`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    #[default]
+    Continuous,
 }
 
 /// The type element; only its presence matters here.
@@ -116,10 +139,11 @@ mod tests {
         );
         let u3 = md.variable("u[3]").unwrap();
         assert_eq!(
-            (u3.value_reference, u3.causality.as_str(), u3.kind()),
-            (1003, "input", Kind::Real)
+            (u3.value_reference, u3.causality, u3.kind()),
+            (1003, Causality::Input, Kind::Real)
         );
         assert_eq!(md.variable("seed").unwrap().kind(), Kind::Integer);
+        assert_eq!(md.variable("k1").unwrap().variability, Variability::Fixed);
         assert_eq!(md.variable("noise").unwrap().kind(), Kind::Boolean);
         assert!(ModelDescription::parse("<fmiModelDescription/>").is_err());
     }

@@ -28,6 +28,11 @@ pub fn master_token(namespace: &str, run: &str) -> String {
     format!("esaa/{namespace}/alive/master/{run}")
 }
 
+/// Every master's token in the namespace, for the controller's liveliness watch.
+pub fn master_tokens(namespace: &str) -> String {
+    format!("esaa/{namespace}/alive/master/**")
+}
+
 /// What the master tells the controller about the plant it runs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlantInfo {
@@ -56,13 +61,27 @@ pub struct Phase1 {
     pub steps: Vec<Phase1Step>,
 }
 
-/// Phase 1's greedy step k: its set (1-based), total cost J_k and performance J*(G).
+/// Phase 1's greedy step k: its set (1-based), performance J*(G) and total J_k = J*(G) + beta k.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Phase1Step {
     pub k: usize,
     pub set: Vec<usize>,
-    pub jstar: f64,
     pub performance: f64,
+    /// Read as `jstar` too, the name version 1 peers before this change sent.
+    #[serde(alias = "jstar")]
+    pub total: f64,
+}
+
+/// What a plan decided, as the controller reports it in `ready` and metrics.json holds it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanSummary {
+    /// The K* the run uses.
+    pub kstar: usize,
+    pub kstar_pinned: bool,
+    pub phase1: Phase1,
+    pub sets: Vec<Window>,
+    /// Time spent before the first tick (Phase 1, Phase 2, gains, Kalman gains), s.
+    pub plan_time_s: f64,
 }
 
 impl From<&esaa_controller::selection::Phase1> for Phase1 {
@@ -75,8 +94,8 @@ impl From<&esaa_controller::selection::Phase1> for Phase1 {
                 .map(|s| Phase1Step {
                     k: s.k,
                     set: one_based(&s.set),
-                    jstar: s.jstar,
                     performance: s.performance,
+                    total: s.total,
                 })
                 .collect(),
         }
@@ -117,11 +136,8 @@ pub enum Message {
     Ready {
         v: u32,
         run: String,
-        kstar: usize,
-        kstar_pinned: bool,
-        phase1: Phase1,
-        sets: Vec<Window>,
-        plan_time_s: f64,
+        #[serde(flatten)]
+        plan: PlanSummary,
     },
     /// Master -> controller: the measurement of step k at t = t0 + k dt.
     Measurement {

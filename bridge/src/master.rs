@@ -1,18 +1,16 @@
-//! The co-simulation: the plant in an FMU stepped by this master, the controller a separate
-//! Zenoh peer (a child process on loopback unless the user points at one), both coupled by the
-//! foundation's lockstep loop.
+//! The co-simulation master: the plant in an FMU stepped through the FMI importer, the
+//! controller a separate Zenoh peer (a child process on loopback unless the user points at
+//! one), both coupled by the lockstep loop. The master knows the plant only through FMI.
 
-use crate::closed_loop::{self, Error, Outcome, Plant, Sample};
-use crate::experiment::Report;
-use crate::fmi::schema::Kind;
-use crate::fmi::{Fmu, Instance};
-use crate::package;
-use crate::protocol::PlantInfo;
-use crate::remote::{RemoteController, StartError, Timeouts};
-use crate::scenario::FmuSection;
-use crate::trace::Metrics;
-use crate::transport::{self, Network};
-use crate::Scenario;
+use esaa_cosim::closed_loop::{self, Outcome};
+use esaa_cosim::contract::{Error, PlantLink, Sample};
+use esaa_cosim::protocol::PlantInfo;
+use esaa_cosim::remote::{RemoteController, StartError, Timeouts};
+use esaa_cosim::run::Report;
+use esaa_cosim::scenario::FmuSection;
+use esaa_cosim::transport::{self, Network};
+use esaa_cosim::Scenario;
+use esaa_fmi::{Causality, Fmu, Instance, Kind};
 use esaa_model::Params;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -32,7 +30,7 @@ impl From<String> for RunError {
     }
 }
 
-/// An FMU as the loop's [`Plant`]: forces in, measured (and, when present, true) output and
+/// An FMU as the loop's [`PlantLink`]: forces in, measured (and, when present, true) output and
 /// temperatures out, drift-free communication points t0 + k h.
 pub struct FmuPlant {
     instance: Instance,
@@ -80,23 +78,27 @@ impl FmuPlant {
     ) -> Result<Self, String> {
         let md = &fmu.description;
         let at = |e: &dyn std::fmt::Display| format!("{}: {e}", fmu.source.display());
-        let real = |name: &str, causality: &[&str]| -> Result<u32, String> {
+        let real = |name: &str, causality: &[Causality]| -> Result<u32, String> {
             let v = md.variable(name).ok_or_else(|| {
                 at(&format!(
                     "no variable {name:?} (see the scenario's [fmu] section)"
                 ))
             })?;
-            if v.kind() != Kind::Real || !causality.contains(&v.causality.as_str()) {
+            if v.kind() != Kind::Real || !causality.contains(&v.causality) {
+                let names: Vec<String> = causality
+                    .iter()
+                    .map(|c| format!("{c:?}").to_lowercase())
+                    .collect();
                 return Err(at(&format!(
                     "{name:?} must be a Real {}",
-                    causality.join(" or ")
+                    names.join(" or ")
                 )));
             }
             Ok(v.value_reference)
         };
-        let outputs = ["output", "local"];
+        let outputs = [Causality::Output, Causality::Local];
         let inputs = (1..=n)
-            .map(|i| real(&pattern(&section.input, i), &["input"]))
+            .map(|i| real(&pattern(&section.input, i), &[Causality::Input]))
             .collect::<Result<Vec<_>, _>>()?;
         let output = real(&section.output, &outputs)?;
         let true_output = (!section.true_output.is_empty())
@@ -136,7 +138,10 @@ impl FmuPlant {
         instance.enter_initialization_mode().map_err(|e| at(&e))?;
         if section.parameters {
             for (name, value) in parameter_values(params) {
-                let Some(v) = md.variable(&name).filter(|v| v.causality == "parameter") else {
+                let Some(v) = md
+                    .variable(&name)
+                    .filter(|v| v.causality == Causality::Parameter)
+                else {
                     continue;
                 };
                 let vr = [v.value_reference];
@@ -175,7 +180,7 @@ impl FmuPlant {
     }
 }
 
-impl Plant for FmuPlant {
+impl PlantLink for FmuPlant {
     fn actuators(&self) -> usize {
         self.inputs.len()
     }
@@ -207,7 +212,6 @@ impl Plant for FmuPlant {
 /// How the master reaches (or starts) the controller.
 #[derive(Clone, Debug, Default)]
 pub struct CosimOptions {
-    /// Connect to these endpoints instead of starting a controller child process.
     pub network: Network,
     pub timeouts: Timeouts,
 }
@@ -255,8 +259,8 @@ pub fn scenario_fmu(s: &Scenario, work: &Path) -> Result<PathBuf, String> {
     }
     let out = work.join("esaa_plant.fmu");
     if !out.exists() {
-        let lib = package::plant_binary(None).map_err(|e| e.to_string())?;
-        package::write_fmu(s.plant.actuators, &lib, &out).map_err(|e| e.to_string())?;
+        let lib = esaa_fmu_package::plant_library(None).map_err(|e| e.to_string())?;
+        esaa_fmu_package::write_fmu(s.plant.actuators, &lib, &out).map_err(|e| e.to_string())?;
     }
     Ok(out)
 }
@@ -268,7 +272,7 @@ pub fn run(
     fmu_path: &Path,
     options: &CosimOptions,
 ) -> Result<(Report, Outcome), RunError> {
-    let fmu = Fmu::open(fmu_path).map_err(RunError::BadInput)?;
+    let fmu = Fmu::open(fmu_path).map_err(|e| RunError::BadInput(e.to_string()))?;
     let n = s.plant.actuators;
     let mut plant = FmuPlant::new(&fmu, n, &s.plant, &s.fmu, s.duration)?;
     let info = PlantInfo {
@@ -284,18 +288,6 @@ pub fn run(
     })?;
     let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), &s.name);
     link.stop();
-    let report = Report {
-        scenario: s.name.clone(),
-        metrics: Metrics::of(&outcome.trace),
-        kstar: ready.kstar,
-        kstar_pinned: ready.kstar_pinned,
-        phase1: ready.phase1,
-        sets: ready.sets,
-        saturations: plant.saturations(),
-        wall_time_s: outcome.wall_time_s,
-        plan_time_s: ready.plan_time_s,
-        peak_rss_mib: crate::experiment::peak_rss_mib(),
-        error: outcome.error.as_ref().map(|e| e.to_string()),
-    };
-    Ok((report, outcome))
+    let saturations = plant.saturations();
+    Ok((Report::new(s, ready, &outcome, saturations), outcome))
 }

@@ -1,7 +1,7 @@
 //! `esaa-controller`: the LQG controller with actuator selection as a Zenoh peer (the same as
 //! `esaa controller`).
 use clap::Parser;
-use esaa_bridge::peer::ControllerArgs;
+use esaa_peer::ControllerArgs;
 use std::process::ExitCode;
 
 #[derive(Parser)]

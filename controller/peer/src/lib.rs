@@ -3,12 +3,11 @@
 //! falls silent; then waits for the next run. Bad messages are answered with an error message
 //! and never end the peer.
 
-use crate::experiment::plan_scenario;
-use crate::protocol::{self, Message, PlantInfo, VERSION};
-use crate::transport::{self, Event, Network};
-use crate::Scenario;
 use esaa_controller::Controller;
-use esaa_model::Lti;
+use esaa_cosim::protocol::{self, Message, PlantInfo, VERSION};
+use esaa_cosim::run::{peak_rss_mib, plan_run, Planned};
+use esaa_cosim::transport::{self, Event, Network};
+use esaa_cosim::Scenario;
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -24,10 +23,13 @@ pub struct PeerOptions {
     pub verbose: bool,
 }
 
+/// Seconds without a message after which a run is abandoned, by default.
+pub const IDLE_TIMEOUT_S: f64 = 10.0;
+
 impl Default for PeerOptions {
     fn default() -> Self {
         Self {
-            idle_timeout: Duration::from_secs(10),
+            idle_timeout: Duration::from_secs_f64(IDLE_TIMEOUT_S),
             runs: None,
             verbose: true,
         }
@@ -46,7 +48,7 @@ fn log(message: &str) {
 }
 
 /// Plans a run from its Start message.
-fn plan_run(plant: &PlantInfo, scenario: &Scenario) -> Result<(Controller, Message), String> {
+fn plan_start(plant: &PlantInfo, scenario: &Scenario) -> Result<(Controller, Message), String> {
     scenario.validate()?;
     if plant.actuators != scenario.plant.actuators {
         return Err(format!(
@@ -60,26 +62,14 @@ fn plan_run(plant: &PlantInfo, scenario: &Scenario) -> Result<(Controller, Messa
             plant.dt, scenario.dt
         ));
     }
-    let start = Instant::now();
-    let plan = plan_scenario(scenario).map_err(|e| e.to_string())?;
-    let lti = Lti::new(&scenario.plant);
-    let controller = Controller::new(
-        &plan,
-        &lti,
-        &scenario.reference,
-        &scenario.controller,
-        scenario.dt,
-        plant.steps,
-        scenario.plant.u_max,
-    );
+    let Planned {
+        controller,
+        summary,
+    } = plan_run(scenario, plant.steps).map_err(|e| e.to_string())?;
     let ready = Message::Ready {
         v: VERSION,
         run: String::new(),
-        kstar: plan.kstar,
-        kstar_pinned: scenario.selection.kstar.is_some(),
-        phase1: (&plan.phase1).into(),
-        sets: protocol::windows(&plan, scenario.duration),
-        plan_time_s: start.elapsed().as_secs_f64(),
+        plan: summary,
     };
     Ok((controller, ready))
 }
@@ -179,8 +169,7 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
             .wait()
             .map_err(|e| format!("subscribe: {e}"))?
     };
-    let _masters =
-        transport::watch_liveliness(&session, &format!("esaa/{ns}/alive/master/**"), tx)?;
+    let _masters = transport::watch_liveliness(&session, &protocol::master_tokens(&ns), tx)?;
     let _token = session
         .liveliness()
         .declare_token(protocol::controller_token(&ns))
@@ -216,7 +205,7 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
                     "run {}: finished after {} steps (peak resident memory {:.1} MiB)",
                     run.id,
                     run.next,
-                    crate::experiment::peak_rss_mib().unwrap_or(f64::NAN)
+                    peak_rss_mib().unwrap_or(f64::NAN)
                 )),
                 None => {}
             }
@@ -297,20 +286,14 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
                     error(&run, None, format!("busy with run {busy}"));
                     continue;
                 }
-                match plan_run(&plant, &scenario) {
+                match plan_start(&plant, &scenario) {
                     Ok((controller, mut ready)) => {
-                        if let Message::Ready {
-                            run: r,
-                            kstar,
-                            plan_time_s,
-                            ..
-                        } = &mut ready
-                        {
+                        if let Message::Ready { run: r, plan, .. } = &mut ready {
                             r.clone_from(&run);
                             if opts.verbose {
                                 log(&format!(
-                                    "run {run} ({}): planned in {plan_time_s:.2} s, K* = {kstar}, {} steps",
-                                    scenario.name, plant.steps
+                                    "run {run} ({}): planned in {:.2} s, K* = {}, {} steps",
+                                    scenario.name, plan.plan_time_s, plan.kstar, plant.steps
                                 ));
                             }
                         }
@@ -365,12 +348,12 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
 #[derive(Clone, Debug, clap::Args)]
 pub struct ControllerArgs {
     #[command(flatten)]
-    pub network: transport::NetworkArgs,
+    pub network: Network,
     /// Serve this many runs, then exit (default: serve forever).
     #[arg(long)]
     pub runs: Option<u64>,
     /// Abandon a run after this many seconds without a message from its master.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = IDLE_TIMEOUT_S)]
     pub idle_timeout: f64,
     /// Log only errors.
     #[arg(long)]
@@ -386,7 +369,7 @@ impl ControllerArgs {
             ));
         }
         serve(
-            &self.network.network(),
+            &self.network,
             &PeerOptions {
                 idle_timeout: Duration::from_secs_f64(self.idle_timeout),
                 runs: self.runs,

@@ -1,12 +1,12 @@
 //! The in-process ends of the loop: the esaa-model plant and the esaa-controller tick.
 
-use crate::closed_loop::{ControllerLink, Error, Plant, Reply, Sample};
+use crate::contract::{ControllerLink, Error, PlantLink, Reply, Sample};
 use esaa_controller::Controller;
 
 /// The model's plant stepper as a loop [`Plant`].
 pub struct ModelPlant(pub esaa_model::Plant);
 
-impl Plant for ModelPlant {
+impl PlantLink for ModelPlant {
     fn actuators(&self) -> usize {
         self.0.params().actuators
     }

@@ -4,32 +4,49 @@
 
 use std::path::PathBuf;
 use std::sync::mpsc;
-use std::time::Duration;
 use zenoh::sample::SampleKind;
 use zenoh::{Session, Wait};
 
-/// Where and how to reach the other side.
-#[derive(Clone, Debug)]
+/// The namespace of a deployment that names none.
+pub const DEFAULT_NAMESPACE: &str = "default";
+
+/// Where and how to reach the other side; also the command-line options of `esaa` and
+/// `esaa-controller` that say so.
+#[derive(Clone, Debug, clap::Args)]
 pub struct Network {
-    /// Separates independent deployments on one network (key prefix `esaa/<namespace>/`).
+    /// Key prefix esaa/<NAMESPACE>/ of this deployment.
+    #[arg(long, default_value = DEFAULT_NAMESPACE)]
     pub namespace: String,
-    /// A zenoh JSON5 config file; the options below override it.
+    /// A zenoh JSON5 config file (routers, timeouts, ...); the options below override it.
+    #[arg(long = "zenoh-config")]
     pub config: Option<PathBuf>,
+    /// Endpoint to listen on, e.g. tcp/0.0.0.0:7447 (repeatable).
+    #[arg(long)]
     pub listen: Vec<String>,
+    /// Endpoint of a peer or router to connect to, e.g. tcp/192.168.1.5:7447 (repeatable).
+    #[arg(long)]
     pub connect: Vec<String>,
-    /// UDP multicast scouting; off by default so runs stay on their explicit endpoints.
+    /// Turn on UDP multicast scouting (off by default, so runs stay on their explicit endpoints).
+    #[arg(long)]
     pub multicast: bool,
 }
 
 impl Default for Network {
     fn default() -> Self {
         Self {
-            namespace: "default".into(),
+            namespace: DEFAULT_NAMESPACE.into(),
             config: None,
             listen: Vec::new(),
             connect: Vec::new(),
             multicast: false,
         }
+    }
+}
+
+impl Network {
+    /// Whether the user said where the other side is (else the master starts its own).
+    pub fn is_explicit(&self) -> bool {
+        !self.connect.is_empty() || !self.listen.is_empty() || self.config.is_some()
     }
 }
 
@@ -128,41 +145,4 @@ pub fn free_loopback_port() -> Result<u16, String> {
     let l = std::net::TcpListener::bind("127.0.0.1:0")
         .map_err(|e| format!("no free loopback port: {e}"))?;
     l.local_addr().map(|a| a.port()).map_err(|e| e.to_string())
-}
-
-/// Default waits: for a controller to appear, for its plan, and for each command.
-pub const WAIT_FOR_CONTROLLER: Duration = Duration::from_secs(20);
-pub const WAIT_FOR_PLAN: Duration = Duration::from_secs(300);
-pub const WAIT_FOR_COMMAND: Duration = Duration::from_secs(1);
-
-/// The command-line form of [`Network`], shared by `esaa` and `esaa-controller`.
-#[derive(Clone, Debug, Default, clap::Args)]
-pub struct NetworkArgs {
-    /// Key prefix esaa/<NAMESPACE>/ of this deployment.
-    #[arg(long, default_value = "default")]
-    pub namespace: String,
-    /// A zenoh JSON5 config file (routers, timeouts, ...); the options below override it.
-    #[arg(long = "zenoh-config")]
-    pub zenoh_config: Option<PathBuf>,
-    /// Endpoint to listen on, e.g. tcp/0.0.0.0:7447 (repeatable).
-    #[arg(long)]
-    pub listen: Vec<String>,
-    /// Endpoint of a peer or router to connect to, e.g. tcp/192.168.1.5:7447 (repeatable).
-    #[arg(long)]
-    pub connect: Vec<String>,
-    /// Turn on UDP multicast scouting (off by default).
-    #[arg(long)]
-    pub multicast: bool,
-}
-
-impl NetworkArgs {
-    pub fn network(&self) -> Network {
-        Network {
-            namespace: self.namespace.clone(),
-            config: self.zenoh_config.clone(),
-            listen: self.listen.clone(),
-            connect: self.connect.clone(),
-            multicast: self.multicast,
-        }
-    }
 }

@@ -1,10 +1,10 @@
 //! Raw Zenoh round trips with the payload sizes of the lockstep protocol (a measurement out, a
 //! command back), on the same session settings as esaa's master and controller: the baseline
 //! the co-simulation's per-step cost is compared with (docs/benchmarks.md).
-//! `cargo run --release -p esaa-bridge --example pingpong -- [STEPS]` starts the pong side as a
+//! `cargo run --release -p esaa-cosim --example pingpong -- [STEPS]` starts the pong side as a
 //! child process and prints the round-trip median and percentiles in microseconds.
-use esaa_bridge::protocol::{Message, VERSION};
-use esaa_bridge::transport::{self, Network};
+use esaa_cosim::protocol::{Message, VERSION};
+use esaa_cosim::transport::{self, Network};
 use std::time::{Duration, Instant};
 use zenoh::Wait;
 

@@ -2,46 +2,10 @@
 //! in-process plant and controller, an FMU, or a controller across the network:
 //! measurement(k) -> command(k) -> step(t_k, h), with t_k = t0 + k h (no drift).
 
+use crate::contract::{ControllerLink, Error, PlantLink, Reply, Sample};
 use crate::trace::Trace;
 use std::io::{IsTerminal, Write};
 use std::time::Instant;
-
-/// Boxed error of either side, carrying its own message.
-pub type Error = Box<dyn std::error::Error + Send + Sync>;
-
-/// Outputs of the plant at the current communication point.
-#[derive(Clone, Debug, Default)]
-pub struct Sample {
-    /// Measured end displacement (noisy), cm.
-    pub y: f64,
-    /// True end displacement, cm.
-    pub y_true: f64,
-    pub temperatures: Vec<f64>,
-}
-
-/// A plant the loop can sample and advance.
-pub trait Plant {
-    fn actuators(&self) -> usize;
-    /// Writes the outputs at the current time into `out`.
-    fn sample(&mut self, out: &mut Sample) -> Result<(), Error>;
-    /// Advances from t to t + h with forces `u` held.
-    fn step(&mut self, t: f64, h: f64, u: &[f64]) -> Result<(), Error>;
-}
-
-/// The controller's answer to one measurement.
-#[derive(Clone, Debug, Default)]
-pub struct Reply {
-    pub u: Vec<f64>,
-    pub active: Vec<bool>,
-    pub y_hat: f64,
-    pub y_ref: f64,
-}
-
-/// The way to the controller: in process, or over a transport.
-pub trait ControllerLink {
-    /// Sends measurement `y` of step `k` (time t) and writes the command into `reply`.
-    fn command(&mut self, k: u64, t: f64, y: f64, reply: &mut Reply) -> Result<(), Error>;
-}
 
 /// A finished or failed run: the trace holds every step completed before any failure.
 pub struct Outcome {
@@ -52,7 +16,7 @@ pub struct Outcome {
 
 /// Runs `steps` lockstep steps of length `h` from `t0`, showing progress on a terminal.
 pub fn run(
-    plant: &mut dyn Plant,
+    plant: &mut dyn PlantLink,
     link: &mut dyn ControllerLink,
     t0: f64,
     h: f64,

@@ -159,23 +159,23 @@ impl Scenario {
 pub const PAPER_CASES: [(&str, &str); 5] = [
     (
         "paper-case1",
-        include_str!("../../scenarios/paper-case1.toml"),
+        include_str!("../../../scenarios/paper-case1.toml"),
     ),
     (
         "paper-case2",
-        include_str!("../../scenarios/paper-case2.toml"),
+        include_str!("../../../scenarios/paper-case2.toml"),
     ),
     (
         "paper-case3",
-        include_str!("../../scenarios/paper-case3.toml"),
+        include_str!("../../../scenarios/paper-case3.toml"),
     ),
     (
         "paper-case4",
-        include_str!("../../scenarios/paper-case4.toml"),
+        include_str!("../../../scenarios/paper-case4.toml"),
     ),
     (
         "paper-case5",
-        include_str!("../../scenarios/paper-case5.toml"),
+        include_str!("../../../scenarios/paper-case5.toml"),
     ),
 ];
 

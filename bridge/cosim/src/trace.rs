@@ -1,6 +1,6 @@
 //! The run's trace (one row per communication step) and the metrics computed from it.
 
-use crate::closed_loop::{Reply, Sample};
+use crate::contract::{Reply, Sample};
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;

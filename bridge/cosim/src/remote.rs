@@ -2,8 +2,8 @@
 //! peer and exchanges measurement(k) -> command(k) with it, noticing at once when the controller
 //! goes away (its liveliness token disappears) and within `command_timeout` when it goes silent.
 
-use crate::closed_loop::{ControllerLink, Error, Reply};
-use crate::protocol::{self, Message, PlantInfo, VERSION};
+use crate::contract::{ControllerLink, Error, Reply};
+use crate::protocol::{self, Message, PlanSummary, PlantInfo, VERSION};
 use crate::transport::{self, Event, Network};
 use crate::Scenario;
 use std::sync::mpsc;
@@ -11,15 +11,6 @@ use std::time::{Duration, Instant};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::{Session, Wait};
-
-/// What the controller reported when it became ready.
-pub struct Ready {
-    pub kstar: usize,
-    pub kstar_pinned: bool,
-    pub phase1: protocol::Phase1,
-    pub sets: Vec<protocol::Window>,
-    pub plan_time_s: f64,
-}
 
 /// Why a run could not start: the controller refused its scenario (the user's to fix), or the
 /// controller could not be reached or failed.
@@ -37,22 +28,45 @@ impl From<String> for StartError {
     }
 }
 
-/// How long the master waits: for a controller to appear, for its plan, for each command.
-#[derive(Clone, Copy, Debug)]
+/// How long the master waits, s: for a controller to appear, for its plan, for each command.
+/// The one home of these defaults, the command line's included.
+#[derive(Clone, Copy, Debug, clap::Args)]
 pub struct Timeouts {
-    pub controller: Duration,
-    pub plan: Duration,
-    pub command: Duration,
+    /// Seconds to wait for a controller peer to appear.
+    #[arg(long = "controller-timeout", default_value_t = Timeouts::DEFAULT.controller, value_parser = seconds)]
+    pub controller: f64,
+    /// Seconds to wait for the controller's plan.
+    #[arg(skip = Timeouts::DEFAULT.plan)]
+    pub plan: f64,
+    /// Seconds without a command after which the controller counts as dead.
+    #[arg(long = "command-timeout", default_value_t = Timeouts::DEFAULT.command, value_parser = seconds)]
+    pub command: f64,
+}
+
+impl Timeouts {
+    pub const DEFAULT: Timeouts = Timeouts {
+        controller: 20.0,
+        plan: 300.0,
+        command: 1.0,
+    };
 }
 
 impl Default for Timeouts {
     fn default() -> Self {
-        Self {
-            controller: transport::WAIT_FOR_CONTROLLER,
-            plan: transport::WAIT_FOR_PLAN,
-            command: transport::WAIT_FOR_COMMAND,
-        }
+        Self::DEFAULT
     }
+}
+
+/// A duration option in seconds: finite and > 0.
+pub fn seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 1e9 => Ok(v),
+        _ => Err(format!("{text:?}: seconds, a number > 0")),
+    }
+}
+
+fn duration(s: f64) -> Duration {
+    Duration::from_secs_f64(s)
 }
 
 pub struct RemoteController {
@@ -81,7 +95,7 @@ impl RemoteController {
         scenario: &Scenario,
         plant: PlantInfo,
         timeouts: &Timeouts,
-    ) -> Result<(Self, Ready), StartError> {
+    ) -> Result<(Self, PlanSummary), StartError> {
         let session = transport::open(net)?;
         let ns = &net.namespace;
         let run = new_run_id();
@@ -106,20 +120,20 @@ impl RemoteController {
             run: run.clone(),
             events,
             publisher,
-            command_timeout: timeouts.command,
+            command_timeout: duration(timeouts.command),
             stopped: false,
             _token: token,
             _subscribers: subscribers,
             _session: session,
         };
-        link.wait_for_controller(timeouts.controller, ns)?;
+        link.wait_for_controller(duration(timeouts.controller), ns)?;
         link.send(&Message::Start {
             v: VERSION,
             run: run.clone(),
             plant,
             scenario: Box::new(scenario.clone()),
         })?;
-        let ready = link.wait_for_ready(timeouts.plan)?;
+        let ready = link.wait_for_ready(duration(timeouts.plan))?;
         Ok((link, ready))
     }
 
@@ -147,29 +161,13 @@ impl RemoteController {
         }
     }
 
-    fn wait_for_ready(&mut self, timeout: Duration) -> Result<Ready, StartError> {
+    fn wait_for_ready(&mut self, timeout: Duration) -> Result<PlanSummary, StartError> {
         let deadline = Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
             match self.events.recv_timeout(left) {
                 Ok(Event::Message(bytes)) => match Message::decode(&bytes)? {
-                    Message::Ready {
-                        run,
-                        kstar,
-                        kstar_pinned,
-                        phase1,
-                        sets,
-                        plan_time_s,
-                        ..
-                    } if run == self.run => {
-                        return Ok(Ready {
-                            kstar,
-                            kstar_pinned,
-                            phase1,
-                            sets,
-                            plan_time_s,
-                        })
-                    }
+                    Message::Ready { run, plan, .. } if run == self.run => return Ok(plan),
                     Message::Error { run, message, .. } if run == self.run => {
                         return Err(StartError::Refused(message))
                     }

@@ -1,4 +1,6 @@
-//! The symbol table of an FMI 2.0 Co-Simulation binary, resolved once with libloading.
+//! The symbol table of an FMI 2.0 Co-Simulation binary, resolved once with libloading: every
+//! function of the standard's common and Co-Simulation API (an FMU must export them all, even
+//! those it does not support). The FMU's own ABI tests load it through this same table.
 #![allow(non_snake_case)]
 
 use libloading::Library;
@@ -7,12 +9,15 @@ use std::path::Path;
 
 pub type Component = *mut c_void;
 pub type Status = c_int;
+pub type FmuState = *mut c_void;
+
+/// fmi2CallbackLogger: (environment, instance name, status, category, format, ...).
+pub type Logger =
+    unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...);
 
 #[repr(C)]
 pub struct CallbackFunctions {
-    pub logger: Option<
-        unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...),
-    >,
+    pub logger: Option<Logger>,
     pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
     pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
     pub step_finished: *const c_void,
@@ -48,17 +53,38 @@ macro_rules! api {
 }
 
 api! {
+    fmi2GetTypesPlatform: fn() -> *const c_char;
+    fmi2GetVersion: fn() -> *const c_char;
+    fmi2SetDebugLogging: fn(Component, c_int, usize, *const *const c_char) -> Status;
     fmi2Instantiate: fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component;
     fmi2FreeInstance: fn(Component);
     fmi2SetupExperiment: fn(Component, c_int, f64, f64, c_int, f64) -> Status;
     fmi2EnterInitializationMode: fn(Component) -> Status;
     fmi2ExitInitializationMode: fn(Component) -> Status;
     fmi2Terminate: fn(Component) -> Status;
+    fmi2Reset: fn(Component) -> Status;
     fmi2GetReal: fn(Component, *const u32, usize, *mut f64) -> Status;
     fmi2SetReal: fn(Component, *const u32, usize, *const f64) -> Status;
     fmi2GetInteger: fn(Component, *const u32, usize, *mut c_int) -> Status;
     fmi2SetInteger: fn(Component, *const u32, usize, *const c_int) -> Status;
     fmi2GetBoolean: fn(Component, *const u32, usize, *mut c_int) -> Status;
     fmi2SetBoolean: fn(Component, *const u32, usize, *const c_int) -> Status;
+    fmi2GetString: fn(Component, *const u32, usize, *mut *const c_char) -> Status;
+    fmi2SetString: fn(Component, *const u32, usize, *const *const c_char) -> Status;
+    fmi2GetFMUstate: fn(Component, *mut FmuState) -> Status;
+    fmi2SetFMUstate: fn(Component, FmuState) -> Status;
+    fmi2FreeFMUstate: fn(Component, *mut FmuState) -> Status;
+    fmi2SerializedFMUstateSize: fn(Component, FmuState, *mut usize) -> Status;
+    fmi2SerializeFMUstate: fn(Component, FmuState, *mut c_char, usize) -> Status;
+    fmi2DeSerializeFMUstate: fn(Component, *const c_char, usize, *mut FmuState) -> Status;
+    fmi2GetDirectionalDerivative: fn(Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> Status;
+    fmi2SetRealInputDerivatives: fn(Component, *const u32, usize, *const c_int, *const f64) -> Status;
+    fmi2GetRealOutputDerivatives: fn(Component, *const u32, usize, *const c_int, *mut f64) -> Status;
     fmi2DoStep: fn(Component, f64, f64, c_int) -> Status;
+    fmi2CancelStep: fn(Component) -> Status;
+    fmi2GetStatus: fn(Component, c_int, *mut Status) -> Status;
+    fmi2GetRealStatus: fn(Component, c_int, *mut f64) -> Status;
+    fmi2GetIntegerStatus: fn(Component, c_int, *mut c_int) -> Status;
+    fmi2GetBooleanStatus: fn(Component, c_int, *mut c_int) -> Status;
+    fmi2GetStringStatus: fn(Component, c_int, *mut *const c_char) -> Status;
 }

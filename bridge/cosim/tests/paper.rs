@@ -1,8 +1,15 @@
 //! The paper's qualitative claims, over several noise seeds, on the in-process closed loop.
 
-use esaa_bridge::experiment::{plan_scenario, run_in_process, Report};
-use esaa_bridge::scenario::paper_case;
-use esaa_bridge::Scenario;
+use esaa_controller::{plan, Plan, PlanError};
+use esaa_cosim::run::{run_in_process, Report};
+use esaa_cosim::scenario::paper_case;
+use esaa_cosim::Scenario;
+
+/// The whole plan of a scenario, schedule and gains included.
+fn plan_scenario(s: &Scenario) -> Result<Plan, PlanError> {
+    let lti = esaa_model::Lti::new(&s.plant);
+    plan(&lti, &s.reference, &s.controller, &s.selection, s.duration)
+}
 
 fn run(mut s: Scenario, seed: u64) -> Report {
     s.plant.seed = seed;
@@ -42,7 +49,7 @@ fn overlapping_switching_tracks_better_than_hard_switching() {
 }
 
 /// Peak temperature of actuator `i` (0-based) over the run.
-fn peak_of(trace: &esaa_bridge::trace::Trace, i: usize) -> f64 {
+fn peak_of(trace: &esaa_cosim::trace::Trace, i: usize) -> f64 {
     (0..trace.len())
         .map(|k| trace.temps[k * trace.n + i])
         .fold(0.0, f64::max)
@@ -99,7 +106,7 @@ fn switching_peaks_hotter_than_full_actuation_without_noise() {
     assert!(p4 > 5.0 * p3, "peak T case 4 {p4} vs case 3 {p3}");
 }
 
-fn outcome_ok(o: &esaa_bridge::closed_loop::Outcome) -> bool {
+fn outcome_ok(o: &esaa_cosim::closed_loop::Outcome) -> bool {
     o.error.is_none() && o.trace.len() == 30_000
 }
 

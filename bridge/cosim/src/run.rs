@@ -1,0 +1,105 @@
+//! One builder for a run, used by every way of running one: the plan and its controller from a
+//! scenario ([`plan_run`], by the in-process run and the controller peer), Phase 1 alone
+//! ([`phase1`], by `esaa phase1`), and the report of a finished run ([`Report::new`], by the
+//! in-process run and the co-simulation master).
+
+use crate::closed_loop::{self, Outcome};
+use crate::inproc::{InProcess, ModelPlant};
+use crate::protocol::{self, PlanSummary};
+use crate::trace::Metrics;
+use crate::Scenario;
+use esaa_controller::{plan, plan_phase1, Controller, PlanError};
+use esaa_model::Lti;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Everything `metrics.json` holds.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub scenario: String,
+    #[serde(flatten)]
+    pub metrics: Metrics,
+    #[serde(flatten)]
+    pub plan: PlanSummary,
+    pub saturations: u64,
+    pub wall_time_s: f64,
+    /// Peak resident memory of this process (the master, or plant and controller in process), MiB.
+    pub peak_rss_mib: Option<f64>,
+    pub error: Option<String>,
+}
+
+impl Report {
+    /// The report of a run of `s` that ended with `outcome`, planned as `plan` says.
+    pub fn new(s: &Scenario, plan: PlanSummary, outcome: &Outcome, saturations: u64) -> Self {
+        Self {
+            scenario: s.name.clone(),
+            metrics: Metrics::of(&outcome.trace),
+            plan,
+            saturations,
+            wall_time_s: outcome.wall_time_s,
+            peak_rss_mib: peak_rss_mib(),
+            error: outcome.error.as_ref().map(|e| e.to_string()),
+        }
+    }
+}
+
+/// Peak resident set size of this process so far (VmHWM), MiB; `None` off Linux.
+pub fn peak_rss_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+/// A planned run: the controller ready for step 0 and what its plan was.
+pub struct Planned {
+    pub controller: Controller,
+    pub summary: PlanSummary,
+}
+
+/// Phase 1, Phase 2, every gain and the Kalman gains of a scenario run for `steps` steps.
+pub fn plan_run(s: &Scenario, steps: u64) -> Result<Planned, PlanError> {
+    let start = Instant::now();
+    let lti = Lti::new(&s.plant);
+    let plan = plan(&lti, &s.reference, &s.controller, &s.selection, s.duration)?;
+    let controller = Controller::new(
+        &plan,
+        &lti,
+        &s.reference,
+        &s.controller,
+        s.dt,
+        steps,
+        s.plant.u_max,
+    );
+    let summary = PlanSummary {
+        kstar: plan.kstar,
+        kstar_pinned: s.selection.kstar.is_some(),
+        phase1: (&plan.phase1).into(),
+        sets: protocol::windows(&plan, s.duration),
+        plan_time_s: start.elapsed().as_secs_f64(),
+    };
+    Ok(Planned {
+        controller,
+        summary,
+    })
+}
+
+/// Phase 1 alone, as the plan computes it.
+pub fn phase1(s: &Scenario) -> Result<protocol::Phase1, PlanError> {
+    let lti = Lti::new(&s.plant);
+    plan_phase1(&lti, &s.reference, &s.controller, &s.selection).map(|p| (&p).into())
+}
+
+/// Runs a scenario with plant and controller in this process.
+pub fn run_in_process(s: &Scenario) -> Result<(Report, Outcome), PlanError> {
+    let Planned {
+        controller,
+        summary,
+    } = plan_run(s, s.steps())?;
+    let plant = esaa_model::Plant::new(s.plant.clone()).expect("scenario validated");
+    let mut plant = ModelPlant(plant);
+    let mut link = InProcess(controller);
+    let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), &s.name);
+    let report = Report::new(s, summary, &outcome, plant.0.saturations());
+    Ok((report, outcome))
+}

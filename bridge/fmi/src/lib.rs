@@ -1,0 +1,15 @@
+//! An FMI 2.0 Co-Simulation importer for any FMU, in layers: [`archive`] unpacks it and maps
+//! this platform to its binary folder, [`schema`] reads modelDescription.xml (causality and
+//! variability as enums), [`library`] is the one table of the binary's symbols, and
+//! [`instance`] is the safe, typed instance: statuses become `Result`s carrying the FMU's own
+//! logged reason, the lifecycle ends in fmi2Terminate and fmi2FreeInstance on drop, and
+//! warnings go to the `log` facade.
+
+pub mod archive;
+pub mod instance;
+pub mod library;
+pub mod schema;
+
+pub use archive::{platform, Fmu, OpenError};
+pub use instance::{FmiError, Instance};
+pub use schema::{Causality, Kind, ModelDescription, ScalarVariable, Variability};
