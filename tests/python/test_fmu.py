@@ -98,6 +98,41 @@ def test_libcosim_runs_the_fmu_in_an_execution(fmu, esaa, tmp_path):
     assert abs(t1 - ref["T[1]"][-1]) <= 1e-12
 
 
+def test_ecos_runs_two_plant_instances_equal_to_fmpy(fmu):
+    """ECOS unloads and reloads the FMU's library when it instantiates the second instance while
+    the first is alive: both must go on working and give fmpy's numbers."""
+    import ctypes
+    import sys
+
+    # ecospy's libecosc.so needs libtbb.so.12, which the pinned tbb wheel puts in the venv's lib/.
+    tbb = sorted((Path(sys.prefix) / "lib").glob("libtbb.so.12*"))
+    assert tbb, f"libtbb.so.12 not in {sys.prefix}/lib (the tbb wheel of requirements.txt)"
+    ctypes.CDLL(str(tbb[0]), mode=ctypes.RTLD_GLOBAL)
+    from ecospy import EcosSimulation, EcosSimulationStructure
+
+    stop = 0.5
+    starts = {"quiet": {"noise": False, "u[1]": 0.343}, "noisy": {"seed": 7, "u[3]": 0.2}}
+    with EcosSimulationStructure() as ss:
+        for name in starts:
+            ss.add_model(name, fmu)
+        ss.add_parameter_set(
+            "init", {f"{name}::{var}": value for name, values in starts.items() for var, value in values.items()}
+        )
+        with EcosSimulation(structure=ss, step_size=1e-3) as sim:
+            sim.init(parameter_set="init")
+            sim.step(500)  # 1 ms steps to stop
+            assert abs(sim.get_time() - stop) < 1e-9
+            got = {name: [sim.get_real(f"{name}::{v}") for v in ("y", "y_true", "T[1]", "T[3]")] for name in starts}
+            sim.terminate()
+    for name, values in starts.items():
+        ref = fmpy.simulate_fmu(
+            fmu, stop_time=stop, step_size=1e-3, output_interval=1e-3, start_values=values,
+            output=["y", "y_true", "T[1]", "T[3]"],
+        )
+        want = [ref[v][-1] for v in ("y", "y_true", "T[1]", "T[3]")]
+        assert got[name] == pytest.approx(want, abs=1e-12), name
+
+
 def test_header_compiles_with_the_official_fmi2_headers_and_links(fmu, tmp_path):
     cc = shutil.which("cc")
     assert cc, "a C compiler is needed for this check"
