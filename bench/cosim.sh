@@ -5,8 +5,8 @@
 # controller. Figures go to docs/benchmarks.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build -q --release -p esaa-bridge --example pingpong
-cargo build -q --release -p esaa-bridge -p esaa-plant-fmu
+cargo build -q --release -p esaa-cosim --example pingpong
+cargo build -q --release
 esaa=target/release/esaa
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

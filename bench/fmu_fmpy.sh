@@ -5,5 +5,5 @@ cd "$(dirname "$0")/.."
 python=$(scripts/python-env.sh)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-cargo run -q --release -p esaa-bridge -- fmu --out "$work/esaa_plant.fmu"
+cargo build -q --release && target/release/esaa fmu --out "$work/esaa_plant.fmu"
 "$python" bench/fmu_fmpy.py "$work/esaa_plant.fmu"

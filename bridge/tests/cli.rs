@@ -129,10 +129,18 @@ fn fmu_and_replay_refuse_bad_input_clearly() {
     ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent.so: no such file"));
+    // A target that cannot take the FMU (a folder): the zip is written beside it, the rename
+    // fails, and neither a partial file nor a change to the folder is left behind.
+    let busy = dir.path().join("busy.fmu");
+    std::fs::create_dir(&busy).unwrap();
+    let o = esaa(&["fmu", "--out", busy.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("busy.fmu"));
     assert!(
-        !dir.path().join("x.fmu").exists(),
+        !dir.path().join("busy.fmu.partial").exists(),
         "no half-written FMU is left behind"
     );
+    assert!(busy.is_dir() && std::fs::read_dir(&busy).unwrap().next().is_none());
     let schedule = write(
         dir.path(),
         "s.csv",
@@ -178,4 +186,43 @@ fn fmu_and_replay_refuse_bad_input_clearly() {
         times,
         ["0.0", "0.001", "0.002", "0.0025", "0.003", "0.004", "0.005"]
     );
+}
+
+/// An installed esaa (the binary copied alone, as `cargo install` does) never builds anything:
+/// without the plant library it says how to get one; with ESAA_PLANT_LIBRARY it packages.
+#[test]
+fn an_installed_binary_finds_the_plant_library_or_says_how_to_build_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = dir.path().join("esaa");
+    std::fs::copy(env!("CARGO_BIN_EXE_esaa"), &bin).unwrap();
+    let built = Path::new(env!("CARGO_BIN_EXE_esaa"))
+        .parent()
+        .unwrap()
+        .join("libesaa_plant.so");
+    let fmu = dir.path().join("p.fmu");
+    let run = |lib: Option<&Path>| {
+        let mut c = Command::new(&bin);
+        c.args(["fmu", "--out", fmu.to_str().unwrap()])
+            .env_remove("ESAA_PLANT_LIBRARY")
+            // No cargo to fall back on: nothing in PATH.
+            .env("PATH", dir.path());
+        if let Some(lib) = lib {
+            c.env("ESAA_PLANT_LIBRARY", lib);
+        }
+        c.output().unwrap()
+    };
+    let o = run(None);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("cargo build --release"), "{err}");
+    assert!(err.contains("ESAA_PLANT_LIBRARY"), "{err}");
+    assert!(!fmu.exists());
+    let o = run(Some(&built));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(fmu.is_file());
+    // And the library beside the binary is found with no variable at all.
+    std::fs::copy(&built, dir.path().join("libesaa_plant.so")).unwrap();
+    std::fs::remove_file(&fmu).unwrap();
+    assert!(run(None).status.success());
+    assert!(fmu.is_file());
 }
