@@ -134,7 +134,12 @@ fn fmu_and_replay_refuse_bad_input_clearly() {
     let busy = dir.path().join("busy.fmu");
     std::fs::create_dir(&busy).unwrap();
     let o = esaa(&["fmu", "--out", busy.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(String::from_utf8_lossy(&o.stderr).contains("busy.fmu"));
     assert!(
         !dir.path().join("busy.fmu.partial").exists(),
