@@ -255,7 +255,7 @@ impl<M: Model> Instance<M> {
                     .find(|v| v.vr == vr && kind(v) != k);
                 Err(self.error(&match other {
                     Some(v) => format!(
-                        "{function}: value reference {vr} is {}, a {} variable, not a {}",
+                        "{function}: value reference {vr} is {}, a variable of type {}, not {}",
                         v.name,
                         kind(v).name(),
                         k.name()

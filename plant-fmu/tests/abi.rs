@@ -324,7 +324,7 @@ fn a_boolean_set_as_a_real_is_named_with_its_type() {
     );
     assert_eq!(
         f.last_error(),
-        "fmi2SetReal: value reference 30 is noise, a Boolean variable, not a Real"
+        "fmi2SetReal: value reference 30 is noise, a variable of type Boolean, not Real"
     );
 }
 
