@@ -149,7 +149,8 @@ impl Link {
     fn run(&self, s: &Scenario) -> Result<(Report, Outcome), RunError> {
         match self {
             Link::InProcess => {
-                run::run_in_process(s).map_err(|e| RunError::BadInput(e.to_string()))
+                // A scenario that validates but cannot be planned: a failed run, as remotely.
+                run::run_in_process(s).map_err(|e| RunError::Failed(format!("cannot plan: {e}")))
             }
             Link::Cosim { options, work, .. } => {
                 let dir = work.path().join(format!("n{}", s.plant.actuators));
@@ -179,7 +180,7 @@ fn main() -> ExitCode {
                     Ok(l) => l,
                     Err(e) => return fail(BAD_INPUT, &e),
                 };
-                match run_one(&link, &s, &dir) {
+                match run_one(&link, &s, &file, &dir) {
                     Ok(r) => {
                         print_table(&[r]);
                         ExitCode::SUCCESS
@@ -288,11 +289,13 @@ fn fail(code: u8, e: &dyn std::fmt::Display) -> ExitCode {
 }
 
 /// Runs, writes results (also after a failure: the trace so far is kept), returns the report.
-fn run_one(link: &Link, s: &Scenario, dir: &Path) -> Result<Report, ExitCode> {
+/// `origin` is the scenario's file, which every message names.
+fn run_one(link: &Link, s: &Scenario, origin: &Path, dir: &Path) -> Result<Report, ExitCode> {
+    let at = |e: &RunError| format!("{}: {e}", origin.display());
     let (report, outcome) = match link.run(s) {
         Ok(r) => r,
-        Err(e @ RunError::BadInput(_)) => return Err(fail(BAD_INPUT, &format!("{}: {e}", s.name))),
-        Err(e) => return Err(fail(RUN_FAILED, &format!("{}: {e}", s.name))),
+        Err(e @ RunError::BadInput(_)) => return Err(fail(BAD_INPUT, &at(&e))),
+        Err(e) => return Err(fail(RUN_FAILED, &at(&e))),
     };
     if let Err(e) = experiment::write_results(dir, s, &report, &outcome) {
         return Err(fail(RUN_FAILED, &e));
@@ -315,7 +318,8 @@ fn paper(link: &Link, out: &Path) -> ExitCode {
     let mut reports = Vec::new();
     for (i, (name, _)) in PAPER_CASES.iter().enumerate() {
         let s = paper_case(i);
-        match run_one(link, &s, &out.join(name)) {
+        let origin = PathBuf::from(format!("scenarios/{name}.toml"));
+        match run_one(link, &s, &origin, &out.join(name)) {
             Ok(r) => reports.push(r),
             Err(code) => return code,
         }
@@ -373,6 +377,6 @@ fn phase1(file: &Path, json: bool) -> ExitCode {
             }
             ExitCode::SUCCESS
         }
-        Err(e) => fail(RUN_FAILED, &format!("{}: {e}", file.display())),
+        Err(e) => fail(RUN_FAILED, &format!("{}: cannot plan: {e}", file.display())),
     }
 }

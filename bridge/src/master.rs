@@ -283,7 +283,9 @@ pub fn run(
     };
     let (mut link, ready) = RemoteController::start(&options.network, s, info, &options.timeouts)
         .map_err(|e| match e {
-        StartError::Refused(_) => RunError::BadInput(e.to_string()),
+        // The scenario passed the same validation here: a refusal is the controller's (busy,
+        // cannot plan, another version), a failed run.
+        StartError::Refused(_) => RunError::Failed(e.to_string()),
         StartError::Failed(m) => RunError::Failed(m),
     })?;
     let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), &s.name);

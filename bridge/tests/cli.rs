@@ -87,22 +87,69 @@ fn bad_input_gets_a_clear_error_and_exit_code() {
         ("nan.toml", "[plant]\nc2 = nan", "plant.c2"),
         ("beta.toml", "[selection]\nbeta = -0.1", "selection.beta"),
         ("unknown.toml", "[controller]\nQQ = 1", "QQ"),
-        ("overlap.toml", "[selection]\noverlap_time = 3.0", "overlap"),
+        (
+            "overlap.toml",
+            "[selection]\noverlap_time = 3.0",
+            "selection.overlap_time",
+        ),
+        // Each of these crashed, stalled or exhausted a command before it was bounded.
+        (
+            "huge.toml",
+            "[plant]\nactuators = 4294967296",
+            "plant.actuators",
+        ),
+        (
+            "wide.toml",
+            "[plant]\nactuators = 100000",
+            "plant.actuators",
+        ),
+        ("long.toml", "duration = 1e12", "duration"),
+        ("fine.toml", "dt = 1e-9", "dt"),
+        (
+            "grid.toml",
+            "[plant]\nnoise_step = 1e-12",
+            "plant.noise_step",
+        ),
+        ("escape.toml", "name = \"../../x\"", "name"),
+        ("abs.toml", "name = \"/tmp/x\"", "name"),
+        (
+            "far.toml",
+            "[reference]\nkind = \"step\"\namplitude = 1e300",
+            "reference.amplitude",
+        ),
     ];
     for (name, text, expected) in cases {
         let file = write(dir.path(), name, text);
-        let o = esaa(&[
-            "run",
-            &file,
-            "--out",
-            dir.path().join("o").to_str().unwrap(),
-        ]);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-        assert!(err.contains(expected), "{name}: {err}");
-        assert!(err.starts_with("esaa: error: "), "{name}: {err}");
-        assert!(!err.contains("panicked"), "{name}: {err}");
+        // Every command that reads a scenario: the same code and the same message.
+        let mut messages = Vec::new();
+        for args in [
+            vec![
+                "run",
+                &file,
+                "--out",
+                dir.path().join("o").to_str().unwrap(),
+            ],
+            vec![
+                "run",
+                &file,
+                "--in-process",
+                "--out",
+                dir.path().join("o").to_str().unwrap(),
+            ],
+            vec!["phase1", &file],
+        ] {
+            let o = esaa(&args);
+            let err = String::from_utf8_lossy(&o.stderr).into_owned();
+            assert_eq!(o.status.code(), Some(2), "{name} {args:?}: {err}");
+            assert!(err.contains(expected), "{name}: {err}");
+            assert!(err.contains(name), "{name}: the file is not named: {err}");
+            assert!(err.starts_with("esaa: error: "), "{name}: {err}");
+            assert!(!err.contains("panicked"), "{name}: {err}");
+            messages.push(err);
+        }
+        assert!(messages.windows(2).all(|w| w[0] == w[1]), "{messages:?}");
     }
+    assert!(!dir.path().join("x").exists() && !Path::new("/tmp/x/metrics.json").exists());
     let o = esaa(&["run", "/nonexistent/x.toml"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/x.toml"));
@@ -119,7 +166,7 @@ fn fmu_and_replay_refuse_bad_input_clearly() {
         dir.path().join("x.fmu").to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("actuators must be 1..=999, got 0"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("actuators must be 1..=200, got 0"));
     let o = esaa(&[
         "fmu",
         "--binary",

@@ -39,6 +39,12 @@ impl Default for Reference {
     }
 }
 
+/// Largest reference amplitude, cm: far beyond any soft actuator's stroke, far below where the
+/// cost J and the gains lose their precision.
+pub const MAX_AMPLITUDE: f64 = 1e3;
+/// Highest reference frequency, Hz (a scenario's dt must also sample it: see esaa-cosim).
+pub const MAX_FREQUENCY: f64 = 1e3;
+
 impl Reference {
     /// Dimension p of the generator state r.
     pub fn dim(&self) -> usize {
@@ -86,6 +92,7 @@ impl Reference {
     }
 
     /// Checks the numbers; the error names the field.
+    /// Checks amplitude and frequency against [`MAX_AMPLITUDE`] and [`MAX_FREQUENCY`].
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         let (amplitude, frequency) = match *self {
             Reference::Step { amplitude } => (amplitude, 0.0),
@@ -94,13 +101,16 @@ impl Reference {
                 frequency,
             } => (amplitude, frequency),
         };
-        if !amplitude.is_finite() {
-            return Err(("amplitude", format!("must be finite, got {amplitude}")));
+        if !(amplitude.is_finite() && amplitude.abs() <= MAX_AMPLITUDE) {
+            return Err((
+                "amplitude",
+                format!("must be finite and within +-{MAX_AMPLITUDE:e} cm, got {amplitude}"),
+            ));
         }
-        if !(frequency.is_finite() && frequency >= 0.0) {
+        if !(frequency.is_finite() && (0.0..=MAX_FREQUENCY).contains(&frequency)) {
             return Err((
                 "frequency",
-                format!("must be finite and >= 0, got {frequency}"),
+                format!("must be finite and in [0, {MAX_FREQUENCY:e}] Hz, got {frequency}"),
             ));
         }
         Ok(())

@@ -10,6 +10,24 @@ pub struct InvalidSetting {
     pub reason: String,
 }
 
+/// Longest active or rest time, s.
+pub const MAX_SELECTION_TIME: f64 = 1e5;
+
+fn within(
+    field: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    unit: &str,
+) -> Result<(), InvalidSetting> {
+    check(
+        field,
+        value,
+        (lo..=hi).contains(&value),
+        &format!("in [{lo:e}, {hi:e}] {unit}").trim_end().to_string(),
+    )
+}
+
 fn check(field: &'static str, value: f64, ok: bool, what: &str) -> Result<(), InvalidSetting> {
     if value.is_finite() && ok {
         Ok(())
@@ -58,17 +76,19 @@ impl Default for Design {
 }
 
 impl Design {
+    /// Every weight within a range that keeps the Riccati equations well scaled.
     pub fn validate(&self) -> Result<(), InvalidSetting> {
-        check("gamma", self.gamma, self.gamma > 0.0, "> 0")?;
-        check("Q", self.q, self.q >= 0.0, ">= 0")?;
-        check("R", self.r, self.r > 0.0, "> 0")?;
-        check("P0", self.p0, self.p0 >= 0.0, ">= 0")?;
-        check("V", self.v, self.v >= 0.0, ">= 0")?;
-        check(
+        within("gamma", self.gamma, 1e-6, 1e3, "1/s")?;
+        within("Q", self.q, 0.0, 1e9, "")?;
+        within("R", self.r, 1e-9, 1e9, "")?;
+        within("P0", self.p0, 0.0, 1e6, "")?;
+        within("V", self.v, 0.0, 1e6, "")?;
+        within(
             "W",
             self.w,
-            self.w > 0.0,
-            "> 0 (the estimator divides by it)",
+            1e-12,
+            1e6,
+            "cm2 (> 0: the estimator divides by it)",
         )?;
         Ok(())
     }
@@ -119,12 +139,12 @@ impl Default for Selection {
 
 impl Selection {
     pub fn validate(&self, actuators: usize) -> Result<(), InvalidSetting> {
-        check("beta", self.beta, self.beta >= 0.0, ">= 0")?;
+        within("beta", self.beta, 0.0, 1e6, "")?;
         check(
             "active_time",
             self.active_time,
-            self.active_time > 0.0,
-            "> 0",
+            self.active_time > 0.0 && self.active_time <= MAX_SELECTION_TIME,
+            &format!("> 0 and <= {MAX_SELECTION_TIME:e} s"),
         )?;
         check(
             "rest_time",
@@ -132,9 +152,17 @@ impl Selection {
             (0.0..=self.active_time).contains(&self.rest_time),
             "between 0 and active_time (T~ <= T)",
         )?;
-        if let Some(t) = self.overlap_time {
-            check("overlap_time", t, t >= 0.0, ">= 0")?;
-        }
+        // T^, given or (T - T~)/2, sets the switching period Delta = T - T^ in either mode.
+        let t_hat = self
+            .overlap_time
+            .unwrap_or((self.active_time - self.rest_time) / 2.0);
+        let most = self.active_time.min(self.rest_time);
+        check(
+            "overlap_time",
+            t_hat,
+            (0.0..=most).contains(&t_hat),
+            &format!("(T^, given or (T - T~)/2) between 0 and min(T, T~) = {most} s"),
+        )?;
         if let Some(k) = self.kstar {
             if k == 0 || k > actuators {
                 return Err(InvalidSetting {

@@ -47,8 +47,16 @@ pub fn incidence(n: usize) -> DMatrix<f64> {
 impl Lti {
     /// A = [[0, I], [-K/m~, -D/m~]], B = [[0], [E/m~]], C = e_2n', with the alpha-scaled
     /// coefficients of the equivalent single strand.
+    ///
+    /// Panics when `p.actuators` exceeds [`MAX_ACTUATORS`](crate::MAX_ACTUATORS) (validated
+    /// parameters never do): the sizes below must not overflow.
     pub fn new(p: &Params) -> Self {
         let n = p.actuators;
+        assert!(
+            n <= crate::MAX_ACTUATORS,
+            "Lti::new: {n} actuators, at most {} (validate the parameters first)",
+            crate::MAX_ACTUATORS
+        );
         let masses = 2 * n;
         let mass = p.alpha * p.m;
         let k = chain_matrix(n, p.alpha * p.k1, p.alpha * p.k2) / mass;

@@ -89,8 +89,11 @@ impl Default for Params {
 impl Params {
     /// Checks every field against [`RANGES`]; the error names the first bad one.
     pub fn validate(&self) -> Result<(), InvalidParam> {
-        if self.actuators == 0 {
-            return Err(InvalidParam::new("actuators", "must be at least 1"));
+        if !(1..=MAX_ACTUATORS).contains(&self.actuators) {
+            return Err(InvalidParam::new(
+                "actuators",
+                format!("must be 1..={MAX_ACTUATORS}, got {}", self.actuators),
+            ));
         }
         for &(field, lo, hi, unit) in RANGES {
             let value = match field {
@@ -127,6 +130,10 @@ impl Params {
         self.noise && (self.v > 0.0 || self.w > 0.0)
     }
 }
+
+/// The largest array: its model has 4n = 800 states, its discretisation a 1800 x 1800 matrix
+/// exponential (26 MB), so no valid array can exhaust memory or overflow a size.
+pub const MAX_ACTUATORS: usize = 200;
 
 /// Allowed range (inclusive) and unit of every numeric parameter: wide enough for any
 /// soft-actuator array, narrow enough that the chain's matrices, a step and the heating b u²
@@ -186,8 +193,9 @@ mod tests {
     #[test]
     fn bad_values_name_the_field() {
         type Break = fn(&mut Params);
-        let cases: [(Break, &str); 10] = [
+        let cases: [(Break, &str); 11] = [
             (|p| p.actuators = 0, "actuators"),
+            (|p| p.actuators = 1 << 32, "actuators"),
             (|p| p.m = -1.0, "m"),
             (|p| p.k2 = f64::NAN, "k2"),
             (|p| p.c1 = -0.1, "c1"),

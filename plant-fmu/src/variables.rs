@@ -62,8 +62,12 @@ pub const UNITS: &[(&str, [i8; 3], f64)] = &[
     ("1/s", [0, 0, -1], 1.0),
 ];
 
-/// The largest array the value-reference layout below supports.
-pub const MAX_ACTUATORS: usize = 999;
+/// The largest array: the model's (the value-reference layout below would allow 999).
+pub const MAX_ACTUATORS: usize = esaa_model::MAX_ACTUATORS;
+const _: () = assert!(
+    MAX_ACTUATORS <= 999,
+    "value references of arrays are base + 1..=999"
+);
 
 /// Value references: scalars below 100, arrays in blocks of 1000 (index i at base + i).
 pub mod vr {

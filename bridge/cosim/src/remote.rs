@@ -131,7 +131,11 @@ impl RemoteController {
             v: VERSION,
             run: run.clone(),
             plant,
-            scenario: Box::new(scenario.clone()),
+            scenario: Box::new(Scenario {
+                // The master's own business: FMU path and preload libraries stay here.
+                fmu: Default::default(),
+                ..scenario.clone()
+            }),
         })?;
         let ready = link.wait_for_ready(duration(timeouts.plan))?;
         Ok((link, ready))

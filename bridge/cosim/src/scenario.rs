@@ -1,6 +1,6 @@
 //! Scenario files (TOML): plant, reference, controller design and selection, with defaults.
 
-use esaa_controller::{Design, Reference, Selection};
+use esaa_controller::{Design, Mode, Reference, Selection};
 use esaa_model::Params;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -44,6 +44,47 @@ pub struct FmuSection {
     /// Shared libraries to load, with their symbols global, before the FMU's binary: for FMUs
     /// that expect their host to provide them, e.g. pythonfmu FMUs need libpython3.X.so.
     pub preload: Vec<String>,
+}
+
+impl FmuSection {
+    fn validate(&self) -> Result<(), String> {
+        use limits::{MAX_PATH, MAX_PATTERN, MAX_PRELOAD};
+        if self.path.len() > MAX_PATH {
+            return Err(format!(
+                "path: {} bytes, at most {MAX_PATH}",
+                self.path.len()
+            ));
+        }
+        for (field, pattern) in [
+            ("input", &self.input),
+            ("output", &self.output),
+            ("true_output", &self.true_output),
+            ("temperature", &self.temperature),
+        ] {
+            if pattern.len() > MAX_PATTERN {
+                return Err(format!(
+                    "{field}: {} bytes, at most {MAX_PATTERN}",
+                    pattern.len()
+                ));
+            }
+        }
+        for (field, pattern) in [("input", &self.input), ("temperature", &self.temperature)] {
+            if !pattern.is_empty() && !pattern.contains("{i}") {
+                return Err(format!(
+                    "{field}: {pattern:?} must contain {{i}}, the actuator number"
+                ));
+            }
+        }
+        if self.output.is_empty() {
+            return Err("output: must name the measured output".into());
+        }
+        if self.preload.len() > MAX_PRELOAD || self.preload.iter().any(|p| p.len() > MAX_PATH) {
+            return Err(format!(
+                "preload: at most {MAX_PRELOAD} paths of at most {MAX_PATH} bytes"
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for FmuSection {
@@ -109,50 +150,130 @@ impl Scenario {
         Ok(s)
     }
 
-    /// Checks every value; the message starts with the field's path.
+    /// Checks every value against its range and the run's total size against [`limits`]; the
+    /// message starts with the field's path. The one validation of scenario files and of the
+    /// scenarios in `start` messages.
     pub fn validate(&self) -> Result<(), String> {
-        if !(self.duration.is_finite() && self.duration > 0.0) {
+        use limits::*;
+        check_name(&self.name).map_err(|e| format!("name: {e}"))?;
+        if self.description.len() > MAX_TEXT {
             return Err(format!(
-                "duration: must be finite and > 0, got {}",
+                "description: {} bytes, at most {MAX_TEXT}",
+                self.description.len()
+            ));
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= MAX_DURATION) {
+            return Err(format!(
+                "duration: must be > 0 and <= {MAX_DURATION:e} s, got {}",
                 self.duration
             ));
         }
-        if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= self.duration) {
+        if !(self.dt.is_finite() && self.dt >= MIN_DT && self.dt <= self.duration) {
             return Err(format!(
-                "dt: must be finite, > 0 and at most the duration, got {}",
+                "dt: must be >= {MIN_DT:e} s and at most the duration, got {}",
                 self.dt
             ));
         }
+        let steps = self.duration / self.dt;
+        if steps.round() > MAX_STEPS as f64 {
+            return Err(format!(
+                "dt: duration / dt = {steps:.3e} steps, at most {MAX_STEPS:e}"
+            ));
+        }
         self.plant.validate().map_err(|e| format!("plant.{e}"))?;
+        let n = self.plant.actuators;
+        // Checked: n <= MAX_ACTUATORS and steps <= MAX_STEPS, so this is far from overflow.
+        let trace = self.steps().saturating_mul(5 + 3 * n as u64);
+        if trace > MAX_TRACE_VALUES {
+            return Err(format!(
+                "duration: {} steps of {n} actuators make a trace of {trace:.3e} values, at most {MAX_TRACE_VALUES:e} (shorten the run or lengthen dt)",
+                self.steps()
+            ));
+        }
+        let intervals = self.duration / self.plant.noise_step;
+        if intervals > MAX_NOISE_INTERVALS {
+            return Err(format!(
+                "plant.noise_step: the run spans {intervals:.3e} noise intervals, at most {MAX_NOISE_INTERVALS:e}"
+            ));
+        }
         self.reference
             .validate()
             .map_err(|(f, r)| format!("reference.{f}: {r}"))?;
+        if let Reference::Sinusoid { frequency, .. } = &self.reference {
+            let frequency = *frequency;
+            if frequency * self.dt > 0.5 {
+                return Err(format!(
+                    "reference.frequency: {frequency} Hz is above the Nyquist frequency 1/(2 dt) = {} Hz",
+                    0.5 / self.dt
+                ));
+            }
+        }
         self.controller
             .validate()
             .map_err(|e| format!("controller.{e}"))?;
         self.selection
-            .validate(self.plant.actuators)
+            .validate(n)
             .map_err(|e| format!("selection.{e}"))?;
-        for (field, pattern) in [
-            ("input", &self.fmu.input),
-            ("temperature", &self.fmu.temperature),
-        ] {
-            if !pattern.is_empty() && !pattern.contains("{i}") {
-                return Err(format!(
-                    "fmu.{field}: {pattern:?} must contain {{i}}, the actuator number"
-                ));
-            }
+        let windows = self.duration / self.selection.switch_period();
+        if self.selection.mode == Mode::Switching && windows > MAX_WINDOWS {
+            return Err(format!(
+                "selection.active_time: the run has {windows:.3e} switching windows, at most {MAX_WINDOWS:e}"
+            ));
         }
-        if self.fmu.output.is_empty() {
-            return Err("fmu.output: must name the measured output".into());
-        }
-        Ok(())
+        self.fmu.validate().map_err(|e| format!("fmu.{e}"))
     }
 
     /// Number of control steps, duration / dt rounded to the nearest whole step.
     pub fn steps(&self) -> u64 {
         (self.duration / self.dt).round().max(1.0) as u64
     }
+}
+
+/// Upper bounds of a scenario: what one run may cost in steps, memory and planning. Every
+/// scenario, from a file or a network message, is held to them.
+pub mod limits {
+    /// Simulated time, s (27.8 h).
+    pub const MAX_DURATION: f64 = 1e5;
+    /// Smallest communication step, s.
+    pub const MIN_DT: f64 = 1e-6;
+    /// Lockstep steps of one run.
+    pub const MAX_STEPS: u64 = 10_000_000;
+    /// Values of one trace, steps x (5 + 3 n): 2 GB of f64 at most.
+    pub const MAX_TRACE_VALUES: u64 = 250_000_000;
+    /// Noise intervals the plant draws for over the run.
+    pub const MAX_NOISE_INTERVALS: f64 = 1e8;
+    /// Phase 2 switching windows of one run.
+    pub const MAX_WINDOWS: f64 = 1e5;
+    /// Longest scenario name; names are also folder names.
+    pub const MAX_NAME: usize = 64;
+    /// Longest description, bytes.
+    pub const MAX_TEXT: usize = 4096;
+    /// Longest FMU or library path, bytes.
+    pub const MAX_PATH: usize = 4096;
+    /// Longest variable-name pattern of the [fmu] section, bytes.
+    pub const MAX_PATTERN: usize = 256;
+    /// Most libraries to preload.
+    pub const MAX_PRELOAD: usize = 16;
+}
+
+/// A scenario name: 1..=64 of `A-Z a-z 0-9 . _ -`, not starting with `.` or `-`, so that
+/// `results/<name>` is always a folder inside `results/`.
+pub fn check_name(name: &str) -> Result<(), String> {
+    use limits::MAX_NAME;
+    let ok_char = |c: char| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-');
+    if name.is_empty() || name.len() > MAX_NAME {
+        return Err(format!(
+            "must have 1 to {MAX_NAME} characters, got {}",
+            name.len()
+        ));
+    }
+    if !name.chars().all(ok_char) || name.starts_with(['.', '-']) {
+        let shown: String = name.chars().take(MAX_NAME).collect();
+        return Err(format!(
+            "{shown:?}: only letters, digits, '.', '_' and '-', not first '.' or '-'"
+        ));
+    }
+    Ok(())
 }
 
 /// The paper's five cases, embedded so `esaa paper` needs no files.
@@ -200,6 +321,20 @@ mod tests {
     }
 
     #[test]
+    fn a_huge_name_is_refused_and_echoed_bounded() {
+        let name = "a".repeat(50 << 20);
+        let err = parse(&format!("name = \"{name}\""))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("name: must have 1 to 64 characters"),
+            "{}",
+            &err[..200]
+        );
+        assert!(err.len() < 200, "the error echoes {} bytes", err.len());
+    }
+
+    #[test]
     fn paper_cases_load() {
         for i in 0..5 {
             let s = paper_case(i);
@@ -223,6 +358,25 @@ mod tests {
             ),
             ("duration = \"long\"", "duration"),
             ("[controller\n", "bad.toml"),
+            // Hostile sizes: each would crash, stall or exhaust a peer if it passed.
+            ("[plant]\nactuators = 4294967296", "plant.actuators"),
+            ("[plant]\nactuators = 2305843009213693952", "plant.actuators"),
+            ("[plant]\nactuators = 1000000000000", "plant.actuators"),
+            ("[plant]\nactuators = 100000", "plant.actuators"),
+            ("duration = 1e12", "duration"),
+            ("dt = 1e-9", "dt"),
+            ("duration = 20000.0\ndt = 1e-3", "dt"),
+            ("[plant]\nnoise_step = 1e-12", "plant.noise_step"),
+            ("duration = 1000.0\n[plant]\nnoise_step = 1e-6", "plant.noise_step"),
+            ("name = \"../../x\"", "name"),
+            ("name = \"/tmp/x\"", "name"),
+            ("name = \"\"", "name"),
+            ("[reference]\nkind = \"step\"\namplitude = 1e300", "reference.amplitude"),
+            ("[reference]\nkind = \"sinusoid\"\nfrequency = 900.0", "reference.frequency"),
+            ("[selection]\noverlap_time = 3.0", "selection.overlap_time"),
+            ("[selection]\nrest_time = 1.0", "selection.overlap_time"),
+            ("[controller]\nR = 1e300", "controller.R"),
+            ("[fmu]\npreload = [\"a\",\"a\",\"a\",\"a\",\"a\",\"a\",\"a\",\"a\",\"a\",\"a\",\"a\",\"a\",\"a\",\"a\",\"a\",\"a\",\"a\"]", "fmu.preload"),
         ];
         for (text, field) in cases {
             let err = parse(text).unwrap_err().to_string();
