@@ -24,7 +24,7 @@ fn within(
         field,
         value,
         (lo..=hi).contains(&value),
-        &format!("in [{lo:e}, {hi:e}] {unit}").trim_end().to_string(),
+        format!("in [{lo:e}, {hi:e}] {unit}").trim_end(),
     )
 }
 
