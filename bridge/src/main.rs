@@ -105,6 +105,9 @@ struct LinkArgs {
     network: Network,
     #[command(flatten)]
     timeouts: Timeouts,
+    /// Run on the controller with this id (its --name) instead of the first free one.
+    #[arg(long)]
+    controller: Option<String>,
 }
 
 /// Where the runs of one command get their plant FMU and controller.
@@ -127,6 +130,7 @@ impl Link {
         let mut options = CosimOptions {
             network: args.network.clone(),
             timeouts: args.timeouts,
+            controller: args.controller.clone(),
         };
         let work = tempfile::Builder::new()
             .prefix("esaa-run-")

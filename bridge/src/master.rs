@@ -214,6 +214,8 @@ impl PlantLink for FmuPlant {
 pub struct CosimOptions {
     pub network: Network,
     pub timeouts: Timeouts,
+    /// Run on this controller (by its id) instead of the first free one.
+    pub controller: Option<String>,
 }
 
 /// A controller peer started for this master, stopped when dropped.
@@ -281,11 +283,17 @@ pub fn run(
         steps: s.steps(),
         model: fmu.description.model_name.clone(),
     };
-    let (mut link, ready) = RemoteController::start(&options.network, s, info, &options.timeouts)
-        .map_err(|e| match e {
+    let (mut link, ready) = RemoteController::start(
+        &options.network,
+        s,
+        info,
+        &options.timeouts,
+        options.controller.as_deref(),
+    )
+    .map_err(|e| match e {
         // The scenario passed the same validation here: a refusal is the controller's (busy,
         // cannot plan, another version), a failed run.
-        StartError::Refused(_) => RunError::Failed(e.to_string()),
+        StartError::Refused(..) => RunError::Failed(e.to_string()),
         StartError::Failed(m) => RunError::Failed(m),
     })?;
     let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), &s.name);

@@ -252,131 +252,236 @@ fn a_dead_master_is_noticed_and_the_controller_serves_the_next_run() {
     assert!(log.contains("finished after 1000 steps"), "{log}");
 }
 
-/// A hand-written peer on the master's side of the protocol, to send what a correct master
-/// never would.
-struct RawMaster {
+/// A hand-written zenoh peer, to send what a correct master or controller never would and to
+/// watch what goes by, as an attacker on the same network can.
+struct Raw {
+    session: zenoh::Session,
     events: mpsc::Receiver<Event>,
-    publisher: zenoh::pubsub::Publisher<'static>,
-    _subs: (zenoh::pubsub::Subscriber<()>, zenoh::pubsub::Subscriber<()>),
-    _session: zenoh::Session,
+    tx: mpsc::Sender<Event>,
+    subs: Vec<zenoh::pubsub::Subscriber<()>>,
+    tokens: Vec<zenoh::liveliness::LivelinessToken>,
 }
 
-impl RawMaster {
-    fn connect(endpoint: &str) -> RawMaster {
+impl Raw {
+    fn connect(endpoint: &str) -> Raw {
         let net = Network {
             connect: vec![endpoint.into()],
             ..Network::default()
         };
         let session = transport::open(&net).unwrap();
         let (tx, events) = mpsc::channel();
-        let subs = transport::feed(
-            &session,
-            &protocol::to_master("default"),
-            &protocol::controller_token("default"),
+        Raw {
+            session,
+            events,
             tx,
+            subs: Vec::new(),
+            tokens: Vec::new(),
+        }
+    }
+
+    fn listen(&mut self, key: &str) {
+        let sub = transport::subscribe(&self.session, key, self.tx.clone()).unwrap();
+        self.subs.push(sub);
+    }
+
+    /// The id of the first controller to show up.
+    fn controller(&mut self) -> String {
+        let watch = transport::watch_liveliness(
+            &self.session,
+            &protocol::controllers_alive("default"),
+            self.tx.clone(),
         )
         .unwrap();
-        let publisher = session
-            .declare_publisher(protocol::to_controller("default"))
+        self.subs.push(watch);
+        loop {
+            if let Event::Alive(key) = self.events.recv_timeout(Duration::from_secs(20)).unwrap() {
+                return protocol::controller_of(&key).unwrap().to_owned();
+            }
+        }
+    }
+
+    fn put(&self, key: &str, bytes: Vec<u8>) {
+        self.session.put(key, bytes).wait().unwrap();
+    }
+
+    /// The next decodable message within `timeout`, or `None`.
+    fn next(&self, timeout: Duration) -> Option<Message> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match self.events.recv_timeout(left) {
+                Ok(Event::Message(bytes)) => {
+                    if let Ok(m) = Message::decode(&bytes) {
+                        return Some(m);
+                    }
+                }
+                Ok(_) => continue,
+                Err(_) => return None,
+            }
+        }
+    }
+
+    /// Starts `run` of `s` on controller `cid` as a master would (holding the run's token) and
+    /// returns the answer.
+    fn start(&mut self, cid: &str, run: &str, s: &esaa_cosim::Scenario) -> Message {
+        let token = self
+            .session
+            .liveliness()
+            .declare_token(protocol::master_alive("default", run))
             .wait()
             .unwrap();
-        let m = RawMaster {
-            events,
-            publisher,
-            _subs: subs,
-            _session: session,
-        };
-        loop {
-            if let Event::Alive(_) = m.events.recv_timeout(Duration::from_secs(10)).unwrap() {
-                return m;
-            }
-        }
-    }
-
-    fn send(&self, bytes: Vec<u8>) {
-        self.publisher.put(bytes).wait().unwrap();
-    }
-
-    fn reply(&self) -> Message {
-        loop {
-            match self
-                .events
-                .recv_timeout(Duration::from_secs(30))
-                .expect("a reply")
-            {
-                Event::Message(bytes) => return Message::decode(&bytes).unwrap(),
-                _ => continue,
-            }
-        }
-    }
-
-    fn start(&self, run: &str) {
-        let mut s = paper_case(0);
-        s.duration = 0.01;
+        self.tokens.push(token);
+        self.listen(&protocol::to_master("default", run));
         let plant = PlantInfo {
-            actuators: 10,
+            actuators: s.plant.actuators,
             dt: s.dt,
             steps: s.steps(),
             model: "raw".into(),
         };
-        self.send(
+        self.put(
+            &protocol::controller_start("default", cid),
             Message::Start {
                 v: VERSION,
                 run: run.into(),
                 plant,
-                scenario: Box::new(s),
+                scenario: Box::new(s.clone()),
             }
             .encode(),
         );
-        assert!(matches!(self.reply(), Message::Ready { .. }));
+        self.next(Duration::from_secs(60))
+            .expect("an answer to the start")
+    }
+
+    fn measure(&self, run: &str, step: u64) {
+        self.put(
+            &protocol::to_controller("default", run),
+            Message::Measurement {
+                v: VERSION,
+                run: run.into(),
+                step,
+                nonce: step,
+                t: step as f64 * 1e-3,
+                y: 0.0,
+            }
+            .encode(),
+        );
     }
 }
 
-fn error_text(m: Message) -> String {
+fn short(i: usize) -> esaa_cosim::Scenario {
+    let mut s = paper_case(i);
+    s.duration = 0.01;
+    s
+}
+
+fn refusal(m: Message) -> (protocol::ErrorCode, String) {
     match m {
-        Message::Error { message, .. } => message,
+        Message::Error { code, message, .. } => (code, message),
         other => panic!("expected an error, got {other:?}"),
     }
 }
 
 #[test]
-fn wrong_steps_versions_and_garbage_are_rejected_and_the_controller_lives_on() {
+fn crash_and_memory_starts_are_refused_and_the_controller_serves_on() {
     let peer = Peer::start(&["--quiet"]);
-    let raw = RawMaster::connect(&peer.endpoint);
-    raw.start("r1");
-    raw.send(
-        Message::Measurement {
-            v: VERSION,
-            run: "r1".into(),
-            step: 5,
-            t: 0.005,
-            y: 0.0,
-        }
-        .encode(),
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    // Each of these crashed or exhausted the controller before scenarios were bounded.
+    for (i, n) in [1usize << 32, 1 << 61, 1_000_000_000_000, 100_000]
+        .into_iter()
+        .enumerate()
+    {
+        let mut s = short(0);
+        s.plant.actuators = n;
+        let (code, message) = refusal(raw.start(&cid, &format!("crash{i}"), &s));
+        assert_eq!(code, protocol::ErrorCode::BadScenario, "{message}");
+        assert!(message.contains("plant.actuators"), "{message}");
+    }
+    let mut s = short(0);
+    s.duration = 1e12;
+    let (code, message) = refusal(raw.start(&cid, "memory", &s));
+    assert_eq!(code, protocol::ErrorCode::BadScenario);
+    assert!(message.contains("duration"), "{message}");
+    // Still serving, and a second start of the active run is ignored.
+    assert!(matches!(
+        raw.start(&cid, "ok", &short(0)),
+        Message::Ready { .. }
+    ));
+    raw.put(
+        &protocol::controller_start("default", &cid),
+        br#"{"type":"start","v":2,"run":"ok"}"#.to_vec(),
     );
-    assert!(error_text(raw.reply()).contains("measurement for step 5, expected step 0"));
-    raw.send(br#"{"type":"stop","v":99,"run":"r1"}"#.to_vec());
-    assert!(error_text(raw.reply()).contains("protocol version 99 received"));
-    raw.send(b"\x00\x01 not json".to_vec());
-    assert!(error_text(raw.reply()).contains("malformed message"));
-    // Still serving: a correct run goes through.
-    raw.start("r2");
-    raw.send(
-        Message::Measurement {
-            v: VERSION,
-            run: "r2".into(),
-            step: 0,
-            t: 0.0,
-            y: 0.0,
-        }
-        .encode(),
-    );
-    assert!(matches!(raw.reply(), Message::Command { step: 0, .. }));
+    raw.measure("ok", 0);
+    assert!(matches!(
+        raw.next(Duration::from_secs(10)),
+        Some(Message::Command { step: 0, .. })
+    ));
 }
 
-/// A fake controller: ready at once, then answering every measurement with `answer(run)`; the
-/// master's exit code and stderr.
-fn master_against_fake(answer: fn(String) -> Vec<u8>) -> (Option<i32>, String) {
+#[test]
+fn a_heavy_plan_neither_delays_another_run_nor_outlives_its_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let peer = Peer::start(&["--plan-budget", "5"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    // 120 actuators: valid, and minutes of Phase 1. Its answer comes later.
+    let mut heavy = paper_case(3);
+    heavy.plant.actuators = 120;
+    heavy.selection.kstar = None;
+    let heavy_run = "heavy";
+    let token = raw
+        .session
+        .liveliness()
+        .declare_token(protocol::master_alive("default", heavy_run))
+        .wait()
+        .unwrap();
+    raw.listen(&protocol::to_master("default", heavy_run));
+    raw.put(
+        &protocol::controller_start("default", &cid),
+        Message::Start {
+            v: VERSION,
+            run: heavy_run.into(),
+            plant: PlantInfo {
+                actuators: 120,
+                dt: heavy.dt,
+                steps: heavy.steps(),
+                model: "raw".into(),
+            },
+            scenario: Box::new(heavy),
+        }
+        .encode(),
+    );
+    peer.wait_for("run heavy (paper-case4): planning");
+    // Meanwhile an honest run is planned and served to the end, equal to the in-process run.
+    let file = case(dir.path(), 4, 2.0, false);
+    let out = dir.path().join("co");
+    check(
+        &master(&file, &peer.endpoint, &out, &[])
+            .wait_with_output()
+            .unwrap(),
+    );
+    let inproc = dir.path().join("in");
+    check(
+        &esaa()
+            .args(["run", "--in-process"])
+            .arg(&file)
+            .arg("--out")
+            .arg(&inproc)
+            .output()
+            .unwrap(),
+    );
+    assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
+    let (code, message) = refusal(raw.next(Duration::from_secs(60)).expect("the heavy answer"));
+    assert_eq!(code, protocol::ErrorCode::Budget, "{message}");
+    drop(token);
+    let log = peer.log();
+    assert!(log.contains("finished after 2000 steps"), "{log}");
+}
+
+/// A fake controller: a token, a start key, and `answer` for each message it gets.
+fn fake_controller(
+    answer: fn(Message) -> Option<Vec<u8>>,
+) -> (String, std::thread::JoinHandle<()>) {
     let port = transport::free_loopback_port().unwrap();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let net = Network {
@@ -384,93 +489,153 @@ fn master_against_fake(answer: fn(String) -> Vec<u8>) -> (Option<i32>, String) {
         ..Network::default()
     };
     let session = transport::open(&net).unwrap();
-    let _token = session
-        .liveliness()
-        .declare_token(protocol::controller_token("default"))
-        .wait()
+    let handle = std::thread::spawn(move || {
+        let _token = session
+            .liveliness()
+            .declare_token(protocol::controller_alive("default", "fake"))
+            .wait()
+            .unwrap();
+        let (tx, rx) = mpsc::channel();
+        let _a = transport::subscribe(
+            &session,
+            &protocol::controller_start("default", "fake"),
+            tx.clone(),
+        )
         .unwrap();
-    let publisher = session
-        .declare_publisher(protocol::to_master("default"))
-        .wait()
-        .unwrap();
-    let (tx, rx) = mpsc::channel();
-    let _subs = transport::feed(
-        &session,
-        &protocol::to_controller("default"),
-        &protocol::master_tokens("default"),
-        tx,
-    )
-    .unwrap();
-    let fake = std::thread::spawn(move || {
-        while let Ok(e) = rx.recv_timeout(Duration::from_secs(30)) {
+        let _b = transport::subscribe(&session, "esaa/default/run/*/to_controller", tx).unwrap();
+        while let Ok(e) = rx.recv_timeout(Duration::from_secs(15)) {
             let Event::Message(bytes) = e else { continue };
-            let reply = match Message::decode(&bytes).unwrap() {
-                Message::Start { run, .. } => Message::Ready {
-                    v: VERSION,
-                    run,
-                    plan: protocol::PlanSummary {
-                        kstar: 1,
-                        kstar_pinned: false,
-                        phase1: protocol::Phase1 {
-                            kstar: 1,
-                            steps: vec![],
-                        },
-                        sets: vec![],
-                        plan_time_s: 0.0,
-                    },
-                }
-                .encode(),
-                Message::Measurement { run, .. } => answer(run),
-                _ => return,
+            let Ok(m) = Message::decode(&bytes) else {
+                continue;
             };
-            publisher.put(reply).wait().unwrap();
+            let run = m.run().to_owned();
+            if let Some(reply) = answer(m) {
+                session
+                    .put(protocol::to_master("default", &run), reply)
+                    .wait()
+                    .unwrap();
+            }
         }
     });
+    (endpoint, handle)
+}
+
+fn implausible_ready(m: Message) -> Option<Vec<u8>> {
+    match m {
+        Message::Start { run, .. } => Some(
+            Message::Ready {
+                v: VERSION,
+                run,
+                controller: "fake".into(),
+                plan: protocol::PlanSummary {
+                    kstar: 1,
+                    kstar_pinned: false,
+                    phase1: protocol::Phase1 {
+                        kstar: 1,
+                        steps: vec![],
+                    },
+                    sets: vec![],
+                    plan_time_s: 0.0,
+                },
+            }
+            .encode(),
+        ),
+        Message::Measurement {
+            run, step, nonce, ..
+        } => Some(
+            Message::Command {
+                v: VERSION,
+                run,
+                step,
+                nonce,
+                u: vec![1000.0; 10],
+                active: vec![true; 10],
+                y_hat: 0.0,
+                y_ref: 0.0,
+            }
+            .encode(),
+        ),
+        _ => None,
+    }
+}
+
+#[test]
+fn a_fake_controller_with_an_implausible_plan_is_refused_and_nothing_is_applied() {
+    let (endpoint, fake) = fake_controller(implausible_ready);
     let dir = tempfile::tempdir().unwrap();
     let file = case(dir.path(), 1, 1.0, false);
-    let o = master(&file, &endpoint, &dir.path().join("out"), &[])
+    let out = dir.path().join("out");
+    let o = master(&file, &endpoint, &out, &[])
         .wait_with_output()
         .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("implausible plan"), "{stderr}");
+    assert!(!out.join("trace.csv").exists(), "no step was taken");
     fake.join().unwrap();
-    (
-        o.status.code(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
 }
 
 #[test]
-fn a_controller_answering_the_wrong_step_fails_the_master_clearly() {
-    let (code, stderr) = master_against_fake(|run| {
-        Message::Command {
-            v: VERSION,
-            run,
-            step: 7,
-            u: vec![0.0; 10],
-            active: vec![false; 10],
-            y_hat: 0.0,
-            y_ref: 0.0,
+fn nonsense_from_a_controller_fails_the_master_clearly_not_fatally() {
+    // A controller that answers every measurement with garbage, another version, a command for
+    // the wrong step or without the measurement's nonce: never applied, the run fails in time.
+    fn garbage(m: Message) -> Option<Vec<u8>> {
+        match m {
+            // A genuine plan, so that only the commands are wrong.
+            Message::Start { run, scenario, .. } => Some(
+                Message::Ready {
+                    v: VERSION,
+                    run,
+                    controller: "fake".into(),
+                    plan: esaa_cosim::run::plan_run(&scenario, scenario.steps())
+                        .unwrap()
+                        .summary,
+                }
+                .encode(),
+            ),
+            Message::Measurement { run, step, .. } => Some(match step % 4 {
+                0 => b"{\"type\": \"command\", \"v\": 2, \"u\": ".to_vec(),
+                1 => format!(r#"{{"type":"stop","v":1,"run":"{run}"}}"#).into_bytes(),
+                2 => Message::Command {
+                    v: VERSION,
+                    run,
+                    step: step + 7,
+                    nonce: 0,
+                    u: vec![0.0; 10],
+                    active: vec![false; 10],
+                    y_hat: 0.0,
+                    y_ref: 0.0,
+                }
+                .encode(),
+                _ => Message::Command {
+                    v: VERSION,
+                    run,
+                    step,
+                    nonce: 12345,
+                    u: vec![0.0; 10],
+                    active: vec![false; 10],
+                    y_hat: 0.0,
+                    y_ref: 0.0,
+                }
+                .encode(),
+            }),
+            _ => None,
         }
-        .encode()
-    });
-    assert_eq!(code, Some(1), "{stderr}");
+    }
+    let (endpoint, fake) = fake_controller(garbage);
+    let dir = tempfile::tempdir().unwrap();
+    let file = case(dir.path(), 1, 1.0, false);
+    let out = dir.path().join("out");
+    let o = master(&file, &endpoint, &out, &[])
+        .wait_with_output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(
-        stderr.contains("command for step 7 while step 0 was asked"),
+        stderr.contains("no command from the controller"),
         "{stderr}"
     );
-}
-
-#[test]
-fn malformed_or_old_replies_fail_the_master_clearly_not_fatally() {
-    let (code, stderr) =
-        master_against_fake(|_| b"{\"type\": \"command\", \"v\": 1, \"u\": ".to_vec());
-    assert_eq!(code, Some(1), "{stderr}");
-    assert!(stderr.contains("malformed message"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
-    let (code, stderr) =
-        master_against_fake(|run| format!(r#"{{"type":"stop","v":2,"run":"{run}"}}"#).into_bytes());
-    assert_eq!(code, Some(1), "{stderr}");
-    assert!(
-        stderr.contains("protocol version 2 received, this peer speaks version 1"),
-        "{stderr}"
-    );
+    assert!(trace(&out).is_empty(), "nothing was applied");
+    fake.join().unwrap();
 }

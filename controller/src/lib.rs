@@ -13,7 +13,7 @@ mod settings;
 pub mod solvers;
 mod tracker;
 
-pub use plan::{plan, plan_phase1, Plan, PlanError, Segment};
+pub use plan::{plan, plan_phase1, plan_within, Budget, Plan, PlanError, Segment};
 pub use reference::Reference;
 pub use runtime::{Actuation, Controller, TickError};
 pub use settings::{Design, InvalidSetting, Mode, Selection};

@@ -7,9 +7,12 @@ use crate::{Design, InvalidSetting, Mode, Reference, Selection, Tracker, Trackin
 use esaa_model::Lti;
 use serde::Serialize;
 use std::collections::HashMap;
+use std::time::Instant;
 
 #[derive(Clone, Debug, thiserror::Error)]
 pub enum PlanError {
+    #[error("planning took longer than its budget of {0:.1} s and was cancelled")]
+    Budget(f64),
     #[error(transparent)]
     Setting(#[from] InvalidSetting),
     #[error("tracker for actuators {}: {source}", one_based(set))]
@@ -43,10 +46,32 @@ pub struct Plan {
     pub trackers: Vec<Tracker>,
 }
 
-/// Memo of solved trackers by actuator set.
+/// What one plan may cost: wall time, and the bytes of solved trackers kept for reuse.
+#[derive(Clone, Copy, Debug)]
+pub struct Budget {
+    /// Cancel the plan (between two tracker solves) once this instant has passed.
+    pub deadline: Option<Instant>,
+    /// Trackers beyond this many bytes are solved again when needed instead of kept: Phase 1
+    /// at n = 100 solves thousands of sets of 1.3 MB each; their costs are always kept.
+    pub memo_bytes: usize,
+}
+
+impl Default for Budget {
+    fn default() -> Self {
+        Self {
+            deadline: None,
+            memo_bytes: 256 << 20,
+        }
+    }
+}
+
+/// Memo of solved sets: every cost, and the trackers themselves within the budget's bytes.
 struct Trackers<'a> {
     problem: &'a TrackingProblem,
+    budget: Budget,
+    costs: HashMap<Vec<usize>, f64>,
     solved: HashMap<Vec<usize>, Tracker>,
+    bytes: usize,
 }
 
 /// Phase 1 alone (what `esaa phase1` reports), by the same code path as [`plan`].
@@ -59,28 +84,66 @@ pub fn plan_phase1(
     design.validate()?;
     selection.validate(lti.inputs())?;
     let problem = TrackingProblem::new(lti, reference, design);
-    Trackers {
-        problem: &problem,
-        solved: HashMap::new(),
-    }
-    .phase1(selection.beta)
+    Trackers::new(&problem, Budget::default()).phase1(selection.beta)
 }
 
-impl Trackers<'_> {
-    fn phase1(&mut self, beta: f64) -> Result<Phase1, PlanError> {
-        let n = self.problem.actuators();
-        phase1(n, beta, |s| self.get(s).map(|t| t.cost))
+impl<'a> Trackers<'a> {
+    fn new(problem: &'a TrackingProblem, budget: Budget) -> Self {
+        Self {
+            problem,
+            budget,
+            costs: HashMap::new(),
+            solved: HashMap::new(),
+            bytes: 0,
+        }
     }
 
-    fn get(&mut self, set: &[usize]) -> Result<&Tracker, PlanError> {
-        if !self.solved.contains_key(set) {
-            let t = self.problem.solve(set).map_err(|source| PlanError::Solve {
-                set: set.to_vec(),
-                source,
-            })?;
-            self.solved.insert(set.to_vec(), t);
+    fn phase1(&mut self, beta: f64) -> Result<Phase1, PlanError> {
+        let n = self.problem.actuators();
+        phase1(n, beta, |s| self.cost(s))
+    }
+
+    fn solve(&mut self, set: &[usize]) -> Result<Tracker, PlanError> {
+        if let Some(deadline) = self.budget.deadline {
+            let now = Instant::now();
+            if now > deadline {
+                return Err(PlanError::Budget(0.0));
+            }
         }
-        Ok(&self.solved[set])
+        self.problem.solve(set).map_err(|source| PlanError::Solve {
+            set: set.to_vec(),
+            source,
+        })
+    }
+
+    /// J*(G) of a set, solved once.
+    fn cost(&mut self, set: &[usize]) -> Result<f64, PlanError> {
+        if let Some(&c) = self.costs.get(set) {
+            return Ok(c);
+        }
+        let t = self.solve(set)?;
+        let cost = t.cost;
+        self.keep(t);
+        Ok(cost)
+    }
+
+    fn keep(&mut self, t: Tracker) {
+        self.costs.insert(t.set.clone(), t.cost);
+        let size = 8 * (t.p11.len() + t.p12.len() + t.p22.len() + t.gain.len());
+        if self.bytes + size <= self.budget.memo_bytes {
+            self.bytes += size;
+            self.solved.insert(t.set.clone(), t);
+        }
+    }
+
+    /// The tracker of a set: kept, or solved (again).
+    fn tracker(&mut self, set: &[usize]) -> Result<Tracker, PlanError> {
+        if let Some(t) = self.solved.get(set) {
+            return Ok(t.clone());
+        }
+        let t = self.solve(set)?;
+        self.keep(t.clone());
+        Ok(t)
     }
 }
 
@@ -92,20 +155,56 @@ pub fn plan(
     selection: &Selection,
     duration: f64,
 ) -> Result<Plan, PlanError> {
+    plan_within(
+        lti,
+        reference,
+        design,
+        selection,
+        duration,
+        Budget::default(),
+    )
+}
+
+/// [`plan`] within a [`Budget`]: cancelled with [`PlanError::Budget`] once past its deadline.
+pub fn plan_within(
+    lti: &Lti,
+    reference: &Reference,
+    design: &Design,
+    selection: &Selection,
+    duration: f64,
+    budget: Budget,
+) -> Result<Plan, PlanError> {
+    let started = Instant::now();
     design.validate()?;
     let n = lti.inputs();
     selection.validate(n)?;
     let problem = TrackingProblem::new(lti, reference, design);
-    let mut memo = Trackers {
-        problem: &problem,
-        solved: HashMap::new(),
-    };
+    let mut memo = Trackers::new(&problem, budget);
+    let result = plan_with(&problem, &mut memo, selection, duration);
+    // Name the budget that was exceeded.
+    result.map_err(|e| match e {
+        PlanError::Budget(_) => PlanError::Budget(
+            budget
+                .deadline
+                .map_or(0.0, |d| d.saturating_duration_since(started).as_secs_f64()),
+        ),
+        other => other,
+    })
+}
+
+fn plan_with(
+    problem: &TrackingProblem,
+    memo: &mut Trackers<'_>,
+    selection: &Selection,
+    duration: f64,
+) -> Result<Plan, PlanError> {
+    let n = problem.actuators();
     let phase1 = memo.phase1(selection.beta)?;
     let kstar = selection.kstar.unwrap_or(phase1.kstar);
     let schedule = match selection.mode {
         Mode::Full => Schedule::full(n, duration),
         Mode::Switching => phase2(n, kstar, selection, duration, |s| {
-            memo.get(s).map(|t| t.cost).map_err(Box::new)
+            memo.cost(s).map_err(Box::new)
         })
         .map_err(PlanError::from)?,
     };
@@ -126,9 +225,9 @@ pub fn plan(
                 let tr = if set.is_empty() {
                     None
                 } else {
-                    Some(memo.get(&set)?.clone())
+                    Some(memo.tracker(&set)?)
                 };
-                trackers.push(tr.unwrap_or_else(|| idle(&problem)));
+                trackers.push(tr.unwrap_or_else(|| idle(problem)));
                 index.insert(set.clone(), trackers.len() - 1);
                 trackers.len() - 1
             }

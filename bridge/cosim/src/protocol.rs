@@ -1,36 +1,114 @@
-//! The wire protocol between a co-simulation master and the controller peer: one schema, in
-//! serde, versioned, with the run id and the step index in every message of a run. Documented
-//! for other implementations (the Python master) in docs/protocol.md.
+//! The wire protocol between a co-simulation master and a controller peer: one schema, in
+//! serde, versioned, documented for other implementations (the Python master) in
+//! docs/protocol.md, with its threat model.
 //!
-//! Two key expressions per namespace carry JSON messages: the master publishes on
-//! [`to_controller`], the controller on [`to_master`]. Each side also holds a liveliness token
-//! ([`controller_token`], [`master_token`]) so the other notices at once when it goes away.
+//! Version 2 is addressed. Each controller has an identity `cid` in its liveliness token
+//! [`controller_alive`] and its start key [`controller_start`]; a master picks one, sends its
+//! `start` there, and from then on master and controller talk on the keys of that run alone
+//! ([`to_controller`], [`to_master`]), the master holding the run's token [`master_alive`]. Ids
+//! are short words ([`check_id`]) and every message is at most [`MAX_MESSAGE`] bytes, so no key
+//! or echo can be made large.
 
 use crate::Scenario;
 use serde::{Deserialize, Serialize};
 
 /// Bumped on any change a peer of the previous version would misread.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
-pub fn to_controller(namespace: &str) -> String {
-    format!("esaa/{namespace}/to_controller")
+/// Largest message either side reads, bytes (a `start` with its scenario is about 2 KB).
+pub const MAX_MESSAGE: usize = 64 * 1024;
+
+/// Longest controller or run id.
+pub const MAX_ID: usize = 64;
+
+/// A controller or run id: 1..=64 of `A-Z a-z 0-9 _ -` (a key chunk, safe to echo).
+pub fn check_id(id: &str) -> Result<(), String> {
+    if !id.is_empty()
+        && id.len() <= MAX_ID
+        && id
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+    {
+        Ok(())
+    } else {
+        Err(format!(
+            "{}: not an id (1 to {MAX_ID} of A-Z a-z 0-9 _ -)",
+            bounded(id)
+        ))
+    }
 }
 
-pub fn to_master(namespace: &str) -> String {
-    format!("esaa/{namespace}/to_master")
+/// At most 80 characters of untrusted text, for logs and error messages.
+pub fn bounded(text: &str) -> String {
+    const MAX: usize = 80;
+    if text.chars().count() <= MAX {
+        format!("{text:?}")
+    } else {
+        let head: String = text.chars().take(MAX).collect();
+        format!("{head:?}... ({} bytes)", text.len())
+    }
 }
 
-pub fn controller_token(namespace: &str) -> String {
-    format!("esaa/{namespace}/alive/controller")
+/// A controller's liveliness token: present while it serves.
+pub fn controller_alive(namespace: &str, cid: &str) -> String {
+    format!("esaa/{namespace}/controller/{cid}/alive")
 }
 
-pub fn master_token(namespace: &str, run: &str) -> String {
-    format!("esaa/{namespace}/alive/master/{run}")
+/// Every controller's token in a namespace.
+pub fn controllers_alive(namespace: &str) -> String {
+    format!("esaa/{namespace}/controller/*/alive")
 }
 
-/// Every master's token in the namespace, for the controller's liveliness watch.
-pub fn master_tokens(namespace: &str) -> String {
-    format!("esaa/{namespace}/alive/master/**")
+/// The controller id of a [`controller_alive`] key.
+pub fn controller_of(key: &str) -> Option<&str> {
+    let rest = key.strip_prefix("esaa/")?;
+    let (_ns, rest) = rest.split_once("/controller/")?;
+    let cid = rest.strip_suffix("/alive")?;
+    check_id(cid).ok().map(|()| cid)
+}
+
+/// Where a controller takes `start` messages.
+pub fn controller_start(namespace: &str, cid: &str) -> String {
+    format!("esaa/{namespace}/controller/{cid}/start")
+}
+
+/// Master -> controller, one run.
+pub fn to_controller(namespace: &str, run: &str) -> String {
+    format!("esaa/{namespace}/run/{run}/to_controller")
+}
+
+/// Controller -> master, one run.
+pub fn to_master(namespace: &str, run: &str) -> String {
+    format!("esaa/{namespace}/run/{run}/to_master")
+}
+
+/// The master's liveliness token of a run.
+pub fn master_alive(namespace: &str, run: &str) -> String {
+    format!("esaa/{namespace}/run/{run}/master")
+}
+
+/// Every master's token in a namespace, for the controller's watch.
+pub fn masters_alive(namespace: &str) -> String {
+    format!("esaa/{namespace}/run/*/master")
+}
+
+/// The run id of a [`master_alive`] key.
+pub fn run_of(key: &str) -> Option<&str> {
+    let rest = key.strip_prefix("esaa/")?;
+    let (_ns, rest) = rest.split_once("/run/")?;
+    let run = rest.strip_suffix("/master")?;
+    check_id(run).ok().map(|()| run)
+}
+
+/// Version 1's keys, only to answer a version-1 master with a clear refusal.
+pub mod v1 {
+    pub fn to_controller(namespace: &str) -> String {
+        format!("esaa/{namespace}/to_controller")
+    }
+
+    pub fn to_master(namespace: &str) -> String {
+        format!("esaa/{namespace}/to_master")
+    }
 }
 
 /// What the master tells the controller about the plant it runs.
@@ -136,6 +214,8 @@ pub enum Message {
     Ready {
         v: u32,
         run: String,
+        /// The controller's id, as in its token.
+        controller: String,
         #[serde(flatten)]
         plan: PlanSummary,
     },
@@ -144,6 +224,9 @@ pub enum Message {
         v: u32,
         run: String,
         step: u64,
+        /// Fresh random for each measurement; the command must echo it, so a command forged
+        /// before the measurement was seen cannot be taken for its answer.
+        nonce: u64,
         t: f64,
         y: f64,
     },
@@ -152,20 +235,63 @@ pub enum Message {
         v: u32,
         run: String,
         step: u64,
+        /// The nonce of the measurement it answers.
+        nonce: u64,
         u: Vec<f64>,
         active: Vec<bool>,
         y_hat: f64,
         y_ref: f64,
     },
-    /// Master -> controller: the run is over (finished or abandoned).
+    /// Master -> controller: the run is over (finished or abandoned). Advisory: the run ends
+    /// for good when the master's token goes away.
     Stop { v: u32, run: String },
     /// Either way: the run cannot go on; `step` when it concerns one.
     Error {
         v: u32,
         run: String,
         step: Option<u64>,
+        #[serde(default)]
+        code: ErrorCode,
         message: String,
     },
+}
+
+/// Why a controller refused or ended a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorCode {
+    /// At capacity: try another controller or later.
+    Busy,
+    /// The scenario fails validation or does not fit the plant described.
+    BadScenario,
+    /// Valid, but Phase 1 / Phase 2 / a gain could not be computed.
+    CannotPlan,
+    /// Planning exceeded the controller's time budget.
+    Budget,
+    /// The peer speaks another protocol version.
+    Version,
+    /// Anything else (a measurement the tick refused, ...).
+    #[default]
+    Other,
+}
+
+/// Why bytes are not a message this peer takes.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum DecodeError {
+    #[error("message of {0} bytes, more than {MAX_MESSAGE}")]
+    TooLarge(usize),
+    #[error("malformed message ({reason}): {head}")]
+    Malformed { reason: String, head: String },
+    #[error("protocol version {got} received, this peer speaks version {VERSION}")]
+    Version {
+        got: u32,
+        /// The sender's run id, when it is a valid id.
+        run: Option<String>,
+        /// The message type, when it had one.
+        kind: Option<String>,
+    },
+    #[error("bad run id: {0}")]
+    Id(String),
 }
 
 impl Message {
@@ -195,18 +321,33 @@ impl Message {
         serde_json::to_vec(self).expect("messages are plain data")
     }
 
-    /// Parses and checks the version; the error says what was wrong with the payload.
-    pub fn decode(bytes: &[u8]) -> Result<Self, String> {
-        let m: Message = serde_json::from_slice(bytes).map_err(|e| {
-            let head = String::from_utf8_lossy(&bytes[..bytes.len().min(80)]).into_owned();
-            format!("malformed message ({e}): {head:?}")
-        })?;
-        if m.version() != VERSION {
-            return Err(format!(
-                "protocol version {} received, this peer speaks version {VERSION}",
-                m.version()
-            ));
+    /// Parses a message within [`MAX_MESSAGE`], of this version, with a valid run id.
+    pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
+        if bytes.len() > MAX_MESSAGE {
+            return Err(DecodeError::TooLarge(bytes.len()));
         }
+        let malformed = |e: serde_json::Error| DecodeError::Malformed {
+            reason: e.to_string(),
+            head: bounded(&String::from_utf8_lossy(&bytes[..bytes.len().min(80)])),
+        };
+        // The version first, so that another version's message is named as such.
+        #[derive(Deserialize)]
+        struct Head {
+            v: u32,
+            #[serde(rename = "type")]
+            kind: Option<String>,
+            run: Option<String>,
+        }
+        let head: Head = serde_json::from_slice(bytes).map_err(malformed)?;
+        if head.v != VERSION {
+            return Err(DecodeError::Version {
+                got: head.v,
+                run: head.run.filter(|r| check_id(r).is_ok()),
+                kind: head.kind.filter(|k| check_id(k).is_ok()),
+            });
+        }
+        let m: Message = serde_json::from_slice(bytes).map_err(malformed)?;
+        check_id(m.run()).map_err(DecodeError::Id)?;
         Ok(m)
     }
 }
@@ -221,6 +362,7 @@ mod tests {
             v: VERSION,
             run: "r1".into(),
             step: 7,
+            nonce: 42,
             u: vec![0.5, -0.25],
             active: vec![true, false],
             y_hat: 0.1,
@@ -229,16 +371,41 @@ mod tests {
         let bytes = m.encode();
         assert_eq!(
             String::from_utf8(bytes.clone()).unwrap(),
-            r#"{"type":"command","v":1,"run":"r1","step":7,"u":[0.5,-0.25],"active":[true,false],"y_hat":0.1,"y_ref":0.2}"#
+            r#"{"type":"command","v":2,"run":"r1","step":7,"nonce":42,"u":[0.5,-0.25],"active":[true,false],"y_hat":0.1,"y_ref":0.2}"#
         );
         assert_eq!(Message::decode(&bytes).unwrap(), m);
-        assert!(Message::decode(b"\xff\x00garbage")
-            .unwrap_err()
-            .starts_with("malformed message"));
-        let old = br#"{"type":"stop","v":0,"run":"r1"}"#;
+        assert!(matches!(
+            Message::decode(b"\xff\x00garbage"),
+            Err(DecodeError::Malformed { .. })
+        ));
+        let old = br#"{"type":"start","v":1,"run":"r1"}"#;
         assert_eq!(
             Message::decode(old).unwrap_err(),
-            "protocol version 0 received, this peer speaks version 1"
+            DecodeError::Version {
+                got: 1,
+                run: Some("r1".into()),
+                kind: Some("start".into())
+            }
         );
+        assert_eq!(
+            Message::decode(old).unwrap_err().to_string(),
+            "protocol version 1 received, this peer speaks version 2"
+        );
+        let huge = vec![b' '; MAX_MESSAGE + 1];
+        assert_eq!(
+            Message::decode(&huge).unwrap_err(),
+            DecodeError::TooLarge(MAX_MESSAGE + 1)
+        );
+        let long_id = format!(r#"{{"type":"stop","v":2,"run":"{}"}}"#, "x".repeat(1000));
+        let err = Message::decode(long_id.as_bytes()).unwrap_err().to_string();
+        assert!(err.starts_with("bad run id") && err.len() < 200, "{err}");
+    }
+
+    #[test]
+    fn keys_are_built_and_read_back() {
+        assert_eq!(controller_of(&controller_alive("ns", "c-1")), Some("c-1"));
+        assert_eq!(run_of(&master_alive("ns", "r_2")), Some("r_2"));
+        assert_eq!(controller_of("esaa/ns/controller/a/b/alive"), None);
+        assert_eq!(run_of("esaa/ns/run/x/y"), None);
     }
 }

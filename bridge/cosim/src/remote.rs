@@ -1,9 +1,17 @@
-//! The master's end of the Zenoh link: a [`ControllerLink`] that starts a run on a controller
-//! peer and exchanges measurement(k) -> command(k) with it, noticing at once when the controller
-//! goes away (its liveliness token disappears) and within `command_timeout` when it goes silent.
+//! The master's end of the Zenoh link (protocol version 2): a [`ControllerLink`] that picks a
+//! controller (the first free one, or the one named), starts a run on it and exchanges
+//! measurement(k) -> command(k) on the run's own keys, noticing at once when the controller goes
+//! away (its liveliness token disappears) and within `command_timeout` when it goes silent.
+//!
+//! Every message is untrusted. A `ready` must be a plausible plan for the scenario; a command
+//! must be for the step asked, after it was asked, with the active set the plan gives for that
+//! time and zero force on every inactive actuator. Commands for other steps are ignored; a
+//! second, different command for a step already applied fails the run (an injected message).
+//! An `error` is advisory: the run fails with its text only if no command follows in time, so a
+//! forged one cannot end a run.
 
 use crate::contract::{ControllerLink, Error, Reply};
-use crate::protocol::{self, Message, PlanSummary, PlantInfo, VERSION};
+use crate::protocol::{self, bounded, ErrorCode, Message, PlanSummary, PlantInfo, Window, VERSION};
 use crate::transport::{self, Event, Network};
 use crate::Scenario;
 use std::sync::mpsc;
@@ -12,12 +20,12 @@ use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::{Session, Wait};
 
-/// Why a run could not start: the controller refused its scenario (the user's to fix), or the
-/// controller could not be reached or failed.
+/// Why a run could not start: a controller refused it (its text and code), or none could be
+/// reached or it failed.
 #[derive(Debug, thiserror::Error)]
 pub enum StartError {
     #[error("the controller refused the run: {0}")]
-    Refused(String),
+    Refused(String, ErrorCode),
     #[error("{0}")]
     Failed(String),
 }
@@ -71,63 +79,131 @@ fn duration(s: f64) -> Duration {
 
 pub struct RemoteController {
     run: String,
+    /// The controller serving this run.
+    cid: String,
     events: mpsc::Receiver<Event>,
     publisher: Publisher<'static>,
     command_timeout: Duration,
+    /// The plan's windows, to check each command's active set.
+    windows: Vec<Window>,
+    dt: f64,
+    /// The last command applied: (step, forces), to tell a repeat from an injected conflict.
+    applied: Option<(u64, Vec<f64>, Vec<bool>)>,
     stopped: bool,
     // Kept alive for the run; dropped (undeclared) before the session.
     _token: LivelinessToken,
     _subscribers: (Subscriber<()>, Subscriber<()>),
-    _session: Session,
+    session: Session,
 }
 
+/// Pause before offering a run again to controllers that were all busy.
+const BUSY_RETRY: Duration = Duration::from_millis(200);
+
+/// 128 random bits: a run id nobody can guess before the run starts.
 fn new_run_id() -> String {
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos());
-    format!("{:x}-{:x}", std::process::id(), nanos)
+    format!("{:032x}", rand::random::<u128>())
+}
+
+/// A `ready` that could be the plan of `scenario` on `n` actuators: K* and every set within
+/// the array, Phase 1 reported for k = 1..n/2, windows ordered and of the size the mode gives.
+fn plausible(plan: &PlanSummary, scenario: &Scenario) -> Result<(), String> {
+    let n = scenario.plant.actuators;
+    let kmax = (n / 2).max(1);
+    let in_array = |set: &[usize]| !set.is_empty() && set.iter().all(|&i| (1..=n).contains(&i));
+    if !(1..=n).contains(&plan.kstar) {
+        return Err(format!("K* = {} for {n} actuators", plan.kstar));
+    }
+    if scenario.selection.kstar.is_some_and(|k| k != plan.kstar) {
+        return Err(format!(
+            "K* = {}, the scenario pins {:?}",
+            plan.kstar, scenario.selection.kstar
+        ));
+    }
+    if plan.phase1.steps.len() != kmax
+        || plan
+            .phase1
+            .steps
+            .iter()
+            .enumerate()
+            .any(|(i, st)| st.k != i + 1 || st.set.len() != st.k || !in_array(&st.set))
+    {
+        return Err("Phase 1 is not a greedy pass over k = 1..n/2".into());
+    }
+    let size = match scenario.selection.mode {
+        esaa_controller::Mode::Full => n,
+        esaa_controller::Mode::Switching => plan.kstar,
+    };
+    let ordered = plan.windows_ordered();
+    if plan.sets.is_empty()
+        || !ordered
+        || plan
+            .sets
+            .iter()
+            .any(|w| w.set.len() != size || !in_array(&w.set))
+    {
+        return Err(format!(
+            "the switching windows are not sets of {size} in time order"
+        ));
+    }
+    Ok(())
+}
+
+impl PlanSummary {
+    fn windows_ordered(&self) -> bool {
+        self.sets
+            .iter()
+            .all(|w| w.t_on.is_finite() && w.t_off.is_finite() && w.t_on <= w.t_off)
+            && self.sets.windows(2).all(|p| p[0].t_on <= p[1].t_on)
+    }
+}
+
+/// Whether actuator i (0-based) is on at time t by the windows, or `None` within half a step of
+/// a window's edge, where the controller's switch may fall on either step.
+fn planned_active(windows: &[Window], t: f64, dt: f64, n: usize) -> Option<Vec<bool>> {
+    let near = |edge: f64| (t - edge).abs() < 0.5 * dt + 1e-9 * t.abs().max(1.0);
+    if windows.iter().any(|w| near(w.t_on) || near(w.t_off)) {
+        return None;
+    }
+    let mut active = vec![false; n];
+    for w in windows.iter().filter(|w| w.t_on <= t && t < w.t_off) {
+        for &i in &w.set {
+            active[i - 1] = true;
+        }
+    }
+    Some(active)
 }
 
 impl RemoteController {
-    /// Opens a session, waits (bounded) for a controller, starts the run and waits for its plan.
+    /// Opens a session, picks a controller (`choice`, or the first to accept), starts the run
+    /// there and waits for its plan; all bounded by `timeouts`.
     pub fn start(
         net: &Network,
         scenario: &Scenario,
         plant: PlantInfo,
         timeouts: &Timeouts,
+        choice: Option<&str>,
     ) -> Result<(Self, PlanSummary), StartError> {
+        if let Some(name) = choice {
+            protocol::check_id(name).map_err(|e| format!("--controller: {e}"))?;
+        }
         let session = transport::open(net)?;
         let ns = &net.namespace;
         let run = new_run_id();
         let (tx, events) = mpsc::channel();
-        let subscribers = transport::feed(
-            &session,
-            &protocol::to_master(ns),
-            &protocol::controller_token(ns),
-            tx,
-        )?;
+        let messages = transport::subscribe(&session, &protocol::to_master(ns, &run), tx.clone())?;
+        let controllers =
+            transport::watch_liveliness(&session, &protocol::controllers_alive(ns), tx)?;
         let token = session
             .liveliness()
-            .declare_token(protocol::master_token(ns, &run))
+            .declare_token(protocol::master_alive(ns, &run))
             .wait()
             .map_err(|e| format!("liveliness token: {e}"))?;
         let publisher = session
-            .declare_publisher(protocol::to_controller(ns))
+            .declare_publisher(protocol::to_controller(ns, &run))
             .express(true)
             .wait()
             .map_err(|e| format!("publisher: {e}"))?;
-        let mut link = Self {
-            run: run.clone(),
-            events,
-            publisher,
-            command_timeout: duration(timeouts.command),
-            stopped: false,
-            _token: token,
-            _subscribers: subscribers,
-            _session: session,
-        };
-        link.wait_for_controller(duration(timeouts.controller), ns)?;
-        link.send(&Message::Start {
+        let start = Message::Start {
             v: VERSION,
             run: run.clone(),
             plant,
@@ -136,9 +212,141 @@ impl RemoteController {
                 fmu: Default::default(),
                 ..scenario.clone()
             }),
-        })?;
-        let ready = link.wait_for_ready(duration(timeouts.plan))?;
-        Ok((link, ready))
+        }
+        .encode();
+        let mut link = Self {
+            run,
+            cid: String::new(),
+            events,
+            publisher,
+            command_timeout: duration(timeouts.command),
+            windows: Vec::new(),
+            dt: scenario.dt,
+            applied: None,
+            stopped: false,
+            _token: token,
+            _subscribers: (messages, controllers),
+            session,
+        };
+        let plan = link.claim(ns, &start, scenario, timeouts, choice)?;
+        link.windows = plan.sets.clone();
+        Ok((link, plan))
+    }
+
+    /// Offers the run to the controllers as they appear until one plans it.
+    fn claim(
+        &mut self,
+        ns: &str,
+        start: &[u8],
+        scenario: &Scenario,
+        timeouts: &Timeouts,
+        choice: Option<&str>,
+    ) -> Result<PlanSummary, StartError> {
+        let deadline = Instant::now() + duration(timeouts.controller);
+        let mut waiting: Vec<String> = Vec::new();
+        let mut busy: Vec<String> = Vec::new();
+        loop {
+            while let Some(cid) = waiting.pop() {
+                self.session
+                    .put(protocol::controller_start(ns, &cid), start.to_vec())
+                    .wait()
+                    .map_err(|e| format!("publish: {e}"))?;
+                match self.wait_for_ready(&cid, scenario, duration(timeouts.plan))? {
+                    Some(plan) => {
+                        self.cid = cid;
+                        return Ok(plan);
+                    }
+                    None => busy.push(cid),
+                }
+            }
+            // All known controllers busy: offer the run to them again shortly.
+            let retry = if busy.is_empty() {
+                deadline
+            } else {
+                (Instant::now() + BUSY_RETRY).min(deadline)
+            };
+            let left = retry.saturating_duration_since(Instant::now());
+            match self.events.recv_timeout(left) {
+                Ok(Event::Alive(key)) => {
+                    let Some(cid) = protocol::controller_of(&key) else {
+                        continue;
+                    };
+                    if choice.is_none_or(|c| c == cid) && !busy.iter().any(|b| b == cid) {
+                        waiting.push(cid.to_owned());
+                    }
+                }
+                Ok(_) => continue,
+                Err(_) if Instant::now() < deadline => waiting = std::mem::take(&mut busy),
+                Err(_) => {
+                    let whom = choice.map_or("a free controller".to_string(), |c| {
+                        format!("controller {c:?}")
+                    });
+                    let seen = if busy.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({} busy)", busy.len())
+                    };
+                    return Err(StartError::Failed(format!(
+                        "no {whom} on namespace {ns:?} after {:.1} s{seen} (is esaa-controller running, and are the endpoints right?)",
+                        timeouts.controller
+                    )));
+                }
+            }
+        }
+    }
+
+    /// The plan of `cid`, or `None` when it is busy or went away.
+    fn wait_for_ready(
+        &mut self,
+        cid: &str,
+        scenario: &Scenario,
+        timeout: Duration,
+    ) -> Result<Option<PlanSummary>, StartError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match self.events.recv_timeout(left) {
+                Ok(Event::Message(bytes)) => match Message::decode(&bytes) {
+                    Ok(Message::Ready {
+                        run,
+                        controller,
+                        plan,
+                        ..
+                    }) if run == self.run && controller == cid => {
+                        plausible(&plan, scenario).map_err(|e| {
+                            StartError::Failed(format!(
+                                "controller {cid}: an implausible plan: {e}"
+                            ))
+                        })?;
+                        return Ok(Some(plan));
+                    }
+                    Ok(Message::Error {
+                        run, code, message, ..
+                    }) if run == self.run => {
+                        if code == ErrorCode::Busy {
+                            return Ok(None);
+                        }
+                        return Err(StartError::Refused(bounded(&message), code));
+                    }
+                    _ => continue,
+                },
+                Ok(Event::Gone(key)) if protocol::controller_of(&key) == Some(cid) => {
+                    return Ok(None)
+                }
+                Ok(_) => continue,
+                Err(_) => {
+                    return Err(StartError::Failed(format!(
+                        "no plan from controller {cid} after {:.0} s",
+                        timeout.as_secs_f64()
+                    )))
+                }
+            }
+        }
+    }
+
+    /// The id of the controller serving this run.
+    pub fn controller(&self) -> &str {
+        &self.cid
     }
 
     fn send(&self, m: &Message) -> Result<(), String> {
@@ -146,51 +354,6 @@ impl RemoteController {
             .put(m.encode())
             .wait()
             .map_err(|e| format!("publish: {e}"))
-    }
-
-    fn wait_for_controller(&mut self, timeout: Duration, ns: &str) -> Result<(), String> {
-        let deadline = Instant::now() + timeout;
-        loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            match self.events.recv_timeout(left) {
-                Ok(Event::Alive(_)) => return Ok(()),
-                Ok(_) => continue,
-                Err(_) => {
-                    return Err(format!(
-                        "no controller on namespace {ns:?} after {:.1} s (is esaa-controller running, and are the endpoints right?)",
-                        timeout.as_secs_f64()
-                    ))
-                }
-            }
-        }
-    }
-
-    fn wait_for_ready(&mut self, timeout: Duration) -> Result<PlanSummary, StartError> {
-        let deadline = Instant::now() + timeout;
-        loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            match self.events.recv_timeout(left) {
-                Ok(Event::Message(bytes)) => match Message::decode(&bytes)? {
-                    Message::Ready { run, plan, .. } if run == self.run => return Ok(plan),
-                    Message::Error { run, message, .. } if run == self.run => {
-                        return Err(StartError::Refused(message))
-                    }
-                    _ => continue, // another run's traffic
-                },
-                Ok(Event::Gone(_)) => {
-                    return Err(StartError::Failed(
-                        "the controller went away while planning".into(),
-                    ))
-                }
-                Ok(Event::Alive(_)) => continue,
-                Err(_) => {
-                    return Err(StartError::Failed(format!(
-                        "no plan from the controller after {:.0} s",
-                        timeout.as_secs_f64()
-                    )))
-                }
-            }
-        }
     }
 
     /// Tells the controller the run is over (also done on drop).
@@ -203,6 +366,23 @@ impl RemoteController {
             });
         }
     }
+
+    /// Checks a command for step k at t against the plan; `None` if acceptable.
+    fn check_command(&self, t: f64, u: &[f64], active: &[bool]) -> Option<String> {
+        let n = u.len();
+        if u.iter().any(|v| !v.is_finite()) {
+            return Some("a force is not finite".into());
+        }
+        if u.iter().zip(active).any(|(&f, &on)| !on && f != 0.0) {
+            return Some("force on an inactive actuator".into());
+        }
+        match planned_active(&self.windows, t, self.dt, n) {
+            Some(planned) if planned != active => {
+                Some("its active set is not the plan's for this time".into())
+            }
+            _ => None,
+        }
+    }
 }
 
 impl Drop for RemoteController {
@@ -213,66 +393,88 @@ impl Drop for RemoteController {
 
 impl ControllerLink for RemoteController {
     fn command(&mut self, k: u64, t: f64, y: f64, reply: &mut Reply) -> Result<(), Error> {
+        let asked = rand::random::<u64>();
         self.send(&Message::Measurement {
             v: VERSION,
             run: self.run.clone(),
             step: k,
+            nonce: asked,
             t,
             y,
         })?;
         let deadline = Instant::now() + self.command_timeout;
+        let mut advisory: Option<String> = None;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
-            let event = self.events.recv_timeout(left).map_err(|_| {
-                format!(
-                    "no command from the controller within {:.3} s",
-                    self.command_timeout.as_secs_f64()
-                )
-            })?;
+            let event = match self.events.recv_timeout(left) {
+                Ok(e) => e,
+                Err(_) => {
+                    return Err(match advisory {
+                        Some(m) => format!("the controller stopped the run: {m}").into(),
+                        None => format!(
+                            "no command from the controller within {:.3} s",
+                            self.command_timeout.as_secs_f64()
+                        )
+                        .into(),
+                    })
+                }
+            };
             let bytes = match event {
                 Event::Message(bytes) => bytes,
-                Event::Gone(_) => {
+                Event::Gone(key) if protocol::controller_of(&key) == Some(self.cid.as_str()) => {
                     return Err(
                         "the controller went away (its liveliness token was dropped)".into(),
                     )
                 }
-                Event::Alive(_) => continue,
+                _ => continue,
             };
-            match Message::decode(&bytes)? {
+            let Ok(m) = Message::decode(&bytes) else {
+                continue;
+            };
+            match m {
                 Message::Command {
                     run,
                     step,
+                    nonce,
                     u,
                     active,
                     y_hat,
                     y_ref,
                     ..
                 } if run == self.run => {
-                    if step != k {
-                        return Err(
-                            format!("command for step {step} while step {k} was asked").into()
-                        );
+                    if step != k || nonce != asked {
+                        // A repeat of the last step is harmless; a different one is injected.
+                        if let Some((s, au, aa)) = &self.applied {
+                            if *s == step && (au != &u || aa != &active) {
+                                return Err(format!(
+                                    "two different commands for step {step}: an injected message (secure the network: docs/protocol.md)"
+                                )
+                                .into());
+                            }
+                        }
+                        continue; // early or stale: never applied
                     }
-                    if u.len() != reply.u.len()
-                        || active.len() != reply.active.len()
-                        || u.iter().any(|v| !v.is_finite())
-                    {
+                    if u.len() != reply.u.len() || active.len() != reply.active.len() {
                         return Err(format!(
-                            "malformed command: {} forces, {} flags (expected {}), all finite",
+                            "malformed command: {} forces, {} flags (expected {})",
                             u.len(),
                             active.len(),
                             reply.u.len()
                         )
                         .into());
                     }
+                    if let Some(why) = self.check_command(t, &u, &active) {
+                        return Err(format!("command for step {k} refused: {why}").into());
+                    }
                     reply.u.copy_from_slice(&u);
                     reply.active.copy_from_slice(&active);
                     reply.y_hat = y_hat;
                     reply.y_ref = y_ref;
+                    self.applied = Some((k, u, active));
                     return Ok(());
                 }
                 Message::Error { run, message, .. } if run == self.run => {
-                    return Err(format!("the controller stopped the run: {message}").into())
+                    advisory = Some(bounded(&message));
                 }
                 _ => continue,
             }

@@ -8,7 +8,7 @@ use crate::inproc::{InProcess, ModelPlant};
 use crate::protocol::{self, PlanSummary};
 use crate::trace::Metrics;
 use crate::Scenario;
-use esaa_controller::{plan, plan_phase1, Controller, PlanError};
+use esaa_controller::{plan_phase1, plan_within, Budget, Controller, PlanError};
 use esaa_model::Lti;
 use serde::Serialize;
 use std::time::Instant;
@@ -59,9 +59,21 @@ pub struct Planned {
 
 /// Phase 1, Phase 2, every gain and the Kalman gains of a scenario run for `steps` steps.
 pub fn plan_run(s: &Scenario, steps: u64) -> Result<Planned, PlanError> {
+    plan_run_within(s, steps, Budget::default())
+}
+
+/// [`plan_run`] within a time and memory budget (the controller peer's, per run).
+pub fn plan_run_within(s: &Scenario, steps: u64, budget: Budget) -> Result<Planned, PlanError> {
     let start = Instant::now();
     let lti = Lti::new(&s.plant);
-    let plan = plan(&lti, &s.reference, &s.controller, &s.selection, s.duration)?;
+    let plan = plan_within(
+        &lti,
+        &s.reference,
+        &s.controller,
+        &s.selection,
+        s.duration,
+        budget,
+    )?;
     let controller = Controller::new(
         &plan,
         &lti,

@@ -62,6 +62,7 @@ pub enum Event {
 }
 
 pub fn open(net: &Network) -> Result<Session, String> {
+    crate::protocol::check_id(&net.namespace).map_err(|e| format!("--namespace: {e}"))?;
     let mut config = match &net.config {
         Some(path) => {
             zenoh::Config::from_file(path).map_err(|e| format!("{}: {e}", path.display()))?
@@ -98,25 +99,23 @@ pub fn open(net: &Network) -> Result<Session, String> {
         .map_err(|e| format!("cannot open a zenoh session: {e}"))
 }
 
-/// Subscribers feeding `tx`: messages on `key`, liveliness changes of tokens matching `watch`.
-/// They live as long as the returned guards.
-pub fn feed(
+/// Messages on `key` into `tx`; one over [`MAX_MESSAGE`](crate::protocol::MAX_MESSAGE) is
+/// dropped before it is copied. Lives as long as the returned subscriber.
+pub fn subscribe(
     session: &Session,
     key: &str,
-    watch: &str,
     tx: mpsc::Sender<Event>,
-) -> Result<(zenoh::pubsub::Subscriber<()>, zenoh::pubsub::Subscriber<()>), String> {
-    let messages = {
-        let tx = tx.clone();
-        session
-            .declare_subscriber(key)
-            .callback(move |sample| {
-                let _ = tx.send(Event::Message(sample.payload().to_bytes().into_owned()));
-            })
-            .wait()
-            .map_err(|e| format!("subscribe {key}: {e}"))?
-    };
-    Ok((messages, watch_liveliness(session, watch, tx)?))
+) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+    session
+        .declare_subscriber(key)
+        .callback(move |sample| {
+            let payload = sample.payload();
+            if payload.len() <= crate::protocol::MAX_MESSAGE {
+                let _ = tx.send(Event::Message(payload.to_bytes().into_owned()));
+            }
+        })
+        .wait()
+        .map_err(|e| format!("subscribe {key}: {e}"))
 }
 
 /// Liveliness changes of the tokens matching `pattern` (those already there included), into `tx`.

@@ -1,20 +1,41 @@
-//! The controller as a Zenoh peer: waits for a run, plans it (Phase 1, Phase 2, every gain),
-//! then answers each measurement with a command until the run stops, its master disappears or
-//! falls silent; then waits for the next run. Bad messages are answered with an error message
-//! and never end the peer.
+//! The controller as a Zenoh service, protocol version 2 (docs/protocol.md): an identity in its
+//! liveliness token and start key, many runs at once up to a capacity, each planned by a worker
+//! thread within a time and memory budget, then served on its own keys.
+//!
+//! Every message is untrusted. The service answers only a well-formed `start` sent to its own
+//! start key (ready, or an error naming the run that asked) and the next measurement of a run it
+//! serves (a command, published from the subscriber's own thread as fast as a raw ping-pong).
+//! Anything else is counted and ignored, logged at most once a second in bounded form: garbage,
+//! other versions, other runs' traffic, out-of-order or repeated measurements, a second start of
+//! an active run. A run ends when its master's liveliness token goes away, when it falls silent
+//! for the idle timeout, or after its last step; `stop` alone never ends one early.
 
-use esaa_controller::Controller;
-use esaa_cosim::protocol::{self, Message, PlantInfo, VERSION};
-use esaa_cosim::run::{peak_rss_mib, plan_run, Planned};
+use esaa_controller::{Budget, Controller};
+use esaa_cosim::protocol::{
+    self, bounded, check_id, DecodeError, ErrorCode, Message, PlantInfo, VERSION,
+};
+use esaa_cosim::run::{peak_rss_mib, plan_run_within, Planned};
 use esaa_cosim::transport::{self, Event, Network};
 use esaa_cosim::Scenario;
+use std::collections::{HashMap, HashSet};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use zenoh::pubsub::Publisher;
-use zenoh::Wait;
+use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::{Session, Wait};
+
+/// Seconds without a message after which a run is abandoned, by default.
+pub const IDLE_TIMEOUT_S: f64 = 10.0;
+/// Runs served (planning or stepping) at once, by default.
+pub const CAPACITY: usize = 16;
+/// Seconds one plan may take, by default (the master waits 300 s).
+pub const PLAN_BUDGET_S: f64 = 120.0;
 
 pub struct PeerOptions {
+    /// The controller's id in its keys; default: the zenoh session id.
+    pub name: Option<String>,
+    pub capacity: usize,
+    pub plan_budget: Duration,
     /// A run with no message for this long is abandoned.
     pub idle_timeout: Duration,
     /// Serve this many runs, then return (None: forever).
@@ -23,12 +44,12 @@ pub struct PeerOptions {
     pub verbose: bool,
 }
 
-/// Seconds without a message after which a run is abandoned, by default.
-pub const IDLE_TIMEOUT_S: f64 = 10.0;
-
 impl Default for PeerOptions {
     fn default() -> Self {
         Self {
+            name: None,
+            capacity: CAPACITY,
+            plan_budget: Duration::from_secs_f64(PLAN_BUDGET_S),
             idle_timeout: Duration::from_secs_f64(IDLE_TIMEOUT_S),
             runs: None,
             verbose: true,
@@ -36,19 +57,75 @@ impl Default for PeerOptions {
     }
 }
 
-struct Run {
-    id: String,
-    controller: Controller,
-    next: u64,
-    steps: u64,
-}
-
 fn log(message: &str) {
     eprintln!("esaa-controller: {message}");
 }
 
-/// Plans a run from its Start message.
-fn plan_start(plant: &PlantInfo, scenario: &Scenario) -> Result<(Controller, Message), String> {
+/// Counts what was ignored and says so at most once a second, in bounded form.
+struct Ignored {
+    count: u64,
+    latest: String,
+    logged: Option<Instant>,
+}
+
+impl Ignored {
+    fn new() -> Self {
+        Self {
+            count: 0,
+            latest: String::new(),
+            logged: None,
+        }
+    }
+
+    fn note(&mut self, why: impl FnOnce() -> String) {
+        self.count += 1;
+        if self
+            .logged
+            .is_none_or(|t| t.elapsed() >= Duration::from_secs(1))
+        {
+            self.latest = why();
+            log(&format!(
+                "ignored {} message(s) so far; latest: {}",
+                self.count, self.latest
+            ));
+            self.logged = Some(Instant::now());
+        }
+    }
+}
+
+/// A run being stepped, shared by the main loop and its subscriber's callback.
+struct Stepping {
+    controller: Controller,
+    next: u64,
+    steps: u64,
+    last_activity: Instant,
+    /// The command message, reused step after step.
+    reply: Message,
+    publisher: Publisher<'static>,
+}
+
+struct Served {
+    run: Arc<Mutex<Stepping>>,
+    name: String,
+    _subscriber: Subscriber<()>,
+}
+
+/// What the main loop waits for.
+enum Work {
+    Net(Event),
+    /// A `start` of version 1, on version 1's key.
+    OldStart(Vec<u8>),
+    Planned {
+        run: String,
+        name: String,
+        steps: u64,
+        result: Box<Result<Planned, (ErrorCode, String)>>,
+    },
+}
+
+/// Checks a `start` against the plant it describes: the one validation of scenarios, then the
+/// plant's inputs and step.
+fn check_start(plant: &PlantInfo, scenario: &Scenario) -> Result<(), String> {
     scenario.validate()?;
     if plant.actuators != scenario.plant.actuators {
         return Err(format!(
@@ -56,55 +133,68 @@ fn plan_start(plant: &PlantInfo, scenario: &Scenario) -> Result<(Controller, Mes
             plant.actuators, scenario.plant.actuators
         ));
     }
-    if (plant.dt - scenario.dt).abs() > 1e-12 * scenario.dt {
+    // dt is validated finite and > 0; a NaN plant.dt fails the comparison and is refused.
+    let close = (plant.dt - scenario.dt).abs() <= 1e-12 * scenario.dt;
+    if !close {
         return Err(format!(
             "plant step {} s differs from the scenario's dt {} s",
             plant.dt, scenario.dt
         ));
     }
-    let Planned {
-        controller,
-        summary,
-    } = plan_run(scenario, plant.steps).map_err(|e| e.to_string())?;
-    let ready = Message::Ready {
-        v: VERSION,
-        run: String::new(),
-        plan: summary,
-    };
-    Ok((controller, ready))
+    if plant.steps != scenario.steps() {
+        return Err(format!(
+            "the plant runs {} steps, the scenario {}",
+            plant.steps,
+            scenario.steps()
+        ));
+    }
+    Ok(())
 }
 
-/// The run being served, shared by the main loop (start, stop, faults) and the subscriber
-/// callback, which answers in-order measurements itself: the command goes out from zenoh's own
-/// thread without a hop to another thread, as fast as a raw ping-pong.
-struct Shared {
-    current: Option<Run>,
-    last_activity: Option<Instant>,
-    /// The command message, reused step after step.
-    reply: Message,
-}
-
-/// Answers `bytes` if it is the next measurement of the current run; `false` leaves it to the
-/// main loop (anything else, and every error case).
-fn fast_path(shared: &Mutex<Shared>, bytes: &[u8], publisher: &Publisher<'_>) -> bool {
-    let Ok(Message::Measurement { run, step, y, .. }) = Message::decode(bytes) else {
-        return false;
+/// Answers the next measurement of `run` (called on zenoh's thread); anything else is ignored.
+fn on_message(id: &str, run: &Mutex<Stepping>, bytes: &[u8], ignored: &Mutex<Ignored>) {
+    let ignore = |why: String| {
+        ignored
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .note(|| format!("run {id}: {why}"))
     };
-    let mut guard = shared.lock().unwrap_or_else(|p| p.into_inner());
+    let (step, nonce, y) = match Message::decode(bytes) {
+        Ok(Message::Measurement {
+            run: r,
+            step,
+            nonce,
+            y,
+            ..
+        }) if r == id => (step, nonce, y),
+        Ok(Message::Stop { .. }) => return, // advisory: the token ends the run
+        Ok(other) => return ignore(format!("a {} message", kind(&other))),
+        Err(e) => return ignore(e.to_string()),
+    };
+    let mut guard = run.lock().unwrap_or_else(|p| p.into_inner());
     let st = &mut *guard;
-    let Some(r) = st
-        .current
-        .as_mut()
-        .filter(|r| r.id == run && r.next == step)
-    else {
-        return false;
-    };
-    let Ok(c) = r.controller.tick(step, y) else {
-        return false;
+    if step != st.next {
+        let next = st.next;
+        drop(guard);
+        return ignore(format!("measurement for step {step}, expected {next}"));
+    }
+    let c = match st.controller.tick(step, y) {
+        Ok(c) => c,
+        Err(e) => {
+            let error = Message::Error {
+                v: VERSION,
+                run: id.into(),
+                step: Some(step),
+                code: ErrorCode::Other,
+                message: e.to_string(),
+            };
+            let _ = st.publisher.put(error.encode()).wait();
+            return;
+        }
     };
     if let Message::Command {
-        run: rr,
         step: s,
+        nonce: n,
         u,
         active,
         y_hat,
@@ -112,8 +202,8 @@ fn fast_path(shared: &Mutex<Shared>, bytes: &[u8], publisher: &Publisher<'_>) ->
         ..
     } = &mut st.reply
     {
-        rr.clone_from(&run);
         *s = step;
+        *n = nonce;
         u.clear();
         u.extend_from_slice(c.u);
         active.clear();
@@ -121,239 +211,454 @@ fn fast_path(shared: &Mutex<Shared>, bytes: &[u8], publisher: &Publisher<'_>) ->
         *y_hat = c.y_hat;
         *y_ref = c.y_ref;
     }
-    r.next += 1;
-    st.last_activity = Some(Instant::now());
-    let bytes = st.reply.encode();
-    drop(guard);
-    if let Err(e) = publisher.put(bytes).wait() {
-        log(&format!("publish failed: {e}"));
+    st.next += 1;
+    st.last_activity = Instant::now();
+    if let Err(e) = st.publisher.put(st.reply.encode()).wait() {
+        log(&format!("run {id}: publish failed: {e}"));
     }
-    true
 }
 
-/// Serves runs until `opts.runs` are done (or forever); errors only when the session fails.
-pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
-    let session = transport::open(net)?;
-    let ns = net.namespace.clone();
-    let publisher = Arc::new(
-        session
-            .declare_publisher(protocol::to_master(&ns))
-            .express(true)
-            .wait()
-            .map_err(|e| format!("publisher: {e}"))?,
-    );
-    let shared = Arc::new(Mutex::new(Shared {
-        current: None,
-        last_activity: None,
-        reply: Message::Command {
-            v: VERSION,
-            run: String::new(),
-            step: 0,
-            u: Vec::new(),
-            active: Vec::new(),
-            y_hat: 0.0,
-            y_ref: 0.0,
-        },
-    }));
-    let (tx, rx) = mpsc::channel();
-    let _messages = {
-        let (shared, publisher, tx) = (shared.clone(), publisher.clone(), tx.clone());
-        session
-            .declare_subscriber(protocol::to_controller(&ns))
-            .callback(move |sample| {
-                let bytes = sample.payload().to_bytes();
-                if !fast_path(&shared, &bytes, &publisher) {
-                    let _ = tx.send(Event::Message(bytes.into_owned()));
-                }
-            })
-            .wait()
-            .map_err(|e| format!("subscribe: {e}"))?
-    };
-    let _masters = transport::watch_liveliness(&session, &protocol::master_tokens(&ns), tx)?;
-    let _token = session
-        .liveliness()
-        .declare_token(protocol::controller_token(&ns))
-        .wait()
-        .map_err(|e| format!("liveliness token: {e}"))?;
-    let send = |m: &Message| {
-        if let Err(e) = publisher.put(m.encode()).wait() {
-            log(&format!("publish failed: {e}"));
+fn kind(m: &Message) -> &'static str {
+    match m {
+        Message::Start { .. } => "start",
+        Message::Ready { .. } => "ready",
+        Message::Measurement { .. } => "measurement",
+        Message::Command { .. } => "command",
+        Message::Stop { .. } => "stop",
+        Message::Error { .. } => "error",
+    }
+}
+
+/// The service: its session, identity and the runs it plans and serves.
+struct Service<'a> {
+    session: Session,
+    ns: String,
+    cid: String,
+    opts: &'a PeerOptions,
+    tx: mpsc::Sender<Work>,
+    planning: HashSet<String>,
+    /// Runs whose master went away while they were being planned.
+    abandoned: HashSet<String>,
+    serving: HashMap<String, Served>,
+    ignored: Arc<Mutex<Ignored>>,
+    ended: u64,
+    last_refusal: Option<Instant>,
+}
+
+impl Service<'_> {
+    fn reply_error(&self, run: &str, code: ErrorCode, message: String) {
+        // Busy answers repeat while masters wait for a free slot: verbose only.
+        if code != ErrorCode::Busy || self.opts.verbose {
+            log(&format!("run {run}: {message}"));
         }
-    };
-    let error = |run: &str, step: Option<u64>, message: String| {
-        log(&format!("run {run}: {message}"));
-        send(&Message::Error {
+        let m = Message::Error {
             v: VERSION,
             run: run.into(),
-            step,
+            step: None,
+            code,
             message,
-        });
-    };
-    if opts.verbose {
-        log(&format!("waiting for runs on namespace {ns:?}"));
+        };
+        if let Err(e) = self
+            .session
+            .put(protocol::to_master(&self.ns, run), m.encode())
+            .wait()
+        {
+            log(&format!("publish failed: {e}"));
+        }
     }
-    let lock = || shared.lock().unwrap_or_else(|p| p.into_inner());
-    // Ends the current run (whatever the reason) and counts it.
-    let mut served = 0u64;
-    let mut end = |why: Option<String>| {
-        let mut st = lock();
-        if let Some(run) = st.current.take() {
-            served += 1;
-            match why {
-                Some(w) => log(&format!("run {}: {w}", run.id)),
-                None if opts.verbose => log(&format!(
-                    "run {}: finished after {} steps (peak resident memory {:.1} MiB)",
-                    run.id,
-                    run.next,
-                    peak_rss_mib().unwrap_or(f64::NAN)
-                )),
-                None => {}
-            }
-        }
-        served
-    };
-    let poll = opts.idle_timeout.min(Duration::from_millis(200));
-    loop {
-        let in_run = lock().current.is_some();
-        if !in_run && opts.runs.is_some_and(|r| end(None) >= r) {
-            return Ok(());
-        }
-        let event = if in_run {
-            match rx.recv_timeout(poll) {
-                Ok(e) => e,
-                Err(RecvTimeoutError::Timeout) => {
-                    let idle = lock()
-                        .last_activity
-                        .is_some_and(|t| t.elapsed() > opts.idle_timeout);
-                    if idle {
-                        end(Some(format!(
-                            "no message for {:.1} s, abandoned; waiting for the next run",
-                            opts.idle_timeout.as_secs_f64()
-                        )));
-                    }
-                    continue;
-                }
-                Err(RecvTimeoutError::Disconnected) => {
-                    return Err("the zenoh session closed".into())
-                }
-            }
-        } else {
-            rx.recv()
-                .map_err(|_| "the zenoh session closed".to_string())?
-        };
-        let bytes = match event {
-            Event::Gone(key) => {
-                let st = lock();
-                let Some(run) = st
-                    .current
-                    .as_ref()
-                    .filter(|r| key == protocol::master_token(&ns, &r.id))
-                else {
-                    continue;
-                };
-                let why = (run.next < run.steps).then(|| {
-                    format!(
-                        "the master went away at step {}; waiting for the next run",
-                        run.next
-                    )
-                });
-                drop(st);
-                end(why);
-                continue;
-            }
-            Event::Alive(_) => continue,
-            Event::Message(bytes) => bytes,
-        };
-        let message = match Message::decode(&bytes) {
-            Ok(m) => m,
-            Err(e) => {
-                let run = lock()
-                    .current
-                    .as_ref()
-                    .map_or(String::new(), |r| r.id.clone());
-                error(&run, None, format!("rejected: {e}"));
-                continue;
-            }
-        };
-        match message {
-            Message::Start {
+
+    fn ignore(&self, why: impl FnOnce() -> String) {
+        self.ignored
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .note(why);
+    }
+
+    fn on_start(&mut self, bytes: &[u8]) {
+        let (run, plant, scenario) = match Message::decode(bytes) {
+            Ok(Message::Start {
                 run,
                 plant,
                 scenario,
                 ..
-            } => {
-                if let Some(busy) = lock().current.as_ref().map(|r| r.id.clone()) {
-                    error(&run, None, format!("busy with run {busy}"));
-                    continue;
+            }) => (run, plant, scenario),
+            Ok(other) => return self.ignore(|| format!("a {} on the start key", kind(&other))),
+            Err(DecodeError::Version {
+                got,
+                run: Some(run),
+                kind: Some(k),
+            }) if k == "start" => {
+                return self.refuse_version(&run, got, false);
+            }
+            Err(e) => return self.ignore(|| e.to_string()),
+        };
+        if self.planning.contains(&run) || self.serving.contains_key(&run) {
+            return self.ignore(|| format!("a second start of active run {run}"));
+        }
+        if self.planning.len() + self.serving.len() >= self.opts.capacity {
+            return self.reply_error(
+                &run,
+                ErrorCode::Busy,
+                format!(
+                    "busy: controller {} serves {} runs, its capacity",
+                    self.cid, self.opts.capacity
+                ),
+            );
+        }
+        if let Err(e) = check_start(&plant, &scenario) {
+            return self.reply_error(&run, ErrorCode::BadScenario, format!("scenario {e}"));
+        }
+        self.planning.insert(run.clone());
+        let (tx, budget) = (self.tx.clone(), self.opts.plan_budget);
+        let name = scenario.name.clone();
+        let spawned = std::thread::Builder::new()
+            .name(format!("plan-{}", &run[..run.len().min(8)]))
+            .spawn({
+                let run = run.clone();
+                move || {
+                    let budget = Budget {
+                        deadline: Some(Instant::now() + budget),
+                        ..Budget::default()
+                    };
+                    let result = plan_run_within(&scenario, plant.steps, budget).map_err(|e| {
+                        let code = match e {
+                            esaa_controller::PlanError::Budget(_) => ErrorCode::Budget,
+                            _ => ErrorCode::CannotPlan,
+                        };
+                        (code, format!("cannot plan: {e}"))
+                    });
+                    let _ = tx.send(Work::Planned {
+                        run,
+                        name: scenario.name.clone(),
+                        steps: plant.steps,
+                        result: Box::new(result),
+                    });
                 }
-                match plan_start(&plant, &scenario) {
-                    Ok((controller, mut ready)) => {
-                        if let Message::Ready { run: r, plan, .. } = &mut ready {
-                            r.clone_from(&run);
-                            if opts.verbose {
-                                log(&format!(
-                                    "run {run} ({}): planned in {:.2} s, K* = {}, {} steps",
-                                    scenario.name, plan.plan_time_s, plan.kstar, plant.steps
-                                ));
-                            }
-                        }
-                        let mut st = lock();
-                        st.current = Some(Run {
-                            id: run,
-                            controller,
-                            next: 0,
-                            steps: plant.steps,
-                        });
-                        st.last_activity = Some(Instant::now());
-                        drop(st);
-                        send(&ready);
+            });
+        if let Err(e) = spawned {
+            self.planning.remove(&run);
+            self.reply_error(
+                &run,
+                ErrorCode::Other,
+                format!("cannot start a planner: {e}"),
+            );
+        } else if self.opts.verbose {
+            log(&format!("run {run} ({name}): planning"));
+        }
+    }
+
+    /// A start of another version: one clear refusal a second at most.
+    fn refuse_version(&mut self, run: &str, got: u32, old_keys: bool) {
+        if self
+            .last_refusal
+            .is_some_and(|t| t.elapsed() < Duration::from_secs(1))
+        {
+            return self.ignore(|| format!("a version-{got} start (refused within the second)"));
+        }
+        self.last_refusal = Some(Instant::now());
+        let message = format!(
+            "this controller speaks protocol version {VERSION}, the master version {got}: upgrade the master (docs/protocol.md)"
+        );
+        log(&format!("run {run}: {message}"));
+        let m = Message::Error {
+            v: VERSION,
+            run: run.into(),
+            step: None,
+            code: ErrorCode::Version,
+            message,
+        };
+        let key = if old_keys {
+            protocol::v1::to_master(&self.ns)
+        } else {
+            protocol::to_master(&self.ns, run)
+        };
+        let _ = self.session.put(key, m.encode()).wait();
+    }
+
+    fn on_planned(
+        &mut self,
+        run: String,
+        name: String,
+        steps: u64,
+        result: Result<Planned, (ErrorCode, String)>,
+    ) -> Result<(), String> {
+        self.planning.remove(&run);
+        if self.abandoned.remove(&run) {
+            self.ended += 1;
+            return Ok(());
+        }
+        let planned = match result {
+            Ok(p) => p,
+            Err((code, message)) => {
+                self.ended += 1;
+                self.reply_error(&run, code, message);
+                return Ok(());
+            }
+        };
+        let publisher = self
+            .session
+            .declare_publisher(protocol::to_master(&self.ns, &run))
+            .express(true)
+            .wait()
+            .map_err(|e| format!("publisher: {e}"))?;
+        let ready = Message::Ready {
+            v: VERSION,
+            run: run.clone(),
+            controller: self.cid.clone(),
+            plan: planned.summary,
+        };
+        if self.opts.verbose {
+            if let Message::Ready { plan, .. } = &ready {
+                log(&format!(
+                    "run {run} ({name}): planned in {:.2} s, K* = {}, {steps} steps",
+                    plan.plan_time_s, plan.kstar
+                ));
+            }
+        }
+        let stepping = Arc::new(Mutex::new(Stepping {
+            controller: planned.controller,
+            next: 0,
+            steps,
+            last_activity: Instant::now(),
+            reply: Message::Command {
+                v: VERSION,
+                run: run.clone(),
+                step: 0,
+                nonce: 0,
+                u: Vec::new(),
+                active: Vec::new(),
+                y_hat: 0.0,
+                y_ref: 0.0,
+            },
+            publisher,
+        }));
+        let subscriber = {
+            let (id, st, ignored) = (run.clone(), stepping.clone(), self.ignored.clone());
+            self.session
+                .declare_subscriber(protocol::to_controller(&self.ns, &run))
+                .callback(move |sample| {
+                    let payload = sample.payload();
+                    if payload.len() > protocol::MAX_MESSAGE {
+                        let n = payload.len();
+                        return ignored
+                            .lock()
+                            .unwrap_or_else(|p| p.into_inner())
+                            .note(|| format!("run {id}: a message of {n} bytes"));
                     }
-                    Err(e) => error(&run, None, format!("cannot plan: {e}")),
-                }
-            }
-            Message::Measurement { run, step, y, .. } => {
-                // Only what the fast path declined arrives here.
-                let mut st = lock();
-                let Some(active) = st.current.as_mut().filter(|r| r.id == run) else {
-                    drop(st);
-                    error(&run, Some(step), "no such run on this controller".into());
-                    continue;
-                };
-                let why = if step != active.next {
-                    format!(
-                        "measurement for step {step}, expected step {}; run abandoned",
-                        active.next
-                    )
-                } else {
-                    match active.controller.tick(step, y) {
-                        Ok(_) => "answered out of order".into(),
-                        Err(e) => format!("{e}; run abandoned"),
-                    }
-                };
-                drop(st);
-                error(&run, Some(step), why);
-                end(None);
-            }
-            Message::Stop { run, .. } => {
-                if lock().current.as_ref().is_some_and(|r| r.id == run) {
-                    end(None);
-                }
-            }
-            Message::Ready { .. } | Message::Command { .. } | Message::Error { .. } => {}
+                    on_message(&id, &st, &payload.to_bytes(), &ignored);
+                })
+                .wait()
+                .map_err(|e| format!("subscribe: {e}"))?
+        };
+        let st = stepping.lock().unwrap_or_else(|p| p.into_inner());
+        let sent = st.publisher.put(ready.encode()).wait();
+        drop(st);
+        if let Err(e) = sent {
+            log(&format!("run {run}: publish failed: {e}"));
+        }
+        self.serving.insert(
+            run,
+            Served {
+                run: stepping,
+                name,
+                _subscriber: subscriber,
+            },
+        );
+        Ok(())
+    }
+
+    /// Ends a served run; `why` is logged (always when the run did not finish).
+    fn end(&mut self, run: &str, why: Option<String>) {
+        let Some(served) = self.serving.remove(run) else {
+            return;
+        };
+        self.ended += 1;
+        let (next, steps) = {
+            let st = served.run.lock().unwrap_or_else(|p| p.into_inner());
+            (st.next, st.steps)
+        };
+        match why {
+            Some(w) => log(&format!("run {run} ({}): {w}", served.name)),
+            None if self.opts.verbose && next >= steps => log(&format!(
+                "run {run} ({}): finished after {next} steps (peak resident memory {:.1} MiB)",
+                served.name,
+                peak_rss_mib().unwrap_or(f64::NAN)
+            )),
+            None if next < steps => log(&format!(
+                "run {run} ({}): the master went away at step {next}",
+                served.name
+            )),
+            None => {}
+        }
+    }
+
+    fn on_gone(&mut self, key: &str) {
+        let Some(run) = protocol::run_of(key).map(str::to_owned) else {
+            return;
+        };
+        if self.planning.contains(&run) {
+            self.abandoned.insert(run);
+        } else {
+            self.end(&run, None);
+        }
+    }
+
+    fn idle_runs(&mut self) {
+        let idle: Vec<String> = self
+            .serving
+            .iter()
+            .filter(|(_, s)| {
+                let st = s.run.lock().unwrap_or_else(|p| p.into_inner());
+                st.last_activity.elapsed() > self.opts.idle_timeout
+            })
+            .map(|(r, _)| r.clone())
+            .collect();
+        for run in idle {
+            self.end(
+                &run,
+                Some(format!(
+                    "no message for {:.1} s, abandoned",
+                    self.opts.idle_timeout.as_secs_f64()
+                )),
+            );
         }
     }
 }
 
-/// `esaa controller` / `esaa-controller`: the peer's command line.
+/// Serves runs until `opts.runs` have ended (or forever); errors only when the session fails.
+pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
+    let session = transport::open(net)?;
+    let ns = net.namespace.clone();
+    let cid = match &opts.name {
+        Some(name) => {
+            check_id(name).map_err(|e| format!("--name: {e}"))?;
+            name.clone()
+        }
+        None => session.zid().to_string(),
+    };
+    let (tx, rx) = mpsc::channel::<Work>();
+    let (net_tx, net_rx) = mpsc::channel::<Event>();
+    let _starts = transport::subscribe(
+        &session,
+        &protocol::controller_start(&ns, &cid),
+        net_tx.clone(),
+    )?;
+    let _masters = transport::watch_liveliness(&session, &protocol::masters_alive(&ns), net_tx)?;
+    // Version-1 masters publish their start on one shared key: tell them to upgrade.
+    let (old_tx, old_rx) = mpsc::channel::<Event>();
+    let _old = transport::subscribe(&session, &protocol::v1::to_controller(&ns), old_tx)?;
+    {
+        // One channel for the main loop: zenoh's events and the planners' results.
+        let net = tx.clone();
+        std::thread::spawn(move || {
+            while let Ok(e) = net_rx.recv() {
+                if net.send(Work::Net(e)).is_err() {
+                    return;
+                }
+            }
+        });
+        let tx = tx.clone();
+        std::thread::spawn(move || {
+            while let Ok(Event::Message(bytes)) = old_rx.recv() {
+                if tx.send(Work::OldStart(bytes)).is_err() {
+                    return;
+                }
+            }
+        });
+    }
+    let _token = session
+        .liveliness()
+        .declare_token(protocol::controller_alive(&ns, &cid))
+        .wait()
+        .map_err(|e| format!("liveliness token: {e}"))?;
+    if opts.verbose {
+        log(&format!(
+            "controller {cid} waiting for runs on namespace {ns:?} (capacity {})",
+            opts.capacity
+        ));
+    }
+    let mut svc = Service {
+        session,
+        ns,
+        cid,
+        opts,
+        tx,
+        planning: HashSet::new(),
+        abandoned: HashSet::new(),
+        serving: HashMap::new(),
+        ignored: Arc::new(Mutex::new(Ignored::new())),
+        ended: 0,
+        last_refusal: None,
+    };
+    let poll = opts.idle_timeout.min(Duration::from_millis(200));
+    loop {
+        let busy = !svc.planning.is_empty() || !svc.serving.is_empty();
+        if !busy && opts.runs.is_some_and(|r| svc.ended >= r) {
+            return Ok(());
+        }
+        let work = match rx.recv_timeout(poll) {
+            Ok(w) => w,
+            Err(RecvTimeoutError::Timeout) => {
+                svc.idle_runs();
+                continue;
+            }
+            Err(RecvTimeoutError::Disconnected) => return Err("the zenoh session closed".into()),
+        };
+        match work {
+            Work::Net(Event::Message(bytes)) => svc.on_start(&bytes),
+            Work::Net(Event::Gone(key)) => svc.on_gone(&key),
+            Work::Net(Event::Alive(_)) => {}
+            Work::OldStart(bytes) => {
+                if let Err(DecodeError::Version {
+                    got,
+                    run: Some(run),
+                    kind: Some(k),
+                }) = Message::decode(&bytes)
+                {
+                    if k == "start" {
+                        svc.refuse_version(&run, got, true);
+                        continue;
+                    }
+                }
+                svc.ignore(|| {
+                    format!(
+                        "{} on version 1's key",
+                        bounded(&String::from_utf8_lossy(&bytes[..bytes.len().min(60)]))
+                    )
+                });
+            }
+            Work::Planned {
+                run,
+                name,
+                steps,
+                result,
+            } => svc.on_planned(run, name, steps, *result)?,
+        }
+        // Runs past their last step end when their master's token goes; mark them done for
+        // `--runs` counting only then.
+        svc.idle_runs();
+    }
+}
+
+/// `esaa controller` / `esaa-controller`: the service's command line.
 #[derive(Clone, Debug, clap::Args)]
 pub struct ControllerArgs {
     #[command(flatten)]
     pub network: Network,
+    /// This controller's id in its keys [default: its zenoh id]; masters may ask for it by name.
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Runs planned or served at once; a start beyond gets a "busy" answer.
+    #[arg(long, default_value_t = CAPACITY)]
+    pub capacity: usize,
+    /// Seconds one run's planning may take before it is cancelled.
+    #[arg(long, default_value_t = PLAN_BUDGET_S, value_parser = esaa_cosim::remote::seconds)]
+    pub plan_budget: f64,
     /// Serve this many runs, then exit (default: serve forever).
     #[arg(long)]
     pub runs: Option<u64>,
     /// Abandon a run after this many seconds without a message from its master.
-    #[arg(long, default_value_t = IDLE_TIMEOUT_S)]
+    #[arg(long, default_value_t = IDLE_TIMEOUT_S, value_parser = esaa_cosim::remote::seconds)]
     pub idle_timeout: f64,
     /// Log only errors.
     #[arg(long)]
@@ -362,15 +667,18 @@ pub struct ControllerArgs {
 
 impl ControllerArgs {
     pub fn serve(&self) -> Result<(), String> {
-        if !(self.idle_timeout.is_finite() && self.idle_timeout > 0.0) {
+        if !(1..=1024).contains(&self.capacity) {
             return Err(format!(
-                "--idle-timeout must be > 0, got {}",
-                self.idle_timeout
+                "--capacity must be 1..=1024, got {}",
+                self.capacity
             ));
         }
         serve(
             &self.network,
             &PeerOptions {
+                name: self.name.clone(),
+                capacity: self.capacity,
+                plan_budget: Duration::from_secs_f64(self.plan_budget),
                 idle_timeout: Duration::from_secs_f64(self.idle_timeout),
                 runs: self.runs,
                 verbose: !self.quiet,
