@@ -9,6 +9,7 @@ import argparse
 import json
 import os
 import queue
+import secrets
 import sys
 import time
 import tomllib
@@ -17,7 +18,7 @@ import fmpy
 import zenoh
 from fmpy.fmi2 import FMU2Slave
 
-VERSION = 1
+VERSION = 2
 # The scenario's [plant] keys the esaa FMU has as parameters of the same name.
 INTEGER_PARAMETERS = {"seed"}
 BOOLEAN_PARAMETERS = {"noise"}
@@ -38,22 +39,30 @@ def open_session(connect, listen=()):
     return zenoh.open(config)
 
 
+def controller_of(key):
+    """The controller id of an esaa/<ns>/controller/<cid>/alive key."""
+    parts = str(key).split("/")
+    return parts[3] if len(parts) == 5 and parts[2] == "controller" and parts[4] == "alive" else None
+
+
 class Link:
-    """The master's end: one queue fed by the message subscriber and the liveliness watch."""
+    """The master's end of one run: one queue fed by the run's subscriber and the watch of the
+    controllers' tokens."""
 
     def __init__(self, session, namespace, run):
-        self.run = run
+        self.session, self.ns, self.run = session, namespace, run
+        self.cid = None
         self.events = queue.Queue()
-        self.pub = session.declare_publisher(f"esaa/{namespace}/to_controller")
         self.sub = session.declare_subscriber(
-            f"esaa/{namespace}/to_master", lambda s: self.events.put(("message", s.payload.to_bytes())))
+            f"esaa/{namespace}/run/{run}/to_master", lambda s: self.events.put(("message", s.payload.to_bytes())))
         self.watch = session.liveliness().declare_subscriber(
-            f"esaa/{namespace}/alive/controller", lambda s: self.events.put(
-                ("alive" if s.kind == zenoh.SampleKind.PUT else "gone", None)), history=True)
-        self.token = session.liveliness().declare_token(f"esaa/{namespace}/alive/master/{run}")
+            f"esaa/{namespace}/controller/*/alive", lambda s: self.events.put(
+                ("alive" if s.kind == zenoh.SampleKind.PUT else "gone", controller_of(s.key_expr))), history=True)
+        self.token = session.liveliness().declare_token(f"esaa/{namespace}/run/{run}/master")
+        self.pub = session.declare_publisher(f"esaa/{namespace}/run/{run}/to_controller")
 
-    def send(self, message):
-        self.pub.put(json.dumps({"v": VERSION, "run": self.run, **message}).encode())
+    def message(self, **fields):
+        return json.dumps({"v": VERSION, "run": self.run, **fields}).encode()
 
     def _event(self, deadline, silence):
         """The next (kind, payload) event before the deadline; ControllerGone(silence) after it."""
@@ -62,28 +71,79 @@ class Link:
         except queue.Empty:
             raise ControllerGone(silence) from None
 
-    def wait_for_controller(self, timeout):
-        deadline = time.monotonic() + timeout
-        while self._event(deadline, f"no controller after {timeout} s")[0] != "alive":
-            pass
-
-    def receive(self, timeout, what):
-        """The next message of this run, decoded and checked."""
+    def claim(self, start, timeout, plan_timeout):
+        """Offers the run to controllers as they appear until one answers `ready`."""
         deadline = time.monotonic() + timeout
         while True:
-            kind, payload = self._event(deadline, f"no {what} from the controller within {timeout} s")
-            if kind == "gone":
+            kind, cid = self._event(deadline, f"no free controller after {timeout} s")
+            if kind != "alive" or cid is None:
+                continue
+            self.session.put(f"esaa/{self.ns}/controller/{cid}/start", self.message(type="start", **start))
+            try:
+                ready = self._answer(cid, plan_timeout)
+            except ControllerGone:
+                continue
+            if ready is not None:
+                self.cid = cid
+                return ready
+
+    def _answer(self, cid, timeout):
+        deadline = time.monotonic() + timeout
+        while True:
+            kind, payload = self._event(deadline, f"no plan from {cid} within {timeout} s")
+            if kind == "gone" and payload == cid:
+                raise ControllerGone(f"controller {cid} went away")
+            if kind != "message":
+                continue
+            m = self._decode(payload)
+            if m is None:
+                continue
+            if m["type"] == "ready" and m.get("controller") == cid:
+                return m
+            if m["type"] == "error":
+                if m.get("code") == "busy":
+                    return None
+                raise RuntimeError(f"the controller refused the run: {m['message'][:200]}")
+
+    def _decode(self, payload):
+        """A message of this run and version, or None (ignored, as the protocol says)."""
+        if len(payload) > 64 * 1024:
+            return None
+        try:
+            m = json.loads(payload)
+        except ValueError:
+            return None
+        if not isinstance(m, dict) or m.get("v") != VERSION or m.get("run") != self.run:
+            return None
+        return m
+
+    def command(self, step, t, y, timeout):
+        """Sends measurement `step` and returns its command; errors are advisory."""
+        nonce = secrets.randbits(53)
+        self.pub.put(self.message(type="measurement", step=step, nonce=nonce, t=t, y=y))
+        deadline = time.monotonic() + timeout
+        advisory = None
+        while True:
+            try:
+                kind, payload = self._event(deadline, "")
+            except ControllerGone:
+                if advisory:
+                    raise RuntimeError(f"the controller stopped the run: {advisory}") from None
+                raise ControllerGone(f"no command from the controller within {timeout} s") from None
+            if kind == "gone" and payload == self.cid:
                 raise ControllerGone("the controller went away")
             if kind != "message":
                 continue
-            m = json.loads(payload)
-            if m.get("v") != VERSION:
-                raise ValueError(f"protocol version {m.get('v')} received, this master speaks {VERSION}")
-            if m.get("run") != self.run:
+            m = self._decode(payload)
+            if m is None:
                 continue
             if m["type"] == "error":
-                raise RuntimeError(f"the controller stopped the run: {m['message']}")
-            return m
+                advisory = str(m.get("message", ""))[:200]
+            elif m["type"] == "command" and m.get("step") == step and m.get("nonce") == nonce:
+                return m
+
+    def stop(self):
+        self.pub.put(self.message(type="stop"))
 
 
 def run(scenario_path, fmu_path, connect, out_dir, namespace="default", command_timeout=1.0):
@@ -94,6 +154,7 @@ def run(scenario_path, fmu_path, connect, out_dir, namespace="default", command_
     dt = scenario.get("dt", 1e-3)
     steps = max(1, round(scenario.get("duration", 30.0) / dt))
     scenario.setdefault("name", os.path.splitext(os.path.basename(scenario_path))[0])
+    scenario.pop("fmu", None)  # the master's own paths stay here
 
     md = fmpy.read_model_description(fmu_path)
     vr = {v.name: v for v in md.modelVariables}
@@ -117,25 +178,21 @@ def run(scenario_path, fmu_path, connect, out_dir, namespace="default", command_
     out_refs = [vr["y"].valueReference, vr["y_true"].valueReference] + [vr[f"T[{i}]"].valueReference for i in range(1, n + 1)]
 
     session = open_session(connect)
-    run_id = f"py-{os.getpid()}-{time.time_ns():x}"
-    link = Link(session, namespace, run_id)
+    link = Link(session, namespace, secrets.token_hex(16))
     rows, error = [], None
     try:
-        link.wait_for_controller(20.0)
-        link.send({"type": "start", "plant": {"actuators": n, "dt": dt, "steps": steps, "model": md.modelName},
-                   "scenario": scenario})
-        link.receive(300.0, "plan")
+        link.claim({"plant": {"actuators": n, "dt": dt, "steps": steps, "model": md.modelName},
+                    "scenario": scenario}, 20.0, 300.0)
         for k in range(steps):
             t = k * dt
             y, y_true, *temps = slave.getReal(out_refs)
-            link.send({"type": "measurement", "step": k, "t": t, "y": y})
-            c = link.receive(command_timeout, "command")
-            if c["type"] != "command" or c["step"] != k or len(c["u"]) != n:
-                raise ValueError(f"expected the command of step {k}, got {c}")
+            c = link.command(k, t, y, command_timeout)
+            if len(c["u"]) != n or len(c["active"]) != n:
+                raise ValueError(f"the command of step {k} has {len(c['u'])} forces for {n} actuators")
             rows.append([t, y, c["y_ref"], y_true, c["y_hat"], *c["u"], *[int(g) for g in c["active"]], *temps])
             slave.setReal(u_refs, c["u"])
             slave.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
-        link.send({"type": "stop"})
+        link.stop()
     except Exception as e:  # the trace so far is written below either way
         error = e
     finally:

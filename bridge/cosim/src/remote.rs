@@ -393,7 +393,8 @@ impl Drop for RemoteController {
 
 impl ControllerLink for RemoteController {
     fn command(&mut self, k: u64, t: f64, y: f64, reply: &mut Reply) -> Result<(), Error> {
-        let asked = rand::random::<u64>();
+        // 53 bits: exact as a JSON number in every language.
+        let asked = rand::random::<u64>() >> 11;
         self.send(&Message::Measurement {
             v: VERSION,
             run: self.run.clone(),
