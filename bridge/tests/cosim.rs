@@ -639,3 +639,341 @@ fn nonsense_from_a_controller_fails_the_master_clearly_not_fatally() {
     assert!(trace(&out).is_empty(), "nothing was applied");
     fake.join().unwrap();
 }
+
+/// Runs `file` co-simulated through `endpoint` and in process; the largest trace difference.
+fn equal_to_in_process(dir: &Path, file: &Path, endpoint: &str, tag: &str) -> f64 {
+    let (co, inproc) = (dir.join(format!("co-{tag}")), dir.join(format!("in-{tag}")));
+    check(&master(file, endpoint, &co, &[]).wait_with_output().unwrap());
+    check(
+        &esaa()
+            .args(["run", "--in-process"])
+            .arg(file)
+            .arg("--out")
+            .arg(&inproc)
+            .output()
+            .unwrap(),
+    );
+    max_difference(&trace(&inproc), &trace(&co))
+}
+
+#[test]
+fn forged_and_run_killing_messages_change_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let peer = Peer::start(&["--quiet"]);
+    // Eve, on the same network with no credentials, sees every run's traffic.
+    let mut eve = Raw::connect(&peer.endpoint);
+    let cid = eve.controller();
+    eve.listen("esaa/default/run/*/to_master");
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let attacker = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let mut forged = 0u64;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                let Some(Message::Command {
+                    run, step, active, ..
+                }) = eve.next(Duration::from_millis(200))
+                else {
+                    continue;
+                };
+                let to_master = protocol::to_master("default", &run);
+                let to_controller = protocol::to_controller("default", &run);
+                // Injection: the next step's command, 1000 cN on the active set, at once.
+                let command = |step: u64, nonce: u64| Message::Command {
+                    v: VERSION,
+                    run: run.clone(),
+                    step,
+                    nonce,
+                    u: active
+                        .iter()
+                        .map(|&on| if on { 1000.0 } else { 0.0 })
+                        .collect(),
+                    active: active.clone(),
+                    y_hat: 0.0,
+                    y_ref: 0.0,
+                };
+                eve.put(&to_master, command(step + 1, 0).encode());
+                forged += 1;
+                if step % 50 == 0 {
+                    // The messages that each killed a run before.
+                    eve.put(&to_master, b"\x00garbage".to_vec());
+                    eve.put(&to_controller, b"{not json".to_vec());
+                    let error = Message::Error {
+                        v: VERSION,
+                        run: run.clone(),
+                        step: None,
+                        code: protocol::ErrorCode::Other,
+                        message: "forged".into(),
+                    };
+                    eve.put(&to_master, error.encode());
+                    eve.put(
+                        &to_controller,
+                        Message::Stop {
+                            v: VERSION,
+                            run: run.clone(),
+                        }
+                        .encode(),
+                    );
+                    eve.measure(&run, step + 1_000_000); // out of order, never current
+                    let start = Message::Start {
+                        v: VERSION,
+                        run: run.clone(),
+                        plant: PlantInfo {
+                            actuators: 10,
+                            dt: 1e-3,
+                            steps: 10,
+                            model: "x".into(),
+                        },
+                        scenario: Box::new(short(0)),
+                    };
+                    eve.put(&protocol::controller_start("default", &cid), start.encode());
+                }
+            }
+            forged
+        })
+    };
+    let file = case(dir.path(), 4, 2.0, false);
+    let d = equal_to_in_process(dir.path(), &file, &peer.endpoint, "attacked");
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let forged = attacker.join().unwrap();
+    assert!(forged > 1000, "the attacker forged only {forged} commands");
+    assert!(
+        d <= 1e-9,
+        "the attacked run differs from the in-process run by {d:e}"
+    );
+    let rows = trace(&dir.path().join("co-attacked"));
+    assert!(
+        rows.iter()
+            .all(|r| r[5..15].iter().all(|u| u.abs() < 100.0)),
+        "a forged force was applied"
+    );
+}
+
+#[test]
+fn three_controllers_serve_six_concurrent_masters_each_equal_to_in_process() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = Peer::start(&["--capacity", "2", "--name", "ctl-a"]);
+    let b = esaa()
+        .args([
+            "controller",
+            "--connect",
+            &a.endpoint,
+            "--capacity",
+            "2",
+            "--name",
+            "ctl-b",
+            "--quiet",
+        ])
+        .spawn()
+        .unwrap();
+    let c = esaa()
+        .args([
+            "controller",
+            "--connect",
+            &a.endpoint,
+            "--capacity",
+            "2",
+            "--name",
+            "ctl-c",
+            "--quiet",
+        ])
+        .spawn()
+        .unwrap();
+    let _reap = (Reap(b), Reap(c));
+    // Every controller up before the masters come (the masters would wait for them anyway).
+    let mut raw = Raw::connect(&a.endpoint);
+    let watch = transport::watch_liveliness(
+        &raw.session,
+        &protocol::controllers_alive("default"),
+        raw.tx.clone(),
+    )
+    .unwrap();
+    raw.subs.push(watch);
+    let mut seen = std::collections::HashSet::new();
+    while seen.len() < 3 {
+        if let Event::Alive(key) = raw.events.recv_timeout(Duration::from_secs(20)).unwrap() {
+            seen.insert(key);
+        }
+    }
+    let files: Vec<PathBuf> = (0..6)
+        .map(|i| {
+            let f = case(dir.path(), [1, 2, 3, 4, 5, 4][i], 1.0, i % 2 == 0);
+            let g = dir.path().join(format!("m{i}.toml"));
+            std::fs::copy(&f, &g).unwrap();
+            g
+        })
+        .collect();
+    let masters: Vec<(usize, Child)> = files
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            (
+                i,
+                master(f, &a.endpoint, &dir.path().join(format!("co{i}")), &[]),
+            )
+        })
+        .collect();
+    for (i, m) in masters {
+        check(&m.wait_with_output().unwrap());
+        let inproc = dir.path().join(format!("in{i}"));
+        check(
+            &esaa()
+                .args(["run", "--in-process"])
+                .arg(&files[i])
+                .arg("--out")
+                .arg(&inproc)
+                .output()
+                .unwrap(),
+        );
+        let d = max_difference(&trace(&inproc), &trace(&dir.path().join(format!("co{i}"))));
+        assert!(d <= 1e-9, "master {i} differs by {d:e}");
+    }
+    let log = a.log();
+    assert!(log.contains("controller ctl-a waiting"), "{log}");
+}
+
+/// A child process killed and reaped when dropped.
+struct Reap(Child);
+
+impl Drop for Reap {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn a_flood_and_fuzzed_starts_get_no_reply_bounded_logs_and_the_controller_serves_on() {
+    use rand::{Rng, SeedableRng};
+    let dir = tempfile::tempdir().unwrap();
+    let peer = Peer::start(&[]);
+    let mut eve = Raw::connect(&peer.endpoint);
+    let cid = eve.controller();
+    eve.listen("esaa/**");
+    let start_key = protocol::controller_start("default", &cid);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    // Huge messages, and the 1 MB run id that was echoed into replies and logs.
+    let huge_id = format!(
+        r#"{{"type":"start","v":2,"run":"{}"}}"#,
+        "x".repeat(1 << 20)
+    );
+    for _ in 0..100 {
+        eve.put(&start_key, huge_id.clone().into_bytes());
+        eve.put(
+            &protocol::v1::to_controller("default"),
+            huge_id.clone().into_bytes(),
+        );
+    }
+    // Arbitrary bytes, and valid starts with one field replaced by an arbitrary JSON value.
+    let valid: serde_json::Value = serde_json::from_slice(
+        &Message::Start {
+            v: VERSION,
+            run: "fuzz".into(),
+            plant: PlantInfo {
+                actuators: 10,
+                dt: 1e-3,
+                steps: 10,
+                model: "m".into(),
+            },
+            scenario: Box::new(short(0)),
+        }
+        .encode(),
+    )
+    .unwrap();
+    let paths = [
+        "/plant/actuators",
+        "/plant/dt",
+        "/plant/steps",
+        "/scenario/duration",
+        "/scenario/dt",
+        "/scenario/plant/actuators",
+        "/scenario/plant/noise_step",
+        "/scenario/plant/m",
+        "/scenario/plant/k1",
+        "/scenario/name",
+        "/scenario/reference/amplitude",
+        "/scenario/selection/kstar",
+        "/scenario/selection/active_time",
+        "/scenario/controller/R",
+    ];
+    let mut fuzzed = 0;
+    for i in 0..3000 {
+        if i % 3 == 0 {
+            let len = rng.random_range(0..300);
+            eve.put(&start_key, (0..len).map(|_| rng.random::<u8>()).collect());
+            continue;
+        }
+        let mut m = valid.clone();
+        m["run"] = format!("fuzz{i}").into();
+        let value: serde_json::Value = match rng.random_range(0..7) {
+            0 => serde_json::json!(rng.random::<u64>()),
+            1 => serde_json::json!(rng.random::<i64>()),
+            2 => serde_json::json!(f64::from_bits(rng.random::<u64>()).to_string()),
+            3 => serde_json::json!(rng.random::<f64>() * 10f64.powi(rng.random_range(-300..300))),
+            4 => serde_json::json!("../".repeat(rng.random_range(1..100))),
+            5 => serde_json::json!([1, 2, {"a": null}]),
+            _ => serde_json::json!(null),
+        };
+        *m.pointer_mut(paths[rng.random_range(0..paths.len())])
+            .unwrap() = value;
+        eve.put(&start_key, serde_json::to_vec(&m).unwrap());
+        fuzzed += 1;
+    }
+    // The honest run, meanwhile and after: served, equal to the in-process run.
+    let file = case(dir.path(), 1, 1.0, false);
+    let d = equal_to_in_process(dir.path(), &file, &peer.endpoint, "flood");
+    assert!(d <= 1e-9);
+    // Replies: only errors to fuzzed starts (each to its own run), never to garbage.
+    let mut replies = 0;
+    while let Some(m) = eve.next(Duration::from_millis(500)) {
+        match m {
+            Message::Error { run, .. } => {
+                assert!(run.starts_with("fuzz") || run == "x", "an error to {run}");
+                replies += 1;
+            }
+            Message::Start { .. } | Message::Measurement { .. } | Message::Stop { .. } => {}
+            Message::Ready { run, .. } | Message::Command { run, .. } => {
+                assert!(
+                    !run.starts_with("fuzz"),
+                    "a fuzzed start was planned: {run}"
+                )
+            }
+        }
+    }
+    assert!(
+        replies <= fuzzed,
+        "{replies} replies to {fuzzed} fuzzed starts"
+    );
+    let log = peer.log();
+    assert!(
+        log.len() < 2 * fuzzed * 200,
+        "the log grew to {} bytes",
+        log.len()
+    );
+    assert!(
+        !log.contains(&"x".repeat(100)),
+        "the huge id was echoed into the log"
+    );
+    let rss: f64 = log
+        .lines()
+        .find_map(|l| l.split("peak resident memory ").nth(1))
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .expect("the finished run logs its memory");
+    assert!(rss < 300.0, "controller peak memory {rss} MiB");
+}
+
+#[test]
+fn a_version_1_master_gets_a_clear_refusal() {
+    let peer = Peer::start(&["--quiet"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    raw.controller();
+    raw.listen(&protocol::v1::to_master("default"));
+    raw.put(
+        &protocol::v1::to_controller("default"),
+        br#"{"type":"start","v":1,"run":"old-master","plant":{},"scenario":{}}"#.to_vec(),
+    );
+    let (code, message) = refusal(raw.next(Duration::from_secs(20)).expect("a refusal"));
+    assert_eq!(code, protocol::ErrorCode::Version);
+    assert!(message.contains("protocol version 2"), "{message}");
+}

@@ -87,8 +87,9 @@ pub struct RemoteController {
     /// The plan's windows, to check each command's active set.
     windows: Vec<Window>,
     dt: f64,
-    /// The last command applied: (step, forces), to tell a repeat from an injected conflict.
-    applied: Option<(u64, Vec<f64>, Vec<bool>)>,
+    /// The last command applied: (step, nonce, forces, flags), to tell a repeat from an
+    /// injected conflict.
+    applied: Option<(u64, u64, Vec<f64>, Vec<bool>)>,
     stopped: bool,
     // Kept alive for the run; dropped (undeclared) before the session.
     _token: LivelinessToken,
@@ -444,9 +445,10 @@ impl ControllerLink for RemoteController {
                     ..
                 } if run == self.run => {
                     if step != k || nonce != asked {
-                        // A repeat of the last step is harmless; a different one is injected.
-                        if let Some((s, au, aa)) = &self.applied {
-                            if *s == step && (au != &u || aa != &active) {
+                        // Without the nonce it answers nothing we asked: ignored. With it, a
+                        // repeat of the last step is harmless, a different one injected.
+                        if let Some((s, n, au, aa)) = &self.applied {
+                            if *s == step && *n == nonce && (au != &u || aa != &active) {
                                 return Err(format!(
                                     "two different commands for step {step}: an injected message (secure the network: docs/protocol.md)"
                                 )
@@ -471,7 +473,7 @@ impl ControllerLink for RemoteController {
                     reply.active.copy_from_slice(&active);
                     reply.y_hat = y_hat;
                     reply.y_ref = y_ref;
-                    self.applied = Some((k, u, active));
+                    self.applied = Some((k, asked, u, active));
                     return Ok(());
                 }
                 Message::Error { run, message, .. } if run == self.run => {

@@ -239,6 +239,8 @@ struct Service<'a> {
     planning: HashSet<String>,
     /// Runs whose master went away while they were being planned.
     abandoned: HashSet<String>,
+    /// Runs whose master's token is alive: a plan is served only to a master that is there.
+    masters: HashSet<String>,
     serving: HashMap<String, Served>,
     ignored: Arc<Mutex<Ignored>>,
     ended: u64,
@@ -383,8 +385,9 @@ impl Service<'_> {
         result: Result<Planned, (ErrorCode, String)>,
     ) -> Result<(), String> {
         self.planning.remove(&run);
-        if self.abandoned.remove(&run) {
+        if self.abandoned.remove(&run) || !self.masters.contains(&run) {
             self.ended += 1;
+            self.ignore(|| format!("run {run}: no master holds its token; plan dropped"));
             return Ok(());
         }
         let planned = match result {
@@ -496,6 +499,7 @@ impl Service<'_> {
         let Some(run) = protocol::run_of(key).map(str::to_owned) else {
             return;
         };
+        self.masters.remove(&run);
         if self.planning.contains(&run) {
             self.abandoned.insert(run);
         } else {
@@ -585,6 +589,7 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
         tx,
         planning: HashSet::new(),
         abandoned: HashSet::new(),
+        masters: HashSet::new(),
         serving: HashMap::new(),
         ignored: Arc::new(Mutex::new(Ignored::new())),
         ended: 0,
@@ -607,7 +612,12 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
         match work {
             Work::Net(Event::Message(bytes)) => svc.on_start(&bytes),
             Work::Net(Event::Gone(key)) => svc.on_gone(&key),
-            Work::Net(Event::Alive(_)) => {}
+            Work::Net(Event::Alive(key)) => {
+                // Bounded by what the network holds; ids are checked.
+                if let Some(run) = protocol::run_of(&key) {
+                    svc.masters.insert(run.to_owned());
+                }
+            }
             Work::OldStart(bytes) => {
                 if let Err(DecodeError::Version {
                     got,
