@@ -47,6 +47,13 @@ enum Action {
         #[command(flatten)]
         link: LinkArgs,
     },
+    /// A zenoh router for masters and controllers on several machines: forwards between the
+    /// peers connected to it, under the access control of its --zenoh-config
+    /// (docs/secure/router.json5). Runs until killed.
+    Router {
+        #[command(flatten)]
+        network: Network,
+    },
     /// Serve as the controller peer (the same as the esaa-controller binary).
     Controller {
         #[command(flatten)]
@@ -197,6 +204,15 @@ fn main() -> ExitCode {
         Action::Paper { out, link } => match Link::new(&link) {
             Ok(link) => paper(&link, &out),
             Err(e) => fail(BAD_INPUT, &e),
+        },
+        Action::Router { network } => match esaa_cosim::transport::open_router(&network) {
+            Ok(_session) => {
+                eprintln!("esaa router: serving on {:?}", network.listen);
+                loop {
+                    std::thread::park();
+                }
+            }
+            Err(e) => fail(RUN_FAILED, &e),
         },
         Action::Controller { args } => match args.serve() {
             Ok(()) => ExitCode::SUCCESS,

@@ -279,7 +279,7 @@ impl RemoteController {
                 Ok(_) => continue,
                 Err(_) if Instant::now() < deadline => waiting = std::mem::take(&mut busy),
                 Err(_) => {
-                    let whom = choice.map_or("a free controller".to_string(), |c| {
+                    let whom = choice.map_or("free controller".to_string(), |c| {
                         format!("controller {c:?}")
                     });
                     let seen = if busy.is_empty() {

@@ -29,6 +29,35 @@ pub struct Network {
     /// Turn on UDP multicast scouting (off by default, so runs stay on their explicit endpoints).
     #[arg(long)]
     pub multicast: bool,
+    #[command(flatten)]
+    pub security: Security,
+}
+
+/// Mutual TLS and user/password authentication: the settings of zenoh's
+/// `transport/link/tls` and `transport/auth/usrpwd` a deployment needs (docs/protocol.md,
+/// "Securing a deployment").
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct Security {
+    /// The CA certificate (PEM) that signs every peer's certificate; with --tls-cert, tls/
+    /// endpoints use mutual TLS.
+    #[arg(long, requires_all = ["tls_cert", "tls_key"])]
+    pub tls_ca: Option<PathBuf>,
+    /// This peer's certificate (PEM), signed by --tls-ca; its common name is its identity for
+    /// access control.
+    #[arg(long, requires = "tls_ca")]
+    pub tls_cert: Option<PathBuf>,
+    /// The private key (PEM) of --tls-cert.
+    #[arg(long, requires = "tls_ca")]
+    pub tls_key: Option<PathBuf>,
+    /// User name to authenticate with (zenoh usrpwd; with --password-file).
+    #[arg(long, requires = "password_file")]
+    pub user: Option<String>,
+    /// A file holding the password of --user (its first line).
+    #[arg(long, requires = "user")]
+    pub password_file: Option<PathBuf>,
+    /// On a listening side: the file of accepted `user:password` lines.
+    #[arg(long)]
+    pub users: Option<PathBuf>,
 }
 
 impl Default for Network {
@@ -39,7 +68,48 @@ impl Default for Network {
             listen: Vec::new(),
             connect: Vec::new(),
             multicast: false,
+            security: Security::default(),
         }
+    }
+}
+
+impl Security {
+    /// The zenoh settings, as (key, JSON value).
+    fn settings(&self) -> Result<Vec<(&'static str, String)>, String> {
+        let path = |p: &PathBuf, flag: &str| -> Result<String, String> {
+            let p = std::fs::canonicalize(p).map_err(|e| format!("{flag} {}: {e}", p.display()))?;
+            Ok(serde_json::to_string(&p.to_string_lossy()).expect("a string"))
+        };
+        let mut out = Vec::new();
+        if let (Some(ca), Some(cert), Some(key)) = (&self.tls_ca, &self.tls_cert, &self.tls_key) {
+            let (ca, cert, key) = (
+                path(ca, "--tls-ca")?,
+                path(cert, "--tls-cert")?,
+                path(key, "--tls-key")?,
+            );
+            out.push(("transport/link/tls/root_ca_certificate", ca));
+            out.push(("transport/link/tls/listen_certificate", cert.clone()));
+            out.push(("transport/link/tls/listen_private_key", key.clone()));
+            out.push(("transport/link/tls/connect_certificate", cert));
+            out.push(("transport/link/tls/connect_private_key", key));
+            out.push(("transport/link/tls/enable_mtls", "true".into()));
+            out.push(("transport/link/tls/verify_name_on_connect", "true".into()));
+        }
+        if let (Some(user), Some(file)) = (&self.user, &self.password_file) {
+            let text = std::fs::read_to_string(file)
+                .map_err(|e| format!("--password-file {}: {e}", file.display()))?;
+            let password = text.lines().next().unwrap_or("").trim_end();
+            let json = |v: &str| serde_json::to_string(v).expect("a string");
+            out.push(("transport/auth/usrpwd/user", json(user)));
+            out.push(("transport/auth/usrpwd/password", json(password)));
+        }
+        if let Some(users) = &self.users {
+            out.push((
+                "transport/auth/usrpwd/dictionary_file",
+                path(users, "--users")?,
+            ));
+        }
+        Ok(out)
     }
 }
 
@@ -61,7 +131,22 @@ pub enum Event {
     Gone(String),
 }
 
+/// A peer session (master or controller) on `net`.
 pub fn open(net: &Network) -> Result<Session, String> {
+    open_as(net, "peer")
+}
+
+/// A router session: forwards between the peers connected to it, under its config's access
+/// control (`esaa router`).
+pub fn open_router(net: &Network) -> Result<Session, String> {
+    open_as(net, "router")
+}
+
+/// Zenoh's reassembly limit for one message, bytes: above [`MAX_MESSAGE`](crate::protocol::MAX_MESSAGE)
+/// with room, far below zenoh's default of 1 GiB that one sender could make us hold.
+const MAX_ZENOH_MESSAGE: usize = 1 << 20;
+
+fn open_as(net: &Network, mode: &str) -> Result<Session, String> {
     crate::protocol::check_id(&net.namespace).map_err(|e| format!("--namespace: {e}"))?;
     let mut config = match &net.config {
         Some(path) => {
@@ -74,12 +159,24 @@ pub fn open(net: &Network) -> Result<Session, String> {
             .insert_json5(key, &value)
             .map_err(|e| format!("zenoh config {key} = {value}: {e}"))
     };
-    set(&mut config, "mode", "\"peer\"".into())?;
+    // A config file may make a master or controller a zenoh client (docs/secure/peer.json5:
+    // it then talks only through its router); otherwise it is a peer.
+    if mode == "router" || net.config.is_none() {
+        set(&mut config, "mode", format!("{mode:?}"))?;
+    }
+    set(
+        &mut config,
+        "transport/link/rx/max_message_size",
+        MAX_ZENOH_MESSAGE.to_string(),
+    )?;
     set(
         &mut config,
         "scouting/multicast/enabled",
         net.multicast.to_string(),
     )?;
+    for (key, value) in net.security.settings()? {
+        set(&mut config, key, value)?;
+    }
     if !net.listen.is_empty() {
         set(
             &mut config,
