@@ -65,7 +65,10 @@ fn router(certs: &Path, endpoint: &str, extra: &[&str]) -> Reap {
     let port: u16 = endpoint.rsplit(':').next().unwrap().parse().unwrap();
     let deadline = std::time::Instant::now() + Duration::from_secs(30);
     while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(std::time::Instant::now() < deadline, "the router never listened");
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the router never listened"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     child

@@ -1,10 +1,12 @@
 //! Raw Zenoh round trips with the payload sizes of the lockstep protocol (a measurement out, a
 //! command back), on the same session settings as esaa's master and controller: the baseline
 //! the co-simulation's per-step cost is compared with (docs/benchmarks.md).
-//! `cargo run --release -p esaa-cosim --example pingpong -- [STEPS]` starts the pong side as a
-//! child process and prints the round-trip median and percentiles in microseconds.
+//! `cargo run --release -p esaa-cosim --example pingpong -- [STEPS] [CERTS]` starts the pong side
+//! as a child process and prints the round-trip median and percentiles in microseconds; with
+//! CERTS (a folder made by docs/secure/make-certs.sh) both sides use mutual TLS.
 use esaa_cosim::protocol::{Message, VERSION};
-use esaa_cosim::transport::{self, Network};
+use esaa_cosim::transport::{self, Network, Security};
+use std::path::Path;
 use std::time::{Duration, Instant};
 use zenoh::Wait;
 
@@ -22,11 +24,28 @@ fn command() -> Vec<u8> {
     .encode()
 }
 
+/// Mutual TLS as `role` with the certificates in `certs`, or none.
+fn security(certs: Option<&String>, role: &str) -> Security {
+    match certs {
+        Some(dir) => {
+            let f = |name: String| Some(Path::new(dir).join(name));
+            Security {
+                tls_ca: f("ca.pem".into()),
+                tls_cert: f(format!("{role}.pem")),
+                tls_key: f(format!("{role}.key")),
+                ..Security::default()
+            }
+        }
+        None => Security::default(),
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.get(1).map(String::as_str) == Some("pong") {
         let net = Network {
             listen: vec![args[2].clone()],
+            security: security(args.get(3), "controller"),
             ..Network::default()
         };
         let session = transport::open(&net).unwrap();
@@ -45,14 +64,21 @@ fn main() {
         return;
     }
     let steps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20_000);
-    let endpoint = format!("tcp/127.0.0.1:{}", transport::free_loopback_port().unwrap());
+    let certs = args.get(2);
+    let port = transport::free_loopback_port().unwrap();
+    let endpoint = match certs {
+        Some(_) => format!("tls/localhost:{port}"),
+        None => format!("tcp/127.0.0.1:{port}"),
+    };
     let mut pong = std::process::Command::new(std::env::current_exe().unwrap())
         .args(["pong", &endpoint])
+        .args(certs)
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(500));
     let net = Network {
-        connect: vec![endpoint],
+        connect: vec![endpoint.clone()],
+        security: security(certs, "master"),
         ..Network::default()
     };
     let session = transport::open(&net).unwrap();
@@ -100,7 +126,8 @@ fn main() {
     rtt.sort_by(f64::total_cmp);
     let q = |p: f64| rtt[((rtt.len() - 1) as f64 * p) as usize];
     println!(
-        "raw zenoh round trip ({} B out, {} B back), {steps} samples: p50 {:.1} us, p90 {:.1} us, p99 {:.1} us",
+        "raw zenoh round trip over {} ({} B out, {} B back), {steps} samples: p50 {:.1} us, p90 {:.1} us, p99 {:.1} us",
+        if certs.is_some() { "TLS" } else { "TCP" },
         ping.len(),
         command().len(),
         q(0.5),
