@@ -306,6 +306,18 @@ impl Message {
         }
     }
 
+    /// The `type` of the message.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Message::Start { .. } => "start",
+            Message::Ready { .. } => "ready",
+            Message::Measurement { .. } => "measurement",
+            Message::Command { .. } => "command",
+            Message::Stop { .. } => "stop",
+            Message::Error { .. } => "error",
+        }
+    }
+
     pub fn version(&self) -> u32 {
         match self {
             Message::Start { v, .. }
@@ -330,23 +342,35 @@ impl Message {
             reason: e.to_string(),
             head: bounded(&String::from_utf8_lossy(&bytes[..bytes.len().min(80)])),
         };
-        // The version first, so that another version's message is named as such.
-        #[derive(Deserialize)]
-        struct Head {
-            v: u32,
-            #[serde(rename = "type")]
-            kind: Option<String>,
-            run: Option<String>,
-        }
-        let head: Head = serde_json::from_slice(bytes).map_err(malformed)?;
-        if head.v != VERSION {
+        // The common case in one parse; only a payload that fails it is read again for its
+        // version, so that another version's message is named as such.
+        let m: Message = match serde_json::from_slice(bytes) {
+            Ok(m) => m,
+            Err(e) => {
+                #[derive(Deserialize)]
+                struct Head {
+                    v: u32,
+                    #[serde(rename = "type")]
+                    kind: Option<String>,
+                    run: Option<String>,
+                }
+                return Err(match serde_json::from_slice::<Head>(bytes) {
+                    Ok(head) if head.v != VERSION => DecodeError::Version {
+                        got: head.v,
+                        run: head.run.filter(|r| check_id(r).is_ok()),
+                        kind: head.kind.filter(|k| check_id(k).is_ok()),
+                    },
+                    _ => malformed(e),
+                });
+            }
+        };
+        if m.version() != VERSION {
             return Err(DecodeError::Version {
-                got: head.v,
-                run: head.run.filter(|r| check_id(r).is_ok()),
-                kind: head.kind.filter(|k| check_id(k).is_ok()),
+                got: m.version(),
+                run: check_id(m.run()).is_ok().then(|| m.run().to_owned()),
+                kind: Some(m.kind().into()),
             });
         }
-        let m: Message = serde_json::from_slice(bytes).map_err(malformed)?;
         check_id(m.run()).map_err(DecodeError::Id)?;
         Ok(m)
     }

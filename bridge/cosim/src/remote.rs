@@ -158,20 +158,20 @@ impl PlanSummary {
     }
 }
 
-/// Whether actuator i (0-based) is on at time t by the windows, or `None` within half a step of
-/// a window's edge, where the controller's switch may fall on either step.
-fn planned_active(windows: &[Window], t: f64, dt: f64, n: usize) -> Option<Vec<bool>> {
+/// Whether `active` is the plan's active set at time t (true within half a step of a window's
+/// edge, where the controller's switch may fall on either step). Allocation-free: it runs
+/// every step.
+fn planned_active(windows: &[Window], t: f64, dt: f64, active: &[bool]) -> bool {
     let near = |edge: f64| (t - edge).abs() < 0.5 * dt + 1e-9 * t.abs().max(1.0);
     if windows.iter().any(|w| near(w.t_on) || near(w.t_off)) {
-        return None;
+        return true;
     }
-    let mut active = vec![false; n];
-    for w in windows.iter().filter(|w| w.t_on <= t && t < w.t_off) {
-        for &i in &w.set {
-            active[i - 1] = true;
-        }
-    }
-    Some(active)
+    let on_at = |i: usize| {
+        windows
+            .iter()
+            .any(|w| w.t_on <= t && t < w.t_off && w.set.contains(&(i + 1)))
+    };
+    active.iter().enumerate().all(|(i, &a)| a == on_at(i))
 }
 
 impl RemoteController {
@@ -370,18 +370,16 @@ impl RemoteController {
 
     /// Checks a command for step k at t against the plan; `None` if acceptable.
     fn check_command(&self, t: f64, u: &[f64], active: &[bool]) -> Option<String> {
-        let n = u.len();
         if u.iter().any(|v| !v.is_finite()) {
             return Some("a force is not finite".into());
         }
         if u.iter().zip(active).any(|(&f, &on)| !on && f != 0.0) {
             return Some("force on an inactive actuator".into());
         }
-        match planned_active(&self.windows, t, self.dt, n) {
-            Some(planned) if planned != active => {
-                Some("its active set is not the plan's for this time".into())
-            }
-            _ => None,
+        if planned_active(&self.windows, t, self.dt, active) {
+            None
+        } else {
+            Some("its active set is not the plan's for this time".into())
         }
     }
 }

@@ -123,6 +123,17 @@ enum Work {
     },
 }
 
+/// Runs this thread at the lowest CPU priority (nice 19): a plan, minutes at large n, then
+/// yields the cores to the threads that answer measurements.
+fn lower_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: setpriority on this thread's own id (Linux keeps a nice value per thread).
+    unsafe {
+        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+        libc::setpriority(libc::PRIO_PROCESS, tid, 19);
+    }
+}
+
 /// Checks a `start` against the plant it describes: the one validation of scenarios, then the
 /// plant's inputs and step.
 fn check_start(plant: &PlantInfo, scenario: &Scenario) -> Result<(), String> {
@@ -168,7 +179,7 @@ fn on_message(id: &str, run: &Mutex<Stepping>, bytes: &[u8], ignored: &Mutex<Ign
             ..
         }) if r == id => (step, nonce, y),
         Ok(Message::Stop { .. }) => return, // advisory: the token ends the run
-        Ok(other) => return ignore(format!("a {} message", kind(&other))),
+        Ok(other) => return ignore(format!("a {} message", other.kind())),
         Err(e) => return ignore(e.to_string()),
     };
     let mut guard = run.lock().unwrap_or_else(|p| p.into_inner());
@@ -215,17 +226,6 @@ fn on_message(id: &str, run: &Mutex<Stepping>, bytes: &[u8], ignored: &Mutex<Ign
     st.last_activity = Instant::now();
     if let Err(e) = st.publisher.put(st.reply.encode()).wait() {
         log(&format!("run {id}: publish failed: {e}"));
-    }
-}
-
-fn kind(m: &Message) -> &'static str {
-    match m {
-        Message::Start { .. } => "start",
-        Message::Ready { .. } => "ready",
-        Message::Measurement { .. } => "measurement",
-        Message::Command { .. } => "command",
-        Message::Stop { .. } => "stop",
-        Message::Error { .. } => "error",
     }
 }
 
@@ -284,7 +284,7 @@ impl Service<'_> {
                 scenario,
                 ..
             }) => (run, plant, scenario),
-            Ok(other) => return self.ignore(|| format!("a {} on the start key", kind(&other))),
+            Ok(other) => return self.ignore(|| format!("a {} on the start key", other.kind())),
             Err(DecodeError::Version {
                 got,
                 run: Some(run),
@@ -318,6 +318,7 @@ impl Service<'_> {
             .spawn({
                 let run = run.clone();
                 move || {
+                    lower_priority();
                     let budget = Budget {
                         deadline: Some(Instant::now() + budget),
                         ..Budget::default()
