@@ -53,3 +53,16 @@ print(f"Python master: {dt:.2f} s for {len(rows)} steps (with planning and FMU l
 PY
   wait
 done
+echo "== an honest run beside a heavy plan (120 actuators, minutes of Phase 1), spread"
+port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+$esaa controller --listen "tcp/127.0.0.1:$port" --plan-budget 100 --quiet &
+ctl=$!
+$esaa run scenarios/paper-case4.toml --connect "tcp/127.0.0.1:$port" --out "$work/alone" > /dev/null 2>&1
+echo "alone:        $(per_step "$work/alone/metrics.json")"
+printf 'name = "heavy"\n[plant]\nactuators = 120\n' > "$work/heavy.toml"
+$esaa run "$work/heavy.toml" --connect "tcp/127.0.0.1:$port" --out "$work/heavy" > /dev/null 2>&1 &
+heavy=$!
+sleep 3  # the heavy plan is under way (packaging its FMU takes a moment)
+$esaa run scenarios/paper-case4.toml --connect "tcp/127.0.0.1:$port" --out "$work/beside" > /dev/null 2>&1
+echo "beside heavy: $(per_step "$work/beside/metrics.json")"
+kill $heavy $ctl 2> /dev/null; wait 2> /dev/null || true
