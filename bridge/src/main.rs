@@ -279,6 +279,16 @@ fn replay(schedule: &Path, set: &[String], dt: f64, stop: f64, out: Option<&Path
             &format!("--dt {dt} and --stop {stop} must be finite and > 0"),
         );
     }
+    if stop / dt > replay::MAX_POINTS {
+        return fail(
+            BAD_INPUT,
+            &format!(
+                "--stop / --dt = {:.3e} points, at most {:e}",
+                stop / dt,
+                replay::MAX_POINTS
+            ),
+        );
+    }
     let params = match replay::params_from(set) {
         Ok(p) => p,
         Err(e) => return fail(BAD_INPUT, &e),

@@ -23,6 +23,12 @@ pub enum ReplayError {
     Step(#[from] esaa_model::StepError),
 }
 
+/// Largest schedule file, bytes (about a million rows of ten forces).
+const MAX_SCHEDULE: u64 = 64 << 20;
+
+/// Most communication points of one replay (the same bound as a scenario's steps).
+pub const MAX_POINTS: f64 = esaa_cosim::scenario::limits::MAX_STEPS as f64;
+
 /// Rows (time, forces) of a schedule file, checked: increasing times from 0, n forces each.
 pub fn read_schedule(file: &Path, n: usize) -> Result<Vec<(f64, Vec<f64>)>, ReplayError> {
     let name = file.display().to_string();
@@ -31,7 +37,7 @@ pub fn read_schedule(file: &Path, n: usize) -> Result<Vec<(f64, Vec<f64>)>, Repl
         line,
         reason,
     };
-    let text = std::fs::read_to_string(file).map_err(|e| err(0, e.to_string()))?;
+    let text = esaa_cosim::scenario::read_bounded(file, MAX_SCHEDULE).map_err(|e| err(0, e))?;
     let mut rows: Vec<(f64, Vec<f64>)> = Vec::new();
     for (i, line) in text.lines().enumerate().skip(1) {
         if line.trim().is_empty() {

@@ -209,6 +209,21 @@ fn fmu_and_replay_refuse_bad_input_clearly() {
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("s.csv: line 3: not a number"), "{err}");
+    let o = esaa(&[
+        "replay",
+        &schedule,
+        "--stop",
+        "1e300",
+        "--set",
+        "actuators=2",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("points, at most"));
+    let big = dir.path().join("big.toml");
+    std::fs::write(&big, format!("# {}\n", "x".repeat(2 << 20))).unwrap();
+    let o = esaa(&["phase1", big.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("big.toml: larger than"));
     let o = esaa(&["replay", &schedule, "--stop", "0.01", "--set", "k1=-4"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("parameter k1"));

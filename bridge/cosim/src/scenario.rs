@@ -128,10 +128,11 @@ pub struct ScenarioError {
 impl Scenario {
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        let fail = |message: String| ScenarioError {
             file: path.into(),
-            message: format!("cannot read: {e}"),
-        })?;
+            message,
+        };
+        let text = read_bounded(path, limits::MAX_FILE).map_err(fail)?;
         Self::parse(&text, path)
     }
 
@@ -254,6 +255,22 @@ pub mod limits {
     pub const MAX_PATTERN: usize = 256;
     /// Most libraries to preload.
     pub const MAX_PRELOAD: usize = 16;
+    /// Largest scenario file, bytes.
+    pub const MAX_FILE: u64 = 1 << 20;
+}
+
+/// A text file of at most `max` bytes, read without reading more.
+pub fn read_bounded(path: &Path, max: u64) -> Result<String, String> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
+    let mut text = String::new();
+    file.take(max + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| format!("cannot read: {e}"))?;
+    if text.len() as u64 > max {
+        return Err(format!("larger than {max} bytes"));
+    }
+    Ok(text)
 }
 
 /// A scenario name: 1..=64 of `A-Z a-z 0-9 . _ -`, not starting with `.` or `-`, so that
