@@ -645,8 +645,7 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
                 result,
             } => svc.on_planned(run, name, steps, *result)?,
         }
-        // Runs past their last step end when their master's token goes; mark them done for
-        // `--runs` counting only then.
+        // A steady stream of starts must not keep silent runs alive.
         svc.idle_runs();
     }
 }
