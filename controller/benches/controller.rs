@@ -1,7 +1,9 @@
 //! CARE on the augmented tracking problem, Phase 1, and one control tick.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use esaa_controller::selection::phase1;
-use esaa_controller::{plan, Controller, Design, Reference, Selection, TrackingProblem};
+use esaa_controller::{
+    plan, plan_phase1, Controller, Design, Reference, Selection, TrackingProblem,
+};
 use esaa_model::{Lti, Params};
 use std::hint::black_box;
 use std::time::Duration;
@@ -42,6 +44,22 @@ fn phase1_bench(c: &mut Criterion) {
         let problem = TrackingProblem::new(&lti(n), &sinusoid(), &Design::default());
         g.bench_function(BenchmarkId::from_parameter(n), |b| {
             b.iter(|| phase1(n, 0.004, |s| problem.solve(s).map(|t| t.cost)).unwrap())
+        });
+    }
+    g.finish();
+    // The plan's Phase 1: each greedy step's candidates in parallel, on every core and on one.
+    let mut g = c.benchmark_group("plan_phase1");
+    g.sample_size(10).measurement_time(Duration::from_secs(5));
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    for n in [10, 25] {
+        let (lti, selection) = (lti(n), Selection::default());
+        let run = || plan_phase1(&lti, &sinusoid(), &Design::default(), &selection).unwrap();
+        g.bench_function(BenchmarkId::new("all cores", n), |b| b.iter(run));
+        g.bench_function(BenchmarkId::new("one thread", n), |b| {
+            b.iter(|| one.install(run))
         });
     }
     g.finish();

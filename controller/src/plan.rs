@@ -1,7 +1,7 @@
 //! Everything decided before the first control tick: Phase 1, the Phase 2 schedule, and a
 //! solved tracker for every set that is ever active (each overlap union included).
 
-use crate::selection::{phase1, phase2, Phase1, Schedule, SelectionError};
+use crate::selection::{phase1_batched, phase2, Phase1, Schedule, SelectionError};
 use crate::solvers::SolveError;
 use crate::{Design, InvalidSetting, Mode, Reference, Selection, Tracker, TrackingProblem};
 use esaa_model::Lti;
@@ -74,6 +74,21 @@ struct Trackers<'a> {
     bytes: usize,
 }
 
+/// One tracker solve, refused once past `deadline`.
+fn solve_within(
+    problem: &TrackingProblem,
+    deadline: Option<Instant>,
+    set: &[usize],
+) -> Result<Tracker, PlanError> {
+    if deadline.is_some_and(|d| Instant::now() > d) {
+        return Err(PlanError::Budget(0.0));
+    }
+    problem.solve(set).map_err(|source| PlanError::Solve {
+        set: set.to_vec(),
+        source,
+    })
+}
+
 /// Phase 1 alone (what `esaa phase1` reports), by the same code path as [`plan`].
 pub fn plan_phase1(
     lti: &Lti,
@@ -98,22 +113,32 @@ impl<'a> Trackers<'a> {
         }
     }
 
+    /// Phase 1, each greedy step's candidates solved in parallel (rayon's pool: every core).
     fn phase1(&mut self, beta: f64) -> Result<Phase1, PlanError> {
         let n = self.problem.actuators();
-        phase1(n, beta, |s| self.cost(s))
+        phase1_batched(n, beta, |trials| self.costs(trials))
     }
 
-    fn solve(&mut self, set: &[usize]) -> Result<Tracker, PlanError> {
-        if let Some(deadline) = self.budget.deadline {
-            let now = Instant::now();
-            if now > deadline {
-                return Err(PlanError::Budget(0.0));
-            }
+    fn solve(&self, set: &[usize]) -> Result<Tracker, PlanError> {
+        solve_within(self.problem, self.budget.deadline, set)
+    }
+
+    /// The costs of `sets`, those not solved yet solved in parallel; the first error in order.
+    fn costs(&mut self, sets: &[Vec<usize>]) -> Result<Vec<f64>, PlanError> {
+        use rayon::prelude::*;
+        let missing: Vec<&Vec<usize>> = sets
+            .iter()
+            .filter(|s| !self.costs.contains_key(s.as_slice()))
+            .collect();
+        let (problem, deadline) = (self.problem, self.budget.deadline);
+        let solved: Vec<Result<Tracker, PlanError>> = missing
+            .par_iter()
+            .map(|s| solve_within(problem, deadline, s))
+            .collect();
+        for t in solved {
+            self.keep(t?);
         }
-        self.problem.solve(set).map_err(|source| PlanError::Solve {
-            set: set.to_vec(),
-            source,
-        })
+        Ok(sets.iter().map(|s| self.costs[s.as_slice()]).collect())
     }
 
     /// J*(G) of a set, solved once.

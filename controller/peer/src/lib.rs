@@ -532,6 +532,11 @@ impl Service<'_> {
 
 /// Serves runs until `opts.runs` have ended (or forever); errors only when the session fails.
 pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
+    // Plans solve their candidates on rayon's pool: its threads get the planners' low priority
+    // too. (Already built, e.g. by an embedding program: then its own.)
+    let _ = rayon::ThreadPoolBuilder::new()
+        .start_handler(|_| lower_priority())
+        .build_global();
     let session = transport::open(net)?;
     let ns = net.namespace.clone();
     let cid = match &opts.name {

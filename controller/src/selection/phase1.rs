@@ -33,10 +33,40 @@ pub fn phase1<E>(
     beta: f64,
     mut cost: impl FnMut(&[usize]) -> Result<f64, E>,
 ) -> Result<Phase1, E> {
+    phase1_batched(n, beta, |trials| trials.iter().map(|t| cost(t)).collect())
+}
+
+/// [`phase1`] with the candidates of each greedy step costed together by `costs` (one cost per
+/// trial set, in order), which may evaluate them in parallel: they are independent. The result
+/// is the same whatever the evaluation order; an error is the first in candidate order.
+pub fn phase1_batched<E>(
+    n: usize,
+    beta: f64,
+    mut costs: impl FnMut(&[Vec<usize>]) -> Result<Vec<f64>, E>,
+) -> Result<Phase1, E> {
     let mut set: Vec<usize> = Vec::new();
     let mut steps = Vec::new();
     for k in 1..=kmax(n) {
-        let (choice, performance) = best_addition(n, &set, &mut cost)?;
+        let candidates: Vec<usize> = (0..n).filter(|i| !set.contains(i)).collect();
+        let trials: Vec<Vec<usize>> = candidates
+            .iter()
+            .map(|&i| {
+                let mut t = set.clone();
+                t.push(i);
+                t.sort_unstable();
+                t
+            })
+            .collect();
+        let js = costs(&trials)?;
+        assert_eq!(js.len(), trials.len(), "one cost per trial set");
+        let mut best: Option<(usize, f64)> = None;
+        for (&i, &j) in candidates.iter().zip(&js) {
+            // NaN costs never win; strict < keeps the lowest index on a tie.
+            if best.is_none_or(|(_, b)| j < b) {
+                best = Some((i, j));
+            }
+        }
+        let (choice, performance) = best.expect("a candidate outside the set");
         set.push(choice);
         set.sort_unstable();
         steps.push(Phase1Step {
