@@ -520,6 +520,22 @@ fn fake_controller(
     (endpoint, handle)
 }
 
+/// A 1 s run of paper case 1 against a fake controller: it must fail (exit 1); its stderr and
+/// the folder holding its output `out`.
+fn master_against_fake(answer: fn(Message) -> Option<Vec<u8>>) -> (String, tempfile::TempDir) {
+    let (endpoint, fake) = fake_controller(answer);
+    let dir = tempfile::tempdir().unwrap();
+    let file = case(dir.path(), 1, 1.0, false);
+    let out = dir.path().join("out");
+    let o = master(&file, &endpoint, &out, &[])
+        .wait_with_output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    fake.join().unwrap();
+    (stderr, dir)
+}
+
 fn implausible_ready(m: Message) -> Option<Vec<u8>> {
     match m {
         Message::Start { run, .. } => Some(
@@ -561,18 +577,12 @@ fn implausible_ready(m: Message) -> Option<Vec<u8>> {
 
 #[test]
 fn a_fake_controller_with_an_implausible_plan_is_refused_and_nothing_is_applied() {
-    let (endpoint, fake) = fake_controller(implausible_ready);
-    let dir = tempfile::tempdir().unwrap();
-    let file = case(dir.path(), 1, 1.0, false);
-    let out = dir.path().join("out");
-    let o = master(&file, &endpoint, &out, &[])
-        .wait_with_output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    let (stderr, dir) = master_against_fake(implausible_ready);
     assert!(stderr.contains("implausible plan"), "{stderr}");
-    assert!(!out.join("trace.csv").exists(), "no step was taken");
-    fake.join().unwrap();
+    assert!(
+        !dir.path().join("out/trace.csv").exists(),
+        "no step was taken"
+    );
 }
 
 #[test]
@@ -622,22 +632,16 @@ fn nonsense_from_a_controller_fails_the_master_clearly_not_fatally() {
             _ => None,
         }
     }
-    let (endpoint, fake) = fake_controller(garbage);
-    let dir = tempfile::tempdir().unwrap();
-    let file = case(dir.path(), 1, 1.0, false);
-    let out = dir.path().join("out");
-    let o = master(&file, &endpoint, &out, &[])
-        .wait_with_output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    let (stderr, dir) = master_against_fake(garbage);
     assert!(
         stderr.contains("no command from the controller"),
         "{stderr}"
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
-    assert!(trace(&out).is_empty(), "nothing was applied");
-    fake.join().unwrap();
+    assert!(
+        trace(&dir.path().join("out")).is_empty(),
+        "nothing was applied"
+    );
 }
 
 /// Runs `file` co-simulated through `endpoint` and in process; the largest trace difference.

@@ -20,12 +20,8 @@ fn within(
     hi: f64,
     unit: &str,
 ) -> Result<(), InvalidSetting> {
-    check(
-        field,
-        value,
-        (lo..=hi).contains(&value),
-        format!("in [{lo:e}, {hi:e}] {unit}").trim_end(),
-    )
+    esaa_model::out_of_range(value, lo, hi, unit)
+        .map_or(Ok(()), |reason| Err(InvalidSetting { field, reason }))
 }
 
 fn check(field: &'static str, value: f64, ok: bool, what: &str) -> Result<(), InvalidSetting> {

@@ -161,18 +161,21 @@ fn within(
     hi: f64,
     unit: &str,
 ) -> Result<(), InvalidParam> {
+    out_of_range(value, lo, hi, unit).map_or(Ok(()), |reason| Err(InvalidParam::new(field, reason)))
+}
+
+/// Why `value` is not a finite number in [lo, hi] (`unit` named), or `None` when it is: the one
+/// wording of a range check, for the plant's parameters and the controller's settings.
+pub fn out_of_range(value: f64, lo: f64, hi: f64, unit: &str) -> Option<String> {
     if value.is_finite() && (lo..=hi).contains(&value) {
-        return Ok(());
+        return None;
     }
     let unit = if unit.is_empty() {
         String::new()
     } else {
         format!(" {unit}")
     };
-    Err(InvalidParam::new(
-        field,
-        format!("must be in [{lo:e}, {hi:e}]{unit}, got {value}"),
-    ))
+    Some(format!("must be in [{lo:e}, {hi:e}]{unit}, got {value}"))
 }
 
 #[cfg(test)]
