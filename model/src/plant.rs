@@ -73,6 +73,16 @@ pub struct Plant {
     lti: Lti,
     thermal: Thermal,
     cache: Vec<(Arc<Discrete>, f64)>, // (discretisation, thermal decay e^{-a h})
+    now: Evolving,
+    /// The state before the step in progress, to go back to when it turns non-finite.
+    before: Evolving,
+    // Scratch, so that a step allocates nothing once its h is cached.
+    next: DVector<f64>,
+}
+
+/// Everything a step changes.
+#[derive(Clone, Debug)]
+struct Evolving {
     z: DVector<f64>,
     temps: DVector<f64>,
     applied: DVector<f64>,
@@ -84,24 +94,21 @@ pub struct Plant {
     /// v_j of the current interval, so y is stable between reads.
     meas_noise: f64,
     saturations: u64,
-    // Scratch, so that a step allocates nothing once its h is cached.
-    next: DVector<f64>,
-    /// The state before the step in progress, to go back to when it turns non-finite.
-    before: Before,
 }
 
-/// What a step changes, kept so a step that fails leaves the plant as it was.
-#[derive(Clone, Debug)]
-struct Before {
-    z: DVector<f64>,
-    temps: DVector<f64>,
-    applied: DVector<f64>,
-    process_noise: DVector<f64>,
-    rng: ChaCha8Rng,
-    interval: u64,
-    offset: f64,
-    meas_noise: f64,
-    saturations: u64,
+impl Evolving {
+    /// `self = other` without allocating (the sizes are the plant's).
+    fn copy_from(&mut self, other: &Evolving) {
+        self.z.copy_from(&other.z);
+        self.temps.copy_from(&other.temps);
+        self.applied.copy_from(&other.applied);
+        self.rng.clone_from(&other.rng);
+        self.interval = other.interval;
+        self.offset = other.offset;
+        self.process_noise.copy_from(&other.process_noise);
+        self.meas_noise = other.meas_noise;
+        self.saturations = other.saturations;
+    }
 }
 
 impl Plant {
@@ -114,32 +121,25 @@ impl Plant {
             b: params.b,
             t_amb: params.t_amb,
         };
-        let mut plant = Self {
-            rng: ChaCha8Rng::seed_from_u64(params.seed),
-            params,
-            lti,
-            thermal,
-            cache: Vec::with_capacity(CACHE),
+        let now = Evolving {
             z: DVector::zeros(ns),
             temps: DVector::zeros(n),
             applied: DVector::zeros(n),
+            rng: ChaCha8Rng::seed_from_u64(params.seed),
             interval: 0,
             offset: 0.0,
             process_noise: DVector::zeros(ns),
             meas_noise: 0.0,
             saturations: 0,
+        };
+        let mut plant = Self {
+            params,
+            lti,
+            thermal,
+            cache: Vec::with_capacity(CACHE),
+            before: now.clone(),
+            now,
             next: DVector::zeros(ns),
-            before: Before {
-                z: DVector::zeros(ns),
-                temps: DVector::zeros(n),
-                applied: DVector::zeros(n),
-                process_noise: DVector::zeros(ns),
-                rng: ChaCha8Rng::seed_from_u64(0),
-                interval: 0,
-                offset: 0.0,
-                meas_noise: 0.0,
-                saturations: 0,
-            },
         };
         plant.reset();
         Ok(plant)
@@ -147,13 +147,13 @@ impl Plant {
 
     /// Back to rest: z = 0, T = T_amb, time 0, the noise generator re-seeded.
     pub fn reset(&mut self) {
-        self.z.fill(0.0);
-        self.temps.fill(self.params.t_amb);
-        self.applied.fill(0.0);
-        self.saturations = 0;
-        self.rng = ChaCha8Rng::seed_from_u64(self.params.seed);
-        self.interval = 0;
-        self.offset = 0.0;
+        self.now.z.fill(0.0);
+        self.now.temps.fill(self.params.t_amb);
+        self.now.applied.fill(0.0);
+        self.now.saturations = 0;
+        self.now.rng = ChaCha8Rng::seed_from_u64(self.params.seed);
+        self.now.interval = 0;
+        self.now.offset = 0.0;
         self.draw_interval_noise();
     }
 
@@ -174,7 +174,7 @@ impl Plant {
             return Err(StepError::NonFiniteInput { index, value });
         }
         let delta = self.params.noise_step;
-        let intervals = (self.offset + h) / delta;
+        let intervals = (self.now.offset + h) / delta;
         if intervals > MAX_INTERVALS_PER_STEP {
             return Err(StepError::TooLong {
                 h,
@@ -182,11 +182,11 @@ impl Plant {
                 intervals,
             });
         }
-        self.keep_before();
-        for (dst, &src) in self.applied.iter_mut().zip(u) {
+        self.before.copy_from(&self.now);
+        for (dst, &src) in self.now.applied.iter_mut().zip(u) {
             *dst = match self.params.u_max {
                 Some(lim) if src.abs() > lim => {
-                    self.saturations += 1;
+                    self.now.saturations += 1;
                     src.clamp(-lim, lim)
                 }
                 _ => src,
@@ -205,7 +205,7 @@ impl Plant {
         let delta = self.params.noise_step;
         let mut remaining = h;
         while remaining > 0.0 {
-            let room = delta - self.offset;
+            let room = delta - self.now.offset;
             let crosses = remaining >= room - SNAP * delta;
             let tau = if crosses { room } else { remaining };
             self.advance(tau);
@@ -214,11 +214,11 @@ impl Plant {
                 remaining = 0.0;
             }
             if crosses {
-                self.interval += 1;
-                self.offset = 0.0;
+                self.now.interval += 1;
+                self.now.offset = 0.0;
                 self.draw_interval_noise();
             } else {
-                self.offset += tau;
+                self.now.offset += tau;
             }
         }
     }
@@ -229,38 +229,25 @@ impl Plant {
     fn step_in_one_piece(&mut self, h: f64) {
         let delta = self.params.noise_step;
         self.advance(h);
-        let end = self.offset + h;
+        let end = self.now.offset + h;
         // Whole intervals crossed, with an end within SNAP of a boundary taken to lie on it.
         let crossed = ((end / delta) + SNAP).floor();
         // Checked in `step`: crossed <= MAX_INTERVALS_PER_STEP + 1.
         let whole = crossed as u64;
-        self.offset = (end - crossed * delta).max(0.0);
-        if self.offset < SNAP * delta || self.offset >= delta {
-            self.offset = 0.0;
+        self.now.offset = (end - crossed * delta).max(0.0);
+        if self.now.offset < SNAP * delta || self.now.offset >= delta {
+            self.now.offset = 0.0;
         }
         for _ in 0..whole {
-            self.interval += 1;
+            self.now.interval += 1;
             self.draw_interval_noise();
         }
-    }
-
-    fn keep_before(&mut self) {
-        let b = &mut self.before;
-        b.z.copy_from(&self.z);
-        b.temps.copy_from(&self.temps);
-        b.applied.copy_from(&self.applied);
-        b.process_noise.copy_from(&self.process_noise);
-        b.rng.clone_from(&self.rng);
-        b.interval = self.interval;
-        b.offset = self.offset;
-        b.meas_noise = self.meas_noise;
-        b.saturations = self.saturations;
     }
 
     /// After a step: every state, temperature and the output finite, or back to before it.
     fn check_finite(&mut self) -> Result<(), StepError> {
         let n = self.params.actuators;
-        let bad = (self.z.iter().enumerate())
+        let bad = (self.now.z.iter().enumerate())
             .find(|(_, v)| !v.is_finite())
             .map(|(j, &v)| {
                 let name = if j < 2 * n {
@@ -271,7 +258,7 @@ impl Plant {
                 (name, v)
             })
             .or_else(|| {
-                (self.temps.iter().enumerate())
+                (self.now.temps.iter().enumerate())
                     .find(|(_, v)| !v.is_finite())
                     .map(|(i, &v)| (format!("T[{}]", i + 1), v))
             })
@@ -279,29 +266,21 @@ impl Plant {
         let Some((what, value)) = bad else {
             return Ok(());
         };
-        let b = &self.before;
-        self.z.copy_from(&b.z);
-        self.temps.copy_from(&b.temps);
-        self.applied.copy_from(&b.applied);
-        self.process_noise.copy_from(&b.process_noise);
-        self.rng.clone_from(&b.rng);
-        self.interval = b.interval;
-        self.offset = b.offset;
-        self.meas_noise = b.meas_noise;
-        self.saturations = b.saturations;
+        self.now.copy_from(&self.before);
         Err(StepError::NonFinite { what, value })
     }
 
     /// z <- Ad z + Bd u + Gamma w_j and the thermal update, over tau within one noise interval.
     fn advance(&mut self, tau: f64) {
         let (disc, decay) = self.discrete(tau);
-        self.next.gemv(1.0, &disc.ad, &self.z, 0.0);
-        self.next.gemv(1.0, &disc.bd, &self.applied, 1.0);
+        self.next.gemv(1.0, &disc.ad, &self.now.z, 0.0);
+        self.next.gemv(1.0, &disc.bd, &self.now.applied, 1.0);
         if self.process_noise_on() {
-            self.next.gemv(1.0, &disc.gamma, &self.process_noise, 1.0);
+            self.next
+                .gemv(1.0, &disc.gamma, &self.now.process_noise, 1.0);
         }
-        std::mem::swap(&mut self.z, &mut self.next);
-        for (t, &ui) in self.temps.iter_mut().zip(self.applied.iter()) {
+        std::mem::swap(&mut self.now.z, &mut self.next);
+        for (t, &ui) in self.now.temps.iter_mut().zip(self.now.applied.iter()) {
             *t = self.thermal.step(*t, ui, tau, decay);
         }
     }
@@ -312,16 +291,16 @@ impl Plant {
 
     /// The draws of a new interval, always in the same order: v_j, then w_j.
     fn draw_interval_noise(&mut self) {
-        self.meas_noise = if self.params.noise && self.params.w > 0.0 {
-            let xi: f64 = StandardNormal.sample(&mut self.rng);
+        self.now.meas_noise = if self.params.noise && self.params.w > 0.0 {
+            let xi: f64 = StandardNormal.sample(&mut self.now.rng);
             self.params.w.sqrt() * xi
         } else {
             0.0
         };
         if self.process_noise_on() {
             let scale = (self.params.v / self.params.noise_step).sqrt();
-            for x in self.process_noise.iter_mut() {
-                let xi: f64 = StandardNormal.sample(&mut self.rng);
+            for x in self.now.process_noise.iter_mut() {
+                let xi: f64 = StandardNormal.sample(&mut self.now.rng);
                 *x = scale * xi;
             }
         }
@@ -344,15 +323,15 @@ impl Plant {
     /// Everything needed to continue exactly from here later.
     pub fn snapshot(&self) -> Snapshot {
         Snapshot {
-            z: self.z.as_slice().to_vec(),
-            temperatures: self.temps.as_slice().to_vec(),
-            applied: self.applied.as_slice().to_vec(),
-            saturations: self.saturations,
-            interval: self.interval,
-            offset: self.offset,
-            rng_word_pos: self.rng.get_word_pos(),
-            process_noise: self.process_noise.as_slice().to_vec(),
-            measurement_noise: self.meas_noise,
+            z: self.now.z.as_slice().to_vec(),
+            temperatures: self.now.temps.as_slice().to_vec(),
+            applied: self.now.applied.as_slice().to_vec(),
+            saturations: self.now.saturations,
+            interval: self.now.interval,
+            offset: self.now.offset,
+            rng_word_pos: self.now.rng.get_word_pos(),
+            process_noise: self.now.process_noise.as_slice().to_vec(),
+            measurement_noise: self.now.meas_noise,
         }
     }
 
@@ -385,16 +364,16 @@ impl Plant {
                 s.offset
             )));
         }
-        self.z.copy_from_slice(&s.z);
-        self.temps.copy_from_slice(&s.temperatures);
-        self.applied.copy_from_slice(&s.applied);
-        self.saturations = s.saturations;
-        self.interval = s.interval;
-        self.offset = s.offset;
-        self.rng = ChaCha8Rng::seed_from_u64(self.params.seed);
-        self.rng.set_word_pos(s.rng_word_pos);
-        self.process_noise.copy_from_slice(&s.process_noise);
-        self.meas_noise = s.measurement_noise;
+        self.now.z.copy_from_slice(&s.z);
+        self.now.temps.copy_from_slice(&s.temperatures);
+        self.now.applied.copy_from_slice(&s.applied);
+        self.now.saturations = s.saturations;
+        self.now.interval = s.interval;
+        self.now.offset = s.offset;
+        self.now.rng = ChaCha8Rng::seed_from_u64(self.params.seed);
+        self.now.rng.set_word_pos(s.rng_word_pos);
+        self.now.process_noise.copy_from_slice(&s.process_noise);
+        self.now.meas_noise = s.measurement_noise;
         Ok(())
     }
 
@@ -409,47 +388,47 @@ impl Plant {
     /// Time since the last reset, s: whole noise intervals plus the offset into the current one
     /// (no drift from summing steps).
     pub fn time(&self) -> f64 {
-        self.interval as f64 * self.params.noise_step + self.offset
+        self.now.interval as f64 * self.params.noise_step + self.now.offset
     }
 
     /// Measured end displacement y = x_2n + v_j, cm.
     pub fn y(&self) -> f64 {
-        self.y_true() + self.meas_noise
+        self.y_true() + self.now.meas_noise
     }
 
     /// True end displacement x_2n, cm.
     pub fn y_true(&self) -> f64 {
-        self.z[2 * self.params.actuators - 1]
+        self.now.z[2 * self.params.actuators - 1]
     }
 
     /// Full state [x_1..x_2n, v_1..v_2n] (cm, cm/s).
     pub fn state(&self) -> &DVector<f64> {
-        &self.z
+        &self.now.z
     }
 
     /// Mass positions x_1..x_2n, cm.
     pub fn positions(&self) -> &[f64] {
-        &self.z.as_slice()[..2 * self.params.actuators]
+        &self.now.z.as_slice()[..2 * self.params.actuators]
     }
 
     /// Mass velocities v_1..v_2n, cm/s.
     pub fn velocities(&self) -> &[f64] {
-        &self.z.as_slice()[2 * self.params.actuators..]
+        &self.now.z.as_slice()[2 * self.params.actuators..]
     }
 
     /// Actuator temperatures T_1..T_n.
     pub fn temperatures(&self) -> &[f64] {
-        self.temps.as_slice()
+        self.now.temps.as_slice()
     }
 
     /// Forces applied during the last step, after saturation.
     pub fn applied(&self) -> &[f64] {
-        self.applied.as_slice()
+        self.now.applied.as_slice()
     }
 
     /// How many force samples the `u_max` limit has clipped since the last reset.
     pub fn saturations(&self) -> u64 {
-        self.saturations
+        self.now.saturations
     }
 }
 
