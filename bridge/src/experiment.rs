@@ -6,12 +6,13 @@ use esaa_cosim::run::Report;
 use esaa_cosim::Scenario;
 use std::path::Path;
 
-/// Writes trace.csv, metrics.json and the plots into `dir` (created if needed).
+/// Writes trace.csv, metrics.json and (when `plots`) the plots into `dir` (created if needed).
 pub fn write_results(
     dir: &Path,
     s: &Scenario,
     report: &Report,
     outcome: &Outcome,
+    plots: bool,
 ) -> Result<(), String> {
     let ctx = |what: &str, e: &dyn std::fmt::Display| format!("{}: {what}: {e}", dir.display());
     std::fs::create_dir_all(dir).map_err(|e| ctx("cannot create", &e))?;
@@ -21,6 +22,8 @@ pub fn write_results(
         .map_err(|e| ctx("trace.csv", &e))?;
     let json = serde_json::to_string_pretty(report).expect("report serialises");
     std::fs::write(dir.join("metrics.json"), json + "\n").map_err(|e| ctx("metrics.json", &e))?;
-    plot::all(dir, &s.name, &outcome.trace).map_err(|e| ctx("plots", &e))?;
+    if plots {
+        plot::all(dir, &s.name, &outcome.trace).map_err(|e| ctx("plots", &e))?;
+    }
     Ok(())
 }

@@ -1,9 +1,12 @@
 //! `esaa`: run scenarios, reproduce the paper, inspect Phase 1.
 
+mod claims;
 mod experiment;
 mod master;
 mod plot;
 mod replay;
+mod stats;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use esaa_cosim::closed_loop::Outcome;
@@ -40,10 +43,29 @@ enum Action {
         #[command(flatten)]
         link: LinkArgs,
     },
-    /// Reproduce the paper's five cases; writes one folder per case and summary.json.
+    /// Reproduce the paper's five cases; writes one folder per case and summary.json. With
+    /// --seeds N, each case over noise seeds 1..=N as a sweep: every metric as mean ± 95% CI and
+    /// each of the paper's claims as a paired test over seeds.
     Paper {
         #[arg(long, default_value = "results")]
         out: PathBuf,
+        /// Noise seeds per case (1: the cases as their files give them).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1000))]
+        seeds: u64,
+        #[command(flatten)]
+        sweep: SweepArgs,
+        #[command(flatten)]
+        link: LinkArgs,
+    },
+    /// Run a sweep file: a base scenario over axes (seeds, any scenario field) as concurrent
+    /// co-simulations; resumable; writes runs/, sweep.csv, summary.json and plots/.
+    Sweep {
+        file: PathBuf,
+        /// Output folder [default: results/<sweep file name>]; a rerun into it resumes.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        sweep: SweepArgs,
         #[command(flatten)]
         link: LinkArgs,
     },
@@ -100,6 +122,29 @@ enum Action {
     },
 }
 
+/// Overrides of a sweep file's [run] settings.
+#[derive(Clone, Debug, clap::Args)]
+struct SweepArgs {
+    /// Co-simulations in flight [sweep file's run.in_flight, else 8].
+    #[arg(long)]
+    in_flight: Option<usize>,
+    /// Attempts beyond the first for a failed run [run.retries, else 2].
+    #[arg(long)]
+    retries: Option<u32>,
+    /// Local controller processes, without a network given [run.controllers, else 2].
+    #[arg(long)]
+    controllers: Option<usize>,
+}
+
+impl SweepArgs {
+    fn over(&self, mut s: sweep::Settings) -> sweep::Settings {
+        s.in_flight = self.in_flight.unwrap_or(s.in_flight);
+        s.retries = self.retries.unwrap_or(s.retries);
+        s.controllers = self.controllers.unwrap_or(s.controllers);
+        s
+    }
+}
+
 /// How plant and controller are coupled.
 #[derive(Clone, Debug, clap::Args)]
 struct LinkArgs {
@@ -138,13 +183,15 @@ impl Link {
             network: args.network.clone(),
             timeouts: args.timeouts,
             controller: args.controller.clone(),
+            progress: true,
         };
         let work = tempfile::Builder::new()
             .prefix("esaa-run-")
             .tempdir()
             .map_err(|e| format!("temporary folder: {e}"))?;
         let child = if !options.network.is_explicit() {
-            let (child, endpoint) = ChildController::spawn(&options.network.namespace)?;
+            let (child, endpoint) =
+                ChildController::spawn(&options.network.namespace, esaa_peer::CAPACITY)?;
             options.network.connect = vec![endpoint];
             Some(child)
         } else {
@@ -201,10 +248,55 @@ fn main() -> ExitCode {
             }
             Err(e) => fail(BAD_INPUT, &e),
         },
-        Action::Paper { out, link } => match Link::new(&link) {
+        Action::Paper {
+            out,
+            seeds: 1,
+            link,
+            ..
+        } => match Link::new(&link) {
             Ok(link) => paper(&link, &out),
             Err(e) => fail(BAD_INPUT, &e),
         },
+        Action::Paper {
+            out,
+            seeds,
+            sweep,
+            link,
+        } => {
+            let plan = sweep::Sweep::paper(seeds, sweep.over(sweep::Settings::default()));
+            match run_sweep(&plan, &out, &link) {
+                Ok(()) => {
+                    claims::report(&plan, &out);
+                    ExitCode::SUCCESS
+                }
+                Err(code) => code,
+            }
+        }
+        Action::Sweep {
+            file,
+            out,
+            sweep,
+            link,
+        } => {
+            let mut plan = match sweep::Sweep::load(&file) {
+                Ok(p) => p,
+                Err(e) => return fail(BAD_INPUT, &e),
+            };
+            plan.settings = sweep.over(plan.settings);
+            if let Err(e) = plan.settings.validate() {
+                return fail(BAD_INPUT, &e);
+            }
+            let out = out.unwrap_or_else(|| {
+                let stem = file
+                    .file_stem()
+                    .map_or("sweep".into(), |s| s.to_string_lossy());
+                Path::new("results").join(stem.as_ref())
+            });
+            match run_sweep(&plan, &out, &link) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(code) => code,
+            }
+        }
         Action::Router { network } => match esaa_cosim::transport::open_router(&network) {
             Ok(_session) => {
                 eprintln!("esaa router: serving on {:?}", network.listen);
@@ -327,7 +419,7 @@ fn run_one(link: &Link, s: &Scenario, origin: &Path, dir: &Path) -> Result<Repor
         Err(e @ RunError::BadInput(_)) => return Err(fail(BAD_INPUT, &at(&e))),
         Err(e) => return Err(fail(RUN_FAILED, &at(&e))),
     };
-    if let Err(e) = experiment::write_results(dir, s, &report, &outcome) {
+    if let Err(e) = experiment::write_results(dir, s, &report, &outcome, true) {
         return Err(fail(RUN_FAILED, &e));
     }
     if let Some(e) = &outcome.error {
@@ -366,6 +458,50 @@ fn paper(link: &Link, out: &Path) -> ExitCode {
     ExitCode::SUCCESS
 }
 
+/// Runs a sweep's unfinished runs and writes its tables and plots; a run that failed every
+/// attempt makes it fail (exit 1) after the tables are written.
+fn run_sweep(plan: &sweep::Sweep, out: &Path, link: &LinkArgs) -> Result<(), ExitCode> {
+    if let Err(e) = plan.settings.validate() {
+        return Err(fail(BAD_INPUT, &e));
+    }
+    let via = if link.in_process {
+        sweep::Via::InProcess
+    } else {
+        sweep::Via::Cosim {
+            network: link.network.clone(),
+            timeouts: link.timeouts,
+            controller: link.controller.clone(),
+        }
+    };
+    let done = match sweep::execute(plan, out, &via) {
+        Ok(d) => d,
+        Err((e, true)) => return Err(fail(BAD_INPUT, &e)),
+        Err((e, false)) => return Err(fail(RUN_FAILED, &e)),
+    };
+    if let Err(e) = sweep::report(plan, out) {
+        return Err(fail(RUN_FAILED, &e));
+    }
+    eprintln!(
+        "sweep: {} runs: {} finished before, {} ran now, {} failed; results in {}",
+        plan.jobs.len(),
+        done.skipped,
+        done.ran,
+        done.failed.len(),
+        out.display()
+    );
+    if !done.failed.is_empty() {
+        let ids: Vec<&str> = done.failed.iter().map(|(id, _)| id.as_str()).collect();
+        return Err(fail(
+            RUN_FAILED,
+            &format!(
+                "runs {} failed; rerun the same command to retry them",
+                ids.join(", ")
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn print_table(reports: &[Report]) {
     println!(
         "{:<12} {:>3} {:>7} {:>12} {:>12} {:>9} {:>9} {:>8}",
@@ -402,6 +538,10 @@ fn phase1(file: &Path, json: bool) -> ExitCode {
                         "{:>3} {:>14.6} {:>14.6}  {:?}",
                         st.k, st.performance, st.total, st.set
                     );
+                }
+                if let Some(f) = report.floor {
+                    let next = report.steps.len() + 1;
+                    println!("stopped: every k >= {next} has J*(G) >= {f:.6} (proven), too much");
                 }
                 println!("K* = {}", report.kstar);
             }

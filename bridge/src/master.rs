@@ -216,34 +216,58 @@ pub struct CosimOptions {
     pub timeouts: Timeouts,
     /// Run on this controller (by its id) instead of the first free one.
     pub controller: Option<String>,
+    /// Show the run's progress on a terminal (a sweep shows its own instead).
+    pub progress: bool,
 }
 
 /// A controller peer started for this master, stopped when dropped.
 pub struct ChildController(Child);
 
 impl ChildController {
-    /// Starts `esaa controller` (this same binary) listening on a free loopback port, and
-    /// returns it with the endpoint to connect to.
-    pub fn spawn(namespace: &str) -> Result<(Self, String), String> {
+    /// Starts `esaa controller` (this same binary) listening on a free loopback port, serving
+    /// up to `capacity` runs at once, and returns it with the endpoint to connect to. On Linux
+    /// it is killed with this process, however this process ends.
+    pub fn spawn(namespace: &str, capacity: usize) -> Result<(Self, String), String> {
         let port = transport::free_loopback_port()?;
         let endpoint = format!("tcp/127.0.0.1:{port}");
         let exe =
             std::env::current_exe().map_err(|e| format!("cannot locate the esaa binary: {e}"))?;
-        let child = Command::new(exe)
-            .args([
-                "controller",
-                "--listen",
-                &endpoint,
-                "--namespace",
-                namespace,
-                "--quiet",
-            ])
+        let mut command = Command::new(exe);
+        command.args([
+            "controller",
+            "--listen",
+            &endpoint,
+            "--namespace",
+            namespace,
+            "--capacity",
+            &capacity.to_string(),
+            "--quiet",
+        ]);
+        #[cfg(target_os = "linux")]
+        {
+            use std::os::unix::process::CommandExt;
+            // SAFETY: prctl is async-signal-safe and touches no memory of the parent.
+            unsafe {
+                command.pre_exec(|| {
+                    libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+                    Ok(())
+                });
+            }
+        }
+        let child = command
             .stdin(Stdio::null())
             // The master reports what goes wrong (the peer sends its errors over the protocol).
             .stderr(Stdio::null())
             .spawn()
             .map_err(|e| format!("cannot start the controller peer: {e}"))?;
         Ok((Self(child), endpoint))
+    }
+}
+
+impl ChildController {
+    /// Whether the child has exited (it is reaped if so).
+    pub fn exited(&mut self) -> bool {
+        !matches!(self.0.try_wait(), Ok(None))
     }
 }
 
@@ -296,7 +320,12 @@ pub fn run(
         StartError::Refused(..) => RunError::Failed(e.to_string()),
         StartError::Failed(m) => RunError::Failed(m),
     })?;
-    let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), &s.name);
+    let label = if options.progress {
+        s.name.as_str()
+    } else {
+        ""
+    };
+    let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), label);
     link.stop();
     let saturations = plant.saturations();
     Ok((Report::new(s, ready, &outcome, saturations), outcome))

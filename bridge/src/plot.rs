@@ -186,3 +186,92 @@ fn activation(path: &Path, title: &str, tr: &Trace) -> PlotResult {
     root.present()?;
     Ok(())
 }
+
+/// A sweep's value of an axis as a number: numbers as they are, booleans 0/1, anything else by
+/// its position among the axis's distinct values.
+fn axis_number(v: &toml::Value, distinct: &[String]) -> f64 {
+    match v {
+        toml::Value::Integer(i) => *i as f64,
+        toml::Value::Float(x) => *x,
+        toml::Value::Boolean(b) => f64::from(u8::from(*b)),
+        other => distinct
+            .iter()
+            .position(|d| *d == other.to_string())
+            .unwrap_or(0) as f64,
+    }
+}
+
+/// The metrics a sweep plots against each axis.
+const SWEEP_PLOTS: [(&str, &str); 5] = [
+    ("mse_true_cm2", "MSE, true output (cm²)"),
+    ("mse_est_cm2", "MSE, estimate (cm²)"),
+    ("peak_temperature", "peak temperature rise"),
+    ("mean_temperature", "mean temperature rise"),
+    ("u_rms", "u rms (cN)"),
+];
+
+/// Writes {metric}_vs_{axis}.png for every plotted metric and axis, and
+/// mse_vs_peak_temperature.png, from the finished runs.
+pub fn sweep(
+    dir: &Path,
+    axes: &[String],
+    runs: &[(
+        &crate::sweep::Job,
+        std::collections::BTreeMap<&'static str, f64>,
+    )],
+) -> PlotResult {
+    if runs.is_empty() {
+        return Ok(());
+    }
+    fonts();
+    for (a, axis) in axes.iter().enumerate() {
+        let mut distinct: Vec<String> =
+            runs.iter().map(|(j, _)| j.point[a].1.to_string()).collect();
+        distinct.sort();
+        distinct.dedup();
+        for (metric, label) in SWEEP_PLOTS {
+            let pts: Vec<(f64, f64)> = runs
+                .iter()
+                .map(|(j, m)| (axis_number(&j.point[a].1, &distinct), m[metric]))
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect();
+            let file = dir.join(format!("{metric}_vs_{}.png", axis.replace('.', "_")));
+            scatter(&file, &format!("{label} against {axis}"), axis, label, &pts)?;
+        }
+    }
+    let pts: Vec<(f64, f64)> = runs
+        .iter()
+        .map(|(_, m)| (m["peak_temperature"], m["mse_true_cm2"]))
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
+    scatter(
+        &dir.join("mse_vs_peak_temperature.png"),
+        "tracking against heating, one point per run",
+        "peak temperature rise",
+        "MSE, true output (cm²)",
+        &pts,
+    )
+}
+
+fn scatter(path: &Path, title: &str, x: &str, y: &str, pts: &[(f64, f64)]) -> PlotResult {
+    if pts.is_empty() {
+        return Ok(());
+    }
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (x0, x1) = bounds(pts.iter().map(|p| p.0));
+    let (y0, y1) = bounds(pts.iter().map(|p| p.1));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart.configure_mesh().x_desc(x).y_desc(y).draw()?;
+    chart.draw_series(
+        pts.iter()
+            .map(|&p| Circle::new(p, 4, BLUE.mix(0.6).filled())),
+    )?;
+    root.present()?;
+    Ok(())
+}

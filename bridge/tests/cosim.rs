@@ -549,6 +549,7 @@ fn implausible_ready(m: Message) -> Option<Vec<u8>> {
                     phase1: protocol::Phase1 {
                         kstar: 1,
                         steps: vec![],
+                        floor: None,
                     },
                     sets: vec![],
                     plan_time_s: 0.0,

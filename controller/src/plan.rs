@@ -113,10 +113,25 @@ impl<'a> Trackers<'a> {
         }
     }
 
-    /// Phase 1, each greedy step's candidates solved in parallel (rayon's pool: every core).
+    /// Phase 1, each greedy step's candidates solved in parallel (rayon's pool: every core),
+    /// stopped once [`TrackingProblem::floor`] proves no larger k can win.
     fn phase1(&mut self, beta: f64) -> Result<Phase1, PlanError> {
         let n = self.problem.actuators();
-        phase1_batched(n, beta, |trials| self.costs(trials))
+        let memo = std::cell::RefCell::new(self);
+        phase1_batched(
+            n,
+            beta,
+            |trials| memo.borrow_mut().costs(trials),
+            |set, _| memo.borrow_mut().floor(set).map(Some),
+        )
+    }
+
+    /// The lower bound on J*(G) for every G ⊇ `set`: see [`TrackingProblem::floor`].
+    fn floor(&mut self, set: &[usize]) -> Result<f64, PlanError> {
+        let all: Vec<usize> = (0..self.problem.actuators()).collect();
+        let full = self.tracker(&all)?;
+        let part = self.tracker(set)?;
+        Ok(self.problem.floor(&part, &full))
     }
 
     fn solve(&self, set: &[usize]) -> Result<Tracker, PlanError> {

@@ -173,6 +173,33 @@ impl TrackingProblem {
         })
     }
 
+    /// A lower bound on J*(G) for every actuator set G that contains `part.set`, given the
+    /// trackers of that set and of all actuators (`full`).
+    ///
+    /// Proof. (1) The trace of the ARE A_g'P + P A_g - P S P + Q~ = 0 gives
+    /// Tr(P S P) = Tr(Q~) + 2 Tr(A_g P), so J*(G) = Tr(Q~ P) + Tr(P S P) = Tr(M P_G) + Tr(Q~)
+    /// with M = Q~ + A_g + A_g', linear in P_G. (2) Z'P_G Z is the least discounted cost from
+    /// Z with the inputs of G; more inputs can only lower it, so G' ⊆ G ⇒ P_G ≤ P_G'
+    /// (Loewner order), and for G ⊇ part: P_full ≤ P_G ≤ P_part. (3) Write
+    /// P_G = P_full + Δ with 0 ≤ Δ ≤ D = P_part - P_full, so Δ = D^½ W D^½ with 0 ≤ W ≤ I
+    /// (W acts on the range of D), and Tr(M Δ) = Tr(N W) with N = D^½ M D^½. Over 0 ≤ W ≤ I,
+    /// Tr(N W) is least at the projector on N's negative eigenvectors: the sum of N's negative
+    /// eigenvalues. Hence J*(G) ≥ J*(full) + Σ λ⁻(N). A margin of 1e-9 |J*(full)| covers the
+    /// rounding of the solutions; `tests/phase1_bound.rs` checks the bound against every set.
+    pub fn floor(&self, part: &Tracker, full: &Tracker) -> f64 {
+        let (a, _, q) = self.augmented(&full.set);
+        let m = &q + &a + a.transpose();
+        let mut d = part.p() - full.p();
+        d = (&d + d.transpose()) * 0.5;
+        let e = d.symmetric_eigen();
+        let roots = e.eigenvalues.map(|x| x.max(0.0).sqrt());
+        let half = &e.eigenvectors * DMatrix::from_diagonal(&roots) * e.eigenvectors.transpose();
+        let n = &half * m * &half;
+        let n = (&n + n.transpose()) * 0.5;
+        let negative: f64 = n.symmetric_eigenvalues().iter().filter(|l| **l < 0.0).sum();
+        full.cost + negative - 1e-9 * full.cost.abs()
+    }
+
     /// The augmented matrices (A_g, B~, Q~) of the full ARE, for checking a solution directly.
     pub fn augmented(&self, set: &[usize]) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
         let (ns, p) = (self.a_g.nrows(), self.h.ncols());

@@ -12,9 +12,25 @@ pub struct Outcome {
     pub trace: Trace,
     pub error: Option<Error>,
     pub wall_time_s: f64,
+    /// CPU time of this whole process (every thread: zenoh's, a spinning wait) over the loop.
+    pub cpu_time_s: f64,
 }
 
-/// Runs `steps` lockstep steps of length `h` from `t0`, showing progress on a terminal.
+/// CPU time this process has used so far, s (0 where the clock is missing).
+pub fn process_cpu_s() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec into the valid pointer given.
+    if unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) } != 0 {
+        return 0.0;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// Runs `steps` lockstep steps of length `h` from `t0`, showing progress on a terminal unless
+/// `label` is empty (a sweep shows its own).
 pub fn run(
     plant: &mut dyn PlantLink,
     link: &mut dyn ControllerLink,
@@ -36,6 +52,7 @@ pub fn run(
     };
     let mut progress = Progress::new(label, steps);
     let start = Instant::now();
+    let cpu = process_cpu_s();
     let mut error = None;
     for k in 0..steps {
         let t = t0 + k as f64 * h;
@@ -71,6 +88,7 @@ pub fn run(
         trace,
         error,
         wall_time_s: start.elapsed().as_secs_f64(),
+        cpu_time_s: process_cpu_s() - cpu,
     }
 }
 
@@ -88,7 +106,7 @@ impl Progress {
             label: label.into(),
             total,
             shown: 0,
-            enabled: std::io::stderr().is_terminal(),
+            enabled: !label.is_empty() && std::io::stderr().is_terminal(),
         }
     }
 

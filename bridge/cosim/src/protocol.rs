@@ -136,7 +136,11 @@ pub struct Window {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Phase1 {
     pub kstar: usize,
+    /// k = 1..n/2, or fewer when the search stopped early on `floor`.
     pub steps: Vec<Phase1Step>,
+    /// The proven lower bound on J*(G) of every larger greedy set, when the search stopped.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub floor: Option<f64>,
 }
 
 /// Phase 1's greedy step k: its set (1-based), performance J*(G) and total J_k = J*(G) + beta k.
@@ -176,6 +180,7 @@ impl From<&esaa_controller::selection::Phase1> for Phase1 {
                     total: s.total,
                 })
                 .collect(),
+            floor: p.floor,
         }
     }
 }

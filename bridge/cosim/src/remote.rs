@@ -49,6 +49,12 @@ pub struct Timeouts {
     /// Seconds without a command after which the controller counts as dead.
     #[arg(long = "command-timeout", default_value_t = Timeouts::DEFAULT.command, value_parser = seconds)]
     pub command: f64,
+    /// Microseconds to busy-wait for each command before sleeping (0: sleep at once). A
+    /// sleeping thread takes 50-200 us to wake on a small machine, longer than the round trip;
+    /// the spin costs up to that much CPU per step.
+    #[arg(long = "spin-us", default_value_t = Timeouts::DEFAULT.spin_us,
+          value_parser = clap::value_parser!(u32).range(0..=100_000))]
+    pub spin_us: u32,
 }
 
 impl Timeouts {
@@ -56,8 +62,12 @@ impl Timeouts {
         controller: 20.0,
         plan: 300.0,
         command: 1.0,
+        spin_us: SPIN_US,
     };
 }
+
+/// The default spin (see `bench/cosim.sh` and docs/benchmarks.md for the measurements).
+const SPIN_US: u32 = 200;
 
 impl Default for Timeouts {
     fn default() -> Self {
@@ -84,6 +94,7 @@ pub struct RemoteController {
     events: mpsc::Receiver<Event>,
     publisher: Publisher<'static>,
     command_timeout: Duration,
+    spin: Duration,
     /// The plan's windows, to check each command's active set.
     windows: Vec<Window>,
     dt: f64,
@@ -106,7 +117,7 @@ fn new_run_id() -> String {
 }
 
 /// A `ready` that could be the plan of `scenario` on `n` actuators: K* and every set within
-/// the array, Phase 1 reported for k = 1..n/2, windows ordered and of the size the mode gives.
+/// the array, Phase 1 reported for k = 1..m (m = n/2, or less with a finite floor), windows ordered and of the size the mode gives.
 fn plausible(plan: &PlanSummary, scenario: &Scenario) -> Result<(), String> {
     let n = scenario.plant.actuators;
     let kmax = (n / 2).max(1);
@@ -120,7 +131,12 @@ fn plausible(plan: &PlanSummary, scenario: &Scenario) -> Result<(), String> {
             plan.kstar, scenario.selection.kstar
         ));
     }
-    if plan.phase1.steps.len() != kmax
+    let steps = plan.phase1.steps.len();
+    let complete = match plan.phase1.floor {
+        None => steps == kmax,
+        Some(f) => (1..kmax).contains(&steps) && f.is_finite(),
+    };
+    if !complete
         || plan
             .phase1
             .steps
@@ -128,7 +144,7 @@ fn plausible(plan: &PlanSummary, scenario: &Scenario) -> Result<(), String> {
             .enumerate()
             .any(|(i, st)| st.k != i + 1 || st.set.len() != st.k || !in_array(&st.set))
     {
-        return Err("Phase 1 is not a greedy pass over k = 1..n/2".into());
+        return Err("Phase 1 is not a greedy pass over k = 1..n/2 (or 1..m with a floor)".into());
     }
     let size = match scenario.selection.mode {
         esaa_controller::Mode::Full => n,
@@ -221,6 +237,7 @@ impl RemoteController {
             events,
             publisher,
             command_timeout: duration(timeouts.command),
+            spin: Duration::from_micros(timeouts.spin_us.into()),
             windows: Vec::new(),
             dt: scenario.dt,
             applied: None,
@@ -390,6 +407,26 @@ impl Drop for RemoteController {
     }
 }
 
+impl RemoteController {
+    /// The next event before `deadline`: polled for up to `spin`, then waited for asleep.
+    fn next_event(&self, deadline: Instant) -> Option<Event> {
+        let spun = Instant::now()
+            + self
+                .spin
+                .min(deadline.saturating_duration_since(Instant::now()));
+        loop {
+            match self.events.try_recv() {
+                Ok(e) => return Some(e),
+                Err(mpsc::TryRecvError::Disconnected) => return None,
+                Err(mpsc::TryRecvError::Empty) if Instant::now() < spun => std::hint::spin_loop(),
+                Err(mpsc::TryRecvError::Empty) => break,
+            }
+        }
+        let left = deadline.saturating_duration_since(Instant::now());
+        self.events.recv_timeout(left).ok()
+    }
+}
+
 impl ControllerLink for RemoteController {
     fn command(&mut self, k: u64, t: f64, y: f64, reply: &mut Reply) -> Result<(), Error> {
         // 53 bits: exact as a JSON number in every language.
@@ -405,10 +442,9 @@ impl ControllerLink for RemoteController {
         let deadline = Instant::now() + self.command_timeout;
         let mut advisory: Option<String> = None;
         loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            let event = match self.events.recv_timeout(left) {
-                Ok(e) => e,
-                Err(_) => {
+            let event = match self.next_event(deadline) {
+                Some(e) => e,
+                None => {
                     return Err(match advisory {
                         Some(m) => format!("the controller stopped the run: {m}").into(),
                         None => format!(

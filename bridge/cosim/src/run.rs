@@ -23,6 +23,8 @@ pub struct Report {
     pub plan: PlanSummary,
     pub saturations: u64,
     pub wall_time_s: f64,
+    /// CPU time of this process over the loop, s: above the wall time when threads spin.
+    pub cpu_time_s: f64,
     /// Peak resident memory of this process (the master, or plant and controller in process), MiB.
     pub peak_rss_mib: Option<f64>,
     pub error: Option<String>,
@@ -37,6 +39,7 @@ impl Report {
             plan,
             saturations,
             wall_time_s: outcome.wall_time_s,
+            cpu_time_s: outcome.cpu_time_s,
             peak_rss_mib: peak_rss_mib(),
             error: outcome.error.as_ref().map(|e| e.to_string()),
         }

@@ -17,7 +17,12 @@ pub struct Phase1Step {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Phase1 {
     pub kstar: usize,
+    /// k = 1 up to n/2, or fewer when the search stopped early (see `floor`).
     pub steps: Vec<Phase1Step>,
+    /// When the search stopped before n/2: a proven lower bound on J*(G) of every larger greedy
+    /// set, so that each of their totals exceeds the best one found.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub floor: Option<f64>,
 }
 
 /// Largest set Phase 1 considers: n/2, so at least two disjoint sets exist (at least 1).
@@ -33,19 +38,33 @@ pub fn phase1<E>(
     beta: f64,
     mut cost: impl FnMut(&[usize]) -> Result<f64, E>,
 ) -> Result<Phase1, E> {
-    phase1_batched(n, beta, |trials| trials.iter().map(|t| cost(t)).collect())
+    phase1_batched(
+        n,
+        beta,
+        |trials| trials.iter().map(|t| cost(t)).collect(),
+        |_, _| Ok(None),
+    )
 }
 
 /// [`phase1`] with the candidates of each greedy step costed together by `costs` (one cost per
 /// trial set, in order), which may evaluate them in parallel: they are independent. The result
 /// is the same whatever the evaluation order; an error is the first in candidate order.
+///
+/// `floor(set, cost)` may return a proven lower bound on J*(G) for every G that contains `set`
+/// (the greedy set of the step just taken, of cost `cost`). The greedy sets are nested, so
+/// every later step's total is at least floor + beta (k + 1): once that exceeds the best total
+/// so far, no later k can be K* (ties go to the smallest k) and the search stops there. The
+/// steps computed are exactly those of the full search. `floor` is only asked when it could
+/// stop the search: its bound never exceeds `cost` itself.
 pub fn phase1_batched<E>(
     n: usize,
     beta: f64,
     mut costs: impl FnMut(&[Vec<usize>]) -> Result<Vec<f64>, E>,
+    mut floor: impl FnMut(&[usize], f64) -> Result<Option<f64>, E>,
 ) -> Result<Phase1, E> {
     let mut set: Vec<usize> = Vec::new();
-    let mut steps = Vec::new();
+    let mut steps: Vec<Phase1Step> = Vec::new();
+    let mut best_total = f64::INFINITY;
     for k in 1..=kmax(n) {
         let candidates: Vec<usize> = (0..n).filter(|i| !set.contains(i)).collect();
         let trials: Vec<Vec<usize>> = candidates
@@ -69,12 +88,26 @@ pub fn phase1_batched<E>(
         let (choice, performance) = best.expect("a candidate outside the set");
         set.push(choice);
         set.sort_unstable();
+        let total = performance + beta * k as f64;
+        best_total = best_total.min(total);
         steps.push(Phase1Step {
             k,
             set: set.clone(),
             performance,
-            total: performance + beta * k as f64,
+            total,
         });
+        // Every later total is at least floor + beta (k + 1) <= performance + beta (k + 1).
+        let next = beta * (k + 1) as f64;
+        if k < kmax(n) && performance + next > best_total {
+            if let Some(f) = floor(&set, performance)? {
+                if f + next > best_total {
+                    return Ok(Phase1 {
+                        floor: Some(f),
+                        ..finish(steps)
+                    });
+                }
+            }
+        }
     }
     Ok(finish(steps))
 }
@@ -113,7 +146,11 @@ fn finish(steps: Vec<Phase1Step>) -> Phase1 {
             _ => Some(s),
         })
         .map_or(1, |s| s.k);
-    Phase1 { kstar, steps }
+    Phase1 {
+        kstar,
+        steps,
+        floor: None,
+    }
 }
 
 /// The actuator outside `set` whose addition gives the lowest cost (lowest index on a tie).
@@ -227,5 +264,45 @@ mod tests {
         assert_eq!(res.steps[2].set, vec![0, 1, 2]);
         let flat = phase1(6, 0.0, |_| Ok::<_, Infallible>(1.0)).unwrap();
         assert_eq!(flat.kstar, 1);
+    }
+
+    #[test]
+    fn stopping_on_a_floor_keeps_every_computed_step_and_kstar() {
+        // The exact floor: the least cost of any superset (exhaustive). The stopped search must be
+        // a prefix of the full one with the same K*, and stop whenever the floor allows.
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut stopped = 0;
+        for _ in 0..200 {
+            let n = rng.random_range(2..11);
+            let cost = random_cost(&mut rng, n, 0.05);
+            let beta = rng.random_range(0.0..1.0);
+            let full = phase1(n, beta, |s| Ok::<_, Infallible>(cost(s))).unwrap();
+            let floor = |part: &[usize], _: f64| {
+                let least = (0u32..1 << n)
+                    .map(|m| (0..n).filter(|i| m >> i & 1 == 1).collect::<Vec<_>>())
+                    .filter(|g| part.iter().all(|i| g.contains(i)))
+                    .map(|g| cost(&g))
+                    .fold(f64::INFINITY, f64::min);
+                Ok::<_, Infallible>(Some(least))
+            };
+            let fast = phase1_batched(n, beta, |t| Ok(t.iter().map(|s| cost(s)).collect()), floor)
+                .unwrap();
+            assert_eq!(fast.kstar, full.kstar);
+            assert_eq!(fast.steps[..], full.steps[..fast.steps.len()]);
+            if let Some(f) = fast.floor {
+                stopped += 1;
+                let best = fast
+                    .steps
+                    .iter()
+                    .map(|s| s.total)
+                    .fold(f64::INFINITY, f64::min);
+                for s in &full.steps[fast.steps.len()..] {
+                    assert!(s.performance >= f && s.total > best);
+                }
+            } else {
+                assert_eq!(fast.steps.len(), full.steps.len());
+            }
+        }
+        assert!(stopped > 10, "the floor stopped only {stopped} searches");
     }
 }

@@ -1,0 +1,93 @@
+//! The paper's claims over seeds (`esaa paper --seeds N`): each case's metrics as mean ± 95% CI,
+//! and each claim as the count of seeds where it holds and a paired one-sided t-test.
+
+use crate::stats::{paired_greater, Paired, Stats};
+use crate::sweep::{metrics_of, Sweep};
+use serde::Serialize;
+use std::path::Path;
+
+/// (claim, case a, metric, case b): the claim is "metric of a > metric of b", seed by seed.
+const CLAIMS: [(&str, &str, &str, &str); 4] = [
+    (
+        "overlap lowers MSE (step: non-overlapping case 1 > overlapping case 2)",
+        "paper-case1",
+        "mse_true_cm2",
+        "paper-case2",
+    ),
+    (
+        "switching runs hotter than full actuation (peak T: case 4 > case 3)",
+        "paper-case4",
+        "peak_temperature",
+        "paper-case3",
+    ),
+    (
+        "a larger R runs cooler (peak T: case 4, R = 0.01 > case 5, R = 1)",
+        "paper-case4",
+        "peak_temperature",
+        "paper-case5",
+    ),
+    (
+        "a larger R tracks worse (MSE: case 5, R = 1 > case 4, R = 0.01)",
+        "paper-case5",
+        "mse_true_cm2",
+        "paper-case4",
+    ),
+];
+
+#[derive(Serialize)]
+struct Claim {
+    claim: &'static str,
+    #[serde(flatten)]
+    test: Paired,
+}
+
+/// The metric of `case` for every seed, in seed order (NaN for a run not finished).
+fn series(plan: &Sweep, out: &Path, case: &str, metric: &str) -> Vec<f64> {
+    plan.jobs
+        .iter()
+        .filter(|j| j.point[0].1.as_str() == Some(case))
+        .map(|j| metrics_of(out, &j.id).map_or(f64::NAN, |m| m[metric]))
+        .collect()
+}
+
+/// Prints the per-case table and the claims, and writes claims.json into `out`.
+pub fn report(plan: &Sweep, out: &Path) {
+    let cases: Vec<&str> = esaa_cosim::scenario::PAPER_CASES
+        .iter()
+        .map(|c| c.0)
+        .collect();
+    let seeds = plan.jobs.len() / cases.len();
+    println!("{seeds} seeds per case; mean ± 95% confidence half-width");
+    println!(
+        "{:<12} {:>22} {:>22} {:>18} {:>18}",
+        "case", "MSE est cm2", "MSE true cm2", "peak T", "u rms"
+    );
+    for case in &cases {
+        let show = |m: &str, d: usize| Stats::of(&series(plan, out, case, m)).show(d);
+        println!(
+            "{:<12} {:>22} {:>22} {:>18} {:>18}",
+            case,
+            show("mse_est_cm2", 6),
+            show("mse_true_cm2", 6),
+            show("peak_temperature", 4),
+            show("u_rms", 4)
+        );
+    }
+    println!();
+    println!("{:<72} {:>9} {:>11}", "claim", "holds in", "p (paired)");
+    let mut claims = Vec::new();
+    for (claim, a, metric, b) in CLAIMS {
+        let test = paired_greater(&series(plan, out, a, metric), &series(plan, out, b, metric));
+        let p = test.p_value.map_or("n/a".into(), |p| format!("{p:.2e}"));
+        println!(
+            "{:<72} {:>5}/{:<3} {:>11}",
+            claim, test.holds, test.pairs, p
+        );
+        claims.push(Claim { claim, test });
+    }
+    let file = out.join("claims.json");
+    let text = serde_json::to_string_pretty(&claims).expect("json") + "\n";
+    if let Err(e) = std::fs::write(&file, text) {
+        eprintln!("esaa: error: {}: {e}", file.display());
+    }
+}

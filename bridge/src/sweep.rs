@@ -1,0 +1,751 @@
+//! `esaa sweep SWEEP.toml`: one base scenario over axes (seeds and any scenario field), as a
+//! grid or a list, run as concurrent co-simulations against a pool of controllers, each run's
+//! folder written atomically so that a rerun resumes; then sweep.csv, summary.json (mean,
+//! standard deviation and 95% confidence interval per group of seeds) and plots.
+
+use crate::experiment;
+use crate::master::{self, ChildController, CosimOptions};
+use crate::stats::Stats;
+use esaa_cosim::remote::Timeouts;
+use esaa_cosim::scenario::{paper_case, read_bounded, PAPER_CASES};
+use esaa_cosim::transport::Network;
+use esaa_cosim::Scenario;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Deserialize;
+use std::collections::{BTreeMap, VecDeque};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Runs in one sweep, at most.
+pub const MAX_RUNS: usize = 10_000;
+/// Values of one axis, at most.
+pub const MAX_VALUES: usize = 1_000;
+/// Co-simulations in flight, at most (each holds an FMU instance and a zenoh session).
+pub const MAX_IN_FLIGHT: usize = 64;
+/// Local controller processes, at most.
+pub const MAX_CONTROLLERS: usize = 16;
+/// Attempts beyond the first for a run that failed, at most.
+pub const MAX_RETRIES: u32 = 10;
+/// The axis that `seeds = N` adds, and the one groups are formed over.
+pub const SEED: &str = "plant.seed";
+
+/// The metrics of a run, as metrics.json names them: the columns of sweep.csv and summary.json.
+pub const METRICS: [&str; 9] = [
+    "mse_est_cm2",
+    "mse_true_cm2",
+    "peak_temperature",
+    "mean_temperature",
+    "u_rms",
+    "u_peak",
+    "kstar",
+    "saturations",
+    "wall_time_s",
+];
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    /// A scenario file, relative to the sweep file, or an embedded paper case ("paper-case4").
+    base: String,
+    #[serde(default)]
+    combine: Combine,
+    /// Adds the axis plant.seed = 1..=N, crossed with the others.
+    seeds: Option<u64>,
+    /// "section.field" = [values], in the scenario file's names (plant.seed, controller.R ...).
+    #[serde(default)]
+    axes: toml::Table,
+    #[serde(default)]
+    run: Settings,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum Combine {
+    /// Every combination of the axes' values.
+    #[default]
+    Grid,
+    /// The i-th value of every axis together (all axes of one length).
+    List,
+}
+
+/// `[run]`: how the sweep runs; each may be overridden on the command line.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(default, deny_unknown_fields)]
+pub struct Settings {
+    /// Co-simulations in flight.
+    pub in_flight: usize,
+    /// Attempts beyond the first for a failed run.
+    pub retries: u32,
+    /// Local controller processes started when no network is given.
+    pub controllers: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            in_flight: 8,
+            retries: 2,
+            controllers: 2,
+        }
+    }
+}
+
+impl Settings {
+    pub fn validate(&self) -> Result<(), String> {
+        let within = |name: &str, v: usize, max: usize| {
+            if (1..=max).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("run.{name}: {v}, must be 1..={max}"))
+            }
+        };
+        within("in_flight", self.in_flight, MAX_IN_FLIGHT)?;
+        within("controllers", self.controllers, MAX_CONTROLLERS)?;
+        if self.retries > MAX_RETRIES {
+            return Err(format!(
+                "run.retries: {}, at most {MAX_RETRIES}",
+                self.retries
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One co-simulation of a sweep.
+#[derive(Clone, Debug)]
+pub struct Job {
+    /// r0000, r0001, ...: its folder under runs/.
+    pub id: String,
+    pub scenario: Scenario,
+    /// (axis, value), in the sweep's axis order, the seed included.
+    pub point: Vec<(String, toml::Value)>,
+}
+
+/// A loaded sweep: its runs and how to run them.
+pub struct Sweep {
+    pub axes: Vec<String>,
+    pub jobs: Vec<Job>,
+    pub settings: Settings,
+}
+
+/// The scenario of an embedded paper case by name.
+pub fn embedded(name: &str) -> Option<Scenario> {
+    PAPER_CASES
+        .iter()
+        .position(|(n, _)| *n == name)
+        .map(paper_case)
+}
+
+impl Sweep {
+    /// Reads and checks a sweep file: every run's scenario is built and validated before any
+    /// runs, and an error names the file, the run and its values, and the field.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let at = |e: String| format!("{}: {e}", path.display());
+        let text = read_bounded(path, esaa_cosim::scenario::limits::MAX_FILE).map_err(at)?;
+        let file: SweepFile = toml::from_str(&text).map_err(|e| at(e.to_string()))?;
+        file.run.validate().map_err(at)?;
+        let base_file = path.parent().unwrap_or(Path::new("")).join(&file.base);
+        let base = if base_file.is_file() {
+            Scenario::load(&base_file).map_err(|e| at(format!("base: {e}")))?
+        } else {
+            embedded(&file.base).ok_or_else(|| {
+                at(format!(
+                    "base: {} is neither a file nor a paper case",
+                    base_file.display()
+                ))
+            })?
+        };
+        let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
+        for (name, values) in &file.axes {
+            let toml::Value::Array(values) = values else {
+                return Err(at(format!("axes.{name}: a list of values")));
+            };
+            if values.is_empty() || values.len() > MAX_VALUES {
+                return Err(at(format!(
+                    "axes.{name}: {} values, must be 1..={MAX_VALUES}",
+                    values.len()
+                )));
+            }
+            axes.push((name.clone(), values.clone()));
+        }
+        let points = combine(&axes, file.combine).map_err(at)?;
+        let mut points = match file.seeds {
+            None => points,
+            Some(n) if (1..=MAX_VALUES as u64).contains(&n) => {
+                if axes.iter().any(|(a, _)| a == SEED) {
+                    return Err(at(format!("seeds and axes.{SEED}: give one of them")));
+                }
+                axes.push((SEED.into(), Vec::new()));
+                cross_seeds(points, n)?
+            }
+            Some(n) => return Err(at(format!("seeds: {n}, must be 1..={MAX_VALUES}"))),
+        };
+        if points.len() > MAX_RUNS {
+            return Err(at(format!("{} runs, at most {MAX_RUNS}", points.len())));
+        }
+        let names: Vec<String> = axes.into_iter().map(|(a, _)| a).collect();
+        let jobs = points
+            .drain(..)
+            .enumerate()
+            .map(|(i, point)| {
+                let id = format!("r{i:04}");
+                let scenario = apply(&base, &id, &point)
+                    .map_err(|e| at(format!("run {id} ({}): {e}", describe(&point))))?;
+                Ok(Job {
+                    id,
+                    scenario,
+                    point,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        Ok(Self {
+            axes: names,
+            jobs,
+            settings: file.run,
+        })
+    }
+}
+
+impl Sweep {
+    /// The paper's five cases, each over noise seeds 1..=`seeds`: the axes `case` and plant.seed.
+    pub fn paper(seeds: u64, settings: Settings) -> Self {
+        let mut jobs = Vec::new();
+        for (i, (name, _)) in PAPER_CASES.iter().enumerate() {
+            let base = paper_case(i);
+            for seed in 1..=seeds {
+                let id = format!("r{:04}", jobs.len());
+                let seed_point = vec![(SEED.to_string(), toml::Value::Integer(seed as i64))];
+                let scenario = apply(&base, &id, &seed_point).expect("seeds are valid");
+                let mut point = vec![("case".to_string(), toml::Value::String(name.to_string()))];
+                point.extend(seed_point);
+                jobs.push(Job {
+                    id,
+                    scenario,
+                    point,
+                });
+            }
+        }
+        Self {
+            axes: vec!["case".into(), SEED.into()],
+            jobs,
+            settings,
+        }
+    }
+}
+
+/// "a = 1, b = x": a point for messages and labels.
+pub fn describe(point: &[(String, toml::Value)]) -> String {
+    point
+        .iter()
+        .map(|(a, v)| format!("{a} = {v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+type Point = Vec<(String, toml::Value)>;
+
+/// The points of the axes, grid or list, in order (the first axis varies slowest).
+fn combine(axes: &[(String, Vec<toml::Value>)], how: Combine) -> Result<Vec<Point>, String> {
+    match how {
+        Combine::Grid => {
+            let total = axes.iter().try_fold(1usize, |acc, (_, v)| {
+                acc.checked_mul(v.len()).filter(|&t| t <= MAX_RUNS)
+            });
+            if total.is_none() {
+                return Err(format!("the grid has more than {MAX_RUNS} runs"));
+            }
+            let mut points: Vec<Point> = vec![Vec::new()];
+            for (name, values) in axes {
+                points = points
+                    .into_iter()
+                    .flat_map(|p| {
+                        values.iter().map(move |v| {
+                            let mut q = p.clone();
+                            q.push((name.clone(), v.clone()));
+                            q
+                        })
+                    })
+                    .collect();
+            }
+            Ok(points)
+        }
+        Combine::List => {
+            let len = axes.first().map_or(1, |(_, v)| v.len());
+            if let Some((name, v)) = axes.iter().find(|(_, v)| v.len() != len) {
+                return Err(format!(
+                    "axes.{name}: {} values; a list needs {len} in every axis",
+                    v.len()
+                ));
+            }
+            Ok((0..len)
+                .map(|i| {
+                    axes.iter()
+                        .map(|(a, v)| (a.clone(), v[i].clone()))
+                        .collect()
+                })
+                .collect())
+        }
+    }
+}
+
+fn cross_seeds(points: Vec<Point>, n: u64) -> Result<Vec<Point>, String> {
+    let total = points.len().checked_mul(n as usize).unwrap_or(usize::MAX);
+    if total > MAX_RUNS {
+        return Err(format!("{total} runs, at most {MAX_RUNS}"));
+    }
+    Ok(points
+        .into_iter()
+        .flat_map(|p| {
+            (1..=n).map(move |seed| {
+                let mut q = p.clone();
+                q.push((SEED.into(), toml::Value::Integer(seed as i64)));
+                q
+            })
+        })
+        .collect())
+}
+
+/// The base scenario with the point's values set, named `{base}-{id}`, validated.
+pub fn apply(
+    base: &Scenario,
+    id: &str,
+    point: &[(String, toml::Value)],
+) -> Result<Scenario, String> {
+    let mut value = toml::Value::try_from(base).map_err(|e| e.to_string())?;
+    for (path, v) in point {
+        let (parents, field) = match path.rsplit_once('.') {
+            Some((p, f)) => (p.split('.').collect::<Vec<_>>(), f),
+            None => (Vec::new(), path.as_str()),
+        };
+        let mut table = value.as_table_mut().expect("a scenario is a table");
+        for key in parents {
+            table = match table.get_mut(key) {
+                Some(toml::Value::Table(t)) => t,
+                _ => return Err(format!("{path}: the scenario has no section {key}")),
+            };
+        }
+        table.insert(field.to_string(), v.clone());
+    }
+    let name = format!("{}-{id}", base.name);
+    let mut s: Scenario = value
+        .try_into()
+        .map_err(|e: toml::de::Error| e.message().to_string())?;
+    s.name = name.chars().take(64).collect();
+    s.validate()?;
+    Ok(s)
+}
+
+/// How a sweep's runs are coupled: co-simulated against controllers, or in process (the
+/// throughput ceiling, and `--in-process`).
+pub enum Via {
+    InProcess,
+    Cosim {
+        /// Without endpoints or a config file, controllers are started here.
+        network: Network,
+        timeouts: Timeouts,
+        /// Every run on this controller (its id), else the first free one.
+        controller: Option<String>,
+    },
+}
+
+/// Where the runs find controllers: processes started here, or a network given by the user.
+pub enum Controllers {
+    Local {
+        namespace: String,
+        capacity: usize,
+        children: Mutex<Vec<(ChildController, String)>>,
+    },
+    Remote(Network),
+}
+
+impl Controllers {
+    /// `count` local controllers on loopback unless `network` names where they are.
+    pub fn new(network: &Network, count: usize, capacity: usize) -> Result<Self, String> {
+        if network.is_explicit() {
+            return Ok(Self::Remote(network.clone()));
+        }
+        let children = (0..count)
+            .map(|_| ChildController::spawn(&network.namespace, capacity))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self::Local {
+            namespace: network.namespace.clone(),
+            capacity,
+            children: Mutex::new(children),
+        })
+    }
+
+    /// The network for the next attempt; a local controller that died is started again.
+    fn network(&self, base: &Network) -> Result<Network, String> {
+        match self {
+            Self::Remote(n) => Ok(n.clone()),
+            Self::Local {
+                namespace,
+                capacity,
+                children,
+            } => {
+                let mut children = children.lock().expect("not poisoned");
+                for slot in children.iter_mut() {
+                    if slot.0.exited() {
+                        *slot = ChildController::spawn(namespace, *capacity)?;
+                    }
+                }
+                let mut n = base.clone();
+                n.connect = children.iter().map(|(_, e)| e.clone()).collect();
+                Ok(n)
+            }
+        }
+    }
+}
+
+/// What became of the runs of one invocation.
+pub struct Done {
+    /// Runs already finished by an earlier invocation.
+    pub skipped: usize,
+    pub ran: usize,
+    /// Runs that failed every attempt: (id, last error).
+    pub failed: Vec<(String, String)>,
+}
+
+const PARTIAL: &str = ".partial";
+
+fn run_dir(out: &Path, id: &str) -> PathBuf {
+    out.join("runs").join(id)
+}
+
+/// Whether a run's folder is complete (it only appears, by rename, once complete).
+fn finished(out: &Path, id: &str) -> bool {
+    run_dir(out, id).join("metrics.json").is_file()
+}
+
+/// The sweep's identity in out/sweep.json: a rerun into the same folder must be the same sweep.
+fn fingerprint(sweep: &Sweep) -> serde_json::Value {
+    let runs: Vec<serde_json::Value> = sweep
+        .jobs
+        .iter()
+        .map(|j| {
+            serde_json::json!({
+                "id": j.id,
+                "point": describe(&j.point),
+                "scenario": toml::to_string(&j.scenario).expect("a scenario serialises"),
+            })
+        })
+        .collect();
+    serde_json::json!({"axes": sweep.axes, "runs": runs})
+}
+
+/// Makes `out` the sweep's folder: new, or one this same sweep wrote before (resumed); partial
+/// run folders of an interrupted invocation are removed. Err: (message, bad input?).
+fn prepare(sweep: &Sweep, out: &Path) -> Result<(), (String, bool)> {
+    let io = |e: std::io::Error, p: &Path| (format!("{}: {e}", p.display()), false);
+    let runs = out.join("runs");
+    std::fs::create_dir_all(&runs).map_err(|e| io(e, &runs))?;
+    let file = out.join("sweep.json");
+    let mine = fingerprint(sweep);
+    match std::fs::read_to_string(&file) {
+        Ok(text) => {
+            let theirs: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+            if theirs != mine {
+                return Err((
+                    format!(
+                        "{}: written by another sweep (other axes, values or base); choose another --out",
+                        file.display()
+                    ),
+                    true,
+                ));
+            }
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let text = serde_json::to_string_pretty(&mine).expect("json") + "\n";
+            write_atomic(&file, text.as_bytes()).map_err(|e| io(e, &file))?;
+        }
+        Err(e) => return Err(io(e, &file)),
+    }
+    for entry in std::fs::read_dir(&runs).map_err(|e| io(e, &runs))? {
+        let path = entry.map_err(|e| io(e, &runs))?.path();
+        if path
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().contains(PARTIAL))
+        {
+            std::fs::remove_dir_all(&path).map_err(|e| io(e, &path))?;
+        }
+    }
+    Ok(())
+}
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
+}
+
+/// One attempt at a run: co-simulated (or in process without `options`), written into a
+/// partial folder, renamed into place.
+fn attempt(
+    job: &Job,
+    out: &Path,
+    fmus: &BTreeMap<usize, PathBuf>,
+    options: Option<&CosimOptions>,
+) -> Result<(), String> {
+    let (report, outcome) = match options {
+        Some(options) => {
+            let fmu = &fmus[&job.scenario.plant.actuators];
+            master::run(&job.scenario, fmu, options).map_err(|e| e.to_string())?
+        }
+        None => esaa_cosim::run::run_in_process(&job.scenario)
+            .map_err(|e| format!("cannot plan: {e}"))?,
+    };
+    if let Some(e) = &outcome.error {
+        return Err(e.to_string());
+    }
+    let dir = run_dir(out, &job.id);
+    static ATTEMPT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let partial = out.join("runs").join(format!(
+        ".{}{PARTIAL}{}-{}",
+        job.id,
+        std::process::id(),
+        ATTEMPT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+    ));
+    let result = (|| {
+        experiment::write_results(&partial, &job.scenario, &report, &outcome, false)?;
+        let text = toml::to_string(&job.scenario).map_err(|e| e.to_string())?;
+        std::fs::write(partial.join("scenario.toml"), text).map_err(|e| e.to_string())?;
+        std::fs::rename(&partial, &dir).map_err(|e| format!("{}: {e}", dir.display()))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&partial);
+    }
+    result
+}
+
+/// Runs every unfinished run of `sweep` into `out`, `in_flight` at a time, retrying failures up
+/// to `retries` times; progress and ETA on a terminal. Err: (message, bad input?).
+pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bool)> {
+    let settings = &sweep.settings;
+    prepare(sweep, out)?;
+    let todo: VecDeque<(usize, u32)> = (0..sweep.jobs.len())
+        .filter(|&i| !finished(out, &sweep.jobs[i].id))
+        .map(|i| (i, 0))
+        .collect();
+    let skipped = sweep.jobs.len() - todo.len();
+    if todo.is_empty() {
+        return Ok(Done {
+            skipped,
+            ran: 0,
+            failed: Vec::new(),
+        });
+    }
+    let work = tempfile::Builder::new()
+        .prefix("esaa-sweep-")
+        .tempdir()
+        .map_err(|e| (format!("temporary folder: {e}"), false))?;
+    // One FMU per array size, packaged before any run needs it.
+    let mut fmus = BTreeMap::new();
+    let cosim = match via {
+        Via::InProcess => None,
+        Via::Cosim {
+            network,
+            timeouts,
+            controller,
+        } => Some((network, timeouts, controller)),
+    };
+    for &(i, _) in todo.iter().filter(|_| cosim.is_some()) {
+        let s = &sweep.jobs[i].scenario;
+        if let std::collections::btree_map::Entry::Vacant(e) = fmus.entry(s.plant.actuators) {
+            let dir = work.path().join(format!("n{}", s.plant.actuators));
+            std::fs::create_dir_all(&dir).map_err(|e| (e.to_string(), false))?;
+            e.insert(master::scenario_fmu(s, &dir).map_err(|e| (e, false))?);
+        }
+    }
+    let controllers = match cosim {
+        Some((network, ..)) => Some(
+            Controllers::new(network, settings.controllers, settings.in_flight)
+                .map_err(|e| (e, false))?,
+        ),
+        None => None,
+    };
+    let bar = ProgressBar::new(todo.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed, ETA {eta} {msg}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_prefix("sweep");
+    let queue = Mutex::new(todo);
+    let failed = Mutex::new(Vec::new());
+    let ran = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|scope| {
+        for _ in 0..settings.in_flight {
+            scope.spawn(|| loop {
+                let Some((i, tries)) = queue.lock().expect("not poisoned").pop_front() else {
+                    break;
+                };
+                let job = &sweep.jobs[i];
+                let result = match (&controllers, cosim) {
+                    (Some(pool), Some((network, timeouts, controller))) => {
+                        pool.network(network).and_then(|network| {
+                            let options = CosimOptions {
+                                network,
+                                timeouts: *timeouts,
+                                controller: controller.clone(),
+                                progress: false,
+                            };
+                            attempt(job, out, &fmus, Some(&options))
+                        })
+                    }
+                    _ => attempt(job, out, &fmus, None),
+                };
+                match result {
+                    Ok(()) => {
+                        ran.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        bar.inc(1);
+                    }
+                    Err(e) if tries < settings.retries => {
+                        bar.println(format!(
+                            "{}: attempt {} failed, retrying: {e}",
+                            job.id,
+                            tries + 1
+                        ));
+                        queue
+                            .lock()
+                            .expect("not poisoned")
+                            .push_back((i, tries + 1));
+                    }
+                    Err(e) => {
+                        bar.println(format!(
+                            "{}: failed after {} attempts: {e}",
+                            job.id,
+                            tries + 1
+                        ));
+                        failed
+                            .lock()
+                            .expect("not poisoned")
+                            .push((job.id.clone(), e));
+                        bar.inc(1);
+                    }
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    Ok(Done {
+        skipped,
+        ran: ran.into_inner(),
+        failed: failed.into_inner().expect("not poisoned"),
+    })
+}
+
+/// A finished run's metrics (from its metrics.json), `None` for a run not finished.
+pub fn metrics_of(out: &Path, id: &str) -> Option<BTreeMap<&'static str, f64>> {
+    let text = std::fs::read_to_string(run_dir(out, id).join("metrics.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    Some(
+        METRICS
+            .iter()
+            .map(|&m| (m, v.get(m).and_then(|x| x.as_f64()).unwrap_or(f64::NAN)))
+            .collect(),
+    )
+}
+
+fn csv_field(v: &toml::Value) -> String {
+    let s = match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    };
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s
+    }
+}
+
+/// The point without its seed: the group a run's statistics belong to.
+pub fn group_of(point: &[(String, toml::Value)]) -> String {
+    describe(
+        &point
+            .iter()
+            .filter(|(a, _)| a != SEED)
+            .cloned()
+            .collect::<Vec<_>>(),
+    )
+}
+
+/// Writes sweep.csv (one row per run: axes, status, metrics), summary.json (per group of seeds:
+/// mean, sd, 95% CI of each metric) and the plots into `out`.
+pub fn report(sweep: &Sweep, out: &Path) -> Result<(), String> {
+    let io = |p: &Path, e: &dyn std::fmt::Display| format!("{}: {e}", p.display());
+    let mut csv = String::from("run");
+    for a in &sweep.axes {
+        csv += &format!(",{a}");
+    }
+    csv += ",status";
+    for m in METRICS {
+        csv += &format!(",{m}");
+    }
+    csv.push('\n');
+    let mut groups: BTreeMap<String, (Vec<(String, toml::Value)>, Vec<BTreeMap<&str, f64>>)> =
+        BTreeMap::new();
+    let mut rows = Vec::new();
+    for job in &sweep.jobs {
+        let metrics = metrics_of(out, &job.id);
+        csv += &job.id;
+        for (_, v) in &job.point {
+            csv += &format!(",{}", csv_field(v));
+        }
+        csv += if metrics.is_some() {
+            ",done"
+        } else {
+            ",missing"
+        };
+        for m in METRICS {
+            match &metrics {
+                Some(x) => csv += &format!(",{}", x[m]),
+                None => csv.push(','),
+            }
+        }
+        csv.push('\n');
+        if let Some(x) = metrics {
+            let key = group_of(&job.point);
+            let g = groups.entry(key).or_insert_with(|| {
+                let p = job
+                    .point
+                    .iter()
+                    .filter(|(a, _)| a != SEED)
+                    .cloned()
+                    .collect();
+                (p, Vec::new())
+            });
+            g.1.push(x.clone());
+            rows.push((job, x));
+        }
+    }
+    let file = out.join("sweep.csv");
+    write_atomic(&file, csv.as_bytes()).map_err(|e| io(&file, &e))?;
+    let summary: Vec<serde_json::Value> = groups
+        .values()
+        .map(|(point, runs)| {
+            let stats: serde_json::Map<String, serde_json::Value> = METRICS
+                .iter()
+                .map(|&m| {
+                    let xs: Vec<f64> = runs.iter().map(|r| r[m]).collect();
+                    (
+                        m.to_string(),
+                        serde_json::to_value(Stats::of(&xs)).expect("json"),
+                    )
+                })
+                .collect();
+            let point: serde_json::Map<String, serde_json::Value> = point
+                .iter()
+                .map(|(a, v)| (a.clone(), serde_json::to_value(v).expect("json")))
+                .collect();
+            serde_json::json!({"point": point, "runs": runs.len(), "metrics": stats})
+        })
+        .collect();
+    let file = out.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).expect("json") + "\n";
+    write_atomic(&file, text.as_bytes()).map_err(|e| io(&file, &e))?;
+    let plots = out.join("plots");
+    std::fs::create_dir_all(&plots).map_err(|e| io(&plots, &e))?;
+    crate::plot::sweep(&plots, &sweep.axes, &rows).map_err(|e| io(&plots, &e))
+}
