@@ -468,7 +468,7 @@ fn run_sweep(plan: &sweep::Sweep, out: &Path, link: &LinkArgs) -> Result<(), Exi
         sweep::Via::InProcess
     } else {
         sweep::Via::Cosim {
-            network: link.network.clone(),
+            network: Box::new(link.network.clone()),
             timeouts: link.timeouts,
             controller: link.controller.clone(),
         }

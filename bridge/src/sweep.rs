@@ -176,7 +176,7 @@ impl Sweep {
                     return Err(at(format!("seeds and axes.{SEED}: give one of them")));
                 }
                 axes.push((SEED.into(), Vec::new()));
-                cross_seeds(points, n)?
+                cross_seeds(points, n).map_err(at)?
             }
             Some(n) => return Err(at(format!("seeds: {n}, must be 1..={MAX_VALUES}"))),
         };
@@ -289,7 +289,7 @@ fn combine(axes: &[(String, Vec<toml::Value>)], how: Combine) -> Result<Vec<Poin
 }
 
 fn cross_seeds(points: Vec<Point>, n: u64) -> Result<Vec<Point>, String> {
-    let total = points.len().checked_mul(n as usize).unwrap_or(usize::MAX);
+    let total = points.len().saturating_mul(n as usize);
     if total > MAX_RUNS {
         return Err(format!("{total} runs, at most {MAX_RUNS}"));
     }
@@ -340,8 +340,8 @@ pub fn apply(
 pub enum Via {
     InProcess,
     Cosim {
-        /// Without endpoints or a config file, controllers are started here.
-        network: Network,
+        /// Without endpoints or a config file, controllers are started here (boxed: large).
+        network: Box<Network>,
         timeouts: Timeouts,
         /// Every run on this controller (its id), else the first free one.
         controller: Option<String>,
@@ -585,9 +585,15 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
                 let result = match (&controllers, cosim) {
                     (Some(pool), Some((network, timeouts, controller))) => {
                         pool.network(network).and_then(|network| {
+                            // With several runs in flight the cores are busy anyway: a
+                            // spinning wait would only take them from the other runs.
+                            let mut timeouts = *timeouts;
+                            if settings.in_flight > 1 {
+                                timeouts.spin_us = 0;
+                            }
                             let options = CosimOptions {
                                 network,
-                                timeouts: *timeouts,
+                                timeouts,
                                 controller: controller.clone(),
                                 progress: false,
                             };
@@ -636,8 +642,11 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
     })
 }
 
+/// A run's [`METRICS`] by name.
+pub type Metrics = BTreeMap<&'static str, f64>;
+
 /// A finished run's metrics (from its metrics.json), `None` for a run not finished.
-pub fn metrics_of(out: &Path, id: &str) -> Option<BTreeMap<&'static str, f64>> {
+pub fn metrics_of(out: &Path, id: &str) -> Option<Metrics> {
     let text = std::fs::read_to_string(run_dir(out, id).join("metrics.json")).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
     Some(
@@ -684,8 +693,7 @@ pub fn report(sweep: &Sweep, out: &Path) -> Result<(), String> {
         csv += &format!(",{m}");
     }
     csv.push('\n');
-    let mut groups: BTreeMap<String, (Vec<(String, toml::Value)>, Vec<BTreeMap<&str, f64>>)> =
-        BTreeMap::new();
+    let mut groups: BTreeMap<String, (Point, Vec<Metrics>)> = BTreeMap::new();
     let mut rows = Vec::new();
     for job in &sweep.jobs {
         let metrics = metrics_of(out, &job.id);

@@ -67,7 +67,7 @@ impl Timeouts {
 }
 
 /// The default spin (see `bench/cosim.sh` and docs/benchmarks.md for the measurements).
-const SPIN_US: u32 = 200;
+const SPIN_US: u32 = 5000;
 
 impl Default for Timeouts {
     fn default() -> Self {
@@ -418,7 +418,7 @@ impl RemoteController {
             match self.events.try_recv() {
                 Ok(e) => return Some(e),
                 Err(mpsc::TryRecvError::Disconnected) => return None,
-                Err(mpsc::TryRecvError::Empty) if Instant::now() < spun => std::hint::spin_loop(),
+                Err(mpsc::TryRecvError::Empty) if Instant::now() < spun => std::thread::yield_now(),
                 Err(mpsc::TryRecvError::Empty) => break,
             }
         }

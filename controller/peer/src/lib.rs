@@ -18,6 +18,7 @@ use esaa_cosim::run::{peak_rss_mib, plan_run_within, Planned};
 use esaa_cosim::transport::{self, Event, Network};
 use esaa_cosim::Scenario;
 use std::collections::{HashMap, HashSet};
+use std::sync::atomic::Ordering;
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -28,6 +29,8 @@ use zenoh::{Session, Wait};
 pub const IDLE_TIMEOUT_S: f64 = 10.0;
 /// Runs served (planning or stepping) at once, by default.
 pub const CAPACITY: usize = 16;
+/// Microseconds a core is kept awake after each answer, by default (docs/benchmarks.md).
+pub const SPIN_US: u32 = 0;
 /// Seconds one plan may take, by default (the master waits 300 s).
 pub const PLAN_BUDGET_S: f64 = 120.0;
 
@@ -42,6 +45,8 @@ pub struct PeerOptions {
     pub runs: Option<u64>,
     /// Log each run's start and end on stderr (errors are always logged).
     pub verbose: bool,
+    /// Keep a core awake this long after each answer (zero: never).
+    pub spin: Duration,
 }
 
 impl Default for PeerOptions {
@@ -53,12 +58,66 @@ impl Default for PeerOptions {
             idle_timeout: Duration::from_secs_f64(IDLE_TIMEOUT_S),
             runs: None,
             verbose: true,
+            spin: Duration::from_micros(SPIN_US.into()),
         }
     }
 }
 
 fn log(message: &str) {
     eprintln!("esaa-controller: {message}");
+}
+
+/// Keeps a core busy (yielding, never blocking anyone) for `window` after each answer: a
+/// sleeping core takes 50-200 us to wake on a small machine, longer than the round trip, and
+/// the next measurement arrives within the window. Parked outside runs; costs up to a core.
+struct Warm {
+    window: Duration,
+    origin: Instant,
+    /// Nanoseconds since `origin` of the latest answer.
+    last: std::sync::atomic::AtomicU64,
+    parked: std::sync::atomic::AtomicBool,
+    spinner: std::sync::OnceLock<std::thread::Thread>,
+}
+
+impl Warm {
+    fn start(window: Duration) -> Arc<Self> {
+        let warm = Arc::new(Self {
+            window,
+            origin: Instant::now(),
+            last: 0.into(),
+            parked: true.into(),
+            spinner: std::sync::OnceLock::new(),
+        });
+        if !window.is_zero() {
+            let w = Arc::downgrade(&warm);
+            let handle = std::thread::spawn(move || {
+                while let Some(warm) = w.upgrade() {
+                    let now = warm.origin.elapsed().as_nanos() as u64;
+                    let since = now.saturating_sub(warm.last.load(Ordering::Relaxed));
+                    if since < warm.window.as_nanos() as u64 {
+                        std::thread::yield_now();
+                    } else {
+                        warm.parked.store(true, Ordering::Release);
+                        drop(warm);
+                        std::thread::park_timeout(Duration::from_secs(1));
+                    }
+                }
+            });
+            let _ = warm.spinner.set(handle.thread().clone());
+        }
+        warm
+    }
+
+    /// An answer went out: keep warm for the window.
+    fn touch(&self) {
+        self.last
+            .store(self.origin.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        if self.parked.swap(false, Ordering::AcqRel) {
+            if let Some(t) = self.spinner.get() {
+                t.unpark();
+            }
+        }
+    }
 }
 
 /// Counts what was ignored and says so at most once a second, in bounded form.
@@ -163,7 +222,14 @@ fn check_start(plant: &PlantInfo, scenario: &Scenario) -> Result<(), String> {
 }
 
 /// Answers the next measurement of `run` (called on zenoh's thread); anything else is ignored.
-fn on_message(id: &str, run: &Mutex<Stepping>, bytes: &[u8], ignored: &Mutex<Ignored>) {
+fn on_message(
+    id: &str,
+    run: &Mutex<Stepping>,
+    bytes: &[u8],
+    ignored: &Mutex<Ignored>,
+    warm: &Warm,
+) {
+    warm.touch();
     let ignore = |why: String| {
         ignored
             .lock()
@@ -243,6 +309,7 @@ struct Service<'a> {
     masters: HashSet<String>,
     serving: HashMap<String, Served>,
     ignored: Arc<Mutex<Ignored>>,
+    warm: Arc<Warm>,
     ended: u64,
     last_refusal: Option<Instant>,
 }
@@ -438,6 +505,7 @@ impl Service<'_> {
         }));
         let subscriber = {
             let (id, st, ignored) = (run.clone(), stepping.clone(), self.ignored.clone());
+            let warm = self.warm.clone();
             self.session
                 .declare_subscriber(protocol::to_controller(&self.ns, &run))
                 .callback(move |sample| {
@@ -449,7 +517,7 @@ impl Service<'_> {
                             .unwrap_or_else(|p| p.into_inner())
                             .note(|| format!("run {id}: a message of {n} bytes"));
                     }
-                    on_message(&id, &st, &payload.to_bytes(), &ignored);
+                    on_message(&id, &st, &payload.to_bytes(), &ignored, &warm);
                 })
                 .wait()
                 .map_err(|e| format!("subscribe: {e}"))?
@@ -598,6 +666,7 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
         masters: HashSet::new(),
         serving: HashMap::new(),
         ignored: Arc::new(Mutex::new(Ignored::new())),
+        warm: Warm::start(opts.spin),
         ended: 0,
         last_refusal: None,
     };
@@ -678,6 +747,11 @@ pub struct ControllerArgs {
     /// Log only errors.
     #[arg(long)]
     pub quiet: bool,
+    /// Microseconds to keep a core awake (yielding) after each answer, so that the next
+    /// measurement finds it awake; 0: never. Costs up to one core while runs are served.
+    #[arg(long = "spin-us", default_value_t = SPIN_US,
+          value_parser = clap::value_parser!(u32).range(0..=100_000))]
+    pub spin_us: u32,
 }
 
 impl ControllerArgs {
@@ -697,6 +771,7 @@ impl ControllerArgs {
                 idle_timeout: Duration::from_secs_f64(self.idle_timeout),
                 runs: self.runs,
                 verbose: !self.quiet,
+                spin: Duration::from_micros(self.spin_us.into()),
             },
         )
     }
