@@ -70,8 +70,10 @@ fn phase1_prints_the_documented_json() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["kstar"], 3);
+    // Case 1 stops after k = 4 of 5: the floor proves k = 5 cannot win.
     let steps = v["steps"].as_array().unwrap();
-    assert_eq!(steps.len(), 5);
+    assert_eq!(steps.len(), 4);
+    assert!(v["floor"].as_f64().unwrap() > 0.0);
     assert_eq!(steps[0]["k"], 1);
     assert_eq!(steps[0]["set"], serde_json::json!([10]));
     assert!(steps[2]["total"].as_f64().unwrap() > 0.0);
