@@ -3,14 +3,11 @@
 # Usage: bench/care_compare.sh [n ...]   (default 10 25 50 100)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-venv=target/bench-venv
-if [ ! -x "$venv/bin/python" ]; then
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q -r bench/requirements.txt
-fi
+# shellcheck source=bench/venv.sh
+source bench/venv.sh
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 sizes=("${@:-10 25 50 100}")
 # shellcheck disable=SC2068
 cargo run -q --release -p esaa-controller --example care_timing -- --dump "$work" ${sizes[@]} > "$work/rust.jsonl"
-OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 "$venv/bin/python" bench/care_compare.py "$work" "$work/rust.jsonl"
+"$venv/bin/python" bench/care_compare.py "$work" "$work/rust.jsonl"

@@ -4,11 +4,8 @@
 # Usage: bench/phase1_compare.sh [n ...] [--scipy n ...]   (default 10 25 50 100 --scipy 10 25)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-venv=target/bench-venv
-if [ ! -x "$venv/bin/python" ]; then
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q -r bench/requirements.txt
-fi
+# shellcheck source=bench/venv.sh
+source bench/venv.sh
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 args=("${@:-10 25 50 100 --scipy 10 25}")
@@ -21,4 +18,4 @@ for a in "${args[@]}"; do
 done
 cargo run -q --release -p esaa-controller --example phase1_timing -- --dump "$work" "${sizes[@]}" | tee "$work/rust.jsonl"
 grep -E "\"n\":($(IFS='|'; echo "${scipy[*]}"))," "$work/rust.jsonl" > "$work/scipy.jsonl" || true
-OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 "$venv/bin/python" bench/phase1_compare.py "$work" "$work/scipy.jsonl"
+"$venv/bin/python" bench/phase1_compare.py "$work" "$work/scipy.jsonl"

@@ -2,7 +2,7 @@
 //! and each claim as the count of seeds where it holds and a paired one-sided t-test.
 
 use crate::stats::{paired_greater, Paired, Stats};
-use crate::sweep::{metrics_of, Sweep};
+use crate::sweep::{metrics_of, Metrics, Sweep};
 use serde::Serialize;
 use std::path::Path;
 
@@ -41,12 +41,14 @@ struct Claim {
     test: Paired,
 }
 
-/// The metric of `case` for every seed, in seed order (NaN for a run not finished).
-fn series(plan: &Sweep, out: &Path, case: &str, metric: &str) -> Vec<f64> {
+/// The metric of `case` for every seed, in seed order (NaN for a run not finished), from the
+/// runs' metrics in job order.
+fn series(plan: &Sweep, runs: &[Option<Metrics>], case: &str, metric: &str) -> Vec<f64> {
     plan.jobs
         .iter()
-        .filter(|j| j.point[0].1.as_str() == Some(case))
-        .map(|j| metrics_of(out, &j.id).map_or(f64::NAN, |m| m[metric]))
+        .zip(runs)
+        .filter(|(j, _)| j.point[0].1.as_str() == Some(case))
+        .map(|(_, m)| m.as_ref().map_or(f64::NAN, |m| m[metric]))
         .collect()
 }
 
@@ -57,13 +59,14 @@ pub fn report(plan: &Sweep, out: &Path) {
         .map(|c| c.0)
         .collect();
     let seeds = plan.jobs.len() / cases.len();
+    let runs: Vec<Option<Metrics>> = plan.jobs.iter().map(|j| metrics_of(out, &j.id)).collect();
     println!("{seeds} seeds per case; mean ± 95% confidence half-width");
     println!(
         "{:<12} {:>22} {:>22} {:>18} {:>18}",
         "case", "MSE est cm2", "MSE true cm2", "peak T", "u rms"
     );
     for case in &cases {
-        let show = |m: &str, d: usize| Stats::of(&series(plan, out, case, m)).show(d);
+        let show = |m: &str, d: usize| Stats::of(&series(plan, &runs, case, m)).show(d);
         println!(
             "{:<12} {:>22} {:>22} {:>18} {:>18}",
             case,
@@ -77,7 +80,10 @@ pub fn report(plan: &Sweep, out: &Path) {
     println!("{:<72} {:>9} {:>11}", "claim", "holds in", "p (paired)");
     let mut claims = Vec::new();
     for (claim, a, metric, b) in CLAIMS {
-        let test = paired_greater(&series(plan, out, a, metric), &series(plan, out, b, metric));
+        let test = paired_greater(
+            &series(plan, &runs, a, metric),
+            &series(plan, &runs, b, metric),
+        );
         let p = test.p_value.map_or("n/a".into(), |p| format!("{p:.2e}"));
         println!(
             "{:<72} {:>5}/{:<3} {:>11}",

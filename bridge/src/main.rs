@@ -283,9 +283,6 @@ fn main() -> ExitCode {
                 Err(e) => return fail(BAD_INPUT, &e),
             };
             plan.settings = sweep.over(plan.settings);
-            if let Err(e) = plan.settings.validate() {
-                return fail(BAD_INPUT, &e);
-            }
             let out = out.unwrap_or_else(|| {
                 let stem = file
                     .file_stem()

@@ -128,6 +128,11 @@ pub struct Sweep {
     pub settings: Settings,
 }
 
+/// The id of the `i`-th run: its folder under runs/.
+fn run_id(i: usize) -> String {
+    format!("r{i:04}")
+}
+
 /// The scenario of an embedded paper case by name.
 pub fn embedded(name: &str) -> Option<Scenario> {
     PAPER_CASES
@@ -169,7 +174,7 @@ impl Sweep {
             axes.push((name.clone(), values.clone()));
         }
         let points = combine(&axes, file.combine).map_err(at)?;
-        let mut points = match file.seeds {
+        let points = match file.seeds {
             None => points,
             Some(n) if (1..=MAX_VALUES as u64).contains(&n) => {
                 if axes.iter().any(|(a, _)| a == SEED) {
@@ -185,10 +190,10 @@ impl Sweep {
         }
         let names: Vec<String> = axes.into_iter().map(|(a, _)| a).collect();
         let jobs = points
-            .drain(..)
+            .into_iter()
             .enumerate()
             .map(|(i, point)| {
-                let id = format!("r{i:04}");
+                let id = run_id(i);
                 let scenario = apply(&base, &id, &point)
                     .map_err(|e| at(format!("run {id} ({}): {e}", describe(&point))))?;
                 Ok(Job {
@@ -213,7 +218,7 @@ impl Sweep {
         for (i, (name, _)) in PAPER_CASES.iter().enumerate() {
             let base = paper_case(i);
             for seed in 1..=seeds {
-                let id = format!("r{:04}", jobs.len());
+                let id = run_id(jobs.len());
                 let seed_point = vec![(SEED.to_string(), toml::Value::Integer(seed as i64))];
                 let scenario = apply(&base, &id, &seed_point).expect("seeds are valid");
                 let mut point = vec![("case".to_string(), toml::Value::String(name.to_string()))];
@@ -326,11 +331,12 @@ pub fn apply(
         }
         table.insert(field.to_string(), v.clone());
     }
-    let name = format!("{}-{id}", base.name);
     let mut s: Scenario = value
         .try_into()
         .map_err(|e: toml::de::Error| e.message().to_string())?;
-    s.name = name.chars().take(64).collect();
+    // The run's id survives a base name near the length limit (names are ASCII).
+    let keep = esaa_cosim::scenario::limits::MAX_NAME.saturating_sub(id.len() + 1);
+    s.name = format!("{}-{id}", &base.name[..base.name.len().min(keep)]);
     s.validate()?;
     Ok(s)
 }
@@ -348,52 +354,35 @@ pub enum Via {
     },
 }
 
-/// Where the runs find controllers: processes started here, or a network given by the user.
-pub enum Controllers {
-    Local {
-        namespace: String,
-        capacity: usize,
-        children: Mutex<Vec<(ChildController, String)>>,
-    },
-    Remote(Network),
+/// Controller processes a sweep starts on loopback when no network is given; one that died is
+/// started again before the next attempt.
+struct LocalControllers {
+    capacity: usize,
+    children: Mutex<Vec<(ChildController, String)>>,
 }
 
-impl Controllers {
-    /// `count` local controllers on loopback unless `network` names where they are.
-    pub fn new(network: &Network, count: usize, capacity: usize) -> Result<Self, String> {
-        if network.is_explicit() {
-            return Ok(Self::Remote(network.clone()));
-        }
+impl LocalControllers {
+    fn start(namespace: &str, count: usize, capacity: usize) -> Result<Self, String> {
         let children = (0..count)
-            .map(|_| ChildController::spawn(&network.namespace, capacity))
+            .map(|_| ChildController::spawn(namespace, capacity))
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self::Local {
-            namespace: network.namespace.clone(),
+        Ok(Self {
             capacity,
             children: Mutex::new(children),
         })
     }
 
-    /// The network for the next attempt; a local controller that died is started again.
+    /// `base` connected to every controller, each alive.
     fn network(&self, base: &Network) -> Result<Network, String> {
-        match self {
-            Self::Remote(n) => Ok(n.clone()),
-            Self::Local {
-                namespace,
-                capacity,
-                children,
-            } => {
-                let mut children = children.lock().expect("not poisoned");
-                for slot in children.iter_mut() {
-                    if slot.0.exited() {
-                        *slot = ChildController::spawn(namespace, *capacity)?;
-                    }
-                }
-                let mut n = base.clone();
-                n.connect = children.iter().map(|(_, e)| e.clone()).collect();
-                Ok(n)
+        let mut children = self.children.lock().expect("not poisoned");
+        for slot in children.iter_mut() {
+            if slot.0.exited() {
+                *slot = ChildController::spawn(&base.namespace, self.capacity)?;
             }
         }
+        let mut n = base.clone();
+        n.connect = children.iter().map(|(_, e)| e.clone()).collect();
+        Ok(n)
     }
 }
 
@@ -538,30 +527,40 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
         .prefix("esaa-sweep-")
         .tempdir()
         .map_err(|e| (format!("temporary folder: {e}"), false))?;
-    // One FMU per array size, packaged before any run needs it.
-    let mut fmus = BTreeMap::new();
     let cosim = match via {
         Via::InProcess => None,
         Via::Cosim {
             network,
             timeouts,
             controller,
-        } => Some((network, timeouts, controller)),
+        } => {
+            // With several runs in flight the cores are busy anyway: a spinning wait would only
+            // take them from the other runs.
+            let mut timeouts = *timeouts;
+            if settings.in_flight > 1 {
+                timeouts.spin_us = 0;
+            }
+            Some((&**network, timeouts, controller))
+        }
     };
-    for &(i, _) in todo.iter().filter(|_| cosim.is_some()) {
-        let s = &sweep.jobs[i].scenario;
-        if let std::collections::btree_map::Entry::Vacant(e) = fmus.entry(s.plant.actuators) {
-            let dir = work.path().join(format!("n{}", s.plant.actuators));
-            std::fs::create_dir_all(&dir).map_err(|e| (e.to_string(), false))?;
-            e.insert(master::scenario_fmu(s, &dir).map_err(|e| (e, false))?);
+    // One FMU per array size, packaged before any run needs it.
+    let mut fmus = BTreeMap::new();
+    if cosim.is_some() {
+        for &(i, _) in &todo {
+            let s = &sweep.jobs[i].scenario;
+            if let std::collections::btree_map::Entry::Vacant(e) = fmus.entry(s.plant.actuators) {
+                let dir = work.path().join(format!("n{}", s.plant.actuators));
+                std::fs::create_dir_all(&dir).map_err(|e| (e.to_string(), false))?;
+                e.insert(master::scenario_fmu(s, &dir).map_err(|e| (e, false))?);
+            }
         }
     }
-    let controllers = match cosim {
-        Some((network, ..)) => Some(
-            Controllers::new(network, settings.controllers, settings.in_flight)
+    let local = match cosim {
+        Some((network, ..)) if !network.is_explicit() => Some(
+            LocalControllers::start(&network.namespace, settings.controllers, settings.in_flight)
                 .map_err(|e| (e, false))?,
         ),
-        None => None,
+        _ => None,
     };
     let bar = ProgressBar::new(todo.len() as u64);
     bar.set_style(
@@ -582,25 +581,21 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
                     break;
                 };
                 let job = &sweep.jobs[i];
-                let result = match (&controllers, cosim) {
-                    (Some(pool), Some((network, timeouts, controller))) => {
-                        pool.network(network).and_then(|network| {
-                            // With several runs in flight the cores are busy anyway: a
-                            // spinning wait would only take them from the other runs.
-                            let mut timeouts = *timeouts;
-                            if settings.in_flight > 1 {
-                                timeouts.spin_us = 0;
-                            }
-                            let options = CosimOptions {
-                                network,
-                                timeouts,
-                                controller: controller.clone(),
-                                progress: false,
-                            };
-                            attempt(job, out, &fmus, Some(&options))
-                        })
+                let result = match cosim {
+                    None => attempt(job, out, &fmus, None),
+                    Some((network, timeouts, controller)) => match &local {
+                        Some(local) => local.network(network),
+                        None => Ok(network.clone()),
                     }
-                    _ => attempt(job, out, &fmus, None),
+                    .and_then(|network| {
+                        let options = CosimOptions {
+                            network,
+                            timeouts,
+                            controller: controller.clone(),
+                            progress: false,
+                        };
+                        attempt(job, out, &fmus, Some(&options))
+                    }),
                 };
                 match result {
                     Ok(()) => {
@@ -669,17 +664,6 @@ fn csv_field(v: &toml::Value) -> String {
     }
 }
 
-/// The point without its seed: the group a run's statistics belong to.
-pub fn group_of(point: &[(String, toml::Value)]) -> String {
-    describe(
-        &point
-            .iter()
-            .filter(|(a, _)| a != SEED)
-            .cloned()
-            .collect::<Vec<_>>(),
-    )
-}
-
 /// Writes sweep.csv (one row per run: axes, status, metrics), summary.json (per group of seeds:
 /// mean, sd, 95% CI of each metric) and the plots into `out`.
 pub fn report(sweep: &Sweep, out: &Path) -> Result<(), String> {
@@ -714,16 +698,16 @@ pub fn report(sweep: &Sweep, out: &Path) -> Result<(), String> {
         }
         csv.push('\n');
         if let Some(x) = metrics {
-            let key = group_of(&job.point);
-            let g = groups.entry(key).or_insert_with(|| {
-                let p = job
-                    .point
-                    .iter()
-                    .filter(|(a, _)| a != SEED)
-                    .cloned()
-                    .collect();
-                (p, Vec::new())
-            });
+            // The group: the point without its seed.
+            let point: Point = job
+                .point
+                .iter()
+                .filter(|(a, _)| a != SEED)
+                .cloned()
+                .collect();
+            let g = groups
+                .entry(describe(&point))
+                .or_insert_with(|| (point, Vec::new()));
             g.1.push(x.clone());
             rows.push((job, x));
         }

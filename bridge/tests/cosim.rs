@@ -6,14 +6,13 @@ use esaa_cosim::protocol::{self, Message, PlantInfo, VERSION};
 use esaa_cosim::scenario::paper_case;
 use esaa_cosim::transport::{self, Event, Network};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Output, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 use zenoh::Wait;
 
-fn esaa() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_esaa"))
-}
+mod common;
+use common::{esaa, Reap};
 
 fn check(o: &Output) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -835,16 +834,6 @@ fn three_controllers_serve_six_concurrent_masters_each_equal_to_in_process() {
     }
     let log = a.log();
     assert!(log.contains("controller ctl-a waiting"), "{log}");
-}
-
-/// A child process killed and reaped when dropped.
-struct Reap(Child);
-
-impl Drop for Reap {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
 }
 
 #[test]

@@ -5,26 +5,13 @@
 use esaa_cosim::protocol::{self, Message, VERSION};
 use esaa_cosim::transport::{self, Event, Network, Security};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Output, Stdio};
 use std::sync::mpsc;
 use std::time::Duration;
 use zenoh::Wait;
 
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
-
-fn esaa() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_esaa"))
-}
-
-/// A child process killed and reaped when dropped.
-struct Reap(Child);
-
-impl Drop for Reap {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
+mod common;
+use common::{esaa, wait_for, Reap, ROOT};
 
 /// Certificates for router, controller, master and intruder in `dir/certs`.
 fn certificates(dir: &Path) -> PathBuf {
@@ -63,14 +50,9 @@ fn router(certs: &Path, endpoint: &str, extra: &[&str]) -> Reap {
             .unwrap(),
     );
     let port: u16 = endpoint.rsplit(':').next().unwrap().parse().unwrap();
-    let deadline = std::time::Instant::now() + Duration::from_secs(30);
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "the router never listened"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for("the router to listen", Duration::from_secs(30), || {
+        std::net::TcpStream::connect(("127.0.0.1", port)).is_ok()
+    });
     child
 }
 

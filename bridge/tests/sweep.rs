@@ -3,24 +3,11 @@
 //! single run in process.
 
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Stdio;
+use std::time::Duration;
 
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
-
-fn esaa() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_esaa"))
-}
-
-/// A child process killed and reaped when dropped.
-struct Reap(Child);
-
-impl Drop for Reap {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
+mod common;
+use common::{esaa, wait_for, Reap, ROOT};
 
 fn free_port() -> u16 {
     esaa_cosim::transport::free_loopback_port().unwrap()
@@ -35,14 +22,6 @@ fn finished(out: &Path) -> usize {
                 .count()
         })
         .unwrap_or(0)
-}
-
-fn wait_for(what: &str, timeout: Duration, mut ok: impl FnMut() -> bool) {
-    let deadline = Instant::now() + timeout;
-    while !ok() {
-        assert!(Instant::now() < deadline, "timed out waiting for {what}");
-        std::thread::sleep(Duration::from_millis(20));
-    }
 }
 
 fn number(v: &serde_json::Value, key: &str) -> f64 {

@@ -122,7 +122,7 @@ impl<'a> Trackers<'a> {
             n,
             beta,
             |trials| memo.borrow_mut().costs(trials),
-            |set, _| memo.borrow_mut().floor(set).map(Some),
+            |set| memo.borrow_mut().floor(set).map(Some),
         )
     }
 

@@ -229,7 +229,6 @@ fn on_message(
     ignored: &Mutex<Ignored>,
     warm: &Warm,
 ) {
-    warm.touch();
     let ignore = |why: String| {
         ignored
             .lock()
@@ -293,6 +292,8 @@ fn on_message(
     if let Err(e) = st.publisher.put(st.reply.encode()).wait() {
         log(&format!("run {id}: publish failed: {e}"));
     }
+    // Only answers keep the core awake: ignored messages cost no spinning.
+    warm.touch();
 }
 
 /// The service: its session, identity and the runs it plans and serves.
