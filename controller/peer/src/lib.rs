@@ -108,8 +108,11 @@ impl Warm {
         warm
     }
 
-    /// An answer went out: keep warm for the window.
+    /// An answer went out: keep warm for the window (nothing to do without one).
     fn touch(&self) {
+        if self.window.is_zero() {
+            return;
+        }
         self.last
             .store(self.origin.elapsed().as_nanos() as u64, Ordering::Relaxed);
         if self.parked.swap(false, Ordering::AcqRel) {
