@@ -8,7 +8,9 @@
 //! The covariance recursion does not depend on the data, so the gains L[k] are computed once,
 //! before the run, until they converge; the control tick then only reads them.
 
+use crate::solvers::dense;
 use esaa_model::Discrete;
+use faer::{c64, Mat};
 use nalgebra::{DMatrix, DVector};
 
 /// Gains L[0], L[1], ... of the measurement update z+ = z- + L[k] (y[k] - C z-); past the last
@@ -23,8 +25,16 @@ pub struct KalmanGains {
 /// Relative change of L at which the recursion counts as converged.
 const CONVERGED: f64 = 1e-12;
 
+/// V's condition number beyond which the modal recursion is not trusted (its rounding grows
+/// with it); the direct one takes over.
+const MAX_CONDITION: f64 = 1e6;
+
 /// Runs the Riccati recursion from P(0) = p0 I for a scalar measurement of state `output`
 /// (C = e_output'), measurement variance `w`, for at most `max_steps` steps.
+///
+/// The recursion runs in the modal coordinates of Ad when they are well conditioned, where the
+/// prediction Ad P Ad' is an elementwise product: O(N²) a step instead of O(N³), which at
+/// n = 100 (N = 200, thousands of steps) is the difference between seconds and minutes.
 pub fn kalman_gains(
     disc: &Discrete,
     output: usize,
@@ -32,10 +42,20 @@ pub fn kalman_gains(
     p0: f64,
     max_steps: usize,
 ) -> KalmanGains {
+    modal_gains(disc, output, w, p0, max_steps)
+        .unwrap_or_else(|| direct_gains(disc, output, w, p0, max_steps))
+}
+
+/// Whether gain `l` counts as converged after `prev`.
+fn settled(l: &DVector<f64>, prev: Option<&DVector<f64>>) -> bool {
+    prev.is_some_and(|prev| (l - prev).amax() <= CONVERGED * l.amax().max(f64::MIN_POSITIVE))
+}
+
+/// The recursion on P itself: O(N³) a step.
+fn direct_gains(disc: &Discrete, output: usize, w: f64, p0: f64, max_steps: usize) -> KalmanGains {
     let ns = disc.ad.nrows();
     let mut p = DMatrix::identity(ns, ns) * p0;
     let mut gains: Vec<DVector<f64>> = Vec::new();
-    let mut converged = false;
     for _ in 0..max_steps.max(1) {
         // Update: S = C P C' + W, L = P C' / S, P = (I - L C) P.
         let pc = p.column(output).into_owned();
@@ -45,16 +65,88 @@ pub fn kalman_gains(
         // Predict: P = Ad P Ad' + Qd.
         p = &disc.ad * &p * disc.ad.transpose() + &disc.qd;
         p = (&p + p.transpose()) * 0.5;
-        let done = gains
-            .last()
-            .is_some_and(|prev| (&l - prev).amax() <= CONVERGED * l.amax().max(f64::MIN_POSITIVE));
+        let done = settled(&l, gains.last());
         gains.push(l);
         if done {
-            converged = true;
-            break;
+            return KalmanGains {
+                gains,
+                converged: true,
+            };
         }
     }
-    KalmanGains { gains, converged }
+    KalmanGains {
+        gains,
+        converged: false,
+    }
+}
+
+/// The same recursion on X = V⁻¹ P V⁻ᴴ, where Ad = V Λ V⁻¹: the update is the rank-one
+/// X -= g gᴴ / s with g = X c, c = Vᴴ e_output, s = cᴴ X c + W, and L = Re(V g) / s; the
+/// prediction is X_ij = λ_i conj(λ_j) X_ij + (V⁻¹ Qd V⁻ᴴ)_ij. `None` when Ad has no well
+/// conditioned eigenbasis.
+fn modal_gains(
+    disc: &Discrete,
+    output: usize,
+    w: f64,
+    p0: f64,
+    max_steps: usize,
+) -> Option<KalmanGains> {
+    let ns = disc.ad.nrows();
+    let modal = dense::modal(&disc.ad, MAX_CONDITION)?;
+    let (v, v_inv, lambda) = (&modal.v, &modal.v_inv, &modal.values);
+    let qd = Mat::<c64>::from_fn(ns, ns, |i, j| c64::new(disc.qd[(i, j)], 0.0));
+    let q = v_inv * qd * v_inv.adjoint();
+    let x0 = v_inv * v_inv.adjoint();
+    // Column-major copies: the loop below walks columns.
+    let q: Vec<c64> = (0..ns * ns).map(|k| q[(k % ns, k / ns)]).collect();
+    let mut x: Vec<c64> = (0..ns * ns).map(|k| x0[(k % ns, k / ns)] * p0).collect();
+    let v: Vec<c64> = (0..ns * ns).map(|k| v[(k % ns, k / ns)]).collect();
+    let c: Vec<c64> = (0..ns).map(|i| v[i * ns + output].conj()).collect();
+    let mut g = vec![c64::new(0.0, 0.0); ns];
+    let mut gains: Vec<DVector<f64>> = Vec::new();
+    for _ in 0..max_steps.max(1) {
+        g.fill(c64::new(0.0, 0.0));
+        for (col, cj) in x.chunks_exact(ns).zip(&c) {
+            for (gi, xij) in g.iter_mut().zip(col) {
+                *gi += xij * cj;
+            }
+        }
+        let s = c
+            .iter()
+            .zip(&g)
+            .map(|(ci, gi)| (ci.conj() * gi).re)
+            .sum::<f64>()
+            + w;
+        let mut l = DVector::zeros(ns);
+        for (col, gj) in v.chunks_exact(ns).zip(&g) {
+            for (li, vij) in l.iter_mut().zip(col) {
+                *li += vij.re * gj.re - vij.im * gj.im;
+            }
+        }
+        l /= s;
+        if !(s > 0.0 && l.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        let scale = 1.0 / s;
+        for (j, (col, qcol)) in x.chunks_exact_mut(ns).zip(q.chunks_exact(ns)).enumerate() {
+            let (gj, lj) = (g[j].conj() * scale, lambda[j].conj());
+            for (i, (xij, qij)) in col.iter_mut().zip(qcol).enumerate() {
+                *xij = lambda[i] * lj * (*xij - g[i] * gj) + qij;
+            }
+        }
+        let done = settled(&l, gains.last());
+        gains.push(l);
+        if done {
+            return Some(KalmanGains {
+                gains,
+                converged: true,
+            });
+        }
+    }
+    Some(KalmanGains {
+        gains,
+        converged: false,
+    })
 }
 
 impl KalmanGains {
@@ -67,6 +159,83 @@ impl KalmanGains {
 mod tests {
     use super::*;
     use esaa_model::{discretize, Lti, Params, Plant};
+
+    /// Largest relative difference between two gain sequences, and whether both have the
+    /// same length.
+    fn gap(a: &KalmanGains, b: &KalmanGains) -> (f64, bool) {
+        let worst = a
+            .gains
+            .iter()
+            .zip(&b.gains)
+            .map(|(x, y)| (x - y).amax() / y.amax())
+            .fold(0.0, f64::max);
+        (worst, a.gains.len() == b.gains.len())
+    }
+
+    #[test]
+    fn modal_recursion_matches_the_direct_one() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut cases = vec![
+            Params::default(),
+            Params {
+                actuators: 1,
+                ..Params::default()
+            },
+            // Undamped: every eigenvalue of Ad on the unit circle.
+            Params {
+                actuators: 4,
+                c1: 0.0,
+                c2: 0.0,
+                ..Params::default()
+            },
+        ];
+        for _ in 0..4 {
+            cases.push(Params {
+                actuators: rng.random_range(2..16),
+                k1: rng.random_range(1.0..8.0),
+                k2: rng.random_range(0.1..1.0),
+                c1: rng.random_range(0.1..0.5),
+                c2: rng.random_range(0.01..0.1),
+                m: rng.random_range(1e-3..5e-3),
+                ..Params::default()
+            });
+        }
+        for params in &cases {
+            let lti = Lti::new(params);
+            let disc = discretize(&lti, params.v, 1e-3);
+            let out = params.actuators * 2 - 1;
+            let direct = direct_gains(&disc, out, params.w, 0.01, 3000);
+            let modal = modal_gains(&disc, out, params.w, 0.01, 3000)
+                .expect("the chain has a well-conditioned eigenbasis");
+            let (worst, same_length) = gap(&modal, &direct);
+            assert!(
+                worst < 1e-9 && same_length,
+                "n = {}: gains differ by {worst:e} relative, {} vs {} steps",
+                params.actuators,
+                modal.gains.len(),
+                direct.gains.len()
+            );
+        }
+    }
+
+    #[test]
+    fn a_defective_transition_takes_the_direct_route() {
+        // A Jordan block has no eigenbasis: the modal route must refuse it, not mislead.
+        let ad = DMatrix::from_row_slice(2, 2, &[0.9, 1.0, 0.0, 0.9]);
+        assert!(dense::modal(&ad, MAX_CONDITION).is_none());
+        let disc = Discrete {
+            h: 1e-3,
+            ad: ad.clone(),
+            bd: DMatrix::zeros(2, 1),
+            gamma: DMatrix::zeros(2, 2),
+            qd: DMatrix::identity(2, 2) * 1e-3,
+            qd_factor: DMatrix::identity(2, 2),
+        };
+        let gains = kalman_gains(&disc, 1, 0.01, 0.01, 500);
+        let direct = direct_gains(&disc, 1, 0.01, 0.01, 500);
+        assert_eq!(gains.gains, direct.gains);
+    }
 
     #[test]
     fn estimate_converges_on_the_noisy_plant() {

@@ -130,6 +130,37 @@ pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> 
     x.as_slice().iter().all(|v| v.is_finite()).then_some(x)
 }
 
+/// M = V diag(values) V⁻¹ for a real square M, with V⁻¹ formed once.
+pub(crate) struct Modal {
+    pub values: Vec<c64>,
+    pub v: Mat<c64>,
+    pub v_inv: Mat<c64>,
+}
+
+/// The eigendecomposition of `m`, or `None` when the iteration fails, or V is singular or
+/// worse conditioned than `max_condition` (Frobenius norms of V and V⁻¹), or V Λ V⁻¹ misses M
+/// by more than 1e-10 relative: near-defective matrices are left to callers' direct routes.
+pub(crate) fn modal(m: &DMatrix<f64>, max_condition: f64) -> Option<Modal> {
+    let evd = view(m).eigen().ok()?;
+    let v = evd.U().to_owned();
+    let values: Vec<c64> = evd.S().column_vector().iter().copied().collect();
+    let v_inv = v.partial_piv_lu().inverse();
+    let condition = v.norm_l2() * v_inv.norm_l2();
+    if !(condition.is_finite() && condition <= max_condition) {
+        return None;
+    }
+    let scaled = Mat::<c64>::from_fn(v.nrows(), v.ncols(), |i, j| v[(i, j)] * values[j]);
+    let rebuilt = &scaled * &v_inv;
+    let miss = Mat::<c64>::from_fn(m.nrows(), m.ncols(), |i, j| {
+        rebuilt[(i, j)] - c64::new(m[(i, j)], 0.0)
+    });
+    (miss.norm_l2() <= 1e-10 * m.norm().max(f64::MIN_POSITIVE)).then_some(Modal {
+        values,
+        v,
+        v_inv,
+    })
+}
+
 /// Whether every eigenvalue has a negative real part; `None` when the eigenvalue iteration
 /// does not converge.
 pub(crate) fn hurwitz_by_eigenvalues(m: &DMatrix<f64>) -> Option<bool> {

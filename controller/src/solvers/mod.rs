@@ -8,7 +8,7 @@
 //! converge on these stiff chains).
 
 mod care;
-mod dense;
+pub(crate) mod dense;
 mod lyapunov;
 mod sda;
 mod sign;
