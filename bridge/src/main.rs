@@ -16,7 +16,7 @@ use esaa_cosim::scenario::{paper_case, PAPER_CASES};
 use esaa_cosim::transport::Network;
 use esaa_cosim::Scenario;
 use esaa_peer::ControllerArgs;
-use master::{ChildController, CosimOptions, RunError};
+use master::{CosimOptions, Master, RunError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -167,20 +167,20 @@ enum Link {
     InProcess,
     Cosim {
         // Boxed: the variant is built once per command and would otherwise dwarf InProcess.
-        options: Box<CosimOptions>,
+        master: Box<Master>,
+        options: CosimOptions,
         work: tempfile::TempDir,
-        _child: Option<ChildController>,
     },
 }
 
 impl Link {
-    /// For co-simulation, one controller child (unless the user named one) serves every run.
+    /// For co-simulation, one session and one controller child (unless the user named the
+    /// network) serve every run.
     fn new(args: &LinkArgs) -> Result<Self, String> {
         if args.in_process {
             return Ok(Link::InProcess);
         }
-        let mut options = CosimOptions {
-            network: args.network.clone(),
+        let options = CosimOptions {
             timeouts: args.timeouts,
             controller: args.controller.clone(),
             progress: true,
@@ -189,18 +189,10 @@ impl Link {
             .prefix("esaa-run-")
             .tempdir()
             .map_err(|e| format!("temporary folder: {e}"))?;
-        let child = if !options.network.is_explicit() {
-            let (child, endpoint) =
-                ChildController::spawn(&options.network.namespace, esaa_peer::CAPACITY)?;
-            options.network.connect = vec![endpoint];
-            Some(child)
-        } else {
-            None
-        };
         Ok(Link::Cosim {
-            options: Box::new(options),
+            master: Box::new(Master::open(&args.network, 1, esaa_peer::CAPACITY)?),
+            options,
             work,
-            _child: child,
         })
     }
 
@@ -210,11 +202,15 @@ impl Link {
                 // A scenario that validates but cannot be planned: a failed run, as remotely.
                 run::run_in_process(s).map_err(|e| RunError::Failed(format!("cannot plan: {e}")))
             }
-            Link::Cosim { options, work, .. } => {
+            Link::Cosim {
+                master,
+                options,
+                work,
+            } => {
                 let dir = work.path().join(format!("n{}", s.plant.actuators));
                 std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
                 let fmu = master::scenario_fmu(s, &dir)?;
-                master::run(s, &fmu, options)
+                master.run(s, &fmu, options)
             }
         }
     }
@@ -234,9 +230,10 @@ fn main() -> ExitCode {
         Action::Run { file, out, link } => match Scenario::load(&file) {
             Ok(s) => {
                 let dir = out.unwrap_or_else(|| Path::new("results").join(&s.name));
+                // The network cannot be reached (or a controller started): the run failed.
                 let link = match Link::new(&link) {
                     Ok(l) => l,
-                    Err(e) => return fail(BAD_INPUT, &e),
+                    Err(e) => return fail(RUN_FAILED, &e),
                 };
                 match run_one(&link, &s, &file, &dir) {
                     Ok(r) => {
@@ -255,7 +252,7 @@ fn main() -> ExitCode {
             ..
         } => match Link::new(&link) {
             Ok(link) => paper(&link, &out),
-            Err(e) => fail(BAD_INPUT, &e),
+            Err(e) => fail(RUN_FAILED, &e),
         },
         Action::Paper {
             out,

@@ -8,7 +8,7 @@ use esaa_cosim::protocol::PlantInfo;
 use esaa_cosim::remote::{RemoteController, StartError, Timeouts};
 use esaa_cosim::run::Report;
 use esaa_cosim::scenario::FmuSection;
-use esaa_cosim::transport::{self, Network};
+use esaa_cosim::transport::{self, Network, Session};
 use esaa_cosim::Scenario;
 use esaa_fmi::{Causality, Fmu, Instance, Kind};
 use esaa_model::Params;
@@ -209,10 +209,9 @@ impl PlantLink for FmuPlant {
     }
 }
 
-/// How the master reaches (or starts) the controller.
+/// How one run meets its controller.
 #[derive(Clone, Debug, Default)]
 pub struct CosimOptions {
-    pub network: Network,
     pub timeouts: Timeouts,
     /// Run on this controller (by its id) instead of the first free one.
     pub controller: Option<String>,
@@ -220,23 +219,127 @@ pub struct CosimOptions {
     pub progress: bool,
 }
 
+/// What every co-simulated run of one command shares: one zenoh session, so that a run starts
+/// without a handshake (a new session took up to 0.5 s to meet its controller) and runs in
+/// flight share one link per controller; and, unless the user's network names the way to a
+/// controller, controller peers started for it on loopback.
+pub struct Master {
+    session: Session,
+    namespace: String,
+    local: Option<LocalControllers>,
+}
+
+impl Master {
+    /// Opens the session on `network`. A network without endpoints or config of the user's
+    /// gets `controllers` child controllers (each serving up to `capacity` runs) connected to
+    /// this session, which listens on a free loopback port for them.
+    pub fn open(network: &Network, controllers: usize, capacity: usize) -> Result<Self, String> {
+        let namespace = network.namespace.clone();
+        if network.is_explicit() {
+            return Ok(Self {
+                session: transport::open(network)?,
+                namespace,
+                local: None,
+            });
+        }
+        let endpoint = format!("tcp/127.0.0.1:{}", transport::free_loopback_port()?);
+        let mut net = network.clone();
+        net.listen = vec![endpoint.clone()];
+        let session = transport::open(&net)?;
+        let children = (0..controllers)
+            .map(|_| ChildController::spawn(&namespace, capacity, &endpoint))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            session,
+            local: Some(LocalControllers {
+                endpoint,
+                capacity,
+                children: std::sync::Mutex::new(children),
+            }),
+            namespace,
+        })
+    }
+
+    /// Starts again every local controller that has exited (they connect to this same session).
+    pub fn revive(&self) -> Result<(), String> {
+        let Some(local) = &self.local else {
+            return Ok(());
+        };
+        let mut children = local.children.lock().unwrap_or_else(|p| p.into_inner());
+        for child in children.iter_mut() {
+            if child.exited() {
+                *child = ChildController::spawn(&self.namespace, local.capacity, &local.endpoint)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs a scenario as a co-simulation: FMU plant here, the controller a peer on this
+    /// master's network.
+    pub fn run(
+        &self,
+        s: &Scenario,
+        fmu_path: &Path,
+        options: &CosimOptions,
+    ) -> Result<(Report, Outcome), RunError> {
+        let fmu = Fmu::open(fmu_path).map_err(|e| RunError::BadInput(e.to_string()))?;
+        let n = s.plant.actuators;
+        let mut plant = FmuPlant::new(&fmu, n, &s.plant, &s.fmu, s.duration)?;
+        let info = PlantInfo {
+            actuators: n,
+            dt: s.dt,
+            steps: s.steps(),
+            model: fmu.description.model_name.clone(),
+        };
+        let (mut link, ready) = RemoteController::start(
+            &self.session,
+            &self.namespace,
+            s,
+            info,
+            &options.timeouts,
+            options.controller.as_deref(),
+        )
+        .map_err(|e| match e {
+            // The scenario passed the same validation here: a refusal is the controller's
+            // (busy, cannot plan, another version), a failed run.
+            StartError::Refused(..) => RunError::Failed(e.to_string()),
+            StartError::Failed(m) => RunError::Failed(m),
+        })?;
+        let label = if options.progress {
+            s.name.as_str()
+        } else {
+            ""
+        };
+        let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), label);
+        link.stop();
+        let saturations = plant.saturations();
+        Ok((Report::new(s, ready, &outcome, saturations), outcome))
+    }
+}
+
+/// The controllers a [`Master`] started, and how to start one again.
+struct LocalControllers {
+    /// The master's listening endpoint, which every child connects to.
+    endpoint: String,
+    capacity: usize,
+    children: std::sync::Mutex<Vec<ChildController>>,
+}
+
 /// A controller peer started for this master, stopped when dropped.
-pub struct ChildController(Child);
+struct ChildController(Child);
 
 impl ChildController {
-    /// Starts `esaa controller` (this same binary) listening on a free loopback port, serving
-    /// up to `capacity` runs at once, and returns it with the endpoint to connect to. On Linux
-    /// it is killed with this process, however this process ends.
-    pub fn spawn(namespace: &str, capacity: usize) -> Result<(Self, String), String> {
-        let port = transport::free_loopback_port()?;
-        let endpoint = format!("tcp/127.0.0.1:{port}");
+    /// Starts `esaa controller` (this same binary) connected to the master at `endpoint`,
+    /// serving up to `capacity` runs at once. On Linux it is killed with this process, however
+    /// this process ends.
+    fn spawn(namespace: &str, capacity: usize, endpoint: &str) -> Result<Self, String> {
         let exe =
             std::env::current_exe().map_err(|e| format!("cannot locate the esaa binary: {e}"))?;
         let mut command = Command::new(exe);
         command.args([
             "controller",
-            "--listen",
-            &endpoint,
+            "--connect",
+            endpoint,
             "--namespace",
             namespace,
             "--capacity",
@@ -260,13 +363,11 @@ impl ChildController {
             .stderr(Stdio::null())
             .spawn()
             .map_err(|e| format!("cannot start the controller peer: {e}"))?;
-        Ok((Self(child), endpoint))
+        Ok(Self(child))
     }
-}
 
-impl ChildController {
     /// Whether the child has exited (it is reaped if so).
-    pub fn exited(&mut self) -> bool {
+    fn exited(&mut self) -> bool {
         !matches!(self.0.try_wait(), Ok(None))
     }
 }
@@ -289,44 +390,4 @@ pub fn scenario_fmu(s: &Scenario, work: &Path) -> Result<PathBuf, String> {
         esaa_fmu_package::write_fmu(s.plant.actuators, &lib, &out).map_err(|e| e.to_string())?;
     }
     Ok(out)
-}
-
-/// Runs a scenario as a co-simulation: FMU plant here, the controller a peer reachable through
-/// `options.network` (see [`ChildController`] to start one).
-pub fn run(
-    s: &Scenario,
-    fmu_path: &Path,
-    options: &CosimOptions,
-) -> Result<(Report, Outcome), RunError> {
-    let fmu = Fmu::open(fmu_path).map_err(|e| RunError::BadInput(e.to_string()))?;
-    let n = s.plant.actuators;
-    let mut plant = FmuPlant::new(&fmu, n, &s.plant, &s.fmu, s.duration)?;
-    let info = PlantInfo {
-        actuators: n,
-        dt: s.dt,
-        steps: s.steps(),
-        model: fmu.description.model_name.clone(),
-    };
-    let (mut link, ready) = RemoteController::start(
-        &options.network,
-        s,
-        info,
-        &options.timeouts,
-        options.controller.as_deref(),
-    )
-    .map_err(|e| match e {
-        // The scenario passed the same validation here: a refusal is the controller's (busy,
-        // cannot plan, another version), a failed run.
-        StartError::Refused(..) => RunError::Failed(e.to_string()),
-        StartError::Failed(m) => RunError::Failed(m),
-    })?;
-    let label = if options.progress {
-        s.name.as_str()
-    } else {
-        ""
-    };
-    let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), label);
-    link.stop();
-    let saturations = plant.saturations();
-    Ok((Report::new(s, ready, &outcome, saturations), outcome))
 }

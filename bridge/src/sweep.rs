@@ -4,7 +4,7 @@
 //! standard deviation and 95% confidence interval per group of seeds) and plots.
 
 use crate::experiment;
-use crate::master::{self, ChildController, CosimOptions};
+use crate::master::{self, CosimOptions, Master};
 use crate::stats::Stats;
 use esaa_cosim::remote::Timeouts;
 use esaa_cosim::scenario::{paper_case, read_bounded, PAPER_CASES};
@@ -354,38 +354,6 @@ pub enum Via {
     },
 }
 
-/// Controller processes a sweep starts on loopback when no network is given; one that died is
-/// started again before the next attempt.
-struct LocalControllers {
-    capacity: usize,
-    children: Mutex<Vec<(ChildController, String)>>,
-}
-
-impl LocalControllers {
-    fn start(namespace: &str, count: usize, capacity: usize) -> Result<Self, String> {
-        let children = (0..count)
-            .map(|_| ChildController::spawn(namespace, capacity))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self {
-            capacity,
-            children: Mutex::new(children),
-        })
-    }
-
-    /// `base` connected to every controller, each alive.
-    fn network(&self, base: &Network) -> Result<Network, String> {
-        let mut children = self.children.lock().expect("not poisoned");
-        for slot in children.iter_mut() {
-            if slot.0.exited() {
-                *slot = ChildController::spawn(&base.namespace, self.capacity)?;
-            }
-        }
-        let mut n = base.clone();
-        n.connect = children.iter().map(|(_, e)| e.clone()).collect();
-        Ok(n)
-    }
-}
-
 /// What became of the runs of one invocation.
 pub struct Done {
     /// Runs already finished by an earlier invocation.
@@ -473,12 +441,15 @@ fn attempt(
     job: &Job,
     out: &Path,
     fmus: &BTreeMap<usize, PathBuf>,
-    options: Option<&CosimOptions>,
+    cosim: Option<(&Master, &CosimOptions)>,
 ) -> Result<(), String> {
-    let (report, outcome) = match options {
-        Some(options) => {
+    let (report, outcome) = match cosim {
+        Some((master, options)) => {
+            master.revive()?;
             let fmu = &fmus[&job.scenario.plant.actuators];
-            master::run(&job.scenario, fmu, options).map_err(|e| e.to_string())?
+            master
+                .run(&job.scenario, fmu, options)
+                .map_err(|e| e.to_string())?
         }
         None => esaa_cosim::run::run_in_process(&job.scenario)
             .map_err(|e| format!("cannot plan: {e}"))?,
@@ -540,7 +511,14 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
             if settings.in_flight > 1 {
                 timeouts.spin_us = 0;
             }
-            Some((&**network, timeouts, controller))
+            let options = CosimOptions {
+                timeouts,
+                controller: controller.clone(),
+                progress: false,
+            };
+            let master = Master::open(network, settings.controllers, settings.in_flight)
+                .map_err(|e| (e, false))?;
+            Some((master, options))
         }
     };
     // One FMU per array size, packaged before any run needs it.
@@ -555,13 +533,6 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
             }
         }
     }
-    let local = match cosim {
-        Some((network, ..)) if !network.is_explicit() => Some(
-            LocalControllers::start(&network.namespace, settings.controllers, settings.in_flight)
-                .map_err(|e| (e, false))?,
-        ),
-        _ => None,
-    };
     let bar = ProgressBar::new(todo.len() as u64);
     bar.set_style(
         ProgressStyle::with_template(
@@ -581,44 +552,27 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
                     break;
                 };
                 let job = &sweep.jobs[i];
-                let result = match cosim {
-                    None => attempt(job, out, &fmus, None),
-                    Some((network, timeouts, controller)) => match &local {
-                        Some(local) => local.network(network),
-                        None => Ok(network.clone()),
-                    }
-                    .and_then(|network| {
-                        let options = CosimOptions {
-                            network,
-                            timeouts,
-                            controller: controller.clone(),
-                            progress: false,
-                        };
-                        attempt(job, out, &fmus, Some(&options))
-                    }),
-                };
+                let result = attempt(job, out, &fmus, cosim.as_ref().map(|(m, o)| (m, o)));
                 match result {
                     Ok(()) => {
                         ran.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                         bar.inc(1);
                     }
                     Err(e) if tries < settings.retries => {
-                        bar.println(format!(
-                            "{}: attempt {} failed, retrying: {e}",
-                            job.id,
-                            tries + 1
-                        ));
+                        say(
+                            &bar,
+                            &format!("{}: attempt {} failed, retrying: {e}", job.id, tries + 1),
+                        );
                         queue
                             .lock()
                             .expect("not poisoned")
                             .push_back((i, tries + 1));
                     }
                     Err(e) => {
-                        bar.println(format!(
-                            "{}: failed after {} attempts: {e}",
-                            job.id,
-                            tries + 1
-                        ));
+                        say(
+                            &bar,
+                            &format!("{}: failed after {} attempts: {e}", job.id, tries + 1),
+                        );
                         failed
                             .lock()
                             .expect("not poisoned")
@@ -635,6 +589,12 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
         ran: ran.into_inner(),
         failed: failed.into_inner().expect("not poisoned"),
     })
+}
+
+/// A line on stderr above the bar; `println` would drop it where the bar is hidden (no
+/// terminal: CI logs, pipes), which is where a failure most needs saying.
+fn say(bar: &ProgressBar, line: &str) {
+    bar.suspend(|| eprintln!("{line}"));
 }
 
 /// A run's [`METRICS`] by name.

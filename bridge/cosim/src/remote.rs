@@ -12,7 +12,7 @@
 
 use crate::contract::{ControllerLink, Error, Reply};
 use crate::protocol::{self, bounded, ErrorCode, Message, PlanSummary, PlantInfo, Window, VERSION};
-use crate::transport::{self, Event, Network};
+use crate::transport::{self, Event};
 use crate::Scenario;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -191,10 +191,12 @@ fn planned_active(windows: &[Window], t: f64, dt: f64, active: &[bool]) -> bool 
 }
 
 impl RemoteController {
-    /// Opens a session, picks a controller (`choice`, or the first to accept), starts the run
-    /// there and waits for its plan; all bounded by `timeouts`.
+    /// Picks a controller (`choice`, or the first to accept) on namespace `ns` of `session`,
+    /// starts the run there and waits for its plan; all bounded by `timeouts`. The session may
+    /// serve other runs at the same time.
     pub fn start(
-        net: &Network,
+        session: &Session,
+        ns: &str,
         scenario: &Scenario,
         plant: PlantInfo,
         timeouts: &Timeouts,
@@ -203,23 +205,17 @@ impl RemoteController {
         if let Some(name) = choice {
             protocol::check_id(name).map_err(|e| format!("--controller: {e}"))?;
         }
-        let session = transport::open(net)?;
-        let ns = &net.namespace;
         let run = new_run_id();
         let (tx, events) = mpsc::channel();
-        let messages = transport::subscribe(&session, &protocol::to_master(ns, &run), tx.clone())?;
+        let messages = transport::subscribe(session, &protocol::to_master(ns, &run), tx.clone())?;
         let controllers =
-            transport::watch_liveliness(&session, &protocol::controllers_alive(ns), tx)?;
+            transport::watch_liveliness(session, &protocol::controllers_alive(ns), tx)?;
         let token = session
             .liveliness()
             .declare_token(protocol::master_alive(ns, &run))
             .wait()
             .map_err(|e| format!("liveliness token: {e}"))?;
-        let publisher = session
-            .declare_publisher(protocol::to_controller(ns, &run))
-            .express(true)
-            .wait()
-            .map_err(|e| format!("publisher: {e}"))?;
+        let publisher = transport::lockstep_publisher(session, protocol::to_controller(ns, &run))?;
         let start = Message::Start {
             v: VERSION,
             run: run.clone(),
@@ -244,7 +240,7 @@ impl RemoteController {
             stopped: false,
             _token: token,
             _subscribers: (messages, controllers),
-            session,
+            session: session.clone(),
         };
         let plan = link.claim(ns, &start, scenario, timeouts, choice)?;
         link.windows = plan.sets.clone();

@@ -5,7 +5,9 @@
 use std::path::PathBuf;
 use std::sync::mpsc;
 use zenoh::sample::SampleKind;
-use zenoh::{Session, Wait};
+/// A zenoh session: the handle every run of one master (or one controller) shares.
+pub use zenoh::Session;
+use zenoh::Wait;
 
 /// The namespace of a deployment that names none.
 pub const DEFAULT_NAMESPACE: &str = "default";
@@ -194,6 +196,23 @@ fn open_as(net: &Network, mode: &str) -> Result<Session, String> {
     zenoh::open(config)
         .wait()
         .map_err(|e| format!("cannot open a zenoh session: {e}"))
+}
+
+/// The publisher of one side of a run: express (sent at once, not held for a batch: lockstep
+/// has one message in flight per run) and blocking when the link's queue is full. Zenoh's
+/// default drops then, and with many runs on one session a dropped measurement or command
+/// stalls its run for the whole command timeout and fails it. A peer that stops reading cannot
+/// block us for long: zenoh closes a link blocked for 5 s (`wait_before_close`).
+pub fn lockstep_publisher(
+    session: &Session,
+    key: String,
+) -> Result<zenoh::pubsub::Publisher<'static>, String> {
+    session
+        .declare_publisher(key)
+        .express(true)
+        .congestion_control(zenoh::qos::CongestionControl::Block)
+        .wait()
+        .map_err(|e| format!("publisher: {e}"))
 }
 
 /// Messages on `key` into `tx`; one over [`MAX_MESSAGE`](crate::protocol::MAX_MESSAGE) is

@@ -470,12 +470,8 @@ impl Service<'_> {
                 return Ok(());
             }
         };
-        let publisher = self
-            .session
-            .declare_publisher(protocol::to_master(&self.ns, &run))
-            .express(true)
-            .wait()
-            .map_err(|e| format!("publisher: {e}"))?;
+        let publisher =
+            transport::lockstep_publisher(&self.session, protocol::to_master(&self.ns, &run))?;
         let ready = Message::Ready {
             v: VERSION,
             run: run.clone(),
