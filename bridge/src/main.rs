@@ -544,3 +544,29 @@ fn phase1(file: &Path, json: bool) -> ExitCode {
         Err(e) => fail(RUN_FAILED, &format!("{}: cannot plan: {e}", file.display())),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two arguments sharing one id are not caught by clap in a release build: the value of
+    /// one goes to the other's parser.
+    #[test]
+    fn controller_and_its_timeout_are_two_options() {
+        let cli = Cli::try_parse_from([
+            "esaa",
+            "run",
+            "x.toml",
+            "--controller",
+            "nobody",
+            "--controller-timeout",
+            "3",
+        ])
+        .unwrap_or_else(|e| panic!("{e}"));
+        let Action::Run { link, .. } = cli.action else {
+            panic!("not a run");
+        };
+        assert_eq!(link.controller.as_deref(), Some("nobody"));
+        assert_eq!(link.timeouts.controller, 3.0);
+    }
+}

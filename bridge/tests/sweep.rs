@@ -181,3 +181,29 @@ fn a_bad_sweep_file_is_refused_naming_the_field() {
     // Nothing was run or written.
     assert!(!dir.path().join("out").exists());
 }
+
+#[test]
+fn a_failed_run_is_reported_on_stderr_without_a_terminal() {
+    // No controller answers to that id: each attempt fails. The output is a pipe, where a
+    // progress bar is hidden; the failure must still be said.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("sweep.toml");
+    std::fs::write(
+        &file,
+        "base = \"paper-case4\"\n[axes]\nduration = [0.01]\n[run]\nretries = 1\ncontrollers = 1\n",
+    )
+    .unwrap();
+    let o = esaa()
+        .arg("sweep")
+        .arg(&file)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .args(["--controller", "nobody", "--controller-timeout", "0.5"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("attempt 1 failed, retrying"), "{err}");
+    assert!(err.contains("failed after 2 attempts"), "{err}");
+    assert!(err.contains("controller \"nobody\""), "{err}");
+}

@@ -37,17 +37,19 @@ impl From<String> for StartError {
 }
 
 /// How long the master waits, s: for a controller to appear, for its plan, for each command.
-/// The one home of these defaults, the command line's included.
+/// The one home of these defaults, the command line's included. The ids are explicit: a field
+/// named like another option (`--controller`) would share its id, and clap would hand one's
+/// value to the other's parser.
 #[derive(Clone, Copy, Debug, clap::Args)]
 pub struct Timeouts {
     /// Seconds to wait for a controller peer to appear.
-    #[arg(long = "controller-timeout", default_value_t = Timeouts::DEFAULT.controller, value_parser = seconds)]
+    #[arg(id = "controller_timeout", long = "controller-timeout", value_name = "S", default_value_t = Timeouts::DEFAULT.controller, value_parser = seconds)]
     pub controller: f64,
     /// Seconds to wait for the controller's plan.
     #[arg(skip = Timeouts::DEFAULT.plan)]
     pub plan: f64,
     /// Seconds without a command after which the controller counts as dead.
-    #[arg(long = "command-timeout", default_value_t = Timeouts::DEFAULT.command, value_parser = seconds)]
+    #[arg(id = "command_timeout", long = "command-timeout", value_name = "S", default_value_t = Timeouts::DEFAULT.command, value_parser = seconds)]
     pub command: f64,
     /// Microseconds to busy-wait for each command before sleeping (0: sleep at once). A
     /// sleeping thread takes 50-200 us to wake on a small machine, longer than the round trip;
