@@ -53,7 +53,8 @@ pub struct Timeouts {
     pub command: f64,
     /// Microseconds to busy-wait for each command before sleeping (0: sleep at once). A
     /// sleeping thread takes 50-200 us to wake on a small machine, longer than the round trip;
-    /// the spin costs up to that much CPU per step.
+    /// the spin costs up to that much CPU per step. Off when this process may use one CPU
+    /// only (taskset): the spin would then hold the core the controller needs.
     #[arg(long = "spin-us", default_value_t = Timeouts::DEFAULT.spin_us,
           value_parser = clap::value_parser!(u32).range(0..=100_000))]
     pub spin_us: u32,
@@ -82,6 +83,17 @@ pub fn seconds(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 && v <= 1e9 => Ok(v),
         _ => Err(format!("{text:?}: seconds, a number > 0")),
+    }
+}
+
+/// The master's spin for a setting of `us`: none where this process may run on one CPU only
+/// (pinned with the controller on one core, spinning doubled the step time, 57 -> 113 us).
+fn spin_window(us: u32) -> Duration {
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if cpus > 1 {
+        Duration::from_micros(us.into())
+    } else {
+        Duration::ZERO
     }
 }
 
@@ -235,7 +247,7 @@ impl RemoteController {
             events,
             publisher,
             command_timeout: duration(timeouts.command),
-            spin: Duration::from_micros(timeouts.spin_us.into()),
+            spin: spin_window(timeouts.spin_us),
             windows: Vec::new(),
             dt: scenario.dt,
             applied: None,
@@ -513,6 +525,32 @@ impl ControllerLink for RemoteController {
                 }
                 _ => continue,
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_spin_when_pinned_to_one_cpu() {
+        // available_parallelism reads the calling thread's affinity: pin this thread alone.
+        // SAFETY: plain libc calls on a zeroed cpu_set_t owned by this frame, for this thread.
+        let (mut before, mut one): (libc::cpu_set_t, libc::cpu_set_t) =
+            unsafe { (std::mem::zeroed(), std::mem::zeroed()) };
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        assert_eq!(unsafe { libc::sched_getaffinity(0, size, &mut before) }, 0);
+        let first = (0..libc::CPU_SETSIZE as usize)
+            .find(|&c| unsafe { libc::CPU_ISSET(c, &before) })
+            .expect("some CPU");
+        unsafe { libc::CPU_SET(first, &mut one) };
+        assert_eq!(unsafe { libc::sched_setaffinity(0, size, &one) }, 0);
+        let pinned = spin_window(5000);
+        assert_eq!(unsafe { libc::sched_setaffinity(0, size, &before) }, 0);
+        assert_eq!(pinned, Duration::ZERO);
+        if unsafe { libc::CPU_COUNT(&before) } > 1 {
+            assert_eq!(spin_window(5000), Duration::from_micros(5000));
         }
     }
 }
