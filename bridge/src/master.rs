@@ -224,8 +224,10 @@ pub struct CosimOptions {
 /// flight share one link per controller; and, unless the user's network names the way to a
 /// controller, controller peers started for it on loopback.
 pub struct Master {
-    session: Session,
-    namespace: String,
+    /// Opened by the first run on a network of the user's (see [`Master::session`]); at once
+    /// for local controllers, which connect to it.
+    session: std::sync::Mutex<Option<Session>>,
+    network: Network,
     local: Option<LocalControllers>,
 }
 
@@ -237,8 +239,8 @@ impl Master {
         let namespace = network.namespace.clone();
         if network.is_explicit() {
             return Ok(Self {
-                session: transport::open(network)?,
-                namespace,
+                session: std::sync::Mutex::new(None),
+                network: network.clone(),
                 local: None,
             });
         }
@@ -250,14 +252,27 @@ impl Master {
             .map(|_| ChildController::spawn(&namespace, capacity, &endpoint))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
-            session,
+            session: std::sync::Mutex::new(Some(session)),
+            network: net,
             local: Some(LocalControllers {
                 endpoint,
                 capacity,
                 children: std::sync::Mutex::new(children),
             }),
-            namespace,
         })
+    }
+
+    /// The shared session, opened now if no run has opened it yet: just before its first use,
+    /// as each run's own session was, not ahead of the FMU's packaging and loading. Opened
+    /// early, a client session of a router (bridge/tests/secure.rs, under load) saw master and
+    /// controller lose each other's tokens at step 0 in 2 of 12 runs, and 0 of 10 opened late;
+    /// why is not understood (zenoh 1.10).
+    fn session(&self) -> Result<Session, String> {
+        let mut slot = self.session.lock().unwrap_or_else(|p| p.into_inner());
+        if slot.is_none() {
+            *slot = Some(transport::open(&self.network)?);
+        }
+        Ok(slot.as_ref().expect("just opened").clone())
     }
 
     /// Starts again every local controller that has exited (they connect to this same session).
@@ -268,7 +283,11 @@ impl Master {
         let mut children = local.children.lock().unwrap_or_else(|p| p.into_inner());
         for child in children.iter_mut() {
             if child.exited() {
-                *child = ChildController::spawn(&self.namespace, local.capacity, &local.endpoint)?;
+                *child = ChildController::spawn(
+                    &self.network.namespace,
+                    local.capacity,
+                    &local.endpoint,
+                )?;
             }
         }
         Ok(())
@@ -291,9 +310,10 @@ impl Master {
             steps: s.steps(),
             model: fmu.description.model_name.clone(),
         };
+        let session = self.session()?;
         let (mut link, ready) = RemoteController::start(
-            &self.session,
-            &self.namespace,
+            &session,
+            &self.network.namespace,
             s,
             info,
             &options.timeouts,

@@ -505,10 +505,12 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
             timeouts,
             controller,
         } => {
-            // With several runs in flight the cores are busy anyway: a spinning wait would only
-            // take them from the other runs.
+            // With more runs in flight than CPUs, spinning waits take the cores from the other
+            // runs and zenoh's threads (8 in flight on 2 CPUs: minutes instead of 5 s); up to
+            // one run per CPU they help (2 on 2: 9 500 instead of 7 000 steps/s).
             let mut timeouts = *timeouts;
-            if settings.in_flight > 1 {
+            let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+            if settings.in_flight > cpus {
                 timeouts.spin_us = 0;
             }
             let options = CosimOptions {
