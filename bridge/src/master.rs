@@ -236,7 +236,6 @@ impl Master {
     /// gets `controllers` child controllers (each serving up to `capacity` runs) connected to
     /// this session, which listens on a free loopback port for them.
     pub fn open(network: &Network, controllers: usize, capacity: usize) -> Result<Self, String> {
-        let namespace = network.namespace.clone();
         if network.is_explicit() {
             return Ok(Self {
                 session: std::sync::Mutex::new(None),
@@ -249,7 +248,7 @@ impl Master {
         net.listen = vec![endpoint.clone()];
         let session = transport::open(&net)?;
         let children = (0..controllers)
-            .map(|_| ChildController::spawn(&namespace, capacity, &endpoint))
+            .map(|_| ChildController::spawn(&network.namespace, capacity, &endpoint))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             session: std::sync::Mutex::new(Some(session)),

@@ -509,8 +509,7 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
             // runs and zenoh's threads (8 in flight on 2 CPUs: minutes instead of 5 s); up to
             // one run per CPU they help (2 on 2: 9 500 instead of 7 000 steps/s).
             let mut timeouts = *timeouts;
-            let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
-            if settings.in_flight > cpus {
+            if settings.in_flight > esaa_cosim::remote::cpus() {
                 timeouts.spin_us = 0;
             }
             let options = CosimOptions {

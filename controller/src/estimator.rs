@@ -34,7 +34,7 @@ const MAX_CONDITION: f64 = 1e6;
 ///
 /// The recursion runs in the modal coordinates of Ad when they are well conditioned, where the
 /// prediction Ad P Ad' is an elementwise product: O(N²) a step instead of O(N³), which at
-/// n = 100 (N = 200, thousands of steps) is the difference between seconds and minutes.
+/// n = 100 (N = 400, thousands of steps) is the difference between seconds and minutes.
 pub fn kalman_gains(
     disc: &Discrete,
     output: usize,
@@ -46,17 +46,37 @@ pub fn kalman_gains(
         .unwrap_or_else(|| direct_gains(disc, output, w, p0, max_steps))
 }
 
-/// Whether gain `l` counts as converged after `prev`.
-fn settled(l: &DVector<f64>, prev: Option<&DVector<f64>>) -> bool {
-    prev.is_some_and(|prev| (l - prev).amax() <= CONVERGED * l.amax().max(f64::MIN_POSITIVE))
+/// The gains `step` yields (one measurement update and prediction per call; `None` gives up)
+/// until two in a row agree to [`CONVERGED`], or `max_steps` (at least one) are taken.
+fn iterate(
+    max_steps: usize,
+    mut step: impl FnMut() -> Option<DVector<f64>>,
+) -> Option<KalmanGains> {
+    let mut gains: Vec<DVector<f64>> = Vec::new();
+    for _ in 0..max_steps.max(1) {
+        let l = step()?;
+        let done = gains
+            .last()
+            .is_some_and(|prev| (&l - prev).amax() <= CONVERGED * l.amax().max(f64::MIN_POSITIVE));
+        gains.push(l);
+        if done {
+            return Some(KalmanGains {
+                gains,
+                converged: true,
+            });
+        }
+    }
+    Some(KalmanGains {
+        gains,
+        converged: false,
+    })
 }
 
 /// The recursion on P itself: O(N³) a step.
 fn direct_gains(disc: &Discrete, output: usize, w: f64, p0: f64, max_steps: usize) -> KalmanGains {
     let ns = disc.ad.nrows();
     let mut p = DMatrix::identity(ns, ns) * p0;
-    let mut gains: Vec<DVector<f64>> = Vec::new();
-    for _ in 0..max_steps.max(1) {
+    iterate(max_steps, || {
         // Update: S = C P C' + W, L = P C' / S, P = (I - L C) P.
         let pc = p.column(output).into_owned();
         let s = pc[output] + w;
@@ -65,19 +85,9 @@ fn direct_gains(disc: &Discrete, output: usize, w: f64, p0: f64, max_steps: usiz
         // Predict: P = Ad P Ad' + Qd.
         p = &disc.ad * &p * disc.ad.transpose() + &disc.qd;
         p = (&p + p.transpose()) * 0.5;
-        let done = settled(&l, gains.last());
-        gains.push(l);
-        if done {
-            return KalmanGains {
-                gains,
-                converged: true,
-            };
-        }
-    }
-    KalmanGains {
-        gains,
-        converged: false,
-    }
+        Some(l)
+    })
+    .expect("the direct recursion never gives up")
 }
 
 /// The same recursion on X = V⁻¹ P V⁻ᴴ, where Ad = V Λ V⁻¹: the update is the rank-one
@@ -103,8 +113,7 @@ fn modal_gains(
     let v: Vec<c64> = (0..ns * ns).map(|k| v[(k % ns, k / ns)]).collect();
     let c: Vec<c64> = (0..ns).map(|i| v[i * ns + output].conj()).collect();
     let mut g = vec![c64::new(0.0, 0.0); ns];
-    let mut gains: Vec<DVector<f64>> = Vec::new();
-    for _ in 0..max_steps.max(1) {
+    iterate(max_steps, || {
         g.fill(c64::new(0.0, 0.0));
         for (col, cj) in x.chunks_exact(ns).zip(&c) {
             for (gi, xij) in g.iter_mut().zip(col) {
@@ -134,18 +143,7 @@ fn modal_gains(
                 *xij = lambda[i] * lj * (*xij - g[i] * gj) + qij;
             }
         }
-        let done = settled(&l, gains.last());
-        gains.push(l);
-        if done {
-            return Some(KalmanGains {
-                gains,
-                converged: true,
-            });
-        }
-    }
-    Some(KalmanGains {
-        gains,
-        converged: false,
+        Some(l)
     })
 }
 
