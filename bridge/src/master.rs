@@ -4,6 +4,7 @@
 
 use esaa_cosim::closed_loop::{self, Outcome};
 use esaa_cosim::contract::{Error, PlantLink, Sample};
+use esaa_cosim::lane::Lanes;
 use esaa_cosim::protocol::PlantInfo;
 use esaa_cosim::remote::{RemoteController, StartError, Timeouts};
 use esaa_cosim::run::Report;
@@ -248,7 +249,7 @@ impl Master {
         net.listen = vec![endpoint.clone()];
         let session = transport::open(&net)?;
         let children = (0..controllers)
-            .map(|_| ChildController::spawn(&network.namespace, capacity, &endpoint))
+            .map(|i| ChildController::spawn(&network.namespace, capacity, &endpoint, i))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             session: std::sync::Mutex::new(Some(session)),
@@ -280,29 +281,113 @@ impl Master {
             return Ok(());
         };
         let mut children = local.children.lock().unwrap_or_else(|p| p.into_inner());
-        for child in children.iter_mut() {
+        for (i, child) in children.iter_mut().enumerate() {
             if child.exited() {
                 *child = ChildController::spawn(
                     &self.network.namespace,
                     local.capacity,
                     &local.endpoint,
+                    i,
                 )?;
             }
         }
         Ok(())
     }
 
+    /// The id of the `i`-th local controller (cycling), so that callers can spread runs over
+    /// them; `None` when the controllers are the user's.
+    pub fn local_controller(&self, i: usize) -> Option<String> {
+        let local = self.local.as_ref()?;
+        let count = local
+            .children
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .len();
+        (count > 0).then(|| ChildController::name(i % count))
+    }
+
     /// Runs a scenario as a co-simulation: FMU plant here, the controller a peer on this
-    /// master's network.
+    /// master's network, on the run's own keys.
     pub fn run(
         &self,
         s: &Scenario,
         fmu_path: &Path,
         options: &CosimOptions,
     ) -> Result<(Report, Outcome), RunError> {
+        let mut run = self.start(s, fmu_path, options, None)?;
+        let label = if options.progress {
+            s.name.as_str()
+        } else {
+            ""
+        };
+        let outcome = closed_loop::run(&mut run.plant, &mut run.link, 0.0, s.dt, s.steps(), label);
+        Ok(run.finish(s, outcome))
+    }
+
+    /// Runs several scenarios at once from this thread (each with its FMU), on one lane per
+    /// controller they land on: one message a round each way for all of them. Results in the
+    /// order given; a run that could not start does not hold up the others.
+    pub fn run_together(
+        &self,
+        jobs: &[(&Scenario, &Path)],
+        options: &CosimOptions,
+    ) -> Vec<Result<(Report, Outcome), RunError>> {
+        let lanes = match self.session() {
+            Ok(session) => Lanes::new(&session, &self.network.namespace),
+            Err(e) => return jobs.iter().map(|_| Err(e.clone().into())).collect(),
+        };
+        let size = jobs.len();
+        // Started side by side: each waits for its own plan.
+        let mut started: Vec<Result<Started, RunError>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = jobs
+                .iter()
+                .map(|&(s, fmu)| {
+                    let lanes = &lanes;
+                    scope.spawn(move || self.start(s, fmu, options, Some((lanes, size))))
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join()
+                        .unwrap_or_else(|_| Err("a run's start panicked".to_string().into()))
+                })
+                .collect()
+        });
+        let runs: Vec<closed_loop::Lockstep> = started
+            .iter_mut()
+            .zip(jobs)
+            .filter_map(|(r, &(s, _))| r.as_mut().ok().map(|r| (r, s)))
+            .map(|(r, s)| closed_loop::Lockstep {
+                plant: &mut r.plant,
+                link: &mut r.link,
+                t0: 0.0,
+                h: s.dt,
+                steps: s.steps(),
+            })
+            .collect();
+        let mut outcomes = closed_loop::run_together(runs).into_iter();
+        started
+            .into_iter()
+            .zip(jobs)
+            .map(|(r, &(s, _))| {
+                let outcome = outcomes.next();
+                r.map(|run| run.finish(s, outcome.expect("one outcome per run started")))
+            })
+            .collect()
+    }
+
+    /// Loads the FMU, starts the run on a controller and waits for its plan.
+    fn start(
+        &self,
+        s: &Scenario,
+        fmu_path: &Path,
+        options: &CosimOptions,
+        lanes: Option<(&Lanes, usize)>,
+    ) -> Result<Started, RunError> {
         let fmu = Fmu::open(fmu_path).map_err(|e| RunError::BadInput(e.to_string()))?;
         let n = s.plant.actuators;
-        let mut plant = FmuPlant::new(&fmu, n, &s.plant, &s.fmu, s.duration)?;
+        let plant = FmuPlant::new(&fmu, n, &s.plant, &s.fmu, s.duration)?;
         let info = PlantInfo {
             actuators: n,
             dt: s.dt,
@@ -310,13 +395,14 @@ impl Master {
             model: fmu.description.model_name.clone(),
         };
         let session = self.session()?;
-        let (mut link, ready) = RemoteController::start(
+        let (link, ready) = RemoteController::start(
             &session,
             &self.network.namespace,
             s,
             info,
             &options.timeouts,
             options.controller.as_deref(),
+            lanes,
         )
         .map_err(|e| match e {
             // The scenario passed the same validation here: a refusal is the controller's
@@ -324,15 +410,22 @@ impl Master {
             StartError::Refused(..) => RunError::Failed(e.to_string()),
             StartError::Failed(m) => RunError::Failed(m),
         })?;
-        let label = if options.progress {
-            s.name.as_str()
-        } else {
-            ""
-        };
-        let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), label);
-        link.stop();
-        let saturations = plant.saturations();
-        Ok((Report::new(s, ready, &outcome, saturations), outcome))
+        Ok(Started { plant, link, ready })
+    }
+}
+
+/// A run planned by its controller, ready for step 0.
+struct Started {
+    plant: FmuPlant,
+    link: RemoteController,
+    ready: esaa_cosim::protocol::PlanSummary,
+}
+
+impl Started {
+    fn finish(mut self, s: &Scenario, outcome: Outcome) -> (Report, Outcome) {
+        self.link.stop();
+        let saturations = self.plant.saturations();
+        (Report::new(s, self.ready, &outcome, saturations), outcome)
     }
 }
 
@@ -348,10 +441,15 @@ struct LocalControllers {
 struct ChildController(Child);
 
 impl ChildController {
-    /// Starts `esaa controller` (this same binary) connected to the master at `endpoint`,
-    /// serving up to `capacity` runs at once. On Linux it is killed with this process, however
-    /// this process ends.
-    fn spawn(namespace: &str, capacity: usize, endpoint: &str) -> Result<Self, String> {
+    /// The `i`-th child's id: only this master's session reaches it, so the index is unique.
+    fn name(i: usize) -> String {
+        format!("local-{i}")
+    }
+
+    /// Starts `esaa controller` (this same binary) as the `i`-th child, connected to the
+    /// master at `endpoint`, serving up to `capacity` runs at once. On Linux it is killed with
+    /// this process, however this process ends.
+    fn spawn(namespace: &str, capacity: usize, endpoint: &str, i: usize) -> Result<Self, String> {
         let exe =
             std::env::current_exe().map_err(|e| format!("cannot locate the esaa binary: {e}"))?;
         let mut command = Command::new(exe);
@@ -363,6 +461,8 @@ impl ChildController {
             namespace,
             "--capacity",
             &capacity.to_string(),
+            "--name",
+            &Self::name(i),
             "--quiet",
         ]);
         #[cfg(target_os = "linux")]

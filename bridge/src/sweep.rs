@@ -6,7 +6,9 @@
 use crate::experiment;
 use crate::master::{self, CosimOptions, Master};
 use crate::stats::Stats;
+use esaa_cosim::closed_loop::Outcome;
 use esaa_cosim::remote::Timeouts;
+use esaa_cosim::run::Report;
 use esaa_cosim::scenario::{paper_case, read_bounded, PAPER_CASES};
 use esaa_cosim::transport::Network;
 use esaa_cosim::Scenario;
@@ -435,25 +437,45 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     std::fs::rename(&tmp, path)
 }
 
-/// One attempt at a run: co-simulated (or in process without `options`), written into a
-/// partial folder, renamed into place.
+/// One attempt at each of `jobs`, run together (co-simulated; in process without `cosim`,
+/// one after another), each written into a partial folder and renamed into place.
 fn attempt(
-    job: &Job,
+    jobs: &[&Job],
     out: &Path,
     fmus: &BTreeMap<usize, PathBuf>,
     cosim: Option<(&Master, &CosimOptions)>,
-) -> Result<(), String> {
-    let (report, outcome) = match cosim {
+) -> Vec<Result<(), String>> {
+    let results: Vec<Result<(Report, Outcome), String>> = match cosim {
         Some((master, options)) => {
-            master.revive()?;
-            let fmu = &fmus[&job.scenario.plant.actuators];
+            if let Err(e) = master.revive() {
+                return jobs.iter().map(|_| Err(e.clone())).collect();
+            }
+            let runs: Vec<(&Scenario, &Path)> = jobs
+                .iter()
+                .map(|j| (&j.scenario, fmus[&j.scenario.plant.actuators].as_path()))
+                .collect();
             master
-                .run(&job.scenario, fmu, options)
-                .map_err(|e| e.to_string())?
+                .run_together(&runs, options)
+                .into_iter()
+                .map(|r| r.map_err(|e| e.to_string()))
+                .collect()
         }
-        None => esaa_cosim::run::run_in_process(&job.scenario)
-            .map_err(|e| format!("cannot plan: {e}"))?,
+        None => jobs
+            .iter()
+            .map(|j| {
+                esaa_cosim::run::run_in_process(&j.scenario)
+                    .map_err(|e| format!("cannot plan: {e}"))
+            })
+            .collect(),
     };
+    jobs.iter()
+        .zip(results)
+        .map(|(job, r)| r.and_then(|(report, outcome)| write_run(job, out, &report, &outcome)))
+        .collect()
+}
+
+/// A run's results into a partial folder, renamed into place: a run folder is whole or absent.
+fn write_run(job: &Job, out: &Path, report: &Report, outcome: &Outcome) -> Result<(), String> {
     if let Some(e) = &outcome.error {
         return Err(e.to_string());
     }
@@ -466,7 +488,7 @@ fn attempt(
         ATTEMPT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
     ));
     let result = (|| {
-        experiment::write_results(&partial, &job.scenario, &report, &outcome, false)?;
+        experiment::write_results(&partial, &job.scenario, report, outcome, false)?;
         let text = toml::to_string(&job.scenario).map_err(|e| e.to_string())?;
         std::fs::write(partial.join("scenario.toml"), text).map_err(|e| e.to_string())?;
         std::fs::rename(&partial, &dir).map_err(|e| format!("{}: {e}", dir.display()))
@@ -505,11 +527,11 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
             timeouts,
             controller,
         } => {
-            // With more runs in flight than CPUs, spinning waits take the cores from the other
-            // runs and zenoh's threads (8 in flight on 2 CPUs: minutes instead of 5 s); up to
-            // one run per CPU they help (2 on 2: 9 500 instead of 7 000 steps/s).
+            // With more waiting threads than CPUs, spinning waits take the cores from the
+            // other runs and zenoh's threads (8 in flight on 2 CPUs: minutes instead of 5 s);
+            // up to one per CPU they help (2 on 2: 9 500 instead of 7 000 steps/s).
             let mut timeouts = *timeouts;
-            if settings.in_flight > esaa_cosim::remote::cpus() {
+            if groups(settings.in_flight).0 > esaa_cosim::remote::cpus() {
                 timeouts.spin_us = 0;
             }
             let options = CosimOptions {
@@ -546,39 +568,61 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
     let queue = Mutex::new(todo);
     let failed = Mutex::new(Vec::new());
     let ran = std::sync::atomic::AtomicUsize::new(0);
+    // Co-simulated, runs go in groups stepped together by one thread each (one lane per
+    // group and controller); in process, one run a thread.
+    let (workers, group) = match &cosim {
+        Some(_) => groups(settings.in_flight),
+        None => (settings.in_flight, 1),
+    };
     std::thread::scope(|scope| {
-        for _ in 0..settings.in_flight {
-            scope.spawn(|| loop {
-                let Some((i, tries)) = queue.lock().expect("not poisoned").pop_front() else {
-                    break;
+        for w in 0..workers {
+            // Each group on a local controller of its own where there are several.
+            let cosim = cosim.as_ref().map(|(m, o)| {
+                let mut o = o.clone();
+                if o.controller.is_none() {
+                    o.controller = m.local_controller(w);
+                }
+                (m, o)
+            });
+            let (queue, failed, ran, bar, fmus) = (&queue, &failed, &ran, &bar, &fmus);
+            scope.spawn(move || loop {
+                let batch: Vec<(usize, u32)> = {
+                    let mut queue = queue.lock().expect("not poisoned");
+                    (0..group).map_while(|_| queue.pop_front()).collect()
                 };
-                let job = &sweep.jobs[i];
-                let result = attempt(job, out, &fmus, cosim.as_ref().map(|(m, o)| (m, o)));
-                match result {
-                    Ok(()) => {
-                        ran.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        bar.inc(1);
-                    }
-                    Err(e) if tries < settings.retries => {
-                        say(
-                            &bar,
-                            &format!("{}: attempt {} failed, retrying: {e}", job.id, tries + 1),
-                        );
-                        queue
-                            .lock()
-                            .expect("not poisoned")
-                            .push_back((i, tries + 1));
-                    }
-                    Err(e) => {
-                        say(
-                            &bar,
-                            &format!("{}: failed after {} attempts: {e}", job.id, tries + 1),
-                        );
-                        failed
-                            .lock()
-                            .expect("not poisoned")
-                            .push((job.id.clone(), e));
-                        bar.inc(1);
+                if batch.is_empty() {
+                    break;
+                }
+                let jobs: Vec<&Job> = batch.iter().map(|&(i, _)| &sweep.jobs[i]).collect();
+                let results = attempt(&jobs, out, fmus, cosim.as_ref().map(|(m, o)| (*m, o)));
+                for ((i, tries), result) in batch.into_iter().zip(results) {
+                    let job = &sweep.jobs[i];
+                    match result {
+                        Ok(()) => {
+                            ran.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            bar.inc(1);
+                        }
+                        Err(e) if tries < settings.retries => {
+                            say(
+                                bar,
+                                &format!("{}: attempt {} failed, retrying: {e}", job.id, tries + 1),
+                            );
+                            queue
+                                .lock()
+                                .expect("not poisoned")
+                                .push_back((i, tries + 1));
+                        }
+                        Err(e) => {
+                            say(
+                                bar,
+                                &format!("{}: failed after {} attempts: {e}", job.id, tries + 1),
+                            );
+                            failed
+                                .lock()
+                                .expect("not poisoned")
+                                .push((job.id.clone(), e));
+                            bar.inc(1);
+                        }
                     }
                 }
             });
@@ -590,6 +634,21 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
         ran: ran.into_inner(),
         failed: failed.into_inner().expect("not poisoned"),
     })
+}
+
+/// Most runs one thread steps together (one lane); more make longer rounds, not fewer wake-ups.
+const MAX_GROUP: usize = 8;
+
+/// How co-simulated runs in flight are stepped: (threads, runs each). At least one thread per
+/// CPU, so that the cores overlap one group's round trip with another's work; up to
+/// [`MAX_GROUP`] runs each. Measured on 2 CPUs (docs/benchmarks.md): 16 in flight as 2 x 8,
+/// 8 as 2 x 4.
+fn groups(in_flight: usize) -> (usize, usize) {
+    let threads = esaa_cosim::remote::cpus()
+        .max(in_flight.div_ceil(MAX_GROUP))
+        .min(in_flight)
+        .max(1);
+    (threads, in_flight.div_ceil(threads))
 }
 
 /// A line on stderr above the bar; `println` would drop it where the bar is hidden (no

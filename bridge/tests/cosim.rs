@@ -344,6 +344,7 @@ impl Raw {
                 run: run.into(),
                 plant,
                 scenario: Box::new(s.clone()),
+                lane: None,
             }
             .encode(),
         );
@@ -447,6 +448,7 @@ fn a_heavy_plan_neither_delays_another_run_nor_outlives_its_budget() {
                 model: "raw".into(),
             },
             scenario: Box::new(heavy),
+            lane: None,
         }
         .encode(),
     );
@@ -729,6 +731,7 @@ fn forged_and_run_killing_messages_change_nothing() {
                             model: "x".into(),
                         },
                         scenario: Box::new(short(0)),
+                        lane: None,
                     };
                     eve.put(&protocol::controller_start("default", &cid), start.encode());
                 }
@@ -870,6 +873,7 @@ fn a_flood_and_fuzzed_starts_get_no_reply_bounded_logs_and_the_controller_serves
                 model: "m".into(),
             },
             scenario: Box::new(short(0)),
+            lane: None,
         }
         .encode(),
     )

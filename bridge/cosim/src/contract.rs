@@ -32,8 +32,11 @@ pub struct Reply {
     pub y_ref: f64,
 }
 
-/// The way to the controller: in process, or over a transport.
+/// The way to the controller: in process, or over a transport. Asking and answering are two
+/// calls so that one thread can ask for many runs before it waits for any (a lane).
 pub trait ControllerLink {
-    /// Sends measurement `y` of step `k` (time t) and writes the command into `reply`.
-    fn command(&mut self, k: u64, t: f64, y: f64, reply: &mut Reply) -> Result<(), Error>;
+    /// Sends measurement `y` of step `k` (time t).
+    fn ask(&mut self, k: u64, t: f64, y: f64) -> Result<(), Error>;
+    /// Writes the command answering the measurement asked last into `reply`.
+    fn answer(&mut self, reply: &mut Reply) -> Result<(), Error>;
 }

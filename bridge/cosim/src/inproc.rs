@@ -23,12 +23,30 @@ impl PlantLink for ModelPlant {
     }
 }
 
-/// The controller called directly, in this process.
-pub struct InProcess(pub Controller);
+/// The controller called directly, in this process: it ticks when the answer is asked for.
+pub struct InProcess {
+    controller: Controller,
+    asked: (u64, f64),
+}
+
+impl InProcess {
+    pub fn new(controller: Controller) -> Self {
+        Self {
+            controller,
+            asked: (0, f64::NAN),
+        }
+    }
+}
 
 impl ControllerLink for InProcess {
-    fn command(&mut self, k: u64, _t: f64, y: f64, reply: &mut Reply) -> Result<(), Error> {
-        let c = self.0.tick(k, y)?;
+    fn ask(&mut self, k: u64, _t: f64, y: f64) -> Result<(), Error> {
+        self.asked = (k, y);
+        Ok(())
+    }
+
+    fn answer(&mut self, reply: &mut Reply) -> Result<(), Error> {
+        let (k, y) = self.asked;
+        let c = self.controller.tick(k, y)?;
         reply.u.copy_from_slice(c.u);
         reply.active.copy_from_slice(c.active);
         reply.y_hat = c.y_hat;

@@ -6,6 +6,7 @@
 pub mod closed_loop;
 pub mod contract;
 pub mod inproc;
+pub mod lane;
 pub mod protocol;
 pub mod remote;
 pub mod run;

@@ -100,6 +100,31 @@ pub fn run_of(key: &str) -> Option<&str> {
     check_id(run).ok().map(|()| run)
 }
 
+/// Master -> controller, the measurements of every run of one lane (a master's runs on one
+/// controller that travel together: one message, one wake-up, for many runs).
+pub fn lane_to_controller(namespace: &str, cid: &str, lane: &str) -> String {
+    format!("esaa/{namespace}/controller/{cid}/lane/{lane}/to_controller")
+}
+
+/// Every lane's measurements to one controller, for its one subscriber.
+pub fn lanes_to_controller(namespace: &str, cid: &str) -> String {
+    format!("esaa/{namespace}/controller/{cid}/lane/*/to_controller")
+}
+
+/// Controller -> master, the commands of one lane.
+pub fn lane_to_master(namespace: &str, cid: &str, lane: &str) -> String {
+    format!("esaa/{namespace}/controller/{cid}/lane/{lane}/to_master")
+}
+
+/// The lane id of a [`lane_to_controller`] key.
+pub fn lane_of(key: &str) -> Option<&str> {
+    let rest = key.strip_prefix("esaa/")?;
+    let (_ns, rest) = rest.split_once("/controller/")?;
+    let (_cid, rest) = rest.split_once("/lane/")?;
+    let lane = rest.strip_suffix("/to_controller")?;
+    check_id(lane).ok().map(|()| lane)
+}
+
 /// Version 1's keys, only to answer a version-1 master with a clear refusal.
 pub mod v1 {
     pub fn to_controller(namespace: &str) -> String {
@@ -214,6 +239,10 @@ pub enum Message {
         run: String,
         plant: PlantInfo,
         scenario: Box<Scenario>,
+        /// The lane the run's measurements will come on (and its commands go back on)
+        /// instead of the run's own keys.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lane: Option<String>,
     },
     /// Controller -> master: planned and ready for step 0.
     Ready {
@@ -377,7 +406,99 @@ impl Message {
             });
         }
         check_id(m.run()).map_err(DecodeError::Id)?;
+        if let Message::Start { lane: Some(l), .. } = &m {
+            check_id(l).map_err(DecodeError::Id)?;
+        }
         Ok(m)
+    }
+}
+
+/// One run's measurement in a lane's `measurements`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Measured {
+    pub run: String,
+    pub step: u64,
+    pub nonce: u64,
+    pub t: f64,
+    pub y: f64,
+}
+
+/// One run's command in a lane's `commands`: the fields of [`Message::Command`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Commanded {
+    pub run: String,
+    pub step: u64,
+    pub nonce: u64,
+    pub u: Vec<f64>,
+    pub active: Vec<bool>,
+    pub y_hat: f64,
+    pub y_ref: f64,
+}
+
+impl Commanded {
+    /// The same command as its run's own message.
+    pub fn into_message(self) -> Message {
+        Message::Command {
+            v: VERSION,
+            run: self.run,
+            step: self.step,
+            nonce: self.nonce,
+            u: self.u,
+            active: self.active,
+            y_hat: self.y_hat,
+            y_ref: self.y_ref,
+        }
+    }
+}
+
+/// The messages of a lane: many runs' measurements, or their commands, in one sample.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum Batch {
+    /// Master -> controller.
+    Measurements {
+        v: u32,
+        lane: String,
+        items: Vec<Measured>,
+    },
+    /// Controller -> master.
+    Commands {
+        v: u32,
+        lane: String,
+        items: Vec<Commanded>,
+    },
+}
+
+impl Batch {
+    pub fn encode(&self) -> Vec<u8> {
+        serde_json::to_vec(self).expect("messages are plain data")
+    }
+
+    /// Parses a lane message within [`MAX_MESSAGE`], of this version, with valid lane and run
+    /// ids.
+    pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
+        if bytes.len() > MAX_MESSAGE {
+            return Err(DecodeError::TooLarge(bytes.len()));
+        }
+        let b: Batch = serde_json::from_slice(bytes).map_err(|e| DecodeError::Malformed {
+            reason: e.to_string(),
+            head: bounded(&String::from_utf8_lossy(&bytes[..bytes.len().min(80)])),
+        })?;
+        let (Batch::Measurements { v, lane, .. } | Batch::Commands { v, lane, .. }) = &b;
+        if *v != VERSION {
+            return Err(DecodeError::Version {
+                got: *v,
+                run: None,
+                kind: None,
+            });
+        }
+        check_id(lane).map_err(DecodeError::Id)?;
+        match &b {
+            Batch::Measurements { items, .. } => items.iter().try_for_each(|i| check_id(&i.run)),
+            Batch::Commands { items, .. } => items.iter().try_for_each(|i| check_id(&i.run)),
+        }
+        .map_err(DecodeError::Id)?;
+        Ok(b)
     }
 }
 

@@ -11,6 +11,7 @@
 //! forged one cannot end a run.
 
 use crate::contract::{ControllerLink, Error, Reply};
+use crate::lane::{Lanes, Seat, LINGER};
 use crate::protocol::{self, bounded, ErrorCode, Message, PlanSummary, PlantInfo, Window, VERSION};
 use crate::transport::{self, Event};
 use crate::Scenario;
@@ -120,10 +121,25 @@ pub struct RemoteController {
     /// injected conflict.
     applied: Option<(u64, u64, Vec<f64>, Vec<bool>)>,
     stopped: bool,
+    /// The run's place on a lane, when its measurements and commands travel on one.
+    seat: Option<Seat>,
+    /// The measurement awaiting its command.
+    asked: Option<Asked>,
     // Kept alive for the run; dropped (undeclared) before the session.
     _token: LivelinessToken,
     _subscribers: (Subscriber<()>, Subscriber<()>),
     session: Session,
+}
+
+/// A measurement sent, awaiting its command.
+struct Asked {
+    k: u64,
+    t: f64,
+    nonce: u64,
+    /// The command timeout runs out.
+    deadline: Instant,
+    /// On a lane: when to send the round without the runs still missing from it.
+    hurry: Option<Instant>,
 }
 
 /// Pause before offering a run again to controllers that were all busy.
@@ -211,7 +227,9 @@ fn planned_active(windows: &[Window], t: f64, dt: f64, active: &[bool]) -> bool 
 impl RemoteController {
     /// Picks a controller (`choice`, or the first to accept) on namespace `ns` of `session`,
     /// starts the run there and waits for its plan; all bounded by `timeouts`. The session may
-    /// serve other runs at the same time.
+    /// serve other runs at the same time. With `lanes` (and a lane size), the run steps on a
+    /// lane it shares with up to that many runs on the same controller instead of on its own
+    /// keys.
     pub fn start(
         session: &Session,
         ns: &str,
@@ -219,6 +237,7 @@ impl RemoteController {
         plant: PlantInfo,
         timeouts: &Timeouts,
         choice: Option<&str>,
+        lanes: Option<(&Lanes, usize)>,
     ) -> Result<(Self, PlanSummary), StartError> {
         if let Some(name) = choice {
             protocol::check_id(name).map_err(|e| format!("--controller: {e}"))?;
@@ -227,7 +246,7 @@ impl RemoteController {
         let (tx, events) = mpsc::channel();
         let messages = transport::subscribe(session, &protocol::to_master(ns, &run), tx.clone())?;
         let controllers =
-            transport::watch_liveliness(session, &protocol::controllers_alive(ns), tx)?;
+            transport::watch_liveliness(session, &protocol::controllers_alive(ns), tx.clone())?;
         let token = session
             .liveliness()
             .declare_token(protocol::master_alive(ns, &run))
@@ -243,8 +262,8 @@ impl RemoteController {
                 fmu: Default::default(),
                 ..scenario.clone()
             }),
-        }
-        .encode();
+            lane: None,
+        };
         let mut link = Self {
             run,
             cid: String::new(),
@@ -256,11 +275,16 @@ impl RemoteController {
             dt: scenario.dt,
             applied: None,
             stopped: false,
+            seat: None,
+            asked: None,
             _token: token,
             _subscribers: (messages, controllers),
             session: session.clone(),
         };
-        let plan = link.claim(ns, &start, scenario, timeouts, choice)?;
+        let plan = link.claim(ns, start, scenario, timeouts, choice, lanes)?;
+        if let Some(seat) = &link.seat {
+            seat.join(tx);
+        }
         link.windows = plan.sets.clone();
         Ok((link, plan))
     }
@@ -269,23 +293,31 @@ impl RemoteController {
     fn claim(
         &mut self,
         ns: &str,
-        start: &[u8],
+        mut start: Message,
         scenario: &Scenario,
         timeouts: &Timeouts,
         choice: Option<&str>,
+        lanes: Option<(&Lanes, usize)>,
     ) -> Result<PlanSummary, StartError> {
         let deadline = Instant::now() + duration(timeouts.controller);
         let mut waiting: Vec<String> = Vec::new();
         let mut busy: Vec<String> = Vec::new();
         loop {
             while let Some(cid) = waiting.pop() {
+                let seat = lanes
+                    .map(|(lanes, size)| lanes.seat(&cid, &self.run, size))
+                    .transpose()?;
+                if let Message::Start { lane, .. } = &mut start {
+                    *lane = seat.as_ref().map(|s| s.lane().to_owned());
+                }
                 self.session
-                    .put(protocol::controller_start(ns, &cid), start.to_vec())
+                    .put(protocol::controller_start(ns, &cid), start.encode())
                     .wait()
                     .map_err(|e| format!("publish: {e}"))?;
                 match self.wait_for_ready(&cid, scenario, duration(timeouts.plan))? {
                     Some(plan) => {
                         self.cid = cid;
+                        self.seat = seat;
                         return Ok(plan);
                     }
                     None => busy.push(cid),
@@ -442,22 +474,59 @@ impl RemoteController {
 }
 
 impl ControllerLink for RemoteController {
-    fn command(&mut self, k: u64, t: f64, y: f64, reply: &mut Reply) -> Result<(), Error> {
+    fn ask(&mut self, k: u64, t: f64, y: f64) -> Result<(), Error> {
         // 53 bits: exact as a JSON number in every language.
-        let asked = rand::random::<u64>() >> 11;
-        self.send(&Message::Measurement {
-            v: VERSION,
-            run: self.run.clone(),
-            step: k,
-            nonce: asked,
+        let nonce = rand::random::<u64>() >> 11;
+        match &self.seat {
+            Some(seat) => seat.submit(protocol::Measured {
+                run: self.run.clone(),
+                step: k,
+                nonce,
+                t,
+                y,
+            })?,
+            None => self.send(&Message::Measurement {
+                v: VERSION,
+                run: self.run.clone(),
+                step: k,
+                nonce,
+                t,
+                y,
+            })?,
+        }
+        let now = Instant::now();
+        self.asked = Some(Asked {
+            k,
             t,
-            y,
-        })?;
-        let deadline = Instant::now() + self.command_timeout;
+            nonce,
+            deadline: now + self.command_timeout,
+            hurry: self.seat.as_ref().map(|_| now + LINGER),
+        });
+        Ok(())
+    }
+
+    fn answer(&mut self, reply: &mut Reply) -> Result<(), Error> {
+        let Some(Asked {
+            k,
+            t,
+            nonce: asked,
+            deadline,
+            mut hurry,
+        }) = self.asked.take()
+        else {
+            return Err("no measurement asked".into());
+        };
         let mut advisory: Option<String> = None;
         loop {
-            let event = match self.next_event(deadline) {
+            let event = match self.next_event(hurry.map_or(deadline, |h| h.min(deadline))) {
                 Some(e) => e,
+                None if hurry.is_some() && Instant::now() < deadline => {
+                    hurry = None;
+                    if let Some(seat) = &self.seat {
+                        seat.hurry()?;
+                    }
+                    continue;
+                }
                 None => {
                     return Err(match advisory {
                         Some(m) => format!("the controller stopped the run: {m}").into(),
@@ -469,17 +538,18 @@ impl ControllerLink for RemoteController {
                     })
                 }
             };
-            let bytes = match event {
-                Event::Message(bytes) => bytes,
+            let m = match event {
+                Event::Message(bytes) => match Message::decode(&bytes) {
+                    Ok(m) => m,
+                    Err(_) => continue,
+                },
+                Event::Decoded(m) => *m,
                 Event::Gone(key) if protocol::controller_of(&key) == Some(self.cid.as_str()) => {
                     return Err(
                         "the controller went away (its liveliness token was dropped)".into(),
                     )
                 }
                 _ => continue,
-            };
-            let Ok(m) = Message::decode(&bytes) else {
-                continue;
             };
             match m {
                 Message::Command {

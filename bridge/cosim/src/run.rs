@@ -113,7 +113,7 @@ pub fn run_in_process(s: &Scenario) -> Result<(Report, Outcome), PlanError> {
     } = plan_run(s, s.steps())?;
     let plant = esaa_model::Plant::new(s.plant.clone()).expect("scenario validated");
     let mut plant = ModelPlant(plant);
-    let mut link = InProcess(controller);
+    let mut link = InProcess::new(controller);
     let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), &s.name);
     let report = Report::new(s, summary, &outcome, plant.0.saturations());
     Ok((report, outcome))

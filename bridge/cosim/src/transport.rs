@@ -131,6 +131,9 @@ pub enum Event {
     Alive(String),
     /// It disappeared: that process or its session is gone.
     Gone(String),
+    /// A message already decoded by whoever took it off the network (a lane, which delivers
+    /// each run's command to that run).
+    Decoded(Box<crate::protocol::Message>),
 }
 
 /// A peer session (master or controller) on `net`.

@@ -12,7 +12,7 @@
 
 use esaa_controller::{Budget, Controller};
 use esaa_cosim::protocol::{
-    self, bounded, check_id, DecodeError, ErrorCode, Message, PlantInfo, VERSION,
+    self, bounded, check_id, Batch, DecodeError, ErrorCode, Message, PlantInfo, VERSION,
 };
 use esaa_cosim::run::{peak_rss_mib, plan_run_within, Planned};
 use esaa_cosim::transport::{self, Event, Network};
@@ -169,7 +169,8 @@ struct Stepping {
 struct Served {
     run: Arc<Mutex<Stepping>>,
     name: String,
-    _subscriber: Subscriber<()>,
+    /// On the run's own keys; none for a run on a lane.
+    _subscriber: Option<Subscriber<()>>,
 }
 
 /// What the main loop waits for.
@@ -181,6 +182,7 @@ enum Work {
         run: String,
         name: String,
         steps: u64,
+        lane: Option<String>,
         result: Box<Result<Planned, (ErrorCode, String)>>,
     },
 }
@@ -224,6 +226,61 @@ fn check_start(plant: &PlantInfo, scenario: &Scenario) -> Result<(), String> {
     Ok(())
 }
 
+/// Ticks the run for the measurement `(step, nonce, y)` into its command message `st.reply`:
+/// the one path from a measurement to its command, on a run's own keys and on lanes. Err with
+/// a reason: not the step awaited, ignored; without: the tick refused it, and the run's master
+/// has been told.
+fn advance(
+    id: &str,
+    st: &mut Stepping,
+    step: u64,
+    nonce: u64,
+    y: f64,
+) -> Result<(), Option<String>> {
+    if step != st.next {
+        return Err(Some(format!(
+            "measurement for step {step}, expected {}",
+            st.next
+        )));
+    }
+    let c = match st.controller.tick(step, y) {
+        Ok(c) => c,
+        Err(e) => {
+            let error = Message::Error {
+                v: VERSION,
+                run: id.into(),
+                step: Some(step),
+                code: ErrorCode::Other,
+                message: e.to_string(),
+            };
+            let _ = st.publisher.put(error.encode()).wait();
+            return Err(None);
+        }
+    };
+    if let Message::Command {
+        step: s,
+        nonce: n,
+        u,
+        active,
+        y_hat,
+        y_ref,
+        ..
+    } = &mut st.reply
+    {
+        *s = step;
+        *n = nonce;
+        u.clear();
+        u.extend_from_slice(c.u);
+        active.clear();
+        active.extend_from_slice(c.active);
+        *y_hat = c.y_hat;
+        *y_ref = c.y_ref;
+    }
+    st.next += 1;
+    st.last_activity = Instant::now();
+    Ok(())
+}
+
 /// Answers the next measurement of `run` (called on zenoh's thread); anything else is ignored.
 fn on_message(
     id: &str,
@@ -250,52 +307,131 @@ fn on_message(
         Ok(other) => return ignore(format!("a {} message", other.kind())),
         Err(e) => return ignore(e.to_string()),
     };
-    let mut guard = run.lock().unwrap_or_else(|p| p.into_inner());
-    let st = &mut *guard;
-    if step != st.next {
-        let next = st.next;
-        drop(guard);
-        return ignore(format!("measurement for step {step}, expected {next}"));
-    }
-    let c = match st.controller.tick(step, y) {
-        Ok(c) => c,
-        Err(e) => {
-            let error = Message::Error {
-                v: VERSION,
-                run: id.into(),
-                step: Some(step),
-                code: ErrorCode::Other,
-                message: e.to_string(),
-            };
-            let _ = st.publisher.put(error.encode()).wait();
-            return;
+    let mut st = run.lock().unwrap_or_else(|p| p.into_inner());
+    match advance(id, &mut st, step, nonce, y) {
+        Ok(()) => {
+            if let Err(e) = st.publisher.put(st.reply.encode()).wait() {
+                log(&format!("run {id}: publish failed: {e}"));
+            }
+            // Only answers keep the core awake: ignored messages cost no spinning.
+            warm.touch();
         }
+        Err(Some(why)) => {
+            drop(st);
+            ignore(why)
+        }
+        Err(None) => {}
+    }
+}
+
+/// The runs served on lanes and each lane's publisher, shared by the main loop (which adds and
+/// ends runs) and the lanes' one subscriber (which steps them). Bounded by the capacity: a lane
+/// exists here only while a run served on it does.
+#[derive(Default)]
+struct Lanes {
+    /// run -> (its lane, its state).
+    runs: HashMap<String, (String, Arc<Mutex<Stepping>>)>,
+    /// lane -> (its publisher, runs on it).
+    publishers: HashMap<String, (Publisher<'static>, usize)>,
+}
+
+impl Lanes {
+    fn remove(&mut self, run: &str) {
+        let Some((lane, _)) = self.runs.remove(run) else {
+            return;
+        };
+        if let Some((_, count)) = self.publishers.get_mut(&lane) {
+            *count -= 1;
+            if *count == 0 {
+                self.publishers.remove(&lane);
+            }
+        }
+    }
+}
+
+/// Commands of one lane as messages of at most [`protocol::MAX_MESSAGE`] bytes: halved until
+/// they fit (a master decides how many runs share a lane; no item comes near the bound).
+fn commands_within(lane: &str, items: Vec<protocol::Commanded>, out: &mut Vec<Vec<u8>>) {
+    let batch = Batch::Commands {
+        v: VERSION,
+        lane: lane.into(),
+        items,
     };
-    if let Message::Command {
-        step: s,
-        nonce: n,
-        u,
-        active,
-        y_hat,
-        y_ref,
-        ..
-    } = &mut st.reply
-    {
-        *s = step;
-        *n = nonce;
-        u.clear();
-        u.extend_from_slice(c.u);
-        active.clear();
-        active.extend_from_slice(c.active);
-        *y_hat = c.y_hat;
-        *y_ref = c.y_ref;
+    let bytes = batch.encode();
+    let Batch::Commands { mut items, .. } = batch else {
+        unreachable!("built above")
+    };
+    if bytes.len() <= protocol::MAX_MESSAGE || items.len() < 2 {
+        out.push(bytes);
+        return;
     }
-    st.next += 1;
-    st.last_activity = Instant::now();
-    if let Err(e) = st.publisher.put(st.reply.encode()).wait() {
-        log(&format!("run {id}: publish failed: {e}"));
+    let rest = items.split_off(items.len() / 2);
+    commands_within(lane, items, out);
+    commands_within(lane, rest, out);
+}
+
+/// Answers a lane's measurements (on zenoh's thread) with one message of commands: each item
+/// is taken as the run's own measurement would be, if the run is served on this lane.
+fn on_lane(key: &str, bytes: &[u8], lanes: &Mutex<Lanes>, ignored: &Mutex<Ignored>, warm: &Warm) {
+    let ignore = |why: String| {
+        ignored
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .note(|| why)
+    };
+    let (lane, items) = match Batch::decode(bytes) {
+        Ok(Batch::Measurements { lane, items, .. }) if protocol::lane_of(key) == Some(&lane) => {
+            (lane, items)
+        }
+        Ok(_) => return ignore(format!("lane {}: not its measurements", bounded(key))),
+        Err(e) => return ignore(format!("lane: {e}")),
+    };
+    let lanes = lanes.lock().unwrap_or_else(|p| p.into_inner());
+    let Some((publisher, _)) = lanes.publishers.get(&lane) else {
+        return ignore(format!("lane {lane}: no run of it is served"));
+    };
+    let mut answers = Vec::with_capacity(items.len());
+    for m in items {
+        let Some((_, run)) = lanes.runs.get(&m.run).filter(|(l, _)| *l == lane) else {
+            ignore(format!("lane {lane}: run {} is not served on it", m.run));
+            continue;
+        };
+        let mut st = run.lock().unwrap_or_else(|p| p.into_inner());
+        match advance(&m.run, &mut st, m.step, m.nonce, m.y) {
+            Ok(()) => {
+                if let Message::Command {
+                    u,
+                    active,
+                    y_hat,
+                    y_ref,
+                    ..
+                } = &st.reply
+                {
+                    answers.push(protocol::Commanded {
+                        run: m.run,
+                        step: m.step,
+                        nonce: m.nonce,
+                        u: u.clone(),
+                        active: active.clone(),
+                        y_hat: *y_hat,
+                        y_ref: *y_ref,
+                    });
+                }
+            }
+            Err(Some(why)) => ignore(format!("run {}: {why}", m.run)),
+            Err(None) => {}
+        }
     }
-    // Only answers keep the core awake: ignored messages cost no spinning.
+    if answers.is_empty() {
+        return;
+    }
+    let mut messages = Vec::new();
+    commands_within(&lane, answers, &mut messages);
+    for bytes in messages {
+        if let Err(e) = publisher.put(bytes).wait() {
+            log(&format!("lane {lane}: publish failed: {e}"));
+        }
+    }
     warm.touch();
 }
 
@@ -313,6 +449,7 @@ struct Service<'a> {
     masters: HashSet<String>,
     serving: HashMap<String, Served>,
     ignored: Arc<Mutex<Ignored>>,
+    lanes: Arc<Mutex<Lanes>>,
     warm: Arc<Warm>,
     ended: u64,
     last_refusal: Option<Instant>,
@@ -348,13 +485,14 @@ impl Service<'_> {
     }
 
     fn on_start(&mut self, bytes: &[u8]) {
-        let (run, plant, scenario) = match Message::decode(bytes) {
+        let (run, plant, scenario, lane) = match Message::decode(bytes) {
             Ok(Message::Start {
                 run,
                 plant,
                 scenario,
+                lane,
                 ..
-            }) => (run, plant, scenario),
+            }) => (run, plant, scenario, lane),
             Ok(other) => return self.ignore(|| format!("a {} on the start key", other.kind())),
             Err(DecodeError::Version {
                 got,
@@ -405,6 +543,7 @@ impl Service<'_> {
                         run,
                         name: scenario.name.clone(),
                         steps: plant.steps,
+                        lane,
                         result: Box::new(result),
                     });
                 }
@@ -454,6 +593,7 @@ impl Service<'_> {
         run: String,
         name: String,
         steps: u64,
+        lane: Option<String>,
         result: Result<Planned, (ErrorCode, String)>,
     ) -> Result<(), String> {
         self.planning.remove(&run);
@@ -503,24 +643,19 @@ impl Service<'_> {
             },
             publisher,
         }));
-        let subscriber = {
-            let (id, st, ignored) = (run.clone(), stepping.clone(), self.ignored.clone());
-            let warm = self.warm.clone();
-            self.session
-                .declare_subscriber(protocol::to_controller(&self.ns, &run))
-                .callback(move |sample| {
-                    let payload = sample.payload();
-                    if payload.len() > protocol::MAX_MESSAGE {
-                        let n = payload.len();
-                        return ignored
-                            .lock()
-                            .unwrap_or_else(|p| p.into_inner())
-                            .note(|| format!("run {id}: a message of {n} bytes"));
-                    }
-                    on_message(&id, &st, &payload.to_bytes(), &ignored, &warm);
-                })
-                .wait()
-                .map_err(|e| format!("subscribe: {e}"))?
+        let subscriber = match lane {
+            Some(lane) => {
+                let mut lanes = self.lanes.lock().unwrap_or_else(|p| p.into_inner());
+                if !lanes.publishers.contains_key(&lane) {
+                    let key = protocol::lane_to_master(&self.ns, &self.cid, &lane);
+                    let publisher = transport::lockstep_publisher(&self.session, key)?;
+                    lanes.publishers.insert(lane.clone(), (publisher, 0));
+                }
+                lanes.publishers.get_mut(&lane).expect("just made").1 += 1;
+                lanes.runs.insert(run.clone(), (lane, stepping.clone()));
+                None
+            }
+            None => Some(self.own_keys(&run, &stepping)?),
         };
         let st = stepping.lock().unwrap_or_else(|p| p.into_inner());
         let sent = st.publisher.put(ready.encode()).wait();
@@ -539,11 +674,40 @@ impl Service<'_> {
         Ok(())
     }
 
+    /// Steps `run` on its own keys: a subscriber answering its measurements.
+    fn own_keys(
+        &self,
+        run: &str,
+        stepping: &Arc<Mutex<Stepping>>,
+    ) -> Result<Subscriber<()>, String> {
+        let (id, st, ignored) = (run.to_owned(), stepping.clone(), self.ignored.clone());
+        let warm = self.warm.clone();
+        self.session
+            .declare_subscriber(protocol::to_controller(&self.ns, run))
+            .callback(move |sample| {
+                let payload = sample.payload();
+                if payload.len() > protocol::MAX_MESSAGE {
+                    let n = payload.len();
+                    return ignored
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .note(|| format!("run {id}: a message of {n} bytes"));
+                }
+                on_message(&id, &st, &payload.to_bytes(), &ignored, &warm);
+            })
+            .wait()
+            .map_err(|e| format!("subscribe: {e}"))
+    }
+
     /// Ends a served run; `why` is logged (always when the run did not finish).
     fn end(&mut self, run: &str, why: Option<String>) {
         let Some(served) = self.serving.remove(run) else {
             return;
         };
+        self.lanes
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .remove(run);
         self.ended += 1;
         let (next, steps) = {
             let st = served.run.lock().unwrap_or_else(|p| p.into_inner());
@@ -644,6 +808,29 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
             }
         });
     }
+    // Every lane's measurements, on one subscriber answering from zenoh's thread.
+    let lanes = Arc::new(Mutex::new(Lanes::default()));
+    let ignored = Arc::new(Mutex::new(Ignored::new()));
+    let warm = Warm::start(opts.spin);
+    let _lanes = {
+        let (lanes, ignored, warm) = (lanes.clone(), ignored.clone(), warm.clone());
+        session
+            .declare_subscriber(protocol::lanes_to_controller(&ns, &cid))
+            .callback(move |sample| {
+                let payload = sample.payload();
+                if payload.len() > protocol::MAX_MESSAGE {
+                    let n = payload.len();
+                    return ignored
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .note(|| format!("lane: a message of {n} bytes"));
+                }
+                let key = sample.key_expr().as_str();
+                on_lane(key, &payload.to_bytes(), &lanes, &ignored, &warm);
+            })
+            .wait()
+            .map_err(|e| format!("subscribe: {e}"))?
+    };
     let _token = session
         .liveliness()
         .declare_token(protocol::controller_alive(&ns, &cid))
@@ -665,8 +852,9 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
         abandoned: HashSet::new(),
         masters: HashSet::new(),
         serving: HashMap::new(),
-        ignored: Arc::new(Mutex::new(Ignored::new())),
-        warm: Warm::start(opts.spin),
+        ignored,
+        lanes,
+        warm,
         ended: 0,
         last_refusal: None,
     };
@@ -687,6 +875,7 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
         match work {
             Work::Net(Event::Message(bytes)) => svc.on_start(&bytes),
             Work::Net(Event::Gone(key)) => svc.on_gone(&key),
+            Work::Net(Event::Decoded(_)) => {} // no lane delivers here
             Work::Net(Event::Alive(key)) => {
                 // Bounded by what the network holds; ids are checked.
                 if let Some(run) = protocol::run_of(&key) {
@@ -716,8 +905,9 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
                 run,
                 name,
                 steps,
+                lane,
                 result,
-            } => svc.on_planned(run, name, steps, *result)?,
+            } => svc.on_planned(run, name, steps, lane, *result)?,
         }
         // A steady stream of starts must not keep silent runs alive.
         svc.idle_runs();
