@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Aggregate lockstep throughput of `esaa sweep`: RUNS runs of paper case 4 (n = 10, dt = 1 ms,
-# DURATION s each) with 1, 2, 4, 8, 16 in flight against one controller process, the same
-# sweep in process beside it (the ceiling), and the controller's memory per concurrent run.
+# DURATION s each) with 1, 2, 4, 8, 16 in flight against one controller process, then 8 and 16
+# in flight with the sweep's own default (two local controller children), and the same sweep
+# in process beside them (the ceiling); the controller's memory per concurrent run.
+# "command steps/s" counts the whole command (plans, FMU loading, results and plots written);
+# "lockstep steps/s" only the loops: in flight x steps / sum of the runs' loop wall times.
 # Usage: bench/sweep.sh [RUNS] [DURATION] [CONTROLLER_SPIN_US]   (default 16 5 0)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,18 +24,40 @@ port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); pr
 ctl=$!
 steps=$(python3 -c "print(int($runs * $duration / 0.001))")
 rss() { awk '/VmRSS/ {print $2}' /proc/$ctl/status; }
+# wall, in flight, output folder -> the table's figures from the runs' metrics.json
+figures() {
+  python3 - "$@" "$steps" <<'PY'
+import json, glob, sys
+wall, k, out, n = float(sys.argv[1]), int(sys.argv[2]), sys.argv[3], int(sys.argv[4])
+ms = [json.load(open(f)) for f in glob.glob(out + '/runs/*/metrics.json')]
+loops = sum(m['wall_time_s'] for m in ms)
+cpu = sum(m['cpu_time_s'] for m in ms)
+print(f'{n / wall:>14.0f} {k * n / loops:>16.0f} {cpu:>12.2f}', end='')
+PY
+}
 echo "runs $runs x $duration s, $steps steps in all; controller spin $spin us"
-printf '%-12s %10s %14s %12s %18s\n' "in flight" "wall s" "steps/s" "cpu s (all)" "ctl MiB/run"
+printf '%-22s %8s %14s %16s %12s %12s\n' "in flight" "wall s" "command st/s" "lockstep st/s" "cpu s (all)" "ctl MiB/run"
+one() { # label, in flight, extra sweep args...
+  local label=$1 k=$2; shift 2
+  local out="$work/out-$label-$k"
+  t0=$(date +%s.%N)
+  "$esaa" sweep "$work/sweep.toml" --out "$out" --in-flight "$k" "$@" > /dev/null 2>&1
+  t1=$(date +%s.%N)
+  wall=$(python3 -c "print($t1 - $t0)")
+  printf '%-22s %8.2f ' "$k ($label)" "$wall"
+  figures "$wall" "$k" "$out"
+}
 for k in 1 2 4 8 16; do
   idle=$(rss)
-  t0=$(date +%s.%N)
-  "$esaa" sweep "$work/sweep.toml" --out "$work/out$k" --in-flight "$k" --connect "tcp/127.0.0.1:$port" > /dev/null 2>&1
-  t1=$(date +%s.%N)
+  one "one controller" "$k" --connect "tcp/127.0.0.1:$port"
   peak=$(awk '/VmHWM/ {print $2}' /proc/$ctl/status)
-  cpu=$(python3 -c "import json,glob; print(round(sum(json.load(open(f))['cpu_time_s'] for f in glob.glob('$work/out$k/runs/*/metrics.json')),2))")
-  python3 -c "w=$t1-$t0; print(f'{$k:<12} {w:>10.2f} {$steps/w:>14.0f} {$cpu:>12} {($peak-$idle)/1024/$k:>18.2f}')"
+  python3 -c "print(f' {($peak-$idle)/1024/$k:>12.2f}')"
+done
+for k in 8 16; do
+  one "local default" "$k"
+  echo
 done
 t0=$(date +%s.%N)
 "$esaa" sweep "$work/sweep.toml" --out "$work/inproc" --in-flight 2 --in-process > /dev/null 2>&1
 t1=$(date +%s.%N)
-python3 -c "w=$t1-$t0; print(f'{\"in process, 2\":<12} {w:>10.2f} {$steps/w:>14.0f}')"
+python3 -c "w=$t1-$t0; print(f'{\"in process, 2\":<22} {w:>8.2f} {$steps/w:>14.0f}')"

@@ -6,10 +6,10 @@ use esaa_cosim::closed_loop::{self, Outcome};
 use esaa_cosim::contract::{Error, PlantLink, Sample};
 use esaa_cosim::lane::Lanes;
 use esaa_cosim::protocol::PlantInfo;
-use esaa_cosim::remote::{RemoteController, StartError, Timeouts};
+use esaa_cosim::remote::{Hub, RemoteController, StartError, Timeouts};
 use esaa_cosim::run::Report;
 use esaa_cosim::scenario::FmuSection;
-use esaa_cosim::transport::{self, Network, Session};
+use esaa_cosim::transport::{self, Network};
 use esaa_cosim::Scenario;
 use esaa_fmi::{Causality, Fmu, Instance, Kind};
 use esaa_model::Params;
@@ -227,7 +227,7 @@ pub struct CosimOptions {
 pub struct Master {
     /// Opened by the first run on a network of the user's (see [`Master::session`]); at once
     /// for local controllers, which connect to it.
-    session: std::sync::Mutex<Option<Session>>,
+    session: std::sync::Mutex<Option<std::sync::Arc<Hub>>>,
     network: Network,
     local: Option<LocalControllers>,
 }
@@ -248,11 +248,12 @@ impl Master {
         let mut net = network.clone();
         net.listen = vec![endpoint.clone()];
         let session = transport::open(&net)?;
+        let hub = Hub::new(&session, &network.namespace)?;
         let children = (0..controllers)
             .map(|i| ChildController::spawn(&network.namespace, capacity, &endpoint, i))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
-            session: std::sync::Mutex::new(Some(session)),
+            session: std::sync::Mutex::new(Some(std::sync::Arc::new(hub))),
             network: net,
             local: Some(LocalControllers {
                 endpoint,
@@ -267,10 +268,14 @@ impl Master {
     /// early, a client session of a router (bridge/tests/secure.rs, under load) saw master and
     /// controller lose each other's tokens at step 0 in 2 of 12 runs, and 0 of 10 opened late;
     /// why is not understood (zenoh 1.10).
-    fn session(&self) -> Result<Session, String> {
+    fn hub(&self) -> Result<std::sync::Arc<Hub>, String> {
         let mut slot = self.session.lock().unwrap_or_else(|p| p.into_inner());
         if slot.is_none() {
-            *slot = Some(transport::open(&self.network)?);
+            let session = transport::open(&self.network)?;
+            *slot = Some(std::sync::Arc::new(Hub::new(
+                &session,
+                &self.network.namespace,
+            )?));
         }
         Ok(slot.as_ref().expect("just opened").clone())
     }
@@ -332,8 +337,8 @@ impl Master {
         jobs: &[(&Scenario, &Path)],
         options: &CosimOptions,
     ) -> Vec<Result<(Report, Outcome), RunError>> {
-        let lanes = match self.session() {
-            Ok(session) => Lanes::new(&session, &self.network.namespace),
+        let lanes = match self.hub() {
+            Ok(hub) => Lanes::new(&hub.session, &hub.ns),
             Err(e) => return jobs.iter().map(|_| Err(e.clone().into())).collect(),
         };
         let size = jobs.len();
@@ -394,10 +399,9 @@ impl Master {
             steps: s.steps(),
             model: fmu.description.model_name.clone(),
         };
-        let session = self.session()?;
+        let hub = self.hub()?;
         let (link, ready) = RemoteController::start(
-            &session,
-            &self.network.namespace,
+            &hub,
             s,
             info,
             &options.timeouts,

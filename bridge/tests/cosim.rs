@@ -2,7 +2,7 @@
 //! separate processes talking Zenoh over loopback TCP. Equality with the in-process loop, and
 //! the faults: a controller killed, late, a master killed, bad messages.
 
-use esaa_cosim::protocol::{self, Message, PlantInfo, VERSION};
+use esaa_cosim::protocol::{self, Batch, Message, PlantInfo, VERSION};
 use esaa_cosim::scenario::paper_case;
 use esaa_cosim::transport::{self, Event, Network};
 use std::path::{Path, PathBuf};
@@ -323,6 +323,17 @@ impl Raw {
     /// Starts `run` of `s` on controller `cid` as a master would (holding the run's token) and
     /// returns the answer.
     fn start(&mut self, cid: &str, run: &str, s: &esaa_cosim::Scenario) -> Message {
+        self.start_on(cid, run, s, None)
+    }
+
+    /// [`Raw::start`], the run on `lane` when given.
+    fn start_on(
+        &mut self,
+        cid: &str,
+        run: &str,
+        s: &esaa_cosim::Scenario,
+        lane: Option<&str>,
+    ) -> Message {
         let token = self
             .session
             .liveliness()
@@ -344,7 +355,7 @@ impl Raw {
                 run: run.into(),
                 plant,
                 scenario: Box::new(s.clone()),
-                lane: None,
+                lane: lane.map(str::to_owned),
             }
             .encode(),
         );
@@ -366,6 +377,140 @@ impl Raw {
             .encode(),
         );
     }
+}
+
+/// A lane's measurements: (run, step) each, the nonce 1000 step + the run's last letter.
+fn measurements(lane: &str, items: &[(&str, u64)]) -> Vec<u8> {
+    Batch::Measurements {
+        v: VERSION,
+        lane: lane.into(),
+        items: items
+            .iter()
+            .map(|&(run, step)| protocol::Measured {
+                run: run.into(),
+                step,
+                nonce: nonce(run, step),
+                t: step as f64 * 1e-3,
+                y: 0.0,
+            })
+            .collect(),
+    }
+    .encode()
+}
+
+fn nonce(run: &str, step: u64) -> u64 {
+    1000 * step + u64::from(*run.as_bytes().last().unwrap())
+}
+
+/// What came back, in order, until (and with) the first reply that answers `run`'s `step`:
+/// (key kind, run, step) of every command, in a lane's message or its own.
+fn replies_until(raw: &Raw, run: &str, step: u64) -> Vec<(String, u64)> {
+    let mut seen = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let Ok(Event::Message(bytes)) = raw.events.recv_timeout(left) else {
+            panic!("no reply for {run} step {step}; seen {seen:?}");
+        };
+        let got: Vec<(String, u64, u64)> = match (Batch::decode(&bytes), Message::decode(&bytes)) {
+            (Ok(Batch::Commands { items, .. }), _) => items
+                .into_iter()
+                .map(|c| (format!("lane:{}", c.run), c.step, c.nonce))
+                .collect(),
+            (
+                _,
+                Ok(Message::Command {
+                    run, step, nonce, ..
+                }),
+            ) => vec![(format!("own:{run}"), step, nonce)],
+            _ => continue,
+        };
+        for (who, st, n) in got {
+            let r = who.split_once(':').unwrap().1.to_owned();
+            if who.starts_with("lane:") {
+                assert_eq!(n, nonce(&r, st), "the nonce echoed");
+            }
+            let done = r == run && st == step;
+            seen.push((who, st));
+            if done {
+                return seen;
+            }
+        }
+    }
+}
+
+#[test]
+fn lanes_answer_their_own_runs_in_one_message_and_nothing_else() {
+    let peer = Peer::start(&["--quiet"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    for (run, lane) in [
+        ("ra", Some("L1")),
+        ("rb", Some("L1")),
+        ("rc", None),
+        ("rd", Some("L2")),
+    ] {
+        assert!(
+            matches!(
+                raw.start_on(&cid, run, &short(0), lane),
+                Message::Ready { .. }
+            ),
+            "{run}"
+        );
+    }
+    raw.listen(&protocol::lane_to_master("default", &cid, "L1"));
+    raw.listen(&protocol::lane_to_master("default", &cid, "L2"));
+    let on = |lane: &str| protocol::lane_to_controller("default", &cid, lane);
+    // One message for both runs of L1; the run on its own keys, the run of another lane, a
+    // repeat and an unknown run in it are not answered.
+    raw.put(
+        &on("L1"),
+        measurements(
+            "L1",
+            &[
+                ("ra", 0),
+                ("rb", 0),
+                ("rc", 0),
+                ("rd", 0),
+                ("ra", 0),
+                ("zz", 0),
+            ],
+        ),
+    );
+    let seen = replies_until(&raw, "rb", 0);
+    assert_eq!(
+        seen,
+        [("lane:ra".to_string(), 0), ("lane:rb".to_string(), 0)]
+    );
+    // A laned run takes nothing on its own keys; a lane message whose lane is not its key's,
+    // garbage, another version and a command sent to the controller change nothing.
+    raw.measure("ra", 1);
+    raw.put(&on("L1"), measurements("L2", &[("rd", 0)]));
+    raw.put(&on("L2"), b"\xff{garbage".to_vec());
+    raw.put(
+        &on("L2"),
+        br#"{"type":"measurements","v":3,"lane":"L2","items":[]}"#.to_vec(),
+    );
+    raw.put(&on("nolane"), measurements("nolane", &[("rd", 0)]));
+    raw.put(
+        &on("L2"),
+        Batch::Commands {
+            v: VERSION,
+            lane: "L2".into(),
+            items: Vec::new(),
+        }
+        .encode(),
+    );
+    raw.put(&on("L2"), measurements("L2", &[("rd", 0)]));
+    assert_eq!(replies_until(&raw, "rd", 0), [("lane:rd".to_string(), 0)]);
+    // The runs go on where they were: ra and rb at step 1, rc on its own keys at 0.
+    raw.put(&on("L1"), measurements("L1", &[("rb", 1), ("ra", 1)]));
+    assert_eq!(
+        replies_until(&raw, "ra", 1),
+        [("lane:rb".to_string(), 1), ("lane:ra".to_string(), 1)]
+    );
+    raw.measure("rc", 0);
+    assert_eq!(replies_until(&raw, "rc", 0), [("own:rc".to_string(), 0)]);
 }
 
 fn short(i: usize) -> esaa_cosim::Scenario {

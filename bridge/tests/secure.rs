@@ -206,6 +206,27 @@ fn a_secured_run_works_and_outsiders_cannot_connect_or_command() {
         std::fs::read_to_string(dir.path().join("out-master/trace.csv")).unwrap(),
     );
     assert_eq!(a, b, "the secured run differs from the in-process run");
+    // A sweep through the same router: its runs travel on lanes, which the access control
+    // lets a master and a controller use as their own run keys.
+    let sweep = dir.path().join("sweep.toml");
+    std::fs::write(
+        &sweep,
+        "base = \"s.toml\"\nseeds = 3\n[axes]\nduration = [0.2]\n",
+    )
+    .unwrap();
+    let o = esaa()
+        .arg("sweep")
+        .arg(&sweep)
+        .args(["--in-flight", "3", "--connect", &endpoint, "--zenoh-config"])
+        .arg(peer_config())
+        .args(tls_args(&certs, "master"))
+        .args(["--controller-timeout", "4", "--out"])
+        .arg(dir.path().join("sweep"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = std::fs::read_to_string(dir.path().join("sweep/sweep.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 4, "{rows}");
     // A peer without a certificate cannot connect; one with a valid certificate but the
     // intruder's name gets no controller.
     let o = esaa()

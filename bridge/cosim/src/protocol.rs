@@ -552,7 +552,57 @@ mod tests {
     }
 
     #[test]
+    fn lane_messages_round_trip_and_bad_ids_are_refused() {
+        let b = Batch::Measurements {
+            v: VERSION,
+            lane: "l1".into(),
+            items: vec![Measured {
+                run: "r1".into(),
+                step: 3,
+                nonce: 9,
+                t: 0.003,
+                y: 0.5,
+            }],
+        };
+        let bytes = b.encode();
+        assert_eq!(
+            String::from_utf8(bytes.clone()).unwrap(),
+            r#"{"type":"measurements","v":2,"lane":"l1","items":[{"run":"r1","step":3,"nonce":9,"t":0.003,"y":0.5}]}"#
+        );
+        assert_eq!(Batch::decode(&bytes).unwrap(), b);
+        let bad_run = br#"{"type":"commands","v":2,"lane":"l1","items":[{"run":"a/b","step":0,"nonce":0,"u":[],"active":[],"y_hat":0,"y_ref":0}]}"#;
+        assert!(matches!(Batch::decode(bad_run), Err(DecodeError::Id(_))));
+        let bad_lane = br#"{"type":"commands","v":2,"lane":"**","items":[]}"#;
+        assert!(matches!(Batch::decode(bad_lane), Err(DecodeError::Id(_))));
+        let other = br#"{"type":"commands","v":3,"lane":"l1","items":[]}"#;
+        assert!(matches!(
+            Batch::decode(other),
+            Err(DecodeError::Version { got: 3, .. })
+        ));
+        let start = |lane: &str| Message::Start {
+            v: VERSION,
+            run: "r".into(),
+            plant: PlantInfo {
+                actuators: 10,
+                dt: 1e-3,
+                steps: 1,
+                model: String::new(),
+            },
+            scenario: Box::new(crate::scenario::paper_case(0)),
+            lane: Some(lane.into()),
+        };
+        assert!(Message::decode(&start("l1").encode()).is_ok());
+        assert!(matches!(
+            Message::decode(&start("x y").encode()),
+            Err(DecodeError::Id(_))
+        ));
+    }
+
+    #[test]
     fn keys_are_built_and_read_back() {
+        assert_eq!(lane_of(&lane_to_controller("ns", "c", "l-1")), Some("l-1"));
+        assert_eq!(lane_of(&lane_to_master("ns", "c", "l-1")), None);
+        assert_eq!(lane_of("esaa/ns/controller/c/lane/a/b/to_controller"), None);
         assert_eq!(controller_of(&controller_alive("ns", "c-1")), Some("c-1"));
         assert_eq!(run_of(&master_alive("ns", "r_2")), Some("r_2"));
         assert_eq!(controller_of("esaa/ns/controller/a/b/alive"), None);

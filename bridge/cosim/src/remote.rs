@@ -15,7 +15,7 @@ use crate::lane::{Lanes, Seat, LINGER};
 use crate::protocol::{self, bounded, ErrorCode, Message, PlanSummary, PlantInfo, Window, VERSION};
 use crate::transport::{self, Event};
 use crate::Scenario;
-use std::sync::mpsc;
+use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
@@ -127,7 +127,7 @@ pub struct RemoteController {
     asked: Option<Asked>,
     // Kept alive for the run; dropped (undeclared) before the session.
     _token: LivelinessToken,
-    _subscribers: (Subscriber<()>, Subscriber<()>),
+    _subscribers: (Subscriber<()>, Registration),
     session: Session,
 }
 
@@ -140,6 +140,110 @@ struct Asked {
     deadline: Instant,
     /// On a lane: when to send the round without the runs still missing from it.
     hurry: Option<Instant>,
+}
+
+/// What every run of a master shares: its session and namespace, and one watch on the
+/// controllers' liveliness tokens. A liveliness subscriber per run, declared and undeclared as
+/// runs came and went, made a zenoh 1.10 router drop the controller's token from the other runs
+/// of the same client session now and then, mid-run (and so fail them); one per session does not.
+pub struct Hub {
+    pub session: Session,
+    pub ns: String,
+    watch: Watch,
+}
+
+impl Hub {
+    pub fn new(session: &Session, ns: &str) -> Result<Self, String> {
+        Ok(Self {
+            session: session.clone(),
+            ns: ns.into(),
+            watch: Watch::new(session, ns)?,
+        })
+    }
+}
+
+/// The controllers' tokens: which are alive, and the runs to tell of each change.
+struct Watch {
+    state: Arc<Mutex<WatchState>>,
+    _subscriber: Subscriber<()>,
+}
+
+#[derive(Default)]
+struct WatchState {
+    alive: std::collections::BTreeSet<String>,
+    runs: Vec<(u64, mpsc::Sender<Event>)>,
+    next: u64,
+}
+
+impl Watch {
+    fn new(session: &Session, ns: &str) -> Result<Self, String> {
+        let state: Arc<Mutex<WatchState>> = Arc::default();
+        let (tx, rx) = mpsc::channel();
+        let subscriber =
+            transport::watch_liveliness(session, &protocol::controllers_alive(ns), tx)?;
+        // Fanned out from a thread of its own: zenoh's callback only queues.
+        let fan = state.clone();
+        std::thread::Builder::new()
+            .name("esaa-watch".into())
+            .spawn(move || {
+                while let Ok(event) = rx.recv() {
+                    let mut st = fan.lock().unwrap_or_else(|p| p.into_inner());
+                    let key = match &event {
+                        Event::Alive(k) => {
+                            st.alive.insert(k.clone());
+                            k.clone()
+                        }
+                        Event::Gone(k) => {
+                            st.alive.remove(k);
+                            k.clone()
+                        }
+                        _ => continue,
+                    };
+                    let alive = matches!(event, Event::Alive(_));
+                    for (_, tx) in &st.runs {
+                        let _ = tx.send(if alive {
+                            Event::Alive(key.clone())
+                        } else {
+                            Event::Gone(key.clone())
+                        });
+                    }
+                }
+            })
+            .map_err(|e| format!("cannot start a thread: {e}"))?;
+        Ok(Self {
+            state,
+            _subscriber: subscriber,
+        })
+    }
+
+    /// Tells `tx` of every controller alive now, then of each change, until the registration
+    /// is dropped.
+    fn register(&self, tx: mpsc::Sender<Event>) -> Registration {
+        let mut st = self.state.lock().unwrap_or_else(|p| p.into_inner());
+        for key in &st.alive {
+            let _ = tx.send(Event::Alive(key.clone()));
+        }
+        let id = st.next;
+        st.next += 1;
+        st.runs.push((id, tx));
+        Registration {
+            id,
+            state: self.state.clone(),
+        }
+    }
+}
+
+/// A run's place in the [`Watch`]; dropping it ends the run's notices.
+struct Registration {
+    id: u64,
+    state: Arc<Mutex<WatchState>>,
+}
+
+impl Drop for Registration {
+    fn drop(&mut self) {
+        let mut st = self.state.lock().unwrap_or_else(|p| p.into_inner());
+        st.runs.retain(|(id, _)| *id != self.id);
+    }
 }
 
 /// Pause before offering a run again to controllers that were all busy.
@@ -225,14 +329,13 @@ fn planned_active(windows: &[Window], t: f64, dt: f64, active: &[bool]) -> bool 
 }
 
 impl RemoteController {
-    /// Picks a controller (`choice`, or the first to accept) on namespace `ns` of `session`,
-    /// starts the run there and waits for its plan; all bounded by `timeouts`. The session may
+    /// Picks a controller (`choice`, or the first to accept) on the hub's namespace, starts the
+    /// run there and waits for its plan; all bounded by `timeouts`. The session may
     /// serve other runs at the same time. With `lanes` (and a lane size), the run steps on a
     /// lane it shares with up to that many runs on the same controller instead of on its own
     /// keys.
     pub fn start(
-        session: &Session,
-        ns: &str,
+        hub: &Hub,
         scenario: &Scenario,
         plant: PlantInfo,
         timeouts: &Timeouts,
@@ -242,11 +345,11 @@ impl RemoteController {
         if let Some(name) = choice {
             protocol::check_id(name).map_err(|e| format!("--controller: {e}"))?;
         }
+        let (session, ns) = (&hub.session, hub.ns.as_str());
         let run = new_run_id();
         let (tx, events) = mpsc::channel();
         let messages = transport::subscribe(session, &protocol::to_master(ns, &run), tx.clone())?;
-        let controllers =
-            transport::watch_liveliness(session, &protocol::controllers_alive(ns), tx.clone())?;
+        let controllers = hub.watch.register(tx.clone());
         let token = session
             .liveliness()
             .declare_token(protocol::master_alive(ns, &run))

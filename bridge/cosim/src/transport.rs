@@ -144,6 +144,9 @@ pub fn open(net: &Network) -> Result<Session, String> {
 /// A router session: forwards between the peers connected to it, under its config's access
 /// control (`esaa router`).
 pub fn open_router(net: &Network) -> Result<Session, String> {
+    // A router has no one else to tell: zenoh's own warnings (links closed, access denied) on
+    // stderr, RUST_LOG for more.
+    zenoh::init_log_from_env_or("warn");
     open_as(net, "router")
 }
 
@@ -152,6 +155,8 @@ pub fn open_router(net: &Network) -> Result<Session, String> {
 const MAX_ZENOH_MESSAGE: usize = 1 << 20;
 
 fn open_as(net: &Network, mode: &str) -> Result<Session, String> {
+    // zenoh's own log, when RUST_LOG asks for it.
+    zenoh::try_init_log_from_env();
     crate::protocol::check_id(&net.namespace).map_err(|e| format!("--namespace: {e}"))?;
     let mut config = match &net.config {
         Some(path) => {

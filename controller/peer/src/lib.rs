@@ -966,3 +966,34 @@ impl ControllerArgs {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_lane_reply_too_large_for_one_message_goes_in_several() {
+        let item = |i: usize| protocol::Commanded {
+            run: format!("run{i:028}"),
+            step: u64::MAX,
+            nonce: (1 << 53) - 1,
+            u: vec![-1.234_567_890_123_456_7e-300; 200],
+            active: vec![false; 200],
+            y_hat: f64::MIN_POSITIVE,
+            y_ref: -f64::MAX,
+        };
+        let items: Vec<_> = (0..100).map(item).collect();
+        let mut out = Vec::new();
+        commands_within("l", items.clone(), &mut out);
+        assert!(out.len() > 1);
+        let mut back = Vec::new();
+        for bytes in &out {
+            assert!(bytes.len() <= protocol::MAX_MESSAGE, "{}", bytes.len());
+            let Ok(Batch::Commands { items, .. }) = Batch::decode(bytes) else {
+                panic!("a lane's commands")
+            };
+            back.extend(items);
+        }
+        assert_eq!(back, items);
+    }
+}
