@@ -330,7 +330,8 @@ impl Master {
     }
 
     /// Runs several scenarios at once from this thread (each with its FMU), on one lane per
-    /// controller they land on: one message a round each way for all of them. Results in the
+    /// controller they land on: one message a round each way for all of them (a run alone on
+    /// its own keys). Results in the
     /// order given; a run that could not start does not hold up the others.
     pub fn run_together(
         &self,
@@ -341,15 +342,13 @@ impl Master {
             Ok(hub) => Lanes::new(&hub.session, &hub.ns),
             Err(e) => return jobs.iter().map(|_| Err(e.clone().into())).collect(),
         };
-        let size = jobs.len();
+        // A run alone keeps its own keys: a lane would only add its bookkeeping.
+        let lane = (jobs.len() > 1).then_some((&lanes, jobs.len()));
         // Started side by side: each waits for its own plan.
         let mut started: Vec<Result<Started, RunError>> = std::thread::scope(|scope| {
             let handles: Vec<_> = jobs
                 .iter()
-                .map(|&(s, fmu)| {
-                    let lanes = &lanes;
-                    scope.spawn(move || self.start(s, fmu, options, Some((lanes, size))))
-                })
+                .map(|&(s, fmu)| scope.spawn(move || self.start(s, fmu, options, lane)))
                 .collect();
             handles
                 .into_iter()

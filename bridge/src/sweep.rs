@@ -639,15 +639,12 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
 /// Most runs one thread steps together (one lane); more make longer rounds, not fewer wake-ups.
 const MAX_GROUP: usize = 8;
 
-/// How co-simulated runs in flight are stepped: (threads, runs each). At least one thread per
-/// CPU, so that the cores overlap one group's round trip with another's work; up to
-/// [`MAX_GROUP`] runs each. Measured on 2 CPUs (docs/benchmarks.md): 16 in flight as 2 x 8,
-/// 8 as 2 x 4.
+/// How co-simulated runs in flight are stepped: (threads, runs each), as few threads as
+/// groups of up to [`MAX_GROUP`] allow. Fuller groups share each round trip among more runs;
+/// on 2 CPUs (docs/benchmarks.md) 8 in flight ran 38 000 lockstep steps/s as 1 x 8 against
+/// 34 000 as 2 x 4, and 4 ran 27 000 as 1 x 4 against 20 000 as 2 x 2.
 fn groups(in_flight: usize) -> (usize, usize) {
-    let threads = esaa_cosim::remote::cpus()
-        .max(in_flight.div_ceil(MAX_GROUP))
-        .min(in_flight)
-        .max(1);
+    let threads = in_flight.div_ceil(MAX_GROUP).max(1);
     (threads, in_flight.div_ceil(threads))
 }
 
