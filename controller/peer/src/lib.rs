@@ -324,6 +324,32 @@ fn on_message(
     }
 }
 
+/// A subscriber on `key` handing each message (with its key) to `take`; one over
+/// [`protocol::MAX_MESSAGE`] is counted as ignored before it is copied.
+fn bounded_subscriber(
+    session: &Session,
+    key: &str,
+    ignored: &Arc<Mutex<Ignored>>,
+    take: impl Fn(&str, &[u8]) + Send + Sync + 'static,
+) -> Result<Subscriber<()>, String> {
+    let ignored = ignored.clone();
+    session
+        .declare_subscriber(key)
+        .callback(move |sample| {
+            let (key, payload) = (sample.key_expr().as_str(), sample.payload());
+            if payload.len() > protocol::MAX_MESSAGE {
+                let n = payload.len();
+                return ignored
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .note(|| format!("{}: a message of {n} bytes", bounded(key)));
+            }
+            take(key, &payload.to_bytes());
+        })
+        .wait()
+        .map_err(|e| format!("subscribe {key}: {e}"))
+}
+
 /// The runs served on lanes and each lane's publisher, shared by the main loop (which adds and
 /// ends runs) and the lanes' one subscriber (which steps them). Bounded by the capacity: a lane
 /// exists here only while a run served on it does.
@@ -682,21 +708,10 @@ impl Service<'_> {
     ) -> Result<Subscriber<()>, String> {
         let (id, st, ignored) = (run.to_owned(), stepping.clone(), self.ignored.clone());
         let warm = self.warm.clone();
-        self.session
-            .declare_subscriber(protocol::to_controller(&self.ns, run))
-            .callback(move |sample| {
-                let payload = sample.payload();
-                if payload.len() > protocol::MAX_MESSAGE {
-                    let n = payload.len();
-                    return ignored
-                        .lock()
-                        .unwrap_or_else(|p| p.into_inner())
-                        .note(|| format!("run {id}: a message of {n} bytes"));
-                }
-                on_message(&id, &st, &payload.to_bytes(), &ignored, &warm);
-            })
-            .wait()
-            .map_err(|e| format!("subscribe: {e}"))
+        let key = protocol::to_controller(&self.ns, run);
+        bounded_subscriber(&self.session, &key, &self.ignored, move |_, bytes| {
+            on_message(&id, &st, bytes, &ignored, &warm)
+        })
     }
 
     /// Ends a served run; `why` is logged (always when the run did not finish).
@@ -814,22 +829,10 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
     let warm = Warm::start(opts.spin);
     let _lanes = {
         let (lanes, ignored, warm) = (lanes.clone(), ignored.clone(), warm.clone());
-        session
-            .declare_subscriber(protocol::lanes_to_controller(&ns, &cid))
-            .callback(move |sample| {
-                let payload = sample.payload();
-                if payload.len() > protocol::MAX_MESSAGE {
-                    let n = payload.len();
-                    return ignored
-                        .lock()
-                        .unwrap_or_else(|p| p.into_inner())
-                        .note(|| format!("lane: a message of {n} bytes"));
-                }
-                let key = sample.key_expr().as_str();
-                on_lane(key, &payload.to_bytes(), &lanes, &ignored, &warm);
-            })
-            .wait()
-            .map_err(|e| format!("subscribe: {e}"))?
+        let key = protocol::lanes_to_controller(&ns, &cid);
+        bounded_subscriber(&session, &key, &ignored.clone(), move |key, bytes| {
+            on_lane(key, bytes, &lanes, &ignored, &warm)
+        })?
     };
     let _token = session
         .liveliness()
