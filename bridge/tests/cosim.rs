@@ -808,6 +808,92 @@ fn equal_to_in_process(dir: &Path, file: &Path, endpoint: &str, tag: &str) -> f6
 }
 
 #[test]
+fn forged_lane_commands_change_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let peer = Peer::start(&["--quiet"]);
+    // Eve watches the lanes' commands and answers each with her own for the next step (no
+    // nonce to echo), 1000 cN on every actuator, and garbage.
+    let mut eve = Raw::connect(&peer.endpoint);
+    let cid = eve.controller();
+    eve.listen(&format!("esaa/default/controller/{cid}/lane/*/to_master"));
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let attacker = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let mut forged = 0u64;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                let Ok(Event::Message(bytes)) = eve.events.recv_timeout(Duration::from_millis(200))
+                else {
+                    continue;
+                };
+                let Ok(Batch::Commands { lane, items, .. }) = Batch::decode(&bytes) else {
+                    continue;
+                };
+                let key = protocol::lane_to_master("default", &cid, &lane);
+                let items = items
+                    .into_iter()
+                    .map(|c| protocol::Commanded {
+                        step: c.step + 1,
+                        nonce: 0,
+                        u: vec![1000.0; c.u.len()],
+                        active: vec![true; c.u.len()],
+                        ..c
+                    })
+                    .collect();
+                eve.put(
+                    &key,
+                    Batch::Commands {
+                        v: VERSION,
+                        lane,
+                        items,
+                    }
+                    .encode(),
+                );
+                eve.put(&key, b"\x00garbage".to_vec());
+                forged += 1;
+            }
+            forged
+        })
+    };
+    let sweep = dir.path().join("sweep.toml");
+    std::fs::write(
+        &sweep,
+        "base = \"paper-case4\"\nseeds = 3\n[axes]\nduration = [0.3]\n",
+    )
+    .unwrap();
+    let (co, inproc) = (dir.path().join("co"), dir.path().join("in"));
+    let o = esaa()
+        .arg("sweep")
+        .arg(&sweep)
+        .args(["--in-flight", "3", "--connect", &peer.endpoint, "--out"])
+        .arg(&co)
+        .output()
+        .unwrap();
+    check(&o);
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    assert!(attacker.join().unwrap() > 100, "the attack hardly ran");
+    check(
+        &esaa()
+            .args(["sweep", "--in-process", "--out"])
+            .arg(&inproc)
+            .arg(&sweep)
+            .output()
+            .unwrap(),
+    );
+    for run in ["r0000", "r0001", "r0002"] {
+        let (a, b) = (
+            trace(&co.join("runs").join(run)),
+            trace(&inproc.join("runs").join(run)),
+        );
+        assert_eq!(a.len(), 300, "{run}");
+        assert!(
+            max_difference(&a, &b) < 1e-9,
+            "{run} differs from in process"
+        );
+    }
+}
+
+#[test]
 fn forged_and_run_killing_messages_change_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let peer = Peer::start(&["--quiet"]);
