@@ -689,6 +689,7 @@ fn implausible_ready(m: Message) -> Option<Vec<u8>> {
                 v: VERSION,
                 run,
                 controller: "fake".into(),
+                lane: None,
                 plan: protocol::PlanSummary {
                     kstar: 1,
                     kstar_pinned: false,
@@ -744,6 +745,7 @@ fn nonsense_from_a_controller_fails_the_master_clearly_not_fatally() {
                     v: VERSION,
                     run,
                     controller: "fake".into(),
+                    lane: None,
                     plan: esaa_cosim::run::plan_run(&scenario, scenario.steps())
                         .unwrap()
                         .summary,
@@ -807,6 +809,129 @@ fn equal_to_in_process(dir: &Path, file: &Path, endpoint: &str, tag: &str) -> f6
     max_difference(&trace(&inproc), &trace(&co))
 }
 
+/// A controller from before lanes: it plans for real and answers on each run's own keys, and
+/// its `ready` names no lane. Returns its endpoint; the thread ends after `runs` runs.
+fn laneless_controller(runs: usize) -> (String, std::thread::JoinHandle<()>) {
+    let port = transport::free_loopback_port().unwrap();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let net = Network {
+        listen: vec![endpoint.clone()],
+        ..Network::default()
+    };
+    let session = transport::open(&net).unwrap();
+    let handle = std::thread::spawn(move || {
+        let _token = session
+            .liveliness()
+            .declare_token(protocol::controller_alive("default", "old"))
+            .wait()
+            .unwrap();
+        let (tx, rx) = mpsc::channel();
+        let start = protocol::controller_start("default", "old");
+        let _a = transport::subscribe(&session, &start, tx.clone()).unwrap();
+        let _b = transport::subscribe(&session, "esaa/default/run/*/to_controller", tx).unwrap();
+        let mut serving = std::collections::HashMap::new();
+        let mut finished = 0;
+        while finished < runs {
+            let Ok(Event::Message(bytes)) = rx.recv_timeout(Duration::from_secs(20)) else {
+                panic!("the master went silent");
+            };
+            let reply = match Message::decode(&bytes) {
+                Ok(Message::Start {
+                    run,
+                    plant,
+                    scenario,
+                    ..
+                }) => {
+                    let planned = esaa_cosim::run::plan_run(&scenario, plant.steps).unwrap();
+                    serving.insert(run.clone(), (planned.controller, plant.steps));
+                    Message::Ready {
+                        v: VERSION,
+                        run,
+                        controller: "old".into(),
+                        lane: None,
+                        plan: planned.summary,
+                    }
+                }
+                Ok(Message::Measurement {
+                    run,
+                    step,
+                    nonce,
+                    y,
+                    ..
+                }) => {
+                    let (controller, steps) = serving.get_mut(&run).unwrap();
+                    finished += usize::from(step + 1 == *steps);
+                    let c = controller.tick(step, y).unwrap();
+                    Message::Command {
+                        v: VERSION,
+                        run,
+                        step,
+                        nonce,
+                        u: c.u.to_vec(),
+                        active: c.active.to_vec(),
+                        y_hat: c.y_hat,
+                        y_ref: c.y_ref,
+                    }
+                }
+                _ => continue,
+            };
+            let key = protocol::to_master("default", reply.run());
+            session.put(key, reply.encode()).wait().unwrap();
+        }
+    });
+    (endpoint, handle)
+}
+
+/// Runs `sweep` co-simulated through `endpoint` (3 in flight) and in process; the first `runs`
+/// runs' traces must be the same.
+fn sweep_equal_to_in_process(dir: &Path, sweep: &Path, endpoint: &str, runs: usize) {
+    let (co, inproc) = (dir.join("co"), dir.join("in"));
+    let o = esaa()
+        .arg("sweep")
+        .arg(sweep)
+        .args(["--in-flight", "3", "--connect", endpoint, "--out"])
+        .arg(&co)
+        .output()
+        .unwrap();
+    check(&o);
+    check(
+        &esaa()
+            .args(["sweep", "--in-process", "--out"])
+            .arg(&inproc)
+            .arg(sweep)
+            .output()
+            .unwrap(),
+    );
+    for i in 0..runs {
+        let run = format!("r{i:04}");
+        let (a, b) = (
+            trace(&co.join("runs").join(&run)),
+            trace(&inproc.join("runs").join(&run)),
+        );
+        assert_eq!(a.len(), 300, "{run}");
+        assert!(
+            max_difference(&a, &b) < 1e-9,
+            "{run} differs from in process"
+        );
+    }
+}
+
+/// `seeds` runs of case 4 shortened to 0.3 s.
+fn short_sweep(dir: &Path, seeds: usize) -> PathBuf {
+    let sweep = dir.join("sweep.toml");
+    let text = format!("base = \"paper-case4\"\nseeds = {seeds}\n[axes]\nduration = [0.3]\n");
+    std::fs::write(&sweep, text).unwrap();
+    sweep
+}
+
+#[test]
+fn a_controller_without_lanes_serves_a_sweep_on_the_runs_own_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let (endpoint, old) = laneless_controller(3);
+    sweep_equal_to_in_process(dir.path(), &short_sweep(dir.path(), 3), &endpoint, 3);
+    old.join().unwrap();
+}
+
 #[test]
 fn forged_lane_commands_change_nothing() {
     let dir = tempfile::tempdir().unwrap();
@@ -855,42 +980,10 @@ fn forged_lane_commands_change_nothing() {
             forged
         })
     };
-    let sweep = dir.path().join("sweep.toml");
-    std::fs::write(
-        &sweep,
-        "base = \"paper-case4\"\nseeds = 3\n[axes]\nduration = [0.3]\n",
-    )
-    .unwrap();
-    let (co, inproc) = (dir.path().join("co"), dir.path().join("in"));
-    let o = esaa()
-        .arg("sweep")
-        .arg(&sweep)
-        .args(["--in-flight", "3", "--connect", &peer.endpoint, "--out"])
-        .arg(&co)
-        .output()
-        .unwrap();
-    check(&o);
+    let sweep = short_sweep(dir.path(), 3);
+    sweep_equal_to_in_process(dir.path(), &sweep, &peer.endpoint, 3);
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     assert!(attacker.join().unwrap() > 100, "the attack hardly ran");
-    check(
-        &esaa()
-            .args(["sweep", "--in-process", "--out"])
-            .arg(&inproc)
-            .arg(&sweep)
-            .output()
-            .unwrap(),
-    );
-    for run in ["r0000", "r0001", "r0002"] {
-        let (a, b) = (
-            trace(&co.join("runs").join(run)),
-            trace(&inproc.join("runs").join(run)),
-        );
-        assert_eq!(a.len(), 300, "{run}");
-        assert!(
-            max_difference(&a, &b) < 1e-9,
-            "{run} differs from in process"
-        );
-    }
 }
 
 #[test]

@@ -140,6 +140,7 @@ fn fake_controller(certs: &Path, endpoint: &str) -> std::thread::JoinHandle<usiz
                     v: VERSION,
                     run,
                     controller: "evil".into(),
+                    lane: None,
                     plan: esaa_cosim::run::plan_run(&scenario, scenario.steps())
                         .unwrap()
                         .summary,

@@ -250,6 +250,10 @@ pub enum Message {
         run: String,
         /// The controller's id, as in its token.
         controller: String,
+        /// The start's lane, echoed when the controller serves the run on it (a controller
+        /// without lanes leaves it out, and the run stays on its own keys).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lane: Option<String>,
         #[serde(flatten)]
         plan: PlanSummary,
     },

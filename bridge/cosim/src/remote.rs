@@ -418,9 +418,10 @@ impl RemoteController {
                     .wait()
                     .map_err(|e| format!("publish: {e}"))?;
                 match self.wait_for_ready(&cid, scenario, duration(timeouts.plan))? {
-                    Some(plan) => {
+                    Some((plan, lane)) => {
                         self.cid = cid;
-                        self.seat = seat;
+                        // On the lane only if the controller says it serves it there.
+                        self.seat = seat.filter(|s| lane.as_deref() == Some(s.lane()));
                         return Ok(plan);
                     }
                     None => busy.push(cid),
@@ -462,13 +463,14 @@ impl RemoteController {
         }
     }
 
-    /// The plan of `cid`, or `None` when it is busy or went away.
+    /// The plan of `cid` and the lane it serves the run on, or `None` when it is busy or went
+    /// away.
     fn wait_for_ready(
         &mut self,
         cid: &str,
         scenario: &Scenario,
         timeout: Duration,
-    ) -> Result<Option<PlanSummary>, StartError> {
+    ) -> Result<Option<(PlanSummary, Option<String>)>, StartError> {
         let deadline = Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
@@ -478,6 +480,7 @@ impl RemoteController {
                         run,
                         controller,
                         plan,
+                        lane,
                         ..
                     }) if run == self.run && controller == cid => {
                         plausible(&plan, scenario).map_err(|e| {
@@ -485,7 +488,7 @@ impl RemoteController {
                                 "controller {cid}: an implausible plan: {e}"
                             ))
                         })?;
-                        return Ok(Some(plan));
+                        return Ok(Some((plan, lane)));
                     }
                     Ok(Message::Error {
                         run, code, message, ..

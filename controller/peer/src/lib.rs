@@ -642,6 +642,7 @@ impl Service<'_> {
             v: VERSION,
             run: run.clone(),
             controller: self.cid.clone(),
+            lane: lane.clone(),
             plan: planned.summary,
         };
         if self.opts.verbose {
