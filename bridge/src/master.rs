@@ -331,8 +331,9 @@ impl Master {
 
     /// Runs several scenarios at once from this thread (each with its FMU), on one lane per
     /// controller they land on: one message a round each way for all of them (a run alone on
-    /// its own keys). Results in the
-    /// order given; a run that could not start does not hold up the others.
+    /// its own keys). Each run steps from the moment its plan is ready, so that no planned run
+    /// waits for another's plan (its controller would drop it after its idle timeout). Results
+    /// in the order given.
     pub fn run_together(
         &self,
         jobs: &[(&Scenario, &Path)],
@@ -344,40 +345,45 @@ impl Master {
         };
         // A run alone keeps its own keys: a lane would only add its bookkeeping.
         let lane = (jobs.len() > 1).then_some((&lanes, jobs.len()));
-        // Started side by side: each waits for its own plan.
-        let mut started: Vec<Result<Started, RunError>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = jobs
+        let mut results: Vec<Option<Result<(Report, Outcome), RunError>>> =
+            jobs.iter().map(|_| None).collect();
+        std::thread::scope(|scope| {
+            let (tx, rx) = std::sync::mpsc::channel();
+            // Started side by side, each handed to the loop once planned.
+            let starts: Vec<_> = jobs
                 .iter()
-                .map(|&(s, fmu)| scope.spawn(move || self.start(s, fmu, options, lane)))
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| {
-                    h.join()
-                        .unwrap_or_else(|_| Err("a run's start panicked".to_string().into()))
+                .enumerate()
+                .map(|(i, &(s, fmu))| {
+                    let tx = tx.clone();
+                    scope.spawn(move || {
+                        let mut run = self.start(s, fmu, options, lane)?;
+                        run.index = i;
+                        let at = closed_loop::Schedule {
+                            t0: 0.0,
+                            h: s.dt,
+                            steps: s.steps(),
+                        };
+                        tx.send((run, at))
+                            .map_err(|e| RunError::Failed(e.to_string()))
+                    })
                 })
-                .collect()
+                .collect();
+            drop(tx);
+            for (run, outcome) in closed_loop::run_together(rx) {
+                let i = run.index;
+                results[i] = Some(Ok(run.finish(jobs[i].0, outcome)));
+            }
+            for (i, start) in starts.into_iter().enumerate() {
+                match start.join() {
+                    Ok(Ok(())) => {}
+                    Ok(Err(e)) => results[i] = Some(Err(e)),
+                    Err(_) => results[i] = Some(Err("a run's start panicked".to_string().into())),
+                }
+            }
         });
-        let runs: Vec<closed_loop::Lockstep> = started
-            .iter_mut()
-            .zip(jobs)
-            .filter_map(|(r, &(s, _))| r.as_mut().ok().map(|r| (r, s)))
-            .map(|(r, s)| closed_loop::Lockstep {
-                plant: &mut r.plant,
-                link: &mut r.link,
-                t0: 0.0,
-                h: s.dt,
-                steps: s.steps(),
-            })
-            .collect();
-        let mut outcomes = closed_loop::run_together(runs).into_iter();
-        started
+        results
             .into_iter()
-            .zip(jobs)
-            .map(|(r, &(s, _))| {
-                let outcome = outcomes.next();
-                r.map(|run| run.finish(s, outcome.expect("one outcome per run started")))
-            })
+            .map(|r| r.unwrap_or_else(|| Err("the run never ended".to_string().into())))
             .collect()
     }
 
@@ -413,7 +419,12 @@ impl Master {
             StartError::Refused(..) => RunError::Failed(e.to_string()),
             StartError::Failed(m) => RunError::Failed(m),
         })?;
-        Ok(Started { plant, link, ready })
+        Ok(Started {
+            plant,
+            link,
+            ready,
+            index: 0,
+        })
     }
 }
 
@@ -422,6 +433,18 @@ struct Started {
     plant: FmuPlant,
     link: RemoteController,
     ready: esaa_cosim::protocol::PlanSummary,
+    /// Its place among the runs started together.
+    index: usize,
+}
+
+impl closed_loop::Member for Started {
+    fn plant(&mut self) -> &mut dyn PlantLink {
+        &mut self.plant
+    }
+
+    fn link(&mut self) -> &mut dyn esaa_cosim::contract::ControllerLink {
+        &mut self.link
+    }
 }
 
 impl Started {

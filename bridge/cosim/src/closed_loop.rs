@@ -29,19 +29,25 @@ pub fn process_cpu_s() -> f64 {
     ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
-/// One run of the loop: its plant and controller, and where it stands.
-pub struct Lockstep<'a> {
-    pub plant: &'a mut dyn PlantLink,
-    pub link: &'a mut dyn ControllerLink,
-    /// Communication points t0 + k h, k = 0..steps.
+/// One run of the loop as [`run_together`] holds it: its plant and its controller, borrowed or
+/// owned.
+pub trait Member {
+    fn plant(&mut self) -> &mut dyn PlantLink;
+    fn link(&mut self) -> &mut dyn ControllerLink;
+}
+
+/// A run's communication points: t0 + k h, k = 0..steps.
+#[derive(Clone, Copy, Debug)]
+pub struct Schedule {
     pub t0: f64,
     pub h: f64,
     pub steps: u64,
 }
 
-/// A [`Lockstep`] under way.
-struct Going<'a> {
-    run: Lockstep<'a>,
+/// A run under way.
+struct Going<M> {
+    member: M,
+    at: Schedule,
     k: u64,
     trace: Trace,
     sample: Sample,
@@ -53,11 +59,11 @@ struct Going<'a> {
     ended: Option<(f64, f64)>,
 }
 
-impl<'a> Going<'a> {
-    fn new(run: Lockstep<'a>) -> Self {
-        let n = run.plant.actuators();
-        Self {
-            trace: Trace::new(n, run.steps as usize),
+impl<M: Member> Going<M> {
+    fn new(mut member: M, at: Schedule) -> Self {
+        let n = member.plant().actuators();
+        let mut going = Self {
+            trace: Trace::new(n, at.steps as usize),
             sample: Sample {
                 temperatures: vec![0.0; n],
                 ..Sample::default()
@@ -67,17 +73,22 @@ impl<'a> Going<'a> {
                 active: vec![false; n],
                 ..Reply::default()
             },
-            run,
+            member,
+            at,
             k: 0,
             error: None,
             start: Instant::now(),
             cpu: process_cpu_s(),
             ended: None,
+        };
+        if at.steps == 0 {
+            going.end(None);
         }
+        going
     }
 
     fn t(&self) -> f64 {
-        self.run.t0 + self.k as f64 * self.run.h
+        self.at.t0 + self.k as f64 * self.at.h
     }
 
     fn going(&self) -> bool {
@@ -88,13 +99,13 @@ impl<'a> Going<'a> {
     fn ask(&mut self) {
         let (k, t) = (self.k, self.t());
         let asked = self
-            .run
-            .plant
+            .member
+            .plant()
             .sample(&mut self.sample)
             .map_err(|e| format!("plant at t = {t} s (step {k}): {e}").into())
             .and_then(|()| {
-                self.run
-                    .link
+                self.member
+                    .link()
                     .ask(k, t, self.sample.y)
                     .map_err(|e| Error::from(format!("controller at step {k}: {e}")))
             });
@@ -107,8 +118,8 @@ impl<'a> Going<'a> {
     fn apply(&mut self) {
         let (k, t, n) = (self.k, self.t(), self.reply.u.len());
         let applied = self
-            .run
-            .link
+            .member
+            .link()
             .answer(&mut self.reply)
             .map_err(|e| Error::from(format!("controller at step {k}: {e}")))
             .and_then(|()| {
@@ -121,16 +132,16 @@ impl<'a> Going<'a> {
                     .into());
                 }
                 self.trace.push(t, &self.sample, &self.reply);
-                self.run
-                    .plant
-                    .step(t, self.run.h, &self.reply.u)
+                self.member
+                    .plant()
+                    .step(t, self.at.h, &self.reply.u)
                     .map_err(|e| format!("plant step at t = {t} s (step {k}): {e}").into())
             });
         match applied {
             Err(e) => self.end(Some(e)),
             Ok(()) => {
                 self.k += 1;
-                if self.k >= self.run.steps {
+                if self.k >= self.at.steps {
                     self.end(None);
                 }
             }
@@ -145,14 +156,28 @@ impl<'a> Going<'a> {
         ));
     }
 
-    fn outcome(self) -> Outcome {
+    fn outcome(self) -> (M, Outcome) {
         let (wall_time_s, cpu_time_s) = self.ended.unwrap_or_default();
-        Outcome {
+        let outcome = Outcome {
             trace: self.trace,
             error: self.error,
             wall_time_s,
             cpu_time_s,
-        }
+        };
+        (self.member, outcome)
+    }
+}
+
+/// A plant and a controller borrowed for [`run`].
+struct Pair<'a>(&'a mut dyn PlantLink, &'a mut dyn ControllerLink);
+
+impl Member for Pair<'_> {
+    fn plant(&mut self) -> &mut dyn PlantLink {
+        self.0
+    }
+
+    fn link(&mut self) -> &mut dyn ControllerLink {
+        self.1
     }
 }
 
@@ -167,16 +192,7 @@ pub fn run(
     label: &str,
 ) -> Outcome {
     let mut progress = Progress::new(label, steps);
-    let mut one = Going::new(Lockstep {
-        plant,
-        link,
-        t0,
-        h,
-        steps,
-    });
-    if steps == 0 {
-        one.end(None);
-    }
+    let mut one = Going::new(Pair(plant, link), Schedule { t0, h, steps });
     while one.going() {
         one.ask();
         if one.going() {
@@ -185,35 +201,48 @@ pub fn run(
         progress.update(one.k);
     }
     progress.finish();
-    one.outcome()
+    one.outcome().1
 }
 
-/// Runs several runs together from one thread: each round asks every run still going for its
-/// command, then applies them all. Controllers reached through one lane then get one message a
-/// round for all of them, and this thread wakes once a round, not once a run. Each run's
-/// outcome is what [`run`] gives it alone; its times run from the start to its own end.
-pub fn run_together(runs: Vec<Lockstep<'_>>) -> Vec<Outcome> {
-    let mut all: Vec<Going> = runs.into_iter().map(Going::new).collect();
-    for g in all.iter_mut().filter(|g| g.run.steps == 0) {
-        g.end(None);
-    }
-    let mut asked = Vec::with_capacity(all.len());
+/// Runs several runs together from one thread, each from the moment it arrives on `incoming`
+/// until it ends; returns when `incoming` is closed and every run has ended, each with its
+/// outcome, in the order they ended. Each round asks every run going for its command, then
+/// applies them all: controllers reached through one lane then get one message a round for all
+/// of them, and this thread wakes once a round, not once a run. A run's outcome is what [`run`]
+/// gives it alone; its times run from its arrival to its end.
+pub fn run_together<M: Member>(
+    incoming: std::sync::mpsc::Receiver<(M, Schedule)>,
+) -> Vec<(M, Outcome)> {
+    use std::sync::mpsc::TryRecvError;
+    let (mut going, mut ended): (Vec<Going<M>>, Vec<(M, Outcome)>) = (Vec::new(), Vec::new());
+    let mut open = true;
     loop {
-        asked.clear();
-        for (i, g) in all.iter_mut().enumerate().filter(|(_, g)| g.going()) {
-            g.ask();
-            if g.going() {
-                asked.push(i);
+        // New runs join between rounds; with none going, wait for one.
+        while open {
+            let next = if going.is_empty() {
+                incoming.recv().map_err(|_| TryRecvError::Disconnected)
+            } else {
+                incoming.try_recv()
+            };
+            match next {
+                Ok((member, at)) => going.push(Going::new(member, at)),
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => open = false,
             }
         }
-        if asked.is_empty() {
-            break;
+        if going.is_empty() {
+            return ended;
         }
-        for &i in &asked {
-            all[i].apply();
+        for g in going.iter_mut().filter(|g| g.going()) {
+            g.ask();
         }
+        for g in going.iter_mut().filter(|g| g.going()) {
+            g.apply();
+        }
+        let (done, rest): (Vec<_>, Vec<_>) = going.into_iter().partition(|g| !g.going());
+        going = rest;
+        ended.extend(done.into_iter().map(Going::outcome));
     }
-    all.into_iter().map(Going::outcome).collect()
 }
 
 /// A one-line progress report on stderr, only when it is a terminal.

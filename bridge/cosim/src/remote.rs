@@ -131,6 +131,16 @@ pub struct RemoteController {
     session: Session,
 }
 
+/// Most controller tokens remembered while one controller plans (more are dropped).
+const MAX_SEEN: usize = 1024;
+
+/// A controller's answer to a start.
+enum Offer {
+    Planned(PlanSummary, Option<String>),
+    Busy,
+    Gone,
+}
+
 /// A measurement sent, awaiting its command.
 struct Asked {
     k: u64,
@@ -405,6 +415,8 @@ impl RemoteController {
         let deadline = Instant::now() + duration(timeouts.controller);
         let mut waiting: Vec<String> = Vec::new();
         let mut busy: Vec<String> = Vec::new();
+        // Tokens that came and went while a controller was being asked: looked at next.
+        let mut seen: Vec<Event> = Vec::new();
         loop {
             while let Some(cid) = waiting.pop() {
                 let seat = lanes
@@ -417,14 +429,18 @@ impl RemoteController {
                     .put(protocol::controller_start(ns, &cid), start.encode())
                     .wait()
                     .map_err(|e| format!("publish: {e}"))?;
-                match self.wait_for_ready(&cid, scenario, duration(timeouts.plan))? {
-                    Some((plan, lane)) => {
+                let offer =
+                    self.wait_for_ready(&cid, scenario, duration(timeouts.plan), &mut seen)?;
+                match offer {
+                    Offer::Planned(plan, lane) => {
                         self.cid = cid;
                         // On the lane only if the controller says it serves it there.
                         self.seat = seat.filter(|s| lane.as_deref() == Some(s.lane()));
                         return Ok(plan);
                     }
-                    None => busy.push(cid),
+                    Offer::Busy => busy.push(cid),
+                    // Offered again only if its token comes back.
+                    Offer::Gone => {}
                 }
             }
             // All known controllers busy: offer the run to them again shortly.
@@ -434,13 +450,26 @@ impl RemoteController {
                 (Instant::now() + BUSY_RETRY).min(deadline)
             };
             let left = retry.saturating_duration_since(Instant::now());
-            match self.events.recv_timeout(left) {
+            let next = if seen.is_empty() {
+                self.events.recv_timeout(left)
+            } else {
+                Ok(seen.remove(0))
+            };
+            match next {
                 Ok(Event::Alive(key)) => {
                     let Some(cid) = protocol::controller_of(&key) else {
                         continue;
                     };
-                    if choice.is_none_or(|c| c == cid) && !busy.iter().any(|b| b == cid) {
+                    let known = busy.iter().chain(&waiting).any(|b| b == cid);
+                    if choice.is_none_or(|c| c == cid) && !known {
                         waiting.push(cid.to_owned());
+                    }
+                }
+                Ok(Event::Gone(key)) => {
+                    // A dead controller is never offered the run again (it would not answer).
+                    if let Some(cid) = protocol::controller_of(&key) {
+                        busy.retain(|b| b != cid);
+                        waiting.retain(|w| w != cid);
                     }
                 }
                 Ok(_) => continue,
@@ -463,14 +492,16 @@ impl RemoteController {
         }
     }
 
-    /// The plan of `cid` and the lane it serves the run on, or `None` when it is busy or went
-    /// away.
+    /// What `cid` made of the run's start: its plan and the lane it serves the run on, busy, or
+    /// gone. Other controllers' tokens seen meanwhile are kept in `events`, in order, for the
+    /// caller's next offers.
     fn wait_for_ready(
         &mut self,
         cid: &str,
         scenario: &Scenario,
         timeout: Duration,
-    ) -> Result<Option<(PlanSummary, Option<String>)>, StartError> {
+        others: &mut Vec<Event>,
+    ) -> Result<Offer, StartError> {
         let deadline = Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
@@ -488,20 +519,24 @@ impl RemoteController {
                                 "controller {cid}: an implausible plan: {e}"
                             ))
                         })?;
-                        return Ok(Some((plan, lane)));
+                        return Ok(Offer::Planned(plan, lane));
                     }
                     Ok(Message::Error {
                         run, code, message, ..
                     }) if run == self.run => {
                         if code == ErrorCode::Busy {
-                            return Ok(None);
+                            return Ok(Offer::Busy);
                         }
                         return Err(StartError::Refused(bounded(&message), code));
                     }
                     _ => continue,
                 },
                 Ok(Event::Gone(key)) if protocol::controller_of(&key) == Some(cid) => {
-                    return Ok(None)
+                    return Ok(Offer::Gone)
+                }
+                // Bounded: tokens come from the network.
+                Ok(e @ (Event::Alive(_) | Event::Gone(_))) if others.len() < MAX_SEEN => {
+                    others.push(e)
                 }
                 Ok(_) => continue,
                 Err(_) => {
