@@ -624,9 +624,11 @@ fn a_heavy_plan_neither_delays_another_run_nor_outlives_its_budget() {
     assert!(log.contains("finished after 2000 steps"), "{log}");
 }
 
-/// A fake controller: a token, a start key, and `answer` for each message it gets.
-fn fake_controller(
-    answer: fn(Message) -> Option<Vec<u8>>,
+/// A hand-written controller `name` on a free loopback port: its token, and its start key and
+/// every run's measurements into the receiver that `serve` answers from, on a thread of its own.
+fn hand_written_controller(
+    name: &'static str,
+    serve: impl FnOnce(&zenoh::Session, mpsc::Receiver<Event>) + Send + 'static,
 ) -> (String, std::thread::JoinHandle<()>) {
     let port = transport::free_loopback_port().unwrap();
     let endpoint = format!("tcp/127.0.0.1:{port}");
@@ -638,17 +640,23 @@ fn fake_controller(
     let handle = std::thread::spawn(move || {
         let _token = session
             .liveliness()
-            .declare_token(protocol::controller_alive("default", "fake"))
+            .declare_token(protocol::controller_alive("default", name))
             .wait()
             .unwrap();
         let (tx, rx) = mpsc::channel();
-        let _a = transport::subscribe(
-            &session,
-            &protocol::controller_start("default", "fake"),
-            tx.clone(),
-        )
-        .unwrap();
+        let start = protocol::controller_start("default", name);
+        let _a = transport::subscribe(&session, &start, tx.clone()).unwrap();
         let _b = transport::subscribe(&session, "esaa/default/run/*/to_controller", tx).unwrap();
+        serve(&session, rx);
+    });
+    (endpoint, handle)
+}
+
+/// A fake controller: `answer` for each message it gets.
+fn fake_controller(
+    answer: fn(Message) -> Option<Vec<u8>>,
+) -> (String, std::thread::JoinHandle<()>) {
+    hand_written_controller("fake", move |session, rx| {
         while let Ok(e) = rx.recv_timeout(Duration::from_secs(15)) {
             let Event::Message(bytes) = e else { continue };
             let Ok(m) = Message::decode(&bytes) else {
@@ -662,8 +670,7 @@ fn fake_controller(
                     .unwrap();
             }
         }
-    });
-    (endpoint, handle)
+    })
 }
 
 /// A 1 s run of paper case 1 against a fake controller: it must fail (exit 1); its stderr and
@@ -812,23 +819,7 @@ fn equal_to_in_process(dir: &Path, file: &Path, endpoint: &str, tag: &str) -> f6
 /// A controller from before lanes: it plans for real and answers on each run's own keys, and
 /// its `ready` names no lane. Returns its endpoint; the thread ends after `runs` runs.
 fn laneless_controller(runs: usize) -> (String, std::thread::JoinHandle<()>) {
-    let port = transport::free_loopback_port().unwrap();
-    let endpoint = format!("tcp/127.0.0.1:{port}");
-    let net = Network {
-        listen: vec![endpoint.clone()],
-        ..Network::default()
-    };
-    let session = transport::open(&net).unwrap();
-    let handle = std::thread::spawn(move || {
-        let _token = session
-            .liveliness()
-            .declare_token(protocol::controller_alive("default", "old"))
-            .wait()
-            .unwrap();
-        let (tx, rx) = mpsc::channel();
-        let start = protocol::controller_start("default", "old");
-        let _a = transport::subscribe(&session, &start, tx.clone()).unwrap();
-        let _b = transport::subscribe(&session, "esaa/default/run/*/to_controller", tx).unwrap();
+    hand_written_controller("old", move |session, rx| {
         let mut serving = std::collections::HashMap::new();
         let mut finished = 0;
         while finished < runs {
@@ -878,8 +869,7 @@ fn laneless_controller(runs: usize) -> (String, std::thread::JoinHandle<()>) {
             let key = protocol::to_master("default", reply.run());
             session.put(key, reply.encode()).wait().unwrap();
         }
-    });
-    (endpoint, handle)
+    })
 }
 
 /// Runs `sweep` co-simulated through `endpoint` (3 in flight) and in process; the first `runs`
