@@ -817,7 +817,9 @@ fn equal_to_in_process(dir: &Path, file: &Path, endpoint: &str, tag: &str) -> f6
 }
 
 /// A controller from before lanes: it plans for real and answers on each run's own keys, and
-/// its `ready` names no lane. Returns its endpoint; the thread ends after `runs` runs.
+/// its `ready` names no lane. Returns its endpoint; the thread ends once `runs` runs are
+/// over, each when its master says `stop` (after its last command arrived: a controller gone
+/// before then would fail it).
 fn laneless_controller(runs: usize) -> (String, std::thread::JoinHandle<()>) {
     hand_written_controller("old", move |session, rx| {
         let mut serving = std::collections::HashMap::new();
@@ -834,7 +836,7 @@ fn laneless_controller(runs: usize) -> (String, std::thread::JoinHandle<()>) {
                     ..
                 }) => {
                     let planned = esaa_cosim::run::plan_run(&scenario, plant.steps).unwrap();
-                    serving.insert(run.clone(), (planned.controller, plant.steps));
+                    serving.insert(run.clone(), planned.controller);
                     Message::Ready {
                         v: VERSION,
                         run,
@@ -850,9 +852,7 @@ fn laneless_controller(runs: usize) -> (String, std::thread::JoinHandle<()>) {
                     y,
                     ..
                 }) => {
-                    let (controller, steps) = serving.get_mut(&run).unwrap();
-                    finished += usize::from(step + 1 == *steps);
-                    let c = controller.tick(step, y).unwrap();
+                    let c = serving.get_mut(&run).unwrap().tick(step, y).unwrap();
                     Message::Command {
                         v: VERSION,
                         run,
@@ -863,6 +863,10 @@ fn laneless_controller(runs: usize) -> (String, std::thread::JoinHandle<()>) {
                         y_hat: c.y_hat,
                         y_ref: c.y_ref,
                     }
+                }
+                Ok(Message::Stop { run, .. }) => {
+                    finished += usize::from(serving.remove(&run).is_some());
+                    continue;
                 }
                 _ => continue,
             };
