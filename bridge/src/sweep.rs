@@ -520,6 +520,12 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
         .prefix("esaa-sweep-")
         .tempdir()
         .map_err(|e| (format!("temporary folder: {e}"), false))?;
+    // Co-simulated, runs go in groups stepped together by one thread each (one lane per
+    // group and controller); in process, one run a thread.
+    let (workers, group) = match via {
+        Via::InProcess => (settings.in_flight, 1),
+        Via::Cosim { .. } => groups(settings.in_flight),
+    };
     let cosim = match via {
         Via::InProcess => None,
         Via::Cosim {
@@ -531,7 +537,7 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
             // other runs and zenoh's threads (8 in flight on 2 CPUs: minutes instead of 5 s);
             // up to one per CPU they help (2 on 2: 9 500 instead of 7 000 steps/s).
             let mut timeouts = *timeouts;
-            if groups(settings.in_flight).0 > esaa_cosim::remote::cpus() {
+            if workers > esaa_cosim::remote::cpus() {
                 timeouts.spin_us = 0;
             }
             let options = CosimOptions {
@@ -568,12 +574,6 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
     let queue = Mutex::new(todo);
     let failed = Mutex::new(Vec::new());
     let ran = std::sync::atomic::AtomicUsize::new(0);
-    // Co-simulated, runs go in groups stepped together by one thread each (one lane per
-    // group and controller); in process, one run a thread.
-    let (workers, group) = match &cosim {
-        Some(_) => groups(settings.in_flight),
-        None => (settings.in_flight, 1),
-    };
     std::thread::scope(|scope| {
         for w in 0..workers {
             // Each group on a local controller of its own where there are several.

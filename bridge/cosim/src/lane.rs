@@ -96,31 +96,23 @@ impl Lane {
         )?;
         let subscriber = {
             let (state, id) = (state.clone(), id.clone());
-            session
-                .declare_subscriber(protocol::lane_to_master(ns, cid, &id))
-                .callback(move |sample| {
-                    let payload = sample.payload();
-                    if payload.len() > protocol::MAX_MESSAGE {
-                        return;
+            let key = protocol::lane_to_master(ns, cid, &id);
+            let deliver = move |_: &str, bytes: &[u8]| {
+                // Anything else is ignored here; each run checks its own command.
+                let Ok(Batch::Commands { lane, items, .. }) = Batch::decode(bytes) else {
+                    return;
+                };
+                if lane != id {
+                    return;
+                }
+                let state = lock(&state);
+                for item in items {
+                    if let Some(tx) = state.members.get(&item.run) {
+                        let _ = tx.send(Event::Decoded(Box::new(item.into_message())));
                     }
-                    // Anything else is ignored here; each run checks its own command.
-                    let Ok(Batch::Commands { lane, items, .. }) =
-                        Batch::decode(&payload.to_bytes())
-                    else {
-                        return;
-                    };
-                    if lane != id {
-                        return;
-                    }
-                    let state = lock(&state);
-                    for item in items {
-                        if let Some(tx) = state.members.get(&item.run) {
-                            let _ = tx.send(Event::Decoded(Box::new(item.into_message())));
-                        }
-                    }
-                })
-                .wait()
-                .map_err(|e| format!("subscribe: {e}"))?
+                }
+            };
+            crate::transport::on_messages(session, &key, deliver, |_, _| {})?
         };
         Ok(Self {
             id,

@@ -188,38 +188,19 @@ struct WatchState {
 impl Watch {
     fn new(session: &Session, ns: &str) -> Result<Self, String> {
         let state: Arc<Mutex<WatchState>> = Arc::default();
-        let (tx, rx) = mpsc::channel();
-        let subscriber =
-            transport::watch_liveliness(session, &protocol::controllers_alive(ns), tx)?;
-        // Fanned out from a thread of its own: zenoh's callback only queues.
         let fan = state.clone();
-        std::thread::Builder::new()
-            .name("esaa-watch".into())
-            .spawn(move || {
-                while let Ok(event) = rx.recv() {
-                    let mut st = fan.lock().unwrap_or_else(|p| p.into_inner());
-                    let key = match &event {
-                        Event::Alive(k) => {
-                            st.alive.insert(k.clone());
-                            k.clone()
-                        }
-                        Event::Gone(k) => {
-                            st.alive.remove(k);
-                            k.clone()
-                        }
-                        _ => continue,
-                    };
-                    let alive = matches!(event, Event::Alive(_));
-                    for (_, tx) in &st.runs {
-                        let _ = tx.send(if alive {
-                            Event::Alive(key.clone())
-                        } else {
-                            Event::Gone(key.clone())
-                        });
-                    }
+        let subscriber =
+            transport::on_liveliness(session, &protocol::controllers_alive(ns), move |event| {
+                let mut st = fan.lock().unwrap_or_else(|p| p.into_inner());
+                match &event {
+                    Event::Alive(k) => st.alive.insert(k.clone()),
+                    Event::Gone(k) => st.alive.remove(k),
+                    _ => return,
+                };
+                for (_, tx) in &st.runs {
+                    let _ = tx.send(event.clone());
                 }
-            })
-            .map_err(|e| format!("cannot start a thread: {e}"))?;
+            })?;
         Ok(Self {
             state,
             _subscriber: subscriber,

@@ -123,7 +123,7 @@ impl Network {
 }
 
 /// What a side's receive loop can see.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub enum Event {
     /// A payload on this side's message key.
     Message(Vec<u8>),
@@ -223,30 +223,51 @@ pub fn lockstep_publisher(
         .map_err(|e| format!("publisher: {e}"))
 }
 
-/// Messages on `key` into `tx`; one over [`MAX_MESSAGE`](crate::protocol::MAX_MESSAGE) is
-/// dropped before it is copied. Lives as long as the returned subscriber.
-pub fn subscribe(
+/// Messages on `key`, each handed with its key to `take` on zenoh's thread; one over
+/// [`MAX_MESSAGE`](crate::protocol::MAX_MESSAGE) is not copied: `too_large` gets its key and
+/// size instead. Lives as long as the returned subscriber.
+pub fn on_messages(
     session: &Session,
     key: &str,
-    tx: mpsc::Sender<Event>,
+    take: impl Fn(&str, &[u8]) + Send + Sync + 'static,
+    too_large: impl Fn(&str, usize) + Send + Sync + 'static,
 ) -> Result<zenoh::pubsub::Subscriber<()>, String> {
     session
         .declare_subscriber(key)
         .callback(move |sample| {
-            let payload = sample.payload();
-            if payload.len() <= crate::protocol::MAX_MESSAGE {
-                let _ = tx.send(Event::Message(payload.to_bytes().into_owned()));
+            let (key, payload) = (sample.key_expr().as_str(), sample.payload());
+            if payload.len() > crate::protocol::MAX_MESSAGE {
+                too_large(key, payload.len());
+            } else {
+                take(key, &payload.to_bytes());
             }
         })
         .wait()
         .map_err(|e| format!("subscribe {key}: {e}"))
 }
 
-/// Liveliness changes of the tokens matching `pattern` (those already there included), into `tx`.
-pub fn watch_liveliness(
+/// Messages on `key` into `tx` ([`on_messages`]; one too large is dropped).
+pub fn subscribe(
+    session: &Session,
+    key: &str,
+    tx: mpsc::Sender<Event>,
+) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+    on_messages(
+        session,
+        key,
+        move |_, bytes| {
+            let _ = tx.send(Event::Message(bytes.to_vec()));
+        },
+        |_, _| {},
+    )
+}
+
+/// Liveliness changes of the tokens matching `pattern` (those already there included), each
+/// handed to `on` on zenoh's thread.
+pub fn on_liveliness(
     session: &Session,
     pattern: &str,
-    tx: mpsc::Sender<Event>,
+    on: impl Fn(Event) + Send + Sync + 'static,
 ) -> Result<zenoh::pubsub::Subscriber<()>, String> {
     session
         .liveliness()
@@ -254,13 +275,24 @@ pub fn watch_liveliness(
         .history(true)
         .callback(move |sample| {
             let key = sample.key_expr().to_string();
-            let _ = tx.send(match sample.kind() {
+            on(match sample.kind() {
                 SampleKind::Put => Event::Alive(key),
                 SampleKind::Delete => Event::Gone(key),
             });
         })
         .wait()
         .map_err(|e| format!("watch {pattern}: {e}"))
+}
+
+/// Liveliness changes into `tx` ([`on_liveliness`]).
+pub fn watch_liveliness(
+    session: &Session,
+    pattern: &str,
+    tx: mpsc::Sender<Event>,
+) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+    on_liveliness(session, pattern, move |e| {
+        let _ = tx.send(e);
+    })
 }
 
 /// A free TCP port on loopback for a child controller to listen on.

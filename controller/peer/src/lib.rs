@@ -333,21 +333,12 @@ fn bounded_subscriber(
     take: impl Fn(&str, &[u8]) + Send + Sync + 'static,
 ) -> Result<Subscriber<()>, String> {
     let ignored = ignored.clone();
-    session
-        .declare_subscriber(key)
-        .callback(move |sample| {
-            let (key, payload) = (sample.key_expr().as_str(), sample.payload());
-            if payload.len() > protocol::MAX_MESSAGE {
-                let n = payload.len();
-                return ignored
-                    .lock()
-                    .unwrap_or_else(|p| p.into_inner())
-                    .note(|| format!("{}: a message of {n} bytes", bounded(key)));
-            }
-            take(key, &payload.to_bytes());
-        })
-        .wait()
-        .map_err(|e| format!("subscribe {key}: {e}"))
+    transport::on_messages(session, key, take, move |key, n| {
+        ignored
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .note(|| format!("{}: a message of {n} bytes", bounded(key)))
+    })
 }
 
 /// The runs served on lanes and each lane's publisher, shared by the main loop (which adds and
