@@ -4,6 +4,7 @@
 //! Sign convention: u = -K Z, Z = [z; r] the augmented (estimated) state. Actuators are 0-based
 //! in code and 1-based in everything a user reads.
 
+mod crew;
 pub mod estimator;
 mod plan;
 mod reference;

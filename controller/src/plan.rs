@@ -1,7 +1,8 @@
 //! Everything decided before the first control tick: Phase 1, the Phase 2 schedule, and a
 //! solved tracker for every set that is ever active (each overlap union included).
 
-use crate::selection::{phase1_batched, phase2, Phase1, Schedule, SelectionError};
+use crate::crew::{with_crew, Crew};
+use crate::selection::{kmax, phase1_batched, phase2, Phase1, Schedule, SelectionError};
 use crate::solvers::SolveError;
 use crate::{Design, InvalidSetting, Mode, Reference, Selection, Tracker, TrackingProblem};
 use esaa_model::Lti;
@@ -113,44 +114,59 @@ impl<'a> Trackers<'a> {
         }
     }
 
-    /// Phase 1, each greedy step's candidates solved in parallel (rayon's pool: every core),
-    /// stopped once [`TrackingProblem::floor`] proves no larger k can win.
+    /// Phase 1, each greedy step's candidates solved in parallel by a [`Crew`] on rayon's pool
+    /// (every core), stopped once [`TrackingProblem::floor`] proves no larger k can win. The
+    /// floor needs the full set's tracker: it is solved with the first step's candidates (a
+    /// free slot when their number is odd, one solve's time otherwise, never worse than alone).
     fn phase1(&mut self, beta: f64) -> Result<Phase1, PlanError> {
         let n = self.problem.actuators();
-        let memo = std::cell::RefCell::new(self);
-        phase1_batched(
-            n,
-            beta,
-            |trials| memo.borrow_mut().costs(trials),
-            |set| memo.borrow_mut().floor(set).map(Some),
-        )
+        let all: Vec<usize> = (0..n).collect();
+        let mut alongside = (kmax(n) > 1).then_some(all);
+        let (problem, deadline) = (self.problem, self.budget.deadline);
+        let solve = |set: Vec<usize>| solve_within(problem, deadline, &set);
+        with_crew(&solve, |crew| {
+            let memo = std::cell::RefCell::new(self);
+            phase1_batched(
+                n,
+                beta,
+                |trials| memo.borrow_mut().costs(crew, trials, alongside.take()),
+                |set, needed| memo.borrow_mut().floor(set, needed),
+            )
+        })
     }
 
-    /// The lower bound on J*(G) for every G ⊇ `set`: see [`TrackingProblem::floor`].
-    fn floor(&mut self, set: &[usize]) -> Result<f64, PlanError> {
+    /// The lower bound on J*(G) for every G ⊇ `set` (see [`TrackingProblem::floor`]), or
+    /// `None` when it cannot exceed `needed`: it is at most J*(full), so the eigenvalue work is
+    /// skipped whenever J*(full) itself falls short.
+    fn floor(&mut self, set: &[usize], needed: f64) -> Result<Option<f64>, PlanError> {
         let all: Vec<usize> = (0..self.problem.actuators()).collect();
         let full = self.tracker(&all)?;
+        if full.cost <= needed {
+            return Ok(None);
+        }
         let part = self.tracker(set)?;
-        Ok(self.problem.floor(&part, &full))
+        Ok(Some(self.problem.floor(&part, &full)))
     }
 
     fn solve(&self, set: &[usize]) -> Result<Tracker, PlanError> {
         solve_within(self.problem, self.budget.deadline, set)
     }
 
-    /// The costs of `sets`, those not solved yet solved in parallel; the first error in order.
-    fn costs(&mut self, sets: &[Vec<usize>]) -> Result<Vec<f64>, PlanError> {
-        use rayon::prelude::*;
-        let missing: Vec<&Vec<usize>> = sets
+    /// The costs of `sets`, those not solved yet solved by `crew`, with `alongside` (kept,
+    /// not costed); the first error in order.
+    fn costs(
+        &mut self,
+        crew: &Crew<'_, Vec<usize>, Result<Tracker, PlanError>>,
+        sets: &[Vec<usize>],
+        alongside: Option<Vec<usize>>,
+    ) -> Result<Vec<f64>, PlanError> {
+        let missing: Vec<Vec<usize>> = sets
             .iter()
+            .chain(alongside.as_ref())
             .filter(|s| !self.costs.contains_key(s.as_slice()))
+            .cloned()
             .collect();
-        let (problem, deadline) = (self.problem, self.budget.deadline);
-        let solved: Vec<Result<Tracker, PlanError>> = missing
-            .par_iter()
-            .map(|s| solve_within(problem, deadline, s))
-            .collect();
-        for t in solved {
+        for t in crew.map(missing) {
             self.keep(t?);
         }
         Ok(sets.iter().map(|s| self.costs[s.as_slice()]).collect())

@@ -7,5 +7,5 @@
 mod phase1;
 mod phase2;
 
-pub use phase1::{phase1, phase1_batched, phase1_restart, Phase1, Phase1Step};
+pub use phase1::{kmax, phase1, phase1_batched, phase1_restart, Phase1, Phase1Step};
 pub use phase2::{phase2, Schedule, SelectionError, Window};

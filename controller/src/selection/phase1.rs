@@ -42,7 +42,7 @@ pub fn phase1<E>(
         n,
         beta,
         |trials| trials.iter().map(|t| cost(t)).collect(),
-        |_| Ok(None),
+        |_, _| Ok(None),
     )
 }
 
@@ -50,17 +50,18 @@ pub fn phase1<E>(
 /// trial set, in order), which may evaluate them in parallel: they are independent. The result
 /// is the same whatever the evaluation order; an error is the first in candidate order.
 ///
-/// `floor(set)` may return a proven lower bound on J*(G) for every G that contains `set` (the
-/// greedy set of the step just taken). The greedy sets are nested, so
+/// `floor(set, needed)` may return a proven lower bound on J*(G) for every G that contains
+/// `set` (the greedy set of the step just taken). The greedy sets are nested, so
 /// every later step's total is at least floor + beta (k + 1): once that exceeds the best total
 /// so far, no later k can be K* (ties go to the smallest k) and the search stops there. The
 /// steps computed are exactly those of the full search. `floor` is only asked when it could
-/// stop the search: its bound never exceeds `cost` itself.
+/// stop the search (its bound never exceeds `cost` itself), and told the bound it must exceed
+/// to stop it, `needed`, so that it may return `None` at once when its bound cannot.
 pub fn phase1_batched<E>(
     n: usize,
     beta: f64,
     mut costs: impl FnMut(&[Vec<usize>]) -> Result<Vec<f64>, E>,
-    mut floor: impl FnMut(&[usize]) -> Result<Option<f64>, E>,
+    mut floor: impl FnMut(&[usize], f64) -> Result<Option<f64>, E>,
 ) -> Result<Phase1, E> {
     let mut set: Vec<usize> = Vec::new();
     let mut steps: Vec<Phase1Step> = Vec::new();
@@ -99,7 +100,7 @@ pub fn phase1_batched<E>(
         // Every later total is at least floor + beta (k + 1) <= performance + beta (k + 1).
         let next = beta * (k + 1) as f64;
         if k < kmax(n) && performance + next > best_total {
-            if let Some(f) = floor(&set)? {
+            if let Some(f) = floor(&set, best_total - next)? {
                 if f + next > best_total {
                     return Ok(Phase1 {
                         floor: Some(f),
@@ -277,7 +278,7 @@ mod tests {
             let cost = random_cost(&mut rng, n, 0.05);
             let beta = rng.random_range(0.0..1.0);
             let full = phase1(n, beta, |s| Ok::<_, Infallible>(cost(s))).unwrap();
-            let floor = |part: &[usize]| {
+            let floor = |part: &[usize], _| {
                 let least = (0u32..1 << n)
                     .map(|m| (0..n).filter(|i| m >> i & 1 == 1).collect::<Vec<_>>())
                     .filter(|g| part.iter().all(|i| g.contains(i)))

@@ -1,7 +1,7 @@
 //! Continuous algebraic Riccati equation A'X + XA - X B R^-1 B' X + Q = 0.
 
 use super::dense::{lstsq, mul, mul_to_scaled, view};
-use super::lyapunov::{is_hurwitz, lyap};
+use super::lyapunov::{contracts, is_hurwitz, lyap};
 use super::sda::{sda, Cayley};
 use super::sign::sign_iteration;
 use super::{accepted, asymmetry, check_shape, relative, symmetrize, SolveError};
@@ -119,7 +119,7 @@ impl CareFamily {
         let (a, q) = (&self.a, &self.q);
         if let Some(cayley) = &self.cayley {
             if let Some((x, steps)) = sda(a, s, Some(d), cayley) {
-                if let Ok(done) = refine_and_verify(a, s, d, q, x, steps, Some(cayley.gamma)) {
+                if let Ok(done) = refine_and_verify(a, s, d, q, x, steps, Some(cayley)) {
                     return Ok(done);
                 }
             }
@@ -138,7 +138,7 @@ fn refine_and_verify(
     q: &DMatrix<f64>,
     mut x: DMatrix<f64>,
     mut iterations: usize,
-    shift: Option<f64>,
+    cayley: Option<&Cayley>,
 ) -> Result<(DMatrix<f64>, usize, f64), SolveError> {
     let stage = "care";
     let raw_asymmetry = asymmetry(&x);
@@ -163,15 +163,17 @@ fn refine_and_verify(
         x = next;
         residual = next_residual;
     }
-    // A - S X = A - D (X D)'.
-    let mut acl = a.clone();
-    mul_to_scaled(
-        &mut acl,
-        view(d),
-        view(&mul(view(&x), view(d))).transpose(),
-        -1.0,
-    );
-    let stable = is_hurwitz(&acl, shift);
+    // A - S X = A - D (X D)': its Cayley transform by a rank-k update where A's is known,
+    // else the general certificate.
+    let xd = mul(view(&x), view(d));
+    let stable = cayley
+        .and_then(|c| c.closed_loop(d, &xd))
+        .is_some_and(contracts)
+        || {
+            let mut acl = a.clone();
+            mul_to_scaled(&mut acl, view(d), view(&xd).transpose(), -1.0);
+            is_hurwitz(&acl, cayley.map(|c| c.gamma))
+        };
     if !accepted(residual) || raw_asymmetry > 1e-6 || !stable {
         return Err(SolveError::Unverified {
             stage,
@@ -280,6 +282,23 @@ mod tests {
     }
 
     #[test]
+    fn the_anti_stabilising_root_is_refused_by_the_closed_loops_certificate() {
+        // 2 a x - b² x² / r + q = 0 has two roots; the smaller leaves a - b² x / r > 0.
+        let (a, b, q, r): (f64, f64, f64, f64) = (-2.0, 0.5, 3.0, 0.01);
+        let root = |sign: f64| r * (a + sign * (a * a + b * b * q / r).sqrt()) / (b * b);
+        let cayley = Cayley::new(&scalar(a), &scalar(q), None).unwrap();
+        let d = scalar(b / r.sqrt());
+        let s = &d * d.transpose();
+        let verify =
+            |x: f64| refine_and_verify(&scalar(a), &s, &d, &scalar(q), scalar(x), 0, Some(&cayley));
+        assert!(verify(root(1.0)).is_ok());
+        assert!(matches!(
+            verify(root(-1.0)),
+            Err(SolveError::Unverified { stable: false, .. })
+        ));
+    }
+
+    #[test]
     fn unstabilisable_input_is_a_typed_failure() {
         // An unstable mode that B cannot reach.
         let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
@@ -351,6 +370,19 @@ mod tests {
             prop_assert!(is_hurwitz(&(&a - &b * &sol.k), None));
             // Stabilising solution of a CARE with Q > 0 is positive definite.
             prop_assert!(sol.x.clone().cholesky().is_some());
+        }
+
+        #[test]
+        fn the_closed_loops_cayley_transform_by_woodbury_is_the_direct_one((a, b, q) in (1usize..8, 1usize..4).prop_flat_map(|(n, m)| system(n, m))) {
+            let Some(cayley) = Cayley::new(&a, &q, None) else { return Ok(()) };
+            let sol = care(&a, &b, &q, &DMatrix::identity(b.ncols(), b.ncols())).unwrap();
+            let n = a.nrows();
+            let acl = &a - &b * b.transpose() * &sol.x;
+            let shifted = |g: f64| &acl + DMatrix::identity(n, n) * g;
+            let direct = crate::solvers::dense::lu_solve(&shifted(-cayley.gamma), &shifted(cayley.gamma)).unwrap();
+            let t = cayley.closed_loop(&b, &(&sol.x * &b)).unwrap();
+            prop_assert!((&t - &direct).norm() <= 1e-9 * direct.norm().max(1.0), "{t} vs {direct}");
+            prop_assert!(contracts(t));
         }
 
         #[test]

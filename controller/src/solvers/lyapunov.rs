@@ -210,7 +210,13 @@ fn cayley_certifies_hurwitz(a: &DMatrix<f64>, shift: Option<f64>) -> bool {
     if !lu_solve_in_place(&minus, &mut t) {
         return false;
     }
-    let mut square = DMatrix::zeros(a.nrows(), a.ncols());
+    contracts(t)
+}
+
+/// Whether the powers of `t` prove rho(t) < 1: some ||t^(2^k)||_F < 1/2 (rho^(2^k) is at most
+/// that norm), within [`MAX_SQUARINGS`].
+pub(crate) fn contracts(mut t: DMatrix<f64>) -> bool {
+    let mut square = DMatrix::zeros(t.nrows(), t.ncols());
     for _ in 0..MAX_SQUARINGS {
         let norm = t.norm();
         if !norm.is_finite() {

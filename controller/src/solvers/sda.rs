@@ -57,6 +57,31 @@ impl Cayley {
     }
 }
 
+impl Cayley {
+    /// The Cayley transform T = (A_cl - gI)^-1 (A_cl + gI) = I + 2g (A_cl - gI)^-1 of the
+    /// closed loop A_cl = A - D W' (W = X D), from (A - gI)^-1 by Woodbury: with
+    /// P = (A - gI)^-1 D and the k x k C = I - W' P, (A_cl - gI)^-1 = (A - gI)^-1 + P C^-1 W'
+    /// (A - gI)^-1. Products of n² k flops where an LU of A_cl - gI costs n³. `None` when C is
+    /// singular (A_cl has the eigenvalue g, far off the stable half-plane).
+    pub(crate) fn closed_loop(&self, d: &DMatrix<f64>, w: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+        let n = self.am_inv.nrows();
+        let p = mul(view(&self.am_inv), view(d));
+        let wm = mul(view(w).transpose(), view(&self.am_inv));
+        let mut c = -mul(view(w).transpose(), view(&p));
+        for i in 0..c.nrows() {
+            c[(i, i)] += 1.0;
+        }
+        let c_inv_wm = c.lu().solve(&wm)?;
+        let two_g = 2.0 * self.gamma;
+        let mut t = &self.am_inv * two_g;
+        mul_to_scaled(&mut t, view(&p), view(&c_inv_wm), two_g);
+        for i in 0..n {
+            t[(i, i)] += 1.0;
+        }
+        t.iter().all(|v| v.is_finite()).then_some(t)
+    }
+}
+
 /// G_k = U U' and H_k = V V' are kept as thin factors while their ranks are at most
 /// n / LOW_RANK. A step with H factored costs about 6 n³ + 10 n² r flops instead of 17 n³ and
 /// needs no LU; with both factored, 2 n³ + O(n² (p + r)). n / 2 measured fastest on the paper
