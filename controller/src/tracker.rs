@@ -8,6 +8,7 @@
 //! P11, a Sylvester equation (A_g - S P11)' P12 + P12 F_g = C' Q H for the coupling, and a
 //! Lyapunov equation F_g' P22 + P22 F_g + H'QH - P12' S P12 = 0 for the reference block.
 
+use crate::solvers::dense::complex_inverse;
 use crate::solvers::{lyap, sylvester, sylvester_verified, CareFamily, SmallSide, SolveError};
 use crate::{Design, Reference};
 use esaa_model::Lti;
@@ -66,7 +67,7 @@ impl TrackingProblem {
                 .shifts()
                 .map(|s| {
                     let m = a_g.transpose().map(Complex::from) + DMatrix::identity(ns, ns) * s;
-                    let inv = m.try_inverse()?;
+                    let inv = complex_inverse(&m)?;
                     let b_inv = &b_t * &inv;
                     Some(ShiftedInverse { inv, b_inv })
                 })

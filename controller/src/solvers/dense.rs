@@ -102,6 +102,17 @@ pub(crate) fn lu_solve_in_place(a: &DMatrix<f64>, b: &mut DMatrix<f64>) -> bool 
     b.as_slice().iter().all(|v| v.is_finite())
 }
 
+/// The inverse of a complex matrix by LU with partial pivoting; `None` when it is not finite
+/// (singular). nalgebra's unblocked complex inverse took 60% of setting up Phase 1 at n = 10.
+pub(crate) fn complex_inverse(m: &DMatrix<c64>) -> Option<DMatrix<c64>> {
+    let lu = MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols()).partial_piv_lu();
+    let inv = lu.inverse();
+    let inv = DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| inv[(i, j)]);
+    inv.iter()
+        .all(|v| v.re.is_finite() && v.im.is_finite())
+        .then_some(inv)
+}
+
 /// The solution z of (A + d I) z = r for complex d and r, by complex LU with partial
 /// pivoting; `None` when it is not finite.
 pub(crate) fn shifted_complex_solve(a: &DMatrix<f64>, d: c64, r: &[c64]) -> Option<Vec<c64>> {
