@@ -61,9 +61,15 @@ impl Cayley {
     /// The Cayley transform T = (A_cl - gI)^-1 (A_cl + gI) = I + 2g (A_cl - gI)^-1 of the
     /// closed loop A_cl = A - D W' (W = X D), from (A - gI)^-1 by Woodbury: with
     /// P = (A - gI)^-1 D and the k x k C = I - W' P, (A_cl - gI)^-1 = (A - gI)^-1 + P C^-1 W'
-    /// (A - gI)^-1. Products of n² k flops where an LU of A_cl - gI costs n³. `None` when C is
-    /// singular (A_cl has the eigenvalue g, far off the stable half-plane).
-    pub(crate) fn closed_loop(&self, d: &DMatrix<f64>, w: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    /// (A - gI)^-1. Where A - gI is ill-conditioned (A has an eigenvalue near g) the update
+    /// cancels, so Y = (A_cl - gI)^-1 is only taken when ||(A_cl - gI) Y - I||_F <= 1e-8: one
+    /// product beside the LU and the two triangular solves it replaces. `None` otherwise.
+    pub(crate) fn closed_loop(
+        &self,
+        a: &DMatrix<f64>,
+        d: &DMatrix<f64>,
+        w: &DMatrix<f64>,
+    ) -> Option<DMatrix<f64>> {
         let n = self.am_inv.nrows();
         let p = mul(view(&self.am_inv), view(d));
         let wm = mul(view(w).transpose(), view(&self.am_inv));
@@ -72,13 +78,28 @@ impl Cayley {
             c[(i, i)] += 1.0;
         }
         let c_inv_wm = c.lu().solve(&wm)?;
-        let two_g = 2.0 * self.gamma;
-        let mut t = &self.am_inv * two_g;
-        mul_to_scaled(&mut t, view(&p), view(&c_inv_wm), two_g);
+        let mut y = self.am_inv.clone();
+        mul_to_scaled(&mut y, view(&p), view(&c_inv_wm), 1.0);
+        // (A_cl - gI) Y - I = A Y - g Y - D (W' Y) - I.
+        let mut check = mul(view(a), view(&y));
+        check -= &y * self.gamma;
+        mul_to_scaled(
+            &mut check,
+            view(d),
+            view(&mul(view(w).transpose(), view(&y))),
+            -1.0,
+        );
+        for i in 0..n {
+            check[(i, i)] -= 1.0;
+        }
+        if !(check.norm() <= 1e-8) {
+            return None;
+        }
+        let mut t = y * (2.0 * self.gamma);
         for i in 0..n {
             t[(i, i)] += 1.0;
         }
-        t.iter().all(|v| v.is_finite()).then_some(t)
+        Some(t)
     }
 }
 
