@@ -92,7 +92,8 @@ impl Cayley {
         for i in 0..n {
             check[(i, i)] -= 1.0;
         }
-        if !(check.norm() <= 1e-8) {
+        let miss = check.norm();
+        if miss.is_nan() || miss > 1e-8 {
             return None;
         }
         let mut t = y * (2.0 * self.gamma);
