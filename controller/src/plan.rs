@@ -160,13 +160,21 @@ impl<'a> Trackers<'a> {
         sets: &[Vec<usize>],
         alongside: Option<Vec<usize>>,
     ) -> Result<Vec<f64>, PlanError> {
-        let missing: Vec<Vec<usize>> = sets
+        let missing: Vec<&Vec<usize>> = sets
             .iter()
             .chain(alongside.as_ref())
             .filter(|s| !self.costs.contains_key(s.as_slice()))
-            .cloned()
             .collect();
-        for t in crew.map(missing) {
+        // Larger sets cost more: handed out first, so that a batch ends on a cheap solve.
+        let mut order: Vec<usize> = (0..missing.len()).collect();
+        order.sort_by_key(|&i| std::cmp::Reverse(missing[i].len()));
+        let solved = crew.map(order.iter().map(|&i| missing[i].clone()).collect());
+        let mut in_order: Vec<Option<Result<Tracker, PlanError>>> =
+            missing.iter().map(|_| None).collect();
+        for (i, t) in order.into_iter().zip(solved) {
+            in_order[i] = Some(t);
+        }
+        for t in in_order.into_iter().flatten() {
             self.keep(t?);
         }
         Ok(sets.iter().map(|s| self.costs[s.as_slice()]).collect())
