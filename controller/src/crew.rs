@@ -113,9 +113,10 @@ impl<T, R> Crew<'_, T, R> {
         }
     }
 
-    /// Takes one item of the current batch and does it; `false` when none is left.
+    /// Takes one item of the current batch and does it; `false` when none is left, or the
+    /// driver has gone (a batch it abandoned is not finished for nobody).
     fn work_one(&self) -> bool {
-        if self.open.load(Ordering::Acquire) == 0 {
+        if self.open.load(Ordering::Acquire) == 0 || self.finished.load(Ordering::Acquire) {
             return false;
         }
         let (index, item) = {
