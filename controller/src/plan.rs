@@ -153,28 +153,22 @@ impl<'a> Trackers<'a> {
     }
 
     /// The costs of `sets`, those not solved yet solved by `crew`, with `alongside` (kept,
-    /// not costed); the first error in order.
+    /// not costed); the first error in order, `alongside`'s first. `alongside` (the full set)
+    /// costs the most and goes first, so that the batch ends on a cheaper solve; the
+    /// candidates of one step are all of one size.
     fn costs(
         &mut self,
         crew: &Crew<'_, Vec<usize>, Result<Tracker, PlanError>>,
         sets: &[Vec<usize>],
         alongside: Option<Vec<usize>>,
     ) -> Result<Vec<f64>, PlanError> {
-        let missing: Vec<&Vec<usize>> = sets
+        let missing: Vec<Vec<usize>> = alongside
             .iter()
-            .chain(alongside.as_ref())
+            .chain(sets)
             .filter(|s| !self.costs.contains_key(s.as_slice()))
+            .cloned()
             .collect();
-        // Larger sets cost more: handed out first, so that a batch ends on a cheap solve.
-        let mut order: Vec<usize> = (0..missing.len()).collect();
-        order.sort_by_key(|&i| std::cmp::Reverse(missing[i].len()));
-        let solved = crew.map(order.iter().map(|&i| missing[i].clone()).collect());
-        let mut in_order: Vec<Option<Result<Tracker, PlanError>>> =
-            missing.iter().map(|_| None).collect();
-        for (i, t) in order.into_iter().zip(solved) {
-            in_order[i] = Some(t);
-        }
-        for t in in_order.into_iter().flatten() {
+        for t in crew.map(missing) {
             self.keep(t?);
         }
         Ok(sets.iter().map(|s| self.costs[s.as_slice()]).collect())
