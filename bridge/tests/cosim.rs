@@ -377,6 +377,36 @@ impl Raw {
             .encode(),
         );
     }
+
+    /// Eve on a thread of her own: `forge` (which waits for what it answers) is called until
+    /// [`Attack::end`]; it says whether it forged anything.
+    fn attack(self, mut forge: impl FnMut(&Raw) -> bool + Send + 'static) -> Attack {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let thread = {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                let mut forged = 0u64;
+                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    forged += u64::from(forge(&self));
+                }
+                forged
+            })
+        };
+        Attack { stop, thread }
+    }
+}
+
+struct Attack {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: std::thread::JoinHandle<u64>,
+}
+
+impl Attack {
+    /// Stops the attack; how many times it forged.
+    fn end(self) -> u64 {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        self.thread.join().unwrap()
+    }
 }
 
 /// A lane's measurements: (run, step) each, the nonce 1000 step + the run's last letter.
@@ -935,49 +965,39 @@ fn forged_lane_commands_change_nothing() {
     let mut eve = Raw::connect(&peer.endpoint);
     let cid = eve.controller();
     eve.listen(&format!("esaa/default/controller/{cid}/lane/*/to_master"));
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let attacker = {
-        let stop = stop.clone();
-        std::thread::spawn(move || {
-            let mut forged = 0u64;
-            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
-                let Ok(Event::Message(bytes)) = eve.events.recv_timeout(Duration::from_millis(200))
-                else {
-                    continue;
-                };
-                let Ok(Batch::Commands { lane, items, .. }) = Batch::decode(&bytes) else {
-                    continue;
-                };
-                let key = protocol::lane_to_master("default", &cid, &lane);
-                let items = items
-                    .into_iter()
-                    .map(|c| protocol::Commanded {
-                        step: c.step + 1,
-                        nonce: 0,
-                        u: vec![1000.0; c.u.len()],
-                        active: vec![true; c.u.len()],
-                        ..c
-                    })
-                    .collect();
-                eve.put(
-                    &key,
-                    Batch::Commands {
-                        v: VERSION,
-                        lane,
-                        items,
-                    }
-                    .encode(),
-                );
-                eve.put(&key, b"\x00garbage".to_vec());
-                forged += 1;
+    let attack = eve.attack(move |eve| {
+        let Ok(Event::Message(bytes)) = eve.events.recv_timeout(Duration::from_millis(200)) else {
+            return false;
+        };
+        let Ok(Batch::Commands { lane, items, .. }) = Batch::decode(&bytes) else {
+            return false;
+        };
+        let key = protocol::lane_to_master("default", &cid, &lane);
+        let items = items
+            .into_iter()
+            .map(|c| protocol::Commanded {
+                step: c.step + 1,
+                nonce: 0,
+                u: vec![1000.0; c.u.len()],
+                active: vec![true; c.u.len()],
+                ..c
+            })
+            .collect();
+        eve.put(
+            &key,
+            Batch::Commands {
+                v: VERSION,
+                lane,
+                items,
             }
-            forged
-        })
-    };
+            .encode(),
+        );
+        eve.put(&key, b"\x00garbage".to_vec());
+        true
+    });
     let sweep = short_sweep(dir.path(), 3);
     sweep_equal_to_in_process(dir.path(), &sweep, &peer.endpoint, 3);
-    stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    assert!(attacker.join().unwrap() > 100, "the attack hardly ran");
+    assert!(attack.end() > 100, "the attack hardly ran");
 }
 
 #[test]
@@ -988,79 +1008,70 @@ fn forged_and_run_killing_messages_change_nothing() {
     let mut eve = Raw::connect(&peer.endpoint);
     let cid = eve.controller();
     eve.listen("esaa/default/run/*/to_master");
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let attacker = {
-        let stop = stop.clone();
-        std::thread::spawn(move || {
-            let mut forged = 0u64;
-            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
-                let Some(Message::Command {
-                    run, step, active, ..
-                }) = eve.next(Duration::from_millis(200))
-                else {
-                    continue;
-                };
-                let to_master = protocol::to_master("default", &run);
-                let to_controller = protocol::to_controller("default", &run);
-                // Injection: the next step's command, 1000 cN on the active set, at once.
-                let command = |step: u64, nonce: u64| Message::Command {
+    let attack = eve.attack(move |eve| {
+        let Some(Message::Command {
+            run, step, active, ..
+        }) = eve.next(Duration::from_millis(200))
+        else {
+            return false;
+        };
+        let to_master = protocol::to_master("default", &run);
+        let to_controller = protocol::to_controller("default", &run);
+        // Injection: the next step's command, 1000 cN on the active set, at once.
+        let command = |step: u64, nonce: u64| Message::Command {
+            v: VERSION,
+            run: run.clone(),
+            step,
+            nonce,
+            u: active
+                .iter()
+                .map(|&on| if on { 1000.0 } else { 0.0 })
+                .collect(),
+            active: active.clone(),
+            y_hat: 0.0,
+            y_ref: 0.0,
+        };
+        eve.put(&to_master, command(step + 1, 0).encode());
+        if step % 50 == 0 {
+            // The messages that each killed a run before.
+            eve.put(&to_master, b"\x00garbage".to_vec());
+            eve.put(&to_controller, b"{not json".to_vec());
+            let error = Message::Error {
+                v: VERSION,
+                run: run.clone(),
+                step: None,
+                code: protocol::ErrorCode::Other,
+                message: "forged".into(),
+            };
+            eve.put(&to_master, error.encode());
+            eve.put(
+                &to_controller,
+                Message::Stop {
                     v: VERSION,
                     run: run.clone(),
-                    step,
-                    nonce,
-                    u: active
-                        .iter()
-                        .map(|&on| if on { 1000.0 } else { 0.0 })
-                        .collect(),
-                    active: active.clone(),
-                    y_hat: 0.0,
-                    y_ref: 0.0,
-                };
-                eve.put(&to_master, command(step + 1, 0).encode());
-                forged += 1;
-                if step % 50 == 0 {
-                    // The messages that each killed a run before.
-                    eve.put(&to_master, b"\x00garbage".to_vec());
-                    eve.put(&to_controller, b"{not json".to_vec());
-                    let error = Message::Error {
-                        v: VERSION,
-                        run: run.clone(),
-                        step: None,
-                        code: protocol::ErrorCode::Other,
-                        message: "forged".into(),
-                    };
-                    eve.put(&to_master, error.encode());
-                    eve.put(
-                        &to_controller,
-                        Message::Stop {
-                            v: VERSION,
-                            run: run.clone(),
-                        }
-                        .encode(),
-                    );
-                    eve.measure(&run, step + 1_000_000); // out of order, never current
-                    let start = Message::Start {
-                        v: VERSION,
-                        run: run.clone(),
-                        plant: PlantInfo {
-                            actuators: 10,
-                            dt: 1e-3,
-                            steps: 10,
-                            model: "x".into(),
-                        },
-                        scenario: Box::new(short(0)),
-                        lane: None,
-                    };
-                    eve.put(&protocol::controller_start("default", &cid), start.encode());
                 }
-            }
-            forged
-        })
-    };
+                .encode(),
+            );
+            eve.measure(&run, step + 1_000_000); // out of order, never current
+            let start = Message::Start {
+                v: VERSION,
+                run: run.clone(),
+                plant: PlantInfo {
+                    actuators: 10,
+                    dt: 1e-3,
+                    steps: 10,
+                    model: "x".into(),
+                },
+                scenario: Box::new(short(0)),
+                lane: None,
+            };
+            eve.put(&protocol::controller_start("default", &cid), start.encode());
+        }
+        true
+    });
     let file = case(dir.path(), 4, 2.0, false);
     let d = equal_to_in_process(dir.path(), &file, &peer.endpoint, "attacked");
-    stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    let forged = attacker.join().unwrap();
+    let forged = attack.end();
     assert!(forged > 1000, "the attacker forged only {forged} commands");
     assert!(
         d <= 1e-9,
