@@ -175,7 +175,7 @@ enum Link {
 
 impl Link {
     /// For co-simulation, one session and one controller child (unless the user named the
-    /// network) serve every run.
+    /// network) serve every run, one at a time: the child's capacity is 1.
     fn new(args: &LinkArgs) -> Result<Self, String> {
         if args.in_process {
             return Ok(Link::InProcess);
@@ -190,7 +190,7 @@ impl Link {
             .tempdir()
             .map_err(|e| format!("temporary folder: {e}"))?;
         Ok(Link::Cosim {
-            master: Box::new(Master::open(&args.network, 1, esaa_peer::CAPACITY)?),
+            master: Box::new(Master::open(&args.network, 1, 1)?),
             options,
             work,
         })
@@ -226,7 +226,17 @@ fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
         .format_timestamp(None)
         .init();
-    match Cli::parse().action {
+    let action = Cli::parse().action;
+    // Before any thread starts: commands that step one run at a time get zenoh's I/O on one
+    // thread; a controller by its capacity.
+    match &action {
+        Action::Run { .. } | Action::Paper { seeds: 1, .. } => {
+            esaa_cosim::transport::one_io_thread()
+        }
+        Action::Controller { args } => args.prepare_process(),
+        _ => {}
+    }
+    match action {
         Action::Run { file, out, link } => match Scenario::load(&file) {
             Ok(s) => {
                 let dir = out.unwrap_or_else(|| Path::new("results").join(&s.name));

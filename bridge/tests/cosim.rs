@@ -99,6 +99,8 @@ impl Peer {
         let mut child = esaa()
             .args(["controller", "--listen", &endpoint])
             .args(extra)
+            // zenoh's threads as the command chooses them, whatever the test's environment.
+            .env_remove("ZENOH_RUNTIME")
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
@@ -168,6 +170,52 @@ fn master(file: &Path, endpoint: &str, out: &Path, extra: &[&str]) -> Child {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap()
+}
+
+/// The names of zenoh's runtime threads in process `pid` (rx-0, tx-0, ...), sorted.
+#[cfg(target_os = "linux")]
+fn zenoh_threads(pid: u32) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(format!("/proc/{pid}/task"))
+        .unwrap()
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("comm")).ok())
+        .map(|n| n.trim().to_owned())
+        .filter(|n| {
+            ["rx-", "tx-", "acc-", "app-", "net-"]
+                .iter()
+                .any(|p| n.starts_with(p))
+        })
+        .collect();
+    names.sort();
+    names
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_controller_of_capacity_one_does_all_its_zenoh_io_on_one_thread() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = case(dir.path(), 2, 0.05, false);
+    for capacity in ["1", "2"] {
+        let peer = Peer::start(&["--capacity", capacity]);
+        let out = dir.path().join(format!("out{capacity}"));
+        let o = master(&file, &peer.endpoint, &out, &[])
+            .wait_with_output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        // After a whole run: every runtime it needed has started its threads. Handed over,
+        // they are all tx's (its worker, and a blocking thread for zenoh's waits).
+        let threads = zenoh_threads(peer.child.as_ref().unwrap().id());
+        if capacity == "1" {
+            assert!(
+                !threads.is_empty() && threads.iter().all(|t| t.starts_with("tx-")),
+                "capacity 1: {threads:?}"
+            );
+        } else {
+            assert!(
+                threads.iter().any(|t| t.starts_with("rx-")) && threads.contains(&"tx-0".into()),
+                "capacity 2 keeps zenoh's pools: {threads:?}"
+            );
+        }
+    }
 }
 
 #[test]

@@ -123,10 +123,11 @@ fn main() {
     }
     pong.kill().unwrap();
     pong.wait().unwrap();
+    let mean = rtt.iter().sum::<f64>() / rtt.len() as f64;
     rtt.sort_by(f64::total_cmp);
     let q = |p: f64| rtt[((rtt.len() - 1) as f64 * p) as usize];
     println!(
-        "raw zenoh round trip over {} ({} B out, {} B back), {steps} samples: p50 {:.1} us, p90 {:.1} us, p99 {:.1} us",
+        "raw zenoh round trip over {} ({} B out, {} B back), {steps} samples: mean {mean:.1} us, p50 {:.1} us, p90 {:.1} us, p99 {:.1} us",
         if certs.is_some() { "TLS" } else { "TCP" },
         ping.len(),
         command().len(),

@@ -295,6 +295,27 @@ pub fn watch_liveliness(
     })
 }
 
+/// The environment variable zenoh reads its runtimes' threads from.
+const ZENOH_RUNTIME: &str = "ZENOH_RUNTIME";
+
+/// Every zenoh runtime (rx, tx, acceptor, ...) handed over to one tokio worker.
+pub const ONE_IO_THREAD: &str =
+    "(rx: (handover: tx), acc: (handover: tx), app: (handover: tx), net: (handover: tx))";
+
+/// Puts zenoh's I/O on one thread in a process that steps at most one lockstep run at a time:
+/// a message then goes from the socket to its callback, and an answer from the callback to the
+/// socket, on that thread, instead of waking zenoh's tx thread beside its rx thread. On two
+/// vCPUs this took a co-simulated step from 63-67 to 46-49 us spread and from 46-50 to 36-38
+/// us pinned (docs/benchmarks.md). Not for a process serving many runs: there a callback
+/// blocked on a full queue would hold every run's I/O, not one worker's. A ZENOH_RUNTIME of
+/// the user's is kept. Call from `main` before any other thread exists (it sets the
+/// environment variable, which children started later inherit).
+pub fn one_io_thread() {
+    if std::env::var_os(ZENOH_RUNTIME).is_none() {
+        std::env::set_var(ZENOH_RUNTIME, ONE_IO_THREAD);
+    }
+}
+
 /// A free TCP port on loopback for a child controller to listen on.
 pub fn free_loopback_port() -> Result<u16, String> {
     let l = std::net::TcpListener::bind("127.0.0.1:0")

@@ -940,6 +940,16 @@ pub struct ControllerArgs {
 }
 
 impl ControllerArgs {
+    /// What a controller's `main` does before any thread starts: a controller of capacity 1
+    /// steps one run at a time and gets zenoh's I/O on one thread
+    /// ([`transport::one_io_thread`]); a larger one keeps zenoh's pools, so that a callback
+    /// blocked on one master's full link cannot hold every run's I/O.
+    pub fn prepare_process(&self) {
+        if self.capacity == 1 {
+            transport::one_io_thread();
+        }
+    }
+
     pub fn serve(&self) -> Result<(), String> {
         if !(1..=1024).contains(&self.capacity) {
             return Err(format!(

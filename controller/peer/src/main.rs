@@ -16,7 +16,9 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
-    match Cli::parse().args.serve() {
+    let args = Cli::parse().args;
+    args.prepare_process();
+    match args.serve() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("esaa-controller: error: {e}");
