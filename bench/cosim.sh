@@ -10,18 +10,22 @@ cargo build -q --release
 esaa=target/release/esaa
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-per_step() { python3 -c "import json,sys; m=json.load(open(sys.argv[1])); print(f'{m[\"wall_time_s\"]:.3f} s wall, {m[\"wall_time_s\"]/m[\"steps\"]*1e6:.1f} us per step, master peak RSS {m[\"peak_rss_mib\"]:.1f} MiB')" "$1"; }
+per_step() { python3 -c "import json,sys; m=json.load(open(sys.argv[1])); print(f'{m[\"wall_time_s\"]:.3f} s wall, {m[\"wall_time_s\"]/m[\"steps\"]*1e6:.1f} us per step, master CPU {m[\"cpu_time_s\"]:.2f} s, master peak RSS {m[\"peak_rss_mib\"]:.1f} MiB')" "$1"; }
 bash docs/secure/make-certs.sh "$work/certs" 2> /dev/null
 tls() { echo --tls-ca "$work/certs/ca.pem" --tls-cert "$work/certs/$1.pem" --tls-key "$work/certs/$1.key"; }
 for placement in pinned spread; do
   if [ $placement = pinned ]; then run=(taskset -c 0); else run=(); fi
   echo "== $placement"
+  # The raw round trip with zenoh's default threads, and with its I/O on one thread as
+  # `esaa run` and a controller of capacity 1 have it (esaa_cosim::transport::one_io_thread).
   "${run[@]}" target/release/examples/pingpong 20000
+  ONE_IO_THREAD=1 "${run[@]}" target/release/examples/pingpong 20000
   "${run[@]}" $esaa run scenarios/paper-case4.toml --out "$work/$placement" > /dev/null 2>&1
   echo "Rust master, case 4, TCP: $(per_step "$work/$placement/metrics.json")"
   "${run[@]}" target/release/examples/pingpong 20000 "$work/certs"
+  ONE_IO_THREAD=1 "${run[@]}" target/release/examples/pingpong 20000 "$work/certs"
   port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
-  "${run[@]}" $esaa controller --listen "tls/localhost:$port" $(tls controller) --runs 1 --quiet &
+  "${run[@]}" $esaa controller --listen "tls/localhost:$port" $(tls controller) --runs 1 --capacity 1 --quiet &
   "${run[@]}" $esaa run scenarios/paper-case4.toml --connect "tls/localhost:$port" $(tls master) \
     --out "$work/$placement-tls" > /dev/null 2>&1
   wait

@@ -3,7 +3,9 @@
 //! the co-simulation's per-step cost is compared with (docs/benchmarks.md).
 //! `cargo run --release -p esaa-cosim --example pingpong -- [STEPS] [CERTS]` starts the pong side
 //! as a child process and prints the round-trip median and percentiles in microseconds; with
-//! CERTS (a folder made by docs/secure/make-certs.sh) both sides use mutual TLS.
+//! CERTS (a folder made by docs/secure/make-certs.sh) both sides use mutual TLS; with
+//! ONE_IO_THREAD=1 in the environment both sides do their zenoh I/O on one thread, as `esaa run`
+//! and a controller of capacity 1 do ([`transport::one_io_thread`]).
 use esaa_cosim::protocol::{Message, VERSION};
 use esaa_cosim::transport::{self, Network, Security};
 use std::path::Path;
@@ -41,6 +43,9 @@ fn security(certs: Option<&String>, role: &str) -> Security {
 }
 
 fn main() {
+    if std::env::var_os("ONE_IO_THREAD").is_some() {
+        transport::one_io_thread();
+    }
     let args: Vec<String> = std::env::args().collect();
     if args.get(1).map(String::as_str) == Some("pong") {
         let net = Network {
@@ -127,8 +132,9 @@ fn main() {
     rtt.sort_by(f64::total_cmp);
     let q = |p: f64| rtt[((rtt.len() - 1) as f64 * p) as usize];
     println!(
-        "raw zenoh round trip over {} ({} B out, {} B back), {steps} samples: mean {mean:.1} us, p50 {:.1} us, p90 {:.1} us, p99 {:.1} us",
+        "raw zenoh round trip over {}{} ({} B out, {} B back), {steps} samples: mean {mean:.1} us, p50 {:.1} us, p90 {:.1} us, p99 {:.1} us",
         if certs.is_some() { "TLS" } else { "TCP" },
+        if std::env::var_os("ONE_IO_THREAD").is_some() { ", one I/O thread" } else { "" },
         ping.len(),
         command().len(),
         q(0.5),
