@@ -6,7 +6,7 @@ use esaa_cosim::protocol::{self, Batch, Message, PlantInfo, VERSION};
 use esaa_cosim::scenario::paper_case;
 use esaa_cosim::transport::{self, Event, Network};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Output, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 use zenoh::Wait;
@@ -94,16 +94,22 @@ struct Peer {
 
 impl Peer {
     fn start(extra: &[&str]) -> Peer {
+        Self::start_with(extra, |_| {})
+    }
+
+    /// With the command adjusted by `adjust` before it starts.
+    fn start_with(extra: &[&str], adjust: impl FnOnce(&mut Command)) -> Peer {
         let port = transport::free_loopback_port().unwrap();
         let endpoint = format!("tcp/127.0.0.1:{port}");
-        let mut child = esaa()
+        let mut command = esaa();
+        command
             .args(["controller", "--listen", &endpoint])
             .args(extra)
             // zenoh's threads as the command chooses them, whatever the test's environment.
             .env_remove("ZENOH_RUNTIME")
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+            .stderr(Stdio::piped());
+        adjust(&mut command);
+        let mut child = command.spawn().unwrap();
         let log = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
         let (stderr, sink) = (child.stderr.take().unwrap(), log.clone());
         std::thread::spawn(move || {
@@ -216,6 +222,44 @@ fn a_controller_of_capacity_one_does_all_its_zenoh_io_on_one_thread() {
             );
         }
     }
+}
+
+/// The scheduling policy of process `pid`'s main thread (field 41 of /proc/PID/stat).
+#[cfg(target_os = "linux")]
+fn policy(pid: u32) -> i32 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    // The fields after the command name, which is in parentheses and may hold spaces.
+    let rest = &stat[stat.rfind(')').unwrap() + 2..];
+    rest.split(' ').nth(41 - 3).unwrap().parse().unwrap()
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_controller_of_capacity_one_pinned_to_one_cpu_takes_turns_on_it() {
+    let pin = |c: &mut Command| {
+        use std::os::unix::process::CommandExt;
+        // SAFETY: sched_setaffinity on the child itself, between fork and exec.
+        unsafe {
+            c.pre_exec(|| {
+                let mut set: libc::cpu_set_t = std::mem::zeroed();
+                libc::CPU_SET(0, &mut set);
+                libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+                Ok(())
+            });
+        }
+    };
+    let pinned = Peer::start_with(&["--capacity", "1"], pin);
+    let spread = Peer::start_with(&["--capacity", "1"], |_| {});
+    let pooled = Peer::start_with(&["--capacity", "2"], pin);
+    for p in [&pinned, &spread, &pooled] {
+        p.wait_for("waiting for runs");
+    }
+    let id = |p: &Peer| p.child.as_ref().unwrap().id();
+    assert_eq!(policy(id(&pinned)), libc::SCHED_BATCH);
+    if std::thread::available_parallelism().unwrap().get() > 1 {
+        assert_eq!(policy(id(&spread)), libc::SCHED_OTHER);
+    }
+    assert_eq!(policy(id(&pooled)), libc::SCHED_OTHER);
 }
 
 #[test]
