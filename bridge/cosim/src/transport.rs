@@ -325,7 +325,7 @@ pub fn one_io_thread() {
 /// thread) then finishes its turn and blocks before the woken one runs, instead of being
 /// preempted mid-publish and switched back to: pinned, a co-simulated step went from 37 to 28
 /// us (docs/benchmarks.md). Not where the process may use more CPUs: there the woken thread
-/// gets an idle one either way (43.3 us median spread, with or without), and on a busy machine
+/// gets an idle one either way (spread, medians of 5: 43.3 us without, 43.1 with), and on a busy machine
 /// it would wait out other programs' time slices.
 fn take_turns() {
     #[cfg(target_os = "linux")]
