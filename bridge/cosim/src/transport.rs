@@ -302,15 +302,17 @@ const ZENOH_RUNTIME: &str = "ZENOH_RUNTIME";
 pub const ONE_IO_THREAD: &str =
     "(rx: (handover: tx), acc: (handover: tx), app: (handover: tx), net: (handover: tx))";
 
-/// Puts zenoh's I/O on one thread in a process that steps at most one lockstep run at a time:
-/// a message then goes from the socket to its callback, and an answer from the callback to the
-/// socket, on that thread, instead of waking zenoh's tx thread beside its rx thread. On two
-/// vCPUs this took a co-simulated step from 63-67 to 46-49 us spread and from 46-50 to 36-38
-/// us pinned (docs/benchmarks.md). Not for a process serving many runs: there a callback
-/// blocked on a full queue would hold every run's I/O, not one worker's. A ZENOH_RUNTIME of
-/// the user's is kept. Call from `main` before any other thread exists (it sets the
-/// environment variable, which children started later inherit). Pinned to one CPU, the process
-/// also [takes turns](take_turns) on it.
+/// Puts zenoh's I/O on one thread in a process that steps at most one lockstep run at a time.
+/// With zenoh's pools, a message read from a socket wakes the thread of the runtime whose I/O
+/// driver owns it (acc for an accepted link, net for a connected one), which wakes an rx
+/// worker, which wakes the other; an answer published from the callback then wakes tx. On one
+/// thread the message is read, answered and sent without waking anyone: on two vCPUs a
+/// co-simulated step went from 63-67 to 43-50 us spread and from 46-50 to 36-38 us pinned
+/// (docs/benchmarks.md). Not for a process serving many runs: a callback blocked on a full
+/// queue would hold every run's I/O, not one worker's. A ZENOH_RUNTIME of the user's is kept.
+/// Call from `main` before any other thread exists (it sets the environment variable, which
+/// children started later inherit). Confined to one CPU, the process also
+/// [takes turns](take_turns) on it.
 pub fn one_io_thread() {
     if std::env::var_os(ZENOH_RUNTIME).is_none() {
         std::env::set_var(ZENOH_RUNTIME, ONE_IO_THREAD);
@@ -323,10 +325,10 @@ pub fn one_io_thread() {
 /// SCHED_BATCH for this thread and those it starts later: no wakeup preemption. On one CPU a
 /// thread that wakes another (a publish waking zenoh's I/O thread, an answer waking the run's
 /// thread) then finishes its turn and blocks before the woken one runs, instead of being
-/// preempted mid-publish and switched back to: pinned, a co-simulated step went from 37 to 28
-/// us (docs/benchmarks.md). Not where the process may use more CPUs: there the woken thread
-/// gets an idle one either way (spread, medians of 5: 43.3 us without, 43.1 with), and on a busy machine
-/// it would wait out other programs' time slices.
+/// preempted mid-publish and switched back to: pinned, a step went from 37 to 27 us
+/// (docs/benchmarks.md). Not where the process may use more CPUs: there the woken thread gets
+/// an idle one either way (spread, medians of 5: 43.3 us without, 43.1 with), and on a busy
+/// machine it would wait out other programs' time slices.
 fn take_turns() {
     #[cfg(target_os = "linux")]
     {
