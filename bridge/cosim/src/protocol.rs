@@ -380,23 +380,25 @@ impl Message {
             reason: e.to_string(),
             head: bounded(&String::from_utf8_lossy(&bytes[..bytes.len().min(80)])),
         };
-        // The common case in one parse; only a payload that fails it is read again for its
-        // version, so that another version's message is named as such.
-        let m: Message = match serde_json::from_slice(bytes) {
+        // The common case in one parse (two for a step's messages); only a payload that fails
+        // it is read again for its version, so that another version's message is named as such.
+        let fast = Head::of(bytes).and_then(|head| match (head.kind.as_deref()?, head.v?) {
+            ("measurement", v) => Some(serde_json::from_slice::<Measured>(bytes).ok()?.message(v)),
+            ("command", v) => Some(serde_json::from_slice::<Commanded>(bytes).ok()?.message(v)),
+            _ => None,
+        });
+        let m: Message = match fast.map_or_else(|| serde_json::from_slice(bytes), Ok) {
             Ok(m) => m,
             Err(e) => {
-                #[derive(Deserialize)]
-                struct Head {
-                    v: u32,
-                    #[serde(rename = "type")]
-                    kind: Option<String>,
-                    run: Option<String>,
-                }
                 return Err(match serde_json::from_slice::<Head>(bytes) {
-                    Ok(head) if head.v != VERSION => DecodeError::Version {
-                        got: head.v,
-                        run: head.run.filter(|r| check_id(r).is_ok()),
-                        kind: head.kind.filter(|k| check_id(k).is_ok()),
+                    Ok(Head {
+                        v: Some(got),
+                        kind,
+                        run,
+                    }) if got != VERSION => DecodeError::Version {
+                        got,
+                        run: run.map(|r| r.into_owned()).filter(|r| check_id(r).is_ok()),
+                        kind: kind.map(|k| k.into_owned()).filter(|k| check_id(k).is_ok()),
                     },
                     _ => malformed(e),
                 });
@@ -414,6 +416,29 @@ impl Message {
             check_id(l).map_err(DecodeError::Id)?;
         }
         Ok(m)
+    }
+}
+
+/// A payload's type and version (and run), read without keeping the rest. The messages of every
+/// step are then read as the plain structs they carry: serde's internally tagged enums first
+/// buffer every field of a payload, which made a command's decode 1.4 us and a lane's 8
+/// commands 11.8 us (`cargo bench -p esaa-cosim --bench protocol`). A payload either way reads
+/// the same, and one that fails the plain read is read by the enum, for the same errors.
+#[derive(Deserialize)]
+struct Head<'a> {
+    #[serde(rename = "type", borrow)]
+    kind: Option<std::borrow::Cow<'a, str>>,
+    v: Option<u32>,
+    #[serde(borrow)]
+    run: Option<std::borrow::Cow<'a, str>>,
+}
+
+impl<'a> Head<'a> {
+    /// The head of a JSON object (an array could also fill a struct: left to the enum).
+    fn of(bytes: &'a [u8]) -> Option<Self> {
+        (bytes.trim_ascii_start().first() == Some(&b'{'))
+            .then(|| serde_json::from_slice(bytes).ok())
+            .flatten()
     }
 }
 
@@ -439,11 +464,30 @@ pub struct Commanded {
     pub y_ref: f64,
 }
 
+impl Measured {
+    /// The same measurement as its run's own message of version `v`.
+    fn message(self, v: u32) -> Message {
+        Message::Measurement {
+            v,
+            run: self.run,
+            step: self.step,
+            nonce: self.nonce,
+            t: self.t,
+            y: self.y,
+        }
+    }
+}
+
 impl Commanded {
     /// The same command as its run's own message.
     pub fn into_message(self) -> Message {
+        self.message(VERSION)
+    }
+
+    /// The same command as its run's own message of version `v`.
+    fn message(self, v: u32) -> Message {
         Message::Command {
-            v: VERSION,
+            v,
             run: self.run,
             step: self.step,
             nonce: self.nonce,
@@ -484,10 +528,29 @@ impl Batch {
         if bytes.len() > MAX_MESSAGE {
             return Err(DecodeError::TooLarge(bytes.len()));
         }
-        let b: Batch = serde_json::from_slice(bytes).map_err(|e| DecodeError::Malformed {
-            reason: e.to_string(),
-            head: bounded(&String::from_utf8_lossy(&bytes[..bytes.len().min(80)])),
-        })?;
+        /// A lane message's fields beside its type and version.
+        #[derive(Deserialize)]
+        struct Items<T> {
+            lane: String,
+            items: Vec<T>,
+        }
+        let fast = Head::of(bytes).and_then(|head| match (head.kind.as_deref()?, head.v?) {
+            ("measurements", v) => {
+                let Items { lane, items } = serde_json::from_slice(bytes).ok()?;
+                Some(Batch::Measurements { v, lane, items })
+            }
+            ("commands", v) => {
+                let Items { lane, items } = serde_json::from_slice(bytes).ok()?;
+                Some(Batch::Commands { v, lane, items })
+            }
+            _ => None,
+        });
+        let b: Batch = fast
+            .map_or_else(|| serde_json::from_slice(bytes), Ok)
+            .map_err(|e| DecodeError::Malformed {
+                reason: e.to_string(),
+                head: bounded(&String::from_utf8_lossy(&bytes[..bytes.len().min(80)])),
+            })?;
         let (Batch::Measurements { v, lane, .. } | Batch::Commands { v, lane, .. }) = &b;
         if *v != VERSION {
             return Err(DecodeError::Version {
@@ -509,6 +572,82 @@ impl Batch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A step's messages read as plain structs equal what the tagged enum reads, payload by
+    /// payload, and what the enum refuses is refused.
+    #[test]
+    fn the_plain_read_of_a_steps_messages_equals_the_enums() {
+        let mut payloads: Vec<String> = Vec::new();
+        for (step, nonce, x) in [(0, 0, 0.0), (7, (1 << 53) - 1, -0.0), (u64::MAX, 1, 1e308)] {
+            let command = Commanded {
+                run: "r1".into(),
+                step,
+                nonce,
+                u: vec![x, 5e-324, -x],
+                active: vec![true, false, true],
+                y_hat: x,
+                y_ref: 0.1,
+            };
+            let measured = Measured {
+                run: "r1".into(),
+                step,
+                nonce,
+                t: x,
+                y: 5e-324,
+            };
+            let bytes = |m: Message| String::from_utf8(m.encode()).unwrap();
+            payloads.push(bytes(command.clone().into_message()));
+            payloads.push(bytes(measured.clone().message(VERSION)));
+            let batch = |b: Batch| String::from_utf8(b.encode()).unwrap();
+            payloads.push(batch(Batch::Commands {
+                v: VERSION,
+                lane: "l1".into(),
+                items: vec![command.clone(), command],
+            }));
+            payloads.push(batch(Batch::Measurements {
+                v: VERSION,
+                lane: "l1".into(),
+                items: vec![measured],
+            }));
+        }
+        let m = r#""run":"r1","step":1,"nonce":2,"t":0.5"#;
+        for odd in [
+            format!(r#"{{"v":2,{m},"y":1.5,"type":"measurement"}}"#),
+            format!(r#"  {{"type":"measurement","v":2,{m},"y":1.5,"x":{{"a":[1]}}}}"#),
+            format!(r#"{{"type":"measurement","v":2,{m},"y":1.5,"y":2.5}}"#),
+            format!(r#"{{"type":"measurement","type":"measurement","v":2,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"measurement","v":"2",{m},"y":1.5}}"#),
+            format!(r#"{{"type":"measurement","v":2,"v":2,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"me\u0061surement","v":2,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"measurement","v":2,{m}}}"#),
+            format!(r#"{{"type":"measurement","v":2,{m},"y":null}}"#),
+            format!(r#"{{"type":"measurement","v":3,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"command","v":3,{m},"y":1.5}}"#),
+            r#"{"type":"measurement","v":2,"run":"r\u0031","step":1,"nonce":2,"t":0.5,"y":1.5}"#
+                .into(),
+            r#"["measurement",2,"r1",1,2,0.5,1.5]"#.into(),
+            r#"{"type":"commands","v":2,"lane":"l1","items":[{"run":"r1"}]}"#.into(),
+            r#"{"type":"measurements","v":2,"lane":"l1","items":[],"lane":"l2"}"#.into(),
+            r#"{"lane":"l1","items":[],"type":"measurements","v":2}"#.into(),
+        ] {
+            payloads.push(odd);
+        }
+        for p in &payloads {
+            let bytes = p.as_bytes();
+            match serde_json::from_slice::<Message>(bytes) {
+                Ok(m) if m.version() == VERSION => assert_eq!(Message::decode(bytes).unwrap(), m),
+                Ok(_) => assert!(matches!(
+                    Message::decode(bytes),
+                    Err(DecodeError::Version { .. })
+                )),
+                Err(_) => assert!(Message::decode(bytes).is_err(), "{p}"),
+            }
+            match serde_json::from_slice::<Batch>(bytes) {
+                Ok(b) => assert_eq!(Batch::decode(bytes).unwrap(), b, "{p}"),
+                Err(_) => assert!(Batch::decode(bytes).is_err(), "{p}"),
+            }
+        }
+    }
 
     #[test]
     fn messages_round_trip_and_bad_payloads_are_described() {
