@@ -356,6 +356,9 @@ impl Master {
                 .map(|(i, &(s, fmu))| {
                     let tx = tx.clone();
                     scope.spawn(move || {
+                        // Loading an FMU (unzipping its library) and waiting for a plan must
+                        // not take the cores from the runs of the group already stepping.
+                        esaa_cosim::sched::lower_priority();
                         let mut run = self.start(s, fmu, options, lane)?;
                         run.index = i;
                         let at = closed_loop::Schedule {

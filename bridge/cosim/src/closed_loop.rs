@@ -149,6 +149,7 @@ impl<M: Member> Going<M> {
     }
 
     fn end(&mut self, error: Option<Error>) {
+        self.member.link().end();
         self.error = error;
         self.ended = Some((
             self.start.elapsed().as_secs_f64(),
@@ -276,5 +277,83 @@ impl Progress {
         if self.enabled {
             eprintln!();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contract::Reply;
+    use crate::inproc::{InProcess, ModelPlant};
+    use std::sync::{Arc, Mutex};
+
+    /// The in-process controller, noting each ask and the end in a log the runs share.
+    struct Noted {
+        name: &'static str,
+        inner: InProcess,
+        log: Arc<Mutex<Vec<String>>>,
+    }
+
+    impl ControllerLink for Noted {
+        fn ask(&mut self, k: u64, t: f64, y: f64) -> Result<(), Error> {
+            self.log
+                .lock()
+                .unwrap()
+                .push(format!("{} ask {k}", self.name));
+            self.inner.ask(k, t, y)
+        }
+
+        fn answer(&mut self, reply: &mut Reply) -> Result<(), Error> {
+            self.inner.answer(reply)
+        }
+
+        fn end(&mut self) {
+            self.log.lock().unwrap().push(format!("{} end", self.name));
+        }
+    }
+
+    struct Run(ModelPlant, Noted);
+
+    impl Member for Run {
+        fn plant(&mut self) -> &mut dyn PlantLink {
+            &mut self.0
+        }
+
+        fn link(&mut self) -> &mut dyn ControllerLink {
+            &mut self.1
+        }
+    }
+
+    #[test]
+    fn a_run_that_ends_first_lets_go_of_its_link_before_the_others_step_on() {
+        let s = crate::scenario::paper_case(4);
+        let log = Arc::new(Mutex::new(Vec::new()));
+        let (tx, rx) = std::sync::mpsc::channel();
+        for (name, steps) in [("short", 3), ("long", 6)] {
+            let planned = crate::run::plan_run(&s, steps).unwrap();
+            let plant = ModelPlant(esaa_model::Plant::new(s.plant.clone()).unwrap());
+            let link = Noted {
+                name,
+                inner: InProcess::new(planned.controller),
+                log: log.clone(),
+            };
+            let at = Schedule {
+                t0: 0.0,
+                h: s.dt,
+                steps,
+            };
+            tx.send((Run(plant, link), at)).unwrap();
+        }
+        drop(tx);
+        let ended = run_together(rx);
+        assert_eq!(ended.len(), 2);
+        assert!(ended.iter().all(|(_, o)| o.error.is_none()));
+        let log = log.lock().unwrap();
+        let at = |e: &str| log.iter().position(|l| l == e).expect(e);
+        assert!(
+            at("short end") < at("long ask 3"),
+            "the short run's link heard of its end only after the long run stepped on: {log:?}"
+        );
+        assert_eq!(log.iter().filter(|l| l.ends_with(" end")).count(), 2);
     }
 }

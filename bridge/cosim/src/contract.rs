@@ -39,4 +39,7 @@ pub trait ControllerLink {
     fn ask(&mut self, k: u64, t: f64, y: f64) -> Result<(), Error>;
     /// Writes the command answering the measurement asked last into `reply`.
     fn answer(&mut self, reply: &mut Reply) -> Result<(), Error>;
+    /// The run is over (finished or failed): lets go of what it shares with other runs (its
+    /// place on a lane, whose rounds would otherwise wait for it) before its outcome is kept.
+    fn end(&mut self) {}
 }

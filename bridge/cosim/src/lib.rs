@@ -11,6 +11,7 @@ pub mod protocol;
 pub mod remote;
 pub mod run;
 pub mod scenario;
+pub mod sched;
 pub mod trace;
 pub mod transport;
 

@@ -544,6 +544,8 @@ impl RemoteController {
 
     /// Tells the controller the run is over (also done on drop).
     pub fn stop(&mut self) {
+        // Off the lane at once: its later rounds go without this run.
+        self.seat = None;
         if !self.stopped {
             self.stopped = true;
             let _ = self.send(&Message::Stop {
@@ -596,6 +598,10 @@ impl RemoteController {
 }
 
 impl ControllerLink for RemoteController {
+    fn end(&mut self) {
+        self.stop();
+    }
+
     fn ask(&mut self, k: u64, t: f64, y: f64) -> Result<(), Error> {
         // 53 bits: exact as a JSON number in every language.
         let nonce = rand::random::<u64>() >> 11;

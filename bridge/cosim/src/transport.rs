@@ -312,30 +312,13 @@ pub const ONE_IO_THREAD: &str =
 /// queue would hold every run's I/O, not one worker's. A ZENOH_RUNTIME of the user's is kept.
 /// Call from `main` before any other thread exists (it sets the environment variable, which
 /// children started later inherit). Confined to one CPU, the process also
-/// [takes turns](take_turns) on it.
+/// [takes turns](crate::sched::take_turns) on it.
 pub fn one_io_thread() {
     if std::env::var_os(ZENOH_RUNTIME).is_none() {
         std::env::set_var(ZENOH_RUNTIME, ONE_IO_THREAD);
     }
     if crate::remote::cpus() == 1 {
-        take_turns();
-    }
-}
-
-/// SCHED_BATCH for this thread and those it starts later: no wakeup preemption. On one CPU a
-/// thread that wakes another (a publish waking zenoh's I/O thread, an answer waking the run's
-/// thread) then finishes its turn and blocks before the woken one runs, instead of being
-/// preempted mid-publish and switched back to: pinned, a step went from 37 to 27 us
-/// (docs/benchmarks.md). Not where the process may use more CPUs: there the woken thread gets
-/// an idle one either way (spread, medians of 5: 43.3 us without, 43.1 with), and on a busy
-/// machine it would wait out other programs' time slices.
-fn take_turns() {
-    #[cfg(target_os = "linux")]
-    {
-        let param = libc::sched_param { sched_priority: 0 };
-        // SAFETY: sets the calling thread's own policy from a valid parameter; any user may
-        // move from SCHED_OTHER to SCHED_BATCH. Refused, the process keeps its policy.
-        unsafe { libc::sched_setscheduler(0, libc::SCHED_BATCH, &param) };
+        crate::sched::take_turns();
     }
 }
 

@@ -187,17 +187,6 @@ enum Work {
     },
 }
 
-/// Runs this thread at the lowest CPU priority (nice 19): a plan, minutes at large n, then
-/// yields the cores to the threads that answer measurements.
-fn lower_priority() {
-    #[cfg(target_os = "linux")]
-    // SAFETY: setpriority on this thread's own id (Linux keeps a nice value per thread).
-    unsafe {
-        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
-        libc::setpriority(libc::PRIO_PROCESS, tid, 19);
-    }
-}
-
 /// Checks a `start` against the plant it describes: the one validation of scenarios, then the
 /// plant's inputs and step.
 fn check_start(plant: &PlantInfo, scenario: &Scenario) -> Result<(), String> {
@@ -544,7 +533,7 @@ impl Service<'_> {
             .spawn({
                 let run = run.clone();
                 move || {
-                    lower_priority();
+                    esaa_cosim::sched::lower_priority();
                     let budget = Budget {
                         deadline: Some(Instant::now() + budget),
                         ..Budget::default()
@@ -774,7 +763,7 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
     // Plans solve their candidates on rayon's pool: its threads get the planners' low priority
     // too. (Already built, e.g. by an embedding program: then its own.)
     let _ = rayon::ThreadPoolBuilder::new()
-        .start_handler(|_| lower_priority())
+        .start_handler(|_| esaa_cosim::sched::lower_priority())
         .build_global();
     let session = transport::open(net)?;
     let ns = net.namespace.clone();
