@@ -262,50 +262,6 @@ fn a_controller_of_capacity_one_pinned_to_one_cpu_takes_turns_on_it() {
     assert_eq!(policy(id(&pooled)), libc::SCHED_OTHER);
 }
 
-/// How many TCP sockets process `pid` listens on (its socket fds in LISTEN state).
-#[cfg(target_os = "linux")]
-fn listening(pid: u32) -> usize {
-    let inodes: Vec<String> = std::fs::read_dir(format!("/proc/{pid}/fd"))
-        .unwrap()
-        .filter_map(|fd| std::fs::read_link(fd.ok()?.path()).ok())
-        .filter_map(|l| {
-            let l = l.to_string_lossy().into_owned();
-            Some(l.strip_prefix("socket:[")?.strip_suffix(']')?.to_owned())
-        })
-        .collect();
-    ["tcp", "tcp6"]
-        .iter()
-        .filter_map(|t| std::fs::read_to_string(format!("/proc/{pid}/net/{t}")).ok())
-        .flat_map(|text| text.lines().skip(1).map(str::to_owned).collect::<Vec<_>>())
-        .filter(|line| {
-            let f: Vec<&str> = line.split_whitespace().collect();
-            f.len() > 9 && f[3] == "0A" && inodes.iter().any(|i| i == f[9])
-        })
-        .count()
-}
-
-#[cfg(target_os = "linux")]
-#[test]
-fn a_controller_told_only_where_to_connect_listens_nowhere() {
-    let listener = Peer::start(&[]);
-    listener.wait_for("waiting for runs");
-    let mut connecting = Reap(
-        esaa()
-            .args(["controller", "--connect", &listener.endpoint])
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap(),
-    );
-    // Its session is open (and would listen by now) once it says it waits for runs.
-    let stderr = connecting.0.stderr.take().unwrap();
-    let up = std::io::BufRead::lines(std::io::BufReader::new(stderr))
-        .map_while(Result::ok)
-        .any(|line| line.contains("waiting for runs"));
-    assert!(up, "the connecting controller never came up");
-    assert!(listening(listener.child.as_ref().unwrap().id()) >= 1);
-    assert_eq!(listening(connecting.0.id()), 0);
-}
-
 #[test]
 fn a_killed_controller_is_detected_within_a_second_and_the_trace_is_kept() {
     let dir = tempfile::tempdir().unwrap();

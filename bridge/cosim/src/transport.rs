@@ -193,11 +193,6 @@ fn open_as(net: &Network, mode: &str) -> Result<Session, String> {
             "listen/endpoints",
             serde_json::to_string(&net.listen).expect("strings"),
         )?;
-    } else if !net.connect.is_empty() && net.config.is_none() {
-        // A side told where to connect and nowhere to listen does not listen: zenoh's peer
-        // default (tcp/[::]:0) would open a port on every interface that no one asked for, as
-        // `esaa run`'s own controller child did.
-        set(&mut config, "listen/endpoints", "[]".into())?;
     }
     if !net.connect.is_empty() {
         set(
