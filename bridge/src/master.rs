@@ -486,6 +486,10 @@ impl ChildController {
             "controller",
             "--connect",
             endpoint,
+            // Reached through this master's session only: not zenoh's default listener on
+            // every interface.
+            "--listen",
+            "tcp/127.0.0.1:0",
             "--namespace",
             namespace,
             "--capacity",

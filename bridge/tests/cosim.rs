@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use zenoh::Wait;
 
 mod common;
-use common::{esaa, Reap};
+use common::{esaa, wait_for, Reap};
 
 fn check(o: &Output) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -260,6 +260,79 @@ fn a_controller_of_capacity_one_pinned_to_one_cpu_takes_turns_on_it() {
         assert_eq!(policy(id(&spread)), libc::SCHED_OTHER);
     }
     assert_eq!(policy(id(&pooled)), libc::SCHED_OTHER);
+}
+
+/// The local addresses (hex, as /proc/net/tcp gives them) process `pid` listens on.
+#[cfg(target_os = "linux")]
+fn listening(pid: u32) -> Vec<String> {
+    let inodes: Vec<String> = std::fs::read_dir(format!("/proc/{pid}/fd"))
+        .into_iter()
+        .flatten()
+        .filter_map(|fd| std::fs::read_link(fd.ok()?.path()).ok())
+        .filter_map(|l| {
+            let l = l.to_string_lossy().into_owned();
+            Some(l.strip_prefix("socket:[")?.strip_suffix(']')?.to_owned())
+        })
+        .collect();
+    ["tcp", "tcp6"]
+        .iter()
+        .filter_map(|t| std::fs::read_to_string(format!("/proc/{pid}/net/{t}")).ok())
+        .flat_map(|text| text.lines().skip(1).map(str::to_owned).collect::<Vec<_>>())
+        .filter_map(|line| {
+            let f: Vec<&str> = line.split_whitespace().collect();
+            (f.len() > 9 && f[3] == "0A" && inodes.iter().any(|i| i == f[9]))
+                .then(|| f[1].to_owned())
+        })
+        .collect()
+}
+
+/// The child processes of every thread of process `pid`.
+#[cfg(target_os = "linux")]
+fn children(pid: u32) -> Vec<u32> {
+    std::fs::read_dir(format!("/proc/{pid}/task"))
+        .into_iter()
+        .flatten()
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("children")).ok())
+        .flat_map(|c| {
+            c.split_whitespace()
+                .filter_map(|p| p.parse().ok())
+                .collect::<Vec<u32>>()
+        })
+        .collect()
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn the_controller_child_of_a_run_listens_on_loopback_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = case(dir.path(), 4, 30.0, false);
+    let master = Reap(
+        esaa()
+            .arg("run")
+            .arg(&file)
+            .arg("--out")
+            .arg(dir.path().join("out"))
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let mut addresses = Vec::new();
+    wait_for(
+        "the controller child's listener",
+        Duration::from_secs(30),
+        || {
+            addresses = children(master.0.id())
+                .into_iter()
+                .flat_map(listening)
+                .collect();
+            !addresses.is_empty()
+        },
+    );
+    // 127.0.0.1 in /proc/net/tcp's little-endian hex.
+    assert!(
+        addresses.iter().all(|a| a.starts_with("0100007F:")),
+        "{addresses:?}"
+    );
 }
 
 #[test]
