@@ -236,13 +236,22 @@ fn policy(pid: u32) -> i32 {
 #[cfg(target_os = "linux")]
 #[test]
 fn a_controller_of_capacity_one_pinned_to_one_cpu_takes_turns_on_it() {
-    let pin = |c: &mut Command| {
+    // The first CPU this test may use (a machine's cpuset need not hold CPU 0).
+    // SAFETY: sched_getaffinity fills the zeroed set it is given.
+    let cpu = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set);
+        (0..libc::CPU_SETSIZE as usize)
+            .find(|&c| libc::CPU_ISSET(c, &set))
+            .unwrap()
+    };
+    let pin = move |c: &mut Command| {
         use std::os::unix::process::CommandExt;
         // SAFETY: sched_setaffinity on the child itself, between fork and exec.
         unsafe {
-            c.pre_exec(|| {
+            c.pre_exec(move || {
                 let mut set: libc::cpu_set_t = std::mem::zeroed();
-                libc::CPU_SET(0, &mut set);
+                libc::CPU_SET(cpu, &mut set);
                 libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
                 Ok(())
             });
