@@ -50,24 +50,32 @@ fn protocol(c: &mut Criterion) {
     };
     let mut g = c.benchmark_group("protocol");
     for (name, msg) in [("measurement", &m), ("command", &cmd)] {
-        let bytes = msg.encode();
-        g.bench_function(format!("{name}/encode"), |b| {
-            b.iter(|| black_box(msg).encode())
-        });
-        g.bench_function(format!("{name}/decode"), |b| {
-            b.iter(|| Message::decode(black_box(&bytes)).unwrap())
-        });
+        encode_decode(&mut g, name, msg.encode(), || msg.encode(), Message::decode);
     }
     for (name, batch) in [("lane_measurements_8", &ms), ("lane_commands_8", &cs)] {
-        let bytes = batch.encode();
-        g.bench_function(format!("{name}/encode"), |b| {
-            b.iter(|| black_box(batch).encode())
-        });
-        g.bench_function(format!("{name}/decode"), |b| {
-            b.iter(|| Batch::decode(black_box(&bytes)).unwrap())
-        });
+        encode_decode(
+            &mut g,
+            name,
+            batch.encode(),
+            || batch.encode(),
+            Batch::decode,
+        );
     }
     g.finish();
+}
+
+/// `NAME/encode` and `NAME/decode` of one payload, `bytes`.
+fn encode_decode<T, E: std::fmt::Debug>(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    bytes: Vec<u8>,
+    encode: impl Fn() -> Vec<u8>,
+    decode: impl Fn(&[u8]) -> Result<T, E>,
+) {
+    g.bench_function(format!("{name}/encode"), |b| b.iter(|| black_box(encode())));
+    g.bench_function(format!("{name}/decode"), |b| {
+        b.iter(|| decode(black_box(&bytes)).unwrap())
+    });
 }
 
 criterion_group!(benches, protocol);

@@ -43,7 +43,8 @@ fn security(certs: Option<&String>, role: &str) -> Security {
 }
 
 fn main() {
-    if std::env::var_os("ONE_IO_THREAD").is_some() {
+    let one_io = std::env::var_os("ONE_IO_THREAD").is_some();
+    if one_io {
         transport::one_io_thread();
     }
     let args: Vec<String> = std::env::args().collect();
@@ -134,7 +135,7 @@ fn main() {
     println!(
         "raw zenoh round trip over {}{} ({} B out, {} B back), {steps} samples: mean {mean:.1} us, p50 {:.1} us, p90 {:.1} us, p99 {:.1} us",
         if certs.is_some() { "TLS" } else { "TCP" },
-        if std::env::var_os("ONE_IO_THREAD").is_some() { ", one I/O thread" } else { "" },
+        if one_io { ", one I/O thread" } else { "" },
         ping.len(),
         command().len(),
         q(0.5),
