@@ -3,6 +3,7 @@
 //! type.
 
 use faer::linalg::matmul::matmul;
+use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::linalg::solvers::{DenseSolveCore, Solve, SolveLstsq};
 use faer::linalg::triangular_solve::{
     solve_unit_lower_triangular_in_place, solve_upper_triangular_in_place,
@@ -29,6 +30,36 @@ pub(crate) fn mul_to_scaled(
     alpha: f64,
 ) {
     product(c, a, b, Accum::Add, alpha);
+}
+
+/// C = A B, or C += A B with `add`, where C and A B are symmetric: only the lower triangle is
+/// computed, then mirrored into the upper. faer's triangular product took 0.78, 0.55 and 0.63
+/// of the full product's time at n = 40, 200 and 400 (AVX2).
+pub(crate) fn mul_to_symmetric(
+    c: &mut DMatrix<f64>,
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    add: bool,
+) {
+    let n = c.nrows();
+    debug_assert_eq!(n, c.ncols(), "a symmetric result is square");
+    let accum = if add { Accum::Add } else { Accum::Replace };
+    triangular::matmul(
+        MatMut::from_column_major_slice_mut(c.as_mut_slice(), n, n),
+        BlockStructure::TriangularLower,
+        accum,
+        a,
+        BlockStructure::Rectangular,
+        b,
+        BlockStructure::Rectangular,
+        1.0,
+        Par::Seq,
+    );
+    for j in 0..n {
+        for i in j + 1..n {
+            c[(j, i)] = c[(i, j)];
+        }
+    }
 }
 
 /// A B, newly allocated.
@@ -215,6 +246,28 @@ mod tests {
             &DMatrix::zeros(2, 2),
             &mut DMatrix::identity(2, 2)
         ));
+    }
+
+    #[test]
+    fn a_symmetric_product_is_the_full_product_mirrored_from_its_lower_half() {
+        // A B' with B = A W (W symmetric) is symmetric; sizes on both sides of faer's blocking.
+        for n in [1, 5, 40, 67] {
+            let a = DMatrix::from_fn(n, 9, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+            let w = DMatrix::from_fn(9, 9, |i, j| 1.0 / (1.0 + i as f64 + j as f64));
+            let b = &a * &w;
+            let full = &a * b.transpose();
+            let mut c = DMatrix::zeros(n, n);
+            mul_to_symmetric(&mut c, view(&a), view(&b).transpose(), false);
+            assert!((&c - &full).amax() <= 1e-12 * full.amax(), "n = {n}");
+            assert_eq!(c, c.transpose(), "exactly symmetric, n = {n}");
+            let before = c.clone();
+            mul_to_symmetric(&mut c, view(&a), view(&b).transpose(), true);
+            assert!(
+                (&c - &before * 2.0).amax() <= 1e-12 * full.amax(),
+                "n = {n}"
+            );
+            assert_eq!(c, c.transpose(), "exactly symmetric after adding, n = {n}");
+        }
     }
 
     #[test]

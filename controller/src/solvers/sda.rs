@@ -8,7 +8,9 @@
 //! G_k and H_k start with the ranks of S and Q and at most double each step; while they are thin
 //! they are kept as factors, and a step costs O(n² r) beside the one product E E.
 
-use super::dense::{inverse, lu_solve_in_place, mul, mul_to, mul_to_scaled, view};
+use super::dense::{
+    inverse, lu_solve_in_place, mul, mul_to, mul_to_scaled, mul_to_symmetric, view,
+};
 use nalgebra::DMatrix;
 
 const MAX_STEPS: usize = 60;
@@ -181,7 +183,7 @@ pub(crate) fn sda(
             Factors::Both(u, v) => {
                 let (u, v, change) = it.factored_step(&u, &v)?;
                 if u.ncols() > limit || v.ncols() > limit {
-                    mul_to(&mut it.g, view(&u), view(&u).transpose(), false);
+                    mul_to_symmetric(&mut it.g, view(&u), view(&u).transpose(), false);
                     (Factors::H(v), change)
                 } else {
                     (Factors::Both(u, v), change)
@@ -195,13 +197,13 @@ pub(crate) fn sda(
         };
         if let Factors::H(v) = &factors {
             if change < TOL || v.ncols() > limit {
-                mul_to(&mut it.h, view(v), view(v).transpose(), false);
+                mul_to_symmetric(&mut it.h, view(v), view(v).transpose(), false);
                 factors = Factors::Dense;
             }
         }
         if change < TOL {
             if let Factors::Both(_, v) = &factors {
-                mul_to(&mut it.h, view(v), view(v).transpose(), false);
+                mul_to_symmetric(&mut it.h, view(v), view(v).transpose(), false);
             }
             return Some((it.h, step));
         }
@@ -261,8 +263,8 @@ impl Doubling {
         mul_to(&mut self.he, view(&self.h), view(&self.e), false);
         self.y1.copy_from(&self.e);
         mul_to_scaled(&mut self.y1, view(&self.y2), view(&self.he), -1.0);
-        // m is free again: it takes the change of H.
-        mul_to(
+        // m is free again: it takes the change of H, E' H (I + G H)^-1 E, which is symmetric.
+        mul_to_symmetric(
             &mut self.m,
             view(&self.he).transpose(),
             view(&self.y1),
@@ -339,10 +341,10 @@ impl Doubling {
         change.is_finite().then_some((next_u, next_v, change))
     }
 
-    /// G += E Y2 E';  E <- E Y1.
+    /// G += E Y2 E' (symmetric: Y2 = (I + G H)^-1 G is);  E <- E Y1.
     fn update_e_and_g(&mut self) {
         mul_to(&mut self.t, view(&self.e), view(&self.y2), false);
-        mul_to(&mut self.g, view(&self.t), view(&self.e).transpose(), true);
+        mul_to_symmetric(&mut self.g, view(&self.t), view(&self.e).transpose(), true);
         mul_to(&mut self.t, view(&self.e), view(&self.y1), false);
         std::mem::swap(&mut self.e, &mut self.t);
     }
