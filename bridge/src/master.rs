@@ -486,10 +486,9 @@ impl ChildController {
             "controller",
             "--connect",
             endpoint,
-            // Reached through this master's session only: not zenoh's default listener on
-            // every interface.
-            "--listen",
-            "tcp/127.0.0.1:0",
+            // Reached through this master's session only: no listener (zenoh's default for
+            // a peer is every interface), and zenoh's I/O on one thread up to 8 runs.
+            "--child",
             "--namespace",
             namespace,
             "--capacity",

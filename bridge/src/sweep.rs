@@ -545,8 +545,11 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
                 controller: controller.clone(),
                 progress: false,
             };
-            let master = Master::open(network, settings.controllers, settings.in_flight)
-                .map_err(|e| (e, false))?;
+            // Group w steps on local child w % controllers: a child serves the groups that
+            // share it, and no more (up to 8 runs, its zenoh I/O is on one thread).
+            let capacity = group * workers.div_ceil(settings.controllers.max(1));
+            let master =
+                Master::open(network, settings.controllers, capacity).map_err(|e| (e, false))?;
             Some((master, options))
         }
     };

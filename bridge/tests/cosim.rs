@@ -182,7 +182,8 @@ fn master(file: &Path, endpoint: &str, out: &Path, extra: &[&str]) -> Child {
 #[cfg(target_os = "linux")]
 fn zenoh_threads(pid: u32) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(format!("/proc/{pid}/task"))
-        .unwrap()
+        .into_iter()
+        .flatten()
         .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("comm")).ok())
         .map(|n| n.trim().to_owned())
         .filter(|n| {
@@ -274,6 +275,13 @@ fn a_controller_of_capacity_one_pinned_to_one_cpu_takes_turns_on_it() {
 /// The local addresses (hex, as /proc/net/tcp gives them) process `pid` listens on.
 #[cfg(target_os = "linux")]
 fn listening(pid: u32) -> Vec<String> {
+    sockets(pid, "0A")
+}
+
+/// The local addresses of process `pid`'s TCP sockets in `state` (/proc/net/tcp's hex: 0A
+/// listening, 01 established).
+#[cfg(target_os = "linux")]
+fn sockets(pid: u32, state: &str) -> Vec<String> {
     let inodes: Vec<String> = std::fs::read_dir(format!("/proc/{pid}/fd"))
         .into_iter()
         .flatten()
@@ -289,7 +297,7 @@ fn listening(pid: u32) -> Vec<String> {
         .flat_map(|text| text.lines().skip(1).map(str::to_owned).collect::<Vec<_>>())
         .filter_map(|line| {
             let f: Vec<&str> = line.split_whitespace().collect();
-            (f.len() > 9 && f[3] == "0A" && inodes.iter().any(|i| i == f[9]))
+            (f.len() > 9 && f[3] == state && inodes.iter().any(|i| i == f[9]))
                 .then(|| f[1].to_owned())
         })
         .collect()
@@ -310,9 +318,15 @@ fn children(pid: u32) -> Vec<u32> {
         .collect()
 }
 
+/// Whether process `pid` has a TCP connection established.
+#[cfg(target_os = "linux")]
+fn connected(pid: u32) -> bool {
+    !sockets(pid, "01").is_empty()
+}
+
 #[cfg(target_os = "linux")]
 #[test]
-fn the_controller_child_of_a_run_listens_on_loopback_only() {
+fn the_controller_child_of_a_run_listens_nowhere() {
     let dir = tempfile::tempdir().unwrap();
     let file = case(dir.path(), 4, 30.0, false);
     let master = Reap(
@@ -325,23 +339,72 @@ fn the_controller_child_of_a_run_listens_on_loopback_only() {
             .spawn()
             .unwrap(),
     );
-    let mut addresses = Vec::new();
+    let mut child = None;
     wait_for(
-        "the controller child's listener",
+        "the controller child's connection",
         Duration::from_secs(30),
         || {
-            addresses = children(master.0.id())
-                .into_iter()
-                .flat_map(listening)
-                .collect();
-            !addresses.is_empty()
+            child = children(master.0.id()).into_iter().find(|&c| connected(c));
+            child.is_some()
         },
     );
-    // 127.0.0.1 in /proc/net/tcp's little-endian hex.
-    assert!(
-        addresses.iter().all(|a| a.starts_with("0100007F:")),
-        "{addresses:?}"
-    );
+    // It listened before it connected, had it been going to (zenoh opens listeners first).
+    let listening = listening(child.unwrap());
+    assert!(listening.is_empty(), "{listening:?}");
+}
+
+/// Runs a sweep of `runs` runs of `duration` s, case 4, with `args`, and gathers every zenoh
+/// thread name and every listening socket its controller children have while it runs.
+#[cfg(target_os = "linux")]
+fn sweep_children(runs: usize, duration: f64, args: &[&str]) -> (Vec<String>, Vec<String>) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("sweep.toml");
+    std::fs::write(
+        &file,
+        format!("base = \"paper-case4\"\nseeds = {runs}\n[axes]\nduration = [{duration}]\n"),
+    )
+    .unwrap();
+    let mut sweep = esaa()
+        .arg("sweep")
+        .arg(&file)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .args(args)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (mut threads, mut listeners) = (Vec::new(), Vec::new());
+    let status = loop {
+        for c in children(sweep.id()) {
+            threads.extend(zenoh_threads(c));
+            listeners.extend(listening(c));
+        }
+        if let Some(status) = sweep.try_wait().unwrap() {
+            break status;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut sweep.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert!(status.success(), "{stderr}");
+    threads.sort();
+    threads.dedup();
+    (threads, listeners)
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_sweeps_controller_children_listen_nowhere_and_up_to_8_runs_do_their_zenoh_io_on_one_thread() {
+    // 4 in flight: one group of 4 on the first of two children.
+    let (threads, listeners) = sweep_children(4, 1.0, &["--in-flight", "4"]);
+    assert!(listeners.is_empty(), "{listeners:?}");
+    assert!(!threads.is_empty(), "no zenoh thread seen");
+    assert!(threads.iter().all(|t| t.starts_with("tx-")), "{threads:?}");
+    // 16 in flight on one child: 16 runs, zenoh's pools.
+    let (threads, listeners) =
+        sweep_children(16, 0.5, &["--in-flight", "16", "--controllers", "1"]);
+    assert!(listeners.is_empty(), "{listeners:?}");
+    assert!(threads.iter().any(|t| t.starts_with("rx-")), "{threads:?}");
 }
 
 #[test]

@@ -33,6 +33,10 @@ pub struct Network {
     pub multicast: bool,
     #[command(flatten)]
     pub security: Security,
+    /// Open no listener (a master's own controller child, reached only through the session it
+    /// connects to); otherwise a peer given no `listen` gets zenoh's default, every interface.
+    #[arg(skip)]
+    pub listen_nowhere: bool,
 }
 
 /// Mutual TLS and user/password authentication: the settings of zenoh's
@@ -71,6 +75,7 @@ impl Default for Network {
             connect: Vec::new(),
             multicast: false,
             security: Security::default(),
+            listen_nowhere: false,
         }
     }
 }
@@ -187,11 +192,20 @@ fn open_as(net: &Network, mode: &str) -> Result<Session, String> {
     for (key, value) in net.security.settings()? {
         set(&mut config, key, value)?;
     }
-    if !net.listen.is_empty() {
+    if net.listen_nowhere {
+        set(&mut config, "listen/endpoints", "[]".into())?;
+    } else if !net.listen.is_empty() {
         set(
             &mut config,
             "listen/endpoints",
             serde_json::to_string(&net.listen).expect("strings"),
+        )?;
+    }
+    if std::env::var(ZENOH_RUNTIME).as_deref() == Ok(ONE_IO_THREAD) {
+        set(
+            &mut config,
+            "transport/link/tx/queue/size/data",
+            ONE_IO_QUEUE.to_string(),
         )?;
     }
     if !net.connect.is_empty() {
@@ -301,6 +315,18 @@ const ZENOH_RUNTIME: &str = "ZENOH_RUNTIME";
 /// Every zenoh runtime (rx, tx, acceptor, ...) handed over to one tokio worker.
 pub const ONE_IO_THREAD: &str =
     "(rx: (handover: tx), acc: (handover: tx), app: (handover: tx), net: (handover: tx))";
+
+/// Most runs a process on [one I/O thread](one_io_thread) may serve when every master it serves
+/// is trusted to read: its answers are published from zenoh's callback, on the one thread that
+/// also drains the link's queue, so a publish that finds the queue full waits for ever (until
+/// zenoh closes the link, 5 s). Each run has at most one `ready` (the planner's thread) and one
+/// answer or lane round in a link's queue at a time, so up to this many runs need at most twice
+/// as many of its batches (an express message takes one).
+pub const ONE_IO_MAX_RUNS: usize = 8;
+
+/// The data queue of every link of a one-I/O-thread process, in batches: the messages of
+/// [`ONE_IO_MAX_RUNS`] runs (zenoh's default is 2 and its most 16, of up to 64 KiB each).
+const ONE_IO_QUEUE: usize = 2 * ONE_IO_MAX_RUNS;
 
 /// Puts zenoh's I/O on one thread in a process that steps at most one lockstep run at a time.
 /// With zenoh's pools, a message read from a socket wakes the thread of the runtime whose I/O

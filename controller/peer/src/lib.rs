@@ -926,15 +926,20 @@ pub struct ControllerArgs {
     #[arg(long = "spin-us", default_value_t = SPIN_US,
           value_parser = clap::value_parser!(u32).range(0..=100_000))]
     pub spin_us: u32,
+    /// Started by a master for its own runs (`esaa run`, `sweep`, `paper` do): reached only
+    /// through the master's session it connects to, so it listens nowhere.
+    #[arg(long, requires = "connect", conflicts_with = "listen")]
+    pub child: bool,
 }
 
 impl ControllerArgs {
-    /// What a controller's `main` does before any thread starts: a controller of capacity 1
-    /// steps one run at a time and gets zenoh's I/O on one thread
-    /// ([`transport::one_io_thread`]); a larger one keeps zenoh's pools, so that a callback
-    /// blocked on one master's full link cannot hold every run's I/O.
+    /// What a controller's `main` does before any thread starts: a controller of capacity 1,
+    /// or a master's child of up to [`transport::ONE_IO_MAX_RUNS`], gets zenoh's I/O on one
+    /// thread ([`transport::one_io_thread`]). Any other keeps zenoh's pools: a master that
+    /// stops reading would block the callback answering it, and on one thread that callback
+    /// holds every run's I/O. A child's only master is the process that started it.
     pub fn prepare_process(&self) {
-        if self.capacity == 1 {
+        if self.capacity == 1 || (self.child && self.capacity <= transport::ONE_IO_MAX_RUNS) {
             transport::one_io_thread();
         }
     }
@@ -946,8 +951,12 @@ impl ControllerArgs {
                 self.capacity
             ));
         }
+        let network = Network {
+            listen_nowhere: self.child,
+            ..self.network.clone()
+        };
         serve(
-            &self.network,
+            &network,
             &PeerOptions {
                 name: self.name.clone(),
                 capacity: self.capacity,
