@@ -537,7 +537,7 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
             // other runs and zenoh's threads (8 in flight on 2 CPUs: minutes instead of 5 s);
             // up to one per CPU they help (2 on 2: 9 500 instead of 7 000 steps/s).
             let mut timeouts = *timeouts;
-            if workers > esaa_cosim::remote::cpus() {
+            if workers > esaa_cosim::sched::cpus() {
                 timeouts.spin_us = 0;
             }
             let options = CosimOptions {

@@ -87,15 +87,10 @@ pub fn seconds(text: &str) -> Result<f64, String> {
     }
 }
 
-/// The CPUs this thread may run on (its affinity): what a spinning wait competes for.
-pub fn cpus() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
-
 /// The master's spin for a setting of `us`: none where this process may run on one CPU only
 /// (pinned with the controller on one core, spinning doubled the step time, 57 -> 113 us).
 fn spin_window(us: u32) -> Duration {
-    if cpus() > 1 {
+    if crate::sched::cpus() > 1 {
         Duration::from_micros(us.into())
     } else {
         Duration::ZERO

@@ -1,5 +1,11 @@
-//! How this process's threads share the CPUs: policies set on the calling thread, inherited by
-//! the threads it starts afterwards.
+//! How this process's threads share the CPUs: how many they may use, and policies set on the
+//! calling thread, inherited by the threads it starts afterwards.
+
+/// The CPUs this thread may run on (its affinity): what a spinning wait competes for, and
+/// whether the process must take turns on one.
+pub fn cpus() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
 
 /// Runs this thread at the lowest CPU priority (nice 19): work beside the lockstep loops, such
 /// as planning a run or loading a run's FMU, then yields the cores to the threads that step.

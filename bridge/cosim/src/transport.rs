@@ -343,7 +343,7 @@ pub fn one_io_thread() {
     if std::env::var_os(ZENOH_RUNTIME).is_none() {
         std::env::set_var(ZENOH_RUNTIME, ONE_IO_THREAD);
     }
-    if crate::remote::cpus() == 1 {
+    if crate::sched::cpus() == 1 {
         crate::sched::take_turns();
     }
 }
