@@ -487,7 +487,8 @@ impl ChildController {
             "--connect",
             endpoint,
             // Reached through this master's session only: no listener (zenoh's default for
-            // a peer is every interface), and zenoh's I/O on one thread up to 8 runs.
+            // a peer is every interface), and zenoh's I/O on one thread up to
+            // `transport::ONE_IO_MAX_RUNS` runs.
             "--child",
             "--namespace",
             namespace,

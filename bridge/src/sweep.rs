@@ -546,7 +546,8 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
                 progress: false,
             };
             // Group w steps on local child w % controllers: a child serves the groups that
-            // share it, and no more (up to 8 runs, its zenoh I/O is on one thread).
+            // share it, and no more (up to `transport::ONE_IO_MAX_RUNS`, its zenoh I/O is on
+            // one thread; a group of MAX_GROUP fits).
             let capacity = group * workers.div_ceil(settings.controllers.max(1));
             let master =
                 Master::open(network, settings.controllers, capacity).map_err(|e| (e, false))?;
