@@ -59,7 +59,7 @@ pub fn report(plan: &Sweep, out: &Path) {
         .map(|c| c.0)
         .collect();
     let seeds = plan.jobs.len() / cases.len();
-    let runs: Vec<Option<Metrics>> = plan.jobs.iter().map(|j| metrics_of(out, &j.id)).collect();
+    let runs: Vec<Option<Metrics>> = plan.jobs.iter().map(|j| metrics_of(out, j)).collect();
     println!("{seeds} seeds per case; mean ± 95% confidence half-width");
     println!(
         "{:<12} {:>22} {:>22} {:>18} {:>18}",

@@ -2,6 +2,7 @@
 
 mod claims;
 mod experiment;
+mod folder;
 mod master;
 mod plot;
 mod replay;
@@ -186,7 +187,7 @@ impl Link {
             progress: true,
         };
         let work = tempfile::Builder::new()
-            .prefix("esaa-run-")
+            .prefix(&folder::temp_prefix("run"))
             .tempdir()
             .map_err(|e| format!("temporary folder: {e}"))?;
         Ok(Link::Cosim {
@@ -199,6 +200,9 @@ impl Link {
     fn run(&self, s: &Scenario) -> Result<(Report, Outcome), RunError> {
         match self {
             Link::InProcess => {
+                if let Some(e) = run::in_process_refusal(s) {
+                    return Err(RunError::BadInput(e));
+                }
                 // A scenario that validates but cannot be planned: a failed run, as remotely.
                 run::run_in_process(s).map_err(|e| RunError::Failed(format!("cannot plan: {e}")))
             }
@@ -227,6 +231,7 @@ fn main() -> ExitCode {
         .format_timestamp(None)
         .init();
     let action = Cli::parse().action;
+    folder::on_interrupt();
     // Before any thread starts: commands that step one run at a time get zenoh's I/O on one
     // thread; a controller by its capacity.
     match &action {
@@ -363,7 +368,12 @@ fn fmu(
             );
             ExitCode::SUCCESS
         }
-        Err(e @ PackageError::Actuators(_)) => fail(BAD_INPUT, &e),
+        Err(
+            e @ (PackageError::Actuators(_)
+            | PackageError::NoSuchLibrary(_)
+            | PackageError::NotALibrary { .. }
+            | PackageError::NotAFile(_)),
+        ) => fail(BAD_INPUT, &e),
         Err(e) => fail(RUN_FAILED, &e),
     }
 }
@@ -416,14 +426,33 @@ fn fail(code: u8, e: &dyn std::fmt::Display) -> ExitCode {
 
 /// Runs, writes results (also after a failure: the trace so far is kept), returns the report.
 /// `origin` is the scenario's file, which every message names.
+/// The results go into a staging folder beside `dir`, renamed over it once whole: a rerun
+/// killed mid-write leaves the previous results as they were.
 fn run_one(link: &Link, s: &Scenario, origin: &Path, dir: &Path) -> Result<Report, ExitCode> {
     let at = |e: &RunError| format!("{}: {e}", origin.display());
+    // Refused before the run, not after it: a folder of the user's is never written into.
+    if dir.is_dir() && !folder::only_ours(dir).unwrap_or(false) {
+        return Err(fail(
+            BAD_INPUT,
+            &format!(
+                "--out {}: holds files esaa did not write; choose another folder",
+                dir.display()
+            ),
+        ));
+    }
     let (report, outcome) = match link.run(s) {
         Ok(r) => r,
         Err(e @ RunError::BadInput(_)) => return Err(fail(BAD_INPUT, &at(&e))),
         Err(e) => return Err(fail(RUN_FAILED, &at(&e))),
     };
-    if let Err(e) = experiment::write_results(dir, s, &report, &outcome, true) {
+    let written = folder::Staging::beside(dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))
+        .and_then(|staging| {
+            experiment::write_results(staging.path(), s, &report, &outcome, true)?;
+            let scenario = toml::to_string(s).expect("a scenario serialises");
+            folder::replace(staging, &scenario, dir)
+        });
+    if let Err(e) = written {
         return Err(fail(RUN_FAILED, &e));
     }
     if let Some(e) = &outcome.error {

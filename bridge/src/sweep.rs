@@ -4,6 +4,7 @@
 //! standard deviation and 95% confidence interval per group of seeds) and plots.
 
 use crate::experiment;
+use crate::folder;
 use crate::master::{self, CosimOptions, Master};
 use crate::stats::Stats;
 use esaa_cosim::closed_loop::Outcome;
@@ -371,9 +372,20 @@ fn run_dir(out: &Path, id: &str) -> PathBuf {
     out.join("runs").join(id)
 }
 
-/// Whether a run's folder is complete (it only appears, by rename, once complete).
-fn finished(out: &Path, id: &str) -> bool {
-    run_dir(out, id).join("metrics.json").is_file()
+impl Job {
+    /// The scenario as its run folder's scenario.toml holds it.
+    fn scenario_toml(&self) -> String {
+        toml::to_string(&self.scenario).expect("a scenario serialises")
+    }
+
+    /// What its folder under `out` holds: a run is finished only by its own content (its
+    /// scenario's hash and its files', in done.json), never by its folder's name.
+    fn state(&self, out: &Path) -> folder::State {
+        folder::state(
+            &run_dir(out, &self.id),
+            &folder::sha256(self.scenario_toml().as_bytes()),
+        )
+    }
 }
 
 /// The sweep's identity in out/sweep.json: a rerun into the same folder must be the same sweep.
@@ -392,10 +404,12 @@ fn fingerprint(sweep: &Sweep) -> serde_json::Value {
     serde_json::json!({"axes": sweep.axes, "runs": runs})
 }
 
-/// Makes `out` the sweep's folder: new, or one this same sweep wrote before (resumed); partial
-/// run folders of an interrupted invocation are removed. Err: (message, bad input?).
-fn prepare(sweep: &Sweep, out: &Path) -> Result<(), (String, bool)> {
+/// Makes `out` the sweep's folder, locked for as long as the returned lock lives: new, or one
+/// this same sweep wrote before (resumed); partial run folders of an interrupted invocation are
+/// removed. Err: (message, bad input?).
+fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, (String, bool)> {
     let io = |e: std::io::Error, p: &Path| (format!("{}: {e}", p.display()), false);
+    let lock = folder::Lock::take(out).map_err(|e| (e, false))?;
     let runs = out.join("runs");
     std::fs::create_dir_all(&runs).map_err(|e| io(e, &runs))?;
     let file = out.join("sweep.json");
@@ -428,7 +442,53 @@ fn prepare(sweep: &Sweep, out: &Path) -> Result<(), (String, bool)> {
             std::fs::remove_dir_all(&path).map_err(|e| io(e, &path))?;
         }
     }
-    Ok(())
+    Ok(lock)
+}
+
+/// The runs still to do: a run folder that is not a finished run of its job is cleared (esaa's
+/// own files) or set aside (anything of the user's in it, said on stderr); a finished run of
+/// another scenario refuses the sweep (bad input: nothing is touched). Err: (message, bad input?).
+fn unfinished(sweep: &Sweep, out: &Path) -> Result<Vec<usize>, (String, bool)> {
+    let io = |e: std::io::Error, p: &Path| (format!("{}: {e}", p.display()), false);
+    let states: Vec<folder::State> = sweep.jobs.iter().map(|j| j.state(out)).collect();
+    let foreign: Vec<&str> = (sweep.jobs.iter().zip(&states))
+        .filter(|(_, s)| **s == folder::State::Foreign)
+        .map(|(j, _)| j.id.as_str())
+        .collect();
+    if !foreign.is_empty() {
+        return Err((
+            format!(
+                "{}: runs {} hold runs of other scenarios (another sweep's); choose another --out",
+                out.join("runs").display(),
+                foreign.join(", ")
+            ),
+            true,
+        ));
+    }
+    let mut todo = Vec::new();
+    for (i, (job, state)) in sweep.jobs.iter().zip(states).enumerate() {
+        let dir = run_dir(out, &job.id);
+        match state {
+            folder::State::Finished => continue,
+            folder::State::Absent => {}
+            folder::State::Damaged(why) => {
+                if folder::only_ours(&dir).unwrap_or(false) {
+                    eprintln!("{}: not finished ({why}); redoing it", job.id);
+                    std::fs::remove_dir_all(&dir).map_err(|e| io(e, &dir))?;
+                } else {
+                    let to = folder::set_aside(&dir).map_err(|e| io(e, &dir))?;
+                    eprintln!(
+                        "{}: not finished ({why}) and holds files esaa did not write: moved to {}; redoing it",
+                        job.id,
+                        to.display()
+                    );
+                }
+            }
+            folder::State::Foreign => unreachable!("refused above"),
+        }
+        todo.push(i);
+    }
+    Ok(todo)
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -480,32 +540,31 @@ fn write_run(job: &Job, out: &Path, report: &Report, outcome: &Outcome) -> Resul
         return Err(e.to_string());
     }
     let dir = run_dir(out, &job.id);
-    static ATTEMPT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let partial = out.join("runs").join(format!(
-        ".{}{PARTIAL}{}-{}",
-        job.id,
-        std::process::id(),
-        ATTEMPT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
-    ));
-    let result = (|| {
-        experiment::write_results(&partial, &job.scenario, report, outcome, false)?;
-        let text = toml::to_string(&job.scenario).map_err(|e| e.to_string())?;
-        std::fs::write(partial.join("scenario.toml"), text).map_err(|e| e.to_string())?;
-        std::fs::rename(&partial, &dir).map_err(|e| format!("{}: {e}", dir.display()))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&partial);
-    }
-    result
+    let staging = folder::Staging::beside(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    experiment::write_results(staging.path(), &job.scenario, report, outcome, false)?;
+    let text = job.scenario_toml();
+    let toml_file = staging.path().join("scenario.toml");
+    std::fs::write(&toml_file, &text).map_err(|e| format!("{}: {e}", toml_file.display()))?;
+    staging
+        .commit(&text, &dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))
 }
 
 /// Runs every unfinished run of `sweep` into `out`, `in_flight` at a time, retrying failures up
 /// to `retries` times; progress and ETA on a terminal. Err: (message, bad input?).
 pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bool)> {
     let settings = &sweep.settings;
-    prepare(sweep, out)?;
-    let todo: VecDeque<(usize, u32)> = (0..sweep.jobs.len())
-        .filter(|&i| !finished(out, &sweep.jobs[i].id))
+    if let Via::InProcess = via {
+        let refused = sweep.jobs.iter().find_map(|j| {
+            esaa_cosim::run::in_process_refusal(&j.scenario).map(|e| format!("run {}: {e}", j.id))
+        });
+        if let Some(e) = refused {
+            return Err((e, true));
+        }
+    }
+    let _lock = prepare(sweep, out)?;
+    let todo: VecDeque<(usize, u32)> = unfinished(sweep, out)?
+        .into_iter()
         .map(|i| (i, 0))
         .collect();
     let skipped = sweep.jobs.len() - todo.len();
@@ -517,7 +576,7 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
         });
     }
     let work = tempfile::Builder::new()
-        .prefix("esaa-sweep-")
+        .prefix(&folder::temp_prefix("sweep"))
         .tempdir()
         .map_err(|e| (format!("temporary folder: {e}"), false))?;
     // Co-simulated, runs go in groups stepped together by one thread each (one lane per
@@ -662,8 +721,11 @@ fn say(bar: &ProgressBar, line: &str) {
 pub type Metrics = BTreeMap<&'static str, f64>;
 
 /// A finished run's metrics (from its metrics.json), `None` for a run not finished.
-pub fn metrics_of(out: &Path, id: &str) -> Option<Metrics> {
-    let text = std::fs::read_to_string(run_dir(out, id).join("metrics.json")).ok()?;
+pub fn metrics_of(out: &Path, job: &Job) -> Option<Metrics> {
+    if job.state(out) != folder::State::Finished {
+        return None;
+    }
+    let text = std::fs::read_to_string(run_dir(out, &job.id).join("metrics.json")).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
     Some(
         METRICS
@@ -701,7 +763,7 @@ pub fn report(sweep: &Sweep, out: &Path) -> Result<(), String> {
     let mut groups: BTreeMap<String, (Point, Vec<Metrics>)> = BTreeMap::new();
     let mut rows = Vec::new();
     for job in &sweep.jobs {
-        let metrics = metrics_of(out, &job.id);
+        let metrics = metrics_of(out, job);
         csv += &job.id;
         for (_, v) in &job.point {
             csv += &format!(",{}", csv_field(v));

@@ -1,6 +1,7 @@
 //! The `esaa` command: outputs on disk, Phase 1 JSON, and clear errors on bad input.
 
 use std::path::Path;
+use std::os::unix::fs::FileTypeExt;
 use std::process::{Command, Output};
 
 fn esaa(args: &[&str]) -> Output {
@@ -294,4 +295,127 @@ fn an_installed_binary_finds_the_plant_library_or_says_how_to_build_it() {
     std::fs::remove_file(&fmu).unwrap();
     assert!(run(None).status.success());
     assert!(fmu.is_file());
+}
+
+#[test]
+fn an_fmu_plant_is_never_silently_replaced_by_esaas_own_in_process() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "ext.toml",
+        "name = \"ext\"\nduration = 0.1\n[fmu]\npath = \"some.fmu\"\n",
+    );
+    let sweep = write(dir.path(), "s.toml", "base = \"ext.toml\"\nseeds = 2\n");
+    let out = dir.path().join("o");
+    for args in [
+        vec!["run", &file, "--in-process", "--out", out.to_str().unwrap()],
+        vec!["sweep", &sweep, "--in-process", "--out", out.to_str().unwrap()],
+    ] {
+        let o = esaa(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("fmu.path") && err.contains("in-process"), "{err}");
+    }
+    assert!(!out.join("metrics.json").exists());
+}
+
+#[test]
+fn a_rerun_that_fails_leaves_the_previous_results_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = write(
+        dir.path(),
+        "good.toml",
+        "name = \"r\"\nduration = 0.5\n[plant]\nactuators = 4\n[selection]\nkstar = 2\nmode = \"all\"\n",
+    );
+    let out = dir.path().join("o");
+    let o = esaa(&["run", &good, "--in-process", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let trace = std::fs::read(out.join("trace.csv")).unwrap();
+    let metrics = std::fs::read(out.join("metrics.json")).unwrap();
+    // A rerun whose run fails part way (forces that overflow the temperature) writes its partial
+    // trace elsewhere than over the whole results of before... and reports the failure.
+    let bad = write(
+        dir.path(),
+        "bad.toml",
+        "name = \"r\"\nduration = 0.5\n[plant]\nactuators = 4\nb = 1e306\n[selection]\nkstar = 2\nmode = \"all\"\n",
+    );
+    let o = esaa(&["run", &bad, "--in-process", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    // ...the failed run's trace replaces the folder as a whole, or nothing does: never a mix.
+    let now_trace = std::fs::read(out.join("trace.csv")).unwrap();
+    let now_metrics = std::fs::read(out.join("metrics.json")).unwrap();
+    assert_eq!(now_trace == trace, now_metrics == metrics);
+    // No staging folder is left beside it.
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("partial"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    // A folder holding files of the user's is never written into.
+    std::fs::write(out.join("thesis.tex"), "mine").unwrap();
+    let o = esaa(&["run", &good, "--in-process", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("thesis.tex").is_file());
+}
+
+#[test]
+fn a_fifo_as_scenario_schedule_or_sweep_is_refused_not_blocked_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe.toml");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: mkfifo on a path of our own temporary folder.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let f = fifo.to_str().unwrap();
+    for args in [
+        vec!["run", f],
+        vec!["phase1", f],
+        vec!["sweep", f],
+        vec!["replay", f, "--stop", "1"],
+    ] {
+        let o = esaa(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("not a regular file") && err.contains("pipe.toml"), "{err}");
+    }
+}
+
+#[test]
+fn fmu_packaging_is_safe_against_a_second_packager_and_odd_targets() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("same.fmu");
+    let start = || {
+        Command::new(env!("CARGO_BIN_EXE_esaa"))
+            .args(["fmu", "--actuators", "200", "--out", out.to_str().unwrap()])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (start(), start());
+    for o in [a.wait_with_output().unwrap(), b.wait_with_output().unwrap()] {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    // Whole, whichever won: it opens as an FMU.
+    let fmu = esaa_fmi::Fmu::open(&out).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(fmu.model_identifier(), "esaa_plant");
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["same.fmu"]);
+    // A FIFO (or any non-regular file) is refused and left as it is.
+    let fifo = dir.path().join("pipe.fmu");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: mkfifo on a path of our own temporary folder.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let o = esaa(&["fmu", "--out", fifo.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+    // A --binary that is not an FMI library is refused.
+    let text = write(dir.path(), "lib.so", "not a library");
+    let o = esaa(&["fmu", "--binary", &text, "--out", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("lib.so") && err.contains("not an FMI 2.0"), "{err}");
 }

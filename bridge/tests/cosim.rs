@@ -303,7 +303,9 @@ fn sockets(pid: u32, state: &str) -> Vec<String> {
         .collect()
 }
 
-/// The child processes of every thread of process `pid`.
+/// The controller children of process `pid` (of any of its threads) that have exec'd: a child
+/// sampled between fork and exec still runs the parent's image and holds the parent's sockets,
+/// so it is told apart by its command line, which exec replaces (`esaa controller --child`).
 #[cfg(target_os = "linux")]
 fn children(pid: u32) -> Vec<u32> {
     std::fs::read_dir(format!("/proc/{pid}/task"))
@@ -314,6 +316,10 @@ fn children(pid: u32) -> Vec<u32> {
             c.split_whitespace()
                 .filter_map(|p| p.parse().ok())
                 .collect::<Vec<u32>>()
+        })
+        .filter(|c| {
+            std::fs::read(format!("/proc/{c}/cmdline"))
+                .is_ok_and(|line| line.split(|&b| b == 0).any(|arg| arg == b"--child"))
         })
         .collect()
 }

@@ -112,9 +112,11 @@ fn render(n: usize, guid: &str) -> String {
     let outputs: Vec<usize> = (0..vars.len())
         .filter(|&i| vars[i].causality == Causality::Output)
         .collect();
+    // Every output is a function of the state alone (no direct feedthrough of u): an empty
+    // dependency list, where no list would mean "depends on every input".
     let _ = writeln!(w, "    <Outputs>");
     for i in &outputs {
-        let _ = writeln!(w, r#"      <Unknown index="{}"/>"#, i + 1);
+        let _ = writeln!(w, r#"      <Unknown index="{}" dependencies=""/>"#, i + 1);
     }
     let _ = writeln!(w, "    </Outputs>");
     let _ = writeln!(w, "    <InitialUnknowns>");
@@ -190,6 +192,19 @@ mod tests {
             committed == model_description(10),
             "modelDescription/modelDescription.xml is stale: regenerate it with `esaa fmu --description modelDescription/modelDescription.xml`"
         );
+    }
+
+    #[test]
+    fn outputs_declare_that_they_depend_on_no_input() {
+        // No `dependencies` means "on every input" in FMI 2.0 (an algebraic loop to PyFMI); the
+        // outputs are functions of the state only, so each declares the empty list.
+        let xml = model_description(3);
+        let outputs = &xml[xml.find("<Outputs>").unwrap()..xml.find("</Outputs>").unwrap()];
+        let unknowns: Vec<&str> = outputs.lines().filter(|l| l.contains("<Unknown")).collect();
+        assert_eq!(unknowns.len(), 2 + 3);
+        for u in unknowns {
+            assert!(u.contains(r#"dependencies="""#), "{u}");
+        }
     }
 
     #[test]

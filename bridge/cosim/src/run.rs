@@ -105,6 +105,17 @@ pub fn phase1(s: &Scenario) -> Result<protocol::Phase1, PlanError> {
     plan_phase1(&lti, &s.reference, &s.controller, &s.selection).map(|p| (&p).into())
 }
 
+/// Why `s` cannot run in process, if it cannot: an `[fmu]` plant needs the co-simulation (in
+/// process the plant is esaa's own model, so its numbers would silently be another plant's).
+pub fn in_process_refusal(s: &Scenario) -> Option<String> {
+    (!s.fmu.path.is_empty()).then(|| {
+        format!(
+            "fmu.path: {}: an FMU plant runs only as a co-simulation; drop --in-process",
+            s.fmu.path
+        )
+    })
+}
+
 /// Runs a scenario with plant and controller in this process.
 pub fn run_in_process(s: &Scenario) -> Result<(Report, Outcome), PlanError> {
     let Planned {

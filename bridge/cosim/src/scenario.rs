@@ -262,7 +262,7 @@ pub mod limits {
 /// A text file of at most `max` bytes, read without reading more.
 pub fn read_bounded(path: &Path, max: u64) -> Result<String, String> {
     use std::io::Read;
-    let file = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
+    let file = open_regular(path).map_err(|e| format!("cannot read: {e}"))?;
     let mut text = String::new();
     file.take(max + 1)
         .read_to_string(&mut text)
@@ -271,6 +271,21 @@ pub fn read_bounded(path: &Path, max: u64) -> Result<String, String> {
         return Err(format!("larger than {max} bytes"));
     }
     Ok(text)
+}
+
+/// Opens `path` for reading only if it is a regular file: a FIFO, device or folder is refused
+/// at once instead of blocked on or read without end. Opened without blocking and checked on the
+/// open file itself, so the path cannot be swapped between the check and the read.
+pub fn open_regular(path: &Path) -> std::io::Result<std::fs::File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)?;
+    if !file.metadata()?.is_file() {
+        return Err(std::io::Error::other("not a regular file"));
+    }
+    Ok(file)
 }
 
 /// A scenario name: 1..=64 of `A-Z a-z 0-9 . _ -`, not starting with `.` or `-`, so that

@@ -2,6 +2,7 @@
 //! the binary for this platform.
 
 use super::schema::ModelDescription;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// Why an FMU could not be opened; every variant names the file.
@@ -55,6 +56,57 @@ pub struct Fmu {
 /// temporary folder by accident.
 const MAX_UNPACKED: u64 = 2 << 30;
 
+/// Writes every entry of `zip` under `dir`: only regular files and folders whose paths stay
+/// inside it (no symlink, device or `..`), and at most `max` bytes counted as they are written
+/// (an archive's own size fields may lie).
+fn unpack(zip: &mut zip::ZipArchive<std::fs::File>, dir: &Path, max: u64) -> Result<(), String> {
+    const TYPE: u32 = 0o170000;
+    const REGULAR: u32 = 0o100000;
+    const FOLDER: u32 = 0o040000;
+    let mut written = 0u64;
+    for i in 0..zip.len() {
+        let mut entry = zip.by_index(i).map_err(|e| e.to_string())?;
+        let name = entry.name().to_owned();
+        let Some(relative) = entry.enclosed_name() else {
+            return Err(format!("{name}: a path outside the archive's folder"));
+        };
+        let kind = entry.unix_mode().map(|m| m & TYPE).filter(|&t| t != 0);
+        let folder = match kind {
+            None => entry.is_dir(),
+            Some(FOLDER) => true,
+            Some(REGULAR) if !entry.is_dir() => false,
+            Some(_) => {
+                return Err(format!(
+                    "{name}: not a regular file or folder (a symlink or device)"
+                ))
+            }
+        };
+        let target = dir.join(relative);
+        if folder {
+            std::fs::create_dir_all(&target).map_err(|e| format!("{name}: {e}"))?;
+            continue;
+        }
+        if let Some(parent) = target.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| format!("{name}: {e}"))?;
+        }
+        let mut out = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&target)
+            .map_err(|e| format!("{name}: {e}"))?;
+        let room = max - written;
+        let n = std::io::copy(&mut (&mut entry).take(room + 1), &mut out)
+            .map_err(|e| format!("{name}: {e}"))?;
+        written += n;
+        if written > max {
+            return Err(format!(
+                "unpacks to more than the {max} bytes this importer accepts"
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl Fmu {
     /// Unpacks `path`, reads its modelDescription.xml and finds the binary for this platform.
     pub fn open(path: &Path) -> Result<Self, OpenError> {
@@ -62,29 +114,34 @@ impl Fmu {
             path: path.into(),
             reason: e.to_string(),
         };
-        let file = std::fs::File::open(path).map_err(|e| io(&e))?;
+        // Not blocking on a FIFO, checked on the open file (the path cannot be swapped after).
+        let file = {
+            use std::os::unix::fs::OpenOptionsExt;
+            std::fs::OpenOptions::new()
+                .read(true)
+                .custom_flags(libc::O_NONBLOCK)
+                .open(path)
+                .map_err(|e| io(&e))?
+        };
+        if !file.metadata().is_ok_and(|m| m.is_file()) {
+            return Err(io(&"not a regular file"));
+        }
         let zip_err = |e: &dyn std::fmt::Display| OpenError::Zip {
             path: path.into(),
             reason: e.to_string(),
         };
         let mut zip = zip::ZipArchive::new(file).map_err(|e| zip_err(&e))?;
-        let unpacked: u64 = (0..zip.len())
-            .filter_map(|i| zip.by_index_raw(i).ok().map(|f| f.size()))
-            .fold(0u64, u64::saturating_add);
-        if unpacked > MAX_UNPACKED {
-            return Err(zip_err(&format!(
-                "unpacks to {unpacked} bytes, more than the {MAX_UNPACKED} this importer accepts"
-            )));
-        }
+        // The pid in the name lets an interrupted `esaa` find and remove its own folders.
         let dir = tempfile::Builder::new()
-            .prefix("esaa-fmu-")
+            .prefix(&format!("esaa-fmu-{}-", std::process::id()))
             .tempdir()
             .map_err(|e| io(&e))?;
-        zip.extract(dir.path()).map_err(|e| zip_err(&e))?;
+        unpack(&mut zip, dir.path(), MAX_UNPACKED).map_err(|e| zip_err(&e))?;
         let described = |reason: String| OpenError::Description {
             path: path.into(),
             reason,
         };
+        // Unpacked as a regular file above, so its size is bounded and reading it cannot block.
         let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml"))
             .map_err(|e| described(e.to_string()))?;
         let description = ModelDescription::parse(&xml).map_err(described)?;
@@ -156,5 +213,87 @@ impl Fmu {
             }
         }
         uri
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+    use zip::write::SimpleFileOptions;
+
+    /// A zip at `path` with `entries` written by `add`.
+    fn archive(path: &Path, add: impl FnOnce(&mut zip::ZipWriter<std::fs::File>)) {
+        let mut w = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+        add(&mut w);
+        w.finish().unwrap();
+    }
+
+    fn open_err(path: &Path) -> String {
+        match Fmu::open(path) {
+            Ok(_) => panic!("{} opened", path.display()),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn symlinks_and_paths_outside_are_refused_before_anything_is_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let link = dir.path().join("link.fmu");
+        archive(&link, |w| {
+            w.add_symlink("modelDescription.xml", "/dev/zero", SimpleFileOptions::default())
+                .unwrap();
+        });
+        let e = open_err(&link);
+        assert!(e.contains("symlink"), "{e}");
+        let outside = dir.path().join("outside.fmu");
+        archive(&outside, |w| {
+            w.start_file("../escaped.txt", SimpleFileOptions::default())
+                .unwrap();
+            w.write_all(b"x").unwrap();
+        });
+        let e = open_err(&outside);
+        assert!(e.contains("outside"), "{e}");
+        assert!(!dir.path().join("escaped.txt").exists());
+    }
+
+    #[test]
+    fn the_unpack_limit_counts_the_bytes_written_not_the_sizes_claimed() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bomb.fmu");
+        archive(&path, |w| {
+            let o = SimpleFileOptions::default()
+                .compression_method(zip::CompressionMethod::Deflated);
+            w.start_file("resources/zeros", o).unwrap();
+            w.write_all(&vec![0u8; 1 << 20]).unwrap();
+        });
+        // The central directory's and the local header's uncompressed sizes claim 1 byte.
+        let mut bytes = std::fs::read(&path).unwrap();
+        let size = (1u32 << 20).to_le_bytes();
+        let spots: Vec<usize> = (0..bytes.len() - 4)
+            .filter(|&i| bytes[i..i + 4] == size)
+            .collect();
+        assert!(!spots.is_empty());
+        for i in spots {
+            bytes[i..i + 4].copy_from_slice(&1u32.to_le_bytes());
+        }
+        std::fs::write(&path, bytes).unwrap();
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
+        let into = tempfile::tempdir().unwrap();
+        let r = unpack(&mut zip, into.path(), 4096);
+        let written = std::fs::metadata(into.path().join("resources/zeros")).map_or(0, |m| m.len());
+        assert!(written <= 4097, "{written} bytes written under a 4096 limit ({r:?})");
+        assert!(r.is_err(), "a lying archive unpacked");
+    }
+
+    #[test]
+    fn a_fifo_is_refused_not_blocked_on() {
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("plant.fmu");
+        let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+        // SAFETY: mkfifo on a path of our own temporary folder.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        let e = open_err(&fifo);
+        assert!(e.contains("not a regular file"), "{e}");
     }
 }

@@ -28,11 +28,86 @@ pub enum PackageError {
         path: PathBuf,
         source: std::io::Error,
     },
+    #[error("{path}: not an FMI 2.0 Co-Simulation library: {reason}")]
+    NotALibrary { path: PathBuf, reason: String },
+    #[error("{0}: exists and is not a regular file; the FMU is written only to a new path or over a file")]
+    NotAFile(PathBuf),
     #[error("{path}: {source}")]
     Zip {
         path: PathBuf,
         source: zip::result::ZipError,
     },
+}
+
+/// The functions an FMI 2.0 Co-Simulation binary exports (the common ones, then co-simulation's).
+const FMI2_CS_FUNCTIONS: [&str; 34] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+/// Checks that `bytes` (read from `path`) are a shared library exporting every FMI 2.0
+/// Co-Simulation function, read from its symbol table, without loading it.
+fn check_library(path: &Path, bytes: &[u8]) -> Result<(), PackageError> {
+    use object::{Object, ObjectKind, ObjectSymbol};
+    let bad = |reason: String| PackageError::NotALibrary {
+        path: path.into(),
+        reason,
+    };
+    let file = object::File::parse(bytes).map_err(|e| bad(e.to_string()))?;
+    if file.kind() != ObjectKind::Dynamic {
+        return Err(bad(format!("a {:?} object, not a shared library", file.kind())));
+    }
+    let exported: std::collections::HashSet<&[u8]> = file
+        .dynamic_symbols()
+        .filter(|s| s.is_definition() && s.is_global())
+        .filter_map(|s| s.name_bytes().ok())
+        .collect();
+    let missing: Vec<&str> = FMI2_CS_FUNCTIONS
+        .into_iter()
+        .filter(|f| !exported.contains(f.as_bytes()))
+        .collect();
+    if !missing.is_empty() {
+        return Err(bad(format!(
+            "{} of the {} functions are not exported ({}{})",
+            missing.len(),
+            FMI2_CS_FUNCTIONS.len(),
+            missing[..missing.len().min(5)].join(", "),
+            if missing.len() > 5 { ", ..." } else { "" }
+        )));
+    }
+    Ok(())
 }
 
 /// The plant library's file name on this platform (`libesaa_plant.so` on Linux).
@@ -94,10 +169,20 @@ pub fn write_fmu(actuators: usize, binary: &Path, out: &Path) -> Result<(), Pack
         move |source| PackageError::Io { path, source }
     };
     let library = std::fs::read(binary).map_err(io(binary))?;
+    check_library(binary, &library)?;
+    // A device node, FIFO, folder or symlink at `out` is never replaced.
+    match std::fs::symlink_metadata(out) {
+        Ok(m) if !m.file_type().is_file() => return Err(PackageError::NotAFile(out.into())),
+        _ => {}
+    }
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io(dir))?;
     }
-    let partial = out.with_extension("fmu.partial");
+    // Unique per process and call: two packagers writing one path at once never share a
+    // partial file (the last rename wins, with a whole FMU).
+    static CALL: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let call = CALL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let partial = out.with_extension(format!("fmu.partial-{}-{call}", std::process::id()));
     let written = write_zip(actuators, &description, &library, &partial)
         .and_then(|()| std::fs::rename(&partial, out).map_err(io(out)));
     if written.is_err() {
@@ -149,21 +234,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_failed_write_leaves_no_partial_file_and_keeps_what_was_there() {
+    fn a_file_that_is_not_an_fmi_library_is_refused_and_nothing_is_written() {
         let dir = tempfile::tempdir().unwrap();
         let lib = dir.path().join("lib.so");
         std::fs::write(&lib, b"not really a library").unwrap();
-        // The target is a folder: the zip is written, the rename fails.
-        let out = dir.path().join("busy.fmu");
-        std::fs::create_dir(&out).unwrap();
-        std::fs::write(out.join("keep"), b"x").unwrap();
+        let out = dir.path().join("x.fmu");
         let err = write_fmu(10, &lib, &out).unwrap_err();
-        assert!(matches!(err, PackageError::Io { .. }), "{err}");
-        assert!(!dir.path().join("busy.fmu.partial").exists());
-        assert!(out.join("keep").exists());
-        // And a good write leaves the FMU and nothing else.
-        let good = dir.path().join("good.fmu");
-        write_fmu(3, &lib, &good).unwrap();
-        assert!(good.is_file() && !dir.path().join("good.fmu.partial").exists());
+        assert!(matches!(err, PackageError::NotALibrary { .. }), "{err}");
+        // This test's own executable is an ELF object, but exports no FMI function.
+        let exe = std::env::current_exe().unwrap();
+        let err = write_fmu(10, &exe, &out).unwrap_err();
+        assert!(matches!(err, PackageError::NotALibrary { .. }), "{err}");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 }
