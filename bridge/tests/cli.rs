@@ -177,23 +177,27 @@ fn fmu_and_replay_refuse_bad_input_clearly() {
         "--out",
         dir.path().join("x.fmu").to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent.so: no such file"));
-    // A target that cannot take the FMU (a folder): the zip is written beside it, the rename
-    // fails, and neither a partial file nor a change to the folder is left behind.
+    // A target that cannot take the FMU (a folder) is refused as bad input, and neither a
+    // partial file nor a change to the folder is left behind.
     let busy = dir.path().join("busy.fmu");
     std::fs::create_dir(&busy).unwrap();
     let o = esaa(&["fmu", "--out", busy.to_str().unwrap()]);
     assert_eq!(
         o.status.code(),
-        Some(1),
+        Some(2),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(String::from_utf8_lossy(&o.stderr).contains("busy.fmu"));
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     assert!(
-        !dir.path().join("busy.fmu.partial").exists(),
-        "no half-written FMU is left behind"
+        !names.iter().any(|n| n.contains("partial")),
+        "no half-written FMU is left behind: {names:?}"
     );
     assert!(busy.is_dir() && std::fs::read_dir(&busy).unwrap().next().is_none());
     let schedule = write(
@@ -319,43 +323,83 @@ fn an_fmu_plant_is_never_silently_replaced_by_esaas_own_in_process() {
     assert!(!out.join("metrics.json").exists());
 }
 
-#[test]
-fn a_rerun_that_fails_leaves_the_previous_results_whole() {
-    let dir = tempfile::tempdir().unwrap();
-    let good = write(
-        dir.path(),
-        "good.toml",
-        "name = \"r\"\nduration = 0.5\n[plant]\nactuators = 4\n[selection]\nkstar = 2\nmode = \"all\"\n",
-    );
-    let out = dir.path().join("o");
-    let o = esaa(&["run", &good, "--in-process", "--out", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let trace = std::fs::read(out.join("trace.csv")).unwrap();
-    let metrics = std::fs::read(out.join("metrics.json")).unwrap();
-    // A rerun whose run fails part way (forces that overflow the temperature) writes its partial
-    // trace elsewhere than over the whole results of before... and reports the failure.
-    let bad = write(
-        dir.path(),
-        "bad.toml",
-        "name = \"r\"\nduration = 0.5\n[plant]\nactuators = 4\nb = 1e306\n[selection]\nkstar = 2\nmode = \"all\"\n",
-    );
-    let o = esaa(&["run", &bad, "--in-process", "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
-    // ...the failed run's trace replaces the folder as a whole, or nothing does: never a mix.
-    let now_trace = std::fs::read(out.join("trace.csv")).unwrap();
-    let now_metrics = std::fs::read(out.join("metrics.json")).unwrap();
-    assert_eq!(now_trace == trace, now_metrics == metrics);
-    // No staging folder is left beside it.
-    let left: Vec<_> = std::fs::read_dir(dir.path())
+/// Entries of `dir` whose names contain `part`.
+fn named(dir: &Path, part: &str) -> Vec<String> {
+    std::fs::read_dir(dir)
         .unwrap()
         .filter_map(|e| e.ok())
         .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.contains("partial"))
-        .collect();
-    assert!(left.is_empty(), "{left:?}");
+        .filter(|n| n.contains(part))
+        .collect()
+}
+
+/// Starts `esaa args` with its own TMPDIR, waits until `ready` holds (or it has exited), sends it
+/// SIGINT and returns its exit status.
+fn interrupt(args: &[&str], tmp: &Path, mut ready: impl FnMut() -> bool) -> std::process::ExitStatus {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_esaa"))
+        .args(args)
+        .env("TMPDIR", tmp)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status;
+        }
+        if ready() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    // SAFETY: a signal to our own child, not yet reaped.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    child.wait().unwrap()
+}
+
+#[test]
+fn an_interrupted_rerun_leaves_the_previous_results_whole_and_nothing_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let tmp = dir.path().join("tmp");
+    std::fs::create_dir(&tmp).unwrap();
+    let file = write(
+        dir.path(),
+        "r.toml",
+        "name = \"r\"\nduration = 120.0\n[plant]\nactuators = 2\n[selection]\nkstar = 1\nmode = \"full\"\n",
+    );
+    let out = dir.path().join("o");
+    let o = esaa(&["run", &file, "--in-process", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let before = |name: &str| std::fs::read(out.join(name)).unwrap();
+    let (trace, metrics) = (before("trace.csv"), before("metrics.json"));
+    let whole = |status: std::process::ExitStatus| {
+        // Interrupted: the old results; finished first: the new ones, whole (same trace,
+        // seeded). Never a mix, never a staging folder or temporary folder left.
+        let now = std::fs::read(out.join("metrics.json")).unwrap();
+        assert_eq!(std::fs::read(out.join("trace.csv")).unwrap(), trace);
+        if status.code() == Some(130) {
+            assert_eq!(now, metrics);
+        }
+        assert!(named(dir.path(), "partial").is_empty(), "{:?}", named(dir.path(), ""));
+        assert!(named(&tmp, "").is_empty(), "{:?}", named(&tmp, ""));
+    };
+    // Interrupted while it writes its results.
+    let args = ["run", &file, "--in-process", "--out", out.to_str().unwrap()];
+    let status = interrupt(&args, &tmp, || !named(dir.path(), "partial").is_empty());
+    whole(status);
+    // Interrupted while it co-simulates: the FMU's and the run's temporary folders go too.
+    let short = write(
+        dir.path(),
+        "r.toml",
+        "name = \"r\"\nduration = 30.0\n[plant]\nactuators = 2\n[selection]\nkstar = 1\nmode = \"full\"\n",
+    );
+    let args = ["run", &short, "--out", out.to_str().unwrap()];
+    let status = interrupt(&args, &tmp, || !named(&tmp, "esaa-fmu-").is_empty());
+    assert_eq!(status.code(), Some(130));
+    whole(status);
     // A folder holding files of the user's is never written into.
     std::fs::write(out.join("thesis.tex"), "mine").unwrap();
-    let o = esaa(&["run", &good, "--in-process", "--out", out.to_str().unwrap()]);
+    let o = esaa(&["run", &file, "--in-process", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("thesis.tex").is_file());
 }

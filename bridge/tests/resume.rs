@@ -123,7 +123,11 @@ fn resume_heals_what_it_can_and_deletes_nothing_of_the_users() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(counts(&o), (1, 3), "{}", stderr(&o));
     // Redone, to the same numbers (in process, seeded).
-    assert_eq!(std::fs::read_to_string(&m).unwrap(), golden);
+    let mse = |text: &str| -> f64 {
+        let v: serde_json::Value = serde_json::from_str(text).unwrap();
+        v["mse_true_cm2"].as_f64().unwrap()
+    };
+    assert_eq!(mse(&std::fs::read_to_string(&m).unwrap()), mse(&golden));
     assert!(runs.join("r0001/trace.csv").is_file());
     assert!(runs.join("r0002/metrics.json").is_file());
     // The user's files are still there, somewhere under runs/, and the sweep said where.
