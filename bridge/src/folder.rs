@@ -178,7 +178,11 @@ impl Staging {
         let mut files = BTreeMap::new();
         for entry in std::fs::read_dir(&self.path)? {
             let p = entry?.path();
-            let name = p.file_name().expect("a file").to_string_lossy().into_owned();
+            let name = p
+                .file_name()
+                .expect("a file")
+                .to_string_lossy()
+                .into_owned();
             files.insert(name, file_sha256(&p)?);
         }
         let done = Done {
@@ -334,7 +338,10 @@ mod tests {
         let s = Staging::beside(&dest).unwrap();
         std::fs::write(s.path().join("trace.csv"), "new").unwrap();
         replace(s, "a", &dest).unwrap();
-        assert_eq!(std::fs::read_to_string(dest.join("trace.csv")).unwrap(), "new");
+        assert_eq!(
+            std::fs::read_to_string(dest.join("trace.csv")).unwrap(),
+            "new"
+        );
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 }

@@ -1,7 +1,7 @@
 //! The `esaa` command: outputs on disk, Phase 1 JSON, and clear errors on bad input.
 
-use std::path::Path;
 use std::os::unix::fs::FileTypeExt;
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn esaa(args: &[&str]) -> Output {
@@ -313,12 +313,21 @@ fn an_fmu_plant_is_never_silently_replaced_by_esaas_own_in_process() {
     let out = dir.path().join("o");
     for args in [
         vec!["run", &file, "--in-process", "--out", out.to_str().unwrap()],
-        vec!["sweep", &sweep, "--in-process", "--out", out.to_str().unwrap()],
+        vec![
+            "sweep",
+            &sweep,
+            "--in-process",
+            "--out",
+            out.to_str().unwrap(),
+        ],
     ] {
         let o = esaa(&args);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains("fmu.path") && err.contains("in-process"), "{err}");
+        assert!(
+            err.contains("fmu.path") && err.contains("in-process"),
+            "{err}"
+        );
     }
     assert!(!out.join("metrics.json").exists());
 }
@@ -335,7 +344,11 @@ fn named(dir: &Path, part: &str) -> Vec<String> {
 
 /// Starts `esaa args` with its own TMPDIR, waits until `ready` holds (or it has exited), sends it
 /// SIGINT and returns its exit status.
-fn interrupt(args: &[&str], tmp: &Path, mut ready: impl FnMut() -> bool) -> std::process::ExitStatus {
+fn interrupt(
+    args: &[&str],
+    tmp: &Path,
+    mut ready: impl FnMut() -> bool,
+) -> std::process::ExitStatus {
     let mut child = Command::new(env!("CARGO_BIN_EXE_esaa"))
         .args(args)
         .env("TMPDIR", tmp)
@@ -380,7 +393,11 @@ fn an_interrupted_rerun_leaves_the_previous_results_whole_and_nothing_temporary(
         if status.code() == Some(130) {
             assert_eq!(now, metrics);
         }
-        assert!(named(dir.path(), "partial").is_empty(), "{:?}", named(dir.path(), ""));
+        assert!(
+            named(dir.path(), "partial").is_empty(),
+            "{:?}",
+            named(dir.path(), "")
+        );
         assert!(named(&tmp, "").is_empty(), "{:?}", named(&tmp, ""));
     };
     // Interrupted while it writes its results.
@@ -400,7 +417,12 @@ fn an_interrupted_rerun_leaves_the_previous_results_whole_and_nothing_temporary(
     // A folder holding files of the user's is never written into.
     std::fs::write(out.join("thesis.tex"), "mine").unwrap();
     let o = esaa(&["run", &file, "--in-process", "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(out.join("thesis.tex").is_file());
 }
 
@@ -421,7 +443,10 @@ fn a_fifo_as_scenario_schedule_or_sweep_is_refused_not_blocked_on() {
         let o = esaa(&args);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains("not a regular file") && err.contains("pipe.toml"), "{err}");
+        assert!(
+            err.contains("not a regular file") && err.contains("pipe.toml"),
+            "{err}"
+        );
     }
 }
 
@@ -454,12 +479,81 @@ fn fmu_packaging_is_safe_against_a_second_packager_and_odd_targets() {
     // SAFETY: mkfifo on a path of our own temporary folder.
     assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
     let o = esaa(&["fmu", "--out", fifo.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
     // A --binary that is not an FMI library is refused.
     let text = write(dir.path(), "lib.so", "not a library");
     let o = esaa(&["fmu", "--binary", &text, "--out", out.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("lib.so") && err.contains("not an FMI 2.0"), "{err}");
+    assert!(
+        err.contains("lib.so") && err.contains("not an FMI 2.0"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_sampled_loop_that_would_diverge_is_refused_the_same_way_in_every_command() {
+    let dir = tempfile::tempdir().unwrap();
+    // Case 4 at dt = 0.01 planned and diverged (T[10] NaN at 65.7 s).
+    let case4 = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/paper-case4.toml"
+    ))
+    .unwrap();
+    let coarse: String = case4
+        .lines()
+        .map(|l| {
+            if l.starts_with("dt =") {
+                "dt = 0.01"
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let file = write(dir.path(), "coarse.toml", &coarse);
+    let out = dir.path().join("o");
+    for args in [
+        vec!["run", &file, "--in-process", "--out", out.to_str().unwrap()],
+        vec!["run", &file, "--out", out.to_str().unwrap()],
+    ] {
+        let o = esaa(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("cannot plan") && err.contains("sampled closed loop"),
+            "{err}"
+        );
+        assert!(err.contains("coarse.toml"), "{err}");
+    }
+    assert!(!out.join("trace.csv").exists());
+    // Q = 0 never planned: now refused as bad input, in every command alike.
+    let q0 = write(
+        dir.path(),
+        "q0.toml",
+        "duration = 1.0\n[controller]\nQ = 0.0\n",
+    );
+    for args in [vec!["run", &q0, "--in-process"], vec!["phase1", &q0]] {
+        let o = esaa(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("controller.Q"), "{err}");
+    }
+    // a = 5e-324 turned T NaN at the first steps.
+    let a = write(
+        dir.path(),
+        "a.toml",
+        "name = \"a\"\nduration = 1.0\n[plant]\na = 5e-324\n",
+    );
+    let o = esaa(&["run", &a, "--in-process", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }

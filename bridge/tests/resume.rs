@@ -98,7 +98,13 @@ fn two_identical_sweeps_at_once_compute_each_run_once() {
     assert!(first.status.success(), "{}", stderr(&first));
     assert!(second.status.success(), "{}", stderr(&second));
     let (a, b) = (counts(&first), counts(&second));
-    assert_eq!(a.1 + b.1, 4, "{a:?} {b:?}: {} / {}", stderr(&first), stderr(&second));
+    assert_eq!(
+        a.1 + b.1,
+        4,
+        "{a:?} {b:?}: {} / {}",
+        stderr(&first),
+        stderr(&second)
+    );
 }
 
 #[test]

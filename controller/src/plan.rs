@@ -20,9 +20,13 @@ pub enum PlanError {
     Solve { set: Vec<usize>, source: SolveError },
     #[error(transparent)]
     Selection(SelectionError<Box<PlanError>>),
+    /// The gains are designed in continuous time; sampled at `h` they must still make every
+    /// loop contract (docs/numerics.md, "The sampled closed loop").
+    #[error("the sampled closed loop at dt = {h} s is unstable {what}: spectral radius {radius:.6} (must be < 1); the continuous-time design does not hold at this sampling period: take a shorter dt")]
+    Unstable { what: String, radius: f64, h: f64 },
 }
 
-fn one_based(set: &[usize]) -> String {
+pub(crate) fn one_based(set: &[usize]) -> String {
     let v: Vec<String> = set.iter().map(|i| (i + 1).to_string()).collect();
     format!("[{}]", v.join(", "))
 }

@@ -1,7 +1,9 @@
 //! The control tick: estimator update, tracking law, mask, prediction. Allocation-free.
 
 use crate::estimator::{kalman_gains, KalmanGains};
-use crate::{Design, Plan, Reference};
+use crate::plan::one_based;
+use crate::solvers::dense::spectral_radius;
+use crate::{Design, Plan, PlanError, Reference};
 use esaa_model::{discretize, Lti};
 use nalgebra::{DMatrix, DVector};
 
@@ -57,6 +59,12 @@ pub struct Controller {
 impl Controller {
     /// Prepares a run of `steps` ticks of length `h`. `u_max`, if any, is applied to the command
     /// so that the estimator knows the force the plant really gets.
+    ///
+    /// Certifies the sampled loop it will run (docs/numerics.md): the estimator's error
+    /// dynamics (I - L C) Ad with its last gain, and for every active set G the state feedback
+    /// Ad - Bd diag(g) K_z, each of spectral radius < 1. By the separation of estimator and
+    /// feedback these are the closed loop's eigenvalues (the reference is autonomous), so a
+    /// plan it refuses would have diverged, and one it accepts does not.
     pub fn new(
         plan: &Plan,
         lti: &Lti,
@@ -65,7 +73,7 @@ impl Controller {
         h: f64,
         steps: u64,
         u_max: Option<f64>,
-    ) -> Self {
+    ) -> Result<Self, PlanError> {
         let disc = discretize(lti, design.v, h);
         let ns = lti.states();
         let n = lti.inputs();
@@ -81,7 +89,36 @@ impl Controller {
             })
             .collect();
         let p = reference.dim();
-        Self {
+        let unstable = |what: String, radius: Option<f64>| match radius {
+            Some(r) if r < 1.0 => Ok(()),
+            r => Err(PlanError::Unstable {
+                what,
+                radius: r.unwrap_or(f64::NAN),
+                h,
+            }),
+        };
+        let l = kalman.gains.last().expect("at least one gain");
+        let mut error = DMatrix::identity(ns, ns);
+        error.column_mut(output).axpy(-1.0, l, 1.0);
+        unstable(
+            "in its estimator".into(),
+            spectral_radius(&(&error * &disc.ad)),
+        )?;
+        for (tracker, seg) in plan.trackers.iter().zip(0..) {
+            let Some(s) = plan.segments.iter().find(|s| s.tracker == seg) else {
+                continue;
+            };
+            let mut bg = disc.bd.clone();
+            for i in (0..n).filter(|i| !s.set.contains(i)) {
+                bg.column_mut(i).fill(0.0);
+            }
+            let closed = &disc.ad - bg * tracker.gain.columns(0, ns);
+            unstable(
+                format!("for actuators {}", one_based(&s.set)),
+                spectral_radius(&closed),
+            )?;
+        }
+        Ok(Self {
             fd: (reference.f() * h).exp(),
             ad: disc.ad,
             bd: disc.bd,
@@ -97,7 +134,7 @@ impl Controller {
             r: reference.r0(),
             r_next: DVector::zeros(p),
             u: DVector::zeros(n),
-        }
+        })
     }
 
     /// Answers measurement y[k] with the command for [t_k, t_k + h). Ticks come in order.

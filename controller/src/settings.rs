@@ -75,7 +75,9 @@ impl Design {
     /// Every weight within a range that keeps the Riccati equations well scaled.
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         within("gamma", self.gamma, 1e-6, 1e3, "1/s")?;
-        within("Q", self.q, 0.0, 1e9, "")?;
+        // Q = 0 prices no tracking error: the tracker then has nothing to minimise but effort,
+        // and the Riccati solve of the discounted problem has no verified solution.
+        within("Q", self.q, 1e-9, 1e9, "")?;
         within("R", self.r, 1e-9, 1e9, "")?;
         within("P0", self.p0, 0.0, 1e6, "")?;
         within("V", self.v, 0.0, 1e6, "")?;

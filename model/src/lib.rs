@@ -9,6 +9,7 @@
 // c1 = 0.318 N s/m is the paper's measured damping, not an approximation of 1/pi.
 #![allow(clippy::approx_constant)]
 
+mod action;
 mod discretize;
 mod matrices;
 mod params;

@@ -7,6 +7,7 @@
 //! 0.5 ms or at irregular steps sees the same noise path, and an FMU master cannot change the
 //! physics by its choice of communication steps.
 
+use crate::action::{Action, Sparse};
 use crate::{discretize, Discrete, InvalidParam, Lti, Params, Thermal};
 use nalgebra::DVector;
 use rand::SeedableRng;
@@ -26,11 +27,13 @@ pub enum StepError {
     NonFiniteInput { index: usize, value: f64 },
     #[error("snapshot does not fit this plant: {0}")]
     Snapshot(String),
-    #[error("a step of {h} s spans {intervals:.3e} noise intervals of {noise_step} s; at most {MAX_INTERVALS_PER_STEP} per step (take shorter steps or a longer noise_step)")]
+    #[error("a step of {h} s spans {intervals:.3e} noise intervals of {noise_step} s; at most {limit:.3e} per step for this plant's {states} states (take shorter steps or a longer noise_step)")]
     TooLong {
         h: f64,
         noise_step: f64,
         intervals: f64,
+        limit: f64,
+        states: usize,
     },
     #[error(
         "the step made {what} non-finite ({value}); the plant is left as it was before the step"
@@ -38,14 +41,22 @@ pub enum StepError {
     NonFinite { what: String, value: f64 },
 }
 
-/// The most noise intervals one step may span: with process noise each interval is one exact
-/// piece (a few hundred ns at n = 10), so this bounds the work of a single call to well under a
-/// second. Without process noise a step is one piece whatever its length.
+/// The most noise intervals one step may span (each draws its noise samples).
 pub const MAX_INTERVALS_PER_STEP: f64 = 1e6;
+/// The most multiply-adds the pieces of one step may take: with process noise each noise
+/// interval is one exact piece, a product with the ns x (2 ns + n) discretisation, so the number
+/// of intervals a step may span falls with the state size (5.6e5 at n = 10, 1 400 at n = 200),
+/// bounding a call's time alike at every n.
+pub const MAX_STEP_WORK: f64 = 2e9;
 
-/// How many step sizes keep their discretisation cached (fixed-step masters use one; variable
-/// ones shorten steps now and then, and a step that crosses a noise interval is split in two).
+/// How many step lengths keep their dense discretisation cached.
 const CACHE: usize = 6;
+/// A length within this relative distance of a cached one takes the cached discretisation and
+/// an exact correction over the difference (the ulps by which a master's h varies).
+const NEAR: f64 = 1e-6;
+/// Multiply-adds of a new dense discretisation, per cubed size of its matrix exponential
+/// (Pade 13 with scaling and squaring: ~6 products plus the squarings).
+const EXPM_WORK: f64 = 30.0;
 /// A step ending within this fraction of a noise interval of its end is taken to end on it, so
 /// that rounding in a master's t(k+1) - t(k) cannot shift the noise grid.
 const SNAP: f64 = 1e-9;
@@ -64,6 +75,10 @@ pub struct Snapshot {
     pub rng_word_pos: u128,
     pub process_noise: Vec<f64>,
     pub measurement_noise: f64,
+    /// The step lengths with a dense discretisation, oldest first: which route a piece takes
+    /// depends on them (`Plant::advance`), so a restored plant continues bit for bit.
+    #[serde(default)]
+    pub lengths: Vec<f64>,
 }
 
 /// The simulated array: true state z, temperatures, seeded noise, measured output.
@@ -73,6 +88,11 @@ pub struct Plant {
     lti: Lti,
     thermal: Thermal,
     cache: Vec<(Arc<Discrete>, f64)>, // (discretisation, thermal decay e^{-a h})
+    /// The exact step for lengths with no discretisation cached (see [`Plant::advance`]).
+    action: Action,
+    b: Sparse,
+    /// The force on every state over the current piece, B u + w (scratch).
+    force: DVector<f64>,
     now: Evolving,
     /// The state before the step in progress, to go back to when it turns non-finite.
     before: Evolving,
@@ -134,9 +154,12 @@ impl Plant {
         };
         let mut plant = Self {
             params,
-            lti,
+            lti: lti.clone(),
             thermal,
             cache: Vec::with_capacity(CACHE),
+            action: Action::new(&lti.a),
+            b: Sparse::from_dense(&lti.b),
+            force: DVector::zeros(ns),
             before: now.clone(),
             now,
             next: DVector::zeros(ns),
@@ -175,11 +198,14 @@ impl Plant {
         }
         let delta = self.params.noise_step;
         let intervals = (self.now.offset + h) / delta;
-        if intervals > MAX_INTERVALS_PER_STEP {
+        let limit = self.max_intervals();
+        if intervals > limit {
             return Err(StepError::TooLong {
                 h,
                 noise_step: delta,
                 intervals,
+                limit,
+                states: self.lti.states(),
             });
         }
         self.before.copy_from(&self.now);
@@ -270,9 +296,52 @@ impl Plant {
         Err(StepError::NonFinite { what, value })
     }
 
-    /// z <- Ad z + Bd u + Gamma w_j and the thermal update, over tau within one noise interval.
+    /// The noise intervals one step may span: [`MAX_INTERVALS_PER_STEP`], and with process
+    /// noise (one piece an interval) [`MAX_STEP_WORK`] over a piece's work.
+    fn max_intervals(&self) -> f64 {
+        if !self.process_noise_on() {
+            return MAX_INTERVALS_PER_STEP;
+        }
+        let (ns, n) = (self.lti.states() as f64, self.params.actuators as f64);
+        (MAX_STEP_WORK / (ns * (2.0 * ns + n))).min(MAX_INTERVALS_PER_STEP)
+    }
+
+    /// z <- e^{A tau} z + Gamma(tau) (B u + w_j) and the thermal update, over tau within one
+    /// noise interval. Three routes to the same exact step:
+    /// - a length with a dense discretisation cached: z <- Ad z + Bd u + Gamma w (a constant h
+    ///   gives today's numbers bit for bit);
+    /// - within [`NEAR`] of a cached length h0: that step, then the action over tau - h0;
+    /// - any other length: the action of the exponential on z (`action.rs`), a few sparse
+    ///   products, unless it is the plant's first length or the noise interval itself (which
+    ///   then get a dense discretisation, computed once), or so stiff that a discretisation is
+    ///   cheaper than the action.
+    ///
+    /// So no sequence of lengths costs more than a few products per piece, and a new dense
+    /// discretisation (a matrix exponential of size 2 ns + n: seconds at n = 200) is computed
+    /// for at most the first length and the noise interval.
     fn advance(&mut self, tau: f64) {
-        let (disc, decay) = self.discrete(tau);
+        let decay = match self.route(tau) {
+            Route::Dense(disc, decay) => {
+                self.dense(&disc);
+                decay
+            }
+            Route::Near(disc) => {
+                self.dense(&disc);
+                self.correct(tau - disc.h);
+                self.thermal.decay(tau)
+            }
+            Route::Action => {
+                self.correct(tau);
+                self.thermal.decay(tau)
+            }
+        };
+        for (t, &ui) in self.now.temps.iter_mut().zip(self.now.applied.iter()) {
+            *t = self.thermal.step(*t, ui, tau, decay);
+        }
+    }
+
+    /// z <- Ad z + Bd u + Gamma w with a dense discretisation.
+    fn dense(&mut self, disc: &Discrete) {
         self.next.gemv(1.0, &disc.ad, &self.now.z, 0.0);
         self.next.gemv(1.0, &disc.bd, &self.now.applied, 1.0);
         if self.process_noise_on() {
@@ -280,9 +349,16 @@ impl Plant {
                 .gemv(1.0, &disc.gamma, &self.now.process_noise, 1.0);
         }
         std::mem::swap(&mut self.now.z, &mut self.next);
-        for (t, &ui) in self.now.temps.iter_mut().zip(self.now.applied.iter()) {
-            *t = self.thermal.step(*t, ui, tau, decay);
+    }
+
+    /// z <- e^{A tau} z + Gamma(tau) (B u + w), by the action.
+    fn correct(&mut self, tau: f64) {
+        let applied = &self.now.applied;
+        self.b.gemv(&mut self.force, 1.0, applied, 0.0);
+        if self.process_noise_on() {
+            self.force += &self.now.process_noise;
         }
+        self.action.apply(&mut self.now.z, &self.force, tau);
     }
 
     fn process_noise_on(&self) -> bool {
@@ -306,10 +382,22 @@ impl Plant {
         }
     }
 
-    /// The discretisation for `h`, computed once per distinct step size.
-    fn discrete(&mut self, h: f64) -> (Arc<Discrete>, f64) {
+    /// How to take a piece of length `h` (see [`Plant::advance`]).
+    fn route(&mut self, h: f64) -> Route {
         if let Some((d, decay)) = self.cache.iter().find(|(d, _)| d.h == h) {
-            return (d.clone(), *decay);
+            return Route::Dense(d.clone(), *decay);
+        }
+        if let Some((d, _)) = self
+            .cache
+            .iter()
+            .find(|(d, _)| (d.h - h).abs() <= NEAR * d.h)
+        {
+            return Route::Near(d.clone());
+        }
+        let size = (2 * self.lti.states() + self.lti.inputs()) as f64;
+        let stiff = self.action.cost(h) > EXPM_WORK * size.powi(3);
+        if !(self.cache.is_empty() || h == self.params.noise_step || stiff) {
+            return Route::Action;
         }
         let d = Arc::new(discretize(&self.lti, 0.0, h));
         if self.cache.len() == CACHE {
@@ -317,9 +405,18 @@ impl Plant {
         }
         let decay = self.thermal.decay(h);
         self.cache.push((d.clone(), decay));
-        (d, decay)
+        Route::Dense(d, decay)
     }
+}
 
+/// How a piece is stepped.
+enum Route {
+    Dense(Arc<Discrete>, f64),
+    Near(Arc<Discrete>),
+    Action,
+}
+
+impl Plant {
     /// Everything needed to continue exactly from here later.
     pub fn snapshot(&self) -> Snapshot {
         Snapshot {
@@ -332,6 +429,7 @@ impl Plant {
             rng_word_pos: self.now.rng.get_word_pos(),
             process_noise: self.now.process_noise.as_slice().to_vec(),
             measurement_noise: self.now.meas_noise,
+            lengths: self.cache.iter().map(|(d, _)| d.h).collect(),
         }
     }
 
@@ -363,6 +461,28 @@ impl Plant {
                 "offset {} lies outside the noise interval",
                 s.offset
             )));
+        }
+        // Each length costs a discretisation to restore: as many as the cache holds, each one
+        // a piece length a step could take.
+        if s.lengths.len() > CACHE
+            || s.lengths
+                .iter()
+                .any(|&h| !(h > 0.0 && h <= self.params.noise_step))
+        {
+            return Err(StepError::Snapshot(format!(
+                "lengths: at most {CACHE}, each in (0, noise_step]"
+            )));
+        }
+        let mine: Vec<f64> = self.cache.iter().map(|(d, _)| d.h).collect();
+        if mine != s.lengths {
+            self.cache = (s.lengths.iter())
+                .map(|&h| {
+                    (
+                        Arc::new(discretize(&self.lti, 0.0, h)),
+                        self.thermal.decay(h),
+                    )
+                })
+                .collect();
         }
         self.now.z.copy_from_slice(&s.z);
         self.now.temps.copy_from_slice(&s.temperatures);
@@ -626,5 +746,80 @@ mod tests {
         })
         .unwrap_err();
         assert_eq!(err.field, "actuators");
+    }
+}
+
+#[cfg(test)]
+mod routes {
+    use super::*;
+
+    /// (seconds per step over `steps` after the first) for steps of lengths `h(k)`.
+    fn run(params: &Params, steps: usize, h: impl Fn(usize) -> f64) -> (Plant, DVector<f64>) {
+        let mut p = Plant::new(params.clone()).unwrap();
+        let u: Vec<f64> = (0..params.actuators).map(|i| 0.1 * i as f64).collect();
+        for k in 0..steps {
+            p.step(&u, h(k)).unwrap();
+        }
+        let z = p.state().clone();
+        (p, z)
+    }
+
+    #[test]
+    fn steps_that_differ_by_ulps_or_straddle_the_noise_grid_compute_no_new_discretisation() {
+        for noise in [false, true] {
+            let params = Params {
+                actuators: 3,
+                noise,
+                ..Params::default()
+            };
+            // A master's h = t(k+1) - t(k): a dozen values one ulp apart.
+            let t = |k: usize| k as f64 * 1e-3;
+            let (p, jittered) = run(&params, 2000, |k| t(k + 1) - t(k));
+            assert!(p.cache.len() <= 2, "{} discretisations", p.cache.len());
+            let (_, constant) = run(&params, 2000, |_| 1e-3);
+            let err = (&jittered - &constant).amax() / constant.amax();
+            assert!(err < 1e-10, "noise {noise}: {err}");
+            // 0.7 ms against a 1 ms noise grid: a new piece length nearly every step.
+            let (p, _) = run(&params, 2000, |_| 7e-4);
+            assert!(p.cache.len() <= 2, "{} discretisations", p.cache.len());
+        }
+    }
+
+    #[test]
+    fn a_constant_step_takes_the_cached_discretisation_bit_for_bit() {
+        let params = Params {
+            actuators: 3,
+            ..Params::default()
+        };
+        let (_, z) = run(&params, 100, |_| 1e-3);
+        // The same steps by the dense route alone, as before there were other routes.
+        let lti = Lti::new(&params);
+        let d = discretize(&lti, 0.0, 1e-3);
+        let mut p = Plant::new(params.clone()).unwrap();
+        let u: Vec<f64> = (0..3).map(|i| 0.1 * i as f64).collect();
+        for _ in 0..100 {
+            p.before.copy_from(&p.now);
+            p.now.applied.copy_from_slice(&u);
+            p.dense(&d);
+            p.now.interval += 1;
+            p.draw_interval_noise();
+        }
+        assert_eq!(p.state(), &z);
+    }
+
+    #[test]
+    fn the_work_of_one_step_is_bounded_at_every_size() {
+        for n in [1, 10, 200] {
+            let mut p = Plant::new(Params {
+                actuators: n,
+                ..Params::default()
+            })
+            .unwrap();
+            let limit = p.max_intervals();
+            let ns = (4 * n) as f64;
+            assert!(limit * ns * (2.0 * ns + n as f64) <= MAX_STEP_WORK * 1.0001);
+            let err = p.step(&vec![0.0; n], (limit + 2.0) * 1e-3).unwrap_err();
+            assert!(matches!(err, StepError::TooLong { .. }), "{err}");
+        }
     }
 }

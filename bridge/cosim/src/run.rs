@@ -85,7 +85,7 @@ pub fn plan_run_within(s: &Scenario, steps: u64, budget: Budget) -> Result<Plann
         s.dt,
         steps,
         s.plant.u_max,
-    );
+    )?;
     let summary = PlanSummary {
         kstar: plan.kstar,
         kstar_pinned: s.selection.kstar.is_some(),

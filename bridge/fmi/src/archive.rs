@@ -241,8 +241,12 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let link = dir.path().join("link.fmu");
         archive(&link, |w| {
-            w.add_symlink("modelDescription.xml", "/dev/zero", SimpleFileOptions::default())
-                .unwrap();
+            w.add_symlink(
+                "modelDescription.xml",
+                "/dev/zero",
+                SimpleFileOptions::default(),
+            )
+            .unwrap();
         });
         let e = open_err(&link);
         assert!(e.contains("symlink"), "{e}");
@@ -262,8 +266,8 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("bomb.fmu");
         archive(&path, |w| {
-            let o = SimpleFileOptions::default()
-                .compression_method(zip::CompressionMethod::Deflated);
+            let o =
+                SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
             w.start_file("resources/zeros", o).unwrap();
             w.write_all(&vec![0u8; 1 << 20]).unwrap();
         });
@@ -282,7 +286,10 @@ mod tests {
         let into = tempfile::tempdir().unwrap();
         let r = unpack(&mut zip, into.path(), 4096);
         let written = std::fs::metadata(into.path().join("resources/zeros")).map_or(0, |m| m.len());
-        assert!(written <= 4097, "{written} bytes written under a 4096 limit ({r:?})");
+        assert!(
+            written <= 4097,
+            "{written} bytes written under a 4096 limit ({r:?})"
+        );
         assert!(r.is_err(), "a lying archive unpacked");
     }
 

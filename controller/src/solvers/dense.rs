@@ -203,6 +203,12 @@ pub(crate) fn modal(m: &DMatrix<f64>, max_condition: f64) -> Option<Modal> {
     })
 }
 
+/// The largest eigenvalue modulus of `m`; `None` when the eigenvalue iteration does not converge.
+pub(crate) fn spectral_radius(m: &DMatrix<f64>) -> Option<f64> {
+    let ev = view(m).eigenvalues().ok()?;
+    Some(ev.iter().map(|z| z.norm()).fold(0.0, f64::max))
+}
+
 /// Whether every eigenvalue has a negative real part; `None` when the eigenvalue iteration
 /// does not converge.
 pub(crate) fn hurwitz_by_eigenvalues(m: &DMatrix<f64>) -> Option<bool> {

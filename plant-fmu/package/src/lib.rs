@@ -87,7 +87,10 @@ fn check_library(path: &Path, bytes: &[u8]) -> Result<(), PackageError> {
     };
     let file = object::File::parse(bytes).map_err(|e| bad(e.to_string()))?;
     if file.kind() != ObjectKind::Dynamic {
-        return Err(bad(format!("a {:?} object, not a shared library", file.kind())));
+        return Err(bad(format!(
+            "a {:?} object, not a shared library",
+            file.kind()
+        )));
     }
     let exported: std::collections::HashSet<&[u8]> = file
         .dynamic_symbols()
