@@ -74,15 +74,29 @@ pub fn read_schedule(file: &Path, n: usize) -> Result<Vec<(f64, Vec<f64>)>, Repl
 /// Parameters from `name=value` pairs (the scenario's [plant] keys, which are also the FMU's
 /// parameter names).
 pub fn params_from(pairs: &[String]) -> Result<Params, ReplayError> {
-    let mut toml_text = String::new();
+    let bad = |p: &str, why: &str| {
+        let shown: String = p.chars().take(60).collect();
+        ReplayError::Param(format!("--set {shown:?}: {why}"))
+    };
+    let mut table = toml::Table::new();
     for p in pairs {
         let (k, v) = p
             .split_once('=')
-            .ok_or_else(|| ReplayError::Param(format!("{p:?}: expected name=value")))?;
-        let _ = writeln!(toml_text, "{} = {}", k.trim(), v.trim());
+            .ok_or_else(|| bad(p, "expected name=value"))?;
+        let k = k.trim();
+        if k.is_empty() || !k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Err(bad(p, "the name is not a parameter name"));
+        }
+        // One value, alone: a newline in it cannot set a second parameter.
+        let one: toml::Table = toml::from_str(&format!("value = {}", v.trim()))
+            .ok()
+            .filter(|t: &toml::Table| t.len() == 1)
+            .ok_or_else(|| bad(p, "the value is not one TOML value"))?;
+        table.insert(k.to_owned(), one["value"].clone());
     }
-    let params: Params =
-        toml::from_str(&toml_text).map_err(|e| ReplayError::Param(e.message().to_string()))?;
+    let text = toml::to_string(&table).expect("a table serialises");
+    let params: Params = esaa_cosim::scenario::from_toml(&text)
+        .map_err(|e| ReplayError::Param(format!("--set {e}")))?;
     params
         .validate()
         .map_err(|e| ReplayError::Param(format!("{}: {}", e.field, e.reason)))?;

@@ -150,7 +150,7 @@ impl Sweep {
     pub fn load(path: &Path) -> Result<Self, String> {
         let at = |e: String| format!("{}: {e}", path.display());
         let text = read_bounded(path, esaa_cosim::scenario::limits::MAX_FILE).map_err(at)?;
-        let file: SweepFile = toml::from_str(&text).map_err(|e| at(e.to_string()))?;
+        let file: SweepFile = esaa_cosim::scenario::from_toml(&text).map_err(at)?;
         file.run.validate().map_err(at)?;
         let base_file = path.parent().unwrap_or(Path::new("")).join(&file.base);
         let base = if base_file.is_file() {

@@ -557,3 +557,42 @@ fn a_sampled_loop_that_would_diverge_is_refused_the_same_way_in_every_command() 
     let o = esaa(&["run", &a, "--in-process", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn messages_name_the_field_and_quote_nothing_of_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let typed = write(dir.path(), "typed.toml", "[plant]\nactuators = \"ten\"\n");
+    let o = esaa(&["phase1", &typed]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("plant.actuators") && err.contains("line 2"),
+        "{err}"
+    );
+    // A base that is some other file: named, never quoted.
+    let secret = write(dir.path(), "secret.txt", "root:x:0:0:the first line\n");
+    let sweep = write(dir.path(), "s.toml", &format!("base = {secret:?}\n"));
+    let o = esaa(&["sweep", &sweep, "--in-process"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("secret.txt") && !err.contains("root:x"),
+        "{err}"
+    );
+    let schedule = write(dir.path(), "u.csv", "time,u[1]\n0,0.1\n");
+    for (set, expected) in [("seed=-1", "seed"), ("k1=1\nk2=2", "one TOML value")] {
+        let o = esaa(&[
+            "replay",
+            &schedule,
+            "--stop",
+            "0.01",
+            "--set",
+            "actuators=1",
+            "--set",
+            set,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
+        assert!(err.contains(expected), "{set}: {err}");
+    }
+}

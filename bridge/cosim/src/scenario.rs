@@ -142,7 +142,7 @@ impl Scenario {
             file: origin.into(),
             message,
         };
-        let mut s: Scenario = toml::from_str(text).map_err(|e| fail(e.to_string()))?;
+        let mut s: Scenario = from_toml(text).map_err(fail)?;
         s.validate().map_err(fail)?;
         if !s.fmu.path.is_empty() && Path::new(&s.fmu.path).is_relative() {
             let dir = origin.parent().unwrap_or(Path::new(""));
@@ -271,6 +271,28 @@ pub fn read_bounded(path: &Path, max: u64) -> Result<String, String> {
         return Err(format!("larger than {max} bytes"));
     }
     Ok(text)
+}
+
+/// Reads TOML into `T`; an error names the field by its dotted path (`plant.actuators`) and its
+/// line and column, and quotes none of the text (which may be any file: `base = "/etc/passwd"`).
+pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
+    let de = toml::Deserializer::new(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let at = inner.span().map_or(String::new(), |span| {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("line {line}, column {column}: ")
+        });
+        let field = if path == "." {
+            String::new()
+        } else {
+            format!("{path}: ")
+        };
+        format!("{field}{at}{}", inner.message())
+    })
 }
 
 /// Opens `path` for reading only if it is a regular file: a FIFO, device or folder is refused

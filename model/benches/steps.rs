@@ -1,0 +1,81 @@
+//! What a master's step sequence costs the plant, side by side with a constant step: a fresh
+//! plant stepped through 1 s of 1 ms steps (its first discretisation included), as fmpy's
+//! `simulate_fmu` and libcosim do, by three sequences:
+//! - `constant`: h = 1 ms exactly;
+//! - `jittered`: h = t(k+1) - t(k) with t(k) = k * 1e-3 (a dozen values an ulp apart);
+//! - `0.7ms`: h = 0.7 ms on the 1 ms noise grid (a new piece length nearly every step).
+//!
+//! Each row: the median of 3 runs, per step, and its ratio to `constant` at the same n. A run
+//! stops after `ESAA_BENCH_CAP_S` seconds (default 120) and reports the steps it made (the code
+//! before the action route takes minutes to hours at n = 200).
+//!
+//! `cargo bench -p esaa-model --bench steps` (ESAA_BENCH_N=10,100,200 to choose sizes).
+use esaa_model::{Params, Plant};
+use std::time::{Duration, Instant};
+
+/// (name, noise on, h(k)).
+type Sequence<'a> = (&'a str, bool, &'a dyn Fn(usize) -> f64);
+
+fn run(n: usize, noise: bool, h: &dyn Fn(usize) -> f64, cap: Duration) -> (f64, usize) {
+    let start = Instant::now();
+    let mut plant = Plant::new(Params {
+        actuators: n,
+        noise,
+        ..Params::default()
+    })
+    .unwrap();
+    let u = vec![0.05; n];
+    let mut steps = 0;
+    let mut t = 0.0;
+    while t < 1.0 - 1e-9 && start.elapsed() < cap {
+        let hk = h(steps);
+        plant.step(&u, hk).unwrap();
+        t += hk;
+        steps += 1;
+    }
+    (start.elapsed().as_secs_f64() / steps as f64, steps)
+}
+
+fn main() {
+    let sizes: Vec<usize> = std::env::var("ESAA_BENCH_N")
+        .unwrap_or_else(|_| "10,100,200".into())
+        .split(',')
+        .filter_map(|s| s.trim().parse().ok())
+        .collect();
+    let cap = Duration::from_secs_f64(
+        std::env::var("ESAA_BENCH_CAP_S")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(120.0),
+    );
+    let at = |k: usize| k as f64 * 1e-3;
+    let jitter = move |k: usize| at(k + 1) - at(k);
+    let sequences: [Sequence; 5] = [
+        ("constant, noise off", false, &|_| 1e-3),
+        ("jittered, noise off", false, &jitter),
+        ("constant, noise on", true, &|_| 1e-3),
+        ("jittered, noise on", true, &jitter),
+        ("0.7ms, noise on", true, &|_| 7e-4),
+    ];
+    println!(
+        "{:>4} {:<22} {:>14} {:>7} {:>8}",
+        "n", "sequence", "per step", "steps", "ratio"
+    );
+    for &n in &sizes {
+        let mut base = [f64::NAN; 2];
+        for (name, noise, h) in sequences {
+            let mut runs: Vec<(f64, usize)> = (0..3).map(|_| run(n, noise, h, cap)).collect();
+            runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (per, steps) = runs[1];
+            let b = &mut base[usize::from(noise)];
+            if name.starts_with("constant") {
+                *b = per;
+            }
+            println!(
+                "{n:>4} {name:<22} {:>11.1} us {steps:>7} {:>7.2}x",
+                per * 1e6,
+                per / *b
+            );
+        }
+    }
+}
