@@ -403,18 +403,34 @@ fn replay(schedule: &Path, set: &[String], dt: f64, stop: f64, out: Option<&Path
         Ok(r) => r,
         Err(e) => return fail(BAD_INPUT, &e),
     };
-    let csv = match replay::replay(params, &rows, dt, stop) {
-        Ok(c) => c,
-        Err(e) => return fail(RUN_FAILED, &e),
-    };
+    let failed = |e: &dyn std::fmt::Display| fail(RUN_FAILED, e);
     match out {
-        Some(file) => match std::fs::write(file, csv) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => fail(RUN_FAILED, &format!("{}: {e}", file.display())),
-        },
-        None => {
-            print!("{csv}");
+        // Into a file beside the target, renamed once whole: a failed replay keeps what was there.
+        Some(file) => {
+            let partial = file.with_extension(format!("partial-{}", std::process::id()));
+            let written = std::fs::File::create(&partial)
+                .map_err(replay::ReplayError::Io)
+                .and_then(|f| {
+                    let mut w = std::io::BufWriter::new(f);
+                    replay::replay(params, &rows, dt, stop, &mut w)?;
+                    std::io::Write::flush(&mut w)?;
+                    Ok(std::fs::rename(&partial, file)?)
+                });
+            if let Err(e) = written {
+                let _ = std::fs::remove_file(&partial);
+                return failed(&format!("{}: {e}", file.display()));
+            }
             ExitCode::SUCCESS
+        }
+        None => {
+            let stdout = std::io::stdout();
+            let mut w = std::io::BufWriter::new(stdout.lock());
+            match replay::replay(params, &rows, dt, stop, &mut w)
+                .and_then(|()| Ok(std::io::Write::flush(&mut w)?))
+            {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => failed(&e),
+            }
         }
     }
 }

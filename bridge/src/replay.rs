@@ -21,6 +21,8 @@ pub enum ReplayError {
     Param(String),
     #[error("{0}")]
     Step(#[from] esaa_model::StepError),
+    #[error("writing the output: {0}")]
+    Io(#[from] std::io::Error),
 }
 
 /// Largest schedule file, bytes (about a million rows of ten forces).
@@ -103,29 +105,34 @@ pub fn params_from(pairs: &[String]) -> Result<Params, ReplayError> {
     Ok(params)
 }
 
-/// Steps the plant through the schedule to `stop`; returns the CSV `time,y,y_true,T[1..n]`.
+/// Steps the plant through the schedule to `stop`, writing the CSV `time,y,y_true,T[1..n]` to
+/// `out` as it goes (a replay at its 1e7-point limit holds one row in memory, not 2 GB).
 pub fn replay(
     params: Params,
     rows: &[(f64, Vec<f64>)],
     dt: f64,
     stop: f64,
-) -> Result<String, ReplayError> {
+    out: &mut dyn std::io::Write,
+) -> Result<(), ReplayError> {
     let n = params.actuators;
     let mut plant =
         Plant::new(params).map_err(|e| ReplayError::Param(format!("{}: {}", e.field, e.reason)))?;
-    let mut out = String::from("time,y,y_true");
+    let mut line = String::from("time,y,y_true");
     for i in 1..=n {
-        let _ = write!(out, ",T[{i}]");
+        let _ = write!(line, ",T[{i}]");
     }
-    out.push('\n');
-    let sample = |out: &mut String, t: f64, p: &Plant| {
-        let _ = write!(out, "{t:?},{:?},{:?}", p.y(), p.y_true());
+    line.push('\n');
+    out.write_all(line.as_bytes())?;
+    let mut sample = |t: f64, p: &Plant| {
+        line.clear();
+        let _ = write!(line, "{t:?},{:?},{:?}", p.y(), p.y_true());
         for v in p.temperatures() {
-            let _ = write!(out, ",{v:?}");
+            let _ = write!(line, ",{v:?}");
         }
-        out.push('\n');
+        line.push('\n');
+        out.write_all(line.as_bytes())
     };
-    sample(&mut out, 0.0, &plant);
+    sample(0.0, &plant)?;
     // Communication points: the regular grid k dt, and the schedule's change times between.
     let (mut t, mut k, mut row) = (0.0f64, 0u64, 0usize);
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0);
@@ -145,7 +152,7 @@ pub fn replay(
             k += 1;
         }
         t = next;
-        sample(&mut out, t, &plant);
+        sample(t, &plant)?;
     }
-    Ok(out)
+    Ok(())
 }

@@ -1497,6 +1497,12 @@ fn a_flood_and_fuzzed_starts_get_no_reply_bounded_logs_and_the_controller_serves
     let mut replies = 0;
     while let Some(m) = eve.next(Duration::from_millis(500)) {
         match m {
+            // The honest master may hear `busy` while fuzzed starts fill the slots (on a
+            // loaded machine they plan for longer): it waits and retries, as specified.
+            Message::Error {
+                code: protocol::ErrorCode::Busy,
+                ..
+            } => {}
             Message::Error { run, .. } => {
                 assert!(run.starts_with("fuzz") || run == "x", "an error to {run}");
                 replies += 1;

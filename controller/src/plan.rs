@@ -22,7 +22,7 @@ pub enum PlanError {
     Selection(SelectionError<Box<PlanError>>),
     /// The gains are designed in continuous time; sampled at `h` they must still make every
     /// loop contract (docs/numerics.md, "The sampled closed loop").
-    #[error("the sampled closed loop at dt = {h} s is unstable {what}: spectral radius {radius:.6} (must be < 1); the continuous-time design does not hold at this sampling period: take a shorter dt")]
+    #[error("the sampled closed loop at dt = {h} s is unstable {what} (spectral radius {radius:.4} >= 1): take a shorter dt")]
     Unstable { what: String, radius: f64, h: f64 },
 }
 

@@ -2,75 +2,14 @@
 //! host would, misuse included. Each refusal must come with the right status and a logged reason.
 #![allow(non_snake_case)]
 
-use esaa_fmi::library::{Api, CallbackFunctions};
+use esaa_fmi::library::CallbackFunctions;
 use esaa_plant::description::guid;
 use esaa_plant::variables::vr;
-use std::ffi::{c_char, c_int, c_void, CStr, CString};
-use std::path::PathBuf;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::ffi::{c_char, c_int, c_void, CString};
+use std::sync::Arc;
 
-type Comp = *mut c_void;
-type Status = c_int;
-const OK: Status = 0;
-const ERROR: Status = 3;
-
-/// What the host receives through the logger: (status, category, message).
-type Messages = Mutex<Vec<(Status, String, String)>>;
-
-/// The host logger. FMI declares it variadic; the FMU always calls it with "%s" and one string,
-/// which on the x86_64 and aarch64 Linux calling conventions arrives exactly like a sixth
-/// ordinary argument, so this non-variadic function can stand in for it (stable Rust cannot
-/// define variadic functions).
-unsafe extern "C" fn logger(
-    env: *mut c_void,
-    _name: *const c_char,
-    status: Status,
-    category: *const c_char,
-    fmt: *const c_char,
-    message: *const c_char,
-) {
-    let messages = &*(env as *const Messages);
-    assert_eq!(CStr::from_ptr(fmt).to_str().unwrap(), "%s");
-    let category = CStr::from_ptr(category).to_string_lossy().into_owned();
-    let message = CStr::from_ptr(message).to_string_lossy().into_owned();
-    messages.lock().unwrap().push((status, category, message));
-}
-
-/// The logger as the FMI callback type (see [`logger`] for why the cast is sound here).
-fn host_logger() -> esaa_fmi::library::Logger {
-    type Plain = unsafe extern "C" fn(
-        *mut c_void,
-        *const c_char,
-        Status,
-        *const c_char,
-        *const c_char,
-        *const c_char,
-    );
-    // SAFETY: see `logger`.
-    unsafe { std::mem::transmute::<Plain, esaa_fmi::library::Logger>(logger) }
-}
-
-/// The cdylib of this package in the target folder the test runs from.
-fn library() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    // deps/ first: `cargo test` rebuilds the cdylib there, `cargo build` copies it one level up.
-    let candidates = [
-        deps.join("libesaa_plant.so"),
-        deps.parent().unwrap().join("libesaa_plant.so"),
-    ];
-    candidates
-        .iter()
-        .find(|p| p.exists())
-        .cloned()
-        .unwrap_or_else(|| panic!("libesaa_plant.so not found beside {}; `cargo build -p esaa-plant-fmu` (scripts/test.sh does) builds it", deps.display()))
-}
-
-/// The library through the FMI importer's symbol table, the one a master uses.
-fn api() -> &'static Api {
-    static API: OnceLock<Api> = OnceLock::new();
-    API.get_or_init(|| Api::load(&library()).unwrap())
-}
+mod common;
+use common::*;
 
 /// One instance with its captured log.
 struct Fmu {

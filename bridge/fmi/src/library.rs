@@ -26,6 +26,10 @@ pub struct CallbackFunctions {
 
 macro_rules! api {
     ($($name:ident: fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
+        /// The names of every FMI 2.0 function a Co-Simulation binary exports (the common
+        /// ones, then co-simulation's): what [`Api::load`] resolves.
+        pub const FUNCTIONS: &[&str] = &[$(stringify!($name)),*];
+
         /// The functions of the binary, with the library kept alive beside them.
         pub struct Api {
             _lib: Library,

@@ -39,44 +39,6 @@ pub enum PackageError {
     },
 }
 
-/// The functions an FMI 2.0 Co-Simulation binary exports (the common ones, then co-simulation's).
-const FMI2_CS_FUNCTIONS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
-
 /// Checks that `bytes` (read from `path`) are a shared library exporting every FMI 2.0
 /// Co-Simulation function, read from its symbol table, without loading it.
 fn check_library(path: &Path, bytes: &[u8]) -> Result<(), PackageError> {
@@ -97,15 +59,14 @@ fn check_library(path: &Path, bytes: &[u8]) -> Result<(), PackageError> {
         .filter(|s| s.is_definition() && s.is_global())
         .filter_map(|s| s.name_bytes().ok())
         .collect();
-    let missing: Vec<&str> = FMI2_CS_FUNCTIONS
-        .into_iter()
+    let missing: Vec<&str> = (esaa_fmi::library::FUNCTIONS.iter().copied())
         .filter(|f| !exported.contains(f.as_bytes()))
         .collect();
     if !missing.is_empty() {
         return Err(bad(format!(
             "{} of the {} functions are not exported ({}{})",
             missing.len(),
-            FMI2_CS_FUNCTIONS.len(),
+            esaa_fmi::library::FUNCTIONS.len(),
             missing[..missing.len().min(5)].join(", "),
             if missing.len() > 5 { ", ..." } else { "" }
         )));
