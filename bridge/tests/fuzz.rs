@@ -122,33 +122,41 @@ fn only(dir: &Path, allowed: &[&str]) {
     assert!(names.is_empty(), "written outside --out: {names:?}");
 }
 
-fn case(args: &[&str], text: &str) {
+/// Runs one case; counts its exit code in `codes` (0, 1, 2).
+fn case(codes: &mut [usize; 3], args: &[&str], text: &str) {
     let limit = Duration::from_secs(120);
     let (code, err) = bounded(args, limit);
     assert!(
         [0, 1, 2].contains(&code) && !err.contains("panicked"),
         "{args:?} exit {code}: {err}\n--- input:\n{text}"
     );
+    codes[code as usize] += 1;
 }
 
 #[test]
 fn mutated_scenario_sweep_and_schedule_files_end_cleanly() {
     let cases = env("ESAA_FUZZ_FILES", 12);
     let mut rng = ChaCha8Rng::seed_from_u64(env("ESAA_FUZZ_SEED", 1));
+    let mut codes = [0usize; 3];
     for _ in 0..cases {
         let dir = tempfile::tempdir().unwrap();
         let d = |n: &str| dir.path().join(n).to_str().unwrap().to_owned();
         let (file, out) = (d("base.toml"), d("o"));
         let text = mutate(&mut rng, SCENARIO);
         std::fs::write(&file, &text).unwrap();
-        case(&["run", &file, "--in-process", "--out", &out], &text);
-        case(&["phase1", &file], &text);
+        case(
+            &mut codes,
+            &["run", &file, "--in-process", "--out", &out],
+            &text,
+        );
+        case(&mut codes, &["phase1", &file], &text);
         only(dir.path(), &["base.toml", "o"]);
 
         std::fs::write(&file, SCENARIO).unwrap();
         let sweep = mutate(&mut rng, SWEEP);
         std::fs::write(d("s.toml"), &sweep).unwrap();
         case(
+            &mut codes,
             &["sweep", &d("s.toml"), "--in-process", "--out", &out],
             &sweep,
         );
@@ -176,7 +184,8 @@ fn mutated_scenario_sweep_and_schedule_files_end_cleanly() {
             "--out",
             &d("o.csv"),
         ];
-        case(&args, &schedule);
+        case(&mut codes, &args, &schedule);
         only(dir.path(), &["base.toml", "s.toml", "o", "u.csv", "o.csv"]);
     }
+    eprintln!("exit codes 0, 1, 2: {codes:?}");
 }
