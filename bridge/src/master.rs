@@ -69,29 +69,30 @@ fn parameter_values(p: &Params) -> Vec<(String, f64)> {
 
 impl FmuPlant {
     /// Instantiates and initialises the FMU for a run from 0 to `stop`, with `params` set on
-    /// its parameters of the same names when `section.parameters`.
+    /// its parameters of the same names when `section.parameters`. A mistake in the scenario's
+    /// `[fmu]` section (a name the FMU lacks, a variable of the wrong kind, a preload that does
+    /// not load) is bad input; the FMU failing its own calls is a failed run.
     pub fn new(
         fmu: &Fmu,
         n: usize,
         params: &Params,
         section: &FmuSection,
         stop: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, RunError> {
         let md = &fmu.description;
         let at = |e: &dyn std::fmt::Display| format!("{}: {e}", fmu.source.display());
-        let real = |name: &str, causality: &[Causality]| -> Result<u32, String> {
-            let v = md.variable(name).ok_or_else(|| {
-                at(&format!(
-                    "no variable {name:?} (see the scenario's [fmu] section)"
-                ))
-            })?;
+        let bad = |e: &dyn std::fmt::Display| RunError::BadInput(at(e));
+        let real = |field: &str, name: &str, causality: &[Causality]| -> Result<u32, RunError> {
+            let v = md
+                .variable(name)
+                .ok_or_else(|| bad(&format!("fmu.{field}: the FMU has no variable {name:?}")))?;
             if v.kind() != Kind::Real || !causality.contains(&v.causality) {
                 let names: Vec<String> = causality
                     .iter()
                     .map(|c| format!("{c:?}").to_lowercase())
                     .collect();
-                return Err(at(&format!(
-                    "{name:?} must be a Real {}",
+                return Err(bad(&format!(
+                    "fmu.{field}: {name:?} must be a Real {}",
                     names.join(" or ")
                 )));
             }
@@ -99,16 +100,16 @@ impl FmuPlant {
         };
         let outputs = [Causality::Output, Causality::Local];
         let inputs = (1..=n)
-            .map(|i| real(&pattern(&section.input, i), &[Causality::Input]))
+            .map(|i| real("input", &pattern(&section.input, i), &[Causality::Input]))
             .collect::<Result<Vec<_>, _>>()?;
-        let output = real(&section.output, &outputs)?;
+        let output = real("output", &section.output, &outputs)?;
         let true_output = (!section.true_output.is_empty())
-            .then(|| real(&section.true_output, &outputs))
+            .then(|| real("true_output", &section.true_output, &outputs))
             .transpose()?;
         let temperatures = (!section.temperature.is_empty())
             .then(|| {
                 (1..=n)
-                    .map(|i| real(&pattern(&section.temperature, i), &outputs))
+                    .map(|i| real("temperature", &pattern(&section.temperature, i), &outputs))
                     .collect::<Result<Vec<_>, _>>()
             })
             .transpose()?;
@@ -121,7 +122,7 @@ impl FmuPlant {
             use libloading::os::unix::{Library, RTLD_GLOBAL, RTLD_NOW};
             // SAFETY: a library the user names for this FMU; loading runs its initialisers.
             let l = unsafe { Library::open(Some(lib), RTLD_NOW | RTLD_GLOBAL) }
-                .map_err(|e| format!("fmu.preload {lib}: {e}"))?;
+                .map_err(|e| RunError::BadInput(format!("fmu.preload {lib}: {e}")))?;
             preloaded.push(l);
         }
         let mut instance = Instance::new(fmu, "plant").map_err(|e| {

@@ -23,6 +23,9 @@ use std::sync::Mutex;
 pub const MAX_RUNS: usize = 10_000;
 /// Values of one axis, at most.
 pub const MAX_VALUES: usize = 1_000;
+/// Axes, at most: more than a scenario has fields (about 50), so any more name nothing, and
+/// the grid is built in time linear in the file.
+pub const MAX_AXES: usize = 64;
 /// Co-simulations in flight, at most (each holds an FMU instance and a zenoh session).
 pub const MAX_IN_FLIGHT: usize = 64;
 /// Local controller processes, at most.
@@ -163,6 +166,12 @@ impl Sweep {
                 ))
             })?
         };
+        if file.axes.len() > MAX_AXES {
+            return Err(at(format!(
+                "axes: {} axes, at most {MAX_AXES}",
+                file.axes.len()
+            )));
+        }
         let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
         for (name, values) in &file.axes {
             let toml::Value::Array(values) = values else {

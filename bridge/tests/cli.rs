@@ -596,3 +596,49 @@ fn messages_name_the_field_and_quote_nothing_of_the_file() {
         assert!(err.contains(expected), "{set}: {err}");
     }
 }
+
+#[test]
+fn every_fmu_section_mistake_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = dir.path().join("plant.fmu");
+    let o = esaa(&["fmu", "--actuators", "2", "--out", fmu.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for (section, expected) in [
+        ("output = \"nope\"", "fmu.output"),
+        ("input = \"y\"", "fmu.input"),
+        ("temperature = \"T[{i}]x\"", "fmu.temperature"),
+        ("preload = [\"/nonexistent/libx.so\"]", "fmu.preload"),
+        ("path = \"missing.fmu\"", "missing.fmu"),
+    ] {
+        let text = format!(
+            "name = \"f\"\nduration = 0.1\n[plant]\nactuators = 2\n[selection]\nmode = \"full\"\n[fmu]\npath = \"plant.fmu\"\n{section}\n"
+        );
+        // A later `path` overrides the first: TOML refuses a duplicate key, so drop it.
+        let text = if section.starts_with("path") {
+            text.replacen("path = \"plant.fmu\"\n", "", 1)
+        } else {
+            text
+        };
+        let file = write(dir.path(), "f.toml", &text);
+        let out = dir.path().join("o");
+        let o = esaa(&["run", &file, "--out", out.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{section}: {err}");
+        assert!(err.contains(expected), "{section}: {err}");
+    }
+}
+
+#[test]
+fn a_sweep_with_more_axes_than_a_scenario_has_fields_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("base = \"paper-case4\"\n[axes]\n");
+    for i in 0..60_000 {
+        text += &format!("\"a{i}\" = [1]\n");
+    }
+    let file = write(dir.path(), "wide.toml", &text);
+    // Refused before any grid is built (building it took minutes: quadratic in the axes).
+    let o = esaa(&["sweep", &file, "--in-process"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("60000 axes"), "{err}");
+}

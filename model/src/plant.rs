@@ -463,14 +463,11 @@ impl Plant {
             )));
         }
         // Each length costs a discretisation to restore: as many as the cache holds, each one
-        // a piece length a step could take.
-        if s.lengths.len() > CACHE
-            || s.lengths
-                .iter()
-                .any(|&h| !(h > 0.0 && h <= self.params.noise_step))
-        {
+        // a piece length a step could take (at most a whole step of the most intervals).
+        let longest = MAX_INTERVALS_PER_STEP * self.params.noise_step;
+        if s.lengths.len() > CACHE || s.lengths.iter().any(|&h| !(h > 0.0 && h <= longest)) {
             return Err(StepError::Snapshot(format!(
-                "lengths: at most {CACHE}, each in (0, noise_step]"
+                "lengths: at most {CACHE}, each in (0, {longest}] s"
             )));
         }
         let mine: Vec<f64> = self.cache.iter().map(|(d, _)| d.h).collect();
