@@ -42,14 +42,12 @@ impl Sparse {
         self.val.len()
     }
 
-    /// y = alpha M x + beta y.
-    pub fn gemv(&self, y: &mut DVector<f64>, alpha: f64, x: &DVector<f64>, beta: f64) {
-        for i in 0..self.rows {
-            let mut acc = 0.0;
-            for k in self.start[i]..self.start[i + 1] {
-                acc += self.val[k] * x[self.col[k]];
-            }
-            y[i] = alpha * acc + if beta == 0.0 { 0.0 } else { beta * y[i] };
+    /// y = alpha M x.
+    pub fn gemv(&self, y: &mut DVector<f64>, alpha: f64, x: &DVector<f64>) {
+        let (x, y) = (x.as_slice(), y.as_mut_slice());
+        for (yi, w) in y.iter_mut().zip(self.start.windows(2)) {
+            let (cols, vals) = (&self.col[w[0]..w[1]], &self.val[w[0]..w[1]]);
+            *yi = alpha * cols.iter().zip(vals).map(|(&j, &v)| v * x[j]).sum::<f64>();
         }
     }
 }
@@ -100,16 +98,18 @@ impl Action {
         let s = self.substeps(tau);
         let delta = tau / s as f64;
         for _ in 0..s {
-            self.a.gemv(&mut self.term, delta, z, 0.0);
+            self.a.gemv(&mut self.term, delta, z);
             self.term.axpy(delta, f, 1.0);
             *z += &self.term;
+            // Terms below rounding of the sum: of z after the first term (the later terms
+            // change its size by far less than its rounding).
+            let tol = f64::EPSILON * 0.5 * z.amax();
             let mut small = 0;
             for k in 2..MAX_TERMS {
-                self.a
-                    .gemv(&mut self.next, delta / k as f64, &self.term, 0.0);
+                self.a.gemv(&mut self.next, delta / k as f64, &self.term);
                 std::mem::swap(&mut self.term, &mut self.next);
                 *z += &self.term;
-                if self.term.amax() <= f64::EPSILON * 0.5 * z.amax() {
+                if self.term.amax() <= tol {
                     small += 1;
                     if small == 2 {
                         break;
@@ -135,7 +135,7 @@ fn growth(a: &Sparse, n: usize) -> f64 {
         col.fill(0.0);
         col[j] = 1.0;
         for norm in norms.iter_mut() {
-            a.gemv(&mut next, 1.0, &col, 0.0);
+            a.gemv(&mut next, 1.0, &col);
             std::mem::swap(&mut col, &mut next);
             *norm = norm.max(col.lp_norm(1));
         }

@@ -36,9 +36,9 @@ pub enum StepError {
         states: usize,
     },
     #[error(
-        "the step made {what} non-finite ({value}); the plant is left as it was before the step"
+        "the step from t = {at} s made {what} non-finite ({value}); the plant is left as it was before the step"
     )]
-    NonFinite { what: String, value: f64 },
+    NonFinite { what: String, value: f64, at: f64 },
 }
 
 /// The most noise intervals one step may span (each draws its noise samples).
@@ -57,6 +57,12 @@ const NEAR: f64 = 1e-6;
 /// Multiply-adds of a new dense discretisation, per cubed size of its matrix exponential
 /// (Pade 13 with scaling and squaring: ~6 products plus the squarings).
 const EXPM_WORK: f64 = 30.0;
+/// A discretisation this cheap (small arrays: n <= 15) is worth computing for any new length
+/// while the cache has room: its product per piece then beats the action's ~10 sparse ones.
+const CHEAP_EXPM: f64 = 1e8;
+/// How many lengths a plant with cheap discretisations keeps: the dozen h a master's ulps give,
+/// or the pieces a step that is no divisor of the noise interval cuts.
+const CHEAP_CACHE: usize = 16;
 /// A step ending within this fraction of a noise interval of its end is taken to end on it, so
 /// that rounding in a master's t(k+1) - t(k) cannot shift the noise grid.
 const SNAP: f64 = 1e-9;
@@ -293,7 +299,11 @@ impl Plant {
             return Ok(());
         };
         self.now.copy_from(&self.before);
-        Err(StepError::NonFinite { what, value })
+        Err(StepError::NonFinite {
+            what,
+            value,
+            at: self.time(),
+        })
     }
 
     /// The noise intervals one step may span: [`MAX_INTERVALS_PER_STEP`], and with process
@@ -314,7 +324,8 @@ impl Plant {
     /// - any other length: the action of the exponential on z (`action.rs`), a few sparse
     ///   products, unless it is the plant's first length or the noise interval itself (which
     ///   then get a dense discretisation, computed once), or so stiff that a discretisation is
-    ///   cheaper than the action.
+    ///   cheaper than the action, or the array is so small that a discretisation is cheap and
+    ///   the cache has room.
     ///
     /// So no sequence of lengths costs more than a few products per piece, and a new dense
     /// discretisation (a matrix exponential of size 2 ns + n: seconds at n = 200) is computed
@@ -354,7 +365,7 @@ impl Plant {
     /// z <- e^{A tau} z + Gamma(tau) (B u + w), by the action.
     fn correct(&mut self, tau: f64) {
         let applied = &self.now.applied;
-        self.b.gemv(&mut self.force, 1.0, applied, 0.0);
+        self.b.gemv(&mut self.force, 1.0, applied);
         if self.process_noise_on() {
             self.force += &self.now.process_noise;
         }
@@ -382,25 +393,33 @@ impl Plant {
         }
     }
 
+    /// How many dense lengths this plant keeps.
+    fn capacity(&self) -> usize {
+        let size = (2 * self.lti.states() + self.lti.inputs()) as f64;
+        if EXPM_WORK * size.powi(3) <= CHEAP_EXPM {
+            CHEAP_CACHE
+        } else {
+            CACHE
+        }
+    }
+
     /// How to take a piece of length `h` (see [`Plant::advance`]).
     fn route(&mut self, h: f64) -> Route {
         if let Some((d, decay)) = self.cache.iter().find(|(d, _)| d.h == h) {
             return Route::Dense(d.clone(), *decay);
         }
-        if let Some((d, _)) = self
-            .cache
-            .iter()
-            .find(|(d, _)| (d.h - h).abs() <= NEAR * d.h)
-        {
+        if let Some((d, _)) = (self.cache.iter()).find(|(d, _)| (d.h - h).abs() <= NEAR * d.h) {
             return Route::Near(d.clone());
         }
-        let size = (2 * self.lti.states() + self.lti.inputs()) as f64;
-        let stiff = self.action.cost(h) > EXPM_WORK * size.powi(3);
-        if !(self.cache.is_empty() || h == self.params.noise_step || stiff) {
+        let expm = EXPM_WORK * ((2 * self.lti.states() + self.lti.inputs()) as f64).powi(3);
+        let must =
+            self.cache.is_empty() || h == self.params.noise_step || self.action.cost(h) > expm;
+        let cheap = expm <= CHEAP_EXPM && self.cache.len() < CHEAP_CACHE;
+        if !(must || cheap) {
             return Route::Action;
         }
         let d = Arc::new(discretize(&self.lti, 0.0, h));
-        if self.cache.len() == CACHE {
+        if self.cache.len() >= CACHE.max(self.capacity()) {
             self.cache.remove(0);
         }
         let decay = self.thermal.decay(h);
@@ -465,9 +484,12 @@ impl Plant {
         // Each length costs a discretisation to restore: as many as the cache holds, each one
         // a piece length a step could take (at most a whole step of the most intervals).
         let longest = MAX_INTERVALS_PER_STEP * self.params.noise_step;
-        if s.lengths.len() > CACHE || s.lengths.iter().any(|&h| !(h > 0.0 && h <= longest)) {
+        if s.lengths.len() > self.capacity()
+            || s.lengths.iter().any(|&h| !(h > 0.0 && h <= longest))
+        {
             return Err(StepError::Snapshot(format!(
-                "lengths: at most {CACHE}, each in (0, {longest}] s"
+                "lengths: at most {}, each in (0, {longest}] s",
+                self.capacity()
             )));
         }
         let mine: Vec<f64> = self.cache.iter().map(|(d, _)| d.h).collect();
@@ -608,6 +630,7 @@ mod tests {
         let err = p.step(&[1e308, 0.0, 0.0], 1e-3).unwrap_err();
         assert!(matches!(err, StepError::NonFinite { .. }), "{err}");
         assert!(err.to_string().contains("T[1]"), "{err}");
+        assert!(err.to_string().contains("from t = 0.001 s"), "{err}");
         assert_eq!(p.snapshot(), before);
         p.step(&[0.1, 0.2, 0.3], 1e-3).unwrap();
     }
@@ -763,22 +786,25 @@ mod routes {
 
     #[test]
     fn steps_that_differ_by_ulps_or_straddle_the_noise_grid_compute_no_new_discretisation() {
-        for noise in [false, true] {
-            let params = Params {
-                actuators: 3,
-                noise,
-                ..Params::default()
-            };
-            // A master's h = t(k+1) - t(k): a dozen values one ulp apart.
-            let t = |k: usize| k as f64 * 1e-3;
-            let (p, jittered) = run(&params, 2000, |k| t(k + 1) - t(k));
-            assert!(p.cache.len() <= 2, "{} discretisations", p.cache.len());
-            let (_, constant) = run(&params, 2000, |_| 1e-3);
-            let err = (&jittered - &constant).amax() / constant.amax();
-            assert!(err < 1e-10, "noise {noise}: {err}");
-            // 0.7 ms against a 1 ms noise grid: a new piece length nearly every step.
-            let (p, _) = run(&params, 2000, |_| 7e-4);
-            assert!(p.cache.len() <= 2, "{} discretisations", p.cache.len());
+        // n = 20: past the sizes whose discretisations are cheap enough to keep for any length.
+        for (n, most) in [(20, 2), (3, CHEAP_CACHE)] {
+            for noise in [false, true] {
+                let params = Params {
+                    actuators: n,
+                    noise,
+                    ..Params::default()
+                };
+                // A master's h = t(k+1) - t(k): a dozen values one ulp apart.
+                let t = |k: usize| k as f64 * 1e-3;
+                let (p, jittered) = run(&params, 2000, |k| t(k + 1) - t(k));
+                assert!(p.cache.len() <= 2, "{} discretisations", p.cache.len());
+                let (_, constant) = run(&params, 2000, |_| 1e-3);
+                let err = (&jittered - &constant).amax() / constant.amax();
+                assert!(err < 1e-10, "noise {noise}: {err}");
+                // 0.7 ms against a 1 ms noise grid: a new piece length nearly every step.
+                let (p, _) = run(&params, 2000, |_| 7e-4);
+                assert!(p.cache.len() <= most, "{} discretisations", p.cache.len());
+            }
         }
     }
 
