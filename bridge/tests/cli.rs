@@ -17,6 +17,18 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
     p.to_str().unwrap().to_string()
 }
 
+/// Runs `esaa args`, which must refuse as bad input (exit 2) with a message holding every one
+/// of `expected`; returns the message.
+fn refused(args: &[&str], expected: &[&str]) -> String {
+    let o = esaa(args);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    for e in expected {
+        assert!(err.contains(e), "{args:?}: no {e:?} in {err}");
+    }
+    err
+}
+
 #[test]
 fn run_writes_trace_metrics_and_plots() {
     let dir = tempfile::tempdir().unwrap();
@@ -321,13 +333,7 @@ fn an_fmu_plant_is_never_silently_replaced_by_esaas_own_in_process() {
             out.to_str().unwrap(),
         ],
     ] {
-        let o = esaa(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(
-            err.contains("fmu.path") && err.contains("in-process"),
-            "{err}"
-        );
+        refused(&args, &["fmu.path", "in-process"]);
     }
     assert!(!out.join("metrics.json").exists());
 }
@@ -440,13 +446,7 @@ fn a_fifo_as_scenario_schedule_or_sweep_is_refused_not_blocked_on() {
         vec!["sweep", f],
         vec!["replay", f, "--stop", "1"],
     ] {
-        let o = esaa(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(
-            err.contains("not a regular file") && err.contains("pipe.toml"),
-            "{err}"
-        );
+        refused(&args, &["not a regular file", "pipe.toml"]);
     }
 }
 
@@ -491,13 +491,8 @@ fn fmu_packaging_is_safe_against_a_second_packager_and_odd_targets() {
         .is_fifo());
     // A --binary that is not an FMI library is refused.
     let text = write(dir.path(), "lib.so", "not a library");
-    let o = esaa(&["fmu", "--binary", &text, "--out", out.to_str().unwrap()]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("lib.so") && err.contains("not an FMI 2.0"),
-        "{err}"
-    );
+    let args = ["fmu", "--binary", &text, "--out", out.to_str().unwrap()];
+    refused(&args, &["lib.so", "not an FMI 2.0"]);
 }
 
 #[test]
@@ -543,10 +538,7 @@ fn a_sampled_loop_that_would_diverge_is_refused_the_same_way_in_every_command() 
         "duration = 1.0\n[controller]\nQ = 0.0\n",
     );
     for args in [vec!["run", &q0, "--in-process"], vec!["phase1", &q0]] {
-        let o = esaa(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains("controller.Q"), "{err}");
+        refused(&args, &["controller.Q"]);
     }
     // a = 5e-324 turned T NaN at the first steps.
     let a = write(
@@ -562,26 +554,15 @@ fn a_sampled_loop_that_would_diverge_is_refused_the_same_way_in_every_command() 
 fn messages_name_the_field_and_quote_nothing_of_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let typed = write(dir.path(), "typed.toml", "[plant]\nactuators = \"ten\"\n");
-    let o = esaa(&["phase1", &typed]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("plant.actuators") && err.contains("line 2"),
-        "{err}"
-    );
+    refused(&["phase1", &typed], &["plant.actuators", "line 2"]);
     // A base that is some other file: named, never quoted.
     let secret = write(dir.path(), "secret.txt", "root:x:0:0:the first line\n");
     let sweep = write(dir.path(), "s.toml", &format!("base = {secret:?}\n"));
-    let o = esaa(&["sweep", &sweep, "--in-process"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("secret.txt") && !err.contains("root:x"),
-        "{err}"
-    );
+    let err = refused(&["sweep", &sweep, "--in-process"], &["secret.txt"]);
+    assert!(!err.contains("root:x"), "{err}");
     let schedule = write(dir.path(), "u.csv", "time,u[1]\n0,0.1\n");
     for (set, expected) in [("seed=-1", "seed"), ("k1=1\nk2=2", "one TOML value")] {
-        let o = esaa(&[
+        let args = [
             "replay",
             &schedule,
             "--stop",
@@ -590,10 +571,8 @@ fn messages_name_the_field_and_quote_nothing_of_the_file() {
             "actuators=1",
             "--set",
             set,
-        ]);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
-        assert!(err.contains(expected), "{set}: {err}");
+        ];
+        refused(&args, &[expected]);
     }
 }
 
@@ -621,10 +600,7 @@ fn every_fmu_section_mistake_is_bad_input() {
         };
         let file = write(dir.path(), "f.toml", &text);
         let out = dir.path().join("o");
-        let o = esaa(&["run", &file, "--out", out.to_str().unwrap()]);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{section}: {err}");
-        assert!(err.contains(expected), "{section}: {err}");
+        refused(&["run", &file, "--out", out.to_str().unwrap()], &[expected]);
     }
 }
 
@@ -637,8 +613,5 @@ fn a_sweep_with_more_axes_than_a_scenario_has_fields_is_refused_at_once() {
     }
     let file = write(dir.path(), "wide.toml", &text);
     // Refused before any grid is built (building it took minutes: quadratic in the axes).
-    let o = esaa(&["sweep", &file, "--in-process"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("60000 axes"), "{err}");
+    refused(&["sweep", &file, "--in-process"], &["60000 axes"]);
 }

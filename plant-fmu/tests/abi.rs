@@ -5,7 +5,7 @@
 use esaa_fmi::library::CallbackFunctions;
 use esaa_plant::description::guid;
 use esaa_plant::variables::vr;
-use std::ffi::{c_char, c_int, c_void, CString};
+use std::ffi::{c_char, c_int, CString};
 use std::sync::Arc;
 
 mod common;
@@ -24,13 +24,7 @@ unsafe impl Send for Fmu {}
 impl Fmu {
     fn try_new(guid_text: &str) -> (Comp, Arc<Messages>, Box<CallbackFunctions>) {
         let log: Arc<Messages> = Arc::default();
-        let callbacks = Box::new(CallbackFunctions {
-            logger: Some(host_logger()),
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: std::ptr::null(),
-            component_environment: Arc::as_ptr(&log) as *mut c_void,
-        });
+        let callbacks = callbacks(&log);
         let name = CString::new("plant").unwrap();
         let g = CString::new(guid_text).unwrap();
         let c = unsafe {

@@ -91,13 +91,7 @@ struct Instance {
 
 fn instantiate() -> Instance {
     let log: Arc<Messages> = Arc::default();
-    let callbacks = Box::new(CallbackFunctions {
-        logger: Some(host_logger()),
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: std::ptr::null(),
-        component_environment: Arc::as_ptr(&log) as *mut c_void,
-    });
+    let callbacks = callbacks(&log);
     let (name, g) = (
         CString::new("fuzz").unwrap(),
         CString::new(guid(10)).unwrap(),

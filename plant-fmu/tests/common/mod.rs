@@ -2,10 +2,10 @@
 //! every message.
 #![allow(dead_code)]
 
-use esaa_fmi::library::Api;
+use esaa_fmi::library::{Api, CallbackFunctions};
 use std::ffi::{c_char, c_int, c_void, CStr};
 use std::path::PathBuf;
-use std::sync::{Mutex, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 pub type Comp = *mut c_void;
 pub type Status = c_int;
@@ -68,4 +68,15 @@ pub fn library() -> PathBuf {
 pub fn api() -> &'static Api {
     static API: OnceLock<Api> = OnceLock::new();
     API.get_or_init(|| Api::load(&library()).unwrap())
+}
+
+/// Callbacks that log into `log` (which must outlive the instance).
+pub fn callbacks(log: &Arc<Messages>) -> Box<CallbackFunctions> {
+    Box::new(CallbackFunctions {
+        logger: Some(host_logger()),
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: std::ptr::null(),
+        component_environment: Arc::as_ptr(log) as *mut c_void,
+    })
 }
