@@ -242,7 +242,9 @@ pub fn replace(staging: Staging, scenario_toml: &str, dest: &Path) -> Result<(),
     let old = match std::fs::symlink_metadata(dest) {
         Err(_) => None,
         Ok(m) if m.is_dir() && only_ours(dest).map_err(|e| at(e, dest))? => {
-            let old = staging.path().with_extension("old");
+            // Unique like the staging folder; kept (not registered for removal) should the
+            // process die between the two renames: the previous results are never lost.
+            let old = PathBuf::from(format!("{}-old", staging.path().display()));
             std::fs::rename(dest, &old).map_err(|e| at(e, dest))?;
             Some(old)
         }
