@@ -90,6 +90,8 @@ struct Peer {
     child: Option<Child>,
     endpoint: String,
     log: std::sync::Arc<std::sync::Mutex<String>>,
+    /// The thread copying its stderr into `log`: done once the peer is dead and read out.
+    reader: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Peer {
@@ -112,7 +114,7 @@ impl Peer {
         let mut child = command.spawn().unwrap();
         let log = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
         let (stderr, sink) = (child.stderr.take().unwrap(), log.clone());
-        std::thread::spawn(move || {
+        let reader = std::thread::spawn(move || {
             use std::io::BufRead;
             for line in std::io::BufReader::new(stderr)
                 .lines()
@@ -125,6 +127,7 @@ impl Peer {
             child: Some(child),
             endpoint,
             log,
+            reader: Some(reader),
         }
     }
 
@@ -147,11 +150,13 @@ impl Peer {
         }
     }
 
-    /// Stops the peer and returns what it logged.
+    /// Stops the peer and returns all it logged: its stderr read to the end, not for a while.
     fn log(mut self) -> String {
         self.kill();
         let _ = self.child.take().unwrap().wait();
-        std::thread::sleep(Duration::from_millis(100));
+        if let Some(reader) = self.reader.take() {
+            reader.join().unwrap();
+        }
         let text = self.log.lock().unwrap().clone();
         text
     }
