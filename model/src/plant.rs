@@ -93,7 +93,7 @@ pub struct Plant {
     params: Params,
     lti: Lti,
     thermal: Thermal,
-    cache: Vec<(Arc<Discrete>, f64)>, // (discretisation, thermal decay e^{-a h})
+    cache: Vec<Dense>,
     /// The exact step for lengths with no discretisation cached (see [`Plant::advance`]).
     action: Action,
     b: Sparse,
@@ -405,11 +405,12 @@ impl Plant {
 
     /// How to take a piece of length `h` (see [`Plant::advance`]).
     fn route(&mut self, h: f64) -> Route {
-        if let Some((d, decay)) = self.cache.iter().find(|(d, _)| d.h == h) {
-            return Route::Dense(d.clone(), *decay);
+        let lti = &self.lti;
+        if let Some(e) = self.cache.iter_mut().find(|e| e.h == h) {
+            return Route::Dense(e.get(lti), e.decay);
         }
-        if let Some((d, _)) = (self.cache.iter()).find(|(d, _)| (d.h - h).abs() <= NEAR * d.h) {
-            return Route::Near(d.clone());
+        if let Some(e) = (self.cache.iter_mut()).find(|e| (e.h - h).abs() <= NEAR * e.h) {
+            return Route::Near(e.get(lti));
         }
         let expm = EXPM_WORK * ((2 * self.lti.states() + self.lti.inputs()) as f64).powi(3);
         let must =
@@ -418,13 +419,43 @@ impl Plant {
         if !(must || cheap) {
             return Route::Action;
         }
-        let d = Arc::new(discretize(&self.lti, 0.0, h));
         if self.cache.len() >= CACHE.max(self.capacity()) {
             self.cache.remove(0);
         }
-        let decay = self.thermal.decay(h);
-        self.cache.push((d.clone(), decay));
+        let mut e = Dense::new(h, &self.thermal);
+        let d = e.get(&self.lti);
+        let decay = e.decay;
+        self.cache.push(e);
         Route::Dense(d, decay)
+    }
+}
+
+/// A length with a dense discretisation, computed when a step first needs it: a restored
+/// plant knows its lengths (they decide the routes) before it has paid for their matrices, so
+/// a restore costs no matrix exponential, hostile state or not.
+#[derive(Clone, Debug)]
+struct Dense {
+    h: f64,
+    /// The thermal decay e^{-a h}.
+    decay: f64,
+    disc: Option<Arc<Discrete>>,
+}
+
+impl Dense {
+    fn new(h: f64, thermal: &Thermal) -> Self {
+        Dense {
+            h,
+            decay: thermal.decay(h),
+            disc: None,
+        }
+    }
+
+    fn get(&mut self, lti: &Lti) -> Arc<Discrete> {
+        let h = self.h;
+        (self
+            .disc
+            .get_or_insert_with(|| Arc::new(discretize(lti, 0.0, h))))
+        .clone()
     }
 }
 
@@ -448,7 +479,7 @@ impl Plant {
             rng_word_pos: self.now.rng.get_word_pos(),
             process_noise: self.now.process_noise.as_slice().to_vec(),
             measurement_noise: self.now.meas_noise,
-            lengths: self.cache.iter().map(|(d, _)| d.h).collect(),
+            lengths: self.cache.iter().map(|e| e.h).collect(),
         }
     }
 
@@ -492,15 +523,10 @@ impl Plant {
                 self.capacity()
             )));
         }
-        let mine: Vec<f64> = self.cache.iter().map(|(d, _)| d.h).collect();
+        let mine: Vec<f64> = self.cache.iter().map(|e| e.h).collect();
         if mine != s.lengths {
             self.cache = (s.lengths.iter())
-                .map(|&h| {
-                    (
-                        Arc::new(discretize(&self.lti, 0.0, h)),
-                        self.thermal.decay(h),
-                    )
-                })
+                .map(|&h| Dense::new(h, &self.thermal))
                 .collect();
         }
         self.now.z.copy_from_slice(&s.z);
@@ -844,5 +870,36 @@ mod routes {
             let err = p.step(&vec![0.0; n], (limit + 2.0) * 1e-3).unwrap_err();
             assert!(matches!(err, StepError::TooLong { .. }), "{err}");
         }
+    }
+}
+
+#[cfg(test)]
+mod restore {
+    use super::*;
+
+    #[test]
+    fn a_restore_computes_no_discretisation_until_a_step_needs_one() {
+        let params = Params {
+            actuators: 3,
+            noise: false,
+            ..Params::default()
+        };
+        let mut a = Plant::new(params.clone()).unwrap();
+        for h in [1e-3, 7e-4, 0.5] {
+            a.step(&[0.1, 0.2, 0.3], h).unwrap();
+        }
+        let snap = a.snapshot();
+        assert_eq!(snap.lengths, [1e-3, 7e-4, 0.5]);
+        let mut b = Plant::new(params).unwrap();
+        b.restore(&snap).unwrap();
+        assert!(b.cache.iter().all(|e| e.disc.is_none()));
+        a.step(&[0.3, 0.0, 0.1], 7e-4).unwrap();
+        b.step(&[0.3, 0.0, 0.1], 7e-4).unwrap();
+        assert_eq!(a.state(), b.state());
+        assert_eq!(b.cache.iter().filter(|e| e.disc.is_some()).count(), 1);
+        // Lengths no step could make are refused.
+        let mut bad = snap.clone();
+        bad.lengths = vec![1e300];
+        assert!(matches!(b.restore(&bad), Err(StepError::Snapshot(_))));
     }
 }
