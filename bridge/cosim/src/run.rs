@@ -54,6 +54,10 @@ pub fn peak_rss_mib() -> Option<f64> {
     Some(kib / 1024.0)
 }
 
+/// Seconds one plan may take, by default: a controller's (`--plan-budget`) and an in-process
+/// run's (a master waits 300 s for a plan).
+pub const PLAN_BUDGET_S: f64 = 120.0;
+
 /// A planned run: the controller ready for step 0 and what its plan was.
 pub struct Planned {
     pub controller: Controller,
@@ -117,15 +121,51 @@ pub fn in_process_refusal(s: &Scenario) -> Option<String> {
 }
 
 /// Runs a scenario with plant and controller in this process.
+///
+/// Planning has the same budget as a controller's by default ([`PLAN_BUDGET_S`]): a scenario
+/// too large to plan in it (n = 200 on a small machine) fails `cannot plan` here as it does
+/// co-simulated, instead of running for as long as it takes.
 pub fn run_in_process(s: &Scenario) -> Result<(Report, Outcome), PlanError> {
+    let budget = std::time::Duration::from_secs_f64(PLAN_BUDGET_S);
+    run_in_process_within(s, budget)
+}
+
+/// [`run_in_process`] with planning cancelled once `budget` has passed.
+pub fn run_in_process_within(
+    s: &Scenario,
+    budget: std::time::Duration,
+) -> Result<(Report, Outcome), PlanError> {
+    let budget = Budget {
+        deadline: Some(Instant::now() + budget),
+        ..Budget::default()
+    };
     let Planned {
         controller,
         summary,
-    } = plan_run(s, s.steps())?;
+    } = plan_run_within(s, s.steps(), budget)?;
     let plant = esaa_model::Plant::new(s.plant.clone()).expect("scenario validated");
     let mut plant = ModelPlant(plant);
     let mut link = InProcess::new(controller);
     let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), &s.name);
     let report = Report::new(s, summary, &outcome, plant.0.saturations());
     Ok((report, outcome))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_in_process_plan_past_its_budget_fails_and_one_within_it_runs() {
+        let mut s = crate::scenario::paper_case(3);
+        s.duration = 0.5;
+        let Err(err) = run_in_process_within(&s, std::time::Duration::ZERO) else {
+            panic!("planned with no time at all");
+        };
+        assert!(matches!(err, PlanError::Budget(_)), "{err}");
+        let Ok((report, _)) = run_in_process(&s) else {
+            panic!("case 4 did not plan within the default budget");
+        };
+        assert_eq!(report.metrics.steps, 500);
+    }
 }

@@ -31,8 +31,7 @@ pub const IDLE_TIMEOUT_S: f64 = 10.0;
 pub const CAPACITY: usize = 16;
 /// Microseconds a core is kept awake after each answer, by default (docs/benchmarks.md).
 pub const SPIN_US: u32 = 0;
-/// Seconds one plan may take, by default (the master waits 300 s).
-pub const PLAN_BUDGET_S: f64 = 120.0;
+pub use esaa_cosim::run::PLAN_BUDGET_S;
 
 pub struct PeerOptions {
     /// The controller's id in its keys; default: the zenoh session id.
