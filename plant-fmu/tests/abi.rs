@@ -23,22 +23,7 @@ unsafe impl Send for Fmu {}
 
 impl Fmu {
     fn try_new(guid_text: &str) -> (Comp, Arc<Messages>, Box<CallbackFunctions>) {
-        let log: Arc<Messages> = Arc::default();
-        let callbacks = callbacks(&log);
-        let name = CString::new("plant").unwrap();
-        let g = CString::new(guid_text).unwrap();
-        let c = unsafe {
-            (api().fmi2Instantiate)(
-                name.as_ptr(),
-                1,
-                g.as_ptr(),
-                std::ptr::null(),
-                &*callbacks,
-                0,
-                0,
-            )
-        };
-        (c, log, callbacks)
+        new_instance(guid_text)
     }
 
     /// Instantiated, with noise on or off, initialised at t = 0.

@@ -13,7 +13,7 @@ use esaa_plant::description::guid;
 use esaa_plant::variables::vr;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::ffi::{c_char, c_int, c_void, CString};
+use std::ffi::{c_char, c_int, c_void};
 use std::sync::Arc;
 
 mod common;
@@ -90,24 +90,7 @@ struct Instance {
 }
 
 fn instantiate() -> Instance {
-    let log: Arc<Messages> = Arc::default();
-    let callbacks = callbacks(&log);
-    let (name, g) = (
-        CString::new("fuzz").unwrap(),
-        CString::new(guid(10)).unwrap(),
-    );
-    // SAFETY: valid strings and callbacks that outlive the instance.
-    let c = unsafe {
-        (api().fmi2Instantiate)(
-            name.as_ptr(),
-            1,
-            g.as_ptr(),
-            std::ptr::null(),
-            &*callbacks,
-            0,
-            0,
-        )
-    };
+    let (c, log, callbacks) = new_instance(&guid(10));
     assert!(!c.is_null());
     Instance {
         c,

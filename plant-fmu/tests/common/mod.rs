@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use esaa_fmi::library::{Api, CallbackFunctions};
-use std::ffi::{c_char, c_int, c_void, CStr};
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -79,4 +79,26 @@ pub fn callbacks(log: &Arc<Messages>) -> Box<CallbackFunctions> {
         step_finished: std::ptr::null(),
         component_environment: Arc::as_ptr(log) as *mut c_void,
     })
+}
+
+/// fmi2Instantiate of a co-simulation instance named "plant" with `guid`, logging into the
+/// returned log; the callbacks must outlive the instance. The instance may be null (refused).
+pub fn new_instance(guid: &str) -> (Comp, Arc<Messages>, Box<CallbackFunctions>) {
+    let log: Arc<Messages> = Arc::default();
+    let callbacks = callbacks(&log);
+    let name = CString::new("plant").unwrap();
+    let g = CString::new(guid).unwrap();
+    // SAFETY: valid strings and callbacks that outlive the call (and, kept, the instance).
+    let c = unsafe {
+        (api().fmi2Instantiate)(
+            name.as_ptr(),
+            1,
+            g.as_ptr(),
+            std::ptr::null(),
+            &*callbacks,
+            0,
+            0,
+        )
+    };
+    (c, log, callbacks)
 }
