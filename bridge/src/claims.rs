@@ -2,7 +2,7 @@
 //! and each claim as the count of seeds where it holds and a paired one-sided t-test.
 
 use crate::stats::{paired_greater, Paired, Stats};
-use crate::sweep::{metrics_of, Metrics, Sweep};
+use crate::sweep::{Metrics, Sweep};
 use serde::Serialize;
 use std::path::Path;
 
@@ -52,21 +52,21 @@ fn series(plan: &Sweep, runs: &[Option<Metrics>], case: &str, metric: &str) -> V
         .collect()
 }
 
-/// Prints the per-case table and the claims, and writes claims.json into `out`.
-pub fn report(plan: &Sweep, out: &Path) {
+/// Prints the per-case table and the claims, and writes claims.json into `out`, from the runs'
+/// metrics as [`crate::sweep::report`] read them.
+pub fn report(plan: &Sweep, out: &Path, runs: &[Option<Metrics>]) {
     let cases: Vec<&str> = esaa_cosim::scenario::PAPER_CASES
         .iter()
         .map(|c| c.0)
         .collect();
     let seeds = plan.jobs.len() / cases.len();
-    let runs: Vec<Option<Metrics>> = plan.jobs.iter().map(|j| metrics_of(out, j)).collect();
     println!("{seeds} seeds per case; mean ± 95% confidence half-width");
     println!(
         "{:<12} {:>22} {:>22} {:>18} {:>18}",
         "case", "MSE est cm2", "MSE true cm2", "peak T", "u rms"
     );
     for case in &cases {
-        let show = |m: &str, d: usize| Stats::of(&series(plan, &runs, case, m)).show(d);
+        let show = |m: &str, d: usize| Stats::of(&series(plan, runs, case, m)).show(d);
         println!(
             "{:<12} {:>22} {:>22} {:>18} {:>18}",
             case,
@@ -81,8 +81,8 @@ pub fn report(plan: &Sweep, out: &Path) {
     let mut claims = Vec::new();
     for (claim, a, metric, b) in CLAIMS {
         let test = paired_greater(
-            &series(plan, &runs, a, metric),
-            &series(plan, &runs, b, metric),
+            &series(plan, runs, a, metric),
+            &series(plan, runs, b, metric),
         );
         let p = test.p_value.map_or("n/a".into(), |p| format!("{p:.2e}"));
         println!(

@@ -277,8 +277,8 @@ fn main() -> ExitCode {
         } => {
             let plan = sweep::Sweep::paper(seeds, sweep.over(sweep::Settings::default()));
             match run_sweep(&plan, &out, &link) {
-                Ok(()) => {
-                    claims::report(&plan, &out);
+                Ok(runs) => {
+                    claims::report(&plan, &out, &runs);
                     ExitCode::SUCCESS
                 }
                 Err(code) => code,
@@ -302,7 +302,7 @@ fn main() -> ExitCode {
                 Path::new("results").join(stem.as_ref())
             });
             match run_sweep(&plan, &out, &link) {
-                Ok(()) => ExitCode::SUCCESS,
+                Ok(_) => ExitCode::SUCCESS,
                 Err(code) => code,
             }
         }
@@ -509,7 +509,12 @@ fn paper(link: &Link, out: &Path) -> ExitCode {
 
 /// Runs a sweep's unfinished runs and writes its tables and plots; a run that failed every
 /// attempt makes it fail (exit 1) after the tables are written.
-fn run_sweep(plan: &sweep::Sweep, out: &Path, link: &LinkArgs) -> Result<(), ExitCode> {
+/// Returns the runs' metrics (as [`sweep::report`]).
+fn run_sweep(
+    plan: &sweep::Sweep,
+    out: &Path,
+    link: &LinkArgs,
+) -> Result<Vec<Option<sweep::Metrics>>, ExitCode> {
     if let Err(e) = plan.settings.validate() {
         return Err(fail(BAD_INPUT, &e));
     }
@@ -527,9 +532,10 @@ fn run_sweep(plan: &sweep::Sweep, out: &Path, link: &LinkArgs) -> Result<(), Exi
         Err((e, true)) => return Err(fail(BAD_INPUT, &e)),
         Err((e, false)) => return Err(fail(RUN_FAILED, &e)),
     };
-    if let Err(e) = sweep::report(plan, out) {
-        return Err(fail(RUN_FAILED, &e));
-    }
+    let runs = match sweep::report(plan, out) {
+        Ok(runs) => runs,
+        Err(e) => return Err(fail(RUN_FAILED, &e)),
+    };
     eprintln!(
         "sweep: {} runs: {} finished before, {} ran now, {} failed; results in {}",
         plan.jobs.len(),
@@ -548,7 +554,7 @@ fn run_sweep(plan: &sweep::Sweep, out: &Path, link: &LinkArgs) -> Result<(), Exi
             ),
         ));
     }
-    Ok(())
+    Ok(runs)
 }
 
 fn print_table(reports: &[Report]) {

@@ -757,8 +757,9 @@ fn csv_field(v: &toml::Value) -> String {
 }
 
 /// Writes sweep.csv (one row per run: axes, status, metrics), summary.json (per group of seeds:
-/// mean, sd, 95% CI of each metric) and the plots into `out`.
-pub fn report(sweep: &Sweep, out: &Path) -> Result<(), String> {
+/// mean, sd, 95% CI of each metric) and the plots into `out`; returns each run's metrics, in job
+/// order (`None`: not finished), read and checked once.
+pub fn report(sweep: &Sweep, out: &Path) -> Result<Vec<Option<Metrics>>, String> {
     let io = |p: &Path, e: &dyn std::fmt::Display| format!("{}: {e}", p.display());
     let mut csv = String::from("run");
     for a in &sweep.axes {
@@ -771,8 +772,8 @@ pub fn report(sweep: &Sweep, out: &Path) -> Result<(), String> {
     csv.push('\n');
     let mut groups: BTreeMap<String, (Point, Vec<Metrics>)> = BTreeMap::new();
     let mut rows = Vec::new();
-    for job in &sweep.jobs {
-        let metrics = metrics_of(out, job);
+    let all: Vec<Option<Metrics>> = sweep.jobs.iter().map(|j| metrics_of(out, j)).collect();
+    for (job, metrics) in sweep.jobs.iter().zip(all.iter().cloned()) {
         csv += &job.id;
         for (_, v) in &job.point {
             csv += &format!(",{}", csv_field(v));
@@ -831,5 +832,6 @@ pub fn report(sweep: &Sweep, out: &Path) -> Result<(), String> {
     write_atomic(&file, text.as_bytes()).map_err(|e| io(&file, &e))?;
     let plots = out.join("plots");
     std::fs::create_dir_all(&plots).map_err(|e| io(&plots, &e))?;
-    crate::plot::sweep(&plots, &sweep.axes, &rows).map_err(|e| io(&plots, &e))
+    crate::plot::sweep(&plots, &sweep.axes, &rows).map_err(|e| io(&plots, &e))?;
+    Ok(all)
 }
