@@ -362,12 +362,18 @@ fn interrupt(
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
+    // Polled until it holds or the command ends, within a deadline: never a fixed wait.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
     loop {
         if let Some(status) = child.try_wait().unwrap() {
             return status;
         }
         if ready() {
             break;
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("{args:?}: neither ready nor finished within 120 s");
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
     }

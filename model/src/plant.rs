@@ -147,6 +147,7 @@ impl Plant {
             b: params.b,
             t_amb: params.t_amb,
         };
+        let (action, b) = (Action::new(&lti.a), Sparse::from_dense(&lti.b));
         let now = Evolving {
             z: DVector::zeros(ns),
             temps: DVector::zeros(n),
@@ -160,11 +161,11 @@ impl Plant {
         };
         let mut plant = Self {
             params,
-            lti: lti.clone(),
+            lti,
             thermal,
             cache: Vec::with_capacity(CACHE),
-            action: Action::new(&lti.a),
-            b: Sparse::from_dense(&lti.b),
+            action,
+            b,
             force: DVector::zeros(ns),
             before: now.clone(),
             now,
