@@ -114,7 +114,8 @@ enum Action {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Phase 1 only: the greedy sets, their costs and K*.
+    /// Phase 1 of the plan a run makes: the greedy sets, their costs and K*. The whole plan is
+    /// made and certified as `run` makes it, so phase1 refuses exactly what run refuses.
     Phase1 {
         file: PathBuf,
         /// Print JSON instead of a table.

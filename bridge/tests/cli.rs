@@ -526,6 +526,7 @@ fn a_sampled_loop_that_would_diverge_is_refused_the_same_way_in_every_command() 
     for args in [
         vec!["run", &file, "--in-process", "--out", out.to_str().unwrap()],
         vec!["run", &file, "--out", out.to_str().unwrap()],
+        vec!["phase1", &file],
     ] {
         let o = esaa(&args);
         let err = String::from_utf8_lossy(&o.stderr);

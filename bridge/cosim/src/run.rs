@@ -8,7 +8,7 @@ use crate::inproc::{InProcess, ModelPlant};
 use crate::protocol::{self, PlanSummary};
 use crate::trace::Metrics;
 use crate::Scenario;
-use esaa_controller::{plan_phase1, plan_within, Budget, Controller, PlanError};
+use esaa_controller::{plan_within, Budget, Controller, PlanError};
 use esaa_model::Lti;
 use serde::Serialize;
 use std::time::Instant;
@@ -35,7 +35,7 @@ impl Report {
     pub fn new(s: &Scenario, plan: PlanSummary, outcome: &Outcome, saturations: u64) -> Self {
         Self {
             scenario: s.name.clone(),
-            metrics: Metrics::of(&outcome.trace),
+            metrics: outcome.trace.metrics(),
             plan,
             saturations,
             wall_time_s: outcome.wall_time_s,
@@ -103,10 +103,24 @@ pub fn plan_run_within(s: &Scenario, steps: u64, budget: Budget) -> Result<Plann
     })
 }
 
-/// Phase 1 alone, as the plan computes it.
+/// Phase 1 as a run's plan computes it. The whole plan is made and certified, within the
+/// in-process budget ([`PLAN_BUDGET_S`]): a scenario that `esaa phase1` accepts is one that
+/// `esaa run` can plan, and one it refuses fails the same way there.
 pub fn phase1(s: &Scenario) -> Result<protocol::Phase1, PlanError> {
-    let lti = Lti::new(&s.plant);
-    plan_phase1(&lti, &s.reference, &s.controller, &s.selection).map(|p| (&p).into())
+    plan_run_within(s, s.steps(), budget_from_now(default_budget())).map(|p| p.summary.phase1)
+}
+
+/// The in-process planning budget, [`PLAN_BUDGET_S`].
+fn default_budget() -> std::time::Duration {
+    std::time::Duration::from_secs_f64(PLAN_BUDGET_S)
+}
+
+/// A plan's budget that ends `wall` from now.
+fn budget_from_now(wall: std::time::Duration) -> Budget {
+    Budget {
+        deadline: Some(Instant::now() + wall),
+        ..Budget::default()
+    }
 }
 
 /// Why `s` cannot run in process, if it cannot: an `[fmu]` plant needs the co-simulation (in
@@ -126,8 +140,7 @@ pub fn in_process_refusal(s: &Scenario) -> Option<String> {
 /// too large to plan in it (n = 200 on a small machine) fails `cannot plan` here as it does
 /// co-simulated, instead of running for as long as it takes.
 pub fn run_in_process(s: &Scenario) -> Result<(Report, Outcome), PlanError> {
-    let budget = std::time::Duration::from_secs_f64(PLAN_BUDGET_S);
-    run_in_process_within(s, budget)
+    run_in_process_within(s, default_budget())
 }
 
 /// [`run_in_process`] with planning cancelled once `budget` has passed.
@@ -135,14 +148,10 @@ pub fn run_in_process_within(
     s: &Scenario,
     budget: std::time::Duration,
 ) -> Result<(Report, Outcome), PlanError> {
-    let budget = Budget {
-        deadline: Some(Instant::now() + budget),
-        ..Budget::default()
-    };
     let Planned {
         controller,
         summary,
-    } = plan_run_within(s, s.steps(), budget)?;
+    } = plan_run_within(s, s.steps(), budget_from_now(budget))?;
     let plant = esaa_model::Plant::new(s.plant.clone()).expect("scenario validated");
     let mut plant = ModelPlant(plant);
     let mut link = InProcess::new(controller);
