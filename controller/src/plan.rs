@@ -14,6 +14,14 @@ use std::time::Instant;
 pub enum PlanError {
     #[error("planning took longer than its budget of {0:.1} s and was cancelled")]
     Budget(f64),
+    /// Refused up front: Phase 1 alone would outlast the budget (see [`plan_within`]).
+    #[error("Phase 1 needs at least {solves} tracker solves of {each_s:.2} s each on {threads} thread(s), at least {:.0} s, and {left_s:.0} s of the plan's budget are left: refused before it started", each_s * solves.div_ceil(*threads) as f64)]
+    Forecast {
+        solves: usize,
+        each_s: f64,
+        threads: usize,
+        left_s: f64,
+    },
     #[error(transparent)]
     Setting(#[from] InvalidSetting),
     #[error("tracker for actuators {}: {source}", one_based(set))]
@@ -77,6 +85,8 @@ struct Trackers<'a> {
     costs: HashMap<Vec<usize>, f64>,
     solved: HashMap<Vec<usize>, Tracker>,
     bytes: usize,
+    /// Wall time of one tracker solve, as last measured (the forecast's unit).
+    solve_s: Option<f64>,
 }
 
 /// One tracker solve, refused once past `deadline`.
@@ -115,7 +125,43 @@ impl<'a> Trackers<'a> {
             costs: HashMap::new(),
             solved: HashMap::new(),
             bytes: 0,
+            solve_s: None,
         }
+    }
+
+    /// Times one tracker solve (the full set's, which Phase 1 needs anyway and keeps) and
+    /// refuses a Phase 1 whose first greedy step alone, one solve per actuator, could not end
+    /// by the deadline.
+    fn forecast(&mut self) -> Result<(), PlanError> {
+        let n = self.problem.actuators();
+        let all: Vec<usize> = (0..n).collect();
+        let started = Instant::now();
+        self.tracker(&all)?;
+        self.solve_s = Some(started.elapsed().as_secs_f64());
+        self.affordable(n)
+    }
+
+    /// Whether `solves` more tracker solves, at the last measured time per solve and one per
+    /// thread at a time, can end by the deadline. Every candidate set has the state of the
+    /// full one and costs about as much; solves in parallel contend for memory, so the
+    /// estimate is a lower bound.
+    fn affordable(&self, solves: usize) -> Result<(), PlanError> {
+        let (Some(deadline), Some(each_s)) = (self.budget.deadline, self.solve_s) else {
+            return Ok(());
+        };
+        let threads = rayon::current_num_threads().max(1);
+        let left_s = deadline
+            .saturating_duration_since(Instant::now())
+            .as_secs_f64();
+        if each_s * solves.div_ceil(threads) as f64 > left_s {
+            return Err(PlanError::Forecast {
+                solves,
+                each_s,
+                threads,
+                left_s,
+            });
+        }
+        Ok(())
     }
 
     /// Phase 1, each greedy step's candidates solved in parallel by a [`Crew`] on rayon's pool
@@ -172,9 +218,16 @@ impl<'a> Trackers<'a> {
             .filter(|s| !self.costs.contains_key(s.as_slice()))
             .cloned()
             .collect();
+        if missing.is_empty() {
+            return Ok(sets.iter().map(|s| self.costs[s.as_slice()]).collect());
+        }
+        self.affordable(missing.len())?;
+        let threads = rayon::current_num_threads().max(1);
+        let (started, rounds) = (Instant::now(), missing.len().div_ceil(threads));
         for t in crew.map(missing) {
             self.keep(t?);
         }
+        self.solve_s = Some(started.elapsed().as_secs_f64() / rounds as f64);
         Ok(sets.iter().map(|s| self.costs[s.as_slice()]).collect())
     }
 
@@ -227,7 +280,10 @@ pub fn plan(
     )
 }
 
-/// [`plan`] within a [`Budget`]: cancelled with [`PlanError::Budget`] once past its deadline.
+/// [`plan`] within a [`Budget`]: cancelled with [`PlanError::Budget`] once past its deadline,
+/// and with a deadline refused as soon as it is foreseen ([`PlanError::Forecast`]): up front when
+/// one tracker solve, timed, shows that Phase 1's first step alone would outlast it, and before
+/// any later step that would.
 pub fn plan_within(
     lti: &Lti,
     reference: &Reference,
@@ -242,7 +298,11 @@ pub fn plan_within(
     selection.validate(n)?;
     let problem = TrackingProblem::new(lti, reference, design);
     let mut memo = Trackers::new(&problem, budget);
-    let result = plan_with(&problem, &mut memo, selection, duration);
+    let result = match budget.deadline {
+        Some(_) => memo.forecast(),
+        None => Ok(()),
+    }
+    .and_then(|()| plan_with(&problem, &mut memo, selection, duration));
     // Name the budget that was exceeded.
     result.map_err(|e| match e {
         PlanError::Budget(_) => PlanError::Budget(
@@ -330,5 +390,60 @@ impl From<SelectionError<Box<PlanError>>> for PlanError {
             SelectionError::Cost(inner) => *inner,
             other => PlanError::Selection(other),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    fn problem(n: usize) -> TrackingProblem {
+        let lti = Lti::new(&esaa_model::Params {
+            actuators: n,
+            ..Default::default()
+        });
+        TrackingProblem::new(&lti, &Reference::default(), &Design::default())
+    }
+
+    #[test]
+    fn solves_that_cannot_end_by_the_deadline_are_refused_with_the_estimate() {
+        let problem = problem(2);
+        let budget = Budget {
+            deadline: Some(Instant::now() + Duration::from_secs(3600)),
+            ..Budget::default()
+        };
+        let mut memo = Trackers::new(&problem, budget);
+        // Nothing timed yet: nothing to refuse on.
+        assert!(memo.affordable(usize::MAX).is_ok());
+        memo.solve_s = Some(10.0);
+        let threads = rayon::current_num_threads();
+        // One round of solves per thread fits in an hour; a thousand rounds do not.
+        assert!(memo.affordable(threads).is_ok());
+        let Err(e) = memo.affordable(1000 * threads) else {
+            panic!("10 000 s of solves fit in an hour");
+        };
+        assert!(matches!(e, PlanError::Forecast { each_s: 10.0, .. }), "{e}");
+        assert!(e.to_string().contains("at least 10000 s"), "{e}");
+    }
+
+    #[test]
+    fn a_plan_with_a_deadline_is_the_plan_without_one() {
+        // The forecast's timing solve is kept: the plan is the same.
+        let (lti, reference, design) = (
+            Lti::new(&esaa_model::Params::default()),
+            Reference::default(),
+            Design::default(),
+        );
+        let selection = Selection::default();
+        let free = plan(&lti, &reference, &design, &selection, 30.0).unwrap();
+        let budget = Budget {
+            deadline: Some(Instant::now() + Duration::from_secs(3600)),
+            ..Budget::default()
+        };
+        let timed = plan_within(&lti, &reference, &design, &selection, 30.0, budget).unwrap();
+        assert_eq!(free.phase1, timed.phase1);
+        assert_eq!(free.kstar, timed.kstar);
+        assert_eq!(free.segments.len(), timed.segments.len());
     }
 }

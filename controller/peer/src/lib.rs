@@ -539,7 +539,8 @@ impl Service<'_> {
                     };
                     let result = plan_run_within(&scenario, plant.steps, budget).map_err(|e| {
                         let code = match e {
-                            esaa_controller::PlanError::Budget(_) => ErrorCode::Budget,
+                            esaa_controller::PlanError::Budget(_)
+                            | esaa_controller::PlanError::Forecast { .. } => ErrorCode::Budget,
                             _ => ErrorCode::CannotPlan,
                         };
                         (code, format!("cannot plan: {e}"))
