@@ -30,14 +30,14 @@ pub fn on_interrupt() {
     let handler = || {
         let staging = STAGING.lock().map(|s| s.clone()).unwrap_or_default();
         for dir in staging {
-            let _ = std::fs::remove_dir_all(dir);
+            remove_while_written(&dir);
         }
         let tmp = std::env::temp_dir();
         let mine = format!("-{}-", std::process::id());
         for entry in std::fs::read_dir(&tmp).into_iter().flatten().flatten() {
             let name = entry.file_name().to_string_lossy().into_owned();
             if name.starts_with("esaa-") && name.contains(&mine) {
-                let _ = std::fs::remove_dir_all(entry.path());
+                remove_while_written(&entry.path());
             }
         }
         eprintln!("esaa: interrupted; nothing partial is left");
@@ -45,6 +45,30 @@ pub fn on_interrupt() {
     };
     if let Err(e) = ctrlc::set_handler(handler) {
         log::warn!("no interrupt handler ({e}): Ctrl-C may leave partial folders");
+    }
+}
+
+/// Removes a folder that another thread of this process may still be writing into (an FMU
+/// being unpacked, results being written): renamed away first, so that no new entry can appear
+/// in it by its old path, then removed, again while files opened before the rename still add
+/// entries (a few tries; each removes more).
+fn remove_while_written(dir: &Path) {
+    static DOOMED: AtomicU64 = AtomicU64::new(0);
+    let name = format!(
+        ".esaa-removing-{}-{}",
+        std::process::id(),
+        DOOMED.fetch_add(1, Ordering::Relaxed)
+    );
+    let away = dir.with_file_name(name);
+    let target = if std::fs::rename(dir, &away).is_ok() {
+        away
+    } else {
+        dir.to_path_buf()
+    };
+    for _ in 0..100 {
+        if std::fs::remove_dir_all(&target).is_ok() || !target.exists() {
+            return;
+        }
     }
 }
 
@@ -315,6 +339,36 @@ mod tests {
         assert_eq!(state(&dir.path().join("none"), "x"), State::Absent);
         // No staging folder is left behind.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn a_folder_still_being_written_is_removed_whole() {
+        // The interrupt handler removes folders the main thread may be filling (an FMU being
+        // unpacked): a remove racing new entries failed with "Directory not empty" and left it.
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("esaa-fmu-1-x");
+        std::fs::create_dir(&dir).unwrap();
+        let writer = {
+            let dir = dir.clone();
+            std::thread::spawn(move || {
+                // Bounded, should the folder survive (the defect): the test then fails, not hangs.
+                let mut made = 0;
+                while made < 20_000
+                    && std::fs::create_dir(dir.join(format!("d{made}"))).is_ok()
+                    && std::fs::write(dir.join(format!("d{made}/f")), "x").is_ok()
+                {
+                    made += 1;
+                }
+                made
+            })
+        };
+        while std::fs::read_dir(&dir).map_or(0, |d| d.count()) < 50 {
+            std::thread::yield_now();
+        }
+        remove_while_written(&dir);
+        assert!(writer.join().unwrap() >= 25);
+        assert!(!dir.exists());
+        assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0);
     }
 
     #[test]
