@@ -419,28 +419,24 @@ fn a_sweeps_controller_children_listen_nowhere_and_up_to_8_runs_do_their_zenoh_i
 }
 
 #[test]
-fn a_killed_controller_is_detected_within_a_second_and_the_trace_is_kept() {
+fn a_killed_controller_is_detected_by_its_token_and_the_trace_is_kept() {
     let dir = tempfile::tempdir().unwrap();
     let file = case(dir.path(), 2, 30.0, true);
     let mut peer = Peer::start(&[]);
     let out = dir.path().join("out");
     let m = master(&file, &peer.endpoint, &out, &[]);
-    peer.wait_for("planned");
-    std::thread::sleep(Duration::from_millis(1000));
+    // Killed once it steps: noticed by its liveliness token, not by the command timeout (the
+    // message says which; how soon is the token's lease, a benchmark's matter, not a test's).
+    peer.wait_for("stepping");
     peer.kill();
-    let killed = Instant::now();
     let o = m.wait_with_output().unwrap();
-    let noticed = killed.elapsed();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
-    assert!(noticed < Duration::from_millis(1500), "took {noticed:?}");
-    assert!(stderr.contains("controller"), "{stderr}");
+    assert!(stderr.contains("the controller went away"), "{stderr}");
+    let text = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    assert!(text.starts_with("t,y,y_ref"), "{text:.80}");
     let rows = trace(&out);
-    assert!(
-        !rows.is_empty() && rows.len() < 30_000,
-        "{} rows kept",
-        rows.len()
-    );
+    assert!(rows.len() < 30_000, "{} rows kept", rows.len());
 }
 
 #[test]
@@ -450,7 +446,7 @@ fn a_late_controller_is_waited_for() {
     let port = transport::free_loopback_port().unwrap();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let out = dir.path().join("out");
-    // The master listens, the controller connects to it 1.5 s later.
+    // The master listens and waits; the controller comes once it is listening.
     let m = esaa()
         .arg("run")
         .arg(&file)
@@ -459,7 +455,11 @@ fn a_late_controller_is_waited_for() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(Instant::now() < deadline, "the master never listened");
+        std::thread::sleep(Duration::from_millis(10));
+    }
     let peer = esaa()
         .args([
             "controller",
@@ -485,18 +485,18 @@ fn a_dead_master_is_noticed_and_the_controller_serves_the_next_run() {
     let short = case(dir.path(), 1, 1.0, false);
     let peer = Peer::start(&[]);
     let mut m = master(&long, &peer.endpoint, &dir.path().join("a"), &[]);
-    peer.wait_for("planned");
-    std::thread::sleep(Duration::from_millis(1000));
+    peer.wait_for("stepping");
     m.kill().unwrap();
     m.wait().unwrap();
-    std::thread::sleep(Duration::from_millis(500));
+    peer.wait_for("the master went away");
     let o = master(&short, &peer.endpoint, &dir.path().join("b"), &[])
         .wait_with_output()
         .unwrap();
     check(&o);
+    // The peer ends a run when its master's token goes, after the master has exited.
+    peer.wait_for("finished after 1000 steps");
     let log = peer.log();
     assert!(log.contains("the master went away"), "{log}");
-    assert!(log.contains("finished after 1000 steps"), "{log}");
 }
 
 /// A hand-written zenoh peer, to send what a correct master or controller never would and to
@@ -898,8 +898,8 @@ fn a_heavy_plan_neither_delays_another_run_nor_outlives_its_budget() {
     let (code, message) = refusal(raw.next(Duration::from_secs(60)).expect("the heavy answer"));
     assert_eq!(code, protocol::ErrorCode::Budget, "{message}");
     drop(token);
-    let log = peer.log();
-    assert!(log.contains("finished after 2000 steps"), "{log}");
+    // Logged once the master's token has gone, after the master exited.
+    peer.wait_for("finished after 2000 steps");
 }
 
 /// A hand-written controller `name` on a free loopback port: its token, and its start key and

@@ -84,7 +84,11 @@ extern "C" fn sink(
         // SAFETY: ctx is the Messages this instance owns; the strings are the shim's, valid for
         // the call.
         let messages = unsafe { &*(ctx as *const Messages) };
-        let text = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
+        let text = |p: *const c_char| {
+            // SAFETY: the logger's strings are NUL-terminated and valid for the call (FMI 2.0
+            // 2.1.5); the shim never passes NULL.
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        };
         if let Ok(mut m) = messages.lock() {
             m.push((status, text(category), text(message)));
         }
@@ -102,7 +106,9 @@ pub struct Instance {
     messages: Arc<Messages>,
 }
 
-// One thread drives an instance at a time, as FMI requires; the raw pointers are the FMU's.
+// SAFETY: one thread drives an instance at a time (every call takes &mut self), as FMI
+// requires of a component; the raw pointers are the FMU's and the boxes this instance owns,
+// none shared with another thread.
 unsafe impl Send for Instance {}
 
 impl Instance {
@@ -185,6 +191,8 @@ impl Instance {
     }
 
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), FmiError> {
+        // SAFETY: self.c is this instance's live component (freed only in Drop), and the FMU's
+        // functions are called from one thread at a time (&mut self), as FMI requires.
         let s = unsafe {
             (self.api.fmi2SetupExperiment)(
                 self.c,
@@ -199,11 +207,15 @@ impl Instance {
     }
 
     pub fn enter_initialization_mode(&mut self) -> Result<(), FmiError> {
+        // SAFETY: self.c is this instance's live component (freed only in Drop), and the FMU's
+        // functions are called from one thread at a time (&mut self), as FMI requires.
         let s = unsafe { (self.api.fmi2EnterInitializationMode)(self.c) };
         self.check("fmi2EnterInitializationMode", s)
     }
 
     pub fn exit_initialization_mode(&mut self) -> Result<(), FmiError> {
+        // SAFETY: self.c is this instance's live component (freed only in Drop), and the FMU's
+        // functions are called from one thread at a time (&mut self), as FMI requires.
         let s = unsafe { (self.api.fmi2ExitInitializationMode)(self.c) };
         self.check("fmi2ExitInitializationMode", s)?;
         self.running = true;
@@ -213,17 +225,23 @@ impl Instance {
     /// Ends the simulation (also done on drop); the values stay readable.
     pub fn terminate(&mut self) -> Result<(), FmiError> {
         self.running = false;
+        // SAFETY: self.c is this instance's live component (freed only in Drop), and the FMU's
+        // functions are called from one thread at a time (&mut self), as FMI requires.
         let s = unsafe { (self.api.fmi2Terminate)(self.c) };
         self.check("fmi2Terminate", s)
     }
 
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmiError> {
+        // SAFETY: self.c is this instance's live component (freed only in Drop), and the FMU's
+        // functions are called from one thread at a time (&mut self), as FMI requires.
         let s = unsafe { (self.api.fmi2DoStep)(self.c, t, h, 1) };
         self.check("fmi2DoStep", s)
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmiError> {
         lengths("fmi2GetReal", vrs.len(), out.len())?;
+        // SAFETY: as for every call on self.c (see setup_experiment); the two arrays have the
+        // same length, checked just above, and live across the call.
         let s =
             unsafe { (self.api.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         self.check("fmi2GetReal", s)
@@ -231,12 +249,16 @@ impl Instance {
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
         lengths("fmi2SetReal", vrs.len(), values.len())?;
+        // SAFETY: as for every call on self.c (see setup_experiment); the two arrays have the
+        // same length, checked just above, and live across the call.
         let s = unsafe { (self.api.fmi2SetReal)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check("fmi2SetReal", s)
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError> {
         lengths("fmi2GetInteger", vrs.len(), out.len())?;
+        // SAFETY: as for every call on self.c (see setup_experiment); the two arrays have the
+        // same length, checked just above, and live across the call.
         let s =
             unsafe { (self.api.fmi2GetInteger)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         self.check("fmi2GetInteger", s)
@@ -244,6 +266,8 @@ impl Instance {
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
         lengths("fmi2SetInteger", vrs.len(), values.len())?;
+        // SAFETY: as for every call on self.c (see setup_experiment); the two arrays have the
+        // same length, checked just above, and live across the call.
         let s =
             unsafe { (self.api.fmi2SetInteger)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check("fmi2SetInteger", s)
@@ -252,6 +276,8 @@ impl Instance {
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmiError> {
         lengths("fmi2SetBoolean", vrs.len(), values.len())?;
         let raw: Vec<c_int> = values.iter().map(|&b| b as c_int).collect();
+        // SAFETY: as for every call on self.c (see setup_experiment); the two arrays have the
+        // same length, checked just above, and live across the call.
         let s = unsafe { (self.api.fmi2SetBoolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_ptr()) };
         self.check("fmi2SetBoolean", s)
     }

@@ -163,6 +163,8 @@ struct Stepping {
     /// The command message, reused step after step.
     reply: Message,
     publisher: Publisher<'static>,
+    /// Say when the first command goes out (verbose): the run is then under way.
+    announce: bool,
 }
 
 struct Served {
@@ -266,6 +268,9 @@ fn advance(
     }
     st.next += 1;
     st.last_activity = Instant::now();
+    if step == 0 && st.announce {
+        log(&format!("run {id}: stepping"));
+    }
     Ok(())
 }
 
@@ -649,6 +654,7 @@ impl Service<'_> {
                 y_ref: 0.0,
             },
             publisher,
+            announce: self.opts.verbose,
         }));
         let subscriber = match lane {
             Some(lane) => {
