@@ -53,8 +53,9 @@ fn series(plan: &Sweep, runs: &[Option<Metrics>], case: &str, metric: &str) -> V
 }
 
 /// Prints the per-case table and the claims, and writes claims.json into `out`, from the runs'
-/// metrics as [`crate::sweep::report`] read them.
-pub fn report(plan: &Sweep, out: &Path, runs: &[Option<Metrics>]) {
+/// metrics as [`crate::sweep::report`] read them. Err (naming the file) when claims.json cannot
+/// be written: the claims are the command's result.
+pub fn report(plan: &Sweep, out: &Path, runs: &[Option<Metrics>]) -> std::io::Result<()> {
     let cases: Vec<&str> = esaa_cosim::scenario::PAPER_CASES
         .iter()
         .map(|c| c.0)
@@ -93,7 +94,6 @@ pub fn report(plan: &Sweep, out: &Path, runs: &[Option<Metrics>]) {
     }
     let file = out.join("claims.json");
     let text = serde_json::to_string_pretty(&claims).expect("json") + "\n";
-    if let Err(e) = std::fs::write(&file, text) {
-        eprintln!("esaa: error: {}: {e}", file.display());
-    }
+    crate::sweep::write_atomic(&file, text.as_bytes())
+        .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", file.display())))
 }

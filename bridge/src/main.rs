@@ -278,10 +278,11 @@ fn main() -> ExitCode {
         } => {
             let plan = sweep::Sweep::paper(seeds, sweep.over(sweep::Settings::default()));
             match run_sweep(&plan, &out, &link) {
-                Ok(runs) => {
-                    claims::report(&plan, &out, &runs);
-                    ExitCode::SUCCESS
-                }
+                // The claims are the command's result: one not written is a failure.
+                Ok(runs) => match claims::report(&plan, &out, &runs) {
+                    Ok(()) => ExitCode::SUCCESS,
+                    Err(e) => fail(RUN_FAILED, &e.to_string()),
+                },
                 Err(code) => code,
             }
         }

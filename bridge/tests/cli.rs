@@ -622,3 +622,23 @@ fn a_sweep_with_more_axes_than_a_scenario_has_fields_is_refused_at_once() {
     // Refused before any grid is built (building it took minutes: quadratic in the axes).
     refused(&["sweep", &file, "--in-process"], &["60000 axes"]);
 }
+
+#[test]
+fn a_sweep_whose_claims_cannot_be_written_fails() {
+    // claims.json could not be written (here a folder holds its name): the error was printed
+    // and the command exited 0.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    std::fs::create_dir_all(out.join("claims.json")).unwrap();
+    let o = esaa(&[
+        "paper",
+        "--seeds",
+        "2",
+        "--in-process",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("claims.json"), "{err}");
+}
