@@ -38,15 +38,22 @@ pub fn check_id(id: &str) -> Result<(), String> {
     }
 }
 
-/// At most 80 characters of untrusted text, for logs and error messages.
+/// Characters of untrusted text that logs and error messages show at most.
+const SHOWN: usize = 80;
+
+/// At most [`SHOWN`] characters of untrusted text, for logs and error messages.
 pub fn bounded(text: &str) -> String {
-    const MAX: usize = 80;
-    if text.chars().count() <= MAX {
+    if text.chars().count() <= SHOWN {
         format!("{text:?}")
     } else {
-        let head: String = text.chars().take(MAX).collect();
+        let head: String = text.chars().take(SHOWN).collect();
         format!("{head:?}... ({} bytes)", text.len())
     }
+}
+
+/// The head of an untrusted message (its first [`SHOWN`] bytes, as text), as [`bounded`] shows it.
+pub fn bounded_head(bytes: &[u8]) -> String {
+    bounded(&String::from_utf8_lossy(&bytes[..bytes.len().min(SHOWN)]))
 }
 
 /// A controller's liveliness token: present while it serves.
@@ -378,7 +385,7 @@ impl Message {
         }
         let malformed = |e: serde_json::Error| DecodeError::Malformed {
             reason: e.to_string(),
-            head: bounded(&String::from_utf8_lossy(&bytes[..bytes.len().min(80)])),
+            head: bounded_head(bytes),
         };
         // The common case in one parse (two for a step's messages); only a payload that fails
         // it is read again for its version, so that another version's message is named as such.
@@ -549,7 +556,7 @@ impl Batch {
             .map_or_else(|| serde_json::from_slice(bytes), Ok)
             .map_err(|e| DecodeError::Malformed {
                 reason: e.to_string(),
-                head: bounded(&String::from_utf8_lossy(&bytes[..bytes.len().min(80)])),
+                head: bounded_head(bytes),
             })?;
         let (Batch::Measurements { v, lane, .. } | Batch::Commands { v, lane, .. }) = &b;
         if *v != VERSION {
@@ -572,6 +579,19 @@ impl Batch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn untrusted_text_is_shown_by_one_bound_everywhere() {
+        // The peer cut message heads at 60 bytes, decoding at 80: one bound now.
+        let huge = vec![b'x'; 1 << 20];
+        let head = bounded_head(&huge);
+        assert_eq!(head, format!("{:?}", "x".repeat(SHOWN)));
+        let text = bounded(&"y".repeat(1000));
+        assert!(
+            text.starts_with(&format!("{:?}", "y".repeat(SHOWN))) && text.ends_with("(1000 bytes)")
+        );
+        assert_eq!(bounded_head(b"\xff{"), format!("{:?}", "\u{fffd}{"));
+    }
 
     /// A step's messages read as plain structs equal what the tagged enum reads, payload by
     /// payload, and what the enum refuses is refused.

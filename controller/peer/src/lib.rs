@@ -884,12 +884,7 @@ pub fn serve(net: &Network, opts: &PeerOptions) -> Result<(), String> {
                         continue;
                     }
                 }
-                svc.ignore(|| {
-                    format!(
-                        "{} on version 1's key",
-                        bounded(&String::from_utf8_lossy(&bytes[..bytes.len().min(60)]))
-                    )
-                });
+                svc.ignore(|| format!("{} on version 1's key", protocol::bounded_head(&bytes)));
             }
             Work::Planned {
                 run,
