@@ -244,7 +244,7 @@ fn new_run_id() -> String {
 /// the array, Phase 1 reported for k = 1..m (m = n/2, or less with a finite floor), windows ordered and of the size the mode gives.
 fn plausible(plan: &PlanSummary, scenario: &Scenario) -> Result<(), String> {
     let n = scenario.plant.actuators;
-    let kmax = (n / 2).max(1);
+    let kmax = esaa_controller::selection::kmax(n);
     let in_array = |set: &[usize]| !set.is_empty() && set.iter().all(|&i| (1..=n).contains(&i));
     if !(1..=n).contains(&plan.kstar) {
         return Err(format!("K* = {} for {n} actuators", plan.kstar));
