@@ -18,7 +18,7 @@ fn check(params: &Params, reference: &Reference, design: &Design, beta: f64) -> 
     let problem = TrackingProblem::new(&lti, reference, design);
     let sequential = phase1(lti.inputs(), beta, |s| problem.solve(s).map(|t| t.cost)).unwrap();
     assert_eq!(parallel.kstar, sequential.kstar);
-    assert_eq!(sequential.steps.len(), esaa_controller::selection::kmax(lti.inputs()));
+    assert_eq!(sequential.steps.len(), (lti.inputs() / 2).max(1));
     let computed = parallel.steps.len();
     match parallel.floor {
         None => assert_eq!(computed, sequential.steps.len()),
