@@ -4,7 +4,6 @@
 
 use crate::contract::{ControllerLink, Error, PlantLink, Reply, Sample};
 use crate::trace::Trace;
-use std::io::{IsTerminal, Write};
 use std::time::Instant;
 
 /// A finished or failed run: the trace holds every step completed before any failure.
@@ -246,37 +245,46 @@ pub fn run_together<M: Member>(
     }
 }
 
-/// A one-line progress report on stderr, only when it is a terminal.
+/// A one-line progress report on stderr (indicatif draws it only on a terminal), redrawn when
+/// the percentage changes: the check per step is one division.
 struct Progress {
-    label: String,
+    bar: indicatif::ProgressBar,
     total: u64,
     shown: u64,
-    enabled: bool,
 }
 
 impl Progress {
     fn new(label: &str, total: u64) -> Self {
+        let bar = if label.is_empty() {
+            indicatif::ProgressBar::hidden()
+        } else {
+            let bar = indicatif::ProgressBar::new(total);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{prefix}: {percent:>3}% ({pos}/{len} steps)",
+                )
+                .expect("a valid template"),
+            );
+            bar.set_prefix(label.to_string());
+            bar
+        };
         Self {
-            label: label.into(),
+            bar,
             total,
             shown: 0,
-            enabled: !label.is_empty() && std::io::stderr().is_terminal(),
         }
     }
 
     fn update(&mut self, done: u64) {
         let pct = done * 100 / self.total.max(1);
-        if self.enabled && pct > self.shown {
+        if pct > self.shown {
             self.shown = pct;
-            eprint!("\r{}: {pct:3}% ({done}/{} steps)", self.label, self.total);
-            let _ = std::io::stderr().flush();
+            self.bar.set_position(done);
         }
     }
 
     fn finish(&self) {
-        if self.enabled {
-            eprintln!();
-        }
+        self.bar.finish();
     }
 }
 
