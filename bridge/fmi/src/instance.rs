@@ -14,7 +14,7 @@ pub enum FmiError {
     #[error("{function} returned {status}{}", if log.is_empty() { String::new() } else { format!(": {log}") })]
     Call {
         function: &'static str,
-        status: &'static str,
+        status: Returned,
         /// What the FMU logged during the call.
         log: String,
     },
@@ -40,15 +40,47 @@ fn lengths(function: &'static str, references: usize, values: usize) -> Result<(
     }
 }
 
-fn status_name(s: Status) -> &'static str {
-    match s {
-        0 => "fmi2OK",
-        1 => "fmi2Warning",
-        2 => "fmi2Discard",
-        3 => "fmi2Error",
-        4 => "fmi2Fatal",
-        5 => "fmi2Pending",
-        _ => "an unknown status",
+/// What an FMI function answered: an fmi2Status, or NULL from fmi2Instantiate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Returned {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+    Pending,
+    /// fmi2Instantiate returned no instance.
+    Null,
+    /// A value FMI 2.0 does not define.
+    Unknown(c_int),
+}
+
+impl Returned {
+    fn of(s: Status) -> Self {
+        match s {
+            0 => Self::Ok,
+            1 => Self::Warning,
+            2 => Self::Discard,
+            3 => Self::Error,
+            4 => Self::Fatal,
+            5 => Self::Pending,
+            other => Self::Unknown(other),
+        }
+    }
+}
+
+impl std::fmt::Display for Returned {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Ok => f.write_str("fmi2OK"),
+            Self::Warning => f.write_str("fmi2Warning"),
+            Self::Discard => f.write_str("fmi2Discard"),
+            Self::Error => f.write_str("fmi2Error"),
+            Self::Fatal => f.write_str("fmi2Fatal"),
+            Self::Pending => f.write_str("fmi2Pending"),
+            Self::Null => f.write_str("NULL"),
+            Self::Unknown(s) => write!(f, "an unknown status ({s})"),
+        }
     }
 }
 
@@ -157,7 +189,7 @@ impl Instance {
         if c.is_null() {
             return Err(FmiError::Call {
                 function: "fmi2Instantiate",
-                status: "NULL",
+                status: Returned::Null,
                 log: instance.take_log(),
             });
         }
@@ -177,17 +209,18 @@ impl Instance {
     }
 
     fn check(&mut self, function: &'static str, status: Status) -> Result<(), FmiError> {
-        if status == 0 || status == 1 {
-            if status == 1 {
+        match Returned::of(status) {
+            Returned::Ok => Ok(()),
+            Returned::Warning => {
                 log::warn!("{function}: fmi2Warning: {}", self.take_log());
+                Ok(())
             }
-            return Ok(());
+            status => Err(FmiError::Call {
+                function,
+                status,
+                log: self.take_log(),
+            }),
         }
-        Err(FmiError::Call {
-            function,
-            status: status_name(status),
-            log: self.take_log(),
-        })
     }
 
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), FmiError> {
@@ -298,4 +331,36 @@ impl Drop for Instance {
 extern "C" {
     fn calloc(n: usize, size: usize) -> *mut c_void;
     fn free(p: *mut c_void);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_fmi2_status_has_its_name_and_an_undefined_one_its_value() {
+        let names: Vec<String> = (0..7).map(|s| Returned::of(s).to_string()).collect();
+        assert_eq!(
+            names,
+            [
+                "fmi2OK",
+                "fmi2Warning",
+                "fmi2Discard",
+                "fmi2Error",
+                "fmi2Fatal",
+                "fmi2Pending",
+                "an unknown status (6)"
+            ]
+        );
+        assert_eq!(Returned::of(-1), Returned::Unknown(-1));
+        let e = FmiError::Call {
+            function: "fmi2DoStep",
+            status: Returned::Discard,
+            log: "[logStatusDiscard] too long".into(),
+        };
+        assert_eq!(
+            e.to_string(),
+            "fmi2DoStep returned fmi2Discard: [logStatusDiscard] too long"
+        );
+    }
 }

@@ -11,5 +11,5 @@ pub mod library;
 pub mod schema;
 
 pub use archive::{platform, Fmu, OpenError};
-pub use instance::{FmiError, Instance};
+pub use instance::{FmiError, Instance, Returned};
 pub use schema::{Causality, Kind, ModelDescription, ScalarVariable, Variability};
