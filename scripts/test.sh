@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# Runs every check CI runs: formatting, clippy with warnings as errors, the Rust tests (release
-# profile, the build `esaa paper` uses) and the Python tests against the packaged FMU (fmpy,
-# libcosim, the C header check). Installs what the tests need: cargo fetches the crates, and
+# Runs every check CI runs: formatting, clippy with warnings as errors, the libraries' docs
+# without a warning, the Rust tests (release profile, the build `esaa paper` uses) and the Python
+# tests against the packaged FMU (fmpy, libcosim, the C header check). Installs what the tests need: cargo fetches the crates, and
 # scripts/python-env.sh makes the pinned venv in target/py.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo fmt --all -- --check
 cargo clippy --release --workspace --all-targets -- -D warnings
+# The libraries' docs build without a warning (broken links, stray HTML in doc comments).
+RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --lib
 # The plant's cdylib and the esaa binary, which the C ABI and Python tests load and run.
 cargo build --release
 cargo test --release --workspace

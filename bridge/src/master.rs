@@ -50,7 +50,7 @@ fn pattern(p: &str, i: usize) -> String {
     p.replace("{i}", &i.to_string())
 }
 
-/// The [plant] values as (name, number) under their scenario keys, which are also the esaa
+/// The `[plant]` values as (name, number) under their scenario keys, which are also the esaa
 /// FMU's parameter names (both come from the serde names of [`Params`]); booleans as 0/1, an
 /// unset option left out.
 fn parameter_values(p: &Params) -> Vec<(String, f64)> {

@@ -73,7 +73,7 @@ pub fn read_schedule(file: &Path, n: usize) -> Result<Vec<(f64, Vec<f64>)>, Repl
     Ok(rows)
 }
 
-/// Parameters from `name=value` pairs (the scenario's [plant] keys, which are also the FMU's
+/// Parameters from `name=value` pairs (the scenario's `[plant]` keys, which are also the FMU's
 /// parameter names).
 pub fn params_from(pairs: &[String]) -> Result<Params, ReplayError> {
     let bad = |p: &str, why: &str| {

@@ -57,7 +57,7 @@ struct SweepFile {
     combine: Combine,
     /// Adds the axis plant.seed = 1..=N, crossed with the others.
     seeds: Option<u64>,
-    /// "section.field" = [values], in the scenario file's names (plant.seed, controller.R ...).
+    /// `"section.field" = [values]`, in the scenario file's names (plant.seed, controller.R ...).
     #[serde(default)]
     axes: toml::Table,
     #[serde(default)]

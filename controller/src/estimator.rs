@@ -1,11 +1,11 @@
 //! The state estimator: the sampled-data form of the paper's Kalman-Bucy filter.
 //!
-//! The plant is sampled every h with y[k] = C z[k] + w[k], Var w = W, and driven by a held force,
+//! The plant is sampled every h with `y[k] = C z[k] + w[k]`, Var w = W, and driven by a held force,
 //! so the exact discrete-time Kalman filter on (Ad, Bd, Qd) of the ZOH discretisation is the
 //! Kalman-Bucy filter for that measurement (intensity W h) with no integration error. Unlike an
 //! explicit integration of the Riccati ODE it is stable for any step and any stiffness.
 //!
-//! The covariance recursion does not depend on the data, so the gains L[k] are computed once,
+//! The covariance recursion does not depend on the data, so the gains `L[k]` are computed once,
 //! before the run, until they converge; the control tick then only reads them.
 
 use crate::solvers::dense;
@@ -13,7 +13,7 @@ use esaa_model::Discrete;
 use faer::{c64, Mat};
 use nalgebra::{DMatrix, DVector};
 
-/// Gains L[0], L[1], ... of the measurement update z+ = z- + L[k] (y[k] - C z-); past the last
+/// Gains `L[0], L[1], ...` of the measurement update `z+ = z- + L[k] (y[k] - C z-)`; past the last
 /// one the filter is in steady state and the last gain holds.
 #[derive(Clone, Debug)]
 pub struct KalmanGains {

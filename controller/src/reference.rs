@@ -92,7 +92,7 @@ impl Reference {
     }
 
     /// Checks the numbers; the error names the field.
-    /// Checks amplitude and frequency against [`MAX_AMPLITUDE`] and [`MAX_FREQUENCY`].
+    /// Checks amplitude and frequency against `MAX_AMPLITUDE` and `MAX_FREQUENCY`.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         let (amplitude, frequency) = match *self {
             Reference::Step { amplitude } => (amplitude, 0.0),

@@ -137,7 +137,7 @@ impl Controller {
         })
     }
 
-    /// Answers measurement y[k] with the command for [t_k, t_k + h). Ticks come in order.
+    /// Answers measurement `y[k]` with the command for `[t_k, t_k + h)`. Ticks come in order.
     pub fn tick(&mut self, step: u64, y: f64) -> Result<Actuation<'_>, TickError> {
         if step != self.step {
             return Err(TickError::OutOfOrder {

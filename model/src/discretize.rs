@@ -3,7 +3,7 @@
 use crate::Lti;
 use nalgebra::DMatrix;
 
-/// z[k+1] = Ad z[k] + Bd u[k] + w[k], w[k] ~ N(0, Qd), for one step h with u held constant.
+/// `z[k+1] = Ad z[k] + Bd u[k] + w[k]`, `w[k] ~ N(0, Qd)`, for one step h with u held constant.
 #[derive(Clone, Debug)]
 pub struct Discrete {
     pub h: f64,

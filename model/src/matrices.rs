@@ -45,7 +45,7 @@ pub fn incidence(n: usize) -> DMatrix<f64> {
 }
 
 impl Lti {
-    /// A = [[0, I], [-K/m~, -D/m~]], B = [[0], [E/m~]], C = e_2n', with the alpha-scaled
+    /// `A = [[0, I], [-K/m~, -D/m~]]`, `B = [[0], [E/m~]]`, `C = e_2n'`, with the alpha-scaled
     /// coefficients of the equivalent single strand.
     ///
     /// Panics when `p.actuators` exceeds [`MAX_ACTUATORS`](crate::MAX_ACTUATORS) (validated

@@ -1,5 +1,5 @@
 //! The C ABI: every `extern "C"` function and every `unsafe` of the crate. Each exported body
-//! runs inside [`with`]: the handle's tag is checked before the instance is used, pointers and
+//! runs inside `with`: the handle's tag is checked before the instance is used, pointers and
 //! lengths are checked, and a panic is caught, logged through the host's logger and answered
 //! with fmi2Fatal. Pointer ownership: the host owns every pointer it passes (strings are copied
 //! before fmi2Instantiate returns); the FMU owns the instance and FMU-state handles it returns,

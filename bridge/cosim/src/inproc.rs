@@ -3,7 +3,7 @@
 use crate::contract::{ControllerLink, Error, PlantLink, Reply, Sample};
 use esaa_controller::Controller;
 
-/// The model's plant stepper as a loop [`Plant`].
+/// The model's plant stepper as the loop's [`PlantLink`].
 pub struct ModelPlant(pub esaa_model::Plant);
 
 impl PlantLink for ModelPlant {

@@ -39,7 +39,7 @@ pub fn check_id(id: &str) -> Result<(), String> {
 }
 
 /// Characters of untrusted text that logs and error messages show at most.
-const SHOWN: usize = 80;
+pub const SHOWN: usize = 80;
 
 /// At most [`SHOWN`] characters of untrusted text, for logs and error messages.
 pub fn bounded(text: &str) -> String {

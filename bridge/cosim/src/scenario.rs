@@ -39,7 +39,7 @@ pub struct FmuSection {
     pub true_output: String,
     /// Temperature of actuator i (empty: none; the trace then holds zeros).
     pub temperature: String,
-    /// Set the [plant] values on FMU parameters of the same names (k1, V, seed, noise, ...).
+    /// Set the `[plant]` values on FMU parameters of the same names (k1, V, seed, noise, ...).
     pub parameters: bool,
     /// Shared libraries to load, with their symbols global, before the FMU's binary: for FMUs
     /// that expect their host to provide them, e.g. pythonfmu FMUs need libpython3.X.so.
@@ -251,7 +251,7 @@ pub mod limits {
     pub const MAX_TEXT: usize = 4096;
     /// Longest FMU or library path, bytes.
     pub const MAX_PATH: usize = 4096;
-    /// Longest variable-name pattern of the [fmu] section, bytes.
+    /// Longest variable-name pattern of the `[fmu]` section, bytes.
     pub const MAX_PATTERN: usize = 256;
     /// Most libraries to preload.
     pub const MAX_PRELOAD: usize = 16;

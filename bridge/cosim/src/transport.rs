@@ -16,7 +16,7 @@ pub const DEFAULT_NAMESPACE: &str = "default";
 /// `esaa-controller` that say so.
 #[derive(Clone, Debug, clap::Args)]
 pub struct Network {
-    /// Key prefix esaa/<NAMESPACE>/ of this deployment.
+    /// Key prefix esaa/NAMESPACE/ of this deployment.
     #[arg(long, default_value = DEFAULT_NAMESPACE)]
     pub namespace: String,
     /// A zenoh JSON5 config file (routers, timeouts, ...); the options below override it.
