@@ -236,6 +236,88 @@ mod tests {
         }
     }
 
+    /// A modelDescription.xml with `version` and, when `cs`, a Co-Simulation interface.
+    fn description(version: &str, cs: bool) -> String {
+        let interface = if cs {
+            r#"<CoSimulation modelIdentifier="m"/>"#
+        } else {
+            ""
+        };
+        format!(
+            r#"<fmiModelDescription fmiVersion="{version}" modelName="m" guid="{{g}}">{interface}<ModelVariables/></fmiModelDescription>"#
+        )
+    }
+
+    #[test]
+    fn each_way_an_fmu_can_be_unusable_is_its_own_error_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let fmu = |name: &str, files: &[(&str, &str)]| {
+            let path = dir.path().join(name);
+            archive(&path, |w| {
+                for (file, text) in files {
+                    w.start_file(*file, SimpleFileOptions::default()).unwrap();
+                    w.write_all(text.as_bytes()).unwrap();
+                }
+            });
+            path
+        };
+        let not_zip = dir.path().join("text.fmu");
+        std::fs::write(&not_zip, "not a zip").unwrap();
+        let cases = [
+            (not_zip, "not an FMU (zip)"),
+            (
+                fmu("none.fmu", &[("other.txt", "x")]),
+                "modelDescription.xml",
+            ),
+            (
+                fmu(
+                    "bad.fmu",
+                    &[("modelDescription.xml", "<fmiModelDescription")],
+                ),
+                "modelDescription.xml:",
+            ),
+            (
+                fmu(
+                    "v1.fmu",
+                    &[("modelDescription.xml", &description("1.0", true))],
+                ),
+                "FMI version 1.0",
+            ),
+            (
+                fmu(
+                    "me.fmu",
+                    &[("modelDescription.xml", &description("2.0", false))],
+                ),
+                "no CoSimulation interface",
+            ),
+            (
+                fmu(
+                    "win.fmu",
+                    &[
+                        ("modelDescription.xml", &description("2.0", true)),
+                        ("binaries/win64/m.dll", "MZ"),
+                    ],
+                ),
+                "it has: win64",
+            ),
+            (
+                fmu(
+                    "empty.fmu",
+                    &[("modelDescription.xml", &description("2.0", true))],
+                ),
+                "no binaries",
+            ),
+        ];
+        for (path, expected) in cases {
+            let err = open_err(&path);
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            assert!(
+                err.contains(&name) && err.contains(expected),
+                "{name}: {err}"
+            );
+        }
+    }
+
     #[test]
     fn symlinks_and_paths_outside_are_refused_before_anything_is_read() {
         let dir = tempfile::tempdir().unwrap();
