@@ -78,6 +78,16 @@ impl Default for Budget {
     }
 }
 
+impl Budget {
+    /// The default budget with a deadline `wall` from now.
+    pub fn ending_in(wall: std::time::Duration) -> Self {
+        Self {
+            deadline: Some(Instant::now() + wall),
+            ..Self::default()
+        }
+    }
+}
+
 /// Memo of solved sets: every cost, and the trackers themselves within the budget's bytes.
 struct Trackers<'a> {
     problem: &'a TrackingProblem,
@@ -167,7 +177,8 @@ impl<'a> Trackers<'a> {
     /// Phase 1, each greedy step's candidates solved in parallel by a [`Crew`] on rayon's pool
     /// (every core), stopped once [`TrackingProblem::floor`] proves no larger k can win. The
     /// floor needs the full set's tracker: it is solved with the first step's candidates (a
-    /// free slot when their number is odd, one solve's time otherwise, never worse than alone).
+    /// free slot when their number is odd, one solve's time otherwise, never worse than alone),
+    /// unless [`Self::forecast`] solved it already.
     fn phase1(&mut self, beta: f64) -> Result<Phase1, PlanError> {
         let n = self.problem.actuators();
         let all: Vec<usize> = (0..n).collect();
@@ -409,10 +420,7 @@ mod tests {
     #[test]
     fn solves_that_cannot_end_by_the_deadline_are_refused_with_the_estimate() {
         let problem = problem(2);
-        let budget = Budget {
-            deadline: Some(Instant::now() + Duration::from_secs(3600)),
-            ..Budget::default()
-        };
+        let budget = Budget::ending_in(Duration::from_secs(3600));
         let mut memo = Trackers::new(&problem, budget);
         // Nothing timed yet: nothing to refuse on.
         assert!(memo.affordable(usize::MAX).is_ok());
@@ -437,10 +445,7 @@ mod tests {
         );
         let selection = Selection::default();
         let free = plan(&lti, &reference, &design, &selection, 30.0).unwrap();
-        let budget = Budget {
-            deadline: Some(Instant::now() + Duration::from_secs(3600)),
-            ..Budget::default()
-        };
+        let budget = Budget::ending_in(Duration::from_secs(3600));
         let timed = plan_within(&lti, &reference, &design, &selection, 30.0, budget).unwrap();
         assert_eq!(free.phase1, timed.phase1);
         assert_eq!(free.kstar, timed.kstar);

@@ -107,20 +107,12 @@ pub fn plan_run_within(s: &Scenario, steps: u64, budget: Budget) -> Result<Plann
 /// in-process budget ([`PLAN_BUDGET_S`]): a scenario that `esaa phase1` accepts is one that
 /// `esaa run` can plan, and one it refuses fails the same way there.
 pub fn phase1(s: &Scenario) -> Result<protocol::Phase1, PlanError> {
-    plan_run_within(s, s.steps(), budget_from_now(default_budget())).map(|p| p.summary.phase1)
+    plan_run_within(s, s.steps(), Budget::ending_in(default_budget())).map(|p| p.summary.phase1)
 }
 
 /// The in-process planning budget, [`PLAN_BUDGET_S`].
 fn default_budget() -> std::time::Duration {
     std::time::Duration::from_secs_f64(PLAN_BUDGET_S)
-}
-
-/// A plan's budget that ends `wall` from now.
-fn budget_from_now(wall: std::time::Duration) -> Budget {
-    Budget {
-        deadline: Some(Instant::now() + wall),
-        ..Budget::default()
-    }
 }
 
 /// Why `s` cannot run in process, if it cannot: an `[fmu]` plant needs the co-simulation (in
@@ -151,7 +143,7 @@ pub fn run_in_process_within(
     let Planned {
         controller,
         summary,
-    } = plan_run_within(s, s.steps(), budget_from_now(budget))?;
+    } = plan_run_within(s, s.steps(), Budget::ending_in(budget))?;
     let plant = esaa_model::Plant::new(s.plant.clone()).expect("scenario validated");
     let mut plant = ModelPlant(plant);
     let mut link = InProcess::new(controller);

@@ -538,10 +538,7 @@ impl Service<'_> {
                 let run = run.clone();
                 move || {
                     esaa_cosim::sched::lower_priority();
-                    let budget = Budget {
-                        deadline: Some(Instant::now() + budget),
-                        ..Budget::default()
-                    };
+                    let budget = Budget::ending_in(budget);
                     let result = plan_run_within(&scenario, plant.steps, budget).map_err(|e| {
                         let code = match e {
                             esaa_controller::PlanError::Budget(_)
