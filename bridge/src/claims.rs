@@ -92,8 +92,6 @@ pub fn report(plan: &Sweep, out: &Path, runs: &[Option<Metrics>]) -> std::io::Re
         );
         claims.push(Claim { claim, test });
     }
-    let file = out.join("claims.json");
     let text = serde_json::to_string_pretty(&claims).expect("json") + "\n";
-    crate::sweep::write_atomic(&file, text.as_bytes())
-        .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", file.display())))
+    crate::sweep::write_atomic(&out.join("claims.json"), text.as_bytes())
 }

@@ -438,7 +438,7 @@ fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, (String, bool)> {
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             let text = serde_json::to_string_pretty(&mine).expect("json") + "\n";
-            write_atomic(&file, text.as_bytes()).map_err(|e| io(e, &file))?;
+            write_atomic(&file, text.as_bytes()).map_err(|e| (e.to_string(), false))?;
         }
         Err(e) => return Err(io(e, &file)),
     }
@@ -500,11 +500,17 @@ fn unfinished(sweep: &Sweep, out: &Path) -> Result<Vec<usize>, (String, bool)> {
     Ok(todo)
 }
 
-/// Writes `path` whole or not at all: a file beside it, renamed over it.
+/// Writes `path` whole or not at all: a file beside it, renamed over it. The error names `path`.
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
+    std::fs::write(&tmp, bytes)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| at_path(path, e))
+}
+
+/// An I/O error that names the file or folder it happened to.
+fn at_path(path: &Path, e: impl std::fmt::Display) -> std::io::Error {
+    std::io::Error::other(format!("{}: {e}", path.display()))
 }
 
 /// One attempt at each of `jobs`, run together (co-simulated; in process without `cosim`,
@@ -760,8 +766,7 @@ fn csv_field(v: &toml::Value) -> String {
 /// Writes sweep.csv (one row per run: axes, status, metrics), summary.json (per group of seeds:
 /// mean, sd, 95% CI of each metric) and the plots into `out`; returns each run's metrics, in job
 /// order (`None`: not finished), read and checked once.
-pub fn report(sweep: &Sweep, out: &Path) -> Result<Vec<Option<Metrics>>, String> {
-    let io = |p: &Path, e: &dyn std::fmt::Display| format!("{}: {e}", p.display());
+pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>> {
     let mut csv = String::from("run");
     for a in &sweep.axes {
         csv += &format!(",{a}");
@@ -807,7 +812,7 @@ pub fn report(sweep: &Sweep, out: &Path) -> Result<Vec<Option<Metrics>>, String>
         }
     }
     let file = out.join("sweep.csv");
-    write_atomic(&file, csv.as_bytes()).map_err(|e| io(&file, &e))?;
+    write_atomic(&file, csv.as_bytes())?;
     let summary: Vec<serde_json::Value> = groups
         .values()
         .map(|(point, runs)| {
@@ -830,9 +835,9 @@ pub fn report(sweep: &Sweep, out: &Path) -> Result<Vec<Option<Metrics>>, String>
         .collect();
     let file = out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).expect("json") + "\n";
-    write_atomic(&file, text.as_bytes()).map_err(|e| io(&file, &e))?;
+    write_atomic(&file, text.as_bytes())?;
     let plots = out.join("plots");
-    std::fs::create_dir_all(&plots).map_err(|e| io(&plots, &e))?;
-    crate::plot::sweep(&plots, &sweep.axes, &rows).map_err(|e| io(&plots, &e))?;
+    std::fs::create_dir_all(&plots).map_err(|e| at_path(&plots, e))?;
+    crate::plot::sweep(&plots, &sweep.axes, &rows).map_err(|e| at_path(&plots, e))?;
     Ok(all)
 }
