@@ -94,6 +94,16 @@ struct Peer {
     reader: Option<std::thread::JoinHandle<()>>,
 }
 
+/// Polls `done` until it holds, failing with `why()` after 60 s: the one wait for an event
+/// another process makes happen (a log line, a listener), never a fixed sleep.
+fn eventually(mut done: impl FnMut() -> bool, why: impl Fn() -> String) {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !done() {
+        assert!(Instant::now() < deadline, "{}", why());
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 impl Peer {
     fn start(extra: &[&str]) -> Peer {
         Self::start_with(extra, |_| {})
@@ -133,15 +143,15 @@ impl Peer {
 
     /// Waits until the peer has logged `text`.
     fn wait_for(&self, text: &str) {
-        let deadline = Instant::now() + Duration::from_secs(60);
-        while !self.log.lock().unwrap().contains(text) {
-            let log = self.log.lock().unwrap().clone();
-            assert!(
-                Instant::now() < deadline,
-                "the peer never logged {text:?}: {log}"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        eventually(
+            || self.log.lock().unwrap().contains(text),
+            || {
+                format!(
+                    "the peer never logged {text:?}: {}",
+                    self.log.lock().unwrap()
+                )
+            },
+        );
     }
 
     fn kill(&mut self) {
@@ -455,11 +465,10 @@ fn a_late_controller_is_waited_for() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(Instant::now() < deadline, "the master never listened");
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    eventually(
+        || std::net::TcpStream::connect(("127.0.0.1", port)).is_ok(),
+        || "the master never listened".into(),
+    );
     let peer = esaa()
         .args([
             "controller",
