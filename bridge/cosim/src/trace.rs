@@ -324,7 +324,7 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
-    /// `steps` rows of random values (NaN and signed zeros among them) for `n` actuators.
+    /// `steps` rows of random values (negative zeros and tiny values among them) for `n` actuators.
     fn rows(n: usize, steps: usize) -> Vec<(f64, Sample, Reply)> {
         let mut rng = rand::rngs::StdRng::seed_from_u64(3);
         let v = |rng: &mut rand::rngs::StdRng| match rng.random_range(0..50) {
