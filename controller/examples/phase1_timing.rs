@@ -1,7 +1,8 @@
 //! Times the plan's Phase 1 (paper case 4's design, sinusoid reference, beta = 0.004) on every
 //! core and on one thread for each n given, and optionally writes the problem as JSON for other
 //! solvers (bench/phase1_compare.py):
-//! `cargo run --release -p esaa-controller --example phase1_timing -- [--dump DIR] 10 25 50 100`
+//! `cargo run --release -p esaa-controller --example phase1_timing -- [--dump DIR [--dump-only]] 10 25 50 100`
+//! (`--dump-only`: write the problems, time nothing)
 //! Prints one JSON line per n: medians, runs, K*, the steps computed and their sets.
 use esaa_controller::{plan_phase1, Design, Reference, Selection, TrackingProblem};
 use esaa_model::{Lti, Params};
@@ -32,6 +33,10 @@ fn main() {
         args.remove(i);
         d
     });
+    let dump_only = args
+        .iter()
+        .position(|a| a == "--dump-only")
+        .map(|i| args.remove(i));
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -57,6 +62,9 @@ fn main() {
             let json = serde_json::json!({"a": rows(&a), "b": rows(&b), "q": rows(&q),
                 "r": design.r, "beta": selection.beta});
             std::fs::write(format!("{dir}/phase1_n{n}.json"), json.to_string()).expect("write");
+            if dump_only.is_some() {
+                continue;
+            }
         }
         let run = || plan_phase1(&lti, &reference, &design, &selection).expect("phase 1");
         let result = run();
