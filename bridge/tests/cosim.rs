@@ -856,9 +856,10 @@ fn a_heavy_plan_neither_delays_another_run_nor_outlives_its_budget() {
     let peer = Peer::start(&["--plan-budget", "5"]);
     let mut raw = Raw::connect(&peer.endpoint);
     let cid = raw.controller();
-    // 120 actuators: valid, and minutes of Phase 1. Its answer comes later.
+    // 200 actuators: valid, and most of a minute of Phase 1 on two cores, far past the budget
+    // of 5 s. Its answer comes later.
     let mut heavy = paper_case(3);
-    heavy.plant.actuators = 120;
+    heavy.plant.actuators = 200;
     heavy.selection.kstar = None;
     let heavy_run = "heavy";
     let token = raw
@@ -874,7 +875,7 @@ fn a_heavy_plan_neither_delays_another_run_nor_outlives_its_budget() {
             v: VERSION,
             run: heavy_run.into(),
             plant: PlantInfo {
-                actuators: 120,
+                actuators: 200,
                 dt: heavy.dt,
                 steps: heavy.steps(),
                 model: "raw".into(),

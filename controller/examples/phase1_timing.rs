@@ -2,7 +2,7 @@
 //! core and on one thread for each n given, and optionally writes the problem as JSON for other
 //! solvers (bench/phase1_compare.py):
 //! `cargo run --release -p esaa-controller --example phase1_timing -- [--dump DIR [--dump-only]] 10 25 50 100`
-//! (`--dump-only`: write the problems, time nothing)
+//! (`--dump-only`: write the problems, time nothing; `--once`: one run on every core, for large n)
 //! Prints one JSON line per n: medians, runs, K*, the steps computed and their sets.
 use esaa_controller::{plan_phase1, Design, Reference, Selection, TrackingProblem};
 use esaa_model::{Lti, Params};
@@ -37,6 +37,10 @@ fn main() {
         .iter()
         .position(|a| a == "--dump-only")
         .map(|i| args.remove(i));
+    let once = args
+        .iter()
+        .position(|a| a == "--once")
+        .map(|i| args.remove(i));
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -67,6 +71,17 @@ fn main() {
             }
         }
         let run = || plan_phase1(&lti, &reference, &design, &selection).expect("phase 1");
+        if once.is_some() {
+            let t = Instant::now();
+            let result = run();
+            let sets: Vec<&Vec<usize>> = result.steps.iter().map(|s| &s.set).collect();
+            println!(
+                "{}",
+                serde_json::json!({"n": n, "once_s": t.elapsed().as_secs_f64(),
+                    "kstar": result.kstar, "steps": result.steps.len(), "sets": sets})
+            );
+            continue;
+        }
         let result = run();
         let (all, runs_all) = median(|| {
             run();

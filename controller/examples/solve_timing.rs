@@ -16,19 +16,32 @@ fn main() {
             frequency: 0.2,
         };
         let problem = TrackingProblem::new(&lti, &reference, &Design::default());
+        let mut solved = Vec::new();
         for set in [
             vec![n - 1],
             vec![n - 3, n - 2, n - 1],
             (0..n).collect::<Vec<_>>(),
+            (0..n / 2).collect(),
+            (0..n / 4).collect(),
+            (n / 4..n / 2).collect(),
         ] {
             let t = Instant::now();
             let tr = problem.solve(&set).expect("solve");
             println!(
-                "n {n} k {} {:.3} s cost {:.6e}",
+                "n {n} actuators {}..={} ({}) {:.3} s cost {:.6e}",
+                set[0] + 1,
+                set[set.len() - 1] + 1,
                 set.len(),
                 t.elapsed().as_secs_f64(),
                 tr.cost
             );
+            solved.push(tr);
         }
+        let t = Instant::now();
+        let floor = problem.floor(&solved[0], &solved[2]);
+        println!(
+            "n {n} floor {:.3} s ({floor:.6e})",
+            t.elapsed().as_secs_f64()
+        );
     }
 }

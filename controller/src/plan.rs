@@ -2,12 +2,15 @@
 //! solved tracker for every set that is ever active (each overlap union included).
 
 use crate::crew::{with_crew, Crew};
-use crate::selection::{kmax, phase1_batched, phase2, Phase1, Schedule, SelectionError};
+use crate::selection::{
+    kmax, lowest, phase1_search, phase2_search, with, Phase1, Price, Schedule, SelectionError,
+};
 use crate::solvers::SolveError;
 use crate::{Design, InvalidSetting, Mode, Reference, Selection, Tracker, TrackingProblem};
 use esaa_model::Lti;
 use serde::Serialize;
 use std::collections::HashMap;
+use std::sync::Arc;
 use std::time::Instant;
 
 #[derive(Clone, Debug, thiserror::Error)]
@@ -97,21 +100,97 @@ struct Trackers<'a> {
     bytes: usize,
     /// Wall time of one tracker solve, as last measured (the forecast's unit).
     solve_s: Option<f64>,
+    /// Greedy steps with at most this many candidates cost them all; larger ones search
+    /// unions ([`Trackers::best_addition`]). [`COSTED_ALL`], smaller in tests.
+    costed_all: usize,
 }
 
-/// One tracker solve, refused once past `deadline`.
+/// Up to this many candidates a greedy step costs every one in a single parallel batch: at
+/// n = 10 a search by unions solves as many sets, larger ones, and bounds each.
+const COSTED_ALL: usize = 16;
+
+/// One set for the crew to solve. A union of candidates is solved for its bounds alone
+/// (unrefined), with the floor from the greedy set `below` when there is one
+/// ([`TrackingProblem::floor`]).
+struct Job {
+    set: Vec<usize>,
+    union: bool,
+    below: Option<Arc<Tracker>>,
+}
+
+/// A solved [`Job`]: its tracker, and the floor over the sets between `below` and it.
+struct Solved {
+    tracker: Tracker,
+    floor: Option<f64>,
+}
+
+/// The sets one round of [`Trackers::best_addition`] solves: the union of `set` with each of
+/// `parts`, and `alongside` (kept, not costed) when given.
+struct Round<'r> {
+    set: &'r [usize],
+    /// The tracker of `set`, to bound the unions by.
+    below: &'r Option<Arc<Tracker>>,
+    parts: Vec<Vec<usize>>,
+    alongside: Option<Vec<usize>>,
+    price: Price<'r>,
+}
+
+/// Candidates of a greedy step whose union with the greedy set is solved: each of them, added
+/// alone, costs at least `bound`.
+struct Union {
+    members: Vec<usize>,
+    bound: f64,
+}
+
+/// The relative margin on the bounds of a union solved unrefined at plant-CARE `residual`: 1e-9
+/// (the floor's own, for rounding) or, where the doubling stopped short of that, 1e4 times the
+/// residual. The far unions of the first step at n = 200 stop at 1e-11 and exceed the best
+/// candidate by 3x; the bounds that decide later steps exceed it by 2e-7 to 1e-4 of J.
+fn union_margin(residual: f64) -> f64 {
+    (1e4 * residual).max(1e-9)
+}
+
+/// The fewest tracker solves a greedy step over `candidates` can take: all of them when they
+/// are costed one by one, else one pair of unions per halving down to a single candidate.
+fn least_solves(candidates: usize, costed_all: usize) -> usize {
+    if candidates <= costed_all {
+        candidates
+    } else {
+        2 * candidates.next_power_of_two().trailing_zeros() as usize
+    }
+}
+
+/// One tracker solve, refused once past `deadline`; unrefined for a bound only
+/// ([`TrackingProblem::solve_unrefined`]).
 fn solve_within(
     problem: &TrackingProblem,
     deadline: Option<Instant>,
     set: &[usize],
+    refine: bool,
 ) -> Result<Tracker, PlanError> {
     if deadline.is_some_and(|d| Instant::now() > d) {
         return Err(PlanError::Budget(0.0));
     }
-    problem.solve(set).map_err(|source| PlanError::Solve {
+    let solved = if refine {
+        problem.solve(set)
+    } else {
+        problem.solve_unrefined(set)
+    };
+    solved.map_err(|source| PlanError::Solve {
         set: set.to_vec(),
         source,
     })
+}
+
+/// A [`Job`] done: the solve, and the floor when asked (both on the crew's threads).
+fn solve_job(
+    problem: &TrackingProblem,
+    deadline: Option<Instant>,
+    job: Job,
+) -> Result<Solved, PlanError> {
+    let tracker = solve_within(problem, deadline, &job.set, !job.union)?;
+    let floor = job.below.map(|below| problem.floor(&below, &tracker));
+    Ok(Solved { tracker, floor })
 }
 
 /// Phase 1 alone (what `esaa phase1` reports), by the same code path as [`plan`].
@@ -124,8 +203,12 @@ pub fn plan_phase1(
     design.validate()?;
     selection.validate(lti.inputs())?;
     let problem = TrackingProblem::new(lti, reference, design);
-    Trackers::new(&problem, Budget::default()).phase1(selection.beta)
+    Trackers::new(&problem, Budget::default())
+        .crewed(|memo, crew| memo.phase1(crew, selection.beta))
 }
+
+/// The crew that solves the sets of a plan's selection.
+type SolvingCrew<'c, 'f> = &'c Crew<'f, Job, Result<Solved, PlanError>>;
 
 impl<'a> Trackers<'a> {
     fn new(problem: &'a TrackingProblem, budget: Budget) -> Self {
@@ -136,19 +219,20 @@ impl<'a> Trackers<'a> {
             solved: HashMap::new(),
             bytes: 0,
             solve_s: None,
+            costed_all: COSTED_ALL,
         }
     }
 
     /// Times one tracker solve (the full set's, which Phase 1 needs anyway and keeps) and
-    /// refuses a Phase 1 whose first greedy step alone, one solve per actuator, could not end
-    /// by the deadline.
+    /// refuses a Phase 1 whose first greedy step alone ([`least_solves`] over every actuator)
+    /// could not end by the deadline.
     fn forecast(&mut self) -> Result<(), PlanError> {
         let n = self.problem.actuators();
         let all: Vec<usize> = (0..n).collect();
         let started = Instant::now();
         self.tracker(&all)?;
         self.solve_s = Some(started.elapsed().as_secs_f64());
-        self.affordable(n)
+        self.affordable(least_solves(n, self.costed_all))
     }
 
     /// Whether `solves` more tracker solves, at the last measured time per solve and one per
@@ -174,26 +258,198 @@ impl<'a> Trackers<'a> {
         Ok(())
     }
 
-    /// Phase 1, each greedy step's candidates solved in parallel by a [`Crew`] on rayon's pool
-    /// (every core), stopped once [`TrackingProblem::floor`] proves no larger k can win. The
-    /// floor needs the full set's tracker: it is solved with the first step's candidates (a
-    /// free slot when their number is odd, one solve's time otherwise, never worse than alone),
-    /// unless [`Self::forecast`] solved it already.
-    fn phase1(&mut self, beta: f64) -> Result<Phase1, PlanError> {
+    /// `f` with a [`Crew`] on rayon's pool (every core) that solves this memo's sets.
+    fn crewed<O: Send>(&mut self, f: impl FnOnce(&mut Self, SolvingCrew<'_, '_>) -> O + Send) -> O {
+        let (problem, deadline) = (self.problem, self.budget.deadline);
+        let work = |job: Job| solve_job(problem, deadline, job);
+        with_crew(&work, |crew| f(self, crew))
+    }
+
+    /// Phase 1, each greedy step's sets solved in parallel by `crew`, its choice made by
+    /// [`Self::best_addition`], stopped once [`TrackingProblem::floor`] proves no larger k can
+    /// win. The floor needs the full set's tracker: it is solved with the first step's first
+    /// batch (a free slot when its size is odd, one solve's time otherwise, never worse than
+    /// alone), unless [`Self::forecast`] solved it already.
+    fn phase1(&mut self, crew: SolvingCrew<'_, '_>, beta: f64) -> Result<Phase1, PlanError> {
         let n = self.problem.actuators();
         let all: Vec<usize> = (0..n).collect();
         let mut alongside = (kmax(n) > 1).then_some(all);
-        let (problem, deadline) = (self.problem, self.budget.deadline);
-        let solve = |set: Vec<usize>| solve_within(problem, deadline, &set);
-        with_crew(&solve, |crew| {
-            let memo = std::cell::RefCell::new(self);
-            phase1_batched(
-                n,
-                beta,
-                |trials| memo.borrow_mut().costs(crew, trials, alongside.take()),
-                |set, needed| memo.borrow_mut().floor(set, needed),
-            )
+        let memo = std::cell::RefCell::new(self);
+        phase1_search(
+            n,
+            beta,
+            |set, candidates, price| {
+                memo.borrow_mut()
+                    .best_addition(crew, set, candidates, price, alongside.take())
+            },
+            |set, needed| memo.borrow_mut().floor(set, needed),
+        )
+    }
+
+    /// Phase 1, K* (the pinned one, else Phase 1's) and the schedule (Phase 2's, or all
+    /// actuators on), every greedy addition by [`Self::best_addition`].
+    fn select(
+        &mut self,
+        selection: &Selection,
+        duration: f64,
+    ) -> Result<(Phase1, usize, Schedule), PlanError> {
+        let n = self.problem.actuators();
+        self.crewed(|memo, crew| {
+            let phase1 = memo.phase1(crew, selection.beta)?;
+            let kstar = selection.kstar.unwrap_or(phase1.kstar);
+            let schedule = match selection.mode {
+                Mode::Full => Schedule::full(n, duration),
+                Mode::Switching => {
+                    let best = |set: &[usize], candidates: &[usize], price: Price<'_>| {
+                        memo.best_addition(crew, set, candidates, price, None)
+                            .map_err(Box::new)
+                    };
+                    phase2_search(n, kstar, selection, duration, best).map_err(PlanError::from)?
+                }
+            };
+            Ok((phase1, kstar, schedule))
         })
+    }
+
+    /// The candidate whose addition to `set` is priced least (the lowest index on a tie) and
+    /// that price, the choice costing every candidate would make ([`BestAddition`]). Up to
+    /// [`Self::costed_all`] candidates are costed in one batch. More are searched by unions,
+    /// best first: the candidates are halved, and the union of `set` with each half is solved.
+    /// Every candidate of a half then costs at least the larger of two bounds, and is priced
+    /// at least the least price of a member at that cost. One is the union's
+    /// Tr(Q~ P) ([`Tracker::tracking`]). The other is the floor over the sets between `set` and
+    /// the union ([`TrackingProblem::floor`]). A half whose bound exceeds the best candidate
+    /// costed so far is dropped whole; the others are halved again, down to single
+    /// candidates. Each bound carries a margin of 1e-9 of its size, so a dropped candidate's
+    /// computed cost exceeds the choice's too. That is why the choice is the exhaustive one.
+    fn best_addition(
+        &mut self,
+        crew: SolvingCrew<'_, '_>,
+        set: &[usize],
+        candidates: &[usize],
+        price: Price<'_>,
+        alongside: Option<Vec<usize>>,
+    ) -> Result<(usize, f64), PlanError> {
+        if candidates.len() <= self.costed_all {
+            let trials: Vec<Vec<usize>> = candidates.iter().map(|&i| with(set, i)).collect();
+            let js = self.costs(crew, &trials, alongside)?;
+            let priced = candidates.iter().zip(js).map(|(&i, j)| (i, price(i, j)));
+            return Ok(lowest(priced).expect("a candidate"));
+        }
+        // The empty set has no tracker (no stabilising input): the first step bounds by
+        // Tr(Q~ P) alone.
+        let below = match set {
+            [] => None,
+            _ => Some(Arc::new(self.tracker(set)?)),
+        };
+        let mut best: Option<(usize, f64)> = None;
+        let mut open: Vec<Union> = Vec::new();
+        let mut parts = halves(candidates);
+        let mut alongside = alongside;
+        loop {
+            let round = Round {
+                set,
+                below: &below,
+                parts,
+                alongside: alongside.take(),
+                price,
+            };
+            self.search_round(crew, round, &mut best, &mut open)?;
+            // The union of least bound next: once it exceeds the best cost, so do all others.
+            let next = (0..open.len()).min_by(|&a, &b| {
+                let key = |u: &Union| (u.bound, u.members[0]);
+                let ((ba, ia), (bb, ib)) = (key(&open[a]), key(&open[b]));
+                ba.total_cmp(&bb).then(ia.cmp(&ib))
+            });
+            let best_cost = best.map(|(_, cost)| cost);
+            match next.map(|at| open.swap_remove(at)) {
+                Some(union) if !best_cost.is_some_and(|cost| union.bound > cost) => {
+                    parts = halves(&union.members);
+                }
+                _ => return Ok(best.expect("a candidate costed")),
+            }
+        }
+    }
+
+    /// Solves one [`Round`] of the search: a part of one candidate is costed and offered as
+    /// the `best`, a larger one joins `open` with its bound.
+    fn search_round(
+        &mut self,
+        crew: SolvingCrew<'_, '_>,
+        round: Round<'_>,
+        best: &mut Option<(usize, f64)>,
+        open: &mut Vec<Union>,
+    ) -> Result<(), PlanError> {
+        let offer = |best: &mut Option<(usize, f64)>, i: usize, cost: f64| {
+            if best.is_none_or(|(b, c)| cost < c || (cost == c && i < b)) {
+                *best = Some((i, cost));
+            }
+        };
+        // What each job is: `None` for the full set (kept for the floor), else its part.
+        let mut parts: Vec<Option<Vec<usize>>> = Vec::new();
+        let mut jobs = Vec::new();
+        if let Some(all) = round.alongside.filter(|all| !self.costs.contains_key(all)) {
+            parts.push(None);
+            jobs.push(Job {
+                set: all,
+                union: false,
+                below: None,
+            });
+        }
+        for members in round.parts {
+            let union = merged(round.set, &members);
+            if let ([i], Some(&cost)) = (members.as_slice(), self.costs.get(&union)) {
+                offer(best, *i, (round.price)(*i, cost));
+                continue;
+            }
+            let is_union = members.len() > 1;
+            let below = is_union.then(|| round.below.clone()).flatten();
+            jobs.push(Job {
+                set: union,
+                union: is_union,
+                below,
+            });
+            parts.push(Some(members));
+        }
+        for (part, solved) in parts.into_iter().zip(self.solve_all(crew, jobs)?) {
+            let t = solved.tracker;
+            match part {
+                None => self.keep(t),
+                Some(members) if members.len() == 1 => {
+                    offer(best, members[0], (round.price)(members[0], t.cost));
+                    self.keep(t);
+                }
+                Some(members) => {
+                    let cost = solved.floor.map_or(t.tracking, |f| f.max(t.tracking));
+                    let cost = cost - union_margin(t.residual) * cost.abs();
+                    let bound = members
+                        .iter()
+                        .map(|&i| (round.price)(i, cost))
+                        .fold(f64::INFINITY, f64::min);
+                    // Unions are not needed again: their cost is kept, not their tracker.
+                    self.costs.insert(t.set, t.cost);
+                    open.push(Union { members, bound });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `jobs` solved by `crew`, in order (the first error in order), within the budget.
+    fn solve_all(
+        &mut self,
+        crew: SolvingCrew<'_, '_>,
+        jobs: Vec<Job>,
+    ) -> Result<Vec<Solved>, PlanError> {
+        if jobs.is_empty() {
+            return Ok(Vec::new());
+        }
+        self.affordable(jobs.len())?;
+        let threads = rayon::current_num_threads().max(1);
+        let (started, rounds) = (Instant::now(), jobs.len().div_ceil(threads));
+        let solved = crew.map(jobs).into_iter().collect::<Result<Vec<_>, _>>()?;
+        self.solve_s = Some(started.elapsed().as_secs_f64() / rounds as f64);
+        Ok(solved)
     }
 
     /// The lower bound on J*(G) for every G ⊇ `set` (see [`TrackingProblem::floor`]), or
@@ -210,7 +466,7 @@ impl<'a> Trackers<'a> {
     }
 
     fn solve(&self, set: &[usize]) -> Result<Tracker, PlanError> {
-        solve_within(self.problem, self.budget.deadline, set)
+        solve_within(self.problem, self.budget.deadline, set, true)
     }
 
     /// The costs of `sets`, those not solved yet solved by `crew`, with `alongside` (kept,
@@ -219,38 +475,24 @@ impl<'a> Trackers<'a> {
     /// candidates of one step are all of one size.
     fn costs(
         &mut self,
-        crew: &Crew<'_, Vec<usize>, Result<Tracker, PlanError>>,
+        crew: SolvingCrew<'_, '_>,
         sets: &[Vec<usize>],
         alongside: Option<Vec<usize>>,
     ) -> Result<Vec<f64>, PlanError> {
-        let missing: Vec<Vec<usize>> = alongside
+        let missing: Vec<Job> = alongside
             .iter()
             .chain(sets)
             .filter(|s| !self.costs.contains_key(s.as_slice()))
-            .cloned()
+            .map(|s| Job {
+                set: s.clone(),
+                union: false,
+                below: None,
+            })
             .collect();
-        if missing.is_empty() {
-            return Ok(sets.iter().map(|s| self.costs[s.as_slice()]).collect());
+        for s in self.solve_all(crew, missing)? {
+            self.keep(s.tracker);
         }
-        self.affordable(missing.len())?;
-        let threads = rayon::current_num_threads().max(1);
-        let (started, rounds) = (Instant::now(), missing.len().div_ceil(threads));
-        for t in crew.map(missing) {
-            self.keep(t?);
-        }
-        self.solve_s = Some(started.elapsed().as_secs_f64() / rounds as f64);
         Ok(sets.iter().map(|s| self.costs[s.as_slice()]).collect())
-    }
-
-    /// J*(G) of a set, solved once.
-    fn cost(&mut self, set: &[usize]) -> Result<f64, PlanError> {
-        if let Some(&c) = self.costs.get(set) {
-            return Ok(c);
-        }
-        let t = self.solve(set)?;
-        let cost = t.cost;
-        self.keep(t);
-        Ok(cost)
     }
 
     fn keep(&mut self, t: Tracker) {
@@ -271,6 +513,19 @@ impl<'a> Trackers<'a> {
         self.keep(t.clone());
         Ok(t)
     }
+}
+
+/// `candidates` in two halves, the first the smaller.
+fn halves(candidates: &[usize]) -> Vec<Vec<usize>> {
+    let (a, b) = candidates.split_at(candidates.len() / 2);
+    vec![a.to_vec(), b.to_vec()]
+}
+
+/// The union of two ascending sets, ascending.
+fn merged(set: &[usize], members: &[usize]) -> Vec<usize> {
+    let mut union: Vec<usize> = set.iter().chain(members).copied().collect();
+    union.sort_unstable();
+    union
 }
 
 /// Runs Phase 1 and Phase 2 and solves the tracker of every active set over [0, duration).
@@ -331,16 +586,7 @@ fn plan_with(
     selection: &Selection,
     duration: f64,
 ) -> Result<Plan, PlanError> {
-    let n = problem.actuators();
-    let phase1 = memo.phase1(selection.beta)?;
-    let kstar = selection.kstar.unwrap_or(phase1.kstar);
-    let schedule = match selection.mode {
-        Mode::Full => Schedule::full(n, duration),
-        Mode::Switching => phase2(n, kstar, selection, duration, |s| {
-            memo.cost(s).map_err(Box::new)
-        })
-        .map_err(PlanError::from)?,
-    };
+    let (phase1, kstar, schedule) = memo.select(selection, duration)?;
     let mut segments = Vec::new();
     let mut trackers = Vec::new();
     let mut index: HashMap<Vec<usize>, usize> = HashMap::new();
@@ -391,6 +637,7 @@ fn idle(problem: &TrackingProblem) -> Tracker {
         p22: z(p, p),
         gain: z(problem.actuators(), ns + p),
         cost: f64::NAN,
+        tracking: f64::NAN,
         residual: 0.0,
     }
 }
@@ -433,6 +680,88 @@ mod tests {
         };
         assert!(matches!(e, PlanError::Forecast { each_s: 10.0, .. }), "{e}");
         assert!(e.to_string().contains("at least 10000 s"), "{e}");
+    }
+
+    /// Phase 1 by the plan's search with every step of more than `costed_all` candidates
+    /// searched by unions, against the greedy that costs every candidate; returns how many sets
+    /// the search solved.
+    fn searched_as_costed(lti: &Lti, reference: &Reference, beta: f64, costed_all: usize) -> usize {
+        let problem = TrackingProblem::new(lti, reference, &Design::default());
+        let mut memo = Trackers::new(&problem, Budget::default());
+        memo.costed_all = costed_all;
+        let searched = memo.crewed(|m, crew| m.phase1(crew, beta)).unwrap();
+        let n = lti.inputs();
+        let costed =
+            crate::selection::phase1(n, beta, |s| problem.solve(s).map(|t| t.cost)).unwrap();
+        // The same sets, and the same costs to the bit: the choice's cost is its own solve.
+        assert_eq!(searched.kstar, costed.kstar);
+        assert_eq!(searched.steps[..], costed.steps[..searched.steps.len()]);
+        memo.costs.len()
+    }
+
+    #[test]
+    fn the_search_by_unions_chooses_what_costing_every_candidate_chooses() {
+        use rand::{Rng, SeedableRng};
+        let sinusoid = Reference::Sinusoid {
+            amplitude: 1.0,
+            frequency: 0.2,
+        };
+        let paper = |n| {
+            Lti::new(&esaa_model::Params {
+                actuators: n,
+                ..Default::default()
+            })
+        };
+        // Every step searched, from two candidates up.
+        searched_as_costed(&paper(10), &sinusoid, 0.004, 1);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        for (n, reference, beta) in [
+            (9, Reference::Step { amplitude: 1.0 }, 0.015),
+            (12, sinusoid.clone(), 0.01),
+            (7, sinusoid.clone(), 0.0),
+        ] {
+            let lti = Lti::new(&esaa_model::Params {
+                actuators: n,
+                k1: rng.random_range(1.0..8.0),
+                k2: rng.random_range(0.1..1.0),
+                c1: rng.random_range(0.1..0.5),
+                c2: rng.random_range(0.01..0.1),
+                m: rng.random_range(1e-3..5e-3),
+                ..Default::default()
+            });
+            searched_as_costed(&lti, &reference, beta, 1);
+        }
+        // At n = 40 the search solves far fewer sets than the 40 + 39 + ... + 36 candidates.
+        let solved = searched_as_costed(&paper(40), &sinusoid, 0.004, COSTED_ALL);
+        assert!(solved < 100, "{solved} sets solved");
+    }
+
+    #[test]
+    fn phase2_by_the_search_is_phase2_costing_every_candidate() {
+        // Case 4's switching over 30 s: windows whose candidates carry different prices of
+        // past use, every addition searched by unions.
+        let lti = Lti::new(&esaa_model::Params {
+            actuators: 12,
+            ..Default::default()
+        });
+        let reference = Reference::Sinusoid {
+            amplitude: 1.0,
+            frequency: 0.2,
+        };
+        let problem = TrackingProblem::new(&lti, &reference, &Design::default());
+        let selection = Selection {
+            beta: 0.004,
+            ..Selection::default()
+        };
+        let mut memo = Trackers::new(&problem, Budget::default());
+        memo.costed_all = 1;
+        let (_, kstar, searched) = memo.select(&selection, 30.0).unwrap();
+        let costed = crate::selection::phase2(12, kstar, &selection, 30.0, |s| {
+            problem.solve(s).map(|t| t.cost)
+        })
+        .unwrap();
+        assert!(searched.windows.len() > 3);
+        assert_eq!(searched, costed);
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! P11, a Sylvester equation (A_g - S P11)' P12 + P12 F_g = C' Q H for the coupling, and a
 //! Lyapunov equation F_g' P22 + P22 F_g + H'QH - P12' S P12 = 0 for the reference block.
 
-use crate::solvers::dense::complex_inverse;
+use crate::solvers::dense::{complex_inverse, mul, symmetric_eigen, symmetric_eigenvalues, view};
 use crate::solvers::{lyap, sylvester, sylvester_verified, CareFamily, SmallSide, SolveError};
 use crate::{Design, Reference};
 use esaa_model::Lti;
@@ -49,6 +49,9 @@ pub struct Tracker {
     pub gain: DMatrix<f64>,
     /// J*(G) = Tr(Q~ P) + Tr(P B~ R^-1 B~' P), the paper's performance cost.
     pub cost: f64,
+    /// Tr(Q~ P), the tracking part of `cost`: a lower bound on the cost of every subset of the
+    /// set, since P only grows as actuators are removed and Q~ ≥ 0.
+    pub tracking: f64,
     /// Relative residual of the plant CARE.
     pub residual: f64,
 }
@@ -98,10 +101,25 @@ impl TrackingProblem {
 
     /// Solves the tracking ARE with actuators `set` (0-based) active.
     pub fn solve(&self, set: &[usize]) -> Result<Tracker, SolveError> {
+        self.solve_refining(set, true)
+    }
+
+    /// As [`Self::solve`], the plant CARE unrefined ([`CareFamily::solve_unrefined`]): for
+    /// bounds, whose margin follows [`Tracker::residual`].
+    pub fn solve_unrefined(&self, set: &[usize]) -> Result<Tracker, SolveError> {
+        self.solve_refining(set, false)
+    }
+
+    fn solve_refining(&self, set: &[usize], refine: bool) -> Result<Tracker, SolveError> {
         let (ns, n, p) = (self.a_g.nrows(), self.b.ncols(), self.h.ncols());
         let bg = self.b.select_columns(set);
         let k = set.len();
-        let plant = self.plant.solve(&bg, &(DMatrix::identity(k, k) * self.r))?;
+        let r = DMatrix::identity(k, k) * self.r;
+        let plant = if refine {
+            self.plant.solve(&bg, &r)
+        } else {
+            self.plant.solve_unrefined(&bg, &r)
+        }?;
         let p11 = plant.x;
         // S P11 = B K with K = R^-1 B' P11: a rank-k product, not an n x n one.
         let acl_t = (&self.a_g - &bg * &plant.k).transpose();
@@ -132,6 +150,7 @@ impl TrackingProblem {
             p22,
             gain,
             cost: tracking + effort,
+            tracking,
             residual: plant.residual,
         })
     }
@@ -174,31 +193,39 @@ impl TrackingProblem {
         })
     }
 
-    /// A lower bound on J*(G) for every actuator set G that contains `part.set`, given the
-    /// trackers of that set and of all actuators (`full`).
+    /// A lower bound on J*(G) for every actuator set G with `part.set` ⊆ G ⊆ `upper.set`, given
+    /// the trackers of both (Phase 1 stops on `upper` = all actuators, and prunes candidates
+    /// by unions).
     ///
     /// Proof. (1) The trace of the ARE A_g'P + P A_g - P S P + Q~ = 0 gives
     /// Tr(P S P) = Tr(Q~) + 2 Tr(A_g P), so J*(G) = Tr(Q~ P) + Tr(P S P) = Tr(M P_G) + Tr(Q~)
     /// with M = Q~ + A_g + A_g', linear in P_G. (2) Z'P_G Z is the least discounted cost from
     /// Z with the inputs of G; more inputs can only lower it, so G' ⊆ G ⇒ P_G ≤ P_G'
-    /// (Loewner order), and for G ⊇ part: P_full ≤ P_G ≤ P_part. (3) Write
-    /// P_G = P_full + Δ with 0 ≤ Δ ≤ D = P_part - P_full, so Δ = D^½ W D^½ with 0 ≤ W ≤ I
+    /// (Loewner order), and for such G: P_upper ≤ P_G ≤ P_part. (3) Write
+    /// P_G = P_upper + Δ with 0 ≤ Δ ≤ D = P_part - P_upper, so Δ = D^½ W D^½ with 0 ≤ W ≤ I
     /// (W acts on the range of D), and Tr(M Δ) = Tr(N W) with N = D^½ M D^½. Over 0 ≤ W ≤ I,
     /// Tr(N W) is least at the projector on N's negative eigenvectors: the sum of N's negative
-    /// eigenvalues. Hence J*(G) ≥ J*(full) + Σ λ⁻(N). A margin of 1e-9 |J*(full)| covers the
-    /// rounding of the solutions; `tests/phase1_bound.rs` checks the bound against every set.
-    pub fn floor(&self, part: &Tracker, full: &Tracker) -> f64 {
-        let (a, _, q) = self.augmented(&full.set);
+    /// eigenvalues. Hence J*(G) ≥ J*(upper) + Σ λ⁻(N). A margin of 1e-9 |J*(upper)| covers
+    /// the rounding of the solutions; `tests/phase1_bound.rs` checks the bound against every
+    /// set. -inf (no bound) when an eigenvalue iteration fails.
+    pub fn floor(&self, part: &Tracker, upper: &Tracker) -> f64 {
+        let (a, _, q) = self.augmented(&upper.set);
         let m = &q + &a + a.transpose();
-        let mut d = part.p() - full.p();
+        let mut d = part.p() - upper.p();
         d = (&d + d.transpose()) * 0.5;
-        let e = d.symmetric_eigen();
-        let roots = e.eigenvalues.map(|x| x.max(0.0).sqrt());
-        let half = &e.eigenvectors * DMatrix::from_diagonal(&roots) * e.eigenvectors.transpose();
-        let n = &half * m * &half;
+        let Some((values, vectors)) = symmetric_eigen(&d) else {
+            return f64::NEG_INFINITY;
+        };
+        let roots = DVector::from_iterator(values.len(), values.iter().map(|x| x.max(0.0).sqrt()));
+        let scaled = &vectors * DMatrix::from_diagonal(&roots);
+        let half = mul(view(&scaled), view(&vectors).transpose());
+        let n = mul(view(&mul(view(&half), view(&m))), view(&half));
         let n = (&n + n.transpose()) * 0.5;
-        let negative: f64 = n.symmetric_eigenvalues().iter().filter(|l| **l < 0.0).sum();
-        full.cost + negative - 1e-9 * full.cost.abs()
+        let Some(values) = symmetric_eigenvalues(&n) else {
+            return f64::NEG_INFINITY;
+        };
+        let negative: f64 = values.iter().filter(|l| **l < 0.0).sum();
+        upper.cost + negative - 1e-9 * upper.cost.abs()
     }
 
     /// The augmented matrices (A_g, B~, Q~) of the full ARE, for checking a solution directly.

@@ -48,7 +48,25 @@ pub fn phase1<E>(
 
 /// [`phase1`] with the candidates of each greedy step costed together by `costs` (one cost per
 /// trial set, in order), which may evaluate them in parallel: they are independent. The result
-/// is the same whatever the evaluation order; an error is the first in candidate order.
+/// is the same whatever the evaluation order; an error is the first in candidate order. `floor`
+/// as in [`phase1_search`].
+pub fn phase1_batched<E>(
+    n: usize,
+    beta: f64,
+    mut costs: impl FnMut(&[Vec<usize>]) -> Result<Vec<f64>, E>,
+    floor: impl FnMut(&[usize], f64) -> Result<Option<f64>, E>,
+) -> Result<Phase1, E> {
+    let best = |set: &[usize], candidates: &[usize], _: Price<'_>| {
+        let trials: Vec<Vec<usize>> = candidates.iter().map(|&i| with(set, i)).collect();
+        let js = costs(&trials)?;
+        assert_eq!(js.len(), trials.len(), "one cost per trial set");
+        Ok(lowest(candidates.iter().copied().zip(js)).expect("a candidate outside the set"))
+    };
+    phase1_search(n, beta, best, floor)
+}
+
+/// The greedy pass of [`phase1`], each step's choice made by a [`BestAddition`] (Phase 1 prices
+/// a candidate at its J*(set + i)).
 ///
 /// `floor(set, needed)` may return a proven lower bound on J*(G) for every G that contains
 /// `set` (the greedy set of the step just taken). The greedy sets are nested, so
@@ -57,10 +75,10 @@ pub fn phase1<E>(
 /// steps computed are exactly those of the full search. `floor` is only asked when it could
 /// stop the search (its bound never exceeds `cost` itself), and told the bound it must exceed
 /// to stop it, `needed`, so that it may return `None` at once when its bound cannot.
-pub fn phase1_batched<E>(
+pub fn phase1_search<E>(
     n: usize,
     beta: f64,
-    mut costs: impl FnMut(&[Vec<usize>]) -> Result<Vec<f64>, E>,
+    mut best: impl BestAddition<E>,
     mut floor: impl FnMut(&[usize], f64) -> Result<Option<f64>, E>,
 ) -> Result<Phase1, E> {
     let mut set: Vec<usize> = Vec::new();
@@ -68,25 +86,7 @@ pub fn phase1_batched<E>(
     let mut best_total = f64::INFINITY;
     for k in 1..=kmax(n) {
         let candidates: Vec<usize> = (0..n).filter(|i| !set.contains(i)).collect();
-        let trials: Vec<Vec<usize>> = candidates
-            .iter()
-            .map(|&i| {
-                let mut t = set.clone();
-                t.push(i);
-                t.sort_unstable();
-                t
-            })
-            .collect();
-        let js = costs(&trials)?;
-        assert_eq!(js.len(), trials.len(), "one cost per trial set");
-        let mut best: Option<(usize, f64)> = None;
-        for (&i, &j) in candidates.iter().zip(&js) {
-            // NaN costs never win; strict < keeps the lowest index on a tie.
-            if best.is_none_or(|(_, b)| j < b) {
-                best = Some((i, j));
-            }
-        }
-        let (choice, performance) = best.expect("a candidate outside the set");
+        let (choice, performance) = best(&set, &candidates, &|_, j| j)?;
         set.push(choice);
         set.sort_unstable();
         let total = performance + beta * k as f64;
@@ -113,18 +113,62 @@ pub fn phase1_batched<E>(
     Ok(finish(steps))
 }
 
+/// How a greedy step prices candidate i from J*(set + i): J itself in Phase 1, J plus the
+/// price of past use in Phase 2. Non-decreasing in J, so that a lower bound on J bounds it.
+pub type Price<'p> = &'p dyn Fn(usize, f64) -> f64;
+
+/// A greedy step's choice: `best(set, candidates, price)` is the candidate i (of `candidates`,
+/// ascending, none in `set`) of least `price(i, J*(set + i))`, the lowest index on a tie, and
+/// that price. It may be found without costing every candidate (the plan prunes them by
+/// bounds on unions), as long as the choice is the same.
+pub trait BestAddition<E>: FnMut(&[usize], &[usize], Price<'_>) -> Result<(usize, f64), E> {}
+impl<E, F: FnMut(&[usize], &[usize], Price<'_>) -> Result<(usize, f64), E>> BestAddition<E> for F {}
+
+/// The [`BestAddition`] that costs every candidate with `cost`, one after another.
+pub fn costing_each<E>(mut cost: impl FnMut(&[usize]) -> Result<f64, E>) -> impl BestAddition<E> {
+    move |set: &[usize], candidates: &[usize], price: Price<'_>| {
+        let mut priced = Vec::with_capacity(candidates.len());
+        for &i in candidates {
+            priced.push((i, price(i, cost(&with(set, i))?)));
+        }
+        Ok(lowest(priced).expect("a candidate outside the set"))
+    }
+}
+
+/// `set` with `i` added, ascending.
+pub(crate) fn with(set: &[usize], i: usize) -> Vec<usize> {
+    let mut t = set.to_vec();
+    t.push(i);
+    t.sort_unstable();
+    t
+}
+
+/// The (candidate, cost) with the least cost, the first on a tie; NaN costs never win.
+pub(crate) fn lowest(costed: impl IntoIterator<Item = (usize, f64)>) -> Option<(usize, f64)> {
+    let mut best: Option<(usize, f64)> = None;
+    for (i, j) in costed {
+        // Strict < keeps the earlier candidate on a tie.
+        if best.is_none_or(|(_, b)| j < b) {
+            best = Some((i, j));
+        }
+    }
+    best
+}
+
 /// Algorithm 1 as written: for every k, build the set from empty by greedy additions.
 pub fn phase1_restart<E>(
     n: usize,
     beta: f64,
-    mut cost: impl FnMut(&[usize]) -> Result<f64, E>,
+    cost: impl FnMut(&[usize]) -> Result<f64, E>,
 ) -> Result<Phase1, E> {
+    let mut best = costing_each(cost);
     let mut steps = Vec::new();
     for k in 1..=kmax(n) {
         let mut set: Vec<usize> = Vec::new();
         let mut performance = f64::NAN;
         while set.len() < k {
-            let (choice, j) = best_addition(n, &set, &mut cost)?;
+            let candidates: Vec<usize> = (0..n).filter(|i| !set.contains(i)).collect();
+            let (choice, j) = best(&set, &candidates, &|_, j| j)?;
             set.push(choice);
             set.sort_unstable();
             performance = j;
@@ -152,40 +196,6 @@ fn finish(steps: Vec<Phase1Step>) -> Phase1 {
         steps,
         floor: None,
     }
-}
-
-/// The actuator outside `set` whose addition gives the lowest cost (lowest index on a tie).
-pub(crate) fn best_addition<E>(
-    n: usize,
-    set: &[usize],
-    cost: &mut impl FnMut(&[usize]) -> Result<f64, E>,
-) -> Result<(usize, f64), E> {
-    best_addition_among(&(0..n).collect::<Vec<_>>(), set, |trial| cost(trial))
-}
-
-/// As [`best_addition`], over the candidates given, with a cost of the trial set.
-pub(crate) fn best_addition_among<E>(
-    candidates: &[usize],
-    set: &[usize],
-    mut cost: impl FnMut(&[usize]) -> Result<f64, E>,
-) -> Result<(usize, f64), E> {
-    let mut best: Option<(usize, f64)> = None;
-    let mut trial = Vec::with_capacity(set.len() + 1);
-    for &i in candidates {
-        if set.contains(&i) {
-            continue;
-        }
-        trial.clear();
-        trial.extend_from_slice(set);
-        trial.push(i);
-        trial.sort_unstable();
-        let j = cost(&trial)?;
-        // NaN costs never win; strict < keeps the lowest index on a tie.
-        if best.is_none_or(|(_, b)| j < b) {
-            best = Some((i, j));
-        }
-    }
-    Ok(best.expect("a candidate outside the set"))
 }
 
 #[cfg(test)]

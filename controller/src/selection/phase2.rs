@@ -1,6 +1,6 @@
 //! Phase 2: switching between sets of K* actuators with rest times and overlap.
 
-use super::phase1::best_addition_among;
+use super::phase1::{costing_each, BestAddition};
 use crate::Selection;
 use serde::Serialize;
 
@@ -50,7 +50,19 @@ pub fn phase2<E>(
     kstar: usize,
     selection: &Selection,
     duration: f64,
-    mut cost: impl FnMut(&[usize]) -> Result<f64, E>,
+    cost: impl FnMut(&[usize]) -> Result<f64, E>,
+) -> Result<Schedule, SelectionError<E>> {
+    phase2_search(n, kstar, selection, duration, costing_each(cost))
+}
+
+/// [`phase2`] with each greedy addition made by `best` (see [`BestAddition`]), which prices a
+/// candidate i at J*(set + i) + beta (the past use of set + i).
+pub fn phase2_search<E>(
+    n: usize,
+    kstar: usize,
+    selection: &Selection,
+    duration: f64,
+    mut best: impl BestAddition<E>,
 ) -> Result<Schedule, SelectionError<E>> {
     let (t_active, t_rest) = (selection.active_time, selection.rest_time);
     let overlap = selection.overlap_duration();
@@ -82,13 +94,16 @@ pub fn phase2<E>(
                 rest: t_rest,
             });
         }
-        let mut set = Vec::with_capacity(kstar);
+        let mut set: Vec<usize> = Vec::with_capacity(kstar);
         while set.len() < kstar {
-            let (i, _) = best_addition_among(&rested, &set, |trial| {
-                let penalty: u32 = trial.iter().map(|&i| usage[i]).sum();
-                Ok(cost(trial)? + selection.beta * penalty as f64)
-            })
-            .map_err(SelectionError::Cost)?;
+            let used: u32 = set.iter().map(|&i| usage[i]).sum();
+            let price = |i: usize, j: f64| j + selection.beta * (used + usage[i]) as f64;
+            let candidates: Vec<usize> = rested
+                .iter()
+                .copied()
+                .filter(|i| !set.contains(i))
+                .collect();
+            let (i, _) = best(&set, &candidates, &price).map_err(SelectionError::Cost)?;
             set.push(i);
             set.sort_unstable();
         }

@@ -83,6 +83,23 @@ impl CareFamily {
 
     /// The stabilising solution for input matrix `b` and weight `r`, as [`care`].
     pub fn solve(&self, b: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<Care, SolveError> {
+        self.solve_refining(b, r, MAX_REFINEMENTS)
+    }
+
+    /// As [`Self::solve`] without the Newton-Kleinman refinement: the answer is verified at the
+    /// residual the doubling reached (at most 1e-9, reported). For bounds whose margin
+    /// follows the residual: a refinement step at 802 states is a Lyapunov solve that costs
+    /// 20 times the doubling.
+    pub fn solve_unrefined(&self, b: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<Care, SolveError> {
+        self.solve_refining(b, r, 0)
+    }
+
+    fn solve_refining(
+        &self,
+        b: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        refinements: usize,
+    ) -> Result<Care, SolveError> {
         if let Some(defect) = &self.defect {
             return Err(defect.clone());
         }
@@ -100,7 +117,7 @@ impl CareFamily {
             .ok_or(SolveError::NotPositiveDefinite { matrix: "R" })?;
         let rinv_bt = chol.solve(&b.transpose());
         let s = dt.transpose() * &dt;
-        let (x, iterations, residual) = self.solve_with_s(&s, &dt.transpose())?;
+        let (x, iterations, residual) = self.solve_with_s(&s, &dt.transpose(), refinements)?;
         let k = rinv_bt * &x;
         Ok(Care {
             x,
@@ -110,42 +127,59 @@ impl CareFamily {
         })
     }
 
-    /// X, the iteration count and the verified residual, with S = B R^-1 B' = D D' given.
+    /// X, the iteration count and the verified residual, with S = B R^-1 B' = D D' given,
+    /// after at most `refinements` Newton-Kleinman steps.
     fn solve_with_s(
         &self,
         s: &DMatrix<f64>,
         d: &DMatrix<f64>,
+        refinements: usize,
     ) -> Result<(DMatrix<f64>, usize, f64), SolveError> {
         let (a, q) = (&self.a, &self.q);
+        let route = Route {
+            a,
+            s,
+            d,
+            q,
+            refinements,
+        };
         if let Some(cayley) = &self.cayley {
             if let Some((x, steps)) = sda(a, s, Some(d), cayley) {
-                if let Ok(done) = refine_and_verify(a, s, d, q, x, steps, Some(cayley)) {
+                if let Ok(done) = refine_and_verify(&route, x, steps, Some(cayley)) {
                     return Ok(done);
                 }
             }
         }
         let (x, iterations) = sign_subspace(a, s, q)?;
-        refine_and_verify(a, s, d, q, x, iterations, None)
+        refine_and_verify(&route, x, iterations, None)
     }
 }
 
-/// Newton-Kleinman refinement while it helps, then the verification: relative residual,
-/// symmetry of the raw answer, A - S X Hurwitz. Returns (X, iterations, residual).
+/// One CARE being solved: its matrices, S = D D', and how many refinements it may take.
+struct Route<'m> {
+    a: &'m DMatrix<f64>,
+    s: &'m DMatrix<f64>,
+    d: &'m DMatrix<f64>,
+    q: &'m DMatrix<f64>,
+    refinements: usize,
+}
+
+/// Newton-Kleinman refinement while it helps (at most `route.refinements` steps), then the
+/// verification: relative residual, symmetry of the raw answer, A - S X Hurwitz. Returns
+/// (X, iterations, residual).
 fn refine_and_verify(
-    a: &DMatrix<f64>,
-    s: &DMatrix<f64>,
-    d: &DMatrix<f64>,
-    q: &DMatrix<f64>,
+    route: &Route<'_>,
     mut x: DMatrix<f64>,
     mut iterations: usize,
     cayley: Option<&Cayley>,
 ) -> Result<(DMatrix<f64>, usize, f64), SolveError> {
+    let Route { a, s, d, q, .. } = *route;
     let stage = "care";
     let raw_asymmetry = asymmetry(&x);
     symmetrize(&mut x);
 
     let mut residual = care_residual(a, d, q, &x);
-    for _ in 0..MAX_REFINEMENTS {
+    for _ in 0..route.refinements {
         if residual <= REFINED {
             break;
         }
@@ -289,8 +323,15 @@ mod tests {
         let cayley = Cayley::new(&scalar(a), &scalar(q), None).unwrap();
         let d = scalar(b / r.sqrt());
         let s = &d * d.transpose();
-        let verify =
-            |x: f64| refine_and_verify(&scalar(a), &s, &d, &scalar(q), scalar(x), 0, Some(&cayley));
+        let (a_m, q_m) = (scalar(a), scalar(q));
+        let route = Route {
+            a: &a_m,
+            s: &s,
+            d: &d,
+            q: &q_m,
+            refinements: MAX_REFINEMENTS,
+        };
+        let verify = |x: f64| refine_and_verify(&route, scalar(x), 0, Some(&cayley));
         assert!(verify(root(1.0)).is_ok());
         let w = scalar(root(1.0)) * &d;
         assert!(cayley
@@ -394,7 +435,8 @@ mod tests {
         #[test]
         fn doubling_and_sign_routes_agree((a, b, q) in (1usize..8, 1usize..4).prop_flat_map(|(n, m)| system(n, m))) {
             let s = &b * b.transpose();
-            let sign = refine_and_verify(&a, &s, &b, &q, sign_subspace(&a, &s, &q).unwrap().0, 0, None);
+            let route = Route { a: &a, s: &s, d: &b, q: &q, refinements: MAX_REFINEMENTS };
+            let sign = refine_and_verify(&route, sign_subspace(&a, &s, &q).unwrap().0, 0, None);
             let (x, _, _) = sign.unwrap();
             // Doubling needs A invertible; where it gives an answer, it is the same one.
             if let Some((y, _)) = Cayley::new(&a, &q, None).and_then(|c| sda(&a, &s, None, &c)) {

@@ -203,6 +203,24 @@ pub(crate) fn modal(m: &DMatrix<f64>, max_condition: f64) -> Option<Modal> {
     })
 }
 
+/// The eigenvalues (ascending) and orthonormal eigenvectors of the symmetric `m` (its lower
+/// triangle is read); `None` when the iteration does not converge. faer's: 5x faster than
+/// nalgebra's at 802 x 802.
+pub(crate) fn symmetric_eigen(m: &DMatrix<f64>) -> Option<(Vec<f64>, DMatrix<f64>)> {
+    let evd = view(m).self_adjoint_eigen(faer::Side::Lower).ok()?;
+    let values = evd.S().column_vector().iter().copied().collect();
+    let u = evd.U();
+    Some((
+        values,
+        DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| u[(i, j)]),
+    ))
+}
+
+/// The eigenvalues (ascending) of the symmetric `m` (its lower triangle is read).
+pub(crate) fn symmetric_eigenvalues(m: &DMatrix<f64>) -> Option<Vec<f64>> {
+    view(m).self_adjoint_eigenvalues(faer::Side::Lower).ok()
+}
+
 /// The largest eigenvalue modulus of `m`; `None` when the eigenvalue iteration does not converge.
 pub(crate) fn spectral_radius(m: &DMatrix<f64>) -> Option<f64> {
     let ev = view(m).eigenvalues().ok()?;
