@@ -2,7 +2,9 @@
 //! core and on one thread for each n given, and optionally writes the problem as JSON for other
 //! solvers (bench/phase1_compare.py):
 //! `cargo run --release -p esaa-controller --example phase1_timing -- [--dump DIR [--dump-only]] 10 25 50 100`
-//! (`--dump-only`: write the problems, time nothing; `--once`: one run on every core, for large n)
+//! (`--dump-only`: write the problems, time nothing; `--once`: one run on every core, for large n;
+//! `--exhaustive`: with `--once`, also the greedy that costs every candidate, and whether the two
+//! agree)
 //! Prints one JSON line per n: medians, runs, K*, the steps computed and their sets.
 use esaa_controller::{plan_phase1, Design, Reference, Selection, TrackingProblem};
 use esaa_model::{Lti, Params};
@@ -26,6 +28,46 @@ fn median(mut f: impl FnMut()) -> (f64, usize) {
     (times[times.len() / 2], times.len())
 }
 
+/// Phase 1 by the greedy that costs every candidate of every step (in parallel), stopped on the
+/// same floor as the plan's.
+fn costing_every_candidate(
+    lti: &Lti,
+    reference: &Reference,
+    design: &Design,
+    beta: f64,
+) -> esaa_controller::selection::Phase1 {
+    use rayon::prelude::*;
+    let problem = TrackingProblem::new(lti, reference, design);
+    let n = lti.inputs();
+    let full = problem
+        .solve(&(0..n).collect::<Vec<_>>())
+        .expect("full set");
+    esaa_controller::selection::phase1_batched(
+        n,
+        beta,
+        |trials| {
+            trials
+                .par_iter()
+                .map(|t| problem.solve(t).map(|t| t.cost))
+                .collect()
+        },
+        |set, _| {
+            problem
+                .solve(set)
+                .map(|part| Some(problem.floor(&part, &full)))
+        },
+    )
+    .expect("phase 1")
+}
+
+/// Removes `name` from `args`; whether it was there.
+fn flag(args: &mut Vec<String>, name: &str) -> bool {
+    args.iter()
+        .position(|a| a == name)
+        .map(|i| args.remove(i))
+        .is_some()
+}
+
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let dump = args.iter().position(|a| a == "--dump").map(|i| {
@@ -33,14 +75,9 @@ fn main() {
         args.remove(i);
         d
     });
-    let dump_only = args
-        .iter()
-        .position(|a| a == "--dump-only")
-        .map(|i| args.remove(i));
-    let once = args
-        .iter()
-        .position(|a| a == "--once")
-        .map(|i| args.remove(i));
+    let dump_only = flag(&mut args, "--dump-only");
+    let once = flag(&mut args, "--once");
+    let exhaustive = flag(&mut args, "--exhaustive");
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -66,20 +103,25 @@ fn main() {
             let json = serde_json::json!({"a": rows(&a), "b": rows(&b), "q": rows(&q),
                 "r": design.r, "beta": selection.beta});
             std::fs::write(format!("{dir}/phase1_n{n}.json"), json.to_string()).expect("write");
-            if dump_only.is_some() {
+            if dump_only {
                 continue;
             }
         }
         let run = || plan_phase1(&lti, &reference, &design, &selection).expect("phase 1");
-        if once.is_some() {
+        if once {
             let t = Instant::now();
             let result = run();
+            let once_s = t.elapsed().as_secs_f64();
             let sets: Vec<&Vec<usize>> = result.steps.iter().map(|s| &s.set).collect();
-            println!(
-                "{}",
-                serde_json::json!({"n": n, "once_s": t.elapsed().as_secs_f64(),
-                    "kstar": result.kstar, "steps": result.steps.len(), "sets": sets})
-            );
+            let mut line = serde_json::json!({"n": n, "once_s": once_s,
+                "kstar": result.kstar, "steps": result.steps.len(), "sets": sets});
+            if exhaustive {
+                let t = Instant::now();
+                let costed = costing_every_candidate(&lti, &reference, &design, selection.beta);
+                line["exhaustive_s"] = t.elapsed().as_secs_f64().into();
+                line["same"] = (costed == result).into();
+            }
+            println!("{line}");
             continue;
         }
         let result = run();

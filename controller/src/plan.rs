@@ -105,9 +105,10 @@ struct Trackers<'a> {
     costed_all: usize,
 }
 
-/// Up to this many candidates a greedy step costs every one in a single parallel batch: at
-/// n = 10 a search by unions solves as many sets, larger ones, and bounds each.
-const COSTED_ALL: usize = 16;
+/// Up to this many candidates a greedy step costs every one in parallel batches: at n = 25 a
+/// search by unions took as long on two threads (its rounds are pairs of solves, and it
+/// bounds each union), and from n = 50 it is twice as fast.
+const COSTED_ALL: usize = 32;
 
 /// One set for the crew to solve. A union of candidates is solved for its bounds alone
 /// (unrefined), with the floor from the greedy set `below` when there is one
@@ -118,10 +119,13 @@ struct Job {
     below: Option<Arc<Tracker>>,
 }
 
-/// A solved [`Job`]: its tracker, and the floor over the sets between `below` and it.
-struct Solved {
-    tracker: Tracker,
-    floor: Option<f64>,
+/// A solved [`Job`].
+enum Solved {
+    /// The tracker of a set.
+    Set(Tracker),
+    /// A proven lower bound on J*(set + i) for every member i of a union, or `None` when the
+    /// union could not be solved: it is then split, never dropped.
+    Union(Option<f64>),
 }
 
 /// The sets one round of [`Trackers::best_addition`] solves: the union of `set` with each of
@@ -182,15 +186,26 @@ fn solve_within(
     })
 }
 
-/// A [`Job`] done: the solve, and the floor when asked (both on the crew's threads).
+/// A [`Job`] done on one of the crew's threads: a set's solve, or a union's bound, the larger
+/// of its Tr(Q~ P) and the floor from `below`, less [`union_margin`].
 fn solve_job(
     problem: &TrackingProblem,
     deadline: Option<Instant>,
     job: Job,
 ) -> Result<Solved, PlanError> {
-    let tracker = solve_within(problem, deadline, &job.set, !job.union)?;
-    let floor = job.below.map(|below| problem.floor(&below, &tracker));
-    Ok(Solved { tracker, floor })
+    if !job.union {
+        return solve_within(problem, deadline, &job.set, true).map(Solved::Set);
+    }
+    let t = match solve_within(problem, deadline, &job.set, false) {
+        Ok(t) => t,
+        Err(PlanError::Solve { .. }) => return Ok(Solved::Union(None)),
+        Err(e) => return Err(e),
+    };
+    let floor = job.below.map(|below| problem.floor(&below, &t));
+    let cost = floor.map_or(t.tracking, |f| f.max(t.tracking));
+    Ok(Solved::Union(Some(
+        cost - union_margin(t.residual) * cost.abs(),
+    )))
 }
 
 /// Phase 1 alone (what `esaa phase1` reports), by the same code path as [`plan`].
@@ -412,24 +427,24 @@ impl<'a> Trackers<'a> {
             parts.push(Some(members));
         }
         for (part, solved) in parts.into_iter().zip(self.solve_all(crew, jobs)?) {
-            let t = solved.tracker;
-            match part {
-                None => self.keep(t),
-                Some(members) if members.len() == 1 => {
-                    offer(best, members[0], (round.price)(members[0], t.cost));
+            match (part, solved) {
+                (part, Solved::Set(t)) => {
+                    if let Some(&[i]) = part.as_deref() {
+                        offer(best, i, (round.price)(i, t.cost));
+                    }
                     self.keep(t);
                 }
-                Some(members) => {
-                    let cost = solved.floor.map_or(t.tracking, |f| f.max(t.tracking));
-                    let cost = cost - union_margin(t.residual) * cost.abs();
-                    let bound = members
-                        .iter()
-                        .map(|&i| (round.price)(i, cost))
-                        .fold(f64::INFINITY, f64::min);
-                    // Unions are not needed again: their cost is kept, not their tracker.
-                    self.costs.insert(t.set, t.cost);
+                (Some(members), Solved::Union(cost)) => {
+                    let bound = cost.map_or(f64::NEG_INFINITY, |cost| {
+                        members
+                            .iter()
+                            .map(|&i| (round.price)(i, cost))
+                            .fold(f64::INFINITY, f64::min)
+                    });
                     open.push(Union { members, bound });
                 }
+                // The full set is solved as a set, never as a union.
+                (None, Solved::Union(_)) => {}
             }
         }
         Ok(())
@@ -490,7 +505,9 @@ impl<'a> Trackers<'a> {
             })
             .collect();
         for s in self.solve_all(crew, missing)? {
-            self.keep(s.tracker);
+            if let Solved::Set(t) = s {
+                self.keep(t);
+            }
         }
         Ok(sets.iter().map(|s| self.costs[s.as_slice()]).collect())
     }
