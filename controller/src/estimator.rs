@@ -12,6 +12,7 @@ use crate::solvers::dense;
 use esaa_model::Discrete;
 use faer::{c64, Mat};
 use nalgebra::{DMatrix, DVector};
+use std::time::Instant;
 
 /// Gains `L[0], L[1], ...` of the measurement update `z+ = z- + L[k] (y[k] - C z-)`; past the last
 /// one the filter is in steady state and the last gain holds.
@@ -20,6 +21,17 @@ pub struct KalmanGains {
     pub gains: Vec<DVector<f64>>,
     /// Whether the recursion converged (otherwise it stopped at the step cap).
     pub converged: bool,
+}
+
+/// The recursion was stopped at its deadline (the plan's budget, which the gains are part of).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Expired;
+
+/// Why [`iterate`] stopped without gains.
+enum Stopped {
+    /// The step gave up (the modal route's rounding): another route may serve.
+    GaveUp,
+    Expired,
 }
 
 /// Relative change of L at which the recursion counts as converged.
@@ -35,48 +47,68 @@ const MAX_CONDITION: f64 = 1e6;
 /// The recursion runs in the modal coordinates of Ad when they are well conditioned, where the
 /// prediction Ad P Ad' is an elementwise product: O(N²) a step instead of O(N³), which at
 /// n = 100 (N = 400, thousands of steps) is the difference between seconds and minutes.
+///
+/// Stopped with [`Expired`] once past `deadline`: at n = 200 the recursion of a 5 s run is about
+/// a minute.
 pub fn kalman_gains(
     disc: &Discrete,
     output: usize,
     w: f64,
     p0: f64,
     max_steps: usize,
-) -> KalmanGains {
-    modal_gains(disc, output, w, p0, max_steps)
-        .unwrap_or_else(|| direct_gains(disc, output, w, p0, max_steps))
+    deadline: Option<Instant>,
+) -> Result<KalmanGains, Expired> {
+    let direct = || direct_gains(disc, output, w, p0, max_steps, deadline);
+    match modal_gains(disc, output, w, p0, max_steps, deadline) {
+        Ok(gains) => Ok(gains),
+        Err(Stopped::GaveUp) => direct(),
+        Err(Stopped::Expired) => Err(Expired),
+    }
 }
 
 /// The gains `step` yields (one measurement update and prediction per call; `None` gives up)
-/// until two in a row agree to [`CONVERGED`], or `max_steps` (at least one) are taken.
+/// until two in a row agree to [`CONVERGED`], or `max_steps` (at least one) are taken, or
+/// `deadline` passes.
 fn iterate(
     max_steps: usize,
+    deadline: Option<Instant>,
     mut step: impl FnMut() -> Option<DVector<f64>>,
-) -> Option<KalmanGains> {
+) -> Result<KalmanGains, Stopped> {
     let mut gains: Vec<DVector<f64>> = Vec::new();
     for _ in 0..max_steps.max(1) {
-        let l = step()?;
+        if deadline.is_some_and(|d| Instant::now() > d) {
+            return Err(Stopped::Expired);
+        }
+        let l = step().ok_or(Stopped::GaveUp)?;
         let done = gains
             .last()
             .is_some_and(|prev| (&l - prev).amax() <= CONVERGED * l.amax().max(f64::MIN_POSITIVE));
         gains.push(l);
         if done {
-            return Some(KalmanGains {
+            return Ok(KalmanGains {
                 gains,
                 converged: true,
             });
         }
     }
-    Some(KalmanGains {
+    Ok(KalmanGains {
         gains,
         converged: false,
     })
 }
 
 /// The recursion on P itself: O(N³) a step.
-fn direct_gains(disc: &Discrete, output: usize, w: f64, p0: f64, max_steps: usize) -> KalmanGains {
+fn direct_gains(
+    disc: &Discrete,
+    output: usize,
+    w: f64,
+    p0: f64,
+    max_steps: usize,
+    deadline: Option<Instant>,
+) -> Result<KalmanGains, Expired> {
     let ns = disc.ad.nrows();
     let mut p = DMatrix::identity(ns, ns) * p0;
-    iterate(max_steps, || {
+    iterate(max_steps, deadline, || {
         // Update: S = C P C' + W, L = P C' / S, P = (I - L C) P.
         let pc = p.column(output).into_owned();
         let s = pc[output] + w;
@@ -87,22 +119,24 @@ fn direct_gains(disc: &Discrete, output: usize, w: f64, p0: f64, max_steps: usiz
         p = (&p + p.transpose()) * 0.5;
         Some(l)
     })
-    .expect("the direct recursion never gives up")
+    // The direct step never gives up: only the deadline stops it.
+    .map_err(|_| Expired)
 }
 
 /// The same recursion on X = V⁻¹ P V⁻ᴴ, where Ad = V Λ V⁻¹: the update is the rank-one
 /// X -= g gᴴ / s with g = X c, c = Vᴴ e_output, s = cᴴ X c + W, and L = Re(V g) / s; the
-/// prediction is X_ij = λ_i conj(λ_j) X_ij + (V⁻¹ Qd V⁻ᴴ)_ij. `None` when Ad has no well
-/// conditioned eigenbasis.
+/// prediction is X_ij = λ_i conj(λ_j) X_ij + (V⁻¹ Qd V⁻ᴴ)_ij. [`Stopped::GaveUp`] when Ad has no
+/// well conditioned eigenbasis, or the recursion loses it.
 fn modal_gains(
     disc: &Discrete,
     output: usize,
     w: f64,
     p0: f64,
     max_steps: usize,
-) -> Option<KalmanGains> {
+    deadline: Option<Instant>,
+) -> Result<KalmanGains, Stopped> {
     let ns = disc.ad.nrows();
-    let modal = dense::modal(&disc.ad, MAX_CONDITION)?;
+    let modal = dense::modal(&disc.ad, MAX_CONDITION).ok_or(Stopped::GaveUp)?;
     let (v, v_inv, lambda) = (&modal.v, &modal.v_inv, &modal.values);
     let qd = Mat::<c64>::from_fn(ns, ns, |i, j| c64::new(disc.qd[(i, j)], 0.0));
     let q = v_inv * qd * v_inv.adjoint();
@@ -113,7 +147,7 @@ fn modal_gains(
     let v: Vec<c64> = (0..ns * ns).map(|k| v[(k % ns, k / ns)]).collect();
     let c: Vec<c64> = (0..ns).map(|i| v[i * ns + output].conj()).collect();
     let mut g = vec![c64::new(0.0, 0.0); ns];
-    iterate(max_steps, || {
+    iterate(max_steps, deadline, || {
         g.fill(c64::new(0.0, 0.0));
         for (col, cj) in x.chunks_exact(ns).zip(&c) {
             for (gi, xij) in g.iter_mut().zip(col) {
@@ -203,8 +237,9 @@ mod tests {
             let lti = Lti::new(params);
             let disc = discretize(&lti, params.v, 1e-3);
             let out = params.actuators * 2 - 1;
-            let direct = direct_gains(&disc, out, params.w, 0.01, 3000);
-            let modal = modal_gains(&disc, out, params.w, 0.01, 3000)
+            let direct = direct_gains(&disc, out, params.w, 0.01, 3000, None).unwrap();
+            let modal = modal_gains(&disc, out, params.w, 0.01, 3000, None)
+                .ok()
                 .expect("the chain has a well-conditioned eigenbasis");
             let (worst, same_length) = gap(&modal, &direct);
             assert!(
@@ -230,9 +265,27 @@ mod tests {
             qd: DMatrix::identity(2, 2) * 1e-3,
             qd_factor: DMatrix::identity(2, 2),
         };
-        let gains = kalman_gains(&disc, 1, 0.01, 0.01, 500);
-        let direct = direct_gains(&disc, 1, 0.01, 0.01, 500);
+        let gains = kalman_gains(&disc, 1, 0.01, 0.01, 500, None).unwrap();
+        let direct = direct_gains(&disc, 1, 0.01, 0.01, 500, None).unwrap();
         assert_eq!(gains.gains, direct.gains);
+    }
+
+    #[test]
+    fn the_recursion_stops_at_its_deadline_on_either_route() {
+        let params = Params::default();
+        let disc = discretize(&Lti::new(&params), params.v, 1e-3);
+        let past = Some(Instant::now());
+        let out = params.actuators * 2 - 1;
+        assert_eq!(
+            kalman_gains(&disc, out, params.w, 0.01, 1000, past).err(),
+            Some(Expired)
+        );
+        assert_eq!(
+            direct_gains(&disc, out, params.w, 0.01, 1000, past).err(),
+            Some(Expired)
+        );
+        let later = Some(Instant::now() + std::time::Duration::from_secs(3600));
+        assert!(kalman_gains(&disc, out, params.w, 0.01, 1000, later).is_ok());
     }
 
     #[test]
@@ -246,7 +299,7 @@ mod tests {
         let h = 1e-3;
         let disc = discretize(&lti, params.v, h);
         let out = 2 * params.actuators - 1;
-        let kg = kalman_gains(&disc, out, params.w, 0.01, 100_000);
+        let kg = kalman_gains(&disc, out, params.w, 0.01, 100_000, None).unwrap();
         assert!(kg.converged, "{} steps", kg.gains.len());
         let mut plant = Plant::new(params).unwrap();
         let mut z: DVector<f64> = DVector::zeros(lti.states());

@@ -60,6 +60,9 @@ pub struct Plan {
     pub schedule: Schedule,
     pub segments: Vec<Segment>,
     pub trackers: Vec<Tracker>,
+    /// The deadline of the budget it was made within, by which [`crate::Controller::new`]
+    /// must also have computed its Kalman gains (part of the plan's work).
+    pub deadline: Option<Instant>,
 }
 
 /// What one plan may cost: wall time, and the bytes of solved trackers kept for reuse.
@@ -640,6 +643,7 @@ fn plan_with(
         schedule,
         segments,
         trackers,
+        deadline: memo.budget.deadline,
     })
 }
 

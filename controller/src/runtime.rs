@@ -65,6 +65,9 @@ impl Controller {
     /// Ad - Bd diag(g) K_z, each of spectral radius < 1. By the separation of estimator and
     /// feedback these are the closed loop's eigenvalues (the reference is autonomous), so a
     /// plan it refuses would have diverged, and one it accepts does not.
+    ///
+    /// The Kalman gains are computed by the plan's deadline ([`Plan::deadline`]), else the
+    /// result is [`PlanError::Budget`].
     pub fn new(
         plan: &Plan,
         lti: &Lti,
@@ -78,7 +81,15 @@ impl Controller {
         let ns = lti.states();
         let n = lti.inputs();
         let output = ns / 2 - 1;
-        let kalman = kalman_gains(&disc, output, design.w, design.p0, steps as usize);
+        let kalman = kalman_gains(
+            &disc,
+            output,
+            design.w,
+            design.p0,
+            steps as usize,
+            plan.deadline,
+        )
+        .map_err(|_| PlanError::Budget(0.0))?;
         let segments = plan
             .segments
             .iter()
