@@ -531,8 +531,8 @@ fn run_sweep(
     };
     let done = match sweep::execute(plan, out, &via) {
         Ok(d) => d,
-        Err((e, true)) => return Err(fail(BAD_INPUT, &e)),
-        Err((e, false)) => return Err(fail(RUN_FAILED, &e)),
+        Err(e) if e.is_bad_input() => return Err(fail(BAD_INPUT, &e.to_string())),
+        Err(e) => return Err(fail(RUN_FAILED, &e.to_string())),
     };
     let runs = match sweep::report(plan, out) {
         Ok(runs) => runs,

@@ -366,6 +366,43 @@ pub enum Via {
     },
 }
 
+/// Why a sweep did not run; its runs' own failures are counted in [`Done`] instead.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// A run that cannot be made as asked (an `[fmu]` plant in process).
+    #[error("run {run}: {why}")]
+    Refused { run: String, why: String },
+    /// `--out` holds another sweep's results; nothing was touched.
+    #[error("{}: written by another sweep (other axes, values or base); choose another --out", .0.display())]
+    OtherSweep(PathBuf),
+    /// Run folders in `--out` hold finished runs of other scenarios; nothing was touched.
+    #[error("{}: runs {} hold runs of other scenarios (another sweep's); choose another --out", .folder.display(), .runs.join(", "))]
+    ForeignRuns { folder: PathBuf, runs: Vec<String> },
+    /// `--out` is being written by another sweep, or cannot be locked.
+    #[error("{0}")]
+    Locked(String),
+    /// Reading or writing the sweep's folders (the error names the path).
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    /// The co-simulation's network or local controllers could not start.
+    #[error("{0}")]
+    Master(String),
+    /// The plant FMU could not be packaged.
+    #[error("{0}")]
+    Fmu(String),
+}
+
+impl SweepError {
+    /// Whether the input is at fault (exit 2), rather than the machine or a part of the
+    /// co-simulation (exit 1).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            Self::Refused { .. } | Self::OtherSweep(_) | Self::ForeignRuns { .. }
+        )
+    }
+}
+
 /// What became of the runs of one invocation.
 pub struct Done {
     /// Runs already finished by an earlier invocation.
@@ -415,10 +452,10 @@ fn fingerprint(sweep: &Sweep) -> serde_json::Value {
 
 /// Makes `out` the sweep's folder, locked for as long as the returned lock lives: new, or one
 /// this same sweep wrote before (resumed); partial run folders of an interrupted invocation are
-/// removed. Err: (message, bad input?).
-fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, (String, bool)> {
-    let io = |e: std::io::Error, p: &Path| (format!("{}: {e}", p.display()), false);
-    let lock = folder::Lock::take(out).map_err(|e| (e, false))?;
+/// removed.
+fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, SweepError> {
+    let io = |e: std::io::Error, p: &Path| SweepError::Io(at_path(p, e));
+    let lock = folder::Lock::take(out).map_err(SweepError::Locked)?;
     let runs = out.join("runs");
     std::fs::create_dir_all(&runs).map_err(|e| io(e, &runs))?;
     let file = out.join("sweep.json");
@@ -427,18 +464,12 @@ fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, (String, bool)> {
         Ok(text) => {
             let theirs: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
             if theirs != mine {
-                return Err((
-                    format!(
-                        "{}: written by another sweep (other axes, values or base); choose another --out",
-                        file.display()
-                    ),
-                    true,
-                ));
+                return Err(SweepError::OtherSweep(file));
             }
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             let text = serde_json::to_string_pretty(&mine).expect("json") + "\n";
-            write_atomic(&file, text.as_bytes()).map_err(|e| (e.to_string(), false))?;
+            write_atomic(&file, text.as_bytes())?;
         }
         Err(e) => return Err(io(e, &file)),
     }
@@ -456,23 +487,19 @@ fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, (String, bool)> {
 
 /// The runs still to do: a run folder that is not a finished run of its job is cleared (esaa's
 /// own files) or set aside (anything of the user's in it, said on stderr); a finished run of
-/// another scenario refuses the sweep (bad input: nothing is touched). Err: (message, bad input?).
-fn unfinished(sweep: &Sweep, out: &Path) -> Result<Vec<usize>, (String, bool)> {
-    let io = |e: std::io::Error, p: &Path| (format!("{}: {e}", p.display()), false);
+/// another scenario refuses the sweep (bad input: nothing is touched).
+fn unfinished(sweep: &Sweep, out: &Path) -> Result<Vec<usize>, SweepError> {
+    let io = |e: std::io::Error, p: &Path| SweepError::Io(at_path(p, e));
     let states: Vec<folder::State> = sweep.jobs.iter().map(|j| j.state(out)).collect();
-    let foreign: Vec<&str> = (sweep.jobs.iter().zip(&states))
+    let foreign: Vec<String> = (sweep.jobs.iter().zip(&states))
         .filter(|(_, s)| **s == folder::State::Foreign)
-        .map(|(j, _)| j.id.as_str())
+        .map(|(j, _)| j.id.clone())
         .collect();
     if !foreign.is_empty() {
-        return Err((
-            format!(
-                "{}: runs {} hold runs of other scenarios (another sweep's); choose another --out",
-                out.join("runs").display(),
-                foreign.join(", ")
-            ),
-            true,
-        ));
+        return Err(SweepError::ForeignRuns {
+            folder: out.join("runs"),
+            runs: foreign,
+        });
     }
     let mut todo = Vec::new();
     for (i, (job, state)) in sweep.jobs.iter().zip(states).enumerate() {
@@ -568,14 +595,17 @@ fn write_run(job: &Job, out: &Path, report: &Report, outcome: &Outcome) -> Resul
 
 /// Runs every unfinished run of `sweep` into `out`, `in_flight` at a time, retrying failures up
 /// to `retries` times; progress and ETA on a terminal. Err: (message, bad input?).
-pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bool)> {
+pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, SweepError> {
     let settings = &sweep.settings;
     if let Via::InProcess = via {
         let refused = sweep.jobs.iter().find_map(|j| {
-            esaa_cosim::run::in_process_refusal(&j.scenario).map(|e| format!("run {}: {e}", j.id))
+            esaa_cosim::run::in_process_refusal(&j.scenario).map(|why| SweepError::Refused {
+                run: j.id.clone(),
+                why: why.to_string(),
+            })
         });
         if let Some(e) = refused {
-            return Err((e, true));
+            return Err(e);
         }
     }
     let _lock = prepare(sweep, out)?;
@@ -594,7 +624,7 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
     let work = tempfile::Builder::new()
         .prefix(&folder::temp_prefix("sweep"))
         .tempdir()
-        .map_err(|e| (format!("temporary folder: {e}"), false))?;
+        .map_err(|e| std::io::Error::other(format!("temporary folder: {e}")))?;
     // Co-simulated, runs go in groups stepped together by one thread each (one lane per
     // group and controller); in process, one run a thread.
     let (workers, group) = match via {
@@ -624,8 +654,8 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
             // share it, and no more (up to `transport::ONE_IO_MAX_RUNS`, its zenoh I/O is on
             // one thread; a group of MAX_GROUP fits).
             let capacity = group * workers.div_ceil(settings.controllers.max(1));
-            let master =
-                Master::open(network, settings.controllers, capacity).map_err(|e| (e, false))?;
+            let master = Master::open(network, settings.controllers, capacity)
+                .map_err(SweepError::Master)?;
             Some((master, options))
         }
     };
@@ -636,8 +666,8 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Via) -> Result<Done, (String, bo
             let s = &sweep.jobs[i].scenario;
             if let std::collections::btree_map::Entry::Vacant(e) = fmus.entry(s.plant.actuators) {
                 let dir = work.path().join(format!("n{}", s.plant.actuators));
-                std::fs::create_dir_all(&dir).map_err(|e| (e.to_string(), false))?;
-                e.insert(master::scenario_fmu(s, &dir).map_err(|e| (e, false))?);
+                std::fs::create_dir_all(&dir).map_err(|e| at_path(&dir, e))?;
+                e.insert(master::scenario_fmu(s, &dir).map_err(SweepError::Fmu)?);
             }
         }
     }
