@@ -259,10 +259,17 @@ pub fn set_aside(dir: &Path) -> std::io::Result<PathBuf> {
     Err(std::io::Error::other("10 000 folders set aside already"))
 }
 
+/// An error that names the file or folder it happened to (`e` an I/O error or any other).
+pub(crate) fn at_path(path: &Path, e: impl std::fmt::Display) -> std::io::Error {
+    std::io::Error::other(format!("{}: {e}", path.display()))
+}
+
 /// Replaces `dest` (absent, or a results folder of esaa's files only) by the committed staging:
 /// the old folder is moved aside first and removed only once the new one is in place.
-pub fn replace(staging: Staging, scenario_toml: &str, dest: &Path) -> Result<(), String> {
-    let at = |e: std::io::Error, p: &Path| format!("{}: {e}", p.display());
+pub fn replace(staging: Staging, scenario_toml: &str, dest: &Path) -> std::io::Result<()> {
+    let at = |e: std::io::Error, p: &Path| {
+        std::io::Error::new(e.kind(), format!("{}: {e}", p.display()))
+    };
     let old = match std::fs::symlink_metadata(dest) {
         Err(_) => None,
         Ok(m) if m.is_dir() && only_ours(dest).map_err(|e| at(e, dest))? => {
@@ -273,10 +280,10 @@ pub fn replace(staging: Staging, scenario_toml: &str, dest: &Path) -> Result<(),
             Some(old)
         }
         Ok(_) => {
-            return Err(format!(
+            return Err(std::io::Error::other(format!(
                 "{}: holds files esaa did not write; choose another --out",
                 dest.display()
-            ))
+            )))
         }
     };
     if let Err(e) = staging.commit(scenario_toml, dest) {
@@ -296,10 +303,13 @@ pub fn replace(staging: Staging, scenario_toml: &str, dest: &Path) -> Result<(),
 pub struct Lock(#[allow(dead_code)] std::fs::File);
 
 impl Lock {
-    pub fn take(dir: &Path) -> Result<Self, String> {
+    pub fn take(dir: &Path) -> std::io::Result<Self> {
         let path = dir.join(".lock");
-        let at = |e: std::io::Error| format!("{}: {e}", path.display());
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let named = |e: std::io::Error, p: &Path| {
+            std::io::Error::new(e.kind(), format!("{}: {e}", p.display()))
+        };
+        let at = |e: std::io::Error| named(e, &path);
+        std::fs::create_dir_all(dir).map_err(|e| named(e, dir))?;
         let file = std::fs::OpenOptions::new()
             .create(true)
             .truncate(false)

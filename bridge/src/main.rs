@@ -468,7 +468,7 @@ fn run_one(link: &Link, s: &Scenario, origin: &Path, dir: &Path) -> Result<Repor
         .and_then(|staging| {
             experiment::write_results(staging.path(), s, &report, &outcome, true)?;
             let scenario = toml::to_string(s).expect("a scenario serialises");
-            folder::replace(staging, &scenario, dir)
+            folder::replace(staging, &scenario, dir).map_err(|e| e.to_string())
         });
     if let Err(e) = written {
         return Err(fail(RUN_FAILED, &e));

@@ -4,7 +4,7 @@
 //! standard deviation and 95% confidence interval per group of seeds) and plots.
 
 use crate::experiment;
-use crate::folder;
+use crate::folder::{self, at_path};
 use crate::master::{self, CosimOptions, Master};
 use crate::stats::Stats;
 use esaa_cosim::closed_loop::Outcome;
@@ -378,9 +378,6 @@ pub enum SweepError {
     /// Run folders in `--out` hold finished runs of other scenarios; nothing was touched.
     #[error("{}: runs {} hold runs of other scenarios (another sweep's); choose another --out", .folder.display(), .runs.join(", "))]
     ForeignRuns { folder: PathBuf, runs: Vec<String> },
-    /// `--out` is being written by another sweep, or cannot be locked.
-    #[error("{0}")]
-    Locked(String),
     /// Reading or writing the sweep's folders (the error names the path).
     #[error(transparent)]
     Io(#[from] std::io::Error),
@@ -455,7 +452,7 @@ fn fingerprint(sweep: &Sweep) -> serde_json::Value {
 /// removed.
 fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, SweepError> {
     let io = |e: std::io::Error, p: &Path| SweepError::Io(at_path(p, e));
-    let lock = folder::Lock::take(out).map_err(SweepError::Locked)?;
+    let lock = folder::Lock::take(out)?;
     let runs = out.join("runs");
     std::fs::create_dir_all(&runs).map_err(|e| io(e, &runs))?;
     let file = out.join("sweep.json");
@@ -533,11 +530,6 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     std::fs::write(&tmp, bytes)
         .and_then(|()| std::fs::rename(&tmp, path))
         .map_err(|e| at_path(path, e))
-}
-
-/// An I/O error that names the file or folder it happened to.
-fn at_path(path: &Path, e: impl std::fmt::Display) -> std::io::Error {
-    std::io::Error::other(format!("{}: {e}", path.display()))
 }
 
 /// One attempt at each of `jobs`, run together (co-simulated; in process without `cosim`,
