@@ -267,9 +267,7 @@ pub(crate) fn at_path(path: &Path, e: impl std::fmt::Display) -> std::io::Error 
 /// Replaces `dest` (absent, or a results folder of esaa's files only) by the committed staging:
 /// the old folder is moved aside first and removed only once the new one is in place.
 pub fn replace(staging: Staging, scenario_toml: &str, dest: &Path) -> std::io::Result<()> {
-    let at = |e: std::io::Error, p: &Path| {
-        std::io::Error::new(e.kind(), format!("{}: {e}", p.display()))
-    };
+    let at = |e, p: &Path| at_path(p, e);
     let old = match std::fs::symlink_metadata(dest) {
         Err(_) => None,
         Ok(m) if m.is_dir() && only_ours(dest).map_err(|e| at(e, dest))? => {
@@ -305,11 +303,8 @@ pub struct Lock(#[allow(dead_code)] std::fs::File);
 impl Lock {
     pub fn take(dir: &Path) -> std::io::Result<Self> {
         let path = dir.join(".lock");
-        let named = |e: std::io::Error, p: &Path| {
-            std::io::Error::new(e.kind(), format!("{}: {e}", p.display()))
-        };
-        let at = |e: std::io::Error| named(e, &path);
-        std::fs::create_dir_all(dir).map_err(|e| named(e, dir))?;
+        let at = |e| at_path(&path, e);
+        std::fs::create_dir_all(dir).map_err(|e| at_path(dir, e))?;
         let file = std::fs::OpenOptions::new()
             .create(true)
             .truncate(false)

@@ -451,10 +451,9 @@ fn fingerprint(sweep: &Sweep) -> serde_json::Value {
 /// this same sweep wrote before (resumed); partial run folders of an interrupted invocation are
 /// removed.
 fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, SweepError> {
-    let io = |e: std::io::Error, p: &Path| SweepError::Io(at_path(p, e));
     let lock = folder::Lock::take(out)?;
     let runs = out.join("runs");
-    std::fs::create_dir_all(&runs).map_err(|e| io(e, &runs))?;
+    std::fs::create_dir_all(&runs).map_err(|e| at_path(&runs, e))?;
     let file = out.join("sweep.json");
     let mine = fingerprint(sweep);
     match std::fs::read_to_string(&file) {
@@ -468,15 +467,15 @@ fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, SweepError> {
             let text = serde_json::to_string_pretty(&mine).expect("json") + "\n";
             write_atomic(&file, text.as_bytes())?;
         }
-        Err(e) => return Err(io(e, &file)),
+        Err(e) => return Err(at_path(&file, e).into()),
     }
-    for entry in std::fs::read_dir(&runs).map_err(|e| io(e, &runs))? {
-        let path = entry.map_err(|e| io(e, &runs))?.path();
+    for entry in std::fs::read_dir(&runs).map_err(|e| at_path(&runs, e))? {
+        let path = entry.map_err(|e| at_path(&runs, e))?.path();
         if path
             .file_name()
             .is_some_and(|n| n.to_string_lossy().contains(PARTIAL))
         {
-            std::fs::remove_dir_all(&path).map_err(|e| io(e, &path))?;
+            std::fs::remove_dir_all(&path).map_err(|e| at_path(&path, e))?;
         }
     }
     Ok(lock)
@@ -486,7 +485,6 @@ fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, SweepError> {
 /// own files) or set aside (anything of the user's in it, said on stderr); a finished run of
 /// another scenario refuses the sweep (bad input: nothing is touched).
 fn unfinished(sweep: &Sweep, out: &Path) -> Result<Vec<usize>, SweepError> {
-    let io = |e: std::io::Error, p: &Path| SweepError::Io(at_path(p, e));
     let states: Vec<folder::State> = sweep.jobs.iter().map(|j| j.state(out)).collect();
     let foreign: Vec<String> = (sweep.jobs.iter().zip(&states))
         .filter(|(_, s)| **s == folder::State::Foreign)
@@ -507,9 +505,9 @@ fn unfinished(sweep: &Sweep, out: &Path) -> Result<Vec<usize>, SweepError> {
             folder::State::Damaged(why) => {
                 if folder::only_ours(&dir).unwrap_or(false) {
                     eprintln!("{}: not finished ({why}); redoing it", job.id);
-                    std::fs::remove_dir_all(&dir).map_err(|e| io(e, &dir))?;
+                    std::fs::remove_dir_all(&dir).map_err(|e| at_path(&dir, e))?;
                 } else {
-                    let to = folder::set_aside(&dir).map_err(|e| io(e, &dir))?;
+                    let to = folder::set_aside(&dir).map_err(|e| at_path(&dir, e))?;
                     eprintln!(
                         "{}: not finished ({why}) and holds files esaa did not write: moved to {}; redoing it",
                         job.id,
