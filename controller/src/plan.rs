@@ -3,7 +3,8 @@
 
 use crate::crew::{with_crew, Crew};
 use crate::selection::{
-    kmax, lowest, phase1_search, phase2_search, with, Phase1, Price, Schedule, SelectionError,
+    kmax, lowest, merged, offer, phase1_search, phase2_search, with, Phase1, Price, Schedule,
+    SelectionError,
 };
 use crate::solvers::SolveError;
 use crate::{Design, InvalidSetting, Mode, Reference, Selection, Tracker, TrackingProblem};
@@ -35,6 +36,21 @@ pub enum PlanError {
     /// loop contract (docs/numerics.md, "The sampled closed loop").
     #[error("the sampled closed loop at dt = {h} s is unstable {what} (spectral radius {radius:.4} >= 1): take a shorter dt")]
     Unstable { what: String, radius: f64, h: f64 },
+}
+
+impl PlanError {
+    /// The error, a [`PlanError::Budget`] naming the budget exceeded: `budget`'s length from
+    /// `started`, when the work began.
+    pub fn naming(self, budget: &Budget, started: Instant) -> Self {
+        match self {
+            Self::Budget(_) => Self::Budget(
+                budget
+                    .deadline
+                    .map_or(0.0, |d| d.saturating_duration_since(started).as_secs_f64()),
+            ),
+            other => other,
+        }
+    }
 }
 
 pub(crate) fn one_based(set: &[usize]) -> String {
@@ -398,11 +414,6 @@ impl<'a> Trackers<'a> {
         best: &mut Option<(usize, f64)>,
         open: &mut Vec<Union>,
     ) -> Result<(), PlanError> {
-        let offer = |best: &mut Option<(usize, f64)>, i: usize, cost: f64| {
-            if best.is_none_or(|(b, c)| cost < c || (cost == c && i < b)) {
-                *best = Some((i, cost));
-            }
-        };
         // What each job is: `None` for the full set (kept for the floor), else its part.
         let mut parts: Vec<Option<Vec<usize>>> = Vec::new();
         let mut jobs = Vec::new();
@@ -541,13 +552,6 @@ fn halves(candidates: &[usize]) -> Vec<Vec<usize>> {
     vec![a.to_vec(), b.to_vec()]
 }
 
-/// The union of two ascending sets, ascending.
-fn merged(set: &[usize], members: &[usize]) -> Vec<usize> {
-    let mut union: Vec<usize> = set.iter().chain(members).copied().collect();
-    union.sort_unstable();
-    union
-}
-
 /// Runs Phase 1 and Phase 2 and solves the tracker of every active set over [0, duration).
 pub fn plan(
     lti: &Lti,
@@ -589,15 +593,7 @@ pub fn plan_within(
         None => Ok(()),
     }
     .and_then(|()| plan_with(&problem, &mut memo, selection, duration));
-    // Name the budget that was exceeded.
-    result.map_err(|e| match e {
-        PlanError::Budget(_) => PlanError::Budget(
-            budget
-                .deadline
-                .map_or(0.0, |d| d.saturating_duration_since(started).as_secs_f64()),
-        ),
-        other => other,
-    })
+    result.map_err(|e| e.naming(&budget, started))
 }
 
 fn plan_with(

@@ -216,8 +216,11 @@ impl TrackingProblem {
         let Some((values, vectors)) = symmetric_eigen(&d) else {
             return f64::NEG_INFINITY;
         };
-        let roots = DVector::from_iterator(values.len(), values.iter().map(|x| x.max(0.0).sqrt()));
-        let scaled = &vectors * DMatrix::from_diagonal(&roots);
+        // V diag(√λ⁺), column by column (not a product with a diagonal matrix, O(N³)).
+        let mut scaled = vectors.clone();
+        for (mut column, x) in scaled.column_iter_mut().zip(&values) {
+            column *= x.max(0.0).sqrt();
+        }
         let half = mul(view(&scaled), view(&vectors).transpose());
         let n = mul(view(&mul(view(&half), view(&m))), view(&half));
         let n = (&n + n.transpose()) * 0.5;

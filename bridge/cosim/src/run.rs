@@ -90,15 +90,8 @@ pub fn plan_run_within(s: &Scenario, steps: u64, budget: Budget) -> Result<Plann
         steps,
         s.plant.u_max,
     )
-    .map_err(|e| match e {
-        // The gains ran past the plan's deadline: name the budget, as the plan does.
-        PlanError::Budget(_) => PlanError::Budget(
-            budget
-                .deadline
-                .map_or(0.0, |d| d.saturating_duration_since(start).as_secs_f64()),
-        ),
-        other => other,
-    })?;
+    // The gains ran past the plan's deadline: name the budget, as the plan does.
+    .map_err(|e| e.naming(&budget, start))?;
     let summary = PlanSummary {
         kstar: plan.kstar,
         kstar_pinned: s.selection.kstar.is_some(),

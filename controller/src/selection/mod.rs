@@ -13,5 +13,5 @@ pub use phase1::{
     costing_each, kmax, phase1, phase1_batched, phase1_restart, phase1_search, BestAddition,
     Phase1, Phase1Step, Price,
 };
-pub(crate) use phase1::{lowest, with};
+pub(crate) use phase1::{lowest, merged, offer, with};
 pub use phase2::{phase2, phase2_search, Schedule, SelectionError, Window};

@@ -56,11 +56,12 @@ pub fn phase1_batched<E>(
     mut costs: impl FnMut(&[Vec<usize>]) -> Result<Vec<f64>, E>,
     floor: impl FnMut(&[usize], f64) -> Result<Option<f64>, E>,
 ) -> Result<Phase1, E> {
-    let best = |set: &[usize], candidates: &[usize], _: Price<'_>| {
+    let best = |set: &[usize], candidates: &[usize], price: Price<'_>| {
         let trials: Vec<Vec<usize>> = candidates.iter().map(|&i| with(set, i)).collect();
         let js = costs(&trials)?;
         assert_eq!(js.len(), trials.len(), "one cost per trial set");
-        Ok(lowest(candidates.iter().copied().zip(js)).expect("a candidate outside the set"))
+        let priced = candidates.iter().zip(js).map(|(&i, j)| (i, price(i, j)));
+        Ok(lowest(priced).expect("a candidate outside the set"))
     };
     phase1_search(n, beta, best, floor)
 }
@@ -137,22 +138,32 @@ pub fn costing_each<E>(mut cost: impl FnMut(&[usize]) -> Result<f64, E>) -> impl
 
 /// `set` with `i` added, ascending.
 pub(crate) fn with(set: &[usize], i: usize) -> Vec<usize> {
-    let mut t = set.to_vec();
-    t.push(i);
-    t.sort_unstable();
-    t
+    merged(set, &[i])
 }
 
-/// The (candidate, cost) with the least cost, the first on a tie; NaN costs never win.
+/// The union of two ascending sets, ascending.
+pub(crate) fn merged(set: &[usize], members: &[usize]) -> Vec<usize> {
+    let mut union: Vec<usize> = set.iter().chain(members).copied().collect();
+    union.sort_unstable();
+    union
+}
+
+/// The (candidate, cost) with the least cost, the lowest index on a tie, in any order (see
+/// [`offer`]).
 pub(crate) fn lowest(costed: impl IntoIterator<Item = (usize, f64)>) -> Option<(usize, f64)> {
-    let mut best: Option<(usize, f64)> = None;
+    let mut best = None;
     for (i, j) in costed {
-        // Strict < keeps the earlier candidate on a tie.
-        if best.is_none_or(|(_, b)| j < b) {
-            best = Some((i, j));
-        }
+        offer(&mut best, i, j);
     }
     best
+}
+
+/// Makes (i, j) the `best` if it costs less, or as much with a lower index. A NaN cost never
+/// displaces another; only a first candidate can hold one.
+pub(crate) fn offer(best: &mut Option<(usize, f64)>, i: usize, j: f64) {
+    if best.is_none_or(|(b, c)| j < c || (j == c && i < b)) {
+        *best = Some((i, j));
+    }
 }
 
 /// Algorithm 1 as written: for every k, build the set from empty by greedy additions.
