@@ -5,7 +5,7 @@
 # controller. Figures go to docs/benchmarks.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build -q --release -p esaa-cosim --example pingpong
+cargo build -q --release -p esaa-link --example pingpong
 cargo build -q --release
 esaa=target/release/esaa
 work=$(mktemp -d)

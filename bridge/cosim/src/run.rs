@@ -5,7 +5,7 @@
 
 use crate::closed_loop::{self, Outcome};
 use crate::inproc::{InProcess, ModelPlant};
-use crate::protocol::{self, PlanSummary};
+use crate::summary::{self, PlanSummary};
 use crate::trace::Metrics;
 use crate::Scenario;
 use esaa_controller::{plan_within, Budget, Controller, PlanError};
@@ -96,7 +96,7 @@ pub fn plan_run_within(s: &Scenario, steps: u64, budget: Budget) -> Result<Plann
         kstar: plan.kstar,
         kstar_pinned: s.selection.kstar.is_some(),
         phase1: (&plan.phase1).into(),
-        sets: protocol::windows(&plan, s.duration),
+        sets: summary::windows(&plan, s.duration),
         plan_time_s: start.elapsed().as_secs_f64(),
     };
     Ok(Planned {
@@ -108,7 +108,7 @@ pub fn plan_run_within(s: &Scenario, steps: u64, budget: Budget) -> Result<Plann
 /// Phase 1 as a run's plan computes it. The whole plan is made and certified, within the
 /// in-process budget ([`PLAN_BUDGET_S`]): a scenario that `esaa phase1` accepts is one that
 /// `esaa run` can plan, and one it refuses fails the same way there.
-pub fn phase1(s: &Scenario) -> Result<protocol::Phase1, PlanError> {
+pub fn phase1(s: &Scenario) -> Result<summary::Phase1, PlanError> {
     plan_run_within(s, s.steps(), Budget::ending_in(default_budget())).map(|p| p.summary.phase1)
 }
 

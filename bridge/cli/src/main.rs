@@ -1,0 +1,562 @@
+//! `esaa`: run scenarios, reproduce the paper, inspect Phase 1.
+
+mod args;
+mod claims;
+mod experiment;
+mod folder;
+mod link;
+mod plot;
+mod replay;
+mod stats;
+mod sweep;
+
+use args::{ControllerArgs, NetworkArgs};
+use clap::{Parser, Subcommand};
+use esaa_cosim::run::{self, Report};
+use esaa_cosim::scenario::{paper_case, PAPER_CASES};
+use esaa_cosim::Scenario;
+use esaa_master::RunError;
+use link::{LinkArgs, Runs};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "esaa",
+    version,
+    about = "Control of an electromagnetic soft actuator array"
+)]
+struct Cli {
+    #[command(subcommand)]
+    action: Action,
+}
+
+#[derive(Subcommand)]
+enum Action {
+    /// Run one scenario file as a co-simulation (plant FMU here, controller peer over Zenoh);
+    /// writes trace.csv, metrics.json and plots.
+    Run {
+        file: PathBuf,
+        /// Output folder [default: results/<scenario name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        link: LinkArgs,
+    },
+    /// Reproduce the paper's five cases; writes one folder per case and summary.json. With
+    /// --seeds N, each case over noise seeds 1..=N as a sweep: every metric as mean ± 95% CI and
+    /// each of the paper's claims as a paired test over seeds.
+    Paper {
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Noise seeds per case (1: the cases as their files give them).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1000))]
+        seeds: u64,
+        #[command(flatten)]
+        sweep: SweepArgs,
+        #[command(flatten)]
+        link: LinkArgs,
+    },
+    /// Run a sweep file: a base scenario over axes (seeds, any scenario field) as concurrent
+    /// co-simulations; resumable; writes runs/, sweep.csv, summary.json and plots/.
+    Sweep {
+        file: PathBuf,
+        /// Output folder [default: results/<sweep file name>]; a rerun into it resumes.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        sweep: SweepArgs,
+        #[command(flatten)]
+        link: LinkArgs,
+    },
+    /// A zenoh router for masters and controllers on several machines: forwards between the
+    /// peers connected to it, under the access control of its --zenoh-config
+    /// (docs/secure/router.json5). Runs until killed.
+    Router {
+        #[command(flatten)]
+        network: NetworkArgs,
+    },
+    /// Serve as the controller peer (the same as the esaa-controller binary).
+    Controller {
+        #[command(flatten)]
+        args: ControllerArgs,
+    },
+    /// Package the plant as an FMI 2.0 Co-Simulation FMU from the plant library (beside this
+    /// binary, $ESAA_PLANT_LIBRARY or --binary).
+    Fmu {
+        /// Number of actuators n of the FMU.
+        #[arg(long, default_value_t = 10)]
+        actuators: usize,
+        #[arg(long, default_value = "esaa_plant.fmu")]
+        out: PathBuf,
+        /// The plant library to package [default: $ESAA_PLANT_LIBRARY, else libesaa_plant.so
+        /// beside this binary].
+        #[arg(long)]
+        binary: Option<PathBuf>,
+        /// Write only modelDescription.xml to this file (e.g. the committed
+        /// modelDescription/modelDescription.xml), no FMU.
+        #[arg(long)]
+        description: Option<PathBuf>,
+    },
+    /// Step the plant alone through a force schedule (CSV time,u[1..n]); prints
+    /// time,y,y_true,T[1..n] every DT and at each schedule change.
+    Replay {
+        schedule: PathBuf,
+        /// Plant parameter, as in a scenario's [plant] section (repeatable): --set noise=false.
+        #[arg(long = "set")]
+        set: Vec<String>,
+        #[arg(long, default_value_t = 1e-3)]
+        dt: f64,
+        #[arg(long)]
+        stop: f64,
+        /// Output CSV [default: stdout].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Phase 1 of the plan a run makes: the greedy sets, their costs and K*. The whole plan is
+    /// made and certified as `run` makes it, so phase1 refuses exactly what run refuses.
+    Phase1 {
+        file: PathBuf,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Overrides of a sweep file's [run] settings.
+#[derive(Clone, Debug, clap::Args)]
+struct SweepArgs {
+    /// Co-simulations in flight [sweep file's run.in_flight, else 8].
+    #[arg(long)]
+    in_flight: Option<usize>,
+    /// Attempts beyond the first for a failed run [run.retries, else 2].
+    #[arg(long)]
+    retries: Option<u32>,
+    /// Local controller processes, without a network given [run.controllers, else 2].
+    #[arg(long)]
+    controllers: Option<usize>,
+}
+
+impl SweepArgs {
+    fn over(&self, mut s: sweep::Settings) -> sweep::Settings {
+        s.in_flight = self.in_flight.unwrap_or(s.in_flight);
+        s.retries = self.retries.unwrap_or(s.retries);
+        s.controllers = self.controllers.unwrap_or(s.controllers);
+        s
+    }
+}
+
+/// Exit code for input the user must fix (a scenario, a setting).
+const BAD_INPUT: u8 = 2;
+/// Exit code for a run that started and failed.
+const RUN_FAILED: u8 = 1;
+
+fn main() -> ExitCode {
+    let action = Cli::parse().action;
+    if let Action::Controller { args } = &action {
+        args.init_log();
+    } else {
+        // Warnings of the FMI importer (an FMU's fmi2Warning) and the like, and where the master
+        // listens; RUST_LOG overrides.
+        env_logger::Builder::from_env(
+            env_logger::Env::default().default_filter_or("warn,esaa_master=info"),
+        )
+        .format_timestamp(None)
+        .init();
+    }
+    folder::on_interrupt();
+    // Before any thread starts: commands that step one run at a time get zenoh's I/O on one
+    // thread; a controller by its capacity.
+    match &action {
+        Action::Run { .. } | Action::Paper { seeds: 1, .. } => {
+            esaa_link::transport::one_io_thread()
+        }
+        Action::Controller { args } => esaa_service::prepare_process(args.capacity, args.child),
+        _ => {}
+    }
+    match action {
+        Action::Run { file, out, link } => match Scenario::load(&file) {
+            Ok(s) => {
+                let dir = out.unwrap_or_else(|| Path::new("results").join(&s.name));
+                // The network cannot be reached (or a controller started): the run failed.
+                let link = match Runs::open(&link.coupling()) {
+                    Ok(l) => l,
+                    Err(e) => return fail(RUN_FAILED, &e),
+                };
+                match run_one(&link, &s, &file, &dir) {
+                    Ok(r) => {
+                        print_table(&[r]);
+                        ExitCode::SUCCESS
+                    }
+                    Err(code) => code,
+                }
+            }
+            Err(e) => fail(BAD_INPUT, &e),
+        },
+        Action::Paper {
+            out,
+            seeds: 1,
+            link,
+            ..
+        } => match Runs::open(&link.coupling()) {
+            Ok(link) => paper(&link, &out),
+            Err(e) => fail(RUN_FAILED, &e),
+        },
+        Action::Paper {
+            out,
+            seeds,
+            sweep,
+            link,
+        } => {
+            let plan = sweep::Sweep::paper(seeds, sweep.over(sweep::Settings::default()));
+            match run_sweep(&plan, &out, &link) {
+                // The claims are the command's result: one not written is a failure.
+                Ok(runs) => match claims::report(&plan, &out, &runs) {
+                    Ok(()) => ExitCode::SUCCESS,
+                    Err(e) => fail(RUN_FAILED, &e.to_string()),
+                },
+                Err(code) => code,
+            }
+        }
+        Action::Sweep {
+            file,
+            out,
+            sweep,
+            link,
+        } => {
+            let mut plan = match sweep::Sweep::load(&file) {
+                Ok(p) => p,
+                Err(e) => return fail(BAD_INPUT, &e),
+            };
+            plan.settings = sweep.over(plan.settings);
+            let out = out.unwrap_or_else(|| {
+                let stem = file
+                    .file_stem()
+                    .map_or("sweep".into(), |s| s.to_string_lossy());
+                Path::new("results").join(stem.as_ref())
+            });
+            match run_sweep(&plan, &out, &link) {
+                Ok(_) => ExitCode::SUCCESS,
+                Err(code) => code,
+            }
+        }
+        Action::Router { network } => {
+            match esaa_link::transport::open_router(&network.settings()) {
+                Ok(session) => {
+                    // The endpoints as bound: a listener on port 0 is reached through these.
+                    let at = esaa_link::transport::listening(&session).join(" ");
+                    eprintln!("esaa router: listening on {at}");
+                    loop {
+                        std::thread::park();
+                    }
+                }
+                Err(e) => fail(RUN_FAILED, &e),
+            }
+        }
+        Action::Controller { args } => match args.serve() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(RUN_FAILED, &e),
+        },
+        Action::Phase1 { file, json } => phase1(&file, json),
+        Action::Fmu {
+            actuators,
+            out,
+            binary,
+            description,
+        } => fmu(actuators, &out, binary.as_deref(), description.as_deref()),
+        Action::Replay {
+            schedule,
+            set,
+            dt,
+            stop,
+            out,
+        } => replay(&schedule, &set, dt, stop, out.as_deref()),
+    }
+}
+
+fn fmu(
+    actuators: usize,
+    out: &Path,
+    binary: Option<&Path>,
+    description: Option<&Path>,
+) -> ExitCode {
+    use esaa_fmu_package::{self as package, PackageError};
+    if let Some(file) = description {
+        let xml = match package::description(actuators) {
+            Ok(xml) => xml,
+            Err(e) => return fail(BAD_INPUT, &e),
+        };
+        return match std::fs::write(file, xml) {
+            Ok(()) => {
+                eprintln!("wrote {}", file.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(RUN_FAILED, &format!("{}: {e}", file.display())),
+        };
+    }
+    let result = package::fmu_guid(actuators).and_then(|guid| {
+        let lib = package::plant_library(binary)?;
+        package::write_fmu(actuators, &lib, out).map(|()| guid)
+    });
+    match result {
+        Ok(guid) => {
+            eprintln!(
+                "wrote {} ({actuators} actuators, GUID {guid})",
+                out.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(
+            e @ (PackageError::Actuators(_)
+            | PackageError::NoSuchLibrary(_)
+            | PackageError::NotALibrary { .. }
+            | PackageError::NotAFile(_)),
+        ) => fail(BAD_INPUT, &e),
+        Err(e) => fail(RUN_FAILED, &e),
+    }
+}
+
+fn replay(schedule: &Path, set: &[String], dt: f64, stop: f64, out: Option<&Path>) -> ExitCode {
+    if !(dt.is_finite() && dt > 0.0 && stop.is_finite() && stop > 0.0) {
+        return fail(
+            BAD_INPUT,
+            &format!("--dt {dt} and --stop {stop} must be finite and > 0"),
+        );
+    }
+    if stop / dt > replay::MAX_POINTS {
+        return fail(
+            BAD_INPUT,
+            &format!(
+                "--stop / --dt = {:.3e} points, at most {:e}",
+                stop / dt,
+                replay::MAX_POINTS
+            ),
+        );
+    }
+    let params = match replay::params_from(set) {
+        Ok(p) => p,
+        Err(e) => return fail(BAD_INPUT, &e),
+    };
+    let rows = match replay::read_schedule(schedule, params.actuators) {
+        Ok(r) => r,
+        Err(e) => return fail(BAD_INPUT, &e),
+    };
+    let failed = |e: &dyn std::fmt::Display| fail(RUN_FAILED, e);
+    match out {
+        // Into a file beside the target, renamed once whole: a failed replay keeps what was there.
+        Some(file) => {
+            let partial = file.with_extension(format!("partial-{}", std::process::id()));
+            let written = std::fs::File::create(&partial)
+                .map_err(replay::ReplayError::Io)
+                .and_then(|f| {
+                    let mut w = std::io::BufWriter::new(f);
+                    replay::replay(params, &rows, dt, stop, &mut w)?;
+                    std::io::Write::flush(&mut w)?;
+                    Ok(std::fs::rename(&partial, file)?)
+                });
+            if let Err(e) = written {
+                let _ = std::fs::remove_file(&partial);
+                return failed(&format!("{}: {e}", file.display()));
+            }
+            ExitCode::SUCCESS
+        }
+        None => {
+            let stdout = std::io::stdout();
+            let mut w = std::io::BufWriter::new(stdout.lock());
+            match replay::replay(params, &rows, dt, stop, &mut w)
+                .and_then(|()| Ok(std::io::Write::flush(&mut w)?))
+            {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => failed(&e),
+            }
+        }
+    }
+}
+
+fn fail(code: u8, e: &dyn std::fmt::Display) -> ExitCode {
+    eprintln!("esaa: error: {e}");
+    ExitCode::from(code)
+}
+
+/// Runs, writes results (also after a failure: the trace so far is kept), returns the report.
+/// `origin` is the scenario's file, which every message names.
+/// The results go into a staging folder beside `dir`, renamed over it once whole: a rerun
+/// killed mid-write leaves the previous results as they were.
+fn run_one(link: &Runs, s: &Scenario, origin: &Path, dir: &Path) -> Result<Report, ExitCode> {
+    let at = |e: &RunError| format!("{}: {e}", origin.display());
+    // Refused before the run, not after it: a folder of the user's is never written into.
+    if dir.is_dir() && !folder::only_ours(dir).unwrap_or(false) {
+        return Err(fail(
+            BAD_INPUT,
+            &format!(
+                "--out {}: holds files esaa did not write; choose another folder",
+                dir.display()
+            ),
+        ));
+    }
+    let (report, outcome) = match link.run(s) {
+        Ok(r) => r,
+        Err(e @ RunError::BadInput(_)) => return Err(fail(BAD_INPUT, &at(&e))),
+        Err(e) => return Err(fail(RUN_FAILED, &at(&e))),
+    };
+    let written = folder::Staging::beside(dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))
+        .and_then(|staging| {
+            experiment::write_results(staging.path(), s, &report, &outcome, true)?;
+            let scenario = toml::to_string(s).expect("a scenario serialises");
+            folder::replace(staging, &scenario, dir).map_err(|e| e.to_string())
+        });
+    if let Err(e) = written {
+        return Err(fail(RUN_FAILED, &e));
+    }
+    if let Some(e) = &outcome.error {
+        return Err(fail(
+            RUN_FAILED,
+            &format!(
+                "{}: {e} (trace up to the failure in {})",
+                s.name,
+                dir.display()
+            ),
+        ));
+    }
+    eprintln!("{}: results in {}", s.name, dir.display());
+    Ok(report)
+}
+
+fn paper(link: &Runs, out: &Path) -> ExitCode {
+    let mut reports = Vec::new();
+    for (i, (name, _)) in PAPER_CASES.iter().enumerate() {
+        let s = paper_case(i);
+        let origin = PathBuf::from(format!("scenarios/{name}.toml"));
+        match run_one(link, &s, &origin, &out.join(name)) {
+            Ok(r) => reports.push(r),
+            Err(code) => return code,
+        }
+    }
+    let summary = serde_json::to_string_pretty(&reports).expect("reports serialise");
+    if let Err(e) = std::fs::write(out.join("summary.json"), summary + "\n") {
+        return fail(
+            RUN_FAILED,
+            &format!("{}: {e}", out.join("summary.json").display()),
+        );
+    }
+    print_table(&reports);
+    eprintln!("summary in {}", out.join("summary.json").display());
+    ExitCode::SUCCESS
+}
+
+/// Runs a sweep's unfinished runs and writes its tables and plots; a run that failed every
+/// attempt makes it fail (exit 1) after the tables are written.
+/// Returns the runs' metrics (as [`sweep::report`]).
+fn run_sweep(
+    plan: &sweep::Sweep,
+    out: &Path,
+    link: &LinkArgs,
+) -> Result<Vec<Option<sweep::Metrics>>, ExitCode> {
+    if let Err(e) = plan.settings.validate() {
+        return Err(fail(BAD_INPUT, &e));
+    }
+    let done = match sweep::execute(plan, out, &link.coupling()) {
+        Ok(d) => d,
+        Err(e) if e.is_bad_input() => return Err(fail(BAD_INPUT, &e.to_string())),
+        Err(e) => return Err(fail(RUN_FAILED, &e.to_string())),
+    };
+    let runs = match sweep::report(plan, out) {
+        Ok(runs) => runs,
+        Err(e) => return Err(fail(RUN_FAILED, &e)),
+    };
+    eprintln!(
+        "sweep: {} runs: {} finished before, {} ran now, {} failed; results in {}",
+        plan.jobs.len(),
+        done.skipped,
+        done.ran,
+        done.failed.len(),
+        out.display()
+    );
+    if !done.failed.is_empty() {
+        let ids: Vec<&str> = done.failed.iter().map(|(id, _)| id.as_str()).collect();
+        return Err(fail(
+            RUN_FAILED,
+            &format!(
+                "runs {} failed; rerun the same command to retry them",
+                ids.join(", ")
+            ),
+        ));
+    }
+    Ok(runs)
+}
+
+fn print_table(reports: &[Report]) {
+    println!(
+        "{:<12} {:>3} {:>7} {:>12} {:>12} {:>9} {:>9} {:>8}",
+        "case", "K*", "pinned", "MSE est cm2", "MSE true cm2", "peak T", "mean T", "u rms"
+    );
+    for r in reports {
+        println!(
+            "{:<12} {:>3} {:>7} {:>12.5} {:>12.5} {:>9.4} {:>9.4} {:>8.4}",
+            r.scenario,
+            r.plan.kstar,
+            if r.plan.kstar_pinned { "yes" } else { "no" },
+            r.metrics.mse_est_cm2,
+            r.metrics.mse_true_cm2,
+            r.metrics.peak_temperature,
+            r.metrics.mean_temperature,
+            r.metrics.u_rms
+        );
+    }
+}
+
+fn phase1(file: &Path, json: bool) -> ExitCode {
+    let s = match Scenario::load(file) {
+        Ok(s) => s,
+        Err(e) => return fail(BAD_INPUT, &e),
+    };
+    match run::phase1(&s) {
+        Ok(report) => {
+            if json {
+                println!("{}", serde_json::to_string(&report).expect("serialises"));
+            } else {
+                println!("{:>3} {:>14} {:>14}  set", "k", "J*(G)", "J_k");
+                for st in &report.steps {
+                    println!(
+                        "{:>3} {:>14.6} {:>14.6}  {:?}",
+                        st.k, st.performance, st.total, st.set
+                    );
+                }
+                if let Some(f) = report.floor {
+                    let next = report.steps.len() + 1;
+                    println!("stopped: every k >= {next} has J*(G) >= {f:.6} (proven), too much");
+                }
+                println!("K* = {}", report.kstar);
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(RUN_FAILED, &format!("{}: cannot plan: {e}", file.display())),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two arguments sharing one id are not caught by clap in a release build: the value of
+    /// one goes to the other's parser.
+    #[test]
+    fn controller_and_its_timeout_are_two_options() {
+        let cli = Cli::try_parse_from([
+            "esaa",
+            "run",
+            "x.toml",
+            "--controller",
+            "nobody",
+            "--controller-timeout",
+            "3",
+        ])
+        .unwrap_or_else(|e| panic!("{e}"));
+        let Action::Run { link, .. } = cli.action else {
+            panic!("not a run");
+        };
+        assert_eq!(link.controller.as_deref(), Some("nobody"));
+        assert_eq!(link.timeouts.controller, 3.0);
+    }
+}

@@ -1,0 +1,855 @@
+//! `esaa sweep SWEEP.toml`: one base scenario over axes (seeds and any scenario field), as a
+//! grid or a list, run as concurrent co-simulations against a pool of controllers, each run's
+//! folder written atomically so that a rerun resumes; then sweep.csv, summary.json (mean,
+//! standard deviation and 95% confidence interval per group of seeds) and plots.
+
+use crate::experiment;
+use crate::folder::{self, at_path};
+
+use crate::stats::Stats;
+use esaa_cosim::closed_loop::Outcome;
+use esaa_cosim::run::Report;
+use esaa_cosim::scenario::{paper_case, read_bounded, PAPER_CASES};
+use esaa_cosim::Scenario;
+use esaa_master::{CosimOptions, Coupling, Fmus, Master};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Deserialize;
+use std::collections::{BTreeMap, VecDeque};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Runs in one sweep, at most.
+pub const MAX_RUNS: usize = 10_000;
+/// Values of one axis, at most.
+pub const MAX_VALUES: usize = 1_000;
+/// Axes, at most: more than a scenario has fields (about 50), so any more name nothing, and
+/// the grid is built in time linear in the file.
+pub const MAX_AXES: usize = 64;
+/// Co-simulations in flight, at most (each holds an FMU instance and a zenoh session).
+pub const MAX_IN_FLIGHT: usize = 64;
+/// Local controller processes, at most.
+pub const MAX_CONTROLLERS: usize = 16;
+/// Attempts beyond the first for a run that failed, at most.
+pub const MAX_RETRIES: u32 = 10;
+/// The axis that `seeds = N` adds, and the one groups are formed over.
+pub const SEED: &str = "plant.seed";
+
+/// The metrics of a run, as metrics.json names them: the columns of sweep.csv and summary.json.
+pub const METRICS: [&str; 9] = [
+    "mse_est_cm2",
+    "mse_true_cm2",
+    "peak_temperature",
+    "mean_temperature",
+    "u_rms",
+    "u_peak",
+    "kstar",
+    "saturations",
+    "wall_time_s",
+];
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    /// A scenario file, relative to the sweep file, or an embedded paper case ("paper-case4").
+    base: String,
+    #[serde(default)]
+    combine: Combine,
+    /// Adds the axis plant.seed = 1..=N, crossed with the others.
+    seeds: Option<u64>,
+    /// `"section.field" = [values]`, in the scenario file's names (plant.seed, controller.R ...).
+    #[serde(default)]
+    axes: toml::Table,
+    #[serde(default)]
+    run: Settings,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum Combine {
+    /// Every combination of the axes' values.
+    #[default]
+    Grid,
+    /// The i-th value of every axis together (all axes of one length).
+    List,
+}
+
+/// `[run]`: how the sweep runs; each may be overridden on the command line.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(default, deny_unknown_fields)]
+pub struct Settings {
+    /// Co-simulations in flight.
+    pub in_flight: usize,
+    /// Attempts beyond the first for a failed run.
+    pub retries: u32,
+    /// Local controller processes started when no network is given.
+    pub controllers: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            in_flight: 8,
+            retries: 2,
+            controllers: 2,
+        }
+    }
+}
+
+impl Settings {
+    pub fn validate(&self) -> Result<(), String> {
+        let within = |name: &str, v: usize, max: usize| {
+            if (1..=max).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("run.{name}: {v}, must be 1..={max}"))
+            }
+        };
+        within("in_flight", self.in_flight, MAX_IN_FLIGHT)?;
+        within("controllers", self.controllers, MAX_CONTROLLERS)?;
+        if self.retries > MAX_RETRIES {
+            return Err(format!(
+                "run.retries: {}, at most {MAX_RETRIES}",
+                self.retries
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One co-simulation of a sweep.
+#[derive(Clone, Debug)]
+pub struct Job {
+    /// r0000, r0001, ...: its folder under runs/.
+    pub id: String,
+    pub scenario: Scenario,
+    /// (axis, value), in the sweep's axis order, the seed included.
+    pub point: Vec<(String, toml::Value)>,
+}
+
+/// A loaded sweep: its runs and how to run them.
+pub struct Sweep {
+    pub axes: Vec<String>,
+    pub jobs: Vec<Job>,
+    pub settings: Settings,
+}
+
+/// The id of the `i`-th run: its folder under runs/.
+fn run_id(i: usize) -> String {
+    format!("r{i:04}")
+}
+
+/// The scenario of an embedded paper case by name.
+pub fn embedded(name: &str) -> Option<Scenario> {
+    PAPER_CASES
+        .iter()
+        .position(|(n, _)| *n == name)
+        .map(paper_case)
+}
+
+impl Sweep {
+    /// Reads and checks a sweep file: every run's scenario is built and validated before any
+    /// runs, and an error names the file, the run and its values, and the field.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let at = |e: String| format!("{}: {e}", path.display());
+        let text = read_bounded(path, esaa_cosim::scenario::limits::MAX_FILE).map_err(at)?;
+        let file: SweepFile = esaa_cosim::scenario::from_toml(&text).map_err(at)?;
+        file.run.validate().map_err(at)?;
+        let base_file = path.parent().unwrap_or(Path::new("")).join(&file.base);
+        let base = if base_file.is_file() {
+            Scenario::load(&base_file).map_err(|e| at(format!("base: {e}")))?
+        } else {
+            embedded(&file.base).ok_or_else(|| {
+                at(format!(
+                    "base: {} is neither a file nor a paper case",
+                    base_file.display()
+                ))
+            })?
+        };
+        if file.axes.len() > MAX_AXES {
+            return Err(at(format!(
+                "axes: {} axes, at most {MAX_AXES}",
+                file.axes.len()
+            )));
+        }
+        let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
+        for (name, values) in &file.axes {
+            let toml::Value::Array(values) = values else {
+                return Err(at(format!("axes.{name}: a list of values")));
+            };
+            if values.is_empty() || values.len() > MAX_VALUES {
+                return Err(at(format!(
+                    "axes.{name}: {} values, must be 1..={MAX_VALUES}",
+                    values.len()
+                )));
+            }
+            axes.push((name.clone(), values.clone()));
+        }
+        let points = combine(&axes, file.combine).map_err(at)?;
+        let points = match file.seeds {
+            None => points,
+            Some(n) if (1..=MAX_VALUES as u64).contains(&n) => {
+                if axes.iter().any(|(a, _)| a == SEED) {
+                    return Err(at(format!("seeds and axes.{SEED}: give one of them")));
+                }
+                axes.push((SEED.into(), Vec::new()));
+                cross_seeds(points, n).map_err(at)?
+            }
+            Some(n) => return Err(at(format!("seeds: {n}, must be 1..={MAX_VALUES}"))),
+        };
+        if points.len() > MAX_RUNS {
+            return Err(at(format!("{} runs, at most {MAX_RUNS}", points.len())));
+        }
+        let names: Vec<String> = axes.into_iter().map(|(a, _)| a).collect();
+        let jobs = points
+            .into_iter()
+            .enumerate()
+            .map(|(i, point)| {
+                let id = run_id(i);
+                let scenario = apply(&base, &id, &point)
+                    .map_err(|e| at(format!("run {id} ({}): {e}", describe(&point))))?;
+                Ok(Job {
+                    id,
+                    scenario,
+                    point,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        Ok(Self {
+            axes: names,
+            jobs,
+            settings: file.run,
+        })
+    }
+}
+
+impl Sweep {
+    /// The paper's five cases, each over noise seeds 1..=`seeds`: the axes `case` and plant.seed.
+    pub fn paper(seeds: u64, settings: Settings) -> Self {
+        let mut jobs = Vec::new();
+        for (i, (name, _)) in PAPER_CASES.iter().enumerate() {
+            let base = paper_case(i);
+            for seed in 1..=seeds {
+                let id = run_id(jobs.len());
+                let seed_point = vec![(SEED.to_string(), toml::Value::Integer(seed as i64))];
+                let scenario = apply(&base, &id, &seed_point).expect("seeds are valid");
+                let mut point = vec![("case".to_string(), toml::Value::String(name.to_string()))];
+                point.extend(seed_point);
+                jobs.push(Job {
+                    id,
+                    scenario,
+                    point,
+                });
+            }
+        }
+        Self {
+            axes: vec!["case".into(), SEED.into()],
+            jobs,
+            settings,
+        }
+    }
+}
+
+/// "a = 1, b = x": a point for messages and labels.
+pub fn describe(point: &[(String, toml::Value)]) -> String {
+    point
+        .iter()
+        .map(|(a, v)| format!("{a} = {v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+type Point = Vec<(String, toml::Value)>;
+
+/// The points of the axes, grid or list, in order (the first axis varies slowest).
+fn combine(axes: &[(String, Vec<toml::Value>)], how: Combine) -> Result<Vec<Point>, String> {
+    match how {
+        Combine::Grid => {
+            let total = axes.iter().try_fold(1usize, |acc, (_, v)| {
+                acc.checked_mul(v.len()).filter(|&t| t <= MAX_RUNS)
+            });
+            if total.is_none() {
+                return Err(format!("the grid has more than {MAX_RUNS} runs"));
+            }
+            let mut points: Vec<Point> = vec![Vec::new()];
+            for (name, values) in axes {
+                points = points
+                    .into_iter()
+                    .flat_map(|p| {
+                        values.iter().map(move |v| {
+                            let mut q = p.clone();
+                            q.push((name.clone(), v.clone()));
+                            q
+                        })
+                    })
+                    .collect();
+            }
+            Ok(points)
+        }
+        Combine::List => {
+            let len = axes.first().map_or(1, |(_, v)| v.len());
+            if let Some((name, v)) = axes.iter().find(|(_, v)| v.len() != len) {
+                return Err(format!(
+                    "axes.{name}: {} values; a list needs {len} in every axis",
+                    v.len()
+                ));
+            }
+            Ok((0..len)
+                .map(|i| {
+                    axes.iter()
+                        .map(|(a, v)| (a.clone(), v[i].clone()))
+                        .collect()
+                })
+                .collect())
+        }
+    }
+}
+
+fn cross_seeds(points: Vec<Point>, n: u64) -> Result<Vec<Point>, String> {
+    let total = points.len().saturating_mul(n as usize);
+    if total > MAX_RUNS {
+        return Err(format!("{total} runs, at most {MAX_RUNS}"));
+    }
+    Ok(points
+        .into_iter()
+        .flat_map(|p| {
+            (1..=n).map(move |seed| {
+                let mut q = p.clone();
+                q.push((SEED.into(), toml::Value::Integer(seed as i64)));
+                q
+            })
+        })
+        .collect())
+}
+
+/// The base scenario with the point's values set, named `{base}-{id}`, validated.
+pub fn apply(
+    base: &Scenario,
+    id: &str,
+    point: &[(String, toml::Value)],
+) -> Result<Scenario, String> {
+    let mut value = toml::Value::try_from(base).map_err(|e| e.to_string())?;
+    for (path, v) in point {
+        let (parents, field) = match path.rsplit_once('.') {
+            Some((p, f)) => (p.split('.').collect::<Vec<_>>(), f),
+            None => (Vec::new(), path.as_str()),
+        };
+        let mut table = value.as_table_mut().expect("a scenario is a table");
+        for key in parents {
+            table = match table.get_mut(key) {
+                Some(toml::Value::Table(t)) => t,
+                _ => return Err(format!("{path}: the scenario has no section {key}")),
+            };
+        }
+        table.insert(field.to_string(), v.clone());
+    }
+    let mut s: Scenario = value
+        .try_into()
+        .map_err(|e: toml::de::Error| e.message().to_string())?;
+    // The run's id survives a base name near the length limit (names are ASCII).
+    let keep = esaa_cosim::scenario::limits::MAX_NAME.saturating_sub(id.len() + 1);
+    s.name = format!("{}-{id}", &base.name[..base.name.len().min(keep)]);
+    s.validate()?;
+    Ok(s)
+}
+
+/// Why a sweep did not run; its runs' own failures are counted in [`Done`] instead.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// A run that cannot be made as asked (an `[fmu]` plant in process).
+    #[error("run {run}: {why}")]
+    Refused { run: String, why: String },
+    /// `--out` holds another sweep's results; nothing was touched.
+    #[error("{}: written by another sweep (other axes, values or base); choose another --out", .0.display())]
+    OtherSweep(PathBuf),
+    /// Run folders in `--out` hold finished runs of other scenarios; nothing was touched.
+    #[error("{}: runs {} hold runs of other scenarios (another sweep's); choose another --out", .folder.display(), .runs.join(", "))]
+    ForeignRuns { folder: PathBuf, runs: Vec<String> },
+    /// Reading or writing the sweep's folders (the error names the path).
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    /// The co-simulation's network or local controllers could not start.
+    #[error("{0}")]
+    Master(String),
+    /// The plant FMU could not be packaged.
+    #[error("{0}")]
+    Fmu(String),
+}
+
+impl SweepError {
+    /// Whether the input is at fault (exit 2), rather than the machine or a part of the
+    /// co-simulation (exit 1).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            Self::Refused { .. } | Self::OtherSweep(_) | Self::ForeignRuns { .. }
+        )
+    }
+}
+
+/// What became of the runs of one invocation.
+pub struct Done {
+    /// Runs already finished by an earlier invocation.
+    pub skipped: usize,
+    pub ran: usize,
+    /// Runs that failed every attempt: (id, last error).
+    pub failed: Vec<(String, String)>,
+}
+
+const PARTIAL: &str = ".partial";
+
+fn run_dir(out: &Path, id: &str) -> PathBuf {
+    out.join("runs").join(id)
+}
+
+impl Job {
+    /// The scenario as its run folder's scenario.toml holds it.
+    fn scenario_toml(&self) -> String {
+        toml::to_string(&self.scenario).expect("a scenario serialises")
+    }
+
+    /// What its folder under `out` holds: a run is finished only by its own content (its
+    /// scenario's hash and its files', in done.json), never by its folder's name.
+    fn state(&self, out: &Path) -> folder::State {
+        folder::state(
+            &run_dir(out, &self.id),
+            &folder::sha256(self.scenario_toml().as_bytes()),
+        )
+    }
+}
+
+/// The sweep's identity in out/sweep.json: a rerun into the same folder must be the same sweep.
+fn fingerprint(sweep: &Sweep) -> serde_json::Value {
+    let runs: Vec<serde_json::Value> = sweep
+        .jobs
+        .iter()
+        .map(|j| {
+            serde_json::json!({
+                "id": j.id,
+                "point": describe(&j.point),
+                "scenario": toml::to_string(&j.scenario).expect("a scenario serialises"),
+            })
+        })
+        .collect();
+    serde_json::json!({"axes": sweep.axes, "runs": runs})
+}
+
+/// Makes `out` the sweep's folder, locked for as long as the returned lock lives: new, or one
+/// this same sweep wrote before (resumed); partial run folders of an interrupted invocation are
+/// removed.
+fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, SweepError> {
+    let lock = folder::Lock::take(out)?;
+    let runs = out.join("runs");
+    std::fs::create_dir_all(&runs).map_err(|e| at_path(&runs, e))?;
+    let file = out.join("sweep.json");
+    let mine = fingerprint(sweep);
+    match std::fs::read_to_string(&file) {
+        Ok(text) => {
+            let theirs: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+            if theirs != mine {
+                return Err(SweepError::OtherSweep(file));
+            }
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let text = serde_json::to_string_pretty(&mine).expect("json") + "\n";
+            write_atomic(&file, text.as_bytes())?;
+        }
+        Err(e) => return Err(at_path(&file, e).into()),
+    }
+    for entry in std::fs::read_dir(&runs).map_err(|e| at_path(&runs, e))? {
+        let path = entry.map_err(|e| at_path(&runs, e))?.path();
+        if path
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().contains(PARTIAL))
+        {
+            std::fs::remove_dir_all(&path).map_err(|e| at_path(&path, e))?;
+        }
+    }
+    Ok(lock)
+}
+
+/// The runs still to do: a run folder that is not a finished run of its job is cleared (esaa's
+/// own files) or set aside (anything of the user's in it, said on stderr); a finished run of
+/// another scenario refuses the sweep (bad input: nothing is touched).
+fn unfinished(sweep: &Sweep, out: &Path) -> Result<Vec<usize>, SweepError> {
+    let states: Vec<folder::State> = sweep.jobs.iter().map(|j| j.state(out)).collect();
+    let foreign: Vec<String> = (sweep.jobs.iter().zip(&states))
+        .filter(|(_, s)| **s == folder::State::Foreign)
+        .map(|(j, _)| j.id.clone())
+        .collect();
+    if !foreign.is_empty() {
+        return Err(SweepError::ForeignRuns {
+            folder: out.join("runs"),
+            runs: foreign,
+        });
+    }
+    let mut todo = Vec::new();
+    for (i, (job, state)) in sweep.jobs.iter().zip(states).enumerate() {
+        let dir = run_dir(out, &job.id);
+        match state {
+            folder::State::Finished => continue,
+            folder::State::Absent => {}
+            folder::State::Damaged(why) => {
+                if folder::only_ours(&dir).unwrap_or(false) {
+                    eprintln!("{}: not finished ({why}); redoing it", job.id);
+                    std::fs::remove_dir_all(&dir).map_err(|e| at_path(&dir, e))?;
+                } else {
+                    let to = folder::set_aside(&dir).map_err(|e| at_path(&dir, e))?;
+                    eprintln!(
+                        "{}: not finished ({why}) and holds files esaa did not write: moved to {}; redoing it",
+                        job.id,
+                        to.display()
+                    );
+                }
+            }
+            folder::State::Foreign => unreachable!("refused above"),
+        }
+        todo.push(i);
+    }
+    Ok(todo)
+}
+
+/// Writes `path` whole or not at all: a file beside it, renamed over it. The error names `path`.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    std::fs::write(&tmp, bytes)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| at_path(path, e))
+}
+
+/// One attempt at each of `jobs`, run together (co-simulated; in process without `cosim`,
+/// one after another), each written into a partial folder and renamed into place.
+fn attempt(
+    jobs: &[&Job],
+    out: &Path,
+    fmus: &Fmus,
+    cosim: Option<(&Master, &CosimOptions)>,
+) -> Vec<Result<(), String>> {
+    let results: Vec<Result<(Report, Outcome), String>> = match cosim {
+        Some((master, options)) => {
+            if let Err(e) = master.revive() {
+                return jobs.iter().map(|_| Err(e.clone())).collect();
+            }
+            let paths: Result<Vec<PathBuf>, String> = jobs
+                .iter()
+                .map(|j| fmus.for_scenario(&j.scenario))
+                .collect();
+            let paths = match paths {
+                Ok(p) => p,
+                Err(e) => return jobs.iter().map(|_| Err(e.clone())).collect(),
+            };
+            let runs: Vec<(&Scenario, &Path)> = jobs
+                .iter()
+                .zip(&paths)
+                .map(|(j, p)| (&j.scenario, p.as_path()))
+                .collect();
+            master
+                .run_together(&runs, options)
+                .into_iter()
+                .map(|r| r.map_err(|e| e.to_string()))
+                .collect()
+        }
+        None => jobs
+            .iter()
+            .map(|j| {
+                esaa_cosim::run::run_in_process(&j.scenario)
+                    .map_err(|e| format!("cannot plan: {e}"))
+            })
+            .collect(),
+    };
+    jobs.iter()
+        .zip(results)
+        .map(|(job, r)| r.and_then(|(report, outcome)| write_run(job, out, &report, &outcome)))
+        .collect()
+}
+
+/// A run's results into a partial folder, renamed into place: a run folder is whole or absent.
+fn write_run(job: &Job, out: &Path, report: &Report, outcome: &Outcome) -> Result<(), String> {
+    if let Some(e) = &outcome.error {
+        return Err(e.to_string());
+    }
+    let dir = run_dir(out, &job.id);
+    let staging = folder::Staging::beside(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    experiment::write_results(staging.path(), &job.scenario, report, outcome, false)?;
+    let text = job.scenario_toml();
+    let toml_file = staging.path().join("scenario.toml");
+    std::fs::write(&toml_file, &text).map_err(|e| format!("{}: {e}", toml_file.display()))?;
+    staging
+        .commit(&text, &dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))
+}
+
+/// Runs every unfinished run of `sweep` into `out`, `in_flight` at a time, retrying failures up
+/// to `retries` times; progress and ETA on a terminal. Err: (message, bad input?).
+pub fn execute(sweep: &Sweep, out: &Path, via: &Coupling) -> Result<Done, SweepError> {
+    let settings = &sweep.settings;
+    if let Coupling::InProcess = via {
+        let refused = sweep.jobs.iter().find_map(|j| {
+            esaa_cosim::run::in_process_refusal(&j.scenario).map(|why| SweepError::Refused {
+                run: j.id.clone(),
+                why: why.to_string(),
+            })
+        });
+        if let Some(e) = refused {
+            return Err(e);
+        }
+    }
+    let _lock = prepare(sweep, out)?;
+    let todo: VecDeque<(usize, u32)> = unfinished(sweep, out)?
+        .into_iter()
+        .map(|i| (i, 0))
+        .collect();
+    let skipped = sweep.jobs.len() - todo.len();
+    if todo.is_empty() {
+        return Ok(Done {
+            skipped,
+            ran: 0,
+            failed: Vec::new(),
+        });
+    }
+    let work = tempfile::Builder::new()
+        .prefix(&folder::temp_prefix("sweep"))
+        .tempdir()
+        .map_err(|e| std::io::Error::other(format!("temporary folder: {e}")))?;
+    // Co-simulated, runs go in groups stepped together by one thread each (one lane per
+    // group and controller); in process, one run a thread.
+    let (workers, group) = match via {
+        Coupling::InProcess => (settings.in_flight, 1),
+        Coupling::Cosim { .. } => groups(settings.in_flight),
+    };
+    let cosim = match via {
+        Coupling::InProcess => None,
+        Coupling::Cosim {
+            network,
+            timeouts,
+            controller,
+        } => {
+            // With more waiting threads than CPUs, spinning waits take the cores from the
+            // other runs and zenoh's threads (8 in flight on 2 CPUs: minutes instead of 5 s);
+            // up to one per CPU they help (2 on 2: 9 500 instead of 7 000 steps/s).
+            let mut timeouts = *timeouts;
+            if workers > esaa_cosim::sched::cpus() {
+                timeouts.spin_us = 0;
+            }
+            let options = CosimOptions {
+                timeouts,
+                controller: controller.clone(),
+                progress: false,
+            };
+            // Group w steps on local child w % controllers: a child serves the groups that
+            // share it, and no more (up to `transport::ONE_IO_MAX_RUNS`, its zenoh I/O is on
+            // one thread; a group of MAX_GROUP fits).
+            let capacity = group * workers.div_ceil(settings.controllers.max(1));
+            let children = crate::link::children(settings.controllers, capacity)
+                .map_err(SweepError::Master)?;
+            let master = Master::open(network, &children).map_err(SweepError::Master)?;
+            Some((master, options))
+        }
+    };
+    // One FMU per array size, packaged before any run needs it.
+    let fmus = Fmus::new(work);
+    if cosim.is_some() {
+        for &(i, _) in &todo {
+            fmus.for_scenario(&sweep.jobs[i].scenario)
+                .map_err(SweepError::Fmu)?;
+        }
+    }
+    let bar = ProgressBar::new(todo.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed, ETA {eta} {msg}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_prefix("sweep");
+    let queue = Mutex::new(todo);
+    let failed = Mutex::new(Vec::new());
+    let ran = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|scope| {
+        for w in 0..workers {
+            // Each group on a local controller of its own where there are several.
+            let cosim = cosim.as_ref().map(|(m, o)| {
+                let mut o = o.clone();
+                if o.controller.is_none() {
+                    o.controller = m.local_controller(w);
+                }
+                (m, o)
+            });
+            let (queue, failed, ran, bar, fmus) = (&queue, &failed, &ran, &bar, &fmus);
+            scope.spawn(move || loop {
+                let batch: Vec<(usize, u32)> = {
+                    let mut queue = queue.lock().expect("not poisoned");
+                    (0..group).map_while(|_| queue.pop_front()).collect()
+                };
+                if batch.is_empty() {
+                    break;
+                }
+                let jobs: Vec<&Job> = batch.iter().map(|&(i, _)| &sweep.jobs[i]).collect();
+                let results = attempt(&jobs, out, fmus, cosim.as_ref().map(|(m, o)| (*m, o)));
+                for ((i, tries), result) in batch.into_iter().zip(results) {
+                    let job = &sweep.jobs[i];
+                    match result {
+                        Ok(()) => {
+                            ran.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            bar.inc(1);
+                        }
+                        Err(e) if tries < settings.retries => {
+                            say(
+                                bar,
+                                &format!("{}: attempt {} failed, retrying: {e}", job.id, tries + 1),
+                            );
+                            queue
+                                .lock()
+                                .expect("not poisoned")
+                                .push_back((i, tries + 1));
+                        }
+                        Err(e) => {
+                            say(
+                                bar,
+                                &format!("{}: failed after {} attempts: {e}", job.id, tries + 1),
+                            );
+                            failed
+                                .lock()
+                                .expect("not poisoned")
+                                .push((job.id.clone(), e));
+                            bar.inc(1);
+                        }
+                    }
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    Ok(Done {
+        skipped,
+        ran: ran.into_inner(),
+        failed: failed.into_inner().expect("not poisoned"),
+    })
+}
+
+/// Most runs one thread steps together (one lane); more make longer rounds, not fewer wake-ups.
+const MAX_GROUP: usize = 8;
+
+/// How co-simulated runs in flight are stepped: (threads, runs each), as few threads as
+/// groups of up to [`MAX_GROUP`] allow. Fuller groups share each round trip among more runs;
+/// on 2 CPUs (docs/benchmarks.md) 8 in flight ran 38 000 lockstep steps/s as 1 x 8 against
+/// 34 000 as 2 x 4, and 4 ran 27 000 as 1 x 4 against 20 000 as 2 x 2.
+fn groups(in_flight: usize) -> (usize, usize) {
+    let threads = in_flight.div_ceil(MAX_GROUP).max(1);
+    (threads, in_flight.div_ceil(threads))
+}
+
+/// A line on stderr above the bar; `println` would drop it where the bar is hidden (no
+/// terminal: CI logs, pipes), which is where a failure most needs saying.
+fn say(bar: &ProgressBar, line: &str) {
+    bar.suspend(|| eprintln!("{line}"));
+}
+
+/// A run's [`METRICS`] by name.
+pub type Metrics = BTreeMap<&'static str, f64>;
+
+/// A finished run's metrics (from its metrics.json), `None` for a run not finished.
+pub fn metrics_of(out: &Path, job: &Job) -> Option<Metrics> {
+    if job.state(out) != folder::State::Finished {
+        return None;
+    }
+    let text = std::fs::read_to_string(run_dir(out, &job.id).join("metrics.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    Some(
+        METRICS
+            .iter()
+            .map(|&m| (m, v.get(m).and_then(|x| x.as_f64()).unwrap_or(f64::NAN)))
+            .collect(),
+    )
+}
+
+fn csv_field(v: &toml::Value) -> String {
+    let s = match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    };
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s
+    }
+}
+
+/// Writes sweep.csv (one row per run: axes, status, metrics), summary.json (per group of seeds:
+/// mean, sd, 95% CI of each metric) and the plots into `out`; returns each run's metrics, in job
+/// order (`None`: not finished), read and checked once.
+pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>> {
+    let mut csv = String::from("run");
+    for a in &sweep.axes {
+        csv += &format!(",{a}");
+    }
+    csv += ",status";
+    for m in METRICS {
+        csv += &format!(",{m}");
+    }
+    csv.push('\n');
+    let mut groups: BTreeMap<String, (Point, Vec<Metrics>)> = BTreeMap::new();
+    let mut rows = Vec::new();
+    let all: Vec<Option<Metrics>> = sweep.jobs.iter().map(|j| metrics_of(out, j)).collect();
+    for (job, metrics) in sweep.jobs.iter().zip(all.iter().cloned()) {
+        csv += &job.id;
+        for (_, v) in &job.point {
+            csv += &format!(",{}", csv_field(v));
+        }
+        csv += if metrics.is_some() {
+            ",done"
+        } else {
+            ",missing"
+        };
+        for m in METRICS {
+            match &metrics {
+                Some(x) => csv += &format!(",{}", x[m]),
+                None => csv.push(','),
+            }
+        }
+        csv.push('\n');
+        if let Some(x) = metrics {
+            // The group: the point without its seed.
+            let point: Point = job
+                .point
+                .iter()
+                .filter(|(a, _)| a != SEED)
+                .cloned()
+                .collect();
+            let g = groups
+                .entry(describe(&point))
+                .or_insert_with(|| (point, Vec::new()));
+            g.1.push(x.clone());
+            rows.push((job, x));
+        }
+    }
+    let file = out.join("sweep.csv");
+    write_atomic(&file, csv.as_bytes())?;
+    let summary: Vec<serde_json::Value> = groups
+        .values()
+        .map(|(point, runs)| {
+            let stats: serde_json::Map<String, serde_json::Value> = METRICS
+                .iter()
+                .map(|&m| {
+                    let xs: Vec<f64> = runs.iter().map(|r| r[m]).collect();
+                    (
+                        m.to_string(),
+                        serde_json::to_value(Stats::of(&xs)).expect("json"),
+                    )
+                })
+                .collect();
+            let point: serde_json::Map<String, serde_json::Value> = point
+                .iter()
+                .map(|(a, v)| (a.clone(), serde_json::to_value(v).expect("json")))
+                .collect();
+            serde_json::json!({"point": point, "runs": runs.len(), "metrics": stats})
+        })
+        .collect();
+    let file = out.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).expect("json") + "\n";
+    write_atomic(&file, text.as_bytes())?;
+    let plots = out.join("plots");
+    std::fs::create_dir_all(&plots).map_err(|e| at_path(&plots, e))?;
+    crate::plot::sweep(&plots, &sweep.axes, &rows).map_err(|e| at_path(&plots, e))?;
+    Ok(all)
+}

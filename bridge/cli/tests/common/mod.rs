@@ -1,0 +1,24 @@
+//! The esaa binary under test, with the shared kit (esaa-testkit). Each test crate uses a part.
+#![allow(dead_code, unused_imports)]
+
+pub use esaa_testkit::{port, root, wait_for, Logged, Reap, PATIENCE};
+use std::process::Command;
+
+/// The esaa binary under test.
+pub fn esaa() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_esaa"))
+}
+
+/// `esaa controller` listening on a loopback port the system picks, with `extra` arguments:
+/// the running controller and its endpoint, read back from its log.
+pub fn controller(extra: &[&str]) -> (Logged, String) {
+    let c = Logged::spawn(
+        esaa()
+            .args(["controller", "--listen", "tcp/127.0.0.1:0"])
+            .args(extra)
+            // zenoh's threads as the command chooses them, whatever the test's environment.
+            .env_remove("ZENOH_RUNTIME"),
+    );
+    let endpoint = c.endpoint("tcp");
+    (c, endpoint)
+}

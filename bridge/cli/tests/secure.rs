@@ -1,0 +1,291 @@
+//! A secured deployment for real, with the shipped files of docs/secure: certificates by
+//! make-certs.sh, a router with mutual TLS and the access control of router.json5, a controller
+//! and masters connecting through it with peer.json5; user/password on top.
+
+use esaa_link::transport::{self, Event, Network, Security};
+use esaa_wire::{self as protocol, Message, VERSION};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::mpsc;
+use std::time::Duration;
+use zenoh::Wait;
+
+mod common;
+use common::{esaa, port, root, Logged, Reap};
+
+/// Certificates for router, controller, master and intruder in `dir/certs`.
+fn certificates(dir: &Path) -> PathBuf {
+    let certs = dir.join("certs");
+    let o = Command::new("bash")
+        .arg(format!("{}/docs/secure/make-certs.sh", root().display()))
+        .arg(&certs)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    certs
+}
+
+fn tls_args(certs: &Path, role: &str) -> Vec<String> {
+    let f = |name: &str| certs.join(name).to_string_lossy().into_owned();
+    vec![
+        "--tls-ca".into(),
+        f("ca.pem"),
+        "--tls-cert".into(),
+        f(&format!("{role}.pem")),
+        "--tls-key".into(),
+        f(&format!("{role}.key")),
+    ]
+}
+
+/// The router on a port the system picks, and its endpoint once it listens (a zenoh client
+/// fails at once without one), by the name in its certificate.
+fn router(certs: &Path, extra: &[&str]) -> (Logged, String) {
+    let child = Logged::spawn(
+        esaa()
+            .args(["router", "--listen", "tls/localhost:0", "--zenoh-config"])
+            .arg(root().join("docs/secure/router.json5"))
+            .args(tls_args(certs, "router"))
+            .args(extra),
+    );
+    let endpoint = format!("tls/localhost:{}", port(&child.endpoint("tls")));
+    (child, endpoint)
+}
+
+fn peer_config() -> String {
+    format!("{}/docs/secure/peer.json5", root().display())
+}
+
+fn controller(certs: &Path, endpoint: &str, extra: &[&str]) -> Reap {
+    Reap(
+        esaa()
+            .args([
+                "controller",
+                "--quiet",
+                "--connect",
+                endpoint,
+                "--zenoh-config",
+            ])
+            .arg(peer_config())
+            .args(tls_args(certs, "controller"))
+            .args(extra)
+            .spawn()
+            .unwrap(),
+    )
+}
+
+/// `esaa run` of a 1 s paper case 1 through the router as `role`.
+fn master(dir: &Path, certs: &Path, endpoint: &str, role: &str, extra: &[&str]) -> Output {
+    let scenario = dir.join("s.toml");
+    std::fs::write(
+        &scenario,
+        "name = \"secured\"\nduration = 1.0\n[plant]\nnoise = false\n",
+    )
+    .unwrap();
+    esaa()
+        .arg("run")
+        .arg(&scenario)
+        .args(["--connect", endpoint, "--zenoh-config"])
+        .arg(peer_config())
+        .args(tls_args(certs, role))
+        .args(["--controller-timeout", "4", "--out"])
+        .arg(dir.join(format!("out-{role}")))
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+/// An intruder with a valid certificate but no permission, posing as a controller that would
+/// answer every start with a plan and 1000 cN on every actuator.
+fn fake_controller(certs: &Path, endpoint: &str) -> std::thread::JoinHandle<usize> {
+    let net = Network {
+        connect: vec![endpoint.into()],
+        config: Some(peer_config().into()),
+        security: Security {
+            tls_ca: Some(certs.join("ca.pem")),
+            tls_cert: Some(certs.join("intruder.pem")),
+            tls_key: Some(certs.join("intruder.key")),
+            ..Security::default()
+        },
+        ..Network::default()
+    };
+    let session = transport::open(&net).unwrap();
+    std::thread::spawn(move || {
+        let _token = session
+            .liveliness()
+            .declare_token(protocol::controller_alive("default", "evil"))
+            .wait()
+            .unwrap();
+        let (tx, rx) = mpsc::channel();
+        let _s = transport::subscribe(
+            &session,
+            &protocol::controller_start("default", "evil"),
+            tx.clone(),
+        )
+        .unwrap();
+        let _m = transport::subscribe(&session, "esaa/default/run/*/to_controller", tx).unwrap();
+        let mut seen = 0;
+        while let Ok(Event::Message(bytes)) = rx.recv_timeout(Duration::from_secs(8)) {
+            seen += 1;
+            let reply = match Message::decode(&bytes) {
+                Ok(Message::Start { run, scenario, .. }) => Message::Ready {
+                    v: VERSION,
+                    run,
+                    controller: "evil".into(),
+                    lane: None,
+                    plan: esaa_cosim::run::plan_run(&scenario, scenario.steps())
+                        .unwrap()
+                        .summary,
+                },
+                Ok(Message::Measurement {
+                    run, step, nonce, ..
+                }) => Message::Command {
+                    v: VERSION,
+                    run,
+                    step,
+                    nonce,
+                    u: vec![1000.0; 10],
+                    active: vec![true; 10],
+                    y_hat: 0.0,
+                    y_ref: 0.0,
+                },
+                _ => continue,
+            };
+            let run = reply.run().to_owned();
+            let _ = session
+                .put(protocol::to_master("default", &run), reply.encode())
+                .wait();
+        }
+        seen
+    })
+}
+
+#[test]
+fn a_secured_run_works_and_outsiders_cannot_connect_or_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let certs = certificates(dir.path());
+    let (_router, endpoint) = router(&certs, &[]);
+    // The intruder poses as a controller first: the access control keeps its token and its
+    // answers from every master, which therefore finds no controller at all.
+    let fake = fake_controller(&certs, &endpoint);
+    let o = master(dir.path(), &certs, &endpoint, "master", &[]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("no free controller"), "{stderr}");
+    assert_eq!(fake.join().unwrap(), 0, "the intruder received messages");
+    // With the real controller: the run goes through the router, equal to the in-process run.
+    let _controller = controller(&certs, &endpoint, &[]);
+    let o = master(dir.path(), &certs, &endpoint, "master", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let inproc = dir.path().join("in");
+    let o2 = esaa()
+        .arg("run")
+        .arg(dir.path().join("s.toml"))
+        .args(["--in-process", "--out"])
+        .arg(&inproc)
+        .output()
+        .unwrap();
+    assert!(o2.status.success());
+    assert_eq!(
+        std::fs::read_to_string(inproc.join("trace.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        1001
+    );
+    let (a, b) = (
+        std::fs::read_to_string(inproc.join("trace.csv")).unwrap(),
+        std::fs::read_to_string(dir.path().join("out-master/trace.csv")).unwrap(),
+    );
+    assert_eq!(a, b, "the secured run differs from the in-process run");
+    // A sweep through the same router: its runs travel on lanes, which the access control
+    // lets a master and a controller use as their own run keys.
+    let sweep = dir.path().join("sweep.toml");
+    std::fs::write(
+        &sweep,
+        "base = \"s.toml\"\nseeds = 3\n[axes]\nduration = [0.2]\n",
+    )
+    .unwrap();
+    let o = esaa()
+        .arg("sweep")
+        .arg(&sweep)
+        .args(["--in-flight", "3", "--connect", &endpoint, "--zenoh-config"])
+        .arg(peer_config())
+        .args(tls_args(&certs, "master"))
+        .args(["--controller-timeout", "4", "--out"])
+        .arg(dir.path().join("sweep"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = std::fs::read_to_string(dir.path().join("sweep/sweep.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 4, "{rows}");
+    // A peer without a certificate cannot connect; one with a valid certificate but the
+    // intruder's name gets no controller.
+    let o = esaa()
+        .arg("run")
+        .arg(dir.path().join("s.toml"))
+        .args(["--connect", &endpoint, "--controller-timeout", "3", "--out"])
+        .arg(dir.path().join("nocert"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = master(dir.path(), &certs, &endpoint, "intruder", &[]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn a_wrong_password_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let certs = certificates(dir.path());
+    let users = dir.path().join("users.txt");
+    std::fs::write(&users, "master:right-horse\ncontroller:battery-staple\n").unwrap();
+    for (name, text) in [
+        ("master.pw", "right-horse\n"),
+        ("controller.pw", "battery-staple\n"),
+        ("wrong.pw", "wrong\n"),
+    ] {
+        std::fs::write(dir.path().join(name), text).unwrap();
+    }
+    let (_router, endpoint) = router(&certs, &["--users", users.to_str().unwrap()]);
+    let pw = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
+    let _controller = controller(
+        &certs,
+        &endpoint,
+        &[
+            "--user",
+            "controller",
+            "--password-file",
+            &pw("controller.pw"),
+        ],
+    );
+    let o = master(
+        dir.path(),
+        &certs,
+        &endpoint,
+        "master",
+        &["--user", "master", "--password-file", &pw("master.pw")],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = master(
+        dir.path(),
+        &certs,
+        &endpoint,
+        "master",
+        &["--user", "master", "--password-file", &pw("wrong.pw")],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

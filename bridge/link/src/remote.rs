@@ -1,0 +1,682 @@
+//! The master's end of the Zenoh link (protocol version 2): a [`ControllerLink`] that picks a
+//! controller (the first free one, or the one named), starts a run on it and exchanges
+//! measurement(k) -> command(k) on the run's own keys, noticing at once when the controller goes
+//! away (its liveliness token disappears) and within `command_timeout` when it goes silent.
+//!
+//! Every message is untrusted. A `ready` must be a plausible plan for the scenario; a command
+//! must be for the step asked, after it was asked, with the active set the plan gives for that
+//! time and zero force on every inactive actuator. Commands for other steps are ignored; a
+//! second, different command for a step already applied fails the run (an injected message).
+//! An `error` is advisory: the run fails with its text only if no command follows in time, so a
+//! forged one cannot end a run.
+
+use crate::lane::{Lanes, Seat, LINGER};
+use crate::transport::{self, Event};
+use esaa_cosim::contract::{ControllerLink, Error, Reply};
+use esaa_cosim::Scenario;
+use esaa_wire::{
+    self as protocol, bounded, ErrorCode, Message, PlanSummary, PlantInfo, Window, VERSION,
+};
+use std::sync::{mpsc, Arc, Mutex};
+use std::time::{Duration, Instant};
+use zenoh::liveliness::LivelinessToken;
+use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::{Session, Wait};
+
+/// Why a run could not start: a controller refused it (its text and code), or none could be
+/// reached or it failed.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    #[error("the controller refused the run: {0}")]
+    Refused(String, ErrorCode),
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl From<String> for StartError {
+    fn from(s: String) -> Self {
+        StartError::Failed(s)
+    }
+}
+
+/// How long the master waits, s: for a controller to appear, for its plan, for each command.
+/// The one home of these defaults, the command line's included.
+#[derive(Clone, Copy, Debug)]
+pub struct Timeouts {
+    /// Seconds to wait for a controller peer to appear.
+    pub controller: f64,
+    /// Seconds to wait for the controller's plan.
+    pub plan: f64,
+    /// Seconds without a command after which the controller counts as dead.
+    pub command: f64,
+    /// Microseconds to busy-wait for each command before sleeping (0: sleep at once). A
+    /// sleeping thread takes 50-200 us to wake on a small machine, longer than the round trip;
+    /// the spin costs up to that much CPU per step. Off when this process may use one CPU
+    /// only (taskset): the spin would then hold the core the controller needs.
+    pub spin_us: u32,
+}
+
+impl Timeouts {
+    pub const DEFAULT: Timeouts = Timeouts {
+        controller: 20.0,
+        plan: 300.0,
+        command: 1.0,
+        spin_us: SPIN_US,
+    };
+}
+
+/// The default spin (see `bench/cosim.sh` and docs/benchmarks.md for the measurements).
+const SPIN_US: u32 = 5000;
+
+impl Default for Timeouts {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// The master's spin for a setting of `us`: none where this process may run on one CPU only
+/// (pinned with the controller on one core, spinning doubled the step time, 57 -> 113 us).
+fn spin_window(us: u32) -> Duration {
+    if esaa_cosim::sched::cpus() > 1 {
+        Duration::from_micros(us.into())
+    } else {
+        Duration::ZERO
+    }
+}
+
+fn duration(s: f64) -> Duration {
+    Duration::from_secs_f64(s)
+}
+
+pub struct RemoteController {
+    run: String,
+    /// The controller serving this run.
+    cid: String,
+    events: mpsc::Receiver<Event>,
+    publisher: Publisher<'static>,
+    command_timeout: Duration,
+    spin: Duration,
+    /// The plan's windows, to check each command's active set.
+    windows: Vec<Window>,
+    dt: f64,
+    /// The last command applied: (step, nonce, forces, flags), to tell a repeat from an
+    /// injected conflict.
+    applied: Option<(u64, u64, Vec<f64>, Vec<bool>)>,
+    stopped: bool,
+    /// The run's place on a lane, when its measurements and commands travel on one.
+    seat: Option<Seat>,
+    /// The measurement awaiting its command.
+    asked: Option<Asked>,
+    // Kept alive for the run; dropped (undeclared) before the session.
+    _token: LivelinessToken,
+    _subscribers: (Subscriber<()>, Registration),
+    session: Session,
+}
+
+/// Most controller tokens remembered while one controller plans (more are dropped).
+const MAX_SEEN: usize = 1024;
+
+/// A controller's answer to a start.
+enum Offer {
+    Planned(PlanSummary, Option<String>),
+    Busy,
+    Gone,
+}
+
+/// A measurement sent, awaiting its command.
+struct Asked {
+    k: u64,
+    t: f64,
+    nonce: u64,
+    /// The command timeout runs out.
+    deadline: Instant,
+    /// On a lane: when to send the round without the runs still missing from it.
+    hurry: Option<Instant>,
+}
+
+/// What every run of a master shares: its session and namespace, and one watch on the
+/// controllers' liveliness tokens. A liveliness subscriber per run, declared and undeclared as
+/// runs came and went, made a zenoh 1.10 router drop the controller's token from the other runs
+/// of the same client session now and then, mid-run (and so fail them); one per session does not.
+pub struct Hub {
+    pub session: Session,
+    pub ns: String,
+    watch: Watch,
+}
+
+impl Hub {
+    pub fn new(session: &Session, ns: &str) -> Result<Self, String> {
+        Ok(Self {
+            session: session.clone(),
+            ns: ns.into(),
+            watch: Watch::new(session, ns)?,
+        })
+    }
+}
+
+/// The controllers' tokens: which are alive, and the runs to tell of each change.
+struct Watch {
+    state: Arc<Mutex<WatchState>>,
+    _subscriber: Subscriber<()>,
+}
+
+#[derive(Default)]
+struct WatchState {
+    alive: std::collections::BTreeSet<String>,
+    runs: Vec<(u64, mpsc::Sender<Event>)>,
+    next: u64,
+}
+
+impl Watch {
+    fn new(session: &Session, ns: &str) -> Result<Self, String> {
+        let state: Arc<Mutex<WatchState>> = Arc::default();
+        let fan = state.clone();
+        let subscriber =
+            transport::on_liveliness(session, &protocol::controllers_alive(ns), move |event| {
+                let mut st = fan.lock().unwrap_or_else(|p| p.into_inner());
+                match &event {
+                    Event::Alive(k) => st.alive.insert(k.clone()),
+                    Event::Gone(k) => st.alive.remove(k),
+                    _ => return,
+                };
+                for (_, tx) in &st.runs {
+                    let _ = tx.send(event.clone());
+                }
+            })?;
+        Ok(Self {
+            state,
+            _subscriber: subscriber,
+        })
+    }
+
+    /// Tells `tx` of every controller alive now, then of each change, until the registration
+    /// is dropped.
+    fn register(&self, tx: mpsc::Sender<Event>) -> Registration {
+        let mut st = self.state.lock().unwrap_or_else(|p| p.into_inner());
+        for key in &st.alive {
+            let _ = tx.send(Event::Alive(key.clone()));
+        }
+        let id = st.next;
+        st.next += 1;
+        st.runs.push((id, tx));
+        Registration {
+            id,
+            state: self.state.clone(),
+        }
+    }
+}
+
+/// A run's place in the [`Watch`]; dropping it ends the run's notices.
+struct Registration {
+    id: u64,
+    state: Arc<Mutex<WatchState>>,
+}
+
+impl Drop for Registration {
+    fn drop(&mut self) {
+        let mut st = self.state.lock().unwrap_or_else(|p| p.into_inner());
+        st.runs.retain(|(id, _)| *id != self.id);
+    }
+}
+
+/// Pause before offering a run again to controllers that were all busy.
+const BUSY_RETRY: Duration = Duration::from_millis(200);
+
+/// 128 random bits: a run id nobody can guess before the run starts.
+fn new_run_id() -> String {
+    format!("{:032x}", rand::random::<u128>())
+}
+
+/// Whether `active` is the plan's active set at time t (true within half a step of a window's
+/// edge, where the controller's switch may fall on either step). Allocation-free: it runs
+/// every step.
+fn planned_active(windows: &[Window], t: f64, dt: f64, active: &[bool]) -> bool {
+    let near = |edge: f64| (t - edge).abs() < 0.5 * dt + 1e-9 * t.abs().max(1.0);
+    if windows.iter().any(|w| near(w.t_on) || near(w.t_off)) {
+        return true;
+    }
+    let on_at = |i: usize| {
+        windows
+            .iter()
+            .any(|w| w.t_on <= t && t < w.t_off && w.set.contains(&(i + 1)))
+    };
+    active.iter().enumerate().all(|(i, &a)| a == on_at(i))
+}
+
+impl RemoteController {
+    /// Picks a controller (`choice`, or the first to accept) on the hub's namespace, starts the
+    /// run there and waits for its plan; all bounded by `timeouts`. The session may
+    /// serve other runs at the same time. With `lanes` (and a lane size), the run steps on a
+    /// lane it shares with up to that many runs on the same controller instead of on its own
+    /// keys.
+    pub fn start(
+        hub: &Hub,
+        scenario: &Scenario,
+        plant: PlantInfo,
+        timeouts: &Timeouts,
+        choice: Option<&str>,
+        lanes: Option<(&Lanes, usize)>,
+    ) -> Result<(Self, PlanSummary), StartError> {
+        if let Some(name) = choice {
+            protocol::check_id(name).map_err(|e| format!("--controller: {e}"))?;
+        }
+        let (session, ns) = (&hub.session, hub.ns.as_str());
+        let run = new_run_id();
+        let (tx, events) = mpsc::channel();
+        let messages = transport::subscribe(session, &protocol::to_master(ns, &run), tx.clone())?;
+        let controllers = hub.watch.register(tx.clone());
+        let token = session
+            .liveliness()
+            .declare_token(protocol::master_alive(ns, &run))
+            .wait()
+            .map_err(|e| format!("liveliness token: {e}"))?;
+        let publisher = transport::lockstep_publisher(session, protocol::to_controller(ns, &run))?;
+        let start = Message::Start {
+            v: VERSION,
+            run: run.clone(),
+            plant,
+            scenario: Box::new(Scenario {
+                // The master's own business: FMU path and preload libraries stay here.
+                fmu: Default::default(),
+                ..scenario.clone()
+            }),
+            lane: None,
+        };
+        let mut link = Self {
+            run,
+            cid: String::new(),
+            events,
+            publisher,
+            command_timeout: duration(timeouts.command),
+            spin: spin_window(timeouts.spin_us),
+            windows: Vec::new(),
+            dt: scenario.dt,
+            applied: None,
+            stopped: false,
+            seat: None,
+            asked: None,
+            _token: token,
+            _subscribers: (messages, controllers),
+            session: session.clone(),
+        };
+        let plan = link.claim(ns, start, scenario, timeouts, choice, lanes)?;
+        if let Some(seat) = &link.seat {
+            seat.join(tx);
+        }
+        link.windows = plan.sets.clone();
+        Ok((link, plan))
+    }
+
+    /// Offers the run to the controllers as they appear until one plans it.
+    fn claim(
+        &mut self,
+        ns: &str,
+        mut start: Message,
+        scenario: &Scenario,
+        timeouts: &Timeouts,
+        choice: Option<&str>,
+        lanes: Option<(&Lanes, usize)>,
+    ) -> Result<PlanSummary, StartError> {
+        let deadline = Instant::now() + duration(timeouts.controller);
+        let mut waiting: Vec<String> = Vec::new();
+        let mut busy: Vec<String> = Vec::new();
+        // Tokens that came and went while a controller was being asked: looked at next.
+        let mut seen: Vec<Event> = Vec::new();
+        loop {
+            while let Some(cid) = waiting.pop() {
+                let seat = lanes
+                    .map(|(lanes, size)| lanes.seat(&cid, &self.run, size))
+                    .transpose()?;
+                if let Message::Start { lane, .. } = &mut start {
+                    *lane = seat.as_ref().map(|s| s.lane().to_owned());
+                }
+                self.session
+                    .put(protocol::controller_start(ns, &cid), start.encode())
+                    .wait()
+                    .map_err(|e| format!("publish: {e}"))?;
+                let offer =
+                    self.wait_for_ready(&cid, scenario, duration(timeouts.plan), &mut seen)?;
+                match offer {
+                    Offer::Planned(plan, lane) => {
+                        self.cid = cid;
+                        // On the lane only if the controller says it serves it there.
+                        self.seat = seat.filter(|s| lane.as_deref() == Some(s.lane()));
+                        return Ok(plan);
+                    }
+                    Offer::Busy => busy.push(cid),
+                    // Offered again only if its token comes back.
+                    Offer::Gone => {}
+                }
+            }
+            // All known controllers busy: offer the run to them again shortly.
+            let retry = if busy.is_empty() {
+                deadline
+            } else {
+                (Instant::now() + BUSY_RETRY).min(deadline)
+            };
+            let left = retry.saturating_duration_since(Instant::now());
+            let next = if seen.is_empty() {
+                self.events.recv_timeout(left)
+            } else {
+                Ok(seen.remove(0))
+            };
+            match next {
+                Ok(Event::Alive(key)) => {
+                    let Some(cid) = protocol::controller_of(&key) else {
+                        continue;
+                    };
+                    let known = busy.iter().chain(&waiting).any(|b| b == cid);
+                    if choice.is_none_or(|c| c == cid) && !known {
+                        waiting.push(cid.to_owned());
+                    }
+                }
+                Ok(Event::Gone(key)) => {
+                    // A dead controller is never offered the run again (it would not answer).
+                    if let Some(cid) = protocol::controller_of(&key) {
+                        busy.retain(|b| b != cid);
+                        waiting.retain(|w| w != cid);
+                    }
+                }
+                Ok(_) => continue,
+                Err(_) if Instant::now() < deadline => waiting = std::mem::take(&mut busy),
+                Err(_) => {
+                    let whom = choice.map_or("free controller".to_string(), |c| {
+                        format!("controller {c:?}")
+                    });
+                    let seen = if busy.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({} busy)", busy.len())
+                    };
+                    return Err(StartError::Failed(format!(
+                        "no {whom} on namespace {ns:?} after {:.1} s{seen} (is esaa-controller running, and are the endpoints right?)",
+                        timeouts.controller
+                    )));
+                }
+            }
+        }
+    }
+
+    /// What `cid` made of the run's start: its plan and the lane it serves the run on, busy, or
+    /// gone. Other controllers' tokens seen meanwhile are kept in `events`, in order, for the
+    /// caller's next offers.
+    fn wait_for_ready(
+        &mut self,
+        cid: &str,
+        scenario: &Scenario,
+        timeout: Duration,
+        others: &mut Vec<Event>,
+    ) -> Result<Offer, StartError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match self.events.recv_timeout(left) {
+                Ok(Event::Message(bytes)) => match Message::decode(&bytes) {
+                    Ok(Message::Ready {
+                        run,
+                        controller,
+                        plan,
+                        lane,
+                        ..
+                    }) if run == self.run && controller == cid => {
+                        esaa_cosim::summary::plausible(&plan, scenario).map_err(|e| {
+                            StartError::Failed(format!(
+                                "controller {cid}: an implausible plan: {e}"
+                            ))
+                        })?;
+                        return Ok(Offer::Planned(plan, lane));
+                    }
+                    Ok(Message::Error {
+                        run, code, message, ..
+                    }) if run == self.run => {
+                        if code == ErrorCode::Busy {
+                            return Ok(Offer::Busy);
+                        }
+                        return Err(StartError::Refused(bounded(&message), code));
+                    }
+                    _ => continue,
+                },
+                Ok(Event::Gone(key)) if protocol::controller_of(&key) == Some(cid) => {
+                    return Ok(Offer::Gone)
+                }
+                // Bounded: tokens come from the network.
+                Ok(e @ (Event::Alive(_) | Event::Gone(_))) if others.len() < MAX_SEEN => {
+                    others.push(e)
+                }
+                Ok(_) => continue,
+                Err(_) => {
+                    return Err(StartError::Failed(format!(
+                        "no plan from controller {cid} after {:.0} s",
+                        timeout.as_secs_f64()
+                    )))
+                }
+            }
+        }
+    }
+
+    /// The id of the controller serving this run.
+    pub fn controller(&self) -> &str {
+        &self.cid
+    }
+
+    fn send(&self, m: &Message) -> Result<(), String> {
+        self.publisher
+            .put(m.encode())
+            .wait()
+            .map_err(|e| format!("publish: {e}"))
+    }
+
+    /// Tells the controller the run is over (also done on drop).
+    pub fn stop(&mut self) {
+        // Off the lane at once: its later rounds go without this run.
+        self.seat = None;
+        if !self.stopped {
+            self.stopped = true;
+            let _ = self.send(&Message::Stop {
+                v: VERSION,
+                run: self.run.clone(),
+            });
+        }
+    }
+
+    /// Checks a command for step k at t against the plan; `None` if acceptable.
+    fn check_command(&self, t: f64, u: &[f64], active: &[bool]) -> Option<String> {
+        if u.iter().any(|v| !v.is_finite()) {
+            return Some("a force is not finite".into());
+        }
+        if u.iter().zip(active).any(|(&f, &on)| !on && f != 0.0) {
+            return Some("force on an inactive actuator".into());
+        }
+        if planned_active(&self.windows, t, self.dt, active) {
+            None
+        } else {
+            Some("its active set is not the plan's for this time".into())
+        }
+    }
+}
+
+impl Drop for RemoteController {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+impl RemoteController {
+    /// The next event before `deadline`: polled for up to `spin`, then waited for asleep.
+    fn next_event(&self, deadline: Instant) -> Option<Event> {
+        let spun = Instant::now()
+            + self
+                .spin
+                .min(deadline.saturating_duration_since(Instant::now()));
+        loop {
+            match self.events.try_recv() {
+                Ok(e) => return Some(e),
+                Err(mpsc::TryRecvError::Disconnected) => return None,
+                Err(mpsc::TryRecvError::Empty) if Instant::now() < spun => std::thread::yield_now(),
+                Err(mpsc::TryRecvError::Empty) => break,
+            }
+        }
+        let left = deadline.saturating_duration_since(Instant::now());
+        self.events.recv_timeout(left).ok()
+    }
+}
+
+impl ControllerLink for RemoteController {
+    fn end(&mut self) {
+        self.stop();
+    }
+
+    fn ask(&mut self, k: u64, t: f64, y: f64) -> Result<(), Error> {
+        // 53 bits: exact as a JSON number in every language.
+        let nonce = rand::random::<u64>() >> 11;
+        match &self.seat {
+            Some(seat) => seat.submit(protocol::Measured {
+                run: self.run.clone(),
+                step: k,
+                nonce,
+                t,
+                y,
+            })?,
+            None => self.send(&Message::Measurement {
+                v: VERSION,
+                run: self.run.clone(),
+                step: k,
+                nonce,
+                t,
+                y,
+            })?,
+        }
+        let now = Instant::now();
+        self.asked = Some(Asked {
+            k,
+            t,
+            nonce,
+            deadline: now + self.command_timeout,
+            hurry: self.seat.as_ref().map(|_| now + LINGER),
+        });
+        Ok(())
+    }
+
+    fn answer(&mut self, reply: &mut Reply) -> Result<(), Error> {
+        let Some(Asked {
+            k,
+            t,
+            nonce: asked,
+            deadline,
+            mut hurry,
+        }) = self.asked.take()
+        else {
+            return Err("no measurement asked".into());
+        };
+        let mut advisory: Option<String> = None;
+        loop {
+            let event = match self.next_event(hurry.map_or(deadline, |h| h.min(deadline))) {
+                Some(e) => e,
+                None if hurry.is_some() && Instant::now() < deadline => {
+                    hurry = None;
+                    if let Some(seat) = &self.seat {
+                        seat.hurry()?;
+                    }
+                    continue;
+                }
+                None => {
+                    return Err(match advisory {
+                        Some(m) => format!("the controller stopped the run: {m}").into(),
+                        None => format!(
+                            "no command from the controller within {:.3} s",
+                            self.command_timeout.as_secs_f64()
+                        )
+                        .into(),
+                    })
+                }
+            };
+            let m = match event {
+                Event::Message(bytes) => match Message::decode(&bytes) {
+                    Ok(m) => m,
+                    Err(_) => continue,
+                },
+                Event::Decoded(m) => *m,
+                Event::Gone(key) if protocol::controller_of(&key) == Some(self.cid.as_str()) => {
+                    return Err(
+                        "the controller went away (its liveliness token was dropped)".into(),
+                    )
+                }
+                _ => continue,
+            };
+            match m {
+                Message::Command {
+                    run,
+                    step,
+                    nonce,
+                    u,
+                    active,
+                    y_hat,
+                    y_ref,
+                    ..
+                } if run == self.run => {
+                    if step != k || nonce != asked {
+                        // Without the nonce it answers nothing we asked: ignored. With it, a
+                        // repeat of the last step is harmless, a different one injected.
+                        if let Some((s, n, au, aa)) = &self.applied {
+                            if *s == step && *n == nonce && (au != &u || aa != &active) {
+                                return Err(format!(
+                                    "two different commands for step {step}: an injected message (secure the network: docs/protocol.md)"
+                                )
+                                .into());
+                            }
+                        }
+                        continue; // early or stale: never applied
+                    }
+                    if u.len() != reply.u.len() || active.len() != reply.active.len() {
+                        return Err(format!(
+                            "malformed command: {} forces, {} flags (expected {})",
+                            u.len(),
+                            active.len(),
+                            reply.u.len()
+                        )
+                        .into());
+                    }
+                    if let Some(why) = self.check_command(t, &u, &active) {
+                        return Err(format!("command for step {k} refused: {why}").into());
+                    }
+                    reply.u.copy_from_slice(&u);
+                    reply.active.copy_from_slice(&active);
+                    reply.y_hat = y_hat;
+                    reply.y_ref = y_ref;
+                    self.applied = Some((k, asked, u, active));
+                    return Ok(());
+                }
+                Message::Error { run, message, .. } if run == self.run => {
+                    advisory = Some(bounded(&message));
+                }
+                _ => continue,
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_spin_when_pinned_to_one_cpu() {
+        // available_parallelism reads the calling thread's affinity: pin this thread alone.
+        // SAFETY: plain libc calls on a zeroed cpu_set_t owned by this frame, for this thread.
+        let (mut before, mut one): (libc::cpu_set_t, libc::cpu_set_t) =
+            unsafe { (std::mem::zeroed(), std::mem::zeroed()) };
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        assert_eq!(unsafe { libc::sched_getaffinity(0, size, &mut before) }, 0);
+        let first = (0..libc::CPU_SETSIZE as usize)
+            .find(|&c| unsafe { libc::CPU_ISSET(c, &before) })
+            .expect("some CPU");
+        unsafe { libc::CPU_SET(first, &mut one) };
+        assert_eq!(unsafe { libc::sched_setaffinity(0, size, &one) }, 0);
+        let pinned = spin_window(5000);
+        assert_eq!(unsafe { libc::sched_setaffinity(0, size, &before) }, 0);
+        assert_eq!(pinned, Duration::ZERO);
+        if unsafe { libc::CPU_COUNT(&before) } > 1 {
+            assert_eq!(spin_window(5000), Duration::from_micros(5000));
+        }
+    }
+}

@@ -1,0 +1,695 @@
+//! The wire protocol between a co-simulation master and a controller peer: one schema, in
+//! serde, versioned, documented for other implementations (the Python master) in
+//! docs/protocol.md, with its threat model.
+//!
+//! Version 2 is addressed. Each controller has an identity `cid` in its liveliness token
+//! [`controller_alive`] and its start key [`controller_start`]; a master picks one, sends its
+//! `start` there, and from then on master and controller talk on the keys of that run alone
+//! ([`to_controller`], [`to_master`]), the master holding the run's token [`master_alive`]. Ids
+//! are short words ([`check_id`]) and every message is at most [`MAX_MESSAGE`] bytes, so no key
+//! or echo can be made large.
+
+pub use esaa_cosim::summary::{one_based, windows, Phase1, Phase1Step, PlanSummary, Window};
+use esaa_cosim::Scenario;
+use serde::{Deserialize, Serialize};
+
+/// Bumped on any change a peer of the previous version would misread.
+pub const VERSION: u32 = 2;
+
+/// Largest message either side reads, bytes (a `start` with its scenario is about 2 KB).
+pub const MAX_MESSAGE: usize = 64 * 1024;
+
+/// Longest controller or run id.
+pub const MAX_ID: usize = 64;
+
+/// A controller or run id: 1..=64 of `A-Z a-z 0-9 _ -` (a key chunk, safe to echo).
+pub fn check_id(id: &str) -> Result<(), String> {
+    if !id.is_empty()
+        && id.len() <= MAX_ID
+        && id
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+    {
+        Ok(())
+    } else {
+        Err(format!(
+            "{}: not an id (1 to {MAX_ID} of A-Z a-z 0-9 _ -)",
+            bounded(id)
+        ))
+    }
+}
+
+/// Characters of untrusted text that logs and error messages show at most.
+pub const SHOWN: usize = 80;
+
+/// At most [`SHOWN`] characters of untrusted text, for logs and error messages.
+pub fn bounded(text: &str) -> String {
+    if text.chars().count() <= SHOWN {
+        format!("{text:?}")
+    } else {
+        let head: String = text.chars().take(SHOWN).collect();
+        format!("{head:?}... ({} bytes)", text.len())
+    }
+}
+
+/// The head of an untrusted message (its first [`SHOWN`] bytes, as text), as [`bounded`] shows it.
+pub fn bounded_head(bytes: &[u8]) -> String {
+    bounded(&String::from_utf8_lossy(&bytes[..bytes.len().min(SHOWN)]))
+}
+
+/// A controller's liveliness token: present while it serves.
+pub fn controller_alive(namespace: &str, cid: &str) -> String {
+    format!("esaa/{namespace}/controller/{cid}/alive")
+}
+
+/// Every controller's token in a namespace.
+pub fn controllers_alive(namespace: &str) -> String {
+    format!("esaa/{namespace}/controller/*/alive")
+}
+
+/// The controller id of a [`controller_alive`] key.
+pub fn controller_of(key: &str) -> Option<&str> {
+    let rest = key.strip_prefix("esaa/")?;
+    let (_ns, rest) = rest.split_once("/controller/")?;
+    let cid = rest.strip_suffix("/alive")?;
+    check_id(cid).ok().map(|()| cid)
+}
+
+/// Where a controller takes `start` messages.
+pub fn controller_start(namespace: &str, cid: &str) -> String {
+    format!("esaa/{namespace}/controller/{cid}/start")
+}
+
+/// Master -> controller, one run.
+pub fn to_controller(namespace: &str, run: &str) -> String {
+    format!("esaa/{namespace}/run/{run}/to_controller")
+}
+
+/// Controller -> master, one run.
+pub fn to_master(namespace: &str, run: &str) -> String {
+    format!("esaa/{namespace}/run/{run}/to_master")
+}
+
+/// The master's liveliness token of a run.
+pub fn master_alive(namespace: &str, run: &str) -> String {
+    format!("esaa/{namespace}/run/{run}/master")
+}
+
+/// Every master's token in a namespace, for the controller's watch.
+pub fn masters_alive(namespace: &str) -> String {
+    format!("esaa/{namespace}/run/*/master")
+}
+
+/// The run id of a [`master_alive`] key.
+pub fn run_of(key: &str) -> Option<&str> {
+    let rest = key.strip_prefix("esaa/")?;
+    let (_ns, rest) = rest.split_once("/run/")?;
+    let run = rest.strip_suffix("/master")?;
+    check_id(run).ok().map(|()| run)
+}
+
+/// Master -> controller, the measurements of every run of one lane (a master's runs on one
+/// controller that travel together: one message, one wake-up, for many runs).
+pub fn lane_to_controller(namespace: &str, cid: &str, lane: &str) -> String {
+    format!("esaa/{namespace}/controller/{cid}/lane/{lane}/to_controller")
+}
+
+/// Every lane's measurements to one controller, for its one subscriber.
+pub fn lanes_to_controller(namespace: &str, cid: &str) -> String {
+    format!("esaa/{namespace}/controller/{cid}/lane/*/to_controller")
+}
+
+/// Controller -> master, the commands of one lane.
+pub fn lane_to_master(namespace: &str, cid: &str, lane: &str) -> String {
+    format!("esaa/{namespace}/controller/{cid}/lane/{lane}/to_master")
+}
+
+/// The lane id of a [`lane_to_controller`] key.
+pub fn lane_of(key: &str) -> Option<&str> {
+    let rest = key.strip_prefix("esaa/")?;
+    let (_ns, rest) = rest.split_once("/controller/")?;
+    let (_cid, rest) = rest.split_once("/lane/")?;
+    let lane = rest.strip_suffix("/to_controller")?;
+    check_id(lane).ok().map(|()| lane)
+}
+
+/// Version 1's keys, only to answer a version-1 master with a clear refusal.
+pub mod v1 {
+    pub fn to_controller(namespace: &str) -> String {
+        format!("esaa/{namespace}/to_controller")
+    }
+
+    pub fn to_master(namespace: &str) -> String {
+        format!("esaa/{namespace}/to_master")
+    }
+}
+
+/// What the master tells the controller about the plant it runs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlantInfo {
+    /// Number of force inputs.
+    pub actuators: usize,
+    /// Communication step, s.
+    pub dt: f64,
+    /// Steps the run will take.
+    pub steps: u64,
+    /// Model name from the FMU's description (information only).
+    pub model: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum Message {
+    /// Master -> controller: begin a run. The scenario's plant section is the controller's
+    /// model of the plant; `plant` describes the plant actually simulated.
+    Start {
+        v: u32,
+        run: String,
+        plant: PlantInfo,
+        scenario: Box<Scenario>,
+        /// The lane the run's measurements will come on (and its commands go back on)
+        /// instead of the run's own keys.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lane: Option<String>,
+    },
+    /// Controller -> master: planned and ready for step 0.
+    Ready {
+        v: u32,
+        run: String,
+        /// The controller's id, as in its token.
+        controller: String,
+        /// The start's lane, echoed when the controller serves the run on it (a controller
+        /// without lanes leaves it out, and the run stays on its own keys).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lane: Option<String>,
+        #[serde(flatten)]
+        plan: PlanSummary,
+    },
+    /// Master -> controller: the measurement of step k at t = t0 + k dt.
+    Measurement {
+        v: u32,
+        run: String,
+        step: u64,
+        /// Fresh random for each measurement; the command must echo it, so a command forged
+        /// before the measurement was seen cannot be taken for its answer.
+        nonce: u64,
+        t: f64,
+        y: f64,
+    },
+    /// Controller -> master: the forces for step k, the active set, the estimate and reference.
+    Command {
+        v: u32,
+        run: String,
+        step: u64,
+        /// The nonce of the measurement it answers.
+        nonce: u64,
+        u: Vec<f64>,
+        active: Vec<bool>,
+        y_hat: f64,
+        y_ref: f64,
+    },
+    /// Master -> controller: the run is over (finished or abandoned). Advisory: the run ends
+    /// for good when the master's token goes away.
+    Stop { v: u32, run: String },
+    /// Either way: the run cannot go on; `step` when it concerns one.
+    Error {
+        v: u32,
+        run: String,
+        step: Option<u64>,
+        #[serde(default)]
+        code: ErrorCode,
+        message: String,
+    },
+}
+
+/// Why a controller refused or ended a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorCode {
+    /// At capacity: try another controller or later.
+    Busy,
+    /// The scenario fails validation or does not fit the plant described.
+    BadScenario,
+    /// Valid, but Phase 1 / Phase 2 / a gain could not be computed.
+    CannotPlan,
+    /// Planning exceeded the controller's time budget.
+    Budget,
+    /// The peer speaks another protocol version.
+    Version,
+    /// Anything else (a measurement the tick refused, ...).
+    #[default]
+    Other,
+}
+
+/// Why bytes are not a message this peer takes.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum DecodeError {
+    #[error("message of {0} bytes, more than {MAX_MESSAGE}")]
+    TooLarge(usize),
+    #[error("malformed message ({reason}): {head}")]
+    Malformed { reason: String, head: String },
+    #[error("protocol version {got} received, this peer speaks version {VERSION}")]
+    Version {
+        got: u32,
+        /// The sender's run id, when it is a valid id.
+        run: Option<String>,
+        /// The message type, when it had one.
+        kind: Option<String>,
+    },
+    #[error("bad run id: {0}")]
+    Id(String),
+}
+
+impl Message {
+    pub fn run(&self) -> &str {
+        match self {
+            Message::Start { run, .. }
+            | Message::Ready { run, .. }
+            | Message::Measurement { run, .. }
+            | Message::Command { run, .. }
+            | Message::Stop { run, .. }
+            | Message::Error { run, .. } => run,
+        }
+    }
+
+    /// The `type` of the message.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Message::Start { .. } => "start",
+            Message::Ready { .. } => "ready",
+            Message::Measurement { .. } => "measurement",
+            Message::Command { .. } => "command",
+            Message::Stop { .. } => "stop",
+            Message::Error { .. } => "error",
+        }
+    }
+
+    pub fn version(&self) -> u32 {
+        match self {
+            Message::Start { v, .. }
+            | Message::Ready { v, .. }
+            | Message::Measurement { v, .. }
+            | Message::Command { v, .. }
+            | Message::Stop { v, .. }
+            | Message::Error { v, .. } => *v,
+        }
+    }
+
+    pub fn encode(&self) -> Vec<u8> {
+        serde_json::to_vec(self).expect("messages are plain data")
+    }
+
+    /// Parses a message within [`MAX_MESSAGE`], of this version, with a valid run id.
+    pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
+        if bytes.len() > MAX_MESSAGE {
+            return Err(DecodeError::TooLarge(bytes.len()));
+        }
+        let malformed = |e: serde_json::Error| DecodeError::Malformed {
+            reason: e.to_string(),
+            head: bounded_head(bytes),
+        };
+        // The common case in one parse (two for a step's messages); only a payload that fails
+        // it is read again for its version, so that another version's message is named as such.
+        let fast = Head::of(bytes).and_then(|head| match (head.kind.as_deref()?, head.v?) {
+            ("measurement", v) => Some(serde_json::from_slice::<Measured>(bytes).ok()?.message(v)),
+            ("command", v) => Some(serde_json::from_slice::<Commanded>(bytes).ok()?.message(v)),
+            _ => None,
+        });
+        let m: Message = match fast.map_or_else(|| serde_json::from_slice(bytes), Ok) {
+            Ok(m) => m,
+            Err(e) => {
+                return Err(match serde_json::from_slice::<Head>(bytes) {
+                    Ok(Head {
+                        v: Some(got),
+                        kind,
+                        run,
+                    }) if got != VERSION => DecodeError::Version {
+                        got,
+                        run: run.map(|r| r.into_owned()).filter(|r| check_id(r).is_ok()),
+                        kind: kind.map(|k| k.into_owned()).filter(|k| check_id(k).is_ok()),
+                    },
+                    _ => malformed(e),
+                });
+            }
+        };
+        if m.version() != VERSION {
+            return Err(DecodeError::Version {
+                got: m.version(),
+                run: check_id(m.run()).is_ok().then(|| m.run().to_owned()),
+                kind: Some(m.kind().into()),
+            });
+        }
+        check_id(m.run()).map_err(DecodeError::Id)?;
+        if let Message::Start { lane: Some(l), .. } = &m {
+            check_id(l).map_err(DecodeError::Id)?;
+        }
+        Ok(m)
+    }
+}
+
+/// A payload's type and version (and run), read without keeping the rest. The messages of every
+/// step are then read as the plain structs they carry: serde's internally tagged enums first
+/// buffer every field of a payload, which made a command's decode 1.4 us and a lane's 8
+/// commands 11.8 us (`cargo bench -p esaa-wire --bench protocol`). A payload either way reads
+/// the same, and one that fails the plain read is read by the enum, for the same errors.
+#[derive(Deserialize)]
+struct Head<'a> {
+    #[serde(rename = "type", borrow)]
+    kind: Option<std::borrow::Cow<'a, str>>,
+    v: Option<u32>,
+    #[serde(borrow)]
+    run: Option<std::borrow::Cow<'a, str>>,
+}
+
+impl<'a> Head<'a> {
+    /// The head of a JSON object (an array could also fill a struct: left to the enum).
+    fn of(bytes: &'a [u8]) -> Option<Self> {
+        (bytes.trim_ascii_start().first() == Some(&b'{'))
+            .then(|| serde_json::from_slice(bytes).ok())
+            .flatten()
+    }
+}
+
+/// One run's measurement in a lane's `measurements`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Measured {
+    pub run: String,
+    pub step: u64,
+    pub nonce: u64,
+    pub t: f64,
+    pub y: f64,
+}
+
+/// One run's command in a lane's `commands`: the fields of [`Message::Command`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Commanded {
+    pub run: String,
+    pub step: u64,
+    pub nonce: u64,
+    pub u: Vec<f64>,
+    pub active: Vec<bool>,
+    pub y_hat: f64,
+    pub y_ref: f64,
+}
+
+impl Measured {
+    /// The same measurement as its run's own message of version `v`.
+    fn message(self, v: u32) -> Message {
+        Message::Measurement {
+            v,
+            run: self.run,
+            step: self.step,
+            nonce: self.nonce,
+            t: self.t,
+            y: self.y,
+        }
+    }
+}
+
+impl Commanded {
+    /// The same command as its run's own message.
+    pub fn into_message(self) -> Message {
+        self.message(VERSION)
+    }
+
+    /// The same command as its run's own message of version `v`.
+    fn message(self, v: u32) -> Message {
+        Message::Command {
+            v,
+            run: self.run,
+            step: self.step,
+            nonce: self.nonce,
+            u: self.u,
+            active: self.active,
+            y_hat: self.y_hat,
+            y_ref: self.y_ref,
+        }
+    }
+}
+
+/// The messages of a lane: many runs' measurements, or their commands, in one sample.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum Batch {
+    /// Master -> controller.
+    Measurements {
+        v: u32,
+        lane: String,
+        items: Vec<Measured>,
+    },
+    /// Controller -> master.
+    Commands {
+        v: u32,
+        lane: String,
+        items: Vec<Commanded>,
+    },
+}
+
+impl Batch {
+    pub fn encode(&self) -> Vec<u8> {
+        serde_json::to_vec(self).expect("messages are plain data")
+    }
+
+    /// Parses a lane message within [`MAX_MESSAGE`], of this version, with valid lane and run
+    /// ids.
+    pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
+        if bytes.len() > MAX_MESSAGE {
+            return Err(DecodeError::TooLarge(bytes.len()));
+        }
+        /// A lane message's fields beside its type and version.
+        #[derive(Deserialize)]
+        struct Items<T> {
+            lane: String,
+            items: Vec<T>,
+        }
+        let fast = Head::of(bytes).and_then(|head| match (head.kind.as_deref()?, head.v?) {
+            ("measurements", v) => {
+                let Items { lane, items } = serde_json::from_slice(bytes).ok()?;
+                Some(Batch::Measurements { v, lane, items })
+            }
+            ("commands", v) => {
+                let Items { lane, items } = serde_json::from_slice(bytes).ok()?;
+                Some(Batch::Commands { v, lane, items })
+            }
+            _ => None,
+        });
+        let b: Batch = fast
+            .map_or_else(|| serde_json::from_slice(bytes), Ok)
+            .map_err(|e| DecodeError::Malformed {
+                reason: e.to_string(),
+                head: bounded_head(bytes),
+            })?;
+        let (Batch::Measurements { v, lane, .. } | Batch::Commands { v, lane, .. }) = &b;
+        if *v != VERSION {
+            return Err(DecodeError::Version {
+                got: *v,
+                run: None,
+                kind: None,
+            });
+        }
+        check_id(lane).map_err(DecodeError::Id)?;
+        match &b {
+            Batch::Measurements { items, .. } => items.iter().try_for_each(|i| check_id(&i.run)),
+            Batch::Commands { items, .. } => items.iter().try_for_each(|i| check_id(&i.run)),
+        }
+        .map_err(DecodeError::Id)?;
+        Ok(b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn untrusted_text_is_shown_by_one_bound_everywhere() {
+        // The peer cut message heads at 60 bytes, decoding at 80: one bound now.
+        let huge = vec![b'x'; 1 << 20];
+        let head = bounded_head(&huge);
+        assert_eq!(head, format!("{:?}", "x".repeat(SHOWN)));
+        let text = bounded(&"y".repeat(1000));
+        assert!(
+            text.starts_with(&format!("{:?}", "y".repeat(SHOWN))) && text.ends_with("(1000 bytes)")
+        );
+        assert_eq!(bounded_head(b"\xff{"), format!("{:?}", "\u{fffd}{"));
+    }
+
+    /// A step's messages read as plain structs equal what the tagged enum reads, payload by
+    /// payload, and what the enum refuses is refused.
+    #[test]
+    fn the_plain_read_of_a_steps_messages_equals_the_enums() {
+        let mut payloads: Vec<String> = Vec::new();
+        for (step, nonce, x) in [(0, 0, 0.0), (7, (1 << 53) - 1, -0.0), (u64::MAX, 1, 1e308)] {
+            let command = Commanded {
+                run: "r1".into(),
+                step,
+                nonce,
+                u: vec![x, 5e-324, -x],
+                active: vec![true, false, true],
+                y_hat: x,
+                y_ref: 0.1,
+            };
+            let measured = Measured {
+                run: "r1".into(),
+                step,
+                nonce,
+                t: x,
+                y: 5e-324,
+            };
+            let bytes = |m: Message| String::from_utf8(m.encode()).unwrap();
+            payloads.push(bytes(command.clone().into_message()));
+            payloads.push(bytes(measured.clone().message(VERSION)));
+            let batch = |b: Batch| String::from_utf8(b.encode()).unwrap();
+            payloads.push(batch(Batch::Commands {
+                v: VERSION,
+                lane: "l1".into(),
+                items: vec![command.clone(), command],
+            }));
+            payloads.push(batch(Batch::Measurements {
+                v: VERSION,
+                lane: "l1".into(),
+                items: vec![measured],
+            }));
+        }
+        let m = r#""run":"r1","step":1,"nonce":2,"t":0.5"#;
+        for odd in [
+            format!(r#"{{"v":2,{m},"y":1.5,"type":"measurement"}}"#),
+            format!(r#"  {{"type":"measurement","v":2,{m},"y":1.5,"x":{{"a":[1]}}}}"#),
+            format!(r#"{{"type":"measurement","v":2,{m},"y":1.5,"y":2.5}}"#),
+            format!(r#"{{"type":"measurement","type":"measurement","v":2,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"measurement","v":"2",{m},"y":1.5}}"#),
+            format!(r#"{{"type":"measurement","v":2,"v":2,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"me\u0061surement","v":2,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"measurement","v":2,{m}}}"#),
+            format!(r#"{{"type":"measurement","v":2,{m},"y":null}}"#),
+            format!(r#"{{"type":"measurement","v":3,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"command","v":3,{m},"y":1.5}}"#),
+            r#"{"type":"measurement","v":2,"run":"r\u0031","step":1,"nonce":2,"t":0.5,"y":1.5}"#
+                .into(),
+            r#"["measurement",2,"r1",1,2,0.5,1.5]"#.into(),
+            r#"{"type":"commands","v":2,"lane":"l1","items":[{"run":"r1"}]}"#.into(),
+            r#"{"type":"measurements","v":2,"lane":"l1","items":[],"lane":"l2"}"#.into(),
+            r#"{"lane":"l1","items":[],"type":"measurements","v":2}"#.into(),
+        ] {
+            payloads.push(odd);
+        }
+        for p in &payloads {
+            let bytes = p.as_bytes();
+            match serde_json::from_slice::<Message>(bytes) {
+                Ok(m) if m.version() == VERSION => assert_eq!(Message::decode(bytes).unwrap(), m),
+                Ok(_) => assert!(matches!(
+                    Message::decode(bytes),
+                    Err(DecodeError::Version { .. })
+                )),
+                Err(_) => assert!(Message::decode(bytes).is_err(), "{p}"),
+            }
+            match serde_json::from_slice::<Batch>(bytes) {
+                Ok(b) => assert_eq!(Batch::decode(bytes).unwrap(), b, "{p}"),
+                Err(_) => assert!(Batch::decode(bytes).is_err(), "{p}"),
+            }
+        }
+    }
+
+    #[test]
+    fn messages_round_trip_and_bad_payloads_are_described() {
+        let m = Message::Command {
+            v: VERSION,
+            run: "r1".into(),
+            step: 7,
+            nonce: 42,
+            u: vec![0.5, -0.25],
+            active: vec![true, false],
+            y_hat: 0.1,
+            y_ref: 0.2,
+        };
+        let bytes = m.encode();
+        assert_eq!(
+            String::from_utf8(bytes.clone()).unwrap(),
+            r#"{"type":"command","v":2,"run":"r1","step":7,"nonce":42,"u":[0.5,-0.25],"active":[true,false],"y_hat":0.1,"y_ref":0.2}"#
+        );
+        assert_eq!(Message::decode(&bytes).unwrap(), m);
+        assert!(matches!(
+            Message::decode(b"\xff\x00garbage"),
+            Err(DecodeError::Malformed { .. })
+        ));
+        let old = br#"{"type":"start","v":1,"run":"r1"}"#;
+        assert_eq!(
+            Message::decode(old).unwrap_err(),
+            DecodeError::Version {
+                got: 1,
+                run: Some("r1".into()),
+                kind: Some("start".into())
+            }
+        );
+        assert_eq!(
+            Message::decode(old).unwrap_err().to_string(),
+            "protocol version 1 received, this peer speaks version 2"
+        );
+        let huge = vec![b' '; MAX_MESSAGE + 1];
+        assert_eq!(
+            Message::decode(&huge).unwrap_err(),
+            DecodeError::TooLarge(MAX_MESSAGE + 1)
+        );
+        let long_id = format!(r#"{{"type":"stop","v":2,"run":"{}"}}"#, "x".repeat(1000));
+        let err = Message::decode(long_id.as_bytes()).unwrap_err().to_string();
+        assert!(err.starts_with("bad run id") && err.len() < 200, "{err}");
+    }
+
+    #[test]
+    fn lane_messages_round_trip_and_bad_ids_are_refused() {
+        let b = Batch::Measurements {
+            v: VERSION,
+            lane: "l1".into(),
+            items: vec![Measured {
+                run: "r1".into(),
+                step: 3,
+                nonce: 9,
+                t: 0.003,
+                y: 0.5,
+            }],
+        };
+        let bytes = b.encode();
+        assert_eq!(
+            String::from_utf8(bytes.clone()).unwrap(),
+            r#"{"type":"measurements","v":2,"lane":"l1","items":[{"run":"r1","step":3,"nonce":9,"t":0.003,"y":0.5}]}"#
+        );
+        assert_eq!(Batch::decode(&bytes).unwrap(), b);
+        let bad_run = br#"{"type":"commands","v":2,"lane":"l1","items":[{"run":"a/b","step":0,"nonce":0,"u":[],"active":[],"y_hat":0,"y_ref":0}]}"#;
+        assert!(matches!(Batch::decode(bad_run), Err(DecodeError::Id(_))));
+        let bad_lane = br#"{"type":"commands","v":2,"lane":"**","items":[]}"#;
+        assert!(matches!(Batch::decode(bad_lane), Err(DecodeError::Id(_))));
+        let other = br#"{"type":"commands","v":3,"lane":"l1","items":[]}"#;
+        assert!(matches!(
+            Batch::decode(other),
+            Err(DecodeError::Version { got: 3, .. })
+        ));
+        let start = |lane: &str| Message::Start {
+            v: VERSION,
+            run: "r".into(),
+            plant: PlantInfo {
+                actuators: 10,
+                dt: 1e-3,
+                steps: 1,
+                model: String::new(),
+            },
+            scenario: Box::new(esaa_cosim::scenario::paper_case(0)),
+            lane: Some(lane.into()),
+        };
+        assert!(Message::decode(&start("l1").encode()).is_ok());
+        assert!(matches!(
+            Message::decode(&start("x y").encode()),
+            Err(DecodeError::Id(_))
+        ));
+    }
+
+    #[test]
+    fn keys_are_built_and_read_back() {
+        assert_eq!(lane_of(&lane_to_controller("ns", "c", "l-1")), Some("l-1"));
+        assert_eq!(lane_of(&lane_to_master("ns", "c", "l-1")), None);
+        assert_eq!(lane_of("esaa/ns/controller/c/lane/a/b/to_controller"), None);
+        assert_eq!(controller_of(&controller_alive("ns", "c-1")), Some("c-1"));
+        assert_eq!(run_of(&master_alive("ns", "r_2")), Some("r_2"));
+        assert_eq!(controller_of("esaa/ns/controller/a/b/alive"), None);
+        assert_eq!(run_of("esaa/ns/run/x/y"), None);
+    }
+}
