@@ -1,9 +1,9 @@
 //! The ESAA plant of esaa-model behind the [`Model`] contract.
 
 use crate::description::guid;
-use crate::model::Model;
+use crate::model::{Model, ModelError};
 use crate::variables::{esaa_variables, vr, Variable, MAX_ACTUATORS};
-use esaa_model::{Params, Plant, Snapshot};
+use esaa_model::{Params, Plant, Snapshot, StepError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -34,9 +34,11 @@ struct Saved {
 }
 
 impl EsaaPlant {
-    pub fn new(n: usize) -> Result<Self, String> {
+    pub fn new(n: usize) -> Result<Self, ModelError> {
         if !(1..=MAX_ACTUATORS).contains(&n) {
-            return Err(format!("actuators must be 1..={MAX_ACTUATORS}, got {n}"));
+            return Err(ModelError::Error(format!(
+                "actuators must be 1..={MAX_ACTUATORS}, got {n}"
+            )));
         }
         Ok(Self {
             n,
@@ -50,10 +52,10 @@ impl EsaaPlant {
         })
     }
 
-    fn plant(&mut self) -> Result<&mut Plant, String> {
+    fn plant(&mut self) -> Result<&mut Plant, ModelError> {
         if self.plant.is_none() {
             let plant = Plant::new(self.params.clone())
-                .map_err(|e| format!("parameter {}: {}", e.field, e.reason))?;
+                .map_err(|e| ModelError::Error(format!("parameter {}: {}", e.field, e.reason)))?;
             self.plant = Some(plant);
         }
         Ok(self.plant.as_mut().expect("built above"))
@@ -85,18 +87,18 @@ impl EsaaPlant {
     }
 }
 
-fn unknown(vr: u32) -> String {
-    format!("value reference {vr} is not one of this model's")
+fn unknown(vr: u32) -> ModelError {
+    ModelError::Error(format!("value reference {vr} is not one of this model's"))
 }
 
 impl Model for EsaaPlant {
-    fn instantiate(resources: Option<&Path>) -> Result<Self, String> {
+    fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError> {
         let n = match resources.map(|r| r.join(CONFIG_FILE)) {
             Some(file) if file.exists() => {
                 let text = std::fs::read_to_string(&file)
-                    .map_err(|e| format!("{}: {e}", file.display()))?;
-                let config: Config =
-                    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+                    .map_err(|e| ModelError::Error(format!("{}: {e}", file.display())))?;
+                let config: Config = serde_json::from_str(&text)
+                    .map_err(|e| ModelError::Error(format!("{}: {e}", file.display())))?;
                 config.actuators
             }
             _ => Params::default().actuators,
@@ -112,7 +114,7 @@ impl Model for EsaaPlant {
         &self.vars
     }
 
-    fn get_real(&mut self, r: u32) -> Result<f64, String> {
+    fn get_real(&mut self, r: u32) -> Result<f64, ModelError> {
         if let Some(p) = self.real_param(r) {
             return Ok(*p);
         }
@@ -141,14 +143,17 @@ impl Model for EsaaPlant {
         })
     }
 
-    fn set_real(&mut self, r: u32, value: f64) -> Result<(), String> {
+    fn set_real(&mut self, r: u32, value: f64) -> Result<(), ModelError> {
         if !value.is_finite() {
             let name = self
                 .vars
                 .iter()
                 .find(|v| v.vr == r)
                 .map(|v| v.name.as_str());
-            return Err(format!("{} = {value} is not finite", name.unwrap_or("?")));
+            return Err(ModelError::Error(format!(
+                "{} = {value} is not finite",
+                name.unwrap_or("?")
+            )));
         }
         if let Some(i) = Self::index(r, vr::U, self.n) {
             self.inputs[i] = value;
@@ -157,7 +162,9 @@ impl Model for EsaaPlant {
         let before = self.params.clone();
         if r == vr::U_MAX {
             if value < 0.0 {
-                return Err(format!("u_max must be >= 0 (0 = no limit), got {value}"));
+                return Err(ModelError::Error(format!(
+                    "u_max must be >= 0 (0 = no limit), got {value}"
+                )));
             }
             self.params.u_max = (value > 0.0).then_some(value);
         } else {
@@ -166,13 +173,13 @@ impl Model for EsaaPlant {
         // Refused where it is set: a value outside its range never reaches a step.
         if let Err(e) = self.params.validate() {
             self.params = before;
-            return Err(format!("parameter {e}"));
+            return Err(ModelError::Error(format!("parameter {e}")));
         }
         self.plant = None;
         Ok(())
     }
 
-    fn get_integer(&mut self, r: u32) -> Result<i32, String> {
+    fn get_integer(&mut self, r: u32) -> Result<i32, ModelError> {
         match r {
             // The start values fit: the seed is set through this interface.
             vr::SEED => Ok(self.params.seed as i32),
@@ -182,26 +189,26 @@ impl Model for EsaaPlant {
         }
     }
 
-    fn set_integer(&mut self, r: u32, value: i32) -> Result<(), String> {
+    fn set_integer(&mut self, r: u32, value: i32) -> Result<(), ModelError> {
         if r != vr::SEED {
             return Err(unknown(r));
         }
         if value < 0 {
-            return Err(format!("seed must be >= 0, got {value}"));
+            return Err(ModelError::Error(format!("seed must be >= 0, got {value}")));
         }
         self.params.seed = value as u64;
         self.plant = None;
         Ok(())
     }
 
-    fn get_boolean(&mut self, r: u32) -> Result<bool, String> {
+    fn get_boolean(&mut self, r: u32) -> Result<bool, ModelError> {
         match r {
             vr::NOISE => Ok(self.params.noise),
             _ => Err(unknown(r)),
         }
     }
 
-    fn set_boolean(&mut self, r: u32, value: bool) -> Result<(), String> {
+    fn set_boolean(&mut self, r: u32, value: bool) -> Result<(), ModelError> {
         if r != vr::NOISE {
             return Err(unknown(r));
         }
@@ -210,15 +217,19 @@ impl Model for EsaaPlant {
         Ok(())
     }
 
-    fn initialize(&mut self) -> Result<(), String> {
+    fn initialize(&mut self) -> Result<(), ModelError> {
         self.plant().map(|_| ())
     }
 
-    fn do_step(&mut self, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, h: f64) -> Result<(), ModelError> {
         let inputs = std::mem::take(&mut self.inputs);
-        let result = self
-            .plant()
-            .and_then(|p| p.step(&inputs, h).map_err(|e| e.to_string()));
+        let result = self.plant().and_then(|p| {
+            p.step(&inputs, h).map_err(|e| match e {
+                // Refused before anything moved: a shorter step would be taken.
+                StepError::TooLong { .. } => ModelError::Discard(e.to_string()),
+                e => ModelError::Error(e.to_string()),
+            })
+        });
         self.inputs = inputs;
         result
     }
@@ -240,20 +251,23 @@ impl Model for EsaaPlant {
         serde_json::to_vec(&saved).expect("plain data serialises")
     }
 
-    fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let saved: Saved =
-            serde_json::from_slice(bytes).map_err(|e| format!("not an esaa_plant state: {e}"))?;
+    fn load(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        let saved: Saved = serde_json::from_slice(bytes)
+            .map_err(|e| ModelError::Error(format!("not an esaa_plant state: {e}")))?;
         if saved.params.actuators != self.n || saved.inputs.len() != self.n {
-            return Err(format!(
+            return Err(ModelError::Error(format!(
                 "the state is of a plant with {} actuators, this one has {}",
                 saved.params.actuators, self.n
-            ));
+            )));
         }
         let plant = match &saved.plant {
             Some(snapshot) => {
-                let mut plant = Plant::new(saved.params.clone())
-                    .map_err(|e| format!("parameter {}: {}", e.field, e.reason))?;
-                plant.restore(snapshot).map_err(|e| e.to_string())?;
+                let mut plant = Plant::new(saved.params.clone()).map_err(|e| {
+                    ModelError::Error(format!("parameter {}: {}", e.field, e.reason))
+                })?;
+                plant
+                    .restore(snapshot)
+                    .map_err(|e| ModelError::Error(e.to_string()))?;
                 Some(plant)
             }
             None => None,

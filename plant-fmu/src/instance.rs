@@ -2,7 +2,7 @@
 //! causality and variability for get/set, drift-free time, FMU states and logging. Safe Rust;
 //! the C ABI in `ffi` only converts pointers and calls these methods.
 
-use crate::model::Model;
+use crate::model::{Model, ModelError};
 use crate::variables::{Causality, Value, Variability, Variable};
 use std::collections::HashMap;
 
@@ -341,7 +341,7 @@ impl<M: Model> Instance<M> {
         k: Kind,
         vrs: &[u32],
         out: &mut [T],
-        get: impl Fn(&mut M, u32) -> Result<T, String>,
+        get: impl Fn(&mut M, u32) -> Result<T, ModelError>,
     ) -> Status {
         if let Err(s) = self.check_get(function) {
             return s;
@@ -383,7 +383,7 @@ impl<M: Model> Instance<M> {
         k: Kind,
         vrs: &[u32],
         values: &[T],
-        set: impl Fn(&mut M, u32, T) -> Result<(), String>,
+        set: impl Fn(&mut M, u32, T) -> Result<(), ModelError>,
     ) -> Status {
         let mut only_inputs = true;
         for (&vr, &value) in vrs.iter().zip(values) {
@@ -436,9 +436,21 @@ impl<M: Model> Instance<M> {
             }
         }
         self.trace(|| format!("fmi2DoStep({point}, {h})"));
-        if let Err(e) = self.model.do_step(h) {
-            self.state = State::Error;
-            return self.error(&format!("fmi2DoStep: {e}"));
+        match self.model.do_step(h) {
+            Ok(()) => {}
+            // The instance stays where it was (fmi2LastSuccessfulTime is its time).
+            Err(ModelError::Discard(e)) => {
+                self.log.log(
+                    Status::Discard,
+                    "logStatusDiscard",
+                    &format!("fmi2DoStep: {e}"),
+                );
+                return Status::Discard;
+            }
+            Err(ModelError::Error(e)) => {
+                self.state = State::Error;
+                return self.error(&format!("fmi2DoStep: {e}"));
+            }
         }
         Status::Ok
     }

@@ -1,27 +1,40 @@
 //! The contract between a simulation model and the generic FMI 2.0 layer. A model knows its
 //! variables and values; the layer does the FMI state machine, the checks of causality and
-//! variability, logging and time. Errors are plain messages, logged by the layer.
+//! variability, logging and time. A model's error says which FMI status it means; the layer
+//! logs its message and answers with that status.
 
 use crate::variables::Variable;
 use std::path::Path;
 
+/// Why a model refused a call, as the standard distinguishes it.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// Nothing changed and the call may succeed otherwise: a step the master may retry
+    /// shorter (fmi2Discard; the instance stays at its last successful time).
+    #[error("{0}")]
+    Discard(String),
+    /// The call failed (fmi2Error).
+    #[error("{0}")]
+    Error(String),
+}
+
 pub trait Model: Sized + Send + 'static {
     /// Builds the model, reading its configuration from the FMU's resources folder if given.
-    fn instantiate(resources: Option<&Path>) -> Result<Self, String>;
+    fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError>;
     /// The GUID of the model description this model implements.
     fn guid(&self) -> String;
     /// The variable table; the layer only passes value references of the right type from it.
     fn variables(&self) -> &[Variable];
-    fn get_real(&mut self, vr: u32) -> Result<f64, String>;
-    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;
-    fn get_integer(&mut self, vr: u32) -> Result<i32, String>;
-    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String>;
-    fn get_boolean(&mut self, vr: u32) -> Result<bool, String>;
-    fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), String>;
+    fn get_real(&mut self, vr: u32) -> Result<f64, ModelError>;
+    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), ModelError>;
+    fn get_integer(&mut self, vr: u32) -> Result<i32, ModelError>;
+    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), ModelError>;
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, ModelError>;
+    fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), ModelError>;
     /// Parameters are final: build whatever depends on them.
-    fn initialize(&mut self) -> Result<(), String>;
+    fn initialize(&mut self) -> Result<(), ModelError>;
     /// Advances by h > 0 with the inputs held.
-    fn do_step(&mut self, h: f64) -> Result<(), String>;
+    fn do_step(&mut self, h: f64) -> Result<(), ModelError>;
     /// Time advanced since initialisation, s (kept drift-free by the model).
     fn elapsed(&self) -> f64;
     /// Back to the start values.
@@ -29,5 +42,5 @@ pub trait Model: Sized + Send + 'static {
     /// Everything that evolves, as bytes (an explicit format, never a memory image).
     fn save(&self) -> Vec<u8>;
     /// The inverse of `save`; refuses bytes of another configuration and changes nothing then.
-    fn load(&mut self, bytes: &[u8]) -> Result<(), String>;
+    fn load(&mut self, bytes: &[u8]) -> Result<(), ModelError>;
 }

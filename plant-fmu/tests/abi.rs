@@ -247,15 +247,19 @@ fn a_boolean_set_as_a_real_is_named_with_its_type() {
 }
 
 #[test]
-fn a_step_that_would_never_end_is_refused_with_a_reason() {
+fn a_step_that_would_never_end_is_discarded_and_a_shorter_one_then_taken() {
     for noise in [true, false] {
         let f = Fmu::started(noise);
-        assert_eq!(f.step(0.0, 1e308), ERROR);
-        assert!(
-            f.last_error().contains("noise intervals"),
-            "{}",
-            f.last_error()
-        );
+        // fmi2Discard, not fmi2Error: the master may retry shorter (FMI 2.0, 4.2.2).
+        assert_eq!(f.step(0.0, 1e308), DISCARD);
+        let (status, category, message) = f.log.lock().unwrap().last().unwrap().clone();
+        assert_eq!((status, category.as_str()), (DISCARD, "logStatusDiscard"));
+        assert!(message.contains("noise intervals"), "{message}");
+        // Still at its last successful time, still stepping.
+        let mut last = f64::NAN;
+        assert_eq!(unsafe { (api().fmi2GetRealStatus)(f.c, 2, &mut last) }, OK);
+        assert_eq!(last, 0.0);
+        assert_eq!(f.step(0.0, 1e-3), OK);
     }
 }
 

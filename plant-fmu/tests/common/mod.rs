@@ -10,6 +10,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 pub type Comp = *mut c_void;
 pub type Status = c_int;
 pub const OK: Status = 0;
+pub const DISCARD: Status = 2;
 pub const ERROR: Status = 3;
 
 /// What the host receives through the logger: (status, category, message).
