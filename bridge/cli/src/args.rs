@@ -6,6 +6,42 @@ use esaa_service::{ServiceOptions, CAPACITY, IDLE_TIMEOUT_S, PLAN_BUDGET_S, SPIN
 use std::path::PathBuf;
 use std::time::Duration;
 
+/// Exit code for input the user must fix (a scenario, a setting, a file).
+pub const BAD_INPUT: u8 = 2;
+/// Exit code for a run (or service) that started and failed.
+pub const RUN_FAILED: u8 = 1;
+
+/// An error the command line ends with: the one mapping from error kinds to exit codes.
+pub trait Exit: std::fmt::Display {
+    /// Whether the user must change the input (rather than retry).
+    fn bad_input(&self) -> bool;
+
+    fn code(&self) -> u8 {
+        if self.bad_input() {
+            BAD_INPUT
+        } else {
+            RUN_FAILED
+        }
+    }
+}
+
+impl Exit for esaa_cosim::contract::Failure {
+    fn bad_input(&self) -> bool {
+        self.is_bad_input()
+    }
+}
+
+impl Exit for esaa_service::ServiceError {
+    fn bad_input(&self) -> bool {
+        match self {
+            esaa_service::ServiceError::BadInput(_) => true,
+            esaa_service::ServiceError::Link(e) => {
+                matches!(e, esaa_link::LinkError::Setting { .. })
+            }
+        }
+    }
+}
+
 /// A duration option in seconds: finite, > 0 and at most 1e9.
 pub fn seconds(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
@@ -130,7 +166,7 @@ impl ControllerArgs {
     }
 
     /// Prepares the process ([`esaa_service::prepare_process`]) and serves until done.
-    pub fn serve(&self) -> Result<(), String> {
+    pub fn serve(&self) -> Result<(), esaa_service::ServiceError> {
         esaa_service::prepare_process(self.capacity, self.child);
         let network = Network {
             listen_nowhere: self.child,

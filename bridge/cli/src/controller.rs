@@ -2,7 +2,7 @@
 //! as `esaa controller`).
 mod args;
 
-use args::ControllerArgs;
+use args::{ControllerArgs, Exit};
 use clap::Parser;
 use std::process::ExitCode;
 
@@ -24,7 +24,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("esaa-controller: error: {e}");
-            ExitCode::from(1)
+            ExitCode::from(e.code())
         }
     }
 }

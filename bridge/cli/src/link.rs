@@ -4,10 +4,11 @@
 use crate::args::{seconds, NetworkArgs};
 use crate::folder;
 use esaa_cosim::closed_loop::Outcome;
+use esaa_cosim::contract::Failure;
 use esaa_cosim::run::{self, Report};
 use esaa_cosim::Scenario;
 use esaa_link::remote::Timeouts;
-use esaa_master::{Children, CosimOptions, Coupling, Fmus, Master, RunError};
+use esaa_master::{Children, CosimOptions, Coupling, Fmus, Master};
 
 /// How long the master waits (the defaults are [`Timeouts::DEFAULT`]'s). The ids are explicit:
 /// a field named like another option (`--controller`) would share its id, and clap would hand
@@ -71,9 +72,9 @@ impl LinkArgs {
 }
 
 /// The controllers a master starts for itself: this binary's `controller` subcommand.
-pub fn children(count: usize, capacity: usize) -> Result<Children, String> {
-    let program =
-        std::env::current_exe().map_err(|e| format!("cannot locate the esaa binary: {e}"))?;
+pub fn children(count: usize, capacity: usize) -> Result<Children, Failure> {
+    let program = std::env::current_exe()
+        .map_err(|e| Failure::Failed(format!("cannot locate the esaa binary: {e}")))?;
     Ok(Children {
         program,
         args: vec!["controller".into()],
@@ -90,7 +91,7 @@ pub struct Runs {
 }
 
 impl Runs {
-    pub fn open(coupling: &Coupling) -> Result<Self, String> {
+    pub fn open(coupling: &Coupling) -> Result<Self, Failure> {
         let Coupling::Cosim {
             network,
             timeouts,
@@ -107,21 +108,21 @@ impl Runs {
         let work = tempfile::Builder::new()
             .prefix(&folder::temp_prefix("run"))
             .tempdir()
-            .map_err(|e| format!("temporary folder: {e}"))?;
+            .map_err(|e| Failure::Failed(format!("temporary folder: {e}")))?;
         let master = Master::open(network, &children(1, 1)?)?;
         Ok(Self {
             cosim: Some((Box::new(master), options, Fmus::new(work))),
         })
     }
 
-    pub fn run(&self, s: &Scenario) -> Result<(Report, Outcome), RunError> {
+    pub fn run(&self, s: &Scenario) -> Result<(Report, Outcome), Failure> {
         match &self.cosim {
             None => {
                 if let Some(e) = run::in_process_refusal(s) {
-                    return Err(RunError::BadInput(e));
+                    return Err(Failure::BadInput(e));
                 }
                 // A scenario that validates but cannot be planned: a failed run, as remotely.
-                run::run_in_process(s).map_err(|e| RunError::Failed(format!("cannot plan: {e}")))
+                run::run_in_process(s).map_err(|e| Failure::Failed(format!("cannot plan: {e}")))
             }
             Some((master, options, fmus)) => master.run(s, &fmus.for_scenario(s)?, options),
         }

@@ -10,12 +10,12 @@ mod replay;
 mod stats;
 mod sweep;
 
-use args::{ControllerArgs, NetworkArgs};
+use args::{ControllerArgs, Exit, NetworkArgs, BAD_INPUT, RUN_FAILED};
 use clap::{Parser, Subcommand};
+use esaa_cosim::contract::Failure;
 use esaa_cosim::run::{self, Report};
 use esaa_cosim::scenario::{paper_case, PAPER_CASES};
 use esaa_cosim::Scenario;
-use esaa_master::RunError;
 use link::{LinkArgs, Runs};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -146,11 +146,6 @@ impl SweepArgs {
     }
 }
 
-/// Exit code for input the user must fix (a scenario, a setting).
-const BAD_INPUT: u8 = 2;
-/// Exit code for a run that started and failed.
-const RUN_FAILED: u8 = 1;
-
 fn main() -> ExitCode {
     let action = Cli::parse().action;
     if let Action::Controller { args } = &action {
@@ -181,7 +176,7 @@ fn main() -> ExitCode {
                 // The network cannot be reached (or a controller started): the run failed.
                 let link = match Runs::open(&link.coupling()) {
                     Ok(l) => l,
-                    Err(e) => return fail(RUN_FAILED, &e),
+                    Err(e) => return fail(e.code(), &e),
                 };
                 match run_one(&link, &s, &file, &dir) {
                     Ok(r) => {
@@ -200,7 +195,7 @@ fn main() -> ExitCode {
             ..
         } => match Runs::open(&link.coupling()) {
             Ok(link) => paper(&link, &out),
-            Err(e) => fail(RUN_FAILED, &e),
+            Err(e) => fail(e.code(), &e),
         },
         Action::Paper {
             out,
@@ -255,7 +250,7 @@ fn main() -> ExitCode {
         }
         Action::Controller { args } => match args.serve() {
             Ok(()) => ExitCode::SUCCESS,
-            Err(e) => fail(RUN_FAILED, &e),
+            Err(e) => fail(e.code(), &e),
         },
         Action::Phase1 { file, json } => phase1(&file, json),
         Action::Fmu {
@@ -383,7 +378,7 @@ fn fail(code: u8, e: &dyn std::fmt::Display) -> ExitCode {
 /// The results go into a staging folder beside `dir`, renamed over it once whole: a rerun
 /// killed mid-write leaves the previous results as they were.
 fn run_one(link: &Runs, s: &Scenario, origin: &Path, dir: &Path) -> Result<Report, ExitCode> {
-    let at = |e: &RunError| format!("{}: {e}", origin.display());
+    let at = |e: &Failure| format!("{}: {e}", origin.display());
     // Refused before the run, not after it: a folder of the user's is never written into.
     if dir.is_dir() && !folder::only_ours(dir).unwrap_or(false) {
         return Err(fail(
@@ -396,8 +391,7 @@ fn run_one(link: &Runs, s: &Scenario, origin: &Path, dir: &Path) -> Result<Repor
     }
     let (report, outcome) = match link.run(s) {
         Ok(r) => r,
-        Err(e @ RunError::BadInput(_)) => return Err(fail(BAD_INPUT, &at(&e))),
-        Err(e) => return Err(fail(RUN_FAILED, &at(&e))),
+        Err(e) => return Err(fail(e.code(), &at(&e))),
     };
     let written = folder::Staging::beside(dir)
         .map_err(|e| format!("{}: {e}", dir.display()))
@@ -458,8 +452,7 @@ fn run_sweep(
     }
     let done = match sweep::execute(plan, out, &link.coupling()) {
         Ok(d) => d,
-        Err(e) if e.is_bad_input() => return Err(fail(BAD_INPUT, &e.to_string())),
-        Err(e) => return Err(fail(RUN_FAILED, &e.to_string())),
+        Err(e) => return Err(fail(e.code(), &e)),
     };
     let runs = match sweep::report(plan, out) {
         Ok(runs) => runs,

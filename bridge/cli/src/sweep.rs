@@ -8,6 +8,7 @@ use crate::folder::{self, at_path};
 
 use crate::stats::Stats;
 use esaa_cosim::closed_loop::Outcome;
+use esaa_cosim::contract::Failure;
 use esaa_cosim::run::Report;
 use esaa_cosim::scenario::{paper_case, read_bounded, PAPER_CASES};
 use esaa_cosim::Scenario;
@@ -369,20 +370,20 @@ pub enum SweepError {
     Io(#[from] std::io::Error),
     /// The co-simulation's network or local controllers could not start.
     #[error("{0}")]
-    Master(String),
+    Master(Failure),
     /// The plant FMU could not be packaged.
     #[error("{0}")]
-    Fmu(String),
+    Fmu(Failure),
 }
 
-impl SweepError {
+impl crate::args::Exit for SweepError {
     /// Whether the input is at fault (exit 2), rather than the machine or a part of the
     /// co-simulation (exit 1).
-    pub fn is_bad_input(&self) -> bool {
+    fn bad_input(&self) -> bool {
         matches!(
             self,
             Self::Refused { .. } | Self::OtherSweep(_) | Self::ForeignRuns { .. }
-        )
+        ) || matches!(self, Self::Master(f) | Self::Fmu(f) if f.is_bad_input())
     }
 }
 
@@ -527,15 +528,15 @@ fn attempt(
     let results: Vec<Result<(Report, Outcome), String>> = match cosim {
         Some((master, options)) => {
             if let Err(e) = master.revive() {
-                return jobs.iter().map(|_| Err(e.clone())).collect();
+                return jobs.iter().map(|_| Err(e.to_string())).collect();
             }
-            let paths: Result<Vec<PathBuf>, String> = jobs
+            let paths: Result<Vec<PathBuf>, Failure> = jobs
                 .iter()
                 .map(|j| fmus.for_scenario(&j.scenario))
                 .collect();
             let paths = match paths {
                 Ok(p) => p,
-                Err(e) => return jobs.iter().map(|_| Err(e.clone())).collect(),
+                Err(e) => return jobs.iter().map(|_| Err(e.to_string())).collect(),
             };
             let runs: Vec<(&Scenario, &Path)> = jobs
                 .iter()

@@ -2,14 +2,14 @@
 //! in-process plant and controller, an FMU, or a controller across the network:
 //! measurement(k) -> command(k) -> step(t_k, h), with t_k = t0 + k h (no drift).
 
-use crate::contract::{ControllerLink, Error, PlantLink, Reply, Sample};
+use crate::contract::{ControllerLink, Failure, PlantLink, Reply, Sample};
 use crate::trace::Trace;
 use std::time::Instant;
 
 /// A finished or failed run: the trace holds every step completed before any failure.
 pub struct Outcome {
     pub trace: Trace,
-    pub error: Option<Error>,
+    pub error: Option<Failure>,
     pub wall_time_s: f64,
     /// CPU time of this whole process (every thread: zenoh's, a spinning wait) over the loop.
     pub cpu_time_s: f64,
@@ -51,7 +51,7 @@ struct Going<M> {
     trace: Trace,
     sample: Sample,
     reply: Reply,
-    error: Option<Error>,
+    error: Option<Failure>,
     start: Instant,
     cpu: f64,
     /// Wall and CPU time at the end, once it ended.
@@ -101,12 +101,12 @@ impl<M: Member> Going<M> {
             .member
             .plant()
             .sample(&mut self.sample)
-            .map_err(|e| format!("plant at t = {t} s (step {k}): {e}").into())
+            .map_err(|e| e.at(format_args!("plant at t = {t} s (step {k})")))
             .and_then(|()| {
                 self.member
                     .link()
                     .ask(k, t, self.sample.y)
-                    .map_err(|e| Error::from(format!("controller at step {k}: {e}")))
+                    .map_err(|e| e.at(format_args!("controller at step {k}")))
             });
         if let Err(e) = asked {
             self.end(Some(e));
@@ -120,21 +120,20 @@ impl<M: Member> Going<M> {
             .member
             .link()
             .answer(&mut self.reply)
-            .map_err(|e| Error::from(format!("controller at step {k}: {e}")))
+            .map_err(|e| e.at(format_args!("controller at step {k}")))
             .and_then(|()| {
                 if self.reply.u.len() != n || self.reply.active.len() != n {
-                    return Err(format!(
+                    return Err(Failure::Injection(format!(
                         "controller at step {k}: {} forces and {} flags for {n} actuators",
                         self.reply.u.len(),
                         self.reply.active.len()
-                    )
-                    .into());
+                    )));
                 }
                 self.trace.push(t, &self.sample, &self.reply);
                 self.member
                     .plant()
                     .step(t, self.at.h, &self.reply.u)
-                    .map_err(|e| format!("plant step at t = {t} s (step {k}): {e}").into())
+                    .map_err(|e| e.at(format_args!("plant step at t = {t} s (step {k})")))
             });
         match applied {
             Err(e) => self.end(Some(e)),
@@ -147,7 +146,7 @@ impl<M: Member> Going<M> {
         }
     }
 
-    fn end(&mut self, error: Option<Error>) {
+    fn end(&mut self, error: Option<Failure>) {
         self.member.link().end();
         self.error = error;
         self.ended = Some((
@@ -303,7 +302,7 @@ mod tests {
     }
 
     impl ControllerLink for Noted {
-        fn ask(&mut self, k: u64, t: f64, y: f64) -> Result<(), Error> {
+        fn ask(&mut self, k: u64, t: f64, y: f64) -> Result<(), Failure> {
             self.log
                 .lock()
                 .unwrap()
@@ -311,7 +310,7 @@ mod tests {
             self.inner.ask(k, t, y)
         }
 
-        fn answer(&mut self, reply: &mut Reply) -> Result<(), Error> {
+        fn answer(&mut self, reply: &mut Reply) -> Result<(), Failure> {
             self.inner.answer(reply)
         }
 

@@ -1,6 +1,6 @@
 //! The in-process ends of the loop: the esaa-model plant and the esaa-controller tick.
 
-use crate::contract::{ControllerLink, Error, PlantLink, Reply, Sample};
+use crate::contract::{ControllerLink, Failure, PlantLink, Reply, Sample};
 use esaa_controller::Controller;
 
 /// The model's plant stepper as the loop's [`PlantLink`].
@@ -11,15 +11,15 @@ impl PlantLink for ModelPlant {
         self.0.params().actuators
     }
 
-    fn sample(&mut self, out: &mut Sample) -> Result<(), Error> {
+    fn sample(&mut self, out: &mut Sample) -> Result<(), Failure> {
         out.y = self.0.y();
         out.y_true = self.0.y_true();
         out.temperatures.copy_from_slice(self.0.temperatures());
         Ok(())
     }
 
-    fn step(&mut self, _t: f64, h: f64, u: &[f64]) -> Result<(), Error> {
-        Ok(self.0.step(u, h)?)
+    fn step(&mut self, _t: f64, h: f64, u: &[f64]) -> Result<(), Failure> {
+        self.0.step(u, h).map_err(|e| Failure::Plant(e.to_string()))
     }
 }
 
@@ -39,14 +39,17 @@ impl InProcess {
 }
 
 impl ControllerLink for InProcess {
-    fn ask(&mut self, k: u64, _t: f64, y: f64) -> Result<(), Error> {
+    fn ask(&mut self, k: u64, _t: f64, y: f64) -> Result<(), Failure> {
         self.asked = (k, y);
         Ok(())
     }
 
-    fn answer(&mut self, reply: &mut Reply) -> Result<(), Error> {
+    fn answer(&mut self, reply: &mut Reply) -> Result<(), Failure> {
         let (k, y) = self.asked;
-        let c = self.controller.tick(k, y)?;
+        let c = self
+            .controller
+            .tick(k, y)
+            .map_err(|e| Failure::Failed(e.to_string()))?;
         reply.u.copy_from_slice(c.u);
         reply.active.copy_from_slice(c.active);
         reply.y_hat = c.y_hat;

@@ -10,6 +10,7 @@
 //! ([`crate::remote`]); a lane only carries them.
 
 use crate::transport::Event;
+use crate::LinkError;
 use esaa_wire::{self as protocol, Batch, Measured, VERSION};
 use std::collections::HashMap;
 use std::sync::{mpsc, Arc, Mutex, MutexGuard};
@@ -63,7 +64,7 @@ impl Lanes {
 
     /// A seat for `run` on a lane to controller `cid` with fewer than `size` seats taken,
     /// opened if none has room.
-    pub fn seat(&self, cid: &str, run: &str, size: usize) -> Result<Seat, String> {
+    pub fn seat(&self, cid: &str, run: &str, size: usize) -> Result<Seat, LinkError> {
         let size = size.clamp(1, MAX_LANE);
         let mut open = lock(&self.open);
         let lanes = open.entry(cid.to_owned()).or_default();
@@ -86,7 +87,7 @@ impl Lanes {
 }
 
 impl Lane {
-    fn open(session: &Session, ns: &str, cid: &str) -> Result<Self, String> {
+    fn open(session: &Session, ns: &str, cid: &str) -> Result<Self, LinkError> {
         // As unguessable as a run id: nobody can publish on a lane before seeing it.
         let id = format!("{:032x}", rand::random::<u128>());
         let state: Arc<Mutex<State>> = Arc::default();
@@ -122,7 +123,7 @@ impl Lane {
         })
     }
 
-    fn send(&self, items: Vec<Measured>) -> Result<(), String> {
+    fn send(&self, items: Vec<Measured>) -> Result<(), LinkError> {
         if items.is_empty() {
             return Ok(());
         }
@@ -134,7 +135,7 @@ impl Lane {
         self.publisher
             .put(batch.encode())
             .wait()
-            .map_err(|e| format!("publish: {e}"))
+            .map_err(|e| LinkError::zenoh("publish", e))
     }
 }
 
@@ -167,7 +168,7 @@ impl Seat {
     }
 
     /// Puts this run's measurement into the round, which goes out if it is now complete.
-    pub fn submit(&self, m: Measured) -> Result<(), String> {
+    pub fn submit(&self, m: Measured) -> Result<(), LinkError> {
         let round = {
             let mut state = lock(&self.lane.state);
             state.pending.push(m);
@@ -177,7 +178,7 @@ impl Seat {
     }
 
     /// Sends the round now if this run's measurement still waits in it.
-    pub fn hurry(&self) -> Result<(), String> {
+    pub fn hurry(&self) -> Result<(), LinkError> {
         let round = {
             let mut state = lock(&self.lane.state);
             if state.pending.iter().any(|m| m.run == self.run) {

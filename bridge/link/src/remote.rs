@@ -12,7 +12,8 @@
 
 use crate::lane::{Lanes, Seat, LINGER};
 use crate::transport::{self, Event};
-use esaa_cosim::contract::{ControllerLink, Error, Reply};
+use crate::LinkError;
+use esaa_cosim::contract::{ControllerLink, Failure, Reply};
 use esaa_cosim::Scenario;
 use esaa_wire::{
     self as protocol, bounded, ErrorCode, Message, PlanSummary, PlantInfo, Window, VERSION,
@@ -22,22 +23,6 @@ use std::time::{Duration, Instant};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::{Session, Wait};
-
-/// Why a run could not start: a controller refused it (its text and code), or none could be
-/// reached or it failed.
-#[derive(Debug, thiserror::Error)]
-pub enum StartError {
-    #[error("the controller refused the run: {0}")]
-    Refused(String, ErrorCode),
-    #[error("{0}")]
-    Failed(String),
-}
-
-impl From<String> for StartError {
-    fn from(s: String) -> Self {
-        StartError::Failed(s)
-    }
-}
 
 /// How long the master waits, s: for a controller to appear, for its plan, for each command.
 /// The one home of these defaults, the command line's included.
@@ -145,7 +130,7 @@ pub struct Hub {
 }
 
 impl Hub {
-    pub fn new(session: &Session, ns: &str) -> Result<Self, String> {
+    pub fn new(session: &Session, ns: &str) -> Result<Self, LinkError> {
         Ok(Self {
             session: session.clone(),
             ns: ns.into(),
@@ -168,7 +153,7 @@ struct WatchState {
 }
 
 impl Watch {
-    fn new(session: &Session, ns: &str) -> Result<Self, String> {
+    fn new(session: &Session, ns: &str) -> Result<Self, LinkError> {
         let state: Arc<Mutex<WatchState>> = Arc::default();
         let fan = state.clone();
         let subscriber =
@@ -256,9 +241,10 @@ impl RemoteController {
         timeouts: &Timeouts,
         choice: Option<&str>,
         lanes: Option<(&Lanes, usize)>,
-    ) -> Result<(Self, PlanSummary), StartError> {
+    ) -> Result<(Self, PlanSummary), Failure> {
         if let Some(name) = choice {
-            protocol::check_id(name).map_err(|e| format!("--controller: {e}"))?;
+            protocol::check_id(name)
+                .map_err(|e| Failure::BadInput(format!("--controller: {e}")))?;
         }
         let (session, ns) = (&hub.session, hub.ns.as_str());
         let run = new_run_id();
@@ -269,7 +255,7 @@ impl RemoteController {
             .liveliness()
             .declare_token(protocol::master_alive(ns, &run))
             .wait()
-            .map_err(|e| format!("liveliness token: {e}"))?;
+            .map_err(|e| LinkError::zenoh("liveliness token", e))?;
         let publisher = transport::lockstep_publisher(session, protocol::to_controller(ns, &run))?;
         let start = Message::Start {
             v: VERSION,
@@ -316,7 +302,7 @@ impl RemoteController {
         timeouts: &Timeouts,
         choice: Option<&str>,
         lanes: Option<(&Lanes, usize)>,
-    ) -> Result<PlanSummary, StartError> {
+    ) -> Result<PlanSummary, Failure> {
         let deadline = Instant::now() + duration(timeouts.controller);
         let mut waiting: Vec<String> = Vec::new();
         let mut busy: Vec<String> = Vec::new();
@@ -333,7 +319,7 @@ impl RemoteController {
                 self.session
                     .put(protocol::controller_start(ns, &cid), start.encode())
                     .wait()
-                    .map_err(|e| format!("publish: {e}"))?;
+                    .map_err(|e| LinkError::zenoh("publish", e))?;
                 let offer =
                     self.wait_for_ready(&cid, scenario, duration(timeouts.plan), &mut seen)?;
                 match offer {
@@ -388,7 +374,7 @@ impl RemoteController {
                     } else {
                         format!(" ({} busy)", busy.len())
                     };
-                    return Err(StartError::Failed(format!(
+                    return Err(Failure::ControllerGone(format!(
                         "no {whom} on namespace {ns:?} after {:.1} s{seen} (is esaa-controller running, and are the endpoints right?)",
                         timeouts.controller
                     )));
@@ -406,7 +392,7 @@ impl RemoteController {
         scenario: &Scenario,
         timeout: Duration,
         others: &mut Vec<Event>,
-    ) -> Result<Offer, StartError> {
+    ) -> Result<Offer, Failure> {
         let deadline = Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
@@ -420,7 +406,7 @@ impl RemoteController {
                         ..
                     }) if run == self.run && controller == cid => {
                         esaa_cosim::summary::plausible(&plan, scenario).map_err(|e| {
-                            StartError::Failed(format!(
+                            Failure::Injection(format!(
                                 "controller {cid}: an implausible plan: {e}"
                             ))
                         })?;
@@ -432,7 +418,13 @@ impl RemoteController {
                         if code == ErrorCode::Busy {
                             return Ok(Offer::Busy);
                         }
-                        return Err(StartError::Refused(bounded(&message), code));
+                        return Err(Failure::Refused {
+                            code: code.name().into(),
+                            message: format!(
+                                "the controller refused the run: {}",
+                                bounded(&message)
+                            ),
+                        });
                     }
                     _ => continue,
                 },
@@ -445,7 +437,7 @@ impl RemoteController {
                 }
                 Ok(_) => continue,
                 Err(_) => {
-                    return Err(StartError::Failed(format!(
+                    return Err(Failure::Timeout(format!(
                         "no plan from controller {cid} after {:.0} s",
                         timeout.as_secs_f64()
                     )))
@@ -459,11 +451,11 @@ impl RemoteController {
         &self.cid
     }
 
-    fn send(&self, m: &Message) -> Result<(), String> {
+    fn send(&self, m: &Message) -> Result<(), LinkError> {
         self.publisher
             .put(m.encode())
             .wait()
-            .map_err(|e| format!("publish: {e}"))
+            .map_err(|e| LinkError::zenoh("publish", e))
     }
 
     /// Tells the controller the run is over (also done on drop).
@@ -526,7 +518,7 @@ impl ControllerLink for RemoteController {
         self.stop();
     }
 
-    fn ask(&mut self, k: u64, t: f64, y: f64) -> Result<(), Error> {
+    fn ask(&mut self, k: u64, t: f64, y: f64) -> Result<(), Failure> {
         // 53 bits: exact as a JSON number in every language.
         let nonce = rand::random::<u64>() >> 11;
         match &self.seat {
@@ -557,7 +549,7 @@ impl ControllerLink for RemoteController {
         Ok(())
     }
 
-    fn answer(&mut self, reply: &mut Reply) -> Result<(), Error> {
+    fn answer(&mut self, reply: &mut Reply) -> Result<(), Failure> {
         let Some(Asked {
             k,
             t,
@@ -566,9 +558,9 @@ impl ControllerLink for RemoteController {
             mut hurry,
         }) = self.asked.take()
         else {
-            return Err("no measurement asked".into());
+            return Err(Failure::Failed("no measurement asked".into()));
         };
-        let mut advisory: Option<String> = None;
+        let mut advisory: Option<(ErrorCode, String)> = None;
         loop {
             let event = match self.next_event(hurry.map_or(deadline, |h| h.min(deadline))) {
                 Some(e) => e,
@@ -581,12 +573,14 @@ impl ControllerLink for RemoteController {
                 }
                 None => {
                     return Err(match advisory {
-                        Some(m) => format!("the controller stopped the run: {m}").into(),
-                        None => format!(
+                        Some((code, m)) => Failure::Refused {
+                            code: code.name().into(),
+                            message: format!("the controller stopped the run: {m}"),
+                        },
+                        None => Failure::Timeout(format!(
                             "no command from the controller within {:.3} s",
                             self.command_timeout.as_secs_f64()
-                        )
-                        .into(),
+                        )),
                     })
                 }
             };
@@ -597,9 +591,9 @@ impl ControllerLink for RemoteController {
                 },
                 Event::Decoded(m) => *m,
                 Event::Gone(key) if protocol::controller_of(&key) == Some(self.cid.as_str()) => {
-                    return Err(
+                    return Err(Failure::ControllerGone(
                         "the controller went away (its liveliness token was dropped)".into(),
-                    )
+                    ))
                 }
                 _ => continue,
             };
@@ -619,25 +613,25 @@ impl ControllerLink for RemoteController {
                         // repeat of the last step is harmless, a different one injected.
                         if let Some((s, n, au, aa)) = &self.applied {
                             if *s == step && *n == nonce && (au != &u || aa != &active) {
-                                return Err(format!(
+                                return Err(Failure::Injection(format!(
                                     "two different commands for step {step}: an injected message (secure the network: docs/protocol.md)"
-                                )
-                                .into());
+                                )));
                             }
                         }
                         continue; // early or stale: never applied
                     }
                     if u.len() != reply.u.len() || active.len() != reply.active.len() {
-                        return Err(format!(
+                        return Err(Failure::Injection(format!(
                             "malformed command: {} forces, {} flags (expected {})",
                             u.len(),
                             active.len(),
                             reply.u.len()
-                        )
-                        .into());
+                        )));
                     }
                     if let Some(why) = self.check_command(t, &u, &active) {
-                        return Err(format!("command for step {k} refused: {why}").into());
+                        return Err(Failure::Injection(format!(
+                            "command for step {k} refused: {why}"
+                        )));
                     }
                     reply.u.copy_from_slice(&u);
                     reply.active.copy_from_slice(&active);
@@ -646,8 +640,10 @@ impl ControllerLink for RemoteController {
                     self.applied = Some((k, asked, u, active));
                     return Ok(());
                 }
-                Message::Error { run, message, .. } if run == self.run => {
-                    advisory = Some(bounded(&message));
+                Message::Error {
+                    run, code, message, ..
+                } if run == self.run => {
+                    advisory = Some((code, bounded(&message)));
                 }
                 _ => continue,
             }

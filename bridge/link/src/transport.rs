@@ -2,6 +2,7 @@
 //! config file plus explicit endpoints, and one event channel per side into which the message
 //! subscriber and the liveliness watch both feed (so one blocking receive sees either).
 
+use crate::LinkError;
 use std::path::PathBuf;
 use std::sync::mpsc;
 use zenoh::sample::SampleKind;
@@ -69,9 +70,10 @@ impl Default for Network {
 
 impl Security {
     /// The zenoh settings, as (key, JSON value).
-    fn settings(&self) -> Result<Vec<(&'static str, String)>, String> {
-        let path = |p: &PathBuf, flag: &str| -> Result<String, String> {
-            let p = std::fs::canonicalize(p).map_err(|e| format!("{flag} {}: {e}", p.display()))?;
+    fn settings(&self) -> Result<Vec<(&'static str, String)>, LinkError> {
+        let path = |p: &PathBuf, flag: &str| -> Result<String, LinkError> {
+            let p = std::fs::canonicalize(p)
+                .map_err(|e| LinkError::setting(format_args!("{flag} {}", p.display()), e))?;
             Ok(serde_json::to_string(&p.to_string_lossy()).expect("a string"))
         };
         let mut out = Vec::new();
@@ -90,8 +92,9 @@ impl Security {
             out.push(("transport/link/tls/verify_name_on_connect", "true".into()));
         }
         if let (Some(user), Some(file)) = (&self.user, &self.password_file) {
-            let text = std::fs::read_to_string(file)
-                .map_err(|e| format!("--password-file {}: {e}", file.display()))?;
+            let text = std::fs::read_to_string(file).map_err(|e| {
+                LinkError::setting(format_args!("--password-file {}", file.display()), e)
+            })?;
             let password = text.lines().next().unwrap_or("").trim_end();
             let json = |v: &str| serde_json::to_string(v).expect("a string");
             out.push(("transport/auth/usrpwd/user", json(user)));
@@ -129,13 +132,13 @@ pub enum Event {
 }
 
 /// A peer session (master or controller) on `net`.
-pub fn open(net: &Network) -> Result<Session, String> {
+pub fn open(net: &Network) -> Result<Session, LinkError> {
     open_as(net, "peer")
 }
 
 /// A router session: forwards between the peers connected to it, under its config's access
 /// control (`esaa router`).
-pub fn open_router(net: &Network) -> Result<Session, String> {
+pub fn open_router(net: &Network) -> Result<Session, LinkError> {
     // A router has no one else to tell: zenoh's own warnings (links closed, access denied) on
     // stderr, RUST_LOG for more.
     zenoh::init_log_from_env_or("warn");
@@ -146,20 +149,20 @@ pub fn open_router(net: &Network) -> Result<Session, String> {
 /// with room, far below zenoh's default of 1 GiB that one sender could make us hold.
 const MAX_ZENOH_MESSAGE: usize = 1 << 20;
 
-fn open_as(net: &Network, mode: &str) -> Result<Session, String> {
+fn open_as(net: &Network, mode: &str) -> Result<Session, LinkError> {
     // zenoh's own log, when RUST_LOG asks for it.
     zenoh::try_init_log_from_env();
-    esaa_wire::check_id(&net.namespace).map_err(|e| format!("--namespace: {e}"))?;
+    esaa_wire::check_id(&net.namespace).map_err(|e| LinkError::setting("--namespace", e))?;
     let mut config = match &net.config {
         Some(path) => {
-            zenoh::Config::from_file(path).map_err(|e| format!("{}: {e}", path.display()))?
+            zenoh::Config::from_file(path).map_err(|e| LinkError::setting(path.display(), e))?
         }
         None => zenoh::Config::default(),
     };
     let set = |config: &mut zenoh::Config, key: &str, value: String| {
         config
             .insert_json5(key, &value)
-            .map_err(|e| format!("zenoh config {key} = {value}: {e}"))
+            .map_err(|e| LinkError::setting(format_args!("zenoh config {key} = {value}"), e))
     };
     // A config file may make a master or controller a zenoh client (docs/secure/peer.json5:
     // it then talks only through its router); otherwise it is a peer.
@@ -204,7 +207,7 @@ fn open_as(net: &Network, mode: &str) -> Result<Session, String> {
     }
     zenoh::open(config)
         .wait()
-        .map_err(|e| format!("cannot open a zenoh session: {e}"))
+        .map_err(|e| LinkError::zenoh("cannot open a zenoh session", e))
 }
 
 /// The publisher of one side of a run: express (sent at once, not held for a batch: lockstep
@@ -215,13 +218,13 @@ fn open_as(net: &Network, mode: &str) -> Result<Session, String> {
 pub fn lockstep_publisher(
     session: &Session,
     key: String,
-) -> Result<zenoh::pubsub::Publisher<'static>, String> {
+) -> Result<zenoh::pubsub::Publisher<'static>, LinkError> {
     session
         .declare_publisher(key)
         .express(true)
         .congestion_control(zenoh::qos::CongestionControl::Block)
         .wait()
-        .map_err(|e| format!("publisher: {e}"))
+        .map_err(|e| LinkError::zenoh("publisher", e))
 }
 
 /// Messages on `key`, each handed with its key to `take` on zenoh's thread; one over
@@ -232,7 +235,7 @@ pub fn on_messages(
     key: &str,
     take: impl Fn(&str, &[u8]) + Send + Sync + 'static,
     too_large: impl Fn(&str, usize) + Send + Sync + 'static,
-) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+) -> Result<zenoh::pubsub::Subscriber<()>, LinkError> {
     session
         .declare_subscriber(key)
         .callback(move |sample| {
@@ -244,7 +247,7 @@ pub fn on_messages(
             }
         })
         .wait()
-        .map_err(|e| format!("subscribe {key}: {e}"))
+        .map_err(|e| LinkError::zenoh(format_args!("subscribe {key}"), e))
 }
 
 /// Messages on `key` into `tx` ([`on_messages`]; one too large is dropped).
@@ -252,7 +255,7 @@ pub fn subscribe(
     session: &Session,
     key: &str,
     tx: mpsc::Sender<Event>,
-) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+) -> Result<zenoh::pubsub::Subscriber<()>, LinkError> {
     on_messages(
         session,
         key,
@@ -269,7 +272,7 @@ pub fn on_liveliness(
     session: &Session,
     pattern: &str,
     on: impl Fn(Event) + Send + Sync + 'static,
-) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+) -> Result<zenoh::pubsub::Subscriber<()>, LinkError> {
     session
         .liveliness()
         .declare_subscriber(pattern)
@@ -282,7 +285,7 @@ pub fn on_liveliness(
             });
         })
         .wait()
-        .map_err(|e| format!("watch {pattern}: {e}"))
+        .map_err(|e| LinkError::zenoh(format_args!("watch {pattern}"), e))
 }
 
 /// Liveliness changes into `tx` ([`on_liveliness`]).
@@ -290,7 +293,7 @@ pub fn watch_liveliness(
     session: &Session,
     pattern: &str,
     tx: mpsc::Sender<Event>,
-) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+) -> Result<zenoh::pubsub::Subscriber<()>, LinkError> {
     on_liveliness(session, pattern, move |e| {
         let _ = tx.send(e);
     })

@@ -3,33 +3,18 @@
 //! one), both coupled by the lockstep loop. The master knows the plant only through FMI.
 
 use esaa_cosim::closed_loop::{self, Outcome};
-use esaa_cosim::contract::{Error, PlantLink, Sample};
+use esaa_cosim::contract::{Failure, PlantLink, Sample};
 use esaa_cosim::run::Report;
 use esaa_cosim::scenario::FmuSection;
 use esaa_cosim::Scenario;
 use esaa_fmi::{Causality, Fmu, Instance, Kind};
 use esaa_link::lane::Lanes;
-use esaa_link::remote::{Hub, RemoteController, StartError, Timeouts};
+use esaa_link::remote::{Hub, RemoteController, Timeouts};
 use esaa_link::transport::{self, Network};
 use esaa_model::Params;
 use esaa_wire::PlantInfo;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-
-/// Why a co-simulation did not run: input the user must fix, or a failure.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    #[error("{0}")]
-    BadInput(String),
-    #[error("{0}")]
-    Failed(String),
-}
-
-impl From<String> for RunError {
-    fn from(s: String) -> Self {
-        RunError::Failed(s)
-    }
-}
 
 /// An FMU as the loop's [`PlantLink`]: forces in, measured (and, when present, true) output and
 /// temperatures out, drift-free communication points t0 + k h.
@@ -78,11 +63,12 @@ impl FmuPlant {
         params: &Params,
         section: &FmuSection,
         stop: f64,
-    ) -> Result<Self, RunError> {
+    ) -> Result<Self, Failure> {
         let md = &fmu.description;
         let at = |e: &dyn std::fmt::Display| format!("{}: {e}", fmu.source.display());
-        let bad = |e: &dyn std::fmt::Display| RunError::BadInput(at(e));
-        let real = |field: &str, name: &str, causality: &[Causality]| -> Result<u32, RunError> {
+        let bad = |e: &dyn std::fmt::Display| Failure::BadInput(at(e));
+        let plant = |e: &dyn std::fmt::Display| Failure::Plant(at(e));
+        let real = |field: &str, name: &str, causality: &[Causality]| -> Result<u32, Failure> {
             let v = md
                 .variable(name)
                 .ok_or_else(|| bad(&format!("fmu.{field}: the FMU has no variable {name:?}")))?;
@@ -122,7 +108,7 @@ impl FmuPlant {
             use libloading::os::unix::{Library, RTLD_GLOBAL, RTLD_NOW};
             // SAFETY: a library the user names for this FMU; loading runs its initialisers.
             let l = unsafe { Library::open(Some(lib), RTLD_NOW | RTLD_GLOBAL) }
-                .map_err(|e| RunError::BadInput(format!("fmu.preload {lib}: {e}")))?;
+                .map_err(|e| Failure::BadInput(format!("fmu.preload {lib}: {e}")))?;
             preloaded.push(l);
         }
         let mut instance = Instance::new(fmu, "plant").map_err(|e| {
@@ -132,12 +118,14 @@ impl FmuPlant {
             } else {
                 ""
             };
-            at(&format!("{text}{hint}"))
+            bad(&format!("{text}{hint}"))
         })?;
         instance
             .setup_experiment(0.0, Some(stop))
-            .map_err(|e| at(&e))?;
-        instance.enter_initialization_mode().map_err(|e| at(&e))?;
+            .map_err(|e| plant(&e))?;
+        instance
+            .enter_initialization_mode()
+            .map_err(|e| plant(&e))?;
         if section.parameters {
             for (name, value) in parameter_values(params) {
                 let Some(v) = md
@@ -153,10 +141,10 @@ impl FmuPlant {
                     Kind::Boolean => instance.set_boolean(&vr, &[value != 0.0]),
                     Kind::Other => continue,
                 };
-                result.map_err(|e| at(&format!("setting {name}: {e}")))?;
+                result.map_err(|e| plant(&format!("setting {name}: {e}")))?;
             }
         }
-        instance.exit_initialization_mode().map_err(|e| at(&e))?;
+        instance.exit_initialization_mode().map_err(|e| plant(&e))?;
         let mut outputs = vec![output];
         outputs.extend(true_output);
         outputs.extend(temperatures.iter().flatten());
@@ -188,9 +176,11 @@ impl PlantLink for FmuPlant {
     }
 
     /// One fmi2GetReal for all outputs: y, then y_true and the temperatures when mapped.
-    fn sample(&mut self, out: &mut Sample) -> Result<(), Error> {
+    fn sample(&mut self, out: &mut Sample) -> Result<(), Failure> {
         let values = &mut self.outputs_buf[..self.outputs.len()];
-        self.instance.get_real(&self.outputs, values)?;
+        self.instance
+            .get_real(&self.outputs, values)
+            .map_err(|e| Failure::Plant(e.to_string()))?;
         out.y = values[0];
         let rest = &values[1..];
         let (y_true, temps) = match self.true_output {
@@ -205,9 +195,10 @@ impl PlantLink for FmuPlant {
         Ok(())
     }
 
-    fn step(&mut self, t: f64, h: f64, u: &[f64]) -> Result<(), Error> {
-        self.instance.set_real(&self.inputs, u)?;
-        Ok(self.instance.do_step(t, h)?)
+    fn step(&mut self, t: f64, h: f64, u: &[f64]) -> Result<(), Failure> {
+        let plant = |e: esaa_fmi::FmiError| Failure::Plant(e.to_string());
+        self.instance.set_real(&self.inputs, u).map_err(plant)?;
+        self.instance.do_step(t, h).map_err(plant)
     }
 }
 
@@ -237,7 +228,7 @@ impl Master {
     /// Opens the session on `network`. A network without endpoints or config of the user's
     /// gets the `children` controllers, connected to this session, which listens for them on
     /// a loopback port the system picks.
-    pub fn open(network: &Network, children: &Children) -> Result<Self, String> {
+    pub fn open(network: &Network, children: &Children) -> Result<Self, Failure> {
         if network.is_explicit() {
             return Ok(Self {
                 session: std::sync::Mutex::new(None),
@@ -251,7 +242,11 @@ impl Master {
         let endpoint = transport::listening(&session)
             .into_iter()
             .find(|l| l.starts_with("tcp/"))
-            .ok_or("the master's session listens on no TCP endpoint for its controllers")?;
+            .ok_or_else(|| {
+                Failure::Failed(
+                    "the master's session listens on no TCP endpoint for its controllers".into(),
+                )
+            })?;
         let hub = Hub::new(&session, &network.namespace)?;
         let spawned = (0..children.count)
             .map(|i| ChildController::spawn(&network.namespace, children, &endpoint, i))
@@ -272,7 +267,7 @@ impl Master {
     /// early, a client session of a router (bridge/cli/tests/secure.rs, under load) saw master and
     /// controller lose each other's tokens at step 0 in 2 of 12 runs, and 0 of 10 opened late;
     /// why is not understood (zenoh 1.10).
-    fn hub(&self) -> Result<std::sync::Arc<Hub>, String> {
+    fn hub(&self) -> Result<std::sync::Arc<Hub>, Failure> {
         let mut slot = self.session.lock().unwrap_or_else(|p| p.into_inner());
         if slot.is_none() {
             let session = transport::open(&self.network)?;
@@ -290,7 +285,7 @@ impl Master {
     }
 
     /// Starts again every local controller that has exited (they connect to this same session).
-    pub fn revive(&self) -> Result<(), String> {
+    pub fn revive(&self) -> Result<(), Failure> {
         let Some(local) = &self.local else {
             return Ok(());
         };
@@ -327,7 +322,7 @@ impl Master {
         s: &Scenario,
         fmu_path: &Path,
         options: &CosimOptions,
-    ) -> Result<(Report, Outcome), RunError> {
+    ) -> Result<(Report, Outcome), Failure> {
         let mut run = self.start(s, fmu_path, options, None)?;
         let label = if options.progress {
             s.name.as_str()
@@ -347,14 +342,14 @@ impl Master {
         &self,
         jobs: &[(&Scenario, &Path)],
         options: &CosimOptions,
-    ) -> Vec<Result<(Report, Outcome), RunError>> {
+    ) -> Vec<Result<(Report, Outcome), Failure>> {
         let lanes = match self.hub() {
             Ok(hub) => Lanes::new(&hub.session, &hub.ns),
-            Err(e) => return jobs.iter().map(|_| Err(e.clone().into())).collect(),
+            Err(e) => return jobs.iter().map(|_| Err(e.clone())).collect(),
         };
         // A run alone keeps its own keys: a lane would only add its bookkeeping.
         let lane = (jobs.len() > 1).then_some((&lanes, jobs.len()));
-        let mut results: Vec<Option<Result<(Report, Outcome), RunError>>> =
+        let mut results: Vec<Option<Result<(Report, Outcome), Failure>>> =
             jobs.iter().map(|_| None).collect();
         std::thread::scope(|scope| {
             let (tx, rx) = std::sync::mpsc::channel();
@@ -376,7 +371,7 @@ impl Master {
                             steps: s.steps(),
                         };
                         tx.send((run, at))
-                            .map_err(|e| RunError::Failed(e.to_string()))
+                            .map_err(|e| Failure::Failed(e.to_string()))
                     })
                 })
                 .collect();
@@ -389,13 +384,15 @@ impl Master {
                 match start.join() {
                     Ok(Ok(())) => {}
                     Ok(Err(e)) => results[i] = Some(Err(e)),
-                    Err(_) => results[i] = Some(Err("a run's start panicked".to_string().into())),
+                    Err(_) => {
+                        results[i] = Some(Err(Failure::Failed("a run's start panicked".into())))
+                    }
                 }
             }
         });
         results
             .into_iter()
-            .map(|r| r.unwrap_or_else(|| Err("the run never ended".to_string().into())))
+            .map(|r| r.unwrap_or_else(|| Err(Failure::Failed("the run never ended".into()))))
             .collect()
     }
 
@@ -406,8 +403,8 @@ impl Master {
         fmu_path: &Path,
         options: &CosimOptions,
         lanes: Option<(&Lanes, usize)>,
-    ) -> Result<Started, RunError> {
-        let fmu = Fmu::open(fmu_path).map_err(|e| RunError::BadInput(e.to_string()))?;
+    ) -> Result<Started, Failure> {
+        let fmu = Fmu::open(fmu_path).map_err(|e| Failure::BadInput(e.to_string()))?;
         let n = s.plant.actuators;
         let plant = FmuPlant::new(&fmu, n, &s.plant, &s.fmu, s.duration)?;
         let info = PlantInfo {
@@ -424,13 +421,7 @@ impl Master {
             &options.timeouts,
             options.controller.as_deref(),
             lanes,
-        )
-        .map_err(|e| match e {
-            // The scenario passed the same validation here: a refusal is the controller's
-            // (busy, cannot plan, another version), a failed run.
-            StartError::Refused(..) => RunError::Failed(e.to_string()),
-            StartError::Failed(m) => RunError::Failed(m),
-        })?;
+        )?;
         Ok(Started {
             plant,
             link,
@@ -498,7 +489,7 @@ impl ChildController {
 
     /// Starts the `i`-th child of `spec`, connected to the master at `endpoint`. On Linux it
     /// is killed with this process, however this process ends.
-    fn spawn(namespace: &str, spec: &Children, endpoint: &str, i: usize) -> Result<Self, String> {
+    fn spawn(namespace: &str, spec: &Children, endpoint: &str, i: usize) -> Result<Self, Failure> {
         let mut command = Command::new(&spec.program);
         command.args(&spec.args);
         command.args([
@@ -532,7 +523,7 @@ impl ChildController {
             // The master reports what goes wrong (the peer sends its errors over the protocol).
             .stderr(Stdio::null())
             .spawn()
-            .map_err(|e| format!("cannot start the controller peer: {e}"))?;
+            .map_err(|e| Failure::Failed(format!("cannot start the controller service: {e}")))?;
         Ok(Self(child))
     }
 
@@ -580,7 +571,7 @@ impl Fmus {
 
     /// The FMU `s` runs: its `[fmu] path`, or esaa's plant FMU for its array size (packaged
     /// now if no run of that size has needed it yet).
-    pub fn for_scenario(&self, s: &Scenario) -> Result<PathBuf, String> {
+    pub fn for_scenario(&self, s: &Scenario) -> Result<PathBuf, Failure> {
         if !s.fmu.path.is_empty() {
             return Ok(PathBuf::from(&s.fmu.path));
         }
@@ -590,10 +581,12 @@ impl Fmus {
             return Ok(path.clone());
         }
         let dir = self.work.path().join(format!("n{n}"));
-        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| Failure::Failed(format!("{}: {e}", dir.display())))?;
         let out = dir.join("esaa_plant.fmu");
-        let lib = esaa_fmu_package::plant_library(None).map_err(|e| e.to_string())?;
-        esaa_fmu_package::write_fmu(n, &lib, &out).map_err(|e| e.to_string())?;
+        let lib =
+            esaa_fmu_package::plant_library(None).map_err(|e| Failure::Failed(e.to_string()))?;
+        esaa_fmu_package::write_fmu(n, &lib, &out).map_err(|e| Failure::Failed(e.to_string()))?;
         packaged.insert(n, out.clone());
         Ok(out)
     }

@@ -14,6 +14,7 @@ use esaa_controller::{Budget, Controller};
 use esaa_cosim::run::{peak_rss_mib, plan_run_within, Planned};
 use esaa_cosim::Scenario;
 use esaa_link::transport::{self, Event, Network};
+use esaa_link::LinkError;
 use esaa_wire::{
     self as protocol, bounded, check_id, Batch, DecodeError, ErrorCode, Message, PlantInfo, VERSION,
 };
@@ -37,6 +38,16 @@ pub const MAX_CAPACITY: usize = 1024;
 /// Microseconds a core is kept awake after each answer, by default (docs/benchmarks.md).
 pub const SPIN_US: u32 = 0;
 pub use esaa_cosim::run::PLAN_BUDGET_S;
+
+/// Why the service stopped or could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum ServiceError {
+    /// A setting the user must fix (a capacity, a name).
+    #[error("{0}")]
+    BadInput(String),
+    #[error(transparent)]
+    Link(#[from] LinkError),
+}
 
 pub struct ServiceOptions {
     /// The controller's id in its keys; default: the zenoh session id.
@@ -323,7 +334,7 @@ fn bounded_subscriber(
     key: &str,
     ignored: &Arc<Mutex<Ignored>>,
     take: impl Fn(&str, &[u8]) + Send + Sync + 'static,
-) -> Result<Subscriber<()>, String> {
+) -> Result<Subscriber<()>, LinkError> {
     let ignored = ignored.clone();
     transport::on_messages(session, key, take, move |key, n| {
         ignored
@@ -604,7 +615,7 @@ impl Service<'_> {
         steps: u64,
         lane: Option<String>,
         result: Result<Planned, (ErrorCode, String)>,
-    ) -> Result<(), String> {
+    ) -> Result<(), LinkError> {
         self.planning.remove(&run);
         if self.abandoned.remove(&run) || !self.masters.contains(&run) {
             self.ended += 1;
@@ -689,7 +700,7 @@ impl Service<'_> {
         &self,
         run: &str,
         stepping: &Arc<Mutex<Stepping>>,
-    ) -> Result<Subscriber<()>, String> {
+    ) -> Result<Subscriber<()>, LinkError> {
         let (id, st, ignored) = (run.to_owned(), stepping.clone(), self.ignored.clone());
         let warm = self.warm.clone();
         let key = protocol::to_controller(&self.ns, run);
@@ -761,12 +772,12 @@ impl Service<'_> {
 }
 
 /// Serves runs until `opts.runs` have ended (or forever); errors only when the session fails.
-pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), String> {
+pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
     if !(1..=MAX_CAPACITY).contains(&opts.capacity) {
-        return Err(format!(
+        return Err(ServiceError::BadInput(format!(
             "--capacity must be 1..={MAX_CAPACITY}, got {}",
             opts.capacity
-        ));
+        )));
     }
     // Plans solve their candidates on rayon's pool: its threads get the planners' low priority
     // too. (Already built, e.g. by an embedding program: then its own.)
@@ -777,7 +788,7 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), String> {
     let ns = net.namespace.clone();
     let cid = match &opts.name {
         Some(name) => {
-            check_id(name).map_err(|e| format!("--name: {e}"))?;
+            check_id(name).map_err(|e| ServiceError::BadInput(format!("--name: {e}")))?;
             name.clone()
         }
         None => session.zid().to_string(),
@@ -827,7 +838,10 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), String> {
         .liveliness()
         .declare_token(protocol::controller_alive(&ns, &cid))
         .wait()
-        .map_err(|e| format!("liveliness token: {e}"))?;
+        .map_err(|e| LinkError::Zenoh {
+            what: "liveliness token".into(),
+            reason: e.to_string(),
+        })?;
     log::info!(
         "controller {cid} waiting for runs on namespace {ns:?} (capacity {})",
         opts.capacity
@@ -864,7 +878,12 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), String> {
                 svc.idle_runs();
                 continue;
             }
-            Err(RecvTimeoutError::Disconnected) => return Err("the zenoh session closed".into()),
+            Err(RecvTimeoutError::Disconnected) => {
+                return Err(ServiceError::Link(LinkError::Zenoh {
+                    what: "the zenoh session".into(),
+                    reason: "closed".into(),
+                }))
+            }
         };
         match work {
             Work::Net(Event::Message(bytes)) => svc.on_start(&bytes),

@@ -241,6 +241,20 @@ pub enum ErrorCode {
     Other,
 }
 
+impl ErrorCode {
+    /// The code as the wire spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ErrorCode::Busy => "busy",
+            ErrorCode::BadScenario => "bad_scenario",
+            ErrorCode::CannotPlan => "cannot_plan",
+            ErrorCode::Budget => "budget",
+            ErrorCode::Version => "version",
+            ErrorCode::Other => "other",
+        }
+    }
+}
+
 /// Why bytes are not a message this peer takes.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DecodeError {
