@@ -39,7 +39,8 @@ pub fn read_schedule(file: &Path, n: usize) -> Result<Vec<(f64, Vec<f64>)>, Repl
         line,
         reason,
     };
-    let text = esaa_cosim::scenario::read_bounded(file, MAX_SCHEDULE).map_err(|e| err(0, e))?;
+    let text = esaa_cosim::scenario::read_bounded(file, MAX_SCHEDULE)
+        .map_err(|e| err(0, e.to_string()))?;
     let mut rows: Vec<(f64, Vec<f64>)> = Vec::new();
     for (i, line) in text.lines().enumerate().skip(1) {
         if line.trim().is_empty() {

@@ -152,9 +152,11 @@ impl Sweep {
     /// runs, and an error names the file, the run and its values, and the field.
     pub fn load(path: &Path) -> Result<Self, String> {
         let at = |e: String| format!("{}: {e}", path.display());
-        let text = read_bounded(path, esaa_cosim::scenario::limits::MAX_FILE).map_err(at)?;
-        let file: SweepFile = esaa_cosim::scenario::from_toml(&text).map_err(at)?;
-        file.run.validate().map_err(at)?;
+        let text = read_bounded(path, esaa_cosim::scenario::limits::MAX_FILE)
+            .map_err(|e| at(e.to_string()))?;
+        let file: SweepFile =
+            esaa_cosim::scenario::from_toml(&text).map_err(|e| at(e.to_string()))?;
+        file.run.validate().map_err(|e| at(e.to_string()))?;
         let base_file = path.parent().unwrap_or(Path::new("")).join(&file.base);
         let base = if base_file.is_file() {
             Scenario::load(&base_file).map_err(|e| at(format!("base: {e}")))?
@@ -349,7 +351,7 @@ pub fn apply(
     // The run's id survives a base name near the length limit (names are ASCII).
     let keep = esaa_cosim::scenario::limits::MAX_NAME.saturating_sub(id.len() + 1);
     s.name = format!("{}-{id}", &base.name[..base.name.len().min(keep)]);
-    s.validate()?;
+    s.validate().map_err(|e| e.to_string())?;
     Ok(s)
 }
 

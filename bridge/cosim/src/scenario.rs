@@ -132,7 +132,7 @@ impl Scenario {
             file: path.into(),
             message,
         };
-        let text = read_bounded(path, limits::MAX_FILE).map_err(fail)?;
+        let text = read_bounded(path, limits::MAX_FILE).map_err(|e| fail(e.to_string()))?;
         Self::parse(&text, path)
     }
 
@@ -142,8 +142,8 @@ impl Scenario {
             file: origin.into(),
             message,
         };
-        let mut s: Scenario = from_toml(text).map_err(fail)?;
-        s.validate().map_err(fail)?;
+        let mut s: Scenario = from_toml(text).map_err(|e| fail(e.to_string()))?;
+        s.validate().map_err(|e| fail(e.to_string()))?;
         if !s.fmu.path.is_empty() && Path::new(&s.fmu.path).is_relative() {
             let dir = origin.parent().unwrap_or(Path::new(""));
             s.fmu.path = dir.join(&s.fmu.path).to_string_lossy().into_owned();
@@ -154,74 +154,76 @@ impl Scenario {
     /// Checks every value against its range and the run's total size against [`limits`]; the
     /// message starts with the field's path. The one validation of scenario files and of the
     /// scenarios in `start` messages.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), Invalid> {
         use limits::*;
-        check_name(&self.name).map_err(|e| format!("name: {e}"))?;
+        check_name(&self.name).map_err(|e| Invalid(format!("name: {e}")))?;
         if self.description.len() > MAX_TEXT {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "description: {} bytes, at most {MAX_TEXT}",
                 self.description.len()
-            ));
+            )));
         }
         if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= MAX_DURATION) {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "duration: must be > 0 and <= {MAX_DURATION:e} s, got {}",
                 self.duration
-            ));
+            )));
         }
         if !(self.dt.is_finite() && self.dt >= MIN_DT && self.dt <= self.duration) {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "dt: must be >= {MIN_DT:e} s and at most the duration, got {}",
                 self.dt
-            ));
+            )));
         }
         let steps = self.duration / self.dt;
         if steps.round() > MAX_STEPS as f64 {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "dt: duration / dt = {steps:.3e} steps, at most {MAX_STEPS:e}"
-            ));
+            )));
         }
-        self.plant.validate().map_err(|e| format!("plant.{e}"))?;
+        self.plant
+            .validate()
+            .map_err(|e| Invalid(format!("plant.{e}")))?;
         let n = self.plant.actuators;
         // Checked: n <= MAX_ACTUATORS and steps <= MAX_STEPS, so this is far from overflow.
         let trace = self.steps().saturating_mul(5 + 3 * n as u64);
         if trace > MAX_TRACE_VALUES {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "duration: {} steps of {n} actuators make a trace of {trace:.3e} values, at most {MAX_TRACE_VALUES:e} (shorten the run or lengthen dt)",
                 self.steps()
-            ));
+            )));
         }
         let intervals = self.duration / self.plant.noise_step;
         if intervals > MAX_NOISE_INTERVALS {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "plant.noise_step: the run spans {intervals:.3e} noise intervals, at most {MAX_NOISE_INTERVALS:e}"
-            ));
+            )));
         }
         self.reference
             .validate()
-            .map_err(|(f, r)| format!("reference.{f}: {r}"))?;
+            .map_err(|(f, r)| Invalid(format!("reference.{f}: {r}")))?;
         if let Reference::Sinusoid { frequency, .. } = &self.reference {
             let frequency = *frequency;
             if frequency * self.dt > 0.5 {
-                return Err(format!(
+                return Err(Invalid(format!(
                     "reference.frequency: {frequency} Hz is above the Nyquist frequency 1/(2 dt) = {} Hz",
                     0.5 / self.dt
-                ));
+                )));
             }
         }
         self.controller
             .validate()
-            .map_err(|e| format!("controller.{e}"))?;
+            .map_err(|e| Invalid(format!("controller.{e}")))?;
         self.selection
             .validate(n)
-            .map_err(|e| format!("selection.{e}"))?;
+            .map_err(|e| Invalid(format!("selection.{e}")))?;
         let windows = self.duration / self.selection.switch_period();
         if self.selection.mode == Mode::Switching && windows > MAX_WINDOWS {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "selection.active_time: the run has {windows:.3e} switching windows, at most {MAX_WINDOWS:e}"
-            ));
+            )));
         }
-        self.fmu.validate().map_err(|e| format!("fmu.{e}"))
+        self.fmu.validate().map_err(|e| Invalid(format!("fmu.{e}")))
     }
 
     /// Number of control steps, duration / dt rounded to the nearest whole step.
@@ -259,23 +261,44 @@ pub mod limits {
     pub const MAX_FILE: u64 = 1 << 20;
 }
 
+/// A scenario value out of its range or of the wrong form; the message starts with the field's
+/// dotted path (`plant.actuators: ...`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct Invalid(pub String);
+
+/// A file that could not be read as a bounded text file.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    #[error("cannot read: {0}")]
+    Io(std::io::Error),
+    #[error("larger than {0} bytes")]
+    TooLarge(u64),
+}
+
+/// TOML that does not make the value: the field's dotted path, line and column, the reason;
+/// none of the text quoted.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct TomlError(pub String);
+
 /// A text file of at most `max` bytes, read without reading more.
-pub fn read_bounded(path: &Path, max: u64) -> Result<String, String> {
+pub fn read_bounded(path: &Path, max: u64) -> Result<String, ReadError> {
     use std::io::Read;
-    let file = open_regular(path).map_err(|e| format!("cannot read: {e}"))?;
+    let file = open_regular(path).map_err(ReadError::Io)?;
     let mut text = String::new();
     file.take(max + 1)
         .read_to_string(&mut text)
-        .map_err(|e| format!("cannot read: {e}"))?;
+        .map_err(ReadError::Io)?;
     if text.len() as u64 > max {
-        return Err(format!("larger than {max} bytes"));
+        return Err(ReadError::TooLarge(max));
     }
     Ok(text)
 }
 
 /// Reads TOML into `T`; an error names the field by its dotted path (`plant.actuators`) and its
 /// line and column, and quotes none of the text (which may be any file: `base = "/etc/passwd"`).
-pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
+pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, TomlError> {
     let de = toml::Deserializer::new(text);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
@@ -291,7 +314,7 @@ pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String
         } else {
             format!("{path}: ")
         };
-        format!("{field}{at}{}", inner.message())
+        TomlError(format!("{field}{at}{}", inner.message()))
     })
 }
 
@@ -312,20 +335,20 @@ pub fn open_regular(path: &Path) -> std::io::Result<std::fs::File> {
 
 /// A scenario name: 1..=64 of `A-Z a-z 0-9 . _ -`, not starting with `.` or `-`, so that
 /// `results/<name>` is always a folder inside `results/`.
-pub fn check_name(name: &str) -> Result<(), String> {
+pub fn check_name(name: &str) -> Result<(), Invalid> {
     use limits::MAX_NAME;
     let ok_char = |c: char| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-');
     if name.is_empty() || name.len() > MAX_NAME {
-        return Err(format!(
+        return Err(Invalid(format!(
             "must have 1 to {MAX_NAME} characters, got {}",
             name.len()
-        ));
+        )));
     }
     if !name.chars().all(ok_char) || name.starts_with(['.', '-']) {
         let shown: String = name.chars().take(MAX_NAME).collect();
-        return Err(format!(
+        return Err(Invalid(format!(
             "{shown:?}: only letters, digits, '.', '_' and '-', not first '.' or '-'"
-        ));
+        )));
     }
     Ok(())
 }

@@ -4,6 +4,11 @@
 use crate::Scenario;
 use serde::{Deserialize, Serialize};
 
+/// A `ready` no honest controller sends for the scenario: what does not fit.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct Implausible(pub String);
+
 /// A window of the switching schedule, 1-based actuators.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Window {
@@ -86,18 +91,21 @@ pub fn one_based(set: &[usize]) -> Vec<usize> {
 
 /// A `ready` that could be the plan of `scenario` on `n` actuators: K* and every set within
 /// the array, Phase 1 reported for k = 1..m (m = n/2, or less with a finite floor), windows ordered and of the size the mode gives.
-pub fn plausible(plan: &PlanSummary, scenario: &Scenario) -> Result<(), String> {
+pub fn plausible(plan: &PlanSummary, scenario: &Scenario) -> Result<(), Implausible> {
     let n = scenario.plant.actuators;
     let kmax = esaa_controller::selection::kmax(n);
     let in_array = |set: &[usize]| !set.is_empty() && set.iter().all(|&i| (1..=n).contains(&i));
     if !(1..=n).contains(&plan.kstar) {
-        return Err(format!("K* = {} for {n} actuators", plan.kstar));
+        return Err(Implausible(format!(
+            "K* = {} for {n} actuators",
+            plan.kstar
+        )));
     }
     if scenario.selection.kstar.is_some_and(|k| k != plan.kstar) {
-        return Err(format!(
+        return Err(Implausible(format!(
             "K* = {}, the scenario pins {:?}",
             plan.kstar, scenario.selection.kstar
-        ));
+        )));
     }
     let steps = plan.phase1.steps.len();
     let complete = match plan.phase1.floor {
@@ -112,7 +120,9 @@ pub fn plausible(plan: &PlanSummary, scenario: &Scenario) -> Result<(), String> 
             .enumerate()
             .any(|(i, st)| st.k != i + 1 || st.set.len() != st.k || !in_array(&st.set))
     {
-        return Err("Phase 1 is not a greedy pass over k = 1..n/2 (or 1..m with a floor)".into());
+        return Err(Implausible(
+            "Phase 1 is not a greedy pass over k = 1..n/2 (or 1..m with a floor)".into(),
+        ));
     }
     let size = match scenario.selection.mode {
         esaa_controller::Mode::Full => n,
@@ -126,9 +136,9 @@ pub fn plausible(plan: &PlanSummary, scenario: &Scenario) -> Result<(), String> 
             .iter()
             .any(|w| w.set.len() != size || !in_array(&w.set))
     {
-        return Err(format!(
+        return Err(Implausible(format!(
             "the switching windows are not sets of {size} in time order"
-        ));
+        )));
     }
     Ok(())
 }

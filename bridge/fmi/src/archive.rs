@@ -144,7 +144,7 @@ impl Fmu {
         // Unpacked as a regular file above, so its size is bounded and reading it cannot block.
         let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml"))
             .map_err(|e| described(e.to_string()))?;
-        let description = ModelDescription::parse(&xml).map_err(described)?;
+        let description = ModelDescription::parse(&xml).map_err(|e| described(e.to_string()))?;
         if description.fmi_version != "2.0" {
             return Err(OpenError::Version {
                 path: path.into(),

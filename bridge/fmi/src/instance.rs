@@ -18,8 +18,11 @@ pub enum FmiError {
         /// What the FMU logged during the call.
         log: String,
     },
-    #[error("{0}")]
-    Load(String),
+    #[error(transparent)]
+    Load(#[from] crate::library::LoadError),
+    /// A name, GUID or resource URI that C cannot carry (it holds a NUL).
+    #[error("{0:?} contains a NUL")]
+    Nul(String),
     #[error("{function}: {references} value references but {values} values")]
     Length {
         function: &'static str,
@@ -159,8 +162,7 @@ impl Instance {
             step_finished: std::ptr::null(),
             component_environment: &*env as *const LogEnv as *mut c_void,
         });
-        let cstr =
-            |s: &str| CString::new(s).map_err(|_| FmiError::Load(format!("{s:?} contains a NUL")));
+        let cstr = |s: &str| CString::new(s).map_err(|_| FmiError::Nul(s.into()));
         let (name_c, guid, uri) = (
             cstr(name)?,
             cstr(&fmu.description.guid)?,

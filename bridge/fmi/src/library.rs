@@ -24,6 +24,24 @@ pub struct CallbackFunctions {
     pub component_environment: *mut c_void,
 }
 
+/// Why an FMU's binary could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The library does not load (another platform, a missing dependency).
+    #[error("{}: {reason}", .path.display())]
+    Open {
+        path: std::path::PathBuf,
+        reason: String,
+    },
+    /// It loads but lacks a function every FMI 2.0 Co-Simulation FMU exports.
+    #[error("{}: missing FMI function {function}: {reason}", .path.display())]
+    Missing {
+        path: std::path::PathBuf,
+        function: &'static str,
+        reason: String,
+    },
+}
+
 macro_rules! api {
     ($($name:ident: fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
         /// The names of every FMI 2.0 function a Co-Simulation binary exports (the common
@@ -39,15 +57,22 @@ macro_rules! api {
         impl Api {
             /// Loads `path` and resolves every function a Co-Simulation master calls; a missing
             /// one is an error naming it.
-            pub fn load(path: &Path) -> Result<Self, String> {
+            pub fn load(path: &Path) -> Result<Self, LoadError> {
                 // SAFETY: loading runs the library's initialisers, as any FMI host must; each
                 // symbol is given the signature of the FMI 2.0 standard.
                 unsafe {
-                    let lib = Library::new(path).map_err(|e| format!("{}: {e}", path.display()))?;
+                    let lib = Library::new(path).map_err(|e| LoadError::Open {
+                        path: path.into(),
+                        reason: e.to_string(),
+                    })?;
                     $(
                         let $name = *lib
                             .get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>(concat!(stringify!($name), "\0").as_bytes())
-                            .map_err(|e| format!("{}: missing FMI function {}: {e}", path.display(), stringify!($name)))?;
+                            .map_err(|e| LoadError::Missing {
+                                path: path.into(),
+                                function: stringify!($name),
+                                reason: e.to_string(),
+                            })?;
                     )*
                     Ok(Self { _lib: lib, $($name,)* })
                 }

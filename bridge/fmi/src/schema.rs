@@ -112,8 +112,8 @@ impl ScalarVariable {
 }
 
 impl ModelDescription {
-    pub fn parse(xml: &str) -> Result<Self, String> {
-        quick_xml::de::from_str(xml).map_err(|e| e.to_string())
+    pub fn parse(xml: &str) -> Result<Self, quick_xml::DeError> {
+        quick_xml::de::from_str(xml)
     }
 
     pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {

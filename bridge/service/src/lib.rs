@@ -201,7 +201,7 @@ enum Work {
 /// Checks a `start` against the plant it describes: the one validation of scenarios, then the
 /// plant's inputs and step.
 fn check_start(plant: &PlantInfo, scenario: &Scenario) -> Result<(), String> {
-    scenario.validate()?;
+    scenario.validate().map_err(|e| e.to_string())?;
     if plant.actuators != scenario.plant.actuators {
         return Err(format!(
             "the plant has {} inputs, the scenario's model {} actuators",

@@ -23,7 +23,7 @@ pub const MAX_MESSAGE: usize = 64 * 1024;
 pub const MAX_ID: usize = 64;
 
 /// A controller or run id: 1..=64 of `A-Z a-z 0-9 _ -` (a key chunk, safe to echo).
-pub fn check_id(id: &str) -> Result<(), String> {
+pub fn check_id(id: &str) -> Result<(), NotAnId> {
     if !id.is_empty()
         && id.len() <= MAX_ID
         && id
@@ -32,12 +32,14 @@ pub fn check_id(id: &str) -> Result<(), String> {
     {
         Ok(())
     } else {
-        Err(format!(
-            "{}: not an id (1 to {MAX_ID} of A-Z a-z 0-9 _ -)",
-            bounded(id)
-        ))
+        Err(NotAnId(bounded(id)))
     }
 }
+
+/// Text that is not an id, as shown (bounded).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}: not an id (1 to {MAX_ID} of A-Z a-z 0-9 _ -)")]
+pub struct NotAnId(pub String);
 
 /// Characters of untrusted text that logs and error messages show at most.
 pub const SHOWN: usize = 80;
@@ -271,7 +273,7 @@ pub enum DecodeError {
         kind: Option<String>,
     },
     #[error("bad run id: {0}")]
-    Id(String),
+    Id(NotAnId),
 }
 
 impl Message {
