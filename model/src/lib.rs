@@ -18,6 +18,6 @@ mod thermal;
 
 pub use discretize::{discretize, Discrete};
 pub use matrices::{chain_matrix, incidence, Lti};
-pub use params::{out_of_range, InvalidParam, Params, MAX_ACTUATORS, RANGES};
+pub use params::{out_of_range, AsReal, InvalidParam, Params, Real, MAX_ACTUATORS, REALS};
 pub use plant::{Plant, Snapshot, StepError};
 pub use thermal::Thermal;

@@ -19,75 +19,154 @@ impl InvalidParam {
     }
 }
 
-/// Physical, noise and thermal parameters of the array. Field names are the scenario keys (and,
-/// later, the FMU variable names). Every field has the paper's value as its default.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Params {
-    /// Number of actuators in series, n >= 1 (2n masses, 4n states).
-    pub actuators: usize,
-    /// Parallel strands, rigidly linked: m~ = alpha m, k~ = alpha k, c~ = alpha c.
-    pub alpha: f64,
-    /// External link stiffness (between actuators, and actuator 1 to the wall), N/m = cN/cm.
-    pub k1: f64,
-    /// Internal link stiffness (the two masses of one actuator), N/m.
-    pub k2: f64,
-    /// External link damping, N s/m.
-    pub c1: f64,
-    /// Internal link damping, N s/m.
-    pub c2: f64,
-    /// Mass of one coil, kg.
-    pub m: f64,
-    /// Master switch for process and measurement noise; `false` gives a deterministic run.
-    pub noise: bool,
-    /// Continuous process-noise intensity on every one of the 4n states (V = zeta² V I).
-    #[serde(rename = "V")]
-    pub v: f64,
-    /// Measurement-noise variance of each sample of y, cm².
-    #[serde(rename = "W")]
-    pub w: f64,
-    /// Sample time of the noise, s: process noise is band-limited white noise of intensity V held
-    /// for each interval of this length, and each interval has one measurement-noise sample. The
-    /// noise is thus a function of time alone, the same whatever steps the plant is advanced by.
-    pub noise_step: f64,
-    /// Seed of the noise generator (ChaCha8): same seed, same noise sequence.
-    pub seed: u64,
-    /// Thermal decay rate a of dT/dt = -a (T - T_amb) + b u², 1/s.
-    pub a: f64,
-    /// Heating gain b per cN² of force.
-    pub b: f64,
-    /// Ambient temperature (temperatures are rises above it unless calibrated).
-    #[serde(rename = "T_amb")]
-    pub t_amb: f64,
-    /// Optional force limit |u_i| <= u_max, cN; forces beyond it are saturated and counted.
-    pub u_max: Option<f64>,
+/// A real parameter as every consumer sees it: the scenario key (also the FMU variable's name),
+/// its range and unit, what it is, its default and its place in [`Params`]. [`REALS`] lists
+/// them in one order, the FMU's.
+pub struct Real {
+    pub key: &'static str,
+    /// Allowed range, inclusive.
+    pub lo: f64,
+    pub hi: f64,
+    /// A unit of the FMU's unit table, or "".
+    pub unit: &'static str,
+    /// One line for the FMU's modelDescription.
+    pub description: &'static str,
+    /// The default as a number (an unset option as 0).
+    pub default: fn() -> f64,
+    pub get: fn(&Params) -> f64,
+    pub set: fn(&mut Params, f64),
+    /// Whether the field holds a value to check (an unset option holds none).
+    pub is_set: fn(&Params) -> bool,
 }
 
-impl Default for Params {
-    fn default() -> Self {
-        Self {
-            actuators: 10,
-            alpha: 1.0,
-            k1: 4.0,
-            k2: 0.343,
-            c1: 0.318,
-            c2: 0.053,
-            m: 2.94e-3,
-            noise: true,
-            v: 0.002,
-            w: 0.01,
-            noise_step: 1e-3,
-            seed: 1,
-            a: 0.1,
-            b: 1.0,
-            t_amb: 0.0,
-            u_max: None,
-        }
+/// A field that is a real parameter: a number, or an option whose 0 means unset.
+pub trait AsReal {
+    fn to_real(&self) -> f64;
+    fn from_real(v: f64) -> Self;
+    fn is_set(&self) -> bool;
+}
+
+impl AsReal for f64 {
+    fn to_real(&self) -> f64 {
+        *self
+    }
+    fn from_real(v: f64) -> Self {
+        v
+    }
+    fn is_set(&self) -> bool {
+        true
     }
 }
 
+impl AsReal for Option<f64> {
+    fn to_real(&self) -> f64 {
+        self.unwrap_or(0.0)
+    }
+    fn from_real(v: f64) -> Self {
+        (v != 0.0).then_some(v)
+    }
+    fn is_set(&self) -> bool {
+        self.is_some()
+    }
+}
+
+/// The parameter table: each field of [`Params`] once, with its default and, for a real
+/// parameter, its key, range, unit and description. The struct, its `Default`, [`REALS`] (and
+/// through it the validation and the FMU's variables and setters) all come from here: adding
+/// a parameter is one entry.
+macro_rules! params {
+    ($(
+        $(#[doc = $doc:literal])*
+        $field:ident : $ty:ty = $default:expr
+        $(, real($key:literal, [$lo:expr, $hi:expr], $unit:literal, $desc:literal))?;
+    )*) => {
+        /// Physical, noise and thermal parameters of the array. Field names are the scenario
+        /// keys and the FMU variable names. Every field has the paper's value as its default.
+        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+        #[serde(default, deny_unknown_fields)]
+        pub struct Params {
+            $(
+                $(#[doc = $doc])*
+                $(#[serde(rename = $key)])?
+                pub $field: $ty,
+            )*
+        }
+
+        impl Default for Params {
+            fn default() -> Self {
+                Self { $($field: $default,)* }
+            }
+        }
+
+        /// The real parameters, in the FMU's order (its value references 1, 2, ...).
+        pub const REALS: &[Real] = &[$($(
+            Real {
+                key: $key,
+                lo: $lo,
+                hi: $hi,
+                unit: $unit,
+                description: $desc,
+                default: || AsReal::to_real(&$default),
+                get: |p: &Params| AsReal::to_real(&p.$field),
+                set: |p: &mut Params, v: f64| p.$field = AsReal::from_real(v),
+                is_set: |p: &Params| AsReal::is_set(&p.$field),
+            },
+        )?)*];
+    };
+}
+
+// Ranges: wide enough for any soft-actuator array, narrow enough that the chain's matrices, a
+// step and the heating b u^2 stay finite, and that no parameter makes a step's work unbounded
+// (noise_step).
+params! {
+    /// Number of actuators in series, n >= 1 (2n masses, 4n states).
+    actuators: usize = 10;
+    /// External link stiffness (between actuators, and actuator 1 to the wall), N/m = cN/cm.
+    k1: f64 = 4.0, real("k1", [1e-6, 1e6], "N/m",
+        "External link stiffness (between actuators, and actuator 1 to the wall)");
+    /// Internal link stiffness (the two masses of one actuator), N/m.
+    k2: f64 = 0.343, real("k2", [1e-6, 1e6], "N/m",
+        "Internal link stiffness (the two masses of one actuator)");
+    /// External link damping, N s/m.
+    c1: f64 = 0.318, real("c1", [0.0, 1e6], "N.s/m", "External link damping");
+    /// Internal link damping, N s/m.
+    c2: f64 = 0.053, real("c2", [0.0, 1e6], "N.s/m", "Internal link damping");
+    /// Mass of one coil, kg.
+    m: f64 = 2.94e-3, real("m", [1e-9, 1e3], "kg", "Mass of one coil");
+    /// Parallel strands, rigidly linked: m~ = alpha m, k~ = alpha k, c~ = alpha c.
+    alpha: f64 = 1.0, real("alpha", [1e-3, 1e3], "",
+        "Parallel strands, rigidly linked (scales m, k and c)");
+    /// Master switch for process and measurement noise; `false` gives a deterministic run.
+    noise: bool = true;
+    /// Continuous process-noise intensity on every one of the 4n states (V = zeta² V I).
+    v: f64 = 0.002, real("V", [0.0, 1e6], "",
+        "Continuous process-noise intensity on every state");
+    /// Measurement-noise variance of each sample of y, cm².
+    w: f64 = 0.01, real("W", [0.0, 1e6], "cm2",
+        "Measurement-noise variance of each sample of y");
+    /// Sample time of the noise, s: process noise is band-limited white noise of intensity V
+    /// held for each interval of this length, and each interval has one measurement-noise
+    /// sample. The noise is thus a function of time alone, the same whatever steps the plant is
+    /// advanced by.
+    noise_step: f64 = 1e-3, real("noise_step", [1e-6, 1e3], "s",
+        "Sample time of the band-limited process noise and of the measurement noise");
+    /// Seed of the noise generator (ChaCha8): same seed, same noise sequence.
+    seed: u64 = 1;
+    /// Thermal decay rate a of dT/dt = -a (T - T_amb) + b u², 1/s.
+    a: f64 = 0.1, real("a", [0.0, 1e6], "1/s",
+        "Thermal decay rate of dT/dt = -a (T - T_amb) + b u^2");
+    /// Heating gain b per cN² of force.
+    b: f64 = 1.0, real("b", [0.0, 1e6], "", "Heating gain per cN^2 of force");
+    /// Ambient temperature (temperatures are rises above it unless calibrated).
+    t_amb: f64 = 0.0, real("T_amb", [-1e6, 1e6], "",
+        "Ambient temperature (temperatures are rises above it unless calibrated)");
+    /// Optional force limit |u_i| <= u_max, cN; forces beyond it are saturated and counted.
+    u_max: Option<f64> = None, real("u_max", [1e-9, 1e9], "cN",
+        "Force limit |u_i| <= u_max; 0 means no limit");
+}
+
 impl Params {
-    /// Checks every field against [`RANGES`]; the error names the first bad one.
+    /// Checks every field against its range in [`REALS`]; the error names the first bad one.
     pub fn validate(&self) -> Result<(), InvalidParam> {
         if !(1..=MAX_ACTUATORS).contains(&self.actuators) {
             return Err(InvalidParam::new(
@@ -95,27 +174,8 @@ impl Params {
                 format!("must be 1..={MAX_ACTUATORS}, got {}", self.actuators),
             ));
         }
-        for &(field, lo, hi, unit) in RANGES {
-            let value = match field {
-                "alpha" => self.alpha,
-                "k1" => self.k1,
-                "k2" => self.k2,
-                "c1" => self.c1,
-                "c2" => self.c2,
-                "m" => self.m,
-                "V" => self.v,
-                "W" => self.w,
-                "noise_step" => self.noise_step,
-                "a" => self.a,
-                "b" => self.b,
-                "T_amb" => self.t_amb,
-                "u_max" => match self.u_max {
-                    Some(u) => u,
-                    None => continue,
-                },
-                _ => unreachable!("RANGES names only fields of Params"),
-            };
-            within(field, value, lo, hi, unit)?;
+        for r in REALS.iter().filter(|r| (r.is_set)(self)) {
+            within(r.key, (r.get)(self), r.lo, r.hi, r.unit)?;
         }
         Ok(())
     }
@@ -134,25 +194,6 @@ impl Params {
 /// The largest array: its model has 4n = 800 states, its discretisation a 1800 x 1800 matrix
 /// exponential (26 MB), so no valid array can exhaust memory or overflow a size.
 pub const MAX_ACTUATORS: usize = 200;
-
-/// Allowed range (inclusive) and unit of every numeric parameter: wide enough for any
-/// soft-actuator array, narrow enough that the chain's matrices, a step and the heating b u²
-/// stay finite, and that no parameter makes a step's work unbounded (noise_step).
-pub const RANGES: &[(&str, f64, f64, &str)] = &[
-    ("alpha", 1e-3, 1e3, ""),
-    ("k1", 1e-6, 1e6, "N/m"),
-    ("k2", 1e-6, 1e6, "N/m"),
-    ("c1", 0.0, 1e6, "N s/m"),
-    ("c2", 0.0, 1e6, "N s/m"),
-    ("m", 1e-9, 1e3, "kg"),
-    ("V", 0.0, 1e6, ""),
-    ("W", 0.0, 1e6, "cm2"),
-    ("noise_step", 1e-6, 1e3, "s"),
-    ("a", 0.0, 1e6, "1/s"),
-    ("b", 0.0, 1e6, ""),
-    ("T_amb", -1e6, 1e6, ""),
-    ("u_max", 1e-9, 1e9, "cN"),
-];
 
 fn within(
     field: &'static str,

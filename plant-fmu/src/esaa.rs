@@ -61,23 +61,9 @@ impl EsaaPlant {
         Ok(self.plant.as_mut().expect("built above"))
     }
 
-    fn real_param(&mut self, vr: u32) -> Option<&mut f64> {
-        let p = &mut self.params;
-        Some(match vr {
-            vr::K1 => &mut p.k1,
-            vr::K2 => &mut p.k2,
-            vr::C1 => &mut p.c1,
-            vr::C2 => &mut p.c2,
-            vr::M => &mut p.m,
-            vr::ALPHA => &mut p.alpha,
-            vr::V => &mut p.v,
-            vr::W => &mut p.w,
-            vr::NOISE_STEP => &mut p.noise_step,
-            vr::A => &mut p.a,
-            vr::B => &mut p.b,
-            vr::T_AMB => &mut p.t_amb,
-            _ => return None,
-        })
+    /// The real parameter at value reference `vr`, if it is one.
+    fn real_param(vr: u32) -> Option<&'static esaa_model::Real> {
+        esaa_model::REALS.get(vr.checked_sub(vr::REALS)? as usize)
     }
 
     /// 0-based index into a block of `len` starting at `base` + 1.
@@ -115,13 +101,10 @@ impl Model for EsaaPlant {
     }
 
     fn get_real(&mut self, r: u32) -> Result<f64, ModelError> {
-        if let Some(p) = self.real_param(r) {
-            return Ok(*p);
+        if let Some(p) = Self::real_param(r) {
+            return Ok((p.get)(&self.params));
         }
         let n = self.n;
-        if r == vr::U_MAX {
-            return Ok(self.params.u_max.unwrap_or(0.0));
-        }
         if let Some(i) = Self::index(r, vr::U, n) {
             return Ok(self.inputs[i]);
         }
@@ -160,16 +143,7 @@ impl Model for EsaaPlant {
             return Ok(());
         }
         let before = self.params.clone();
-        if r == vr::U_MAX {
-            if value < 0.0 {
-                return Err(ModelError::Error(format!(
-                    "u_max must be >= 0 (0 = no limit), got {value}"
-                )));
-            }
-            self.params.u_max = (value > 0.0).then_some(value);
-        } else {
-            *self.real_param(r).ok_or_else(|| unknown(r))? = value;
-        }
+        (Self::real_param(r).ok_or_else(|| unknown(r))?.set)(&mut self.params, value);
         // Refused where it is set: a value outside its range never reaches a step.
         if let Err(e) = self.params.validate() {
             self.params = before;

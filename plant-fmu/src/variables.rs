@@ -69,21 +69,15 @@ const _: () = assert!(
     "value references of arrays are base + 1..=999"
 );
 
+const _: () = assert!(
+    esaa_model::REALS.len() < (vr::SEED - vr::REALS) as usize,
+    "the real parameters' value references run into the seed's"
+);
+
 /// Value references: scalars below 100, arrays in blocks of 1000 (index i at base + i).
 pub mod vr {
-    pub const K1: u32 = 1;
-    pub const K2: u32 = 2;
-    pub const C1: u32 = 3;
-    pub const C2: u32 = 4;
-    pub const M: u32 = 5;
-    pub const ALPHA: u32 = 6;
-    pub const V: u32 = 7;
-    pub const W: u32 = 8;
-    pub const NOISE_STEP: u32 = 9;
-    pub const A: u32 = 10;
-    pub const B: u32 = 11;
-    pub const T_AMB: u32 = 12;
-    pub const U_MAX: u32 = 13;
+    /// The real parameters of `esaa_model::REALS`, in its order: the first at 1.
+    pub const REALS: u32 = 1;
     pub const SEED: u32 = 20;
     pub const ACTUATORS: u32 = 21;
     pub const SATURATIONS: u32 = 22;
@@ -114,73 +108,10 @@ pub fn esaa_variables(n: usize) -> Vec<Variable> {
             description: desc.into(),
         })
     };
-    param(
-        "k1",
-        vr::K1,
-        d.k1,
-        Some("N/m"),
-        "External link stiffness (between actuators, and actuator 1 to the wall)",
-    );
-    param(
-        "k2",
-        vr::K2,
-        d.k2,
-        Some("N/m"),
-        "Internal link stiffness (the two masses of one actuator)",
-    );
-    param("c1", vr::C1, d.c1, Some("N.s/m"), "External link damping");
-    param("c2", vr::C2, d.c2, Some("N.s/m"), "Internal link damping");
-    param("m", vr::M, d.m, Some("kg"), "Mass of one coil");
-    param(
-        "alpha",
-        vr::ALPHA,
-        d.alpha,
-        None,
-        "Parallel strands, rigidly linked (scales m, k and c)",
-    );
-    param(
-        "V",
-        vr::V,
-        d.v,
-        None,
-        "Continuous process-noise intensity on every state",
-    );
-    param(
-        "W",
-        vr::W,
-        d.w,
-        Some("cm2"),
-        "Measurement-noise variance of each sample of y",
-    );
-    param(
-        "noise_step",
-        vr::NOISE_STEP,
-        d.noise_step,
-        Some("s"),
-        "Sample time of the band-limited process noise and of the measurement noise",
-    );
-    param(
-        "a",
-        vr::A,
-        d.a,
-        Some("1/s"),
-        "Thermal decay rate of dT/dt = -a (T - T_amb) + b u^2",
-    );
-    param("b", vr::B, d.b, None, "Heating gain per cN^2 of force");
-    param(
-        "T_amb",
-        vr::T_AMB,
-        d.t_amb,
-        None,
-        "Ambient temperature (temperatures are rises above it unless calibrated)",
-    );
-    param(
-        "u_max",
-        vr::U_MAX,
-        0.0,
-        Some("cN"),
-        "Force limit |u_i| <= u_max; 0 means no limit",
-    );
+    for (i, p) in esaa_model::REALS.iter().enumerate() {
+        let unit = (!p.unit.is_empty()).then_some(p.unit);
+        param(p.key, vr::REALS + i as u32, (p.default)(), unit, p.description);
+    }
     let mut push = |var: Variable| v.push(var);
     push(Variable {
         name: "seed".into(),

@@ -180,7 +180,7 @@ fn bad_values_and_references_are_refused_and_change_nothing() {
     );
     assert!(f.last_error().contains("vr or value is NULL"));
     // A fixed parameter after initialisation; an output at any time.
-    assert_eq!(unsafe { (api().fmi2SetReal)(f.c, &vr::K1, 1, &5.0) }, ERROR);
+    assert_eq!(unsafe { (api().fmi2SetReal)(f.c, &vr::REALS, 1, &5.0) }, ERROR);
     assert!(f
         .last_error()
         .contains("k1 cannot be set: not in step-complete mode"));
@@ -211,13 +211,13 @@ fn a_parameter_out_of_range_is_refused_where_it_is_set() {
         assert_eq!((api().fmi2EnterInitializationMode)(c), OK);
         for (r, value, text) in [
             (
-                vr::M,
+                real_vr("m"),
                 -1.0,
                 "parameter m: must be in [1e-9, 1e3] kg, got -1",
             ),
-            (vr::M, 1e-300, "parameter m: must be in"),
-            (vr::K1, 1e300, "parameter k1: must be in"),
-            (vr::NOISE_STEP, 5e-324, "parameter noise_step: must be in"),
+            (real_vr("m"), 1e-300, "parameter m: must be in"),
+            (real_vr("k1"), 1e300, "parameter k1: must be in"),
+            (real_vr("noise_step"), 5e-324, "parameter noise_step: must be in"),
         ] {
             assert_eq!((api().fmi2SetReal)(c, &r, 1, &value), ERROR);
             assert!(f.last_error().contains(text), "{}", f.last_error());
@@ -225,7 +225,7 @@ fn a_parameter_out_of_range_is_refused_where_it_is_set() {
         assert_eq!((api().fmi2ExitInitializationMode)(c), OK);
     }
     // Nothing was set: the paper's mass is still there.
-    assert_eq!(f.get(&[vr::M]), [2.94e-3]);
+    assert_eq!(f.get(&[real_vr("m")]), [2.94e-3]);
 }
 
 #[test]
@@ -429,7 +429,7 @@ fn reset_returns_to_the_start_values() {
     unsafe {
         assert_eq!((api().fmi2Reset)(f.c), OK);
         assert_eq!((api().fmi2EnterInitializationMode)(f.c), OK);
-        assert_eq!(f.get(&[vr::K1, vr::U + 1, vr::Y_TRUE]), vec![4.0, 0.0, 0.0]);
+        assert_eq!(f.get(&[real_vr("k1"), vr::U + 1, vr::Y_TRUE]), vec![4.0, 0.0, 0.0]);
         assert_eq!((api().fmi2ExitInitializationMode)(f.c), OK);
     }
     assert_eq!(f.run(0, 50), first);

@@ -103,3 +103,9 @@ pub fn new_instance(guid: &str) -> (Comp, Arc<Messages>, Box<CallbackFunctions>)
     };
     (c, log, callbacks)
 }
+
+/// The value reference of the real parameter `key` (its place in the model's table).
+pub fn real_vr(key: &str) -> u32 {
+    let i = esaa_model::REALS.iter().position(|r| r.key == key).expect("a real parameter");
+    esaa_plant::variables::vr::REALS + i as u32
+}
