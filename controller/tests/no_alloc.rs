@@ -1,5 +1,7 @@
 //! The control tick allocates nothing: counted with a global allocator over many ticks,
 //! across switching boundaries.
+// A global allocator is unsafe to implement; each unsafe block says why it is sound.
+#![allow(unsafe_code)]
 use esaa_controller::{plan, Controller, Design, Reference, Selection};
 use esaa_model::{Lti, Params};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -8,12 +10,15 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 struct Counting;
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+// SAFETY: every call goes to the system allocator unchanged; only a counter is added.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: forwards to the system allocator with the layout given.
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwards to the system allocator with the layout given.
         unsafe { System.dealloc(ptr, layout) }
     }
 }

@@ -1,5 +1,7 @@
 //! fmi2DoStep through the real C ABI (libesaa_plant.so by libloading), n = 10, h = 1 ms; and one
 //! whole master exchange: fmi2SetReal of the 10 forces, fmi2DoStep, fmi2GetReal of y.
+// This test drives a C ABI (or the OS) directly; each unsafe block says why it is sound.
+#![allow(unsafe_code)]
 #![allow(non_snake_case)]
 use criterion::{criterion_group, criterion_main, Criterion};
 use esaa_plant::description::guid;
@@ -23,11 +25,13 @@ fn library() -> Library {
     .into_iter()
     .find(|p| p.exists())
     .expect("libesaa_plant.so: run `cargo build --release -p esaa-plant-fmu` first");
+    // SAFETY: the plant library under benchmark, called as FMI 2.0 prescribes: symbols of its signatures, valid pointers, a live instance.
     unsafe { Library::new(path).unwrap() }
 }
 
 fn bench(c: &mut Criterion) {
     let lib = library();
+    // SAFETY: the plant library under benchmark, called as FMI 2.0 prescribes: symbols of its signatures, valid pointers, a live instance.
     unsafe {
         let instantiate = *lib
             .get::<unsafe extern "C" fn(

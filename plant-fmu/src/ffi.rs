@@ -165,7 +165,8 @@ unsafe fn slice<'a, T>(ptr: *const T, len: usize) -> Option<&'a [T]> {
     } else if ptr.is_null() {
         None
     } else {
-        Some(std::slice::from_raw_parts(ptr, len))
+        // SAFETY: the caller passes `ptr` valid for `len` elements (FMI's contract); not NULL.
+        Some(unsafe { std::slice::from_raw_parts(ptr, len) })
     }
 }
 
@@ -175,12 +176,18 @@ unsafe fn slice_mut<'a, T>(ptr: *mut T, len: usize) -> Option<&'a mut [T]> {
     } else if ptr.is_null() {
         None
     } else {
-        Some(std::slice::from_raw_parts_mut(ptr, len))
+        // SAFETY: the caller passes `ptr` valid and unaliased for `len` elements; not NULL.
+        Some(unsafe { std::slice::from_raw_parts_mut(ptr, len) })
     }
 }
 
 unsafe fn string(ptr: fmi2String) -> Option<String> {
-    (!ptr.is_null()).then(|| CStr::from_ptr(ptr).to_string_lossy().into_owned())
+    (!ptr.is_null()).then(|| {
+        // SAFETY: the caller passes a NUL-terminated C string (FMI's contract); not NULL.
+        unsafe { CStr::from_ptr(ptr) }
+            .to_string_lossy()
+            .into_owned()
+    })
 }
 
 /// The folder of a `file:` resource URI (`file:///p`, `file:/p`, `file://localhost/p`), with
@@ -235,92 +242,102 @@ pub unsafe extern "C" fn fmi2Instantiate(
     visible: fmi2Boolean,
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
-    let _ = visible;
-    let made = catch_unwind(AssertUnwindSafe(|| {
-        let (logger, env) = if functions.is_null() {
-            (None, 0)
-        } else {
-            let f = &*functions;
-            (f.logger, f.componentEnvironment as usize)
-        };
-        let name = string(instanceName).unwrap_or_default();
-        let log = Box::new(HostLog {
-            logger,
-            env,
-            name: CString::new(name.replace('\0', " ")).expect("NULs replaced"),
-        });
-        let fail = |log: Box<dyn Log>, message: &str| {
-            log.log(Status::Error, "logStatusError", message);
-            std::ptr::null_mut()
-        };
-        if instanceName.is_null() || name.is_empty() {
-            return fail(
-                log,
-                "fmi2Instantiate: instanceName must be a non-empty string",
-            );
-        }
-        if functions.is_null() {
-            return fail(log, "fmi2Instantiate: functions must not be NULL");
-        }
-        if fmuType != FMI2_CO_SIMULATION {
-            return fail(log, &format!("fmi2Instantiate: fmuType {fmuType} requested; this FMU supports Co-Simulation (1) only"));
-        }
-        let Some(guid) = string(fmuGUID) else {
-            return fail(log, "fmi2Instantiate: fmuGUID must not be NULL");
-        };
-        let resources = string(fmuResourceLocation).and_then(|uri| resource_path(&uri));
-        match Instance::<EsaaPlant>::new(&guid, resources.as_deref(), log) {
-            Ok(instance) => {
-                // Errors and warnings are always logged; the verbose logCalls category waits
-                // for fmi2SetDebugLogging, so a host's loggingOn does not flood its log.
-                let _ = loggingOn;
-                let component = Box::new(Component {
-                    tag: LIVE,
-                    live: Some(Live {
-                        instance,
-                        states: HashSet::new(),
-                    }),
-                    freed: None,
-                });
-                Box::into_raw(component) as fmi2Component
+    // SAFETY: the host keeps FMI 2.0's contract for `instanceName`, `fmuGUID`, `fmuResourceLocation`, `functions`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        let _ = visible;
+        let made = catch_unwind(AssertUnwindSafe(|| {
+            let (logger, env) = if functions.is_null() {
+                (None, 0)
+            } else {
+                let f = &*functions;
+                (f.logger, f.componentEnvironment as usize)
+            };
+            let name = string(instanceName).unwrap_or_default();
+            let log = Box::new(HostLog {
+                logger,
+                env,
+                name: CString::new(name.replace('\0', " ")).expect("NULs replaced"),
+            });
+            let fail = |log: Box<dyn Log>, message: &str| {
+                log.log(Status::Error, "logStatusError", message);
+                std::ptr::null_mut()
+            };
+            if instanceName.is_null() || name.is_empty() {
+                return fail(
+                    log,
+                    "fmi2Instantiate: instanceName must be a non-empty string",
+                );
             }
-            Err((log, message)) => fail(log, &message),
-        }
-    }));
-    made.unwrap_or(std::ptr::null_mut())
+            if functions.is_null() {
+                return fail(log, "fmi2Instantiate: functions must not be NULL");
+            }
+            if fmuType != FMI2_CO_SIMULATION {
+                return fail(log, &format!("fmi2Instantiate: fmuType {fmuType} requested; this FMU supports Co-Simulation (1) only"));
+            }
+            let Some(guid) = string(fmuGUID) else {
+                return fail(log, "fmi2Instantiate: fmuGUID must not be NULL");
+            };
+            let resources = string(fmuResourceLocation).and_then(|uri| resource_path(&uri));
+            match Instance::<EsaaPlant>::new(&guid, resources.as_deref(), log) {
+                Ok(instance) => {
+                    // Errors and warnings are always logged; the verbose logCalls category waits
+                    // for fmi2SetDebugLogging, so a host's loggingOn does not flood its log.
+                    let _ = loggingOn;
+                    let component = Box::new(Component {
+                        tag: LIVE,
+                        live: Some(Live {
+                            instance,
+                            states: HashSet::new(),
+                        }),
+                        freed: None,
+                    });
+                    Box::into_raw(component) as fmi2Component
+                }
+                Err((log, message)) => fail(log, &message),
+            }
+        }));
+        made.unwrap_or(std::ptr::null_mut())
+    }
 }
 
 /// Frees the instance and every FMU state it handed out; the handle's shell stays, tagged as
 /// freed, so a second call (or any call) on it is logged and ignored.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        if c.is_null() {
-            return;
-        }
-        // SAFETY: as in `with`.
-        let component = &mut *(c as *mut Component);
-        match (component.tag, component.live.take()) {
-            (LIVE, Some(live)) => {
-                for s in &live.states {
-                    // SAFETY: every entry is a Box<Vec<u8>> this instance made and still owns.
-                    drop(Box::from_raw(*s as *mut Vec<u8>));
-                }
-                component.tag = FREED;
-                component.freed = Some(live.instance.into_log());
+    // SAFETY: the host keeps FMI 2.0's contract for `c`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        let _ = catch_unwind(AssertUnwindSafe(|| {
+            if c.is_null() {
+                return;
             }
-            (FREED, _) => {
-                if let Some(log) = &component.freed {
-                    log.log(
-                        Status::Error,
-                        "logStatusError",
-                        "fmi2FreeInstance: the instance has already been freed",
-                    );
+            // SAFETY: as in `with`.
+            let component = &mut *(c as *mut Component);
+            match (component.tag, component.live.take()) {
+                (LIVE, Some(live)) => {
+                    for s in &live.states {
+                        // SAFETY: every entry is a Box<Vec<u8>> this instance made and still owns.
+                        drop(Box::from_raw(*s as *mut Vec<u8>));
+                    }
+                    component.tag = FREED;
+                    component.freed = Some(live.instance.into_log());
                 }
+                (FREED, _) => {
+                    if let Some(log) = &component.freed {
+                        log.log(
+                            Status::Error,
+                            "logStatusError",
+                            "fmi2FreeInstance: the instance has already been freed",
+                        );
+                    }
+                }
+                _ => {}
             }
-            _ => {}
-        }
-    }));
+        }));
+    }
 }
 
 #[no_mangle]
@@ -330,25 +347,30 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     nCategories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    with(c, "fmi2SetDebugLogging", |comp| {
-        let Some(cats) = slice(categories, nCategories) else {
-            return comp
-                .instance
-                .error("fmi2SetDebugLogging: categories is NULL");
-        };
-        let mut names = Vec::with_capacity(cats.len());
-        for &p in cats {
-            match string(p) {
-                Some(s) => names.push(s),
-                None => {
-                    return comp
-                        .instance
-                        .error("fmi2SetDebugLogging: a category is NULL")
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `categories`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2SetDebugLogging", |comp| {
+            let Some(cats) = slice(categories, nCategories) else {
+                return comp
+                    .instance
+                    .error("fmi2SetDebugLogging: categories is NULL");
+            };
+            let mut names = Vec::with_capacity(cats.len());
+            for &p in cats {
+                match string(p) {
+                    Some(s) => names.push(s),
+                    None => {
+                        return comp
+                            .instance
+                            .error("fmi2SetDebugLogging: a category is NULL")
+                    }
                 }
             }
-        }
-        comp.instance.set_debug_logging(loggingOn != 0, &names)
-    })
+            comp.instance.set_debug_logging(loggingOn != 0, &names)
+        })
+    }
 }
 
 #[no_mangle]
@@ -401,14 +423,19 @@ unsafe fn get_direct<T>(
     value: *mut T,
     get: impl FnOnce(&mut Instance<EsaaPlant>, &[u32], &mut [T]) -> Status,
 ) -> fmi2Status {
-    with(c, function, |comp| {
-        match (slice(vr, nvr), slice_mut(value, nvr)) {
-            (Some(vrs), Some(out)) => get(&mut comp.instance, vrs, out),
-            _ => comp
-                .instance
-                .error(&format!("{function}: vr or value is NULL")),
-        }
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, function, |comp| {
+            match (slice(vr, nvr), slice_mut(value, nvr)) {
+                (Some(vrs), Some(out)) => get(&mut comp.instance, vrs, out),
+                _ => comp
+                    .instance
+                    .error(&format!("{function}: vr or value is NULL")),
+            }
+        })
+    }
 }
 
 /// fmi2SetReal/fmi2SetInteger, as [`get_direct`].
@@ -420,14 +447,19 @@ unsafe fn set_direct<T>(
     value: *const T,
     set: impl FnOnce(&mut Instance<EsaaPlant>, &[u32], &[T]) -> Status,
 ) -> fmi2Status {
-    with(c, function, |comp| {
-        match (slice(vr, nvr), slice(value, nvr)) {
-            (Some(vrs), Some(values)) => set(&mut comp.instance, vrs, values),
-            _ => comp
-                .instance
-                .error(&format!("{function}: vr or value is NULL")),
-        }
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, function, |comp| {
+            match (slice(vr, nvr), slice(value, nvr)) {
+                (Some(vrs), Some(values)) => set(&mut comp.instance, vrs, values),
+                _ => comp
+                    .instance
+                    .error(&format!("{function}: vr or value is NULL")),
+            }
+        })
+    }
 }
 
 // Written out, not generated by a macro, so that cbindgen declares them in the header.
@@ -438,7 +470,10 @@ pub unsafe extern "C" fn fmi2GetReal(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    get_direct(c, "fmi2GetReal", vr, nvr, value, |i, v, o| i.get_real(v, o))
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe { get_direct(c, "fmi2GetReal", vr, nvr, value, |i, v, o| i.get_real(v, o)) }
 }
 
 #[no_mangle]
@@ -448,7 +483,10 @@ pub unsafe extern "C" fn fmi2SetReal(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    set_direct(c, "fmi2SetReal", vr, nvr, value, |i, v, x| i.set_real(v, x))
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe { set_direct(c, "fmi2SetReal", vr, nvr, value, |i, v, x| i.set_real(v, x)) }
 }
 
 #[no_mangle]
@@ -458,9 +496,14 @@ pub unsafe extern "C" fn fmi2GetInteger(
     nvr: usize,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    get_direct(c, "fmi2GetInteger", vr, nvr, value, |i, v, o| {
-        i.get_integer(v, o)
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        get_direct(c, "fmi2GetInteger", vr, nvr, value, |i, v, o| {
+            i.get_integer(v, o)
+        })
+    }
 }
 
 #[no_mangle]
@@ -470,9 +513,14 @@ pub unsafe extern "C" fn fmi2SetInteger(
     nvr: usize,
     value: *const fmi2Integer,
 ) -> fmi2Status {
-    set_direct(c, "fmi2SetInteger", vr, nvr, value, |i, v, x| {
-        i.set_integer(v, x)
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        set_direct(c, "fmi2SetInteger", vr, nvr, value, |i, v, x| {
+            i.set_integer(v, x)
+        })
+    }
 }
 
 /// fmi2Boolean is an int: values are converted to and from bool.
@@ -483,19 +531,24 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     nvr: usize,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    with(c, "fmi2GetBoolean", |comp| {
-        let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
-            return comp.instance.error("fmi2GetBoolean: vr or value is NULL");
-        };
-        let mut tmp = vec![false; nvr];
-        let s = comp.instance.get_boolean(vrs, &mut tmp);
-        if s == Status::Ok {
-            for (o, v) in out.iter_mut().zip(tmp) {
-                *o = fmi2Boolean::from(v);
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2GetBoolean", |comp| {
+            let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
+                return comp.instance.error("fmi2GetBoolean: vr or value is NULL");
+            };
+            let mut tmp = vec![false; nvr];
+            let s = comp.instance.get_boolean(vrs, &mut tmp);
+            if s == Status::Ok {
+                for (o, v) in out.iter_mut().zip(tmp) {
+                    *o = fmi2Boolean::from(v);
+                }
             }
-        }
-        s
-    })
+            s
+        })
+    }
 }
 
 #[no_mangle]
@@ -505,13 +558,18 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     nvr: usize,
     value: *const fmi2Boolean,
 ) -> fmi2Status {
-    with(c, "fmi2SetBoolean", |comp| {
-        let (Some(vrs), Some(values)) = (slice(vr, nvr), slice(value, nvr)) else {
-            return comp.instance.error("fmi2SetBoolean: vr or value is NULL");
-        };
-        let values: Vec<bool> = values.iter().map(|&v| v != 0).collect();
-        comp.instance.set_boolean(vrs, &values)
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2SetBoolean", |comp| {
+            let (Some(vrs), Some(values)) = (slice(vr, nvr), slice(value, nvr)) else {
+                return comp.instance.error("fmi2SetBoolean: vr or value is NULL");
+            };
+            let values: Vec<bool> = values.iter().map(|&v| v != 0).collect();
+            comp.instance.set_boolean(vrs, &values)
+        })
+    }
 }
 
 #[no_mangle]
@@ -521,12 +579,17 @@ pub unsafe extern "C" fn fmi2GetString(
     nvr: usize,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    with(c, "fmi2GetString", |comp| {
-        match (slice(vr, nvr), slice_mut(value, nvr)) {
-            (Some(vrs), Some(_)) => comp.instance.strings("fmi2GetString", vrs),
-            _ => comp.instance.error("fmi2GetString: vr or value is NULL"),
-        }
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2GetString", |comp| {
+            match (slice(vr, nvr), slice_mut(value, nvr)) {
+                (Some(vrs), Some(_)) => comp.instance.strings("fmi2GetString", vrs),
+                _ => comp.instance.error("fmi2GetString: vr or value is NULL"),
+            }
+        })
+    }
 }
 
 #[no_mangle]
@@ -536,12 +599,17 @@ pub unsafe extern "C" fn fmi2SetString(
     nvr: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
-    with(c, "fmi2SetString", |comp| {
-        match (slice(vr, nvr), slice(value, nvr)) {
-            (Some(vrs), Some(_)) => comp.instance.strings("fmi2SetString", vrs),
-            _ => comp.instance.error("fmi2SetString: vr or value is NULL"),
-        }
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2SetString", |comp| {
+            match (slice(vr, nvr), slice(value, nvr)) {
+                (Some(vrs), Some(_)) => comp.instance.strings("fmi2SetString", vrs),
+                _ => comp.instance.error("fmi2SetString: vr or value is NULL"),
+            }
+        })
+    }
 }
 
 /// Saves into `*FMUstate`: a new state when it is NULL, else the given one (of this instance)
@@ -551,39 +619,49 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    with(c, "fmi2GetFMUstate", |comp| {
-        if FMUstate.is_null() {
-            return comp.instance.error("fmi2GetFMUstate: FMUstate is NULL");
-        }
-        let bytes = comp.instance.save();
-        let existing = *FMUstate as usize;
-        if existing != 0 {
-            if !comp.states.contains(&existing) {
-                return comp.instance.error(
-                    "fmi2GetFMUstate: *FMUstate is not NULL and not a state of this instance",
-                );
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `FMUstate`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2GetFMUstate", |comp| {
+            if FMUstate.is_null() {
+                return comp.instance.error("fmi2GetFMUstate: FMUstate is NULL");
             }
-            *(existing as *mut Vec<u8>) = bytes;
-        } else {
-            let ptr = Box::into_raw(Box::new(bytes)) as usize;
-            comp.states.insert(ptr);
-            *FMUstate = ptr as fmi2FMUstate;
-        }
-        Status::Ok
-    })
+            let bytes = comp.instance.save();
+            let existing = *FMUstate as usize;
+            if existing != 0 {
+                if !comp.states.contains(&existing) {
+                    return comp.instance.error(
+                        "fmi2GetFMUstate: *FMUstate is not NULL and not a state of this instance",
+                    );
+                }
+                *(existing as *mut Vec<u8>) = bytes;
+            } else {
+                let ptr = Box::into_raw(Box::new(bytes)) as usize;
+                comp.states.insert(ptr);
+                *FMUstate = ptr as fmi2FMUstate;
+            }
+            Status::Ok
+        })
+    }
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    with(c, "fmi2SetFMUstate", |comp| {
-        if !comp.states.contains(&(FMUstate as usize)) {
-            return comp
-                .instance
-                .error("fmi2SetFMUstate: not a state of this instance");
-        }
-        let bytes = &*(FMUstate as *const Vec<u8>);
-        comp.instance.load("fmi2SetFMUstate", bytes)
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `FMUstate`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2SetFMUstate", |comp| {
+            if !comp.states.contains(&(FMUstate as usize)) {
+                return comp
+                    .instance
+                    .error("fmi2SetFMUstate: not a state of this instance");
+            }
+            let bytes = &*(FMUstate as *const Vec<u8>);
+            comp.instance.load("fmi2SetFMUstate", bytes)
+        })
+    }
 }
 
 #[no_mangle]
@@ -591,19 +669,24 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    with(c, "fmi2FreeFMUstate", |comp| {
-        if FMUstate.is_null() || (*FMUstate).is_null() {
-            return Status::Ok;
-        }
-        if !comp.states.remove(&(*FMUstate as usize)) {
-            return comp
-                .instance
-                .error("fmi2FreeFMUstate: not a state of this instance (freed already?)");
-        }
-        drop(Box::from_raw(*FMUstate as *mut Vec<u8>));
-        *FMUstate = std::ptr::null_mut();
-        Status::Ok
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `FMUstate`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2FreeFMUstate", |comp| {
+            if FMUstate.is_null() || (*FMUstate).is_null() {
+                return Status::Ok;
+            }
+            if !comp.states.remove(&(*FMUstate as usize)) {
+                return comp
+                    .instance
+                    .error("fmi2FreeFMUstate: not a state of this instance (freed already?)");
+            }
+            drop(Box::from_raw(*FMUstate as *mut Vec<u8>));
+            *FMUstate = std::ptr::null_mut();
+            Status::Ok
+        })
+    }
 }
 
 #[no_mangle]
@@ -612,13 +695,18 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    with(c, "fmi2SerializedFMUstateSize", |comp| {
-        if size.is_null() || !comp.states.contains(&(FMUstate as usize)) {
-            return comp.instance.error("fmi2SerializedFMUstateSize: size is NULL or FMUstate is not a state of this instance");
-        }
-        *size = (*(FMUstate as *const Vec<u8>)).len();
-        Status::Ok
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `FMUstate`, `size`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2SerializedFMUstateSize", |comp| {
+            if size.is_null() || !comp.states.contains(&(FMUstate as usize)) {
+                return comp.instance.error("fmi2SerializedFMUstateSize: size is NULL or FMUstate is not a state of this instance");
+            }
+            *size = (*(FMUstate as *const Vec<u8>)).len();
+            Status::Ok
+        })
+    }
 }
 
 #[no_mangle]
@@ -628,27 +716,32 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    with(c, "fmi2SerializeFMUstate", |comp| {
-        if !comp.states.contains(&(FMUstate as usize)) {
-            return comp
-                .instance
-                .error("fmi2SerializeFMUstate: not a state of this instance");
-        }
-        let bytes = &*(FMUstate as *const Vec<u8>);
-        let Some(out) = slice_mut(serializedState as *mut u8, size) else {
-            return comp
-                .instance
-                .error("fmi2SerializeFMUstate: serializedState is NULL");
-        };
-        if out.len() < bytes.len() {
-            return comp.instance.error(&format!(
-                "fmi2SerializeFMUstate: buffer of {size} bytes, the state needs {}",
-                bytes.len()
-            ));
-        }
-        out[..bytes.len()].copy_from_slice(bytes);
-        Status::Ok
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `FMUstate`, `serializedState`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2SerializeFMUstate", |comp| {
+            if !comp.states.contains(&(FMUstate as usize)) {
+                return comp
+                    .instance
+                    .error("fmi2SerializeFMUstate: not a state of this instance");
+            }
+            let bytes = &*(FMUstate as *const Vec<u8>);
+            let Some(out) = slice_mut(serializedState as *mut u8, size) else {
+                return comp
+                    .instance
+                    .error("fmi2SerializeFMUstate: serializedState is NULL");
+            };
+            if out.len() < bytes.len() {
+                return comp.instance.error(&format!(
+                    "fmi2SerializeFMUstate: buffer of {size} bytes, the state needs {}",
+                    bytes.len()
+                ));
+            }
+            out[..bytes.len()].copy_from_slice(bytes);
+            Status::Ok
+        })
+    }
 }
 
 #[no_mangle]
@@ -658,35 +751,40 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    with(c, "fmi2DeSerializeFMUstate", |comp| {
-        let Some(bytes) = slice(serializedState as *const u8, size) else {
-            return comp
-                .instance
-                .error("fmi2DeSerializeFMUstate: serializedState is NULL");
-        };
-        if FMUstate.is_null() {
-            return comp
-                .instance
-                .error("fmi2DeSerializeFMUstate: FMUstate is NULL");
-        }
-        // Check the bytes now, so a bad buffer is refused here: load them, then go back.
-        let current = comp.instance.save();
-        let s = comp.instance.load("fmi2DeSerializeFMUstate", bytes);
-        if s != Status::Ok {
-            return s; // a refused load changes nothing
-        }
-        let _ = comp.instance.load("fmi2DeSerializeFMUstate", &current);
-        let trial = bytes.to_vec();
-        let existing = *FMUstate as usize;
-        if existing != 0 && comp.states.contains(&existing) {
-            *(existing as *mut Vec<u8>) = trial;
-        } else {
-            let ptr = Box::into_raw(Box::new(trial)) as usize;
-            comp.states.insert(ptr);
-            *FMUstate = ptr as fmi2FMUstate;
-        }
-        Status::Ok
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `serializedState`, `FMUstate`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2DeSerializeFMUstate", |comp| {
+            let Some(bytes) = slice(serializedState as *const u8, size) else {
+                return comp
+                    .instance
+                    .error("fmi2DeSerializeFMUstate: serializedState is NULL");
+            };
+            if FMUstate.is_null() {
+                return comp
+                    .instance
+                    .error("fmi2DeSerializeFMUstate: FMUstate is NULL");
+            }
+            // Check the bytes now, so a bad buffer is refused here: load them, then go back.
+            let current = comp.instance.save();
+            let s = comp.instance.load("fmi2DeSerializeFMUstate", bytes);
+            if s != Status::Ok {
+                return s; // a refused load changes nothing
+            }
+            let _ = comp.instance.load("fmi2DeSerializeFMUstate", &current);
+            let trial = bytes.to_vec();
+            let existing = *FMUstate as usize;
+            if existing != 0 && comp.states.contains(&existing) {
+                *(existing as *mut Vec<u8>) = trial;
+            } else {
+                let ptr = Box::into_raw(Box::new(trial)) as usize;
+                comp.states.insert(ptr);
+                *FMUstate = ptr as fmi2FMUstate;
+            }
+            Status::Ok
+        })
+    }
 }
 
 #[no_mangle]
@@ -784,16 +882,21 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    with(c, "fmi2GetRealStatus", |comp| {
-        if s != FMI2_LAST_SUCCESSFUL_TIME || value.is_null() {
-            return comp
-                .instance
-                .error("fmi2GetRealStatus: only fmi2LastSuccessfulTime, into a non-NULL value");
-        }
-        // Steps are synchronous: the last successful time is the instance's time.
-        *value = comp.instance.time();
-        Status::Ok
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `value`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2GetRealStatus", |comp| {
+            if s != FMI2_LAST_SUCCESSFUL_TIME || value.is_null() {
+                return comp.instance.error(
+                    "fmi2GetRealStatus: only fmi2LastSuccessfulTime, into a non-NULL value",
+                );
+            }
+            // Steps are synchronous: the last successful time is the instance's time.
+            *value = comp.instance.time();
+            Status::Ok
+        })
+    }
 }
 
 #[no_mangle]
@@ -815,15 +918,20 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    with(c, "fmi2GetBooleanStatus", |comp| {
-        if s != FMI2_TERMINATED || value.is_null() {
-            return comp
-                .instance
-                .error("fmi2GetBooleanStatus: only fmi2Terminated, into a non-NULL value");
-        }
-        *value = (comp.instance.state() == State::Terminated) as fmi2Boolean;
-        Status::Ok
-    })
+    // SAFETY: the host keeps FMI 2.0's contract for `c`, `value`: every non-NULL pointer is valid
+    // for what the call reads or writes (NULL is checked before use), and a component is one
+    // this library returned (`with` checks that it is live).
+    unsafe {
+        with(c, "fmi2GetBooleanStatus", |comp| {
+            if s != FMI2_TERMINATED || value.is_null() {
+                return comp
+                    .instance
+                    .error("fmi2GetBooleanStatus: only fmi2Terminated, into a non-NULL value");
+            }
+            *value = (comp.instance.state() == State::Terminated) as fmi2Boolean;
+            Status::Ok
+        })
+    }
 }
 
 #[no_mangle]
@@ -855,10 +963,14 @@ mod tests {
         _fmt: *const c_char,
         message: *const c_char,
     ) {
-        let log = &*(env as *const Mutex<Vec<String>>);
-        log.lock()
-            .unwrap()
-            .push(CStr::from_ptr(message).to_string_lossy().into_owned());
+        // SAFETY: `env` is the log this test gave as the component environment, alive for the
+        // instance; the FMU passes a NUL-terminated message.
+        unsafe {
+            let log = &*(env as *const Mutex<Vec<String>>);
+            log.lock()
+                .unwrap()
+                .push(CStr::from_ptr(message).to_string_lossy().into_owned());
+        }
     }
 
     type Capture = unsafe extern "C" fn(
@@ -882,6 +994,7 @@ mod tests {
             componentEnvironment: &log as *const _ as *mut c_void,
         };
         let (name, g) = (CString::new("p").unwrap(), CString::new(guid(10)).unwrap());
+        // SAFETY: NUL-terminated strings and callbacks owned by this test, alive for the call.
         let c = unsafe {
             fmi2Instantiate(
                 name.as_ptr(),
@@ -910,6 +1023,7 @@ mod tests {
             .contains("in the error state"));
         assert_eq!(fmi2Reset(c), Status::Ok as fmi2Status);
         assert_eq!(fmi2EnterInitializationMode(c), Status::Ok as fmi2Status);
+        // SAFETY: the instance made above, freed once.
         unsafe { fmi2FreeInstance(c) };
     }
 

@@ -5,6 +5,9 @@
 //! [`esaa`] (esaa-model's plant as a [`Model`]). [`variables`] is the one table that names every
 //! variable; [`description`] renders modelDescription.xml and the GUID from it.
 
+// The C ABI is unsafe by nature (`ffi` only; each block says why it is sound).
+#![allow(unsafe_code)]
+
 pub mod description;
 pub mod esaa;
 pub mod ffi;

@@ -110,7 +110,13 @@ pub fn esaa_variables(n: usize) -> Vec<Variable> {
     };
     for (i, p) in esaa_model::REALS.iter().enumerate() {
         let unit = (!p.unit.is_empty()).then_some(p.unit);
-        param(p.key, vr::REALS + i as u32, (p.default)(), unit, p.description);
+        param(
+            p.key,
+            vr::REALS + i as u32,
+            (p.default)(),
+            unit,
+            p.description,
+        );
     }
     let mut push = |var: Variable| v.push(var);
     push(Variable {

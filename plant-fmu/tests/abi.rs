@@ -1,5 +1,7 @@
 //! The FMU through its real C ABI: libesaa_plant.so loaded with libloading, called as an FMI
 //! host would, misuse included. Each refusal must come with the right status and a logged reason.
+// This test drives a C ABI (or the OS) directly; each unsafe block says why it is sound.
+#![allow(unsafe_code)]
 #![allow(non_snake_case)]
 
 use esaa_fmi::library::CallbackFunctions;
@@ -18,7 +20,7 @@ struct Fmu {
     _callbacks: Box<CallbackFunctions>,
 }
 
-// The test drives each instance from one thread at a time, as FMI requires.
+// SAFETY: the test drives each instance from one thread at a time, as FMI requires.
 unsafe impl Send for Fmu {}
 
 impl Fmu {
@@ -35,6 +37,7 @@ impl Fmu {
             log,
             _callbacks: callbacks,
         };
+        // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
         unsafe {
             assert_eq!((api().fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
             assert_eq!((api().fmi2EnterInitializationMode)(c), OK);
@@ -49,12 +52,14 @@ impl Fmu {
 
     fn set_u(&self, u: &[f64]) -> Status {
         let vrs: Vec<u32> = (1..=u.len() as u32).map(|i| vr::U + i).collect();
+        // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
         unsafe { (api().fmi2SetReal)(self.c, vrs.as_ptr(), vrs.len(), u.as_ptr()) }
     }
 
     fn get(&self, vrs: &[u32]) -> Vec<f64> {
         let mut out = vec![0.0; vrs.len()];
         assert_eq!(
+            // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
             unsafe { (api().fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) },
             OK
         );
@@ -62,6 +67,7 @@ impl Fmu {
     }
 
     fn step(&self, t: f64, h: f64) -> Status {
+        // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
         unsafe { (api().fmi2DoStep)(self.c, t, h, 0) }
     }
 
@@ -92,6 +98,7 @@ impl Fmu {
 
 impl Drop for Fmu {
     fn drop(&mut self) {
+        // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
         unsafe { (api().fmi2FreeInstance)(self.c) }
     }
 }
@@ -104,6 +111,7 @@ fn wrong_guid_and_missing_arguments_are_refused_with_a_reason() {
         .2
         .contains("GUID {not-our-guid} does not match"));
     let g = CString::new(guid(10)).unwrap();
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     let null = unsafe {
         (api().fmi2Instantiate)(
             std::ptr::null(),
@@ -119,6 +127,7 @@ fn wrong_guid_and_missing_arguments_are_refused_with_a_reason() {
     // Model Exchange is not offered.
     let (_, _, cb) = Fmu::try_new(&guid(10));
     let name = CString::new("me").unwrap();
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     let me = unsafe {
         (api().fmi2Instantiate)(name.as_ptr(), 0, g.as_ptr(), std::ptr::null(), &*cb, 0, 0)
     };
@@ -148,6 +157,7 @@ fn the_state_machine_and_the_step_are_enforced() {
     assert!(f.last_error().contains("is not the instance's time 0"));
     assert_eq!(f.step(0.0, 1e-3), OK);
     assert_eq!(f.step(1e-3, 1e-3), OK);
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     assert_eq!(unsafe { (api().fmi2Terminate)(f.c) }, OK);
     assert_eq!(f.step(2e-3, 1e-3), ERROR);
     assert!(f.last_error().contains("in the terminated state"));
@@ -168,6 +178,7 @@ fn bad_values_and_references_are_refused_and_change_nothing() {
     );
     let mut out = 0.0;
     assert_eq!(
+        // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
         unsafe { (api().fmi2GetReal)(f.c, &777_777, 1, &mut out) },
         ERROR
     );
@@ -175,24 +186,32 @@ fn bad_values_and_references_are_refused_and_change_nothing() {
         .last_error()
         .contains("777777 is not the value reference of a Real variable"));
     assert_eq!(
+        // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
         unsafe { (api().fmi2GetReal)(f.c, std::ptr::null(), 1, &mut out) },
         ERROR
     );
     assert!(f.last_error().contains("vr or value is NULL"));
     // A fixed parameter after initialisation; an output at any time.
-    assert_eq!(unsafe { (api().fmi2SetReal)(f.c, &vr::REALS, 1, &5.0) }, ERROR);
+    assert_eq!(
+        // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
+        unsafe { (api().fmi2SetReal)(f.c, &vr::REALS, 1, &5.0) },
+        ERROR
+    );
     assert!(f
         .last_error()
         .contains("k1 cannot be set: not in step-complete mode"));
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     assert_eq!(unsafe { (api().fmi2SetReal)(f.c, &vr::Y, 1, &5.0) }, ERROR);
     assert!(f
         .last_error()
         .contains("y cannot be set: it is calculated by the FMU"));
     assert_eq!(
+        // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
         unsafe { (api().fmi2SetInteger)(f.c, &vr::SEED, 1, &3) },
         ERROR
     );
     assert_eq!(
+        // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
         unsafe { (api().fmi2GetFMUstate)(f.c, std::ptr::null_mut()) },
         ERROR
     );
@@ -207,6 +226,7 @@ fn a_parameter_out_of_range_is_refused_where_it_is_set() {
         log,
         _callbacks: cb,
     };
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     unsafe {
         assert_eq!((api().fmi2EnterInitializationMode)(c), OK);
         for (r, value, text) in [
@@ -217,7 +237,11 @@ fn a_parameter_out_of_range_is_refused_where_it_is_set() {
             ),
             (real_vr("m"), 1e-300, "parameter m: must be in"),
             (real_vr("k1"), 1e300, "parameter k1: must be in"),
-            (real_vr("noise_step"), 5e-324, "parameter noise_step: must be in"),
+            (
+                real_vr("noise_step"),
+                5e-324,
+                "parameter noise_step: must be in",
+            ),
         ] {
             assert_eq!((api().fmi2SetReal)(c, &r, 1, &value), ERROR);
             assert!(f.last_error().contains(text), "{}", f.last_error());
@@ -237,6 +261,7 @@ fn a_boolean_set_as_a_real_is_named_with_its_type() {
         _callbacks: cb,
     };
     assert_eq!(
+        // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
         unsafe { (api().fmi2SetReal)(c, &vr::NOISE, 1, &1.0) },
         ERROR
     );
@@ -257,6 +282,7 @@ fn a_step_that_would_never_end_is_discarded_and_a_shorter_one_then_taken() {
         assert!(message.contains("noise intervals"), "{message}");
         // Still at its last successful time, still stepping.
         let mut last = f64::NAN;
+        // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
         assert_eq!(unsafe { (api().fmi2GetRealStatus)(f.c, 2, &mut last) }, OK);
         assert_eq!(last, 0.0);
         assert_eq!(f.step(0.0, 1e-3), OK);
@@ -303,6 +329,7 @@ fn a_restored_state_continues_bit_for_bit() {
             let here = bits(&a.get(&all_reals()));
             let mut state = std::ptr::null_mut();
             let mut size = 0;
+            // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
             unsafe {
                 assert_eq!((api().fmi2GetFMUstate)(a.c, &mut state), OK);
                 assert_eq!((api().fmi2SetFMUstate)(a.c, state), OK);
@@ -311,6 +338,7 @@ fn a_restored_state_continues_bit_for_bit() {
             assert_eq!(a.step(t, h), OK);
             let uninterrupted = bits(&a.get(&all_reals()));
             // Back, and the same step again; then the serialized state in another instance.
+            // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
             unsafe {
                 assert_eq!((api().fmi2SetFMUstate)(a.c, state), OK);
                 assert_eq!(
@@ -350,6 +378,7 @@ fn a_restored_state_continues_bit_for_bit() {
 #[test]
 fn double_free_and_calls_after_free_are_logged_not_fatal() {
     let (c, log, _cb) = Fmu::try_new(&guid(10));
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     unsafe {
         (api().fmi2FreeInstance)(c);
         (api().fmi2FreeInstance)(c);
@@ -362,6 +391,7 @@ fn double_free_and_calls_after_free_are_logged_not_fatal() {
     assert!(log
         .iter()
         .any(|m| m.2.contains("fmi2Terminate: the instance has been freed")));
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     assert_eq!(unsafe { (api().fmi2Reset)(std::ptr::null_mut()) }, ERROR);
 }
 
@@ -370,10 +400,13 @@ fn get_step_set_step_is_bit_identical() {
     let f = Fmu::started(true);
     f.run(0, 100);
     let mut state = std::ptr::null_mut();
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     assert_eq!(unsafe { (api().fmi2GetFMUstate)(f.c, &mut state) }, OK);
     let first = f.run(100, 200);
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     assert_eq!(unsafe { (api().fmi2SetFMUstate)(f.c, state) }, OK);
     assert_eq!(f.run(100, 200), first);
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     assert_eq!(unsafe { (api().fmi2FreeFMUstate)(f.c, &mut state) }, OK);
     assert!(state.is_null());
 }
@@ -384,6 +417,7 @@ fn serialized_state_continues_in_another_instance() {
     a.run(0, 150);
     let mut state = std::ptr::null_mut();
     let mut size = 0;
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     let bytes = unsafe {
         assert_eq!((api().fmi2GetFMUstate)(a.c, &mut state), OK);
         assert_eq!(
@@ -402,6 +436,7 @@ fn serialized_state_continues_in_another_instance() {
         bytes
     };
     let mut copy = std::ptr::null_mut();
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     unsafe {
         assert_eq!(
             (api().fmi2DeSerializeFMUstate)(b.c, bytes.as_ptr(), size, &mut copy),
@@ -426,10 +461,14 @@ fn serialized_state_continues_in_another_instance() {
 fn reset_returns_to_the_start_values() {
     let f = Fmu::started(true);
     let first = f.run(0, 50);
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     unsafe {
         assert_eq!((api().fmi2Reset)(f.c), OK);
         assert_eq!((api().fmi2EnterInitializationMode)(f.c), OK);
-        assert_eq!(f.get(&[real_vr("k1"), vr::U + 1, vr::Y_TRUE]), vec![4.0, 0.0, 0.0]);
+        assert_eq!(
+            f.get(&[real_vr("k1"), vr::U + 1, vr::Y_TRUE]),
+            vec![4.0, 0.0, 0.0]
+        );
         assert_eq!((api().fmi2ExitInitializationMode)(f.c), OK);
     }
     assert_eq!(f.run(0, 50), first);

@@ -6,6 +6,8 @@
 //! CI runs `ESAA_FUZZ_CASES` sequences (default 200, a second or two); the large run is
 //! `ESAA_FUZZ_CASES=25000 cargo test --release -p esaa-plant-fmu --test fuzz` (seed
 //! `ESAA_FUZZ_SEED`, default 1).
+// This test drives a C ABI (or the OS) directly; each unsafe block says why it is sound.
+#![allow(unsafe_code)]
 #![allow(non_snake_case)]
 
 use esaa_fmi::library::CallbackFunctions;
@@ -111,6 +113,7 @@ fn call(rng: &mut ChaCha8Rng, f: &mut Instance) {
     let a = api();
     let c = f.c;
     // SAFETY (every call): a live instance, buffers of the lengths passed.
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     unsafe {
         match rng.random_range(0..14) {
             0 => {

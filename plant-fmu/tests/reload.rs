@@ -1,6 +1,8 @@
 //! A host that unloads and reloads the FMU's library while an instance is alive (ECOS does this
 //! when it instantiates the same FMU twice). Alone in its test binary, so that no other test
 //! holds the library open and the dlclose is real.
+// This test drives a C ABI (or the OS) directly; each unsafe block says why it is sound.
+#![allow(unsafe_code)]
 #![allow(non_snake_case)]
 
 use esaa_fmi::library::{Api, CallbackFunctions};
@@ -29,36 +31,44 @@ fn library() -> PathBuf {
 
 /// An initialised instance with a constant force on actuator 1.
 unsafe fn started(api: &Api, callbacks: &CallbackFunctions) -> Comp {
-    let (name, g) = (CString::new("p").unwrap(), CString::new(guid(10)).unwrap());
-    let c = (api.fmi2Instantiate)(
-        name.as_ptr(),
-        1,
-        g.as_ptr(),
-        std::ptr::null(),
-        callbacks,
-        0,
-        0,
-    );
-    assert!(!c.is_null());
-    assert_eq!((api.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
-    assert_eq!((api.fmi2EnterInitializationMode)(c), OK);
-    assert_eq!((api.fmi2ExitInitializationMode)(c), OK);
-    assert_eq!((api.fmi2SetReal)(c, &(vr::U + 1), 1, &0.5), OK);
-    c
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes: valid pointers, a live
+    // instance of the library `api` was loaded from.
+    unsafe {
+        let (name, g) = (CString::new("p").unwrap(), CString::new(guid(10)).unwrap());
+        let c = (api.fmi2Instantiate)(
+            name.as_ptr(),
+            1,
+            g.as_ptr(),
+            std::ptr::null(),
+            callbacks,
+            0,
+            0,
+        );
+        assert!(!c.is_null());
+        assert_eq!((api.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!((api.fmi2EnterInitializationMode)(c), OK);
+        assert_eq!((api.fmi2ExitInitializationMode)(c), OK);
+        assert_eq!((api.fmi2SetReal)(c, &(vr::U + 1), 1, &0.5), OK);
+        c
+    }
 }
 
 /// Ten steps of 1 ms; y_true after them.
 unsafe fn run(api: &Api, c: Comp, k0: usize) -> f64 {
-    for k in k0..k0 + 10 {
-        assert_eq!(
-            (api.fmi2DoStep)(c, k as f64 * 1e-3, 1e-3, 0),
-            OK,
-            "step {k}"
-        );
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes: valid pointers, a live
+    // instance of the library `api` was loaded from.
+    unsafe {
+        for k in k0..k0 + 10 {
+            assert_eq!(
+                (api.fmi2DoStep)(c, k as f64 * 1e-3, 1e-3, 0),
+                OK,
+                "step {k}"
+            );
+        }
+        let mut y = 0.0;
+        assert_eq!((api.fmi2GetReal)(c, &vr::Y_TRUE, 1, &mut y), OK);
+        y
     }
-    let mut y = 0.0;
-    assert_eq!((api.fmi2GetReal)(c, &vr::Y_TRUE, 1, &mut y), OK);
-    y
 }
 
 #[test]
@@ -70,6 +80,7 @@ fn an_instance_survives_a_dlclose_and_dlopen_of_its_library() {
         step_finished: std::ptr::null(),
         component_environment: std::ptr::null_mut(),
     };
+    // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     unsafe {
         let first = Api::load(&library()).unwrap();
         let a = started(&first, &callbacks);

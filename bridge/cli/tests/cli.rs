@@ -1,4 +1,6 @@
 //! The `esaa` command: outputs on disk, Phase 1 JSON, and clear errors on bad input.
+// This test drives a C ABI (or the OS) directly; each unsafe block says why it is sound.
+#![allow(unsafe_code)]
 
 use std::os::unix::fs::FileTypeExt;
 use std::path::Path;

@@ -1,6 +1,8 @@
 //! The co-simulation for real: the esaa binary as master (plant FMU) and as controller peer,
 //! separate processes talking Zenoh over loopback TCP. Equality with the in-process loop, and
 //! the faults: a controller killed, late, a master killed, bad messages.
+// This test drives a C ABI (or the OS) directly; each unsafe block says why it is sound.
+#![allow(unsafe_code)]
 
 use esaa_cosim::scenario::paper_case;
 use esaa_link::transport::{self, Event, Network};

@@ -15,19 +15,6 @@ pub struct Outcome {
     pub cpu_time_s: f64,
 }
 
-/// CPU time this process has used so far, s (0 where the clock is missing).
-pub fn process_cpu_s() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: clock_gettime writes one timespec into the valid pointer given.
-    if unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) } != 0 {
-        return 0.0;
-    }
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-}
-
 /// One run of the loop as [`run_together`] holds it: its plant and its controller, borrowed or
 /// owned.
 pub trait Member {
@@ -77,7 +64,7 @@ impl<M: Member> Going<M> {
             k: 0,
             error: None,
             start: Instant::now(),
-            cpu: process_cpu_s(),
+            cpu: crate::sched::process_cpu_s(),
             ended: None,
         };
         if at.steps == 0 {
@@ -151,7 +138,7 @@ impl<M: Member> Going<M> {
         self.error = error;
         self.ended = Some((
             self.start.elapsed().as_secs_f64(),
-            process_cpu_s() - self.cpu,
+            crate::sched::process_cpu_s() - self.cpu,
         ));
     }
 

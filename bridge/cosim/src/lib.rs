@@ -8,6 +8,7 @@ pub mod contract;
 pub mod inproc;
 pub mod run;
 pub mod scenario;
+#[allow(unsafe_code)]
 pub mod sched;
 pub mod summary;
 pub mod trace;

@@ -1,5 +1,7 @@
-//! How this process's threads share the CPUs: how many they may use, and policies set on the
-//! calling thread, inherited by the threads it starts afterwards.
+//! The process and the OS: how this process's threads share the CPUs (how many they may use,
+//! policies set on the calling thread and inherited by the threads it starts afterwards), its
+//! CPU clock, and children that die with it. The one module of the co-simulation crates that
+//! calls the OS directly, so the one with `unsafe` (each block says why it is sound).
 
 /// The CPUs this thread may run on (its affinity): what a spinning wait competes for, and
 /// whether the process must take turns on one.
@@ -32,5 +34,35 @@ pub fn take_turns() {
         // SAFETY: sets the calling thread's own policy from a valid parameter; any user may
         // move from SCHED_OTHER to SCHED_BATCH. Refused, the process keeps its policy.
         unsafe { libc::sched_setscheduler(0, libc::SCHED_BATCH, &param) };
+    }
+}
+
+/// CPU time this process has used so far, s (0 where the clock is missing).
+pub fn process_cpu_s() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec into the valid pointer given.
+    if unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) } != 0 {
+        return 0.0;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// Makes `command`'s child killed with this process, however this process ends (Linux; a no-op
+/// elsewhere).
+pub fn die_with_parent(command: &mut std::process::Command) {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::process::CommandExt;
+        // SAFETY: the closure runs in the child between fork and exec and only calls prctl,
+        // which is async-signal-safe and touches no memory of the parent.
+        unsafe {
+            command.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+                Ok(())
+            });
+        }
     }
 }

@@ -5,6 +5,9 @@
 //! logged reason, the lifecycle ends in fmi2Terminate and fmi2FreeInstance on drop, and
 //! warnings go to the `log` facade.
 
+// The importer calls the FMU's C functions: unsafe is its job (each block says why it is sound).
+#![allow(unsafe_code)]
+
 pub mod archive;
 pub mod instance;
 pub mod library;

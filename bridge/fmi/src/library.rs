@@ -117,3 +117,12 @@ api! {
     fmi2GetBooleanStatus: fn(Component, c_int, *mut c_int) -> Status;
     fmi2GetStringStatus: fn(Component, c_int, *mut *const c_char) -> Status;
 }
+
+/// Loads `path` with its symbols global, before an FMU whose binary needs them but does not
+/// link them (a pythonfmu FMU and libpython). Unloaded when the value is dropped.
+pub fn preload(path: &Path) -> Result<libloading::os::unix::Library, libloading::Error> {
+    use libloading::os::unix::{Library, RTLD_GLOBAL, RTLD_NOW};
+    // SAFETY: a library the user names for this FMU; loading runs its initialisers, as loading
+    // any FMU's binary does.
+    unsafe { Library::open(Some(path), RTLD_NOW | RTLD_GLOBAL) }
+}

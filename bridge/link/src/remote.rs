@@ -652,6 +652,8 @@ impl ControllerLink for RemoteController {
 }
 
 #[cfg(test)]
+// The test pins its thread through libc; each unsafe block says why it is sound.
+#[allow(unsafe_code)]
 mod tests {
     use super::*;
 
@@ -662,15 +664,21 @@ mod tests {
         let (mut before, mut one): (libc::cpu_set_t, libc::cpu_set_t) =
             unsafe { (std::mem::zeroed(), std::mem::zeroed()) };
         let size = std::mem::size_of::<libc::cpu_set_t>();
+        // SAFETY: plain libc calls on cpu_set_t values owned by this frame, for this thread.
         assert_eq!(unsafe { libc::sched_getaffinity(0, size, &mut before) }, 0);
         let first = (0..libc::CPU_SETSIZE as usize)
+            // SAFETY: plain libc calls on cpu_set_t values owned by this frame, for this thread.
             .find(|&c| unsafe { libc::CPU_ISSET(c, &before) })
             .expect("some CPU");
+        // SAFETY: plain libc calls on cpu_set_t values owned by this frame, for this thread.
         unsafe { libc::CPU_SET(first, &mut one) };
+        // SAFETY: plain libc calls on cpu_set_t values owned by this frame, for this thread.
         assert_eq!(unsafe { libc::sched_setaffinity(0, size, &one) }, 0);
         let pinned = spin_window(5000);
+        // SAFETY: plain libc calls on cpu_set_t values owned by this frame, for this thread.
         assert_eq!(unsafe { libc::sched_setaffinity(0, size, &before) }, 0);
         assert_eq!(pinned, Duration::ZERO);
+        // SAFETY: plain libc calls on cpu_set_t values owned by this frame, for this thread.
         if unsafe { libc::CPU_COUNT(&before) } > 1 {
             assert_eq!(spin_window(5000), Duration::from_micros(5000));
         }

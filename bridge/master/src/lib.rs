@@ -105,9 +105,7 @@ impl FmuPlant {
             .map(|v| v.value_reference);
         let mut preloaded = Vec::new();
         for lib in &section.preload {
-            use libloading::os::unix::{Library, RTLD_GLOBAL, RTLD_NOW};
-            // SAFETY: a library the user names for this FMU; loading runs its initialisers.
-            let l = unsafe { Library::open(Some(lib), RTLD_NOW | RTLD_GLOBAL) }
+            let l = esaa_fmi::library::preload(Path::new(lib))
                 .map_err(|e| Failure::BadInput(format!("fmu.preload {lib}: {e}")))?;
             preloaded.push(l);
         }
@@ -507,17 +505,7 @@ impl ChildController {
             &Self::name(i),
             "--quiet",
         ]);
-        #[cfg(target_os = "linux")]
-        {
-            use std::os::unix::process::CommandExt;
-            // SAFETY: prctl is async-signal-safe and touches no memory of the parent.
-            unsafe {
-                command.pre_exec(|| {
-                    libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
-                    Ok(())
-                });
-            }
-        }
+        esaa_cosim::sched::die_with_parent(&mut command);
         let child = command
             .stdin(Stdio::null())
             // The master reports what goes wrong (the peer sends its errors over the protocol).

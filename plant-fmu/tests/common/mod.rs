@@ -28,11 +28,15 @@ unsafe extern "C" fn logger(
     fmt: *const c_char,
     message: *const c_char,
 ) {
-    let messages = &*(env as *const Messages);
-    assert_eq!(CStr::from_ptr(fmt).to_str().unwrap(), "%s");
-    let category = CStr::from_ptr(category).to_string_lossy().into_owned();
-    let message = CStr::from_ptr(message).to_string_lossy().into_owned();
-    messages.lock().unwrap().push((status, category, message));
+    // SAFETY: `env` is the Messages this test gave as the component environment, alive for
+    // the instance; the FMU passes NUL-terminated strings.
+    unsafe {
+        let messages = &*(env as *const Messages);
+        assert_eq!(CStr::from_ptr(fmt).to_str().unwrap(), "%s");
+        let category = CStr::from_ptr(category).to_string_lossy().into_owned();
+        let message = CStr::from_ptr(message).to_string_lossy().into_owned();
+        messages.lock().unwrap().push((status, category, message));
+    }
 }
 
 /// The logger as the FMI callback type (see [`logger`] for why the cast is sound here).
@@ -106,6 +110,9 @@ pub fn new_instance(guid: &str) -> (Comp, Arc<Messages>, Box<CallbackFunctions>)
 
 /// The value reference of the real parameter `key` (its place in the model's table).
 pub fn real_vr(key: &str) -> u32 {
-    let i = esaa_model::REALS.iter().position(|r| r.key == key).expect("a real parameter");
+    let i = esaa_model::REALS
+        .iter()
+        .position(|r| r.key == key)
+        .expect("a real parameter");
     esaa_plant::variables::vr::REALS + i as u32
 }
