@@ -93,31 +93,30 @@ pub mod vr {
 /// The ESAA plant's variables for `n` actuators (1 <= n <= MAX_ACTUATORS), in the order of
 /// modelDescription.xml. Start values are esaa-model's defaults.
 pub fn esaa_variables(n: usize) -> Vec<Variable> {
+    let mut v = parameters(n);
+    signals(n, &mut v);
+    v
+}
+
+/// The parameters: the model's real ones in its table's order, then the seed, the noise
+/// switch and the (constant) array size.
+fn parameters(n: usize) -> Vec<Variable> {
     use Causality::*;
     let d = esaa_model::Params::default();
-    let mut v = Vec::new();
-    let mut param = |name: &str, vr: u32, start: f64, unit: Option<&'static str>, desc: &str| {
-        v.push(Variable {
-            name: name.into(),
-            vr,
+    let mut v: Vec<Variable> = esaa_model::REALS
+        .iter()
+        .enumerate()
+        .map(|(i, p)| Variable {
+            name: p.key.into(),
+            vr: vr::REALS + i as u32,
             causality: Parameter,
             variability: Variability::Fixed,
             initial: Initial::Exact,
-            value: Value::Real(Some(start)),
-            unit,
-            description: desc.into(),
+            value: Value::Real(Some((p.default)())),
+            unit: (!p.unit.is_empty()).then_some(p.unit),
+            description: p.description.into(),
         })
-    };
-    for (i, p) in esaa_model::REALS.iter().enumerate() {
-        let unit = (!p.unit.is_empty()).then_some(p.unit);
-        param(
-            p.key,
-            vr::REALS + i as u32,
-            (p.default)(),
-            unit,
-            p.description,
-        );
-    }
+        .collect();
     let mut push = |var: Variable| v.push(var);
     push(Variable {
         name: "seed".into(),
@@ -149,6 +148,13 @@ pub fn esaa_variables(n: usize) -> Vec<Variable> {
         unit: None,
         description: "Number of actuators n, fixed when the FMU is generated".into(),
     });
+    v
+}
+
+/// Outputs, inputs and the locals that show the state, appended to `v`.
+fn signals(n: usize, v: &mut Vec<Variable>) {
+    use Causality::*;
+    let mut push = |var: Variable| v.push(var);
     let output =
         |name: String, vr: u32, unit: Option<&'static str>, description: String| Variable {
             name,
@@ -228,7 +234,6 @@ pub fn esaa_variables(n: usize) -> Vec<Variable> {
         unit: None,
         description: "Force samples clipped by u_max since the start".into(),
     });
-    v
 }
 
 #[cfg(test)]

@@ -31,13 +31,17 @@ impl Exit for esaa_cosim::contract::Failure {
     }
 }
 
+impl Exit for esaa_link::LinkError {
+    fn bad_input(&self) -> bool {
+        matches!(self, esaa_link::LinkError::Setting { .. })
+    }
+}
+
 impl Exit for esaa_service::ServiceError {
     fn bad_input(&self) -> bool {
         match self {
             esaa_service::ServiceError::BadInput(_) => true,
-            esaa_service::ServiceError::Link(e) => {
-                matches!(e, esaa_link::LinkError::Setting { .. })
-            }
+            esaa_service::ServiceError::Link(e) => e.bad_input(),
         }
     }
 }

@@ -170,24 +170,7 @@ fn main() -> ExitCode {
         _ => {}
     }
     match action {
-        Action::Run { file, out, link } => match Scenario::load(&file) {
-            Ok(s) => {
-                let dir = out.unwrap_or_else(|| Path::new("results").join(&s.name));
-                // The network cannot be reached (or a controller started): the run failed.
-                let link = match Runs::open(&link.coupling()) {
-                    Ok(l) => l,
-                    Err(e) => return fail(e.code(), &e),
-                };
-                match run_one(&link, &s, &file, &dir) {
-                    Ok(r) => {
-                        print_table(&[r]);
-                        ExitCode::SUCCESS
-                    }
-                    Err(code) => code,
-                }
-            }
-            Err(e) => fail(BAD_INPUT, &e),
-        },
+        Action::Run { file, out, link } => run_file(&file, out, &link),
         Action::Paper {
             out,
             seeds: 1,
@@ -202,52 +185,14 @@ fn main() -> ExitCode {
             seeds,
             sweep,
             link,
-        } => {
-            let plan = sweep::Sweep::paper(seeds, sweep.over(sweep::Settings::default()));
-            match run_sweep(&plan, &out, &link) {
-                // The claims are the command's result: one not written is a failure.
-                Ok(runs) => match claims::report(&plan, &out, &runs) {
-                    Ok(()) => ExitCode::SUCCESS,
-                    Err(e) => fail(RUN_FAILED, &e.to_string()),
-                },
-                Err(code) => code,
-            }
-        }
+        } => paper_seeds(seeds, &sweep, &out, &link),
         Action::Sweep {
             file,
             out,
             sweep,
             link,
-        } => {
-            let mut plan = match sweep::Sweep::load(&file) {
-                Ok(p) => p,
-                Err(e) => return fail(BAD_INPUT, &e),
-            };
-            plan.settings = sweep.over(plan.settings);
-            let out = out.unwrap_or_else(|| {
-                let stem = file
-                    .file_stem()
-                    .map_or("sweep".into(), |s| s.to_string_lossy());
-                Path::new("results").join(stem.as_ref())
-            });
-            match run_sweep(&plan, &out, &link) {
-                Ok(_) => ExitCode::SUCCESS,
-                Err(code) => code,
-            }
-        }
-        Action::Router { network } => {
-            match esaa_link::transport::open_router(&network.settings()) {
-                Ok(session) => {
-                    // The endpoints as bound: a listener on port 0 is reached through these.
-                    let at = esaa_link::transport::listening(&session).join(" ");
-                    eprintln!("esaa router: listening on {at}");
-                    loop {
-                        std::thread::park();
-                    }
-                }
-                Err(e) => fail(RUN_FAILED, &e),
-            }
-        }
+        } => sweep_file(&file, out, &sweep, &link),
+        Action::Router { network } => router(&network),
         Action::Controller { args } => match args.serve() {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => fail(e.code(), &e),
@@ -266,6 +211,74 @@ fn main() -> ExitCode {
             stop,
             out,
         } => replay(&schedule, &set, dt, stop, out.as_deref()),
+    }
+}
+
+/// `esaa run FILE`: the scenario's results into `out` (default results/NAME).
+fn run_file(file: &Path, out: Option<PathBuf>, link: &LinkArgs) -> ExitCode {
+    let s = match Scenario::load(file) {
+        Ok(s) => s,
+        Err(e) => return fail(BAD_INPUT, &e),
+    };
+    let dir = out.unwrap_or_else(|| Path::new("results").join(&s.name));
+    // The network cannot be reached (or a controller started): the run failed.
+    let link = match Runs::open(&link.coupling()) {
+        Ok(l) => l,
+        Err(e) => return fail(e.code(), &e),
+    };
+    match run_one(&link, &s, file, &dir) {
+        Ok(r) => {
+            print_table(&[r]);
+            ExitCode::SUCCESS
+        }
+        Err(code) => code,
+    }
+}
+
+/// `esaa paper --seeds N`: the five cases over seeds as a sweep, then the claims.
+fn paper_seeds(seeds: u64, sweep: &SweepArgs, out: &Path, link: &LinkArgs) -> ExitCode {
+    let plan = sweep::Sweep::paper(seeds, sweep.over(sweep::Settings::default()));
+    match run_sweep(&plan, out, link) {
+        // The claims are the command's result: one not written is a failure.
+        Ok(runs) => match claims::report(&plan, out, &runs) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(RUN_FAILED, &e.to_string()),
+        },
+        Err(code) => code,
+    }
+}
+
+/// `esaa sweep FILE`: its runs into `out` (default results/FILE-STEM).
+fn sweep_file(file: &Path, out: Option<PathBuf>, sweep: &SweepArgs, link: &LinkArgs) -> ExitCode {
+    let mut plan = match sweep::Sweep::load(file) {
+        Ok(p) => p,
+        Err(e) => return fail(BAD_INPUT, &e),
+    };
+    plan.settings = sweep.over(plan.settings);
+    let out = out.unwrap_or_else(|| {
+        let stem = file
+            .file_stem()
+            .map_or("sweep".into(), |s| s.to_string_lossy());
+        Path::new("results").join(stem.as_ref())
+    });
+    match run_sweep(&plan, &out, link) {
+        Ok(_) => ExitCode::SUCCESS,
+        Err(code) => code,
+    }
+}
+
+/// `esaa router`: serves until killed.
+fn router(network: &NetworkArgs) -> ExitCode {
+    match esaa_link::transport::open_router(&network.settings()) {
+        Ok(session) => {
+            // The endpoints as bound: a listener on port 0 is reached through these.
+            let at = esaa_link::transport::listening(&session).join(" ");
+            eprintln!("esaa router: listening on {at}");
+            loop {
+                std::thread::park();
+            }
+        }
+        Err(e) => fail(e.code(), &e),
     }
 }
 

@@ -619,7 +619,62 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Coupling) -> Result<Done, SweepE
         Coupling::InProcess => (settings.in_flight, 1),
         Coupling::Cosim { .. } => groups(settings.in_flight),
     };
-    let cosim = match via {
+    let cosim = open_cosim(via, settings, workers, group)?;
+    // One FMU per array size, packaged before any run needs it.
+    let fmus = Fmus::new(work);
+    if cosim.is_some() {
+        for &(i, _) in &todo {
+            fmus.for_scenario(&sweep.jobs[i].scenario)
+                .map_err(SweepError::Fmu)?;
+        }
+    }
+    let bar = progress(todo.len());
+    let tally = Tally {
+        queue: Mutex::new(todo),
+        failed: Mutex::new(Vec::new()),
+        ran: std::sync::atomic::AtomicUsize::new(0),
+        bar,
+        retries: settings.retries,
+    };
+    std::thread::scope(|scope| {
+        for w in 0..workers {
+            // Each group on a local controller of its own where there are several.
+            let cosim = cosim.as_ref().map(|(m, o)| {
+                let mut o = o.clone();
+                if o.controller.is_none() {
+                    o.controller = m.local_controller(w);
+                }
+                (m, o)
+            });
+            let (tally, fmus) = (&tally, &fmus);
+            scope.spawn(move || {
+                while let Some(batch) = tally.next_batch(group) {
+                    let jobs: Vec<&Job> = batch.iter().map(|&(i, _)| &sweep.jobs[i]).collect();
+                    let results = attempt(&jobs, out, fmus, cosim.as_ref().map(|(m, o)| (*m, o)));
+                    for ((i, tries), result) in batch.into_iter().zip(results) {
+                        tally.settle(&sweep.jobs[i], (i, tries), result);
+                    }
+                }
+            });
+        }
+    });
+    tally.bar.finish_and_clear();
+    Ok(Done {
+        skipped,
+        ran: tally.ran.into_inner(),
+        failed: tally.failed.into_inner().expect("not poisoned"),
+    })
+}
+
+/// The master and run options of a co-simulated sweep of `workers` groups of `group` runs (none
+/// in process).
+fn open_cosim(
+    via: &Coupling,
+    settings: &Settings,
+    workers: usize,
+    group: usize,
+) -> Result<Option<(Master, CosimOptions)>, SweepError> {
+    Ok(match via {
         Coupling::InProcess => None,
         Coupling::Cosim {
             network,
@@ -647,16 +702,12 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Coupling) -> Result<Done, SweepE
             let master = Master::open(network, &children).map_err(SweepError::Master)?;
             Some((master, options))
         }
-    };
-    // One FMU per array size, packaged before any run needs it.
-    let fmus = Fmus::new(work);
-    if cosim.is_some() {
-        for &(i, _) in &todo {
-            fmus.for_scenario(&sweep.jobs[i].scenario)
-                .map_err(SweepError::Fmu)?;
-        }
-    }
-    let bar = ProgressBar::new(todo.len() as u64);
+    })
+}
+
+/// The sweep's progress bar (drawn only on a terminal).
+fn progress(runs: usize) -> ProgressBar {
+    let bar = ProgressBar::new(runs as u64);
     bar.set_style(
         ProgressStyle::with_template(
             "{prefix} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed, ETA {eta} {msg}",
@@ -665,69 +716,50 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Coupling) -> Result<Done, SweepE
         .progress_chars("=> "),
     );
     bar.set_prefix("sweep");
-    let queue = Mutex::new(todo);
-    let failed = Mutex::new(Vec::new());
-    let ran = std::sync::atomic::AtomicUsize::new(0);
-    std::thread::scope(|scope| {
-        for w in 0..workers {
-            // Each group on a local controller of its own where there are several.
-            let cosim = cosim.as_ref().map(|(m, o)| {
-                let mut o = o.clone();
-                if o.controller.is_none() {
-                    o.controller = m.local_controller(w);
-                }
-                (m, o)
-            });
-            let (queue, failed, ran, bar, fmus) = (&queue, &failed, &ran, &bar, &fmus);
-            scope.spawn(move || loop {
-                let batch: Vec<(usize, u32)> = {
-                    let mut queue = queue.lock().expect("not poisoned");
-                    (0..group).map_while(|_| queue.pop_front()).collect()
-                };
-                if batch.is_empty() {
-                    break;
-                }
-                let jobs: Vec<&Job> = batch.iter().map(|&(i, _)| &sweep.jobs[i]).collect();
-                let results = attempt(&jobs, out, fmus, cosim.as_ref().map(|(m, o)| (*m, o)));
-                for ((i, tries), result) in batch.into_iter().zip(results) {
-                    let job = &sweep.jobs[i];
-                    match result {
-                        Ok(()) => {
-                            ran.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                            bar.inc(1);
-                        }
-                        Err(e) if tries < settings.retries => {
-                            say(
-                                bar,
-                                &format!("{}: attempt {} failed, retrying: {e}", job.id, tries + 1),
-                            );
-                            queue
-                                .lock()
-                                .expect("not poisoned")
-                                .push_back((i, tries + 1));
-                        }
-                        Err(e) => {
-                            say(
-                                bar,
-                                &format!("{}: failed after {} attempts: {e}", job.id, tries + 1),
-                            );
-                            failed
-                                .lock()
-                                .expect("not poisoned")
-                                .push((job.id.clone(), e));
-                            bar.inc(1);
-                        }
-                    }
-                }
-            });
+    bar
+}
+
+/// The runs still to do and what became of those done, shared by a sweep's workers.
+struct Tally {
+    /// (job index, attempts so far).
+    queue: Mutex<VecDeque<(usize, u32)>>,
+    /// (run id, last error) of runs that failed every attempt.
+    failed: Mutex<Vec<(String, String)>>,
+    ran: std::sync::atomic::AtomicUsize,
+    bar: ProgressBar,
+    retries: u32,
+}
+
+impl Tally {
+    /// The next `group` runs of the queue, or None when it is empty.
+    fn next_batch(&self, group: usize) -> Option<Vec<(usize, u32)>> {
+        let mut queue = self.queue.lock().expect("not poisoned");
+        let batch: Vec<(usize, u32)> = (0..group).map_while(|_| queue.pop_front()).collect();
+        (!batch.is_empty()).then_some(batch)
+    }
+
+    /// What becomes of one attempt: counted, queued again (within the retries), or failed.
+    fn settle(&self, job: &Job, (i, tries): (usize, u32), result: Result<(), String>) {
+        match result {
+            Ok(()) => {
+                self.ran.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                self.bar.inc(1);
+            }
+            Err(e) if tries < self.retries => {
+                let why = format!("{}: attempt {} failed, retrying: {e}", job.id, tries + 1);
+                say(&self.bar, &why);
+                let mut queue = self.queue.lock().expect("not poisoned");
+                queue.push_back((i, tries + 1));
+            }
+            Err(e) => {
+                let why = format!("{}: failed after {} attempts: {e}", job.id, tries + 1);
+                say(&self.bar, &why);
+                let mut failed = self.failed.lock().expect("not poisoned");
+                failed.push((job.id.clone(), e));
+                self.bar.inc(1);
+            }
         }
-    });
-    bar.finish_and_clear();
-    Ok(Done {
-        skipped,
-        ran: ran.into_inner(),
-        failed: failed.into_inner().expect("not poisoned"),
-    })
+    }
 }
 
 /// Most runs one thread steps together (one lane); more make longer rounds, not fewer wake-ups.

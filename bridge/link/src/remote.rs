@@ -608,37 +608,17 @@ impl ControllerLink for RemoteController {
                     y_ref,
                     ..
                 } if run == self.run => {
-                    if step != k || nonce != asked {
-                        // Without the nonce it answers nothing we asked: ignored. With it, a
-                        // repeat of the last step is harmless, a different one injected.
-                        if let Some((s, n, au, aa)) = &self.applied {
-                            if *s == step && *n == nonce && (au != &u || aa != &active) {
-                                return Err(Failure::Injection(format!(
-                                    "two different commands for step {step}: an injected message (secure the network: docs/protocol.md)"
-                                )));
-                            }
-                        }
-                        continue; // early or stale: never applied
+                    let command = Command {
+                        step,
+                        nonce,
+                        u,
+                        active,
+                        y_hat,
+                        y_ref,
+                    };
+                    if self.take(command, (k, t, asked), reply)? {
+                        return Ok(());
                     }
-                    if u.len() != reply.u.len() || active.len() != reply.active.len() {
-                        return Err(Failure::Injection(format!(
-                            "malformed command: {} forces, {} flags (expected {})",
-                            u.len(),
-                            active.len(),
-                            reply.u.len()
-                        )));
-                    }
-                    if let Some(why) = self.check_command(t, &u, &active) {
-                        return Err(Failure::Injection(format!(
-                            "command for step {k} refused: {why}"
-                        )));
-                    }
-                    reply.u.copy_from_slice(&u);
-                    reply.active.copy_from_slice(&active);
-                    reply.y_hat = y_hat;
-                    reply.y_ref = y_ref;
-                    self.applied = Some((k, asked, u, active));
-                    return Ok(());
                 }
                 Message::Error {
                     run, code, message, ..
@@ -648,6 +628,68 @@ impl ControllerLink for RemoteController {
                 _ => continue,
             }
         }
+    }
+}
+
+/// A command from the controller, as the master checks it.
+struct Command {
+    step: u64,
+    nonce: u64,
+    u: Vec<f64>,
+    active: Vec<bool>,
+    y_hat: f64,
+    y_ref: f64,
+}
+
+impl RemoteController {
+    /// Applies `c` into `reply` if it answers the measurement `asked` = (k, t, nonce): true
+    /// then, false for an early or stale command (never applied), a failure for one no honest
+    /// controller sends.
+    fn take(
+        &mut self,
+        c: Command,
+        (k, t, asked): (u64, f64, u64),
+        reply: &mut Reply,
+    ) -> Result<bool, Failure> {
+        let Command {
+            step,
+            nonce,
+            u,
+            active,
+            y_hat,
+            y_ref,
+        } = c;
+        if step != k || nonce != asked {
+            // Without the nonce it answers nothing we asked: ignored. With it, a
+            // repeat of the last step is harmless, a different one injected.
+            if let Some((s, n, au, aa)) = &self.applied {
+                if *s == step && *n == nonce && (au != &u || aa != &active) {
+                    return Err(Failure::Injection(format!(
+                        "two different commands for step {step}: an injected message (secure the network: docs/protocol.md)"
+                    )));
+                }
+            }
+            return Ok(false); // early or stale: never applied
+        }
+        if u.len() != reply.u.len() || active.len() != reply.active.len() {
+            return Err(Failure::Injection(format!(
+                "malformed command: {} forces, {} flags (expected {})",
+                u.len(),
+                active.len(),
+                reply.u.len()
+            )));
+        }
+        if let Some(why) = self.check_command(t, &u, &active) {
+            return Err(Failure::Injection(format!(
+                "command for step {k} refused: {why}"
+            )));
+        }
+        reply.u.copy_from_slice(&u);
+        reply.active.copy_from_slice(&active);
+        reply.y_hat = y_hat;
+        reply.y_ref = y_ref;
+        self.applied = Some((k, asked, u, active));
+        Ok(true)
     }
 }
 

@@ -10,20 +10,22 @@
 //! an active run. A run ends when its master's liveliness token goes away, when it falls silent
 //! for the idle timeout, or after its last step; `stop` alone never ends one early.
 
-use esaa_controller::{Budget, Controller};
+mod answer;
+mod quiet;
+
+use answer::{bounded_subscriber, on_lane, on_message, Lanes, Stepping};
+use esaa_controller::Budget;
 use esaa_cosim::run::{peak_rss_mib, plan_run_within, Planned};
 use esaa_cosim::Scenario;
 use esaa_link::transport::{self, Event, Network};
 use esaa_link::LinkError;
-use esaa_wire::{
-    self as protocol, bounded, check_id, Batch, DecodeError, ErrorCode, Message, PlantInfo, VERSION,
-};
+use esaa_wire::{self as protocol, check_id, DecodeError, ErrorCode, Message, PlantInfo, VERSION};
+use quiet::{Ignored, Warm};
 use std::collections::{HashMap, HashSet};
-use std::sync::atomic::Ordering;
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::pubsub::Subscriber;
 use zenoh::{Session, Wait};
 
 /// Seconds without a message after which a run is abandoned, by default.
@@ -75,108 +77,6 @@ impl Default for ServiceOptions {
     }
 }
 
-/// Keeps a core busy (yielding, never blocking anyone) for `window` after each answer: a
-/// sleeping core takes 50-200 us to wake on a small machine, longer than the round trip, and
-/// the next measurement arrives within the window. Parked outside runs; costs up to a core.
-struct Warm {
-    window: Duration,
-    origin: Instant,
-    /// Nanoseconds since `origin` of the latest answer.
-    last: std::sync::atomic::AtomicU64,
-    parked: std::sync::atomic::AtomicBool,
-    spinner: std::sync::OnceLock<std::thread::Thread>,
-}
-
-impl Warm {
-    fn start(window: Duration) -> Arc<Self> {
-        let warm = Arc::new(Self {
-            window,
-            origin: Instant::now(),
-            last: 0.into(),
-            parked: true.into(),
-            spinner: std::sync::OnceLock::new(),
-        });
-        if !window.is_zero() {
-            let w = Arc::downgrade(&warm);
-            let handle = std::thread::spawn(move || {
-                while let Some(warm) = w.upgrade() {
-                    let now = warm.origin.elapsed().as_nanos() as u64;
-                    let since = now.saturating_sub(warm.last.load(Ordering::Relaxed));
-                    if since < warm.window.as_nanos() as u64 {
-                        std::thread::yield_now();
-                    } else {
-                        warm.parked.store(true, Ordering::Release);
-                        drop(warm);
-                        std::thread::park_timeout(Duration::from_secs(1));
-                    }
-                }
-            });
-            let _ = warm.spinner.set(handle.thread().clone());
-        }
-        warm
-    }
-
-    /// An answer went out: keep warm for the window (nothing to do without one).
-    fn touch(&self) {
-        if self.window.is_zero() {
-            return;
-        }
-        self.last
-            .store(self.origin.elapsed().as_nanos() as u64, Ordering::Relaxed);
-        if self.parked.swap(false, Ordering::AcqRel) {
-            if let Some(t) = self.spinner.get() {
-                t.unpark();
-            }
-        }
-    }
-}
-
-/// Counts what was ignored and says so at most once a second, in bounded form.
-struct Ignored {
-    count: u64,
-    latest: String,
-    logged: Option<Instant>,
-}
-
-impl Ignored {
-    fn new() -> Self {
-        Self {
-            count: 0,
-            latest: String::new(),
-            logged: None,
-        }
-    }
-
-    fn note(&mut self, why: impl FnOnce() -> String) {
-        self.count += 1;
-        if self
-            .logged
-            .is_none_or(|t| t.elapsed() >= Duration::from_secs(1))
-        {
-            self.latest = why();
-            log::warn!(
-                "ignored {} message(s) so far; latest: {}",
-                self.count,
-                self.latest
-            );
-            self.logged = Some(Instant::now());
-        }
-    }
-}
-
-/// A run being stepped, shared by the main loop and its subscriber's callback.
-struct Stepping {
-    controller: Controller,
-    next: u64,
-    steps: u64,
-    last_activity: Instant,
-    /// The command message, reused step after step.
-    reply: Message,
-    publisher: Publisher<'static>,
-    /// Say when the first command goes out (verbose): the run is then under way.
-    announce: bool,
-}
-
 struct Served {
     run: Arc<Mutex<Stepping>>,
     name: String,
@@ -224,235 +124,6 @@ fn check_start(plant: &PlantInfo, scenario: &Scenario) -> Result<(), String> {
         ));
     }
     Ok(())
-}
-
-/// Ticks the run for the measurement `(step, nonce, y)` into its command message `st.reply`:
-/// the one path from a measurement to its command, on a run's own keys and on lanes. Err with
-/// a reason: not the step awaited, ignored; without: the tick refused it, and the run's master
-/// has been told.
-fn advance(
-    id: &str,
-    st: &mut Stepping,
-    step: u64,
-    nonce: u64,
-    y: f64,
-) -> Result<(), Option<String>> {
-    if step != st.next {
-        return Err(Some(format!(
-            "measurement for step {step}, expected {}",
-            st.next
-        )));
-    }
-    let c = match st.controller.tick(step, y) {
-        Ok(c) => c,
-        Err(e) => {
-            let error = Message::Error {
-                v: VERSION,
-                run: id.into(),
-                step: Some(step),
-                code: ErrorCode::Other,
-                message: e.to_string(),
-            };
-            let _ = st.publisher.put(error.encode()).wait();
-            return Err(None);
-        }
-    };
-    if let Message::Command {
-        step: s,
-        nonce: n,
-        u,
-        active,
-        y_hat,
-        y_ref,
-        ..
-    } = &mut st.reply
-    {
-        *s = step;
-        *n = nonce;
-        u.clear();
-        u.extend_from_slice(c.u);
-        active.clear();
-        active.extend_from_slice(c.active);
-        *y_hat = c.y_hat;
-        *y_ref = c.y_ref;
-    }
-    st.next += 1;
-    st.last_activity = Instant::now();
-    if step == 0 && st.announce {
-        log::info!("run {id}: stepping");
-    }
-    Ok(())
-}
-
-/// Answers the next measurement of `run` (called on zenoh's thread); anything else is ignored.
-fn on_message(
-    id: &str,
-    run: &Mutex<Stepping>,
-    bytes: &[u8],
-    ignored: &Mutex<Ignored>,
-    warm: &Warm,
-) {
-    let ignore = |why: String| {
-        ignored
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .note(|| format!("run {id}: {why}"))
-    };
-    let (step, nonce, y) = match Message::decode(bytes) {
-        Ok(Message::Measurement {
-            run: r,
-            step,
-            nonce,
-            y,
-            ..
-        }) if r == id => (step, nonce, y),
-        Ok(Message::Stop { .. }) => return, // advisory: the token ends the run
-        Ok(other) => return ignore(format!("a {} message", other.kind())),
-        Err(e) => return ignore(e.to_string()),
-    };
-    let mut st = run.lock().unwrap_or_else(|p| p.into_inner());
-    match advance(id, &mut st, step, nonce, y) {
-        Ok(()) => {
-            if let Err(e) = st.publisher.put(st.reply.encode()).wait() {
-                log::warn!("run {id}: publish failed: {e}");
-            }
-            // Only answers keep the core awake: ignored messages cost no spinning.
-            warm.touch();
-        }
-        Err(Some(why)) => {
-            drop(st);
-            ignore(why)
-        }
-        Err(None) => {}
-    }
-}
-
-/// A subscriber on `key` handing each message (with its key) to `take`; one over
-/// [`protocol::MAX_MESSAGE`] is counted as ignored before it is copied.
-fn bounded_subscriber(
-    session: &Session,
-    key: &str,
-    ignored: &Arc<Mutex<Ignored>>,
-    take: impl Fn(&str, &[u8]) + Send + Sync + 'static,
-) -> Result<Subscriber<()>, LinkError> {
-    let ignored = ignored.clone();
-    transport::on_messages(session, key, take, move |key, n| {
-        ignored
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .note(|| format!("{}: a message of {n} bytes", bounded(key)))
-    })
-}
-
-/// The runs served on lanes and each lane's publisher, shared by the main loop (which adds and
-/// ends runs) and the lanes' one subscriber (which steps them). Bounded by the capacity: a lane
-/// exists here only while a run served on it does.
-#[derive(Default)]
-struct Lanes {
-    /// run -> (its lane, its state).
-    runs: HashMap<String, (String, Arc<Mutex<Stepping>>)>,
-    /// lane -> (its publisher, runs on it).
-    publishers: HashMap<String, (Publisher<'static>, usize)>,
-}
-
-impl Lanes {
-    fn remove(&mut self, run: &str) {
-        let Some((lane, _)) = self.runs.remove(run) else {
-            return;
-        };
-        if let Some((_, count)) = self.publishers.get_mut(&lane) {
-            *count -= 1;
-            if *count == 0 {
-                self.publishers.remove(&lane);
-            }
-        }
-    }
-}
-
-/// Commands of one lane as messages of at most [`protocol::MAX_MESSAGE`] bytes: halved until
-/// they fit (a master decides how many runs share a lane; no item comes near the bound).
-fn commands_within(lane: &str, items: Vec<protocol::Commanded>, out: &mut Vec<Vec<u8>>) {
-    let batch = Batch::Commands {
-        v: VERSION,
-        lane: lane.into(),
-        items,
-    };
-    let bytes = batch.encode();
-    let Batch::Commands { mut items, .. } = batch else {
-        unreachable!("built above")
-    };
-    if bytes.len() <= protocol::MAX_MESSAGE || items.len() < 2 {
-        out.push(bytes);
-        return;
-    }
-    let rest = items.split_off(items.len() / 2);
-    commands_within(lane, items, out);
-    commands_within(lane, rest, out);
-}
-
-/// Answers a lane's measurements (on zenoh's thread) with one message of commands: each item
-/// is taken as the run's own measurement would be, if the run is served on this lane.
-fn on_lane(key: &str, bytes: &[u8], lanes: &Mutex<Lanes>, ignored: &Mutex<Ignored>, warm: &Warm) {
-    let ignore = |why: String| {
-        ignored
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .note(|| why)
-    };
-    let (lane, items) = match Batch::decode(bytes) {
-        Ok(Batch::Measurements { lane, items, .. }) if protocol::lane_of(key) == Some(&lane) => {
-            (lane, items)
-        }
-        Ok(_) => return ignore(format!("lane {}: not its measurements", bounded(key))),
-        Err(e) => return ignore(format!("lane: {e}")),
-    };
-    let lanes = lanes.lock().unwrap_or_else(|p| p.into_inner());
-    let Some((publisher, _)) = lanes.publishers.get(&lane) else {
-        return ignore(format!("lane {lane}: no run of it is served"));
-    };
-    let mut answers = Vec::with_capacity(items.len());
-    for m in items {
-        let Some((_, run)) = lanes.runs.get(&m.run).filter(|(l, _)| *l == lane) else {
-            ignore(format!("lane {lane}: run {} is not served on it", m.run));
-            continue;
-        };
-        let mut st = run.lock().unwrap_or_else(|p| p.into_inner());
-        match advance(&m.run, &mut st, m.step, m.nonce, m.y) {
-            Ok(()) => {
-                if let Message::Command {
-                    u,
-                    active,
-                    y_hat,
-                    y_ref,
-                    ..
-                } = &st.reply
-                {
-                    answers.push(protocol::Commanded {
-                        run: m.run,
-                        step: m.step,
-                        nonce: m.nonce,
-                        u: u.clone(),
-                        active: active.clone(),
-                        y_hat: *y_hat,
-                        y_ref: *y_ref,
-                    });
-                }
-            }
-            Err(Some(why)) => ignore(format!("run {}: {why}", m.run)),
-            Err(None) => {}
-        }
-    }
-    if answers.is_empty() {
-        return;
-    }
-    let mut messages = Vec::new();
-    commands_within(&lane, answers, &mut messages);
-    for bytes in messages {
-        if let Err(e) = publisher.put(bytes).wait() {
-            log::warn!("lane {lane}: publish failed: {e}");
-        }
-    }
-    warm.touch();
 }
 
 /// The service: its session, identity and the runs it plans and serves.
@@ -804,25 +475,7 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
     // Version-1 masters publish their start on one shared key: tell them to upgrade.
     let (old_tx, old_rx) = mpsc::channel::<Event>();
     let _old = transport::subscribe(&session, &protocol::v1::to_controller(&ns), old_tx)?;
-    {
-        // One channel for the main loop: zenoh's events and the planners' results.
-        let net = tx.clone();
-        std::thread::spawn(move || {
-            while let Ok(e) = net_rx.recv() {
-                if net.send(Work::Net(e)).is_err() {
-                    return;
-                }
-            }
-        });
-        let tx = tx.clone();
-        std::thread::spawn(move || {
-            while let Ok(Event::Message(bytes)) = old_rx.recv() {
-                if tx.send(Work::OldStart(bytes)).is_err() {
-                    return;
-                }
-            }
-        });
-    }
+    forward(net_rx, old_rx, &tx);
     // Every lane's measurements, on one subscriber answering from zenoh's thread.
     let lanes = Arc::new(Mutex::new(Lanes::default()));
     let ignored = Arc::new(Mutex::new(Ignored::new()));
@@ -866,33 +519,64 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
         ended: 0,
         last_refusal: None,
     };
-    let poll = opts.idle_timeout.min(Duration::from_millis(200));
-    loop {
-        let busy = !svc.planning.is_empty() || !svc.serving.is_empty();
-        if !busy && opts.runs.is_some_and(|r| svc.ended >= r) {
-            return Ok(());
+    svc.run(&rx)
+}
+
+/// One channel for the main loop: zenoh's events and version-1 starts join the planners'
+/// results.
+fn forward(net_rx: mpsc::Receiver<Event>, old_rx: mpsc::Receiver<Event>, tx: &mpsc::Sender<Work>) {
+    let net = tx.clone();
+    std::thread::spawn(move || {
+        while let Ok(e) = net_rx.recv() {
+            if net.send(Work::Net(e)).is_err() {
+                return;
+            }
         }
-        let work = match rx.recv_timeout(poll) {
-            Ok(w) => w,
-            Err(RecvTimeoutError::Timeout) => {
-                svc.idle_runs();
-                continue;
+    });
+    let tx = tx.clone();
+    std::thread::spawn(move || {
+        while let Ok(Event::Message(bytes)) = old_rx.recv() {
+            if tx.send(Work::OldStart(bytes)).is_err() {
+                return;
             }
-            Err(RecvTimeoutError::Disconnected) => {
-                return Err(ServiceError::Link(LinkError::Zenoh {
-                    what: "the zenoh session".into(),
-                    reason: "closed".into(),
-                }))
+        }
+    });
+}
+
+impl Service<'_> {
+    /// The main loop: every event and plan in arrival order, silent runs dropped, until the
+    /// runs asked for are served.
+    fn run(&mut self, rx: &mpsc::Receiver<Work>) -> Result<(), ServiceError> {
+        let poll = self.opts.idle_timeout.min(Duration::from_millis(200));
+        loop {
+            let busy = !self.planning.is_empty() || !self.serving.is_empty();
+            if !busy && self.opts.runs.is_some_and(|r| self.ended >= r) {
+                return Ok(());
             }
-        };
+            match rx.recv_timeout(poll) {
+                Ok(work) => self.on_work(work)?,
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(ServiceError::Link(LinkError::Zenoh {
+                        what: "the zenoh session".into(),
+                        reason: "closed".into(),
+                    }))
+                }
+            }
+            // A steady stream of starts must not keep silent runs alive.
+            self.idle_runs();
+        }
+    }
+
+    fn on_work(&mut self, work: Work) -> Result<(), LinkError> {
         match work {
-            Work::Net(Event::Message(bytes)) => svc.on_start(&bytes),
-            Work::Net(Event::Gone(key)) => svc.on_gone(&key),
+            Work::Net(Event::Message(bytes)) => self.on_start(&bytes),
+            Work::Net(Event::Gone(key)) => self.on_gone(&key),
             Work::Net(Event::Decoded(_)) => {} // no lane delivers here
             Work::Net(Event::Alive(key)) => {
                 // Bounded by what the network holds; ids are checked.
                 if let Some(run) = protocol::run_of(&key) {
-                    svc.masters.insert(run.to_owned());
+                    self.masters.insert(run.to_owned());
                 }
             }
             Work::OldStart(bytes) => {
@@ -903,11 +587,11 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
                 }) = Message::decode(&bytes)
                 {
                     if k == "start" {
-                        svc.refuse_version(&run, got, true);
-                        continue;
+                        self.refuse_version(&run, got, true);
+                        return Ok(());
                     }
                 }
-                svc.ignore(|| format!("{} on version 1's key", protocol::bounded_head(&bytes)));
+                self.ignore(|| format!("{} on version 1's key", protocol::bounded_head(&bytes)));
             }
             Work::Planned {
                 run,
@@ -915,10 +599,9 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
                 steps,
                 lane,
                 result,
-            } => svc.on_planned(run, name, steps, lane, *result)?,
+            } => self.on_planned(run, name, steps, lane, *result)?,
         }
-        // A steady stream of starts must not keep silent runs alive.
-        svc.idle_runs();
+        Ok(())
     }
 }
 
@@ -930,36 +613,5 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
 pub fn prepare_process(capacity: usize, child: bool) {
     if capacity == 1 || (child && capacity <= transport::ONE_IO_MAX_RUNS) {
         transport::one_io_thread();
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_lane_reply_too_large_for_one_message_goes_in_several() {
-        let item = |i: usize| protocol::Commanded {
-            run: format!("run{i:028}"),
-            step: u64::MAX,
-            nonce: (1 << 53) - 1,
-            u: vec![-1.234_567_890_123_456_7e-300; 200],
-            active: vec![false; 200],
-            y_hat: f64::MIN_POSITIVE,
-            y_ref: -f64::MAX,
-        };
-        let items: Vec<_> = (0..100).map(item).collect();
-        let mut out = Vec::new();
-        commands_within("l", items.clone(), &mut out);
-        assert!(out.len() > 1);
-        let mut back = Vec::new();
-        for bytes in &out {
-            assert!(bytes.len() <= protocol::MAX_MESSAGE, "{}", bytes.len());
-            let Ok(Batch::Commands { items, .. }) = Batch::decode(bytes) else {
-                panic!("a lane's commands")
-            };
-            back.extend(items);
-        }
-        assert_eq!(back, items);
     }
 }
