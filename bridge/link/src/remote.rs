@@ -310,25 +310,9 @@ impl RemoteController {
         let mut seen: Vec<Event> = Vec::new();
         loop {
             while let Some(cid) = waiting.pop() {
-                let seat = lanes
-                    .map(|(lanes, size)| lanes.seat(&cid, &self.run, size))
-                    .transpose()?;
-                if let Message::Start { lane, .. } = &mut start {
-                    *lane = seat.as_ref().map(|s| s.lane().to_owned());
-                }
-                self.session
-                    .put(protocol::controller_start(ns, &cid), start.encode())
-                    .wait()
-                    .map_err(|e| LinkError::zenoh("publish", e))?;
-                let offer =
-                    self.wait_for_ready(&cid, scenario, duration(timeouts.plan), &mut seen)?;
-                match offer {
-                    Offer::Planned(plan, lane) => {
-                        self.cid = cid;
-                        // On the lane only if the controller says it serves it there.
-                        self.seat = seat.filter(|s| lane.as_deref() == Some(s.lane()));
-                        return Ok(plan);
-                    }
+                let offer = self.offer(ns, &cid, &mut start, scenario, timeouts, lanes, &mut seen);
+                match offer? {
+                    Offer::Planned(plan, _) => return Ok(plan),
                     Offer::Busy => busy.push(cid),
                     // Offered again only if its token comes back.
                     Offer::Gone => {}
@@ -365,22 +349,41 @@ impl RemoteController {
                 }
                 Ok(_) => continue,
                 Err(_) if Instant::now() < deadline => waiting = std::mem::take(&mut busy),
-                Err(_) => {
-                    let whom = choice.map_or("free controller".to_string(), |c| {
-                        format!("controller {c:?}")
-                    });
-                    let seen = if busy.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" ({} busy)", busy.len())
-                    };
-                    return Err(Failure::ControllerGone(format!(
-                        "no {whom} on namespace {ns:?} after {:.1} s{seen} (is esaa-controller running, and are the endpoints right?)",
-                        timeouts.controller
-                    )));
-                }
+                Err(_) => return Err(no_controller(choice, ns, busy.len(), timeouts)),
             }
         }
+    }
+
+    /// Offers the run to `cid` (on a lane seat when `lanes`) and waits for its answer; planned,
+    /// the run is `cid`'s from now on.
+    #[allow(clippy::too_many_arguments)]
+    fn offer(
+        &mut self,
+        ns: &str,
+        cid: &str,
+        start: &mut Message,
+        scenario: &Scenario,
+        timeouts: &Timeouts,
+        lanes: Option<(&Lanes, usize)>,
+        seen: &mut Vec<Event>,
+    ) -> Result<Offer, Failure> {
+        let seat = lanes
+            .map(|(lanes, size)| lanes.seat(cid, &self.run, size))
+            .transpose()?;
+        if let Message::Start { lane, .. } = start {
+            *lane = seat.as_ref().map(|s| s.lane().to_owned());
+        }
+        self.session
+            .put(protocol::controller_start(ns, cid), start.encode())
+            .wait()
+            .map_err(|e| LinkError::zenoh("publish", e))?;
+        let offer = self.wait_for_ready(cid, scenario, duration(timeouts.plan), seen)?;
+        if let Offer::Planned(_, lane) = &offer {
+            self.cid = cid.to_owned();
+            // On the lane only if the controller says it serves it there.
+            self.seat = seat.filter(|s| lane.as_deref() == Some(s.lane()));
+        }
+        Ok(offer)
     }
 
     /// What `cid` made of the run's start: its plan and the lane it serves the run on, busy, or
@@ -629,6 +632,22 @@ impl ControllerLink for RemoteController {
             }
         }
     }
+}
+
+/// No controller took the run within `timeouts.controller`.
+fn no_controller(choice: Option<&str>, ns: &str, busy: usize, timeouts: &Timeouts) -> Failure {
+    let whom = choice.map_or("free controller".to_string(), |c| {
+        format!("controller {c:?}")
+    });
+    let seen = if busy == 0 {
+        String::new()
+    } else {
+        format!(" ({busy} busy)")
+    };
+    Failure::ControllerGone(format!(
+        "no {whom} on namespace {ns:?} after {:.1} s{seen} (is esaa-controller running, and are the endpoints right?)",
+        timeouts.controller
+    ))
 }
 
 /// A command from the controller, as the master checks it.

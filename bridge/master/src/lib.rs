@@ -52,22 +52,22 @@ fn parameter_values(p: &Params) -> Vec<(String, f64)> {
         .collect()
 }
 
-impl FmuPlant {
-    /// Instantiates and initialises the FMU for a run from 0 to `stop`, with `params` set on
-    /// its parameters of the same names when `section.parameters`. A mistake in the scenario's
-    /// `[fmu]` section (a name the FMU lacks, a variable of the wrong kind, a preload that does
-    /// not load) is bad input; the FMU failing its own calls is a failed run.
-    pub fn new(
-        fmu: &Fmu,
-        n: usize,
-        params: &Params,
-        section: &FmuSection,
-        stop: f64,
-    ) -> Result<Self, Failure> {
+/// Where the loop's signals are in an FMU: the value references the `[fmu]` section names.
+struct Mapping {
+    inputs: Vec<u32>,
+    output: u32,
+    true_output: Option<u32>,
+    temperatures: Option<Vec<u32>>,
+    saturations: Option<u32>,
+}
+
+impl Mapping {
+    /// The section's variables in `fmu` for `n` actuators; a name the FMU lacks or a variable
+    /// of the wrong kind is bad input.
+    fn of(fmu: &Fmu, n: usize, section: &FmuSection) -> Result<Self, Failure> {
         let md = &fmu.description;
-        let at = |e: &dyn std::fmt::Display| format!("{}: {e}", fmu.source.display());
-        let bad = |e: &dyn std::fmt::Display| Failure::BadInput(at(e));
-        let plant = |e: &dyn std::fmt::Display| Failure::Plant(at(e));
+        let bad =
+            |e: &dyn std::fmt::Display| Failure::BadInput(format!("{}: {e}", fmu.source.display()));
         let real = |field: &str, name: &str, causality: &[Causality]| -> Result<u32, Failure> {
             let v = md
                 .variable(name)
@@ -103,6 +103,39 @@ impl FmuPlant {
             .variable("saturations")
             .filter(|v| v.kind() == Kind::Integer)
             .map(|v| v.value_reference);
+        Ok(Self {
+            inputs,
+            output,
+            true_output,
+            temperatures,
+            saturations,
+        })
+    }
+}
+
+impl FmuPlant {
+    /// Instantiates and initialises the FMU for a run from 0 to `stop`, with `params` set on
+    /// its parameters of the same names when `section.parameters`. A mistake in the scenario's
+    /// `[fmu]` section (a name the FMU lacks, a variable of the wrong kind, a preload that does
+    /// not load) is bad input; the FMU failing its own calls is a failed run.
+    pub fn new(
+        fmu: &Fmu,
+        n: usize,
+        params: &Params,
+        section: &FmuSection,
+        stop: f64,
+    ) -> Result<Self, Failure> {
+        let md = &fmu.description;
+        let at = |e: &dyn std::fmt::Display| format!("{}: {e}", fmu.source.display());
+        let bad = |e: &dyn std::fmt::Display| Failure::BadInput(at(e));
+        let plant = |e: &dyn std::fmt::Display| Failure::Plant(at(e));
+        let Mapping {
+            inputs,
+            output,
+            true_output,
+            temperatures,
+            saturations,
+        } = Mapping::of(fmu, n, section)?;
         let mut preloaded = Vec::new();
         for lib in &section.preload {
             let l = esaa_fmi::library::preload(Path::new(lib))
