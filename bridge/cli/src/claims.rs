@@ -93,5 +93,5 @@ pub fn report(plan: &Sweep, out: &Path, runs: &[Option<Metrics>]) -> std::io::Re
         claims.push(Claim { claim, test });
     }
     let text = serde_json::to_string_pretty(&claims).expect("json") + "\n";
-    crate::sweep::write_atomic(&out.join("claims.json"), text.as_bytes())
+    crate::folder::write_atomic(&out.join("claims.json"), text.as_bytes())
 }

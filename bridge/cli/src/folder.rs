@@ -326,6 +326,31 @@ impl Lock {
     }
 }
 
+/// Writes `path` whole or not at all: `write` fills a file beside it, renamed over it once
+/// written; on any failure the partial file is removed and `path` is as it was.
+pub fn write_atomic_with<E: From<std::io::Error>>(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), E>,
+) -> Result<(), E> {
+    let partial = path.with_extension(format!("partial-{}", std::process::id()));
+    let written = (|| {
+        let mut w = std::io::BufWriter::new(std::fs::File::create(&partial)?);
+        write(&mut w)?;
+        std::io::Write::flush(&mut w)?;
+        std::fs::rename(&partial, path)?;
+        Ok::<(), E>(())
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&partial);
+    }
+    written
+}
+
+/// [`write_atomic_with`] of `bytes`; the error names `path`.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_atomic_with(path, |w| std::io::Write::write_all(w, bytes)).map_err(|e| at_path(path, e))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

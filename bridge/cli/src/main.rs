@@ -353,17 +353,9 @@ fn replay(schedule: &Path, set: &[String], dt: f64, stop: f64, out: Option<&Path
     match out {
         // Into a file beside the target, renamed once whole: a failed replay keeps what was there.
         Some(file) => {
-            let partial = file.with_extension(format!("partial-{}", std::process::id()));
-            let written = std::fs::File::create(&partial)
-                .map_err(replay::ReplayError::Io)
-                .and_then(|f| {
-                    let mut w = std::io::BufWriter::new(f);
-                    replay::replay(params, &rows, dt, stop, &mut w)?;
-                    std::io::Write::flush(&mut w)?;
-                    Ok(std::fs::rename(&partial, file)?)
-                });
+            let written =
+                folder::write_atomic_with(file, |w| replay::replay(params, &rows, dt, stop, w));
             if let Err(e) = written {
-                let _ = std::fs::remove_file(&partial);
                 return failed(&format!("{}: {e}", file.display()));
             }
             ExitCode::SUCCESS

@@ -42,27 +42,45 @@ pub fn read_schedule(file: &Path, n: usize) -> Result<Vec<(f64, Vec<f64>)>, Repl
     let text = esaa_cosim::scenario::read_bounded(file, MAX_SCHEDULE)
         .map_err(|e| err(0, e.to_string()))?;
     let mut rows: Vec<(f64, Vec<f64>)> = Vec::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let values: Result<Vec<f64>, _> =
-            line.split(',').map(|f| f.trim().parse::<f64>()).collect();
-        let values = values.map_err(|e| err(i + 1, format!("not a number: {e}")))?;
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    // The line a record starts on: its position may fall on blank lines before it, which the
+    // csv crate skips (and leaves out of its own line count).
+    let line_at = |p: Option<&csv::Position>| {
+        p.map_or(0, |p| {
+            let bytes = text.as_bytes();
+            let mut at = p.byte() as usize;
+            while bytes.get(at).is_some_and(|b| matches!(b, b'\n' | b'\r')) {
+                at += 1;
+            }
+            bytes[..at.min(bytes.len())]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count()
+                + 1
+        })
+    };
+    for record in reader.records() {
+        let record = record.map_err(|e| err(line_at(e.position()), e.to_string()))?;
+        let line = line_at(record.position());
+        let values: Result<Vec<f64>, _> = record.iter().map(str::parse::<f64>).collect();
+        let values = values.map_err(|e| err(line, format!("not a number: {e}")))?;
         if values.len() != n + 1 {
             return Err(err(
-                i + 1,
+                line,
                 format!("{} values, expected time and {n} forces", values.len()),
             ));
         }
         if values.iter().any(|v| !v.is_finite()) {
-            return Err(err(i + 1, "values must be finite".into()));
+            return Err(err(line, "values must be finite".into()));
         }
         let t = values[0];
         let expected_first = rows.is_empty() && t != 0.0;
         if expected_first || rows.last().is_some_and(|(p, _)| t <= *p) {
             return Err(err(
-                i + 1,
+                line,
                 format!("times must start at 0 and increase, got {t}"),
             ));
         }

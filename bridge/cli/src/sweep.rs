@@ -454,7 +454,7 @@ fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, SweepError> {
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             let text = serde_json::to_string_pretty(&mine).expect("json") + "\n";
-            write_atomic(&file, text.as_bytes())?;
+            folder::write_atomic(&file, text.as_bytes())?;
         }
         Err(e) => return Err(at_path(&file, e).into()),
     }
@@ -509,14 +509,6 @@ fn unfinished(sweep: &Sweep, out: &Path) -> Result<Vec<usize>, SweepError> {
         todo.push(i);
     }
     Ok(todo)
-}
-
-/// Writes `path` whole or not at all: a file beside it, renamed over it. The error names `path`.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes)
-        .and_then(|()| std::fs::rename(&tmp, path))
-        .map_err(|e| at_path(path, e))
 }
 
 /// One attempt at each of `jobs`, run together (co-simulated; in process without `cosim`,
@@ -798,15 +790,10 @@ pub fn metrics_of(out: &Path, job: &Job) -> Option<Metrics> {
     )
 }
 
-fn csv_field(v: &toml::Value) -> String {
-    let s = match v {
+fn field(v: &toml::Value) -> String {
+    match v {
         toml::Value::String(s) => s.clone(),
         other => other.to_string(),
-    };
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s
     }
 }
 
@@ -814,35 +801,28 @@ fn csv_field(v: &toml::Value) -> String {
 /// mean, sd, 95% CI of each metric) and the plots into `out`; returns each run's metrics, in job
 /// order (`None`: not finished), read and checked once.
 pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>> {
-    let mut csv = String::from("run");
-    for a in &sweep.axes {
-        csv += &format!(",{a}");
-    }
-    csv += ",status";
-    for m in METRICS {
-        csv += &format!(",{m}");
-    }
-    csv.push('\n');
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    let header = ["run"]
+        .into_iter()
+        .chain(sweep.axes.iter().map(String::as_str))
+        .chain(["status"])
+        .chain(METRICS.iter().copied());
+    csv.write_record(header)?;
     let mut groups: BTreeMap<String, (Point, Vec<Metrics>)> = BTreeMap::new();
     let mut rows = Vec::new();
     let all: Vec<Option<Metrics>> = sweep.jobs.iter().map(|j| metrics_of(out, j)).collect();
     for (job, metrics) in sweep.jobs.iter().zip(all.iter().cloned()) {
-        csv += &job.id;
-        for (_, v) in &job.point {
-            csv += &format!(",{}", csv_field(v));
-        }
-        csv += if metrics.is_some() {
-            ",done"
-        } else {
-            ",missing"
-        };
-        for m in METRICS {
-            match &metrics {
-                Some(x) => csv += &format!(",{}", x[m]),
-                None => csv.push(','),
-            }
-        }
-        csv.push('\n');
+        let status = if metrics.is_some() { "done" } else { "missing" };
+        let record = [job.id.clone()]
+            .into_iter()
+            .chain(job.point.iter().map(|(_, v)| field(v)))
+            .chain([status.to_string()])
+            .chain(
+                METRICS
+                    .iter()
+                    .map(|&m| metrics.as_ref().map_or(String::new(), |x| x[m].to_string())),
+            );
+        csv.write_record(record)?;
         if let Some(x) = metrics {
             // The group: the point without its seed.
             let point: Point = job
@@ -859,7 +839,8 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
         }
     }
     let file = out.join("sweep.csv");
-    write_atomic(&file, csv.as_bytes())?;
+    let csv = csv.into_inner().map_err(|e| e.into_error())?;
+    folder::write_atomic(&file, &csv)?;
     let summary: Vec<serde_json::Value> = groups
         .values()
         .map(|(point, runs)| {
@@ -882,7 +863,7 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
         .collect();
     let file = out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).expect("json") + "\n";
-    write_atomic(&file, text.as_bytes())?;
+    folder::write_atomic(&file, text.as_bytes())?;
     let plots = out.join("plots");
     std::fs::create_dir_all(&plots).map_err(|e| at_path(&plots, e))?;
     crate::plot::sweep(&plots, &sweep.axes, &rows).map_err(|e| at_path(&plots, e))?;

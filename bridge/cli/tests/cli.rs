@@ -223,7 +223,8 @@ fn fmu_and_replay_refuse_bad_input_clearly() {
     let schedule = write(
         dir.path(),
         "s.csv",
-        "time,u[1],u[2]\n0.0,0.1,0.2\n0.001,oops,0\n",
+        // A blank line before the bad row: the line named is still the file's.
+        "time,u[1],u[2]\n0.0,0.1,0.2\n\n0.001,oops,0\n",
     );
     let o = esaa(&[
         "replay",
@@ -235,7 +236,7 @@ fn fmu_and_replay_refuse_bad_input_clearly() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("s.csv: line 3: not a number"), "{err}");
+    assert!(err.contains("s.csv: line 4: not a number"), "{err}");
     let o = esaa(&[
         "replay",
         &schedule,
