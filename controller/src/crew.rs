@@ -3,8 +3,8 @@
 //! Phase 1 solves its candidates a greedy step at a time: a batch, then a little serial work
 //! (pick the best, maybe a floor), then the next batch. Handed to rayon, each batch finds the
 //! other workers asleep, and on a small VM waking one (a halted vCPU) costs hundreds of
-//! microseconds: at n = 10, where a batch takes about a millisecond, a batch of ten ran in 1.3-1.9
-//! ms against 0.9 ms for five in a row. The crew's helpers spin, yielding, for [`SPIN`] after
+//! microseconds, as long as a small batch itself (docs/benchmarks-log.md, Phase 1 at n = 10).
+//! The crew's helpers spin, yielding, for [`SPIN`] after
 //! each batch before they wait, so the next batch finds them awake.
 
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};

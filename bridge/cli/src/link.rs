@@ -22,7 +22,7 @@ pub struct TimeoutsArgs {
     #[arg(id = "command_timeout", long = "command-timeout", value_name = "S", default_value_t = Timeouts::DEFAULT.command, value_parser = seconds)]
     pub command: f64,
     /// Microseconds to busy-wait for each command before sleeping (0: sleep at once). A
-    /// sleeping thread takes 50-200 us to wake on a small machine, longer than the round trip;
+    /// sleeping thread takes longer to wake on a small machine than the round trip;
     /// the spin costs up to that much CPU per step. Off when this process may use one CPU
     /// only (taskset): the spin would then hold the core the controller needs.
     #[arg(long = "spin-us", default_value_t = Timeouts::DEFAULT.spin_us,

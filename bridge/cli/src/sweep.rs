@@ -758,9 +758,9 @@ impl Tally {
 const MAX_GROUP: usize = 8;
 
 /// How co-simulated runs in flight are stepped: (threads, runs each), as few threads as
-/// groups of up to [`MAX_GROUP`] allow. Fuller groups share each round trip among more runs;
-/// on 2 CPUs (docs/benchmarks.md) 8 in flight ran 38 000 lockstep steps/s as 1 x 8 against
-/// 34 000 as 2 x 4, and 4 ran 27 000 as 1 x 4 against 20 000 as 2 x 2.
+/// groups of up to [`MAX_GROUP`] allow. Fuller groups share each round trip among more runs,
+/// and on 2 CPUs one full group stepped more runs a second than two half groups
+/// (docs/benchmarks-log.md, "third pass: lanes, groups").
 fn groups(in_flight: usize) -> (usize, usize) {
     let threads = in_flight.div_ceil(MAX_GROUP).max(1);
     (threads, in_flight.div_ceil(threads))

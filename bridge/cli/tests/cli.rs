@@ -364,27 +364,25 @@ fn interrupt(
     tmp: &Path,
     mut ready: impl FnMut() -> bool,
 ) -> std::process::ExitStatus {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_esaa"))
-        .args(args)
-        .env("TMPDIR", tmp)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    // Killed and reaped if the wait panics.
+    let mut reaped = esaa_testkit::Reap::spawn(
+        Command::new(env!("CARGO_BIN_EXE_esaa"))
+            .args(args)
+            .env("TMPDIR", tmp)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null()),
+    );
+    let child = &mut reaped.0;
     // Polled until it holds or the command ends, within a deadline: never a fixed wait.
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            return status;
+    let what = format!("{args:?} to be ready or finish within 120 s");
+    let ended = esaa_testkit::poll(what, std::time::Duration::from_secs(120), || {
+        match child.try_wait().unwrap() {
+            Some(status) => Some(Some(status)),
+            None => ready().then_some(None),
         }
-        if ready() {
-            break;
-        }
-        if std::time::Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("{args:?}: neither ready nor finished within 120 s");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(5));
+    });
+    if let Some(status) = ended {
+        return status;
     }
     // SAFETY: a signal to our own child, not yet reaped.
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };

@@ -337,28 +337,26 @@ fn sweep_children(runs: usize, duration: f64, args: &[&str]) -> (Vec<String>, Ve
         format!("base = \"paper-case4\"\nseeds = {runs}\n[axes]\nduration = [{duration}]\n"),
     )
     .unwrap();
-    let mut sweep = esaa()
-        .arg("sweep")
-        .arg(&file)
-        .arg("--out")
-        .arg(dir.path().join("out"))
-        .args(args)
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut sweep = Reap::spawn(
+        esaa()
+            .arg("sweep")
+            .arg(&file)
+            .arg("--out")
+            .arg(dir.path().join("out"))
+            .args(args)
+            .stderr(Stdio::piped()),
+    );
     let (mut threads, mut listeners) = (Vec::new(), Vec::new());
-    let status = loop {
-        for c in children(sweep.id()) {
+    // The children's threads and listeners sampled until the sweep ends.
+    let status = common::poll("the sweep to end", Duration::from_secs(300), || {
+        for c in children(sweep.0.id()) {
             threads.extend(zenoh_threads(c));
             listeners.extend(listening(c));
         }
-        if let Some(status) = sweep.try_wait().unwrap() {
-            break status;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
+        sweep.0.try_wait().unwrap()
+    });
     let mut stderr = String::new();
-    std::io::Read::read_to_string(&mut sweep.stderr.take().unwrap(), &mut stderr).unwrap();
+    std::io::Read::read_to_string(&mut sweep.0.stderr.take().unwrap(), &mut stderr).unwrap();
     assert!(status.success(), "{stderr}");
     threads.sort();
     threads.dedup();

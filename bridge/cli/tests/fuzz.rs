@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
 use std::process::Stdio;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 mod common;
 use common::esaa;
@@ -90,25 +90,17 @@ fn mutate(rng: &mut ChaCha8Rng, text: &str) -> String {
 
 /// Runs `esaa args` to its end within `limit`; returns (exit code, stderr).
 fn bounded(args: &[&str], limit: Duration) -> (i32, String) {
-    let mut child = esaa()
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            panic!("{args:?} did not finish within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
+    // Killed and reaped if the wait panics.
+    let mut child = esaa_testkit::Reap::spawn(
+        esaa()
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    );
+    let what = format!("{args:?} to finish within {limit:?}");
+    let status = esaa_testkit::poll(what, limit, || child.0.try_wait().unwrap());
     let mut err = String::new();
-    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    std::io::Read::read_to_string(&mut child.0.stderr.take().unwrap(), &mut err).unwrap();
     (status.code().expect("exited, not killed"), err)
 }
 

@@ -9,12 +9,15 @@ use std::time::Duration;
 mod common;
 use common::{esaa, root, wait_for, Logged, Reap};
 
-/// Runs with a complete folder (metrics.json appears by the folder's rename, never partly).
+/// Runs with a complete folder: sealed (done.json) and in place. A run is written into a hidden
+/// staging folder beside its own and renamed; counting the staging folder too made this test
+/// count a run the kill then lost (1 in a few runs under load).
 fn finished(out: &Path) -> usize {
     std::fs::read_dir(out.join("runs"))
         .map(|d| {
             d.filter_map(Result::ok)
-                .filter(|e| e.path().join("metrics.json").is_file())
+                .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
+                .filter(|e| e.path().join("done.json").is_file())
                 .count()
         })
         .unwrap_or(0)

@@ -23,10 +23,9 @@ pub fn lower_priority() {
 /// SCHED_BATCH for this thread and those it starts later: no wakeup preemption. On one CPU a
 /// thread that wakes another (a publish waking zenoh's I/O thread, an answer waking the run's
 /// thread) then finishes its turn and blocks before the woken one runs, instead of being
-/// preempted mid-publish and switched back to: pinned, a step went from 37 to 27 us
-/// (docs/benchmarks.md). Not where the process may use more CPUs: there the woken thread gets
-/// an idle one either way (spread, medians of 5: 43.3 us without, 43.1 with), and on a busy
-/// machine it would wait out other programs' time slices.
+/// preempted mid-publish and switched back to (a pinned step is faster, docs/benchmarks-log.md).
+/// Not where the process may use more CPUs: there the woken thread gets an idle one either way
+/// (measured no faster), and on a busy machine it would wait out other programs' time slices.
 pub fn take_turns() {
     #[cfg(target_os = "linux")]
     {

@@ -35,7 +35,7 @@ pub struct Timeouts {
     /// Seconds without a command after which the controller counts as dead.
     pub command: f64,
     /// Microseconds to busy-wait for each command before sleeping (0: sleep at once). A
-    /// sleeping thread takes 50-200 us to wake on a small machine, longer than the round trip;
+    /// sleeping thread takes longer to wake on a small machine than the round trip;
     /// the spin costs up to that much CPU per step. Off when this process may use one CPU
     /// only (taskset): the spin would then hold the core the controller needs.
     pub spin_us: u32,
@@ -50,7 +50,7 @@ impl Timeouts {
     };
 }
 
-/// The default spin (see `bench/cosim.sh` and docs/benchmarks.md for the measurements).
+/// The default spin (`bench/cosim.sh`; the measurements in docs/benchmarks-log.md).
 const SPIN_US: u32 = 5000;
 
 impl Default for Timeouts {
@@ -60,7 +60,7 @@ impl Default for Timeouts {
 }
 
 /// The master's spin for a setting of `us`: none where this process may run on one CPU only
-/// (pinned with the controller on one core, spinning doubled the step time, 57 -> 113 us).
+/// (pinned with the controller on one core, spinning doubled the step time).
 fn spin_window(us: u32) -> Duration {
     if esaa_cosim::sched::cpus() > 1 {
         Duration::from_micros(us.into())

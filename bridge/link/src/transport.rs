@@ -322,9 +322,8 @@ const ONE_IO_QUEUE: usize = 2 * ONE_IO_MAX_RUNS;
 /// With zenoh's pools, a message read from a socket wakes the thread of the runtime whose I/O
 /// driver owns it (acc for an accepted link, net for a connected one), which wakes an rx
 /// worker, which wakes the other; an answer published from the callback then wakes tx. On one
-/// thread the message is read, answered and sent without waking anyone: on two vCPUs a
-/// co-simulated step went from 63-67 to 43-50 us spread and from 46-50 to 36-38 us pinned
-/// (docs/benchmarks.md). Not for a process serving many runs: a callback blocked on a full
+/// thread the message is read, answered and sent without waking anyone, which makes a
+/// co-simulated step faster both spread and pinned (docs/benchmarks-log.md). Not for a process serving many runs: a callback blocked on a full
 /// queue would hold every run's I/O, not one worker's. A ZENOH_RUNTIME of the user's is kept.
 /// Call from `main` before any other thread exists (it sets the environment variable, which
 /// children started later inherit). Confined to one CPU, the process also

@@ -244,7 +244,7 @@ pub struct CosimOptions {
 }
 
 /// What every co-simulated run of one command shares: one zenoh session, so that a run starts
-/// without a handshake (a new session took up to 0.5 s to meet its controller) and runs in
+/// without a handshake (a new session takes long to meet its controller) and runs in
 /// flight share one link per controller; and, unless the user's network names the way to a
 /// controller, controller peers started for it on loopback.
 pub struct Master {

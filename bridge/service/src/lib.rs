@@ -37,7 +37,7 @@ pub const CAPACITY: usize = 16;
 pub const LISTENING: &str = "esaa_service::listening";
 /// The most runs one controller serves at once.
 pub const MAX_CAPACITY: usize = 1024;
-/// Microseconds a core is kept awake after each answer, by default (docs/benchmarks.md).
+/// Microseconds a core is kept awake after each answer, by default (docs/benchmarks-log.md).
 pub const SPIN_US: u32 = 0;
 pub use esaa_cosim::run::PLAN_BUDGET_S;
 

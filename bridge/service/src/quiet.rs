@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Keeps a core busy (yielding, never blocking anyone) for `window` after each answer: a
-/// sleeping core takes 50-200 us to wake on a small machine, longer than the round trip, and
+/// sleeping core takes longer to wake on a small machine than the round trip, and
 /// the next measurement arrives within the window. Parked outside runs; costs up to a core.
 pub(crate) struct Warm {
     pub(crate) window: Duration,

@@ -17,14 +17,27 @@ pub fn root() -> PathBuf {
 /// The longest any wait for another process lasts before the test fails.
 pub const PATIENCE: Duration = Duration::from_secs(60);
 
-/// Polls `ok` until it holds; panics naming `what` after `timeout`. The one wait for what
-/// another process makes happen (a log line, a file, a listener), never a fixed sleep.
-pub fn wait_for(what: &str, timeout: Duration, mut ok: impl FnMut() -> bool) {
+/// Polls `f` until it gives a value; panics naming `what` (and what `f` last saw, through the
+/// message) after `timeout`. The one wait for what another process makes happen (a log line, a
+/// file, a listener, an exit): never a fixed sleep.
+pub fn poll<T>(
+    what: impl std::fmt::Display,
+    timeout: Duration,
+    mut f: impl FnMut() -> Option<T>,
+) -> T {
     let deadline = Instant::now() + timeout;
-    while !ok() {
+    loop {
+        if let Some(v) = f() {
+            return v;
+        }
         assert!(Instant::now() < deadline, "timed out waiting for {what}");
         std::thread::sleep(Duration::from_millis(10));
     }
+}
+
+/// Polls `ok` until it holds; panics naming `what` after `timeout`.
+pub fn wait_for(what: &str, timeout: Duration, mut ok: impl FnMut() -> bool) {
+    poll(what, timeout, || ok().then_some(()))
 }
 
 /// A child process killed and reaped when dropped.
@@ -88,15 +101,10 @@ impl Logged {
 
     /// Waits until the child has logged `text`.
     pub fn wait_for(&self, text: &str) {
-        let deadline = Instant::now() + PATIENCE;
-        while !self.log.lock().unwrap().contains(text) {
-            assert!(
-                Instant::now() < deadline,
-                "the child never logged {text:?}: {}",
-                self.so_far()
-            );
-            std::thread::sleep(Duration::from_millis(10));
-        }
+        let what = Shown(|| format!("the child to log {text:?}: {}", self.so_far()));
+        poll(what, PATIENCE, || {
+            self.so_far().contains(text).then_some(())
+        })
     }
 
     /// The endpoint of `kind` (`tcp`, `tls`) the child logged as `listening on ...`: how a
@@ -110,18 +118,8 @@ impl Logged {
                 .find(|e| e.starts_with(&prefix))
                 .map(str::to_string)
         };
-        let deadline = Instant::now() + PATIENCE;
-        loop {
-            if let Some(e) = found(&self.so_far()) {
-                return e;
-            }
-            assert!(
-                Instant::now() < deadline,
-                "the child never said where it listens: {}",
-                self.so_far()
-            );
-            std::thread::sleep(Duration::from_millis(10));
-        }
+        let what = Shown(|| format!("the child to say where it listens: {}", self.so_far()));
+        poll(what, PATIENCE, || found(&self.so_far()))
     }
 
     pub fn kill(&mut self) {
@@ -147,6 +145,15 @@ impl Drop for Logged {
             let _ = c.kill();
             let _ = c.wait();
         }
+    }
+}
+
+/// A message made only when shown (a log read at the moment a wait fails).
+struct Shown<F: Fn() -> String>(F);
+
+impl<F: Fn() -> String> std::fmt::Display for Shown<F> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&(self.0)())
     }
 }
 

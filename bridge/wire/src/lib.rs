@@ -365,8 +365,8 @@ impl Message {
 
 /// A payload's type and version (and run), read without keeping the rest. The messages of every
 /// step are then read as the plain structs they carry: serde's internally tagged enums first
-/// buffer every field of a payload, which made a command's decode 1.4 us and a lane's 8
-/// commands 11.8 us (`cargo bench -p esaa-wire --bench protocol`). A payload either way reads
+/// buffer every field of a payload, several times slower per step (`cargo bench -p esaa-wire
+/// --bench protocol`, docs/benchmarks-log.md). A payload either way reads
 /// the same, and one that fails the plain read is read by the enum, for the same errors.
 #[derive(Deserialize)]
 struct Head<'a> {

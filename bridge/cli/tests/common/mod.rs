@@ -1,7 +1,7 @@
 //! The esaa binary under test, with the shared kit (esaa-testkit). Each test crate uses a part.
 #![allow(dead_code, unused_imports)]
 
-pub use esaa_testkit::{port, root, wait_for, Logged, Reap, PATIENCE};
+pub use esaa_testkit::{poll, port, root, wait_for, Logged, Reap, PATIENCE};
 use std::process::Command;
 
 /// The esaa binary under test.
