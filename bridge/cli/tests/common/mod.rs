@@ -4,6 +4,8 @@
 pub use esaa_testkit::{poll, port, root, wait_for, Logged, Reap, PATIENCE};
 use std::process::Command;
 
+pub mod cosim;
+
 /// The esaa binary under test.
 pub fn esaa() -> Command {
     Command::new(env!("CARGO_BIN_EXE_esaa"))

@@ -1,0 +1,458 @@
+//! Hostile and broken peers: forged, fuzzed and flooding messages, fake controllers, crash and
+//! memory starts, another protocol version; nothing is applied, the service serves on.
+
+mod common;
+use common::cosim::*;
+
+#[test]
+fn lanes_answer_their_own_runs_in_one_message_and_nothing_else() {
+    let peer = Peer::start(&["--quiet"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    for (run, lane) in [
+        ("ra", Some("L1")),
+        ("rb", Some("L1")),
+        ("rc", None),
+        ("rd", Some("L2")),
+    ] {
+        assert!(
+            matches!(
+                raw.start_on(&cid, run, &short(0), lane),
+                Message::Ready { .. }
+            ),
+            "{run}"
+        );
+    }
+    raw.listen(&protocol::lane_to_master("default", &cid, "L1"));
+    raw.listen(&protocol::lane_to_master("default", &cid, "L2"));
+    let on = |lane: &str| protocol::lane_to_controller("default", &cid, lane);
+    // One message for both runs of L1; the run on its own keys, the run of another lane, a
+    // repeat and an unknown run in it are not answered.
+    raw.put(
+        &on("L1"),
+        measurements(
+            "L1",
+            &[
+                ("ra", 0),
+                ("rb", 0),
+                ("rc", 0),
+                ("rd", 0),
+                ("ra", 0),
+                ("zz", 0),
+            ],
+        ),
+    );
+    let seen = replies_until(&raw, "rb", 0);
+    assert_eq!(
+        seen,
+        [("lane:ra".to_string(), 0), ("lane:rb".to_string(), 0)]
+    );
+    // A laned run takes nothing on its own keys; a lane message whose lane is not its key's,
+    // garbage, another version and a command sent to the controller change nothing.
+    raw.measure("ra", 1);
+    raw.put(&on("L1"), measurements("L2", &[("rd", 0)]));
+    raw.put(&on("L2"), b"\xff{garbage".to_vec());
+    raw.put(
+        &on("L2"),
+        br#"{"type":"measurements","v":3,"lane":"L2","items":[]}"#.to_vec(),
+    );
+    raw.put(&on("nolane"), measurements("nolane", &[("rd", 0)]));
+    raw.put(
+        &on("L2"),
+        Batch::Commands {
+            v: VERSION,
+            lane: "L2".into(),
+            items: Vec::new(),
+        }
+        .encode(),
+    );
+    raw.put(&on("L2"), measurements("L2", &[("rd", 0)]));
+    assert_eq!(replies_until(&raw, "rd", 0), [("lane:rd".to_string(), 0)]);
+    // The runs go on where they were: ra and rb at step 1, rc on its own keys at 0.
+    raw.put(&on("L1"), measurements("L1", &[("rb", 1), ("ra", 1)]));
+    assert_eq!(
+        replies_until(&raw, "ra", 1),
+        [("lane:rb".to_string(), 1), ("lane:ra".to_string(), 1)]
+    );
+    raw.measure("rc", 0);
+    assert_eq!(replies_until(&raw, "rc", 0), [("own:rc".to_string(), 0)]);
+}
+
+#[test]
+fn crash_and_memory_starts_are_refused_and_the_controller_serves_on() {
+    let peer = Peer::start(&["--quiet"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    // Each of these crashed or exhausted the controller before scenarios were bounded.
+    for (i, n) in [1usize << 32, 1 << 61, 1_000_000_000_000, 100_000]
+        .into_iter()
+        .enumerate()
+    {
+        let mut s = short(0);
+        s.plant.actuators = n;
+        let (code, message) = refusal(raw.start(&cid, &format!("crash{i}"), &s));
+        assert_eq!(code, protocol::ErrorCode::BadScenario, "{message}");
+        assert!(message.contains("plant.actuators"), "{message}");
+    }
+    let mut s = short(0);
+    s.duration = 1e12;
+    let (code, message) = refusal(raw.start(&cid, "memory", &s));
+    assert_eq!(code, protocol::ErrorCode::BadScenario);
+    assert!(message.contains("duration"), "{message}");
+    // Still serving, and a second start of the active run is ignored.
+    assert!(matches!(
+        raw.start(&cid, "ok", &short(0)),
+        Message::Ready { .. }
+    ));
+    raw.put(
+        &protocol::controller_start("default", &cid),
+        br#"{"type":"start","v":2,"run":"ok"}"#.to_vec(),
+    );
+    raw.measure("ok", 0);
+    assert!(matches!(
+        raw.next(PATIENCE),
+        Some(Message::Command { step: 0, .. })
+    ));
+}
+
+#[test]
+fn a_fake_controller_with_an_implausible_plan_is_refused_and_nothing_is_applied() {
+    let (stderr, dir) = master_against_fake(implausible_ready);
+    assert!(stderr.contains("implausible plan"), "{stderr}");
+    assert!(
+        !dir.path().join("out/trace.csv").exists(),
+        "no step was taken"
+    );
+}
+
+#[test]
+fn nonsense_from_a_controller_fails_the_master_clearly_not_fatally() {
+    // A controller that answers every measurement with garbage, another version, a command for
+    // the wrong step or without the measurement's nonce: never applied, the run fails in time.
+    fn garbage(m: Message) -> Option<Vec<u8>> {
+        match m {
+            // A genuine plan, so that only the commands are wrong.
+            Message::Start { run, scenario, .. } => Some(
+                Message::Ready {
+                    v: VERSION,
+                    run,
+                    controller: "fake".into(),
+                    lane: None,
+                    plan: esaa_cosim::run::plan_run(&scenario, scenario.steps())
+                        .unwrap()
+                        .summary,
+                }
+                .encode(),
+            ),
+            Message::Measurement { run, step, .. } => Some(match step % 4 {
+                0 => b"{\"type\": \"command\", \"v\": 2, \"u\": ".to_vec(),
+                1 => format!(r#"{{"type":"stop","v":1,"run":"{run}"}}"#).into_bytes(),
+                2 => Message::Command {
+                    v: VERSION,
+                    run,
+                    step: step + 7,
+                    nonce: 0,
+                    u: vec![0.0; 10],
+                    active: vec![false; 10],
+                    y_hat: 0.0,
+                    y_ref: 0.0,
+                }
+                .encode(),
+                _ => Message::Command {
+                    v: VERSION,
+                    run,
+                    step,
+                    nonce: 12345,
+                    u: vec![0.0; 10],
+                    active: vec![false; 10],
+                    y_hat: 0.0,
+                    y_ref: 0.0,
+                }
+                .encode(),
+            }),
+            _ => None,
+        }
+    }
+    let (stderr, dir) = master_against_fake(garbage);
+    assert!(
+        stderr.contains("no command from the controller"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(
+        trace(&dir.path().join("out")).is_empty(),
+        "nothing was applied"
+    );
+}
+
+#[test]
+fn forged_lane_commands_change_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let peer = Peer::start(&["--quiet"]);
+    // Eve watches the lanes' commands and answers each with her own for the next step (no
+    // nonce to echo), 1000 cN on every actuator, and garbage.
+    let mut eve = Raw::connect(&peer.endpoint);
+    let cid = eve.controller();
+    eve.listen(&format!("esaa/default/controller/{cid}/lane/*/to_master"));
+    let attack = eve.attack(move |eve| {
+        let Ok(Event::Message(bytes)) = eve.events.recv_timeout(Duration::from_millis(200)) else {
+            return false;
+        };
+        let Ok(Batch::Commands { lane, items, .. }) = Batch::decode(&bytes) else {
+            return false;
+        };
+        let key = protocol::lane_to_master("default", &cid, &lane);
+        let items = items
+            .into_iter()
+            .map(|c| protocol::Commanded {
+                step: c.step + 1,
+                nonce: 0,
+                u: vec![1000.0; c.u.len()],
+                active: vec![true; c.u.len()],
+                ..c
+            })
+            .collect();
+        eve.put(
+            &key,
+            Batch::Commands {
+                v: VERSION,
+                lane,
+                items,
+            }
+            .encode(),
+        );
+        eve.put(&key, b"\x00garbage".to_vec());
+        true
+    });
+    let sweep = short_sweep(dir.path(), 3);
+    sweep_equal_to_in_process(dir.path(), &sweep, &peer.endpoint, 3);
+    assert!(attack.end() > 100, "the attack hardly ran");
+}
+
+#[test]
+fn forged_and_run_killing_messages_change_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let peer = Peer::start(&["--quiet"]);
+    // Eve, on the same network with no credentials, sees every run's traffic.
+    let mut eve = Raw::connect(&peer.endpoint);
+    let cid = eve.controller();
+    eve.listen("esaa/default/run/*/to_master");
+    let attack = eve.attack(move |eve| {
+        let Some(Message::Command {
+            run, step, active, ..
+        }) = eve.next(Duration::from_millis(200))
+        else {
+            return false;
+        };
+        let to_master = protocol::to_master("default", &run);
+        let to_controller = protocol::to_controller("default", &run);
+        // Injection: the next step's command, 1000 cN on the active set, at once.
+        let command = |step: u64, nonce: u64| Message::Command {
+            v: VERSION,
+            run: run.clone(),
+            step,
+            nonce,
+            u: active
+                .iter()
+                .map(|&on| if on { 1000.0 } else { 0.0 })
+                .collect(),
+            active: active.clone(),
+            y_hat: 0.0,
+            y_ref: 0.0,
+        };
+        eve.put(&to_master, command(step + 1, 0).encode());
+        if step % 50 == 0 {
+            // The messages that each killed a run before.
+            eve.put(&to_master, b"\x00garbage".to_vec());
+            eve.put(&to_controller, b"{not json".to_vec());
+            let error = Message::Error {
+                v: VERSION,
+                run: run.clone(),
+                step: None,
+                code: protocol::ErrorCode::Other,
+                message: "forged".into(),
+            };
+            eve.put(&to_master, error.encode());
+            eve.put(
+                &to_controller,
+                Message::Stop {
+                    v: VERSION,
+                    run: run.clone(),
+                }
+                .encode(),
+            );
+            eve.measure(&run, step + 1_000_000); // out of order, never current
+            let start = Message::Start {
+                v: VERSION,
+                run: run.clone(),
+                plant: PlantInfo {
+                    actuators: 10,
+                    dt: 1e-3,
+                    steps: 10,
+                    model: "x".into(),
+                },
+                scenario: Box::new(short(0)),
+                lane: None,
+            };
+            eve.put(&protocol::controller_start("default", &cid), start.encode());
+        }
+        true
+    });
+    let file = case(dir.path(), 4, 2.0, false);
+    let d = equal_to_in_process(dir.path(), &file, &peer.endpoint, "attacked");
+    let forged = attack.end();
+    assert!(forged > 1000, "the attacker forged only {forged} commands");
+    assert!(
+        d <= 1e-9,
+        "the attacked run differs from the in-process run by {d:e}"
+    );
+    let rows = trace(&dir.path().join("co-attacked"));
+    assert!(
+        rows.iter()
+            .all(|r| r[5..15].iter().all(|u| u.abs() < 100.0)),
+        "a forged force was applied"
+    );
+}
+
+#[test]
+fn a_flood_and_fuzzed_starts_get_no_reply_bounded_logs_and_the_controller_serves_on() {
+    use rand::{Rng, SeedableRng};
+    let dir = tempfile::tempdir().unwrap();
+    let peer = Peer::start(&[]);
+    let mut eve = Raw::connect(&peer.endpoint);
+    let cid = eve.controller();
+    eve.listen("esaa/**");
+    let start_key = protocol::controller_start("default", &cid);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    // Huge messages, and the 1 MB run id that was echoed into replies and logs.
+    let huge_id = format!(
+        r#"{{"type":"start","v":2,"run":"{}"}}"#,
+        "x".repeat(1 << 20)
+    );
+    for _ in 0..100 {
+        eve.put(&start_key, huge_id.clone().into_bytes());
+        eve.put(
+            &protocol::v1::to_controller("default"),
+            huge_id.clone().into_bytes(),
+        );
+    }
+    // Arbitrary bytes, and valid starts with one field replaced by an arbitrary JSON value.
+    let valid: serde_json::Value = serde_json::from_slice(
+        &Message::Start {
+            v: VERSION,
+            run: "fuzz".into(),
+            plant: PlantInfo {
+                actuators: 10,
+                dt: 1e-3,
+                steps: 10,
+                model: "m".into(),
+            },
+            scenario: Box::new(short(0)),
+            lane: None,
+        }
+        .encode(),
+    )
+    .unwrap();
+    let paths = [
+        "/plant/actuators",
+        "/plant/dt",
+        "/plant/steps",
+        "/scenario/duration",
+        "/scenario/dt",
+        "/scenario/plant/actuators",
+        "/scenario/plant/noise_step",
+        "/scenario/plant/m",
+        "/scenario/plant/k1",
+        "/scenario/name",
+        "/scenario/reference/amplitude",
+        "/scenario/selection/kstar",
+        "/scenario/selection/active_time",
+        "/scenario/controller/R",
+    ];
+    let mut fuzzed = 0;
+    for i in 0..3000 {
+        if i % 3 == 0 {
+            let len = rng.random_range(0..300);
+            eve.put(&start_key, (0..len).map(|_| rng.random::<u8>()).collect());
+            continue;
+        }
+        let mut m = valid.clone();
+        m["run"] = format!("fuzz{i}").into();
+        let value: serde_json::Value = match rng.random_range(0..7) {
+            0 => serde_json::json!(rng.random::<u64>()),
+            1 => serde_json::json!(rng.random::<i64>()),
+            2 => serde_json::json!(f64::from_bits(rng.random::<u64>()).to_string()),
+            3 => serde_json::json!(rng.random::<f64>() * 10f64.powi(rng.random_range(-300..300))),
+            4 => serde_json::json!("../".repeat(rng.random_range(1..100))),
+            5 => serde_json::json!([1, 2, {"a": null}]),
+            _ => serde_json::json!(null),
+        };
+        *m.pointer_mut(paths[rng.random_range(0..paths.len())])
+            .unwrap() = value;
+        eve.put(&start_key, serde_json::to_vec(&m).unwrap());
+        fuzzed += 1;
+    }
+    // The honest run, meanwhile and after: served, equal to the in-process run.
+    let file = case(dir.path(), 1, 1.0, false);
+    let d = equal_to_in_process(dir.path(), &file, &peer.endpoint, "flood");
+    assert!(d <= 1e-9);
+    // Replies: only errors to fuzzed starts (each to its own run), never to garbage.
+    let mut replies = 0;
+    while let Some(m) = eve.next(Duration::from_millis(500)) {
+        match m {
+            // The honest master may hear `busy` while fuzzed starts fill the slots (on a
+            // loaded machine they plan for longer): it waits and retries, as specified.
+            Message::Error {
+                code: protocol::ErrorCode::Busy,
+                ..
+            } => {}
+            Message::Error { run, .. } => {
+                assert!(run.starts_with("fuzz") || run == "x", "an error to {run}");
+                replies += 1;
+            }
+            Message::Start { .. } | Message::Measurement { .. } | Message::Stop { .. } => {}
+            Message::Ready { run, .. } | Message::Command { run, .. } => {
+                assert!(
+                    !run.starts_with("fuzz"),
+                    "a fuzzed start was planned: {run}"
+                )
+            }
+        }
+    }
+    assert!(
+        replies <= fuzzed,
+        "{replies} replies to {fuzzed} fuzzed starts"
+    );
+    let log = peer.log();
+    assert!(
+        log.len() < 2 * fuzzed * 200,
+        "the log grew to {} bytes",
+        log.len()
+    );
+    assert!(
+        !log.contains(&"x".repeat(100)),
+        "the huge id was echoed into the log"
+    );
+    let rss: f64 = log
+        .lines()
+        .find_map(|l| l.split("peak resident memory ").nth(1))
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .expect("the finished run logs its memory");
+    assert!(rss < 300.0, "controller peak memory {rss} MiB");
+}
+
+#[test]
+fn a_version_1_master_gets_a_clear_refusal() {
+    let peer = Peer::start(&["--quiet"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    raw.controller();
+    raw.listen(&protocol::v1::to_master("default"));
+    raw.put(
+        &protocol::v1::to_controller("default"),
+        br#"{"type":"start","v":1,"run":"old-master","plant":{},"scenario":{}}"#.to_vec(),
+    );
+    let (code, message) = refusal(raw.next(PATIENCE).expect("a refusal"));
+    assert_eq!(code, protocol::ErrorCode::Version);
+    assert!(message.contains("protocol version 2"), "{message}");
+}

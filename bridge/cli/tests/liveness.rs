@@ -1,0 +1,141 @@
+//! The ends come and go: a controller killed or late, a master killed, a heavy plan beside a
+//! light run; each is noticed and the trace kept.
+
+mod common;
+use common::cosim::*;
+
+#[test]
+fn a_killed_controller_is_detected_by_its_token_and_the_trace_is_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = case(dir.path(), 2, 30.0, true);
+    let mut peer = Peer::start(&[]);
+    let out = dir.path().join("out");
+    let m = master(&file, &peer.endpoint, &out, &[]);
+    // Killed once it steps: noticed by its liveliness token, not by the command timeout (the
+    // message says which; how soon is the token's lease, a benchmark's matter, not a test's).
+    peer.wait_for("stepping");
+    peer.kill();
+    let o = m.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("the controller went away"), "{stderr}");
+    let text = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    assert!(text.starts_with("t,y,y_ref"), "{text:.80}");
+    let rows = trace(&out);
+    assert!(rows.len() < 30_000, "{} rows kept", rows.len());
+}
+
+#[test]
+fn a_late_controller_is_waited_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = case(dir.path(), 1, 1.0, false);
+    let out = dir.path().join("out");
+    // The master listens and waits; the controller comes once it is listening.
+    let mut m = Logged::spawn(
+        esaa()
+            .arg("run")
+            .arg(&file)
+            .args(["--listen", "tcp/127.0.0.1:0", "--out"])
+            .arg(&out),
+    );
+    let endpoint = m.endpoint("tcp");
+    let peer = esaa()
+        .args([
+            "controller",
+            "--connect",
+            &endpoint,
+            "--runs",
+            "1",
+            "--quiet",
+        ])
+        .spawn()
+        .unwrap();
+    let status = m.child().wait().unwrap();
+    assert!(status.success(), "{}", m.log());
+    let mut peer = peer;
+    assert!(peer.wait().unwrap().success());
+    assert_eq!(trace(&out).len(), 1000);
+}
+
+#[test]
+fn a_dead_master_is_noticed_and_the_controller_serves_the_next_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let long = case(dir.path(), 2, 30.0, true);
+    let short = case(dir.path(), 1, 1.0, false);
+    let peer = Peer::start(&[]);
+    let mut m = master(&long, &peer.endpoint, &dir.path().join("a"), &[]);
+    peer.wait_for("stepping");
+    m.kill().unwrap();
+    m.wait().unwrap();
+    peer.wait_for("the master went away");
+    let o = master(&short, &peer.endpoint, &dir.path().join("b"), &[])
+        .wait_with_output()
+        .unwrap();
+    check(&o);
+    // The peer ends a run when its master's token goes, after the master has exited.
+    peer.wait_for("finished after 1000 steps");
+    let log = peer.log();
+    assert!(log.contains("the master went away"), "{log}");
+}
+
+#[test]
+fn a_heavy_plan_neither_delays_another_run_nor_outlives_its_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let peer = Peer::start(&["--plan-budget", "5"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    // 200 actuators: valid, and most of a minute of Phase 1 on two cores, far past the budget
+    // of 5 s. Its answer comes later.
+    let mut heavy = paper_case(3);
+    heavy.plant.actuators = 200;
+    heavy.selection.kstar = None;
+    let heavy_run = "heavy";
+    let token = raw
+        .session
+        .liveliness()
+        .declare_token(protocol::master_alive("default", heavy_run))
+        .wait()
+        .unwrap();
+    raw.listen(&protocol::to_master("default", heavy_run));
+    raw.put(
+        &protocol::controller_start("default", &cid),
+        Message::Start {
+            v: VERSION,
+            run: heavy_run.into(),
+            plant: PlantInfo {
+                actuators: 200,
+                dt: heavy.dt,
+                steps: heavy.steps(),
+                model: "raw".into(),
+            },
+            scenario: Box::new(heavy),
+            lane: None,
+        }
+        .encode(),
+    );
+    peer.wait_for("run heavy (paper-case4): planning");
+    // Meanwhile an honest run is planned and served to the end, equal to the in-process run.
+    let file = case(dir.path(), 4, 2.0, false);
+    let out = dir.path().join("co");
+    check(
+        &master(&file, &peer.endpoint, &out, &[])
+            .wait_with_output()
+            .unwrap(),
+    );
+    let inproc = dir.path().join("in");
+    check(
+        &esaa()
+            .args(["run", "--in-process"])
+            .arg(&file)
+            .arg("--out")
+            .arg(&inproc)
+            .output()
+            .unwrap(),
+    );
+    assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
+    let (code, message) = refusal(raw.next(Duration::from_secs(60)).expect("the heavy answer"));
+    assert_eq!(code, protocol::ErrorCode::Budget, "{message}");
+    drop(token);
+    // Logged once the master's token has gone, after the master exited.
+    peer.wait_for("finished after 2000 steps");
+}
