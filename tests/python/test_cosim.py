@@ -15,17 +15,25 @@ sys.path.insert(0, str(Path(__file__).parent))
 import esaa_master  # noqa: E402
 
 
-def free_port():
-    import socket
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def start_controller(esaa, *args):
+    """`esaa controller` on a loopback port the system picks: (process, endpoint), once it has
+    said where it listens (its stderr is left for the caller to read on)."""
+    p = subprocess.Popen([esaa, "controller", "--listen", "tcp/127.0.0.1:0", *args],
+                         stderr=subprocess.PIPE, text=True)
+    for line in p.stderr:
+        if "listening on " in line:
+            at = line.split("listening on ", 1)[1].split()
+            return p, next(e for e in at if e.startswith("tcp/"))
+    p.wait()
+    raise RuntimeError("the controller ended before it said where it listens")
 
 
 @pytest.fixture
 def controller(esaa):
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    p = subprocess.Popen([esaa, "controller", "--listen", endpoint, "--quiet"])
+    p, endpoint = start_controller(esaa, "--quiet")
+    import threading
+    # Drained, so that the controller never blocks on a full pipe.
+    threading.Thread(target=lambda: [None for _ in p.stderr], daemon=True).start()
     yield endpoint
     p.kill()
     p.wait()
@@ -49,8 +57,7 @@ def test_python_master_trace_equals_the_in_process_run(esaa, fmu, controller, tm
 
 
 def test_python_master_reports_a_dead_controller(esaa, fmu, tmp_path):
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    p = subprocess.Popen([esaa, "controller", "--listen", endpoint], stderr=subprocess.PIPE, text=True)
+    p, endpoint = start_controller(esaa)
     scenario = tmp_path / "s.toml"
     scenario.write_text("duration = 30.0\n")
     import threading

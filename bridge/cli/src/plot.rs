@@ -210,29 +210,28 @@ const SWEEP_PLOTS: [(&str, &str); 5] = [
     ("u_rms", "u rms (cN)"),
 ];
 
+/// One finished run of a sweep as its plots need it: its value of each axis (in the axes'
+/// order) and its metrics.
+pub type SweepRun<'a> = (
+    &'a [(String, toml::Value)],
+    std::collections::BTreeMap<&'static str, f64>,
+);
+
 /// Writes {metric}_vs_{axis}.png for every plotted metric and axis, and
 /// mse_vs_peak_temperature.png, from the finished runs.
-pub fn sweep(
-    dir: &Path,
-    axes: &[String],
-    runs: &[(
-        &crate::sweep::Job,
-        std::collections::BTreeMap<&'static str, f64>,
-    )],
-) -> PlotResult {
+pub fn sweep(dir: &Path, axes: &[String], runs: &[SweepRun]) -> PlotResult {
     if runs.is_empty() {
         return Ok(());
     }
     fonts();
     for (a, axis) in axes.iter().enumerate() {
-        let mut distinct: Vec<String> =
-            runs.iter().map(|(j, _)| j.point[a].1.to_string()).collect();
+        let mut distinct: Vec<String> = runs.iter().map(|(p, _)| p[a].1.to_string()).collect();
         distinct.sort();
         distinct.dedup();
         for (metric, label) in SWEEP_PLOTS {
             let pts: Vec<(f64, f64)> = runs
                 .iter()
-                .map(|(j, m)| (axis_number(&j.point[a].1, &distinct), m[metric]))
+                .map(|(p, m)| (axis_number(&p[a].1, &distinct), m[metric]))
                 .filter(|(x, y)| x.is_finite() && y.is_finite())
                 .collect();
             let file = dir.join(format!("{metric}_vs_{}.png", axis.replace('.', "_")));

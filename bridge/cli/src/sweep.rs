@@ -809,7 +809,7 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
         .chain(METRICS.iter().copied());
     csv.write_record(header)?;
     let mut groups: BTreeMap<String, (Point, Vec<Metrics>)> = BTreeMap::new();
-    let mut rows = Vec::new();
+    let mut plotted: Vec<crate::plot::SweepRun> = Vec::new();
     let all: Vec<Option<Metrics>> = sweep.jobs.iter().map(|j| metrics_of(out, j)).collect();
     for (job, metrics) in sweep.jobs.iter().zip(all.iter().cloned()) {
         let status = if metrics.is_some() { "done" } else { "missing" };
@@ -835,7 +835,7 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
                 .entry(describe(&point))
                 .or_insert_with(|| (point, Vec::new()));
             g.1.push(x.clone());
-            rows.push((job, x));
+            plotted.push((&job.point[..], x));
         }
     }
     let file = out.join("sweep.csv");
@@ -866,6 +866,6 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
     folder::write_atomic(&file, text.as_bytes())?;
     let plots = out.join("plots");
     std::fs::create_dir_all(&plots).map_err(|e| at_path(&plots, e))?;
-    crate::plot::sweep(&plots, &sweep.axes, &rows).map_err(|e| at_path(&plots, e))?;
+    crate::plot::sweep(&plots, &sweep.axes, &plotted).map_err(|e| at_path(&plots, e))?;
     Ok(all)
 }

@@ -611,7 +611,8 @@ impl ControllerLink for RemoteController {
                     y_ref,
                     ..
                 } if run == self.run => {
-                    let command = Command {
+                    let command = protocol::Commanded {
+                        run,
                         step,
                         nonce,
                         u,
@@ -650,33 +651,24 @@ fn no_controller(choice: Option<&str>, ns: &str, busy: usize, timeouts: &Timeout
     ))
 }
 
-/// A command from the controller, as the master checks it.
-struct Command {
-    step: u64,
-    nonce: u64,
-    u: Vec<f64>,
-    active: Vec<bool>,
-    y_hat: f64,
-    y_ref: f64,
-}
-
 impl RemoteController {
     /// Applies `c` into `reply` if it answers the measurement `asked` = (k, t, nonce): true
     /// then, false for an early or stale command (never applied), a failure for one no honest
     /// controller sends.
     fn take(
         &mut self,
-        c: Command,
+        c: protocol::Commanded,
         (k, t, asked): (u64, f64, u64),
         reply: &mut Reply,
     ) -> Result<bool, Failure> {
-        let Command {
+        let protocol::Commanded {
             step,
             nonce,
             u,
             active,
             y_hat,
             y_ref,
+            ..
         } = c;
         if step != k || nonce != asked {
             // Without the nonce it answers nothing we asked: ignored. With it, a
