@@ -3,33 +3,34 @@
 
 use crate::stats::{paired_greater, Paired, Stats};
 use crate::sweep::{Metrics, Sweep};
+use esaa_cosim::run::Metric;
 use serde::Serialize;
 use std::path::Path;
 
 /// (claim, case a, metric, case b): the claim is "metric of a > metric of b", seed by seed.
-const CLAIMS: [(&str, &str, &str, &str); 4] = [
+const CLAIMS: [(&str, &str, Metric, &str); 4] = [
     (
         "overlap lowers MSE (step: non-overlapping case 1 > overlapping case 2)",
         "paper-case1",
-        "mse_true_cm2",
+        Metric::MseTrue,
         "paper-case2",
     ),
     (
         "switching runs hotter than full actuation (peak T: case 4 > case 3)",
         "paper-case4",
-        "peak_temperature",
+        Metric::PeakTemperature,
         "paper-case3",
     ),
     (
         "a larger R runs cooler (peak T: case 4, R = 0.01 > case 5, R = 1)",
         "paper-case4",
-        "peak_temperature",
+        Metric::PeakTemperature,
         "paper-case5",
     ),
     (
         "a larger R tracks worse (MSE: case 5, R = 1 > case 4, R = 0.01)",
         "paper-case5",
-        "mse_true_cm2",
+        Metric::MseTrue,
         "paper-case4",
     ),
 ];
@@ -43,12 +44,12 @@ struct Claim {
 
 /// The metric of `case` for every seed, in seed order (NaN for a run not finished), from the
 /// runs' metrics in job order.
-fn series(plan: &Sweep, runs: &[Option<Metrics>], case: &str, metric: &str) -> Vec<f64> {
+fn series(plan: &Sweep, runs: &[Option<Metrics>], case: &str, metric: Metric) -> Vec<f64> {
     plan.jobs
         .iter()
         .zip(runs)
         .filter(|(j, _)| j.point[0].1.as_str() == Some(case))
-        .map(|(_, m)| m.as_ref().map_or(f64::NAN, |m| m[metric]))
+        .map(|(_, m)| m.as_ref().map_or(f64::NAN, |m| m[metric.key()]))
         .collect()
 }
 
@@ -67,14 +68,14 @@ pub fn report(plan: &Sweep, out: &Path, runs: &[Option<Metrics>]) -> std::io::Re
         "case", "MSE est cm2", "MSE true cm2", "peak T", "u rms"
     );
     for case in &cases {
-        let show = |m: &str, d: usize| Stats::of(&series(plan, runs, case, m)).show(d);
+        let show = |m: Metric, d: usize| Stats::of(&series(plan, runs, case, m)).show(d);
         println!(
             "{:<12} {:>22} {:>22} {:>18} {:>18}",
             case,
-            show("mse_est_cm2", 6),
-            show("mse_true_cm2", 6),
-            show("peak_temperature", 4),
-            show("u_rms", 4)
+            show(Metric::MseEst, 6),
+            show(Metric::MseTrue, 6),
+            show(Metric::PeakTemperature, 4),
+            show(Metric::URms, 4)
         );
     }
     println!();

@@ -1,5 +1,6 @@
 //! PNG plots in the spirit of the paper's figures 6-13.
 
+use esaa_cosim::run::Metric;
 use esaa_cosim::trace::Trace;
 use plotters::prelude::*;
 use std::path::Path;
@@ -202,12 +203,12 @@ fn axis_number(v: &toml::Value, distinct: &[String]) -> f64 {
 }
 
 /// The metrics a sweep plots against each axis.
-const SWEEP_PLOTS: [(&str, &str); 5] = [
-    ("mse_true_cm2", "MSE, true output (cm²)"),
-    ("mse_est_cm2", "MSE, estimate (cm²)"),
-    ("peak_temperature", "peak temperature rise"),
-    ("mean_temperature", "mean temperature rise"),
-    ("u_rms", "u rms (cN)"),
+const SWEEP_PLOTS: [(Metric, &str); 5] = [
+    (Metric::MseTrue, "MSE, true output (cm²)"),
+    (Metric::MseEst, "MSE, estimate (cm²)"),
+    (Metric::PeakTemperature, "peak temperature rise"),
+    (Metric::MeanTemperature, "mean temperature rise"),
+    (Metric::URms, "u rms (cN)"),
 ];
 
 /// One finished run of a sweep as its plots need it: its value of each axis (in the axes'
@@ -231,16 +232,17 @@ pub fn sweep(dir: &Path, axes: &[String], runs: &[SweepRun]) -> PlotResult {
         for (metric, label) in SWEEP_PLOTS {
             let pts: Vec<(f64, f64)> = runs
                 .iter()
-                .map(|(p, m)| (axis_number(&p[a].1, &distinct), m[metric]))
+                .map(|(p, m)| (axis_number(&p[a].1, &distinct), m[metric.key()]))
                 .filter(|(x, y)| x.is_finite() && y.is_finite())
                 .collect();
-            let file = dir.join(format!("{metric}_vs_{}.png", axis.replace('.', "_")));
+            let name = metric.key();
+            let file = dir.join(format!("{name}_vs_{}.png", axis.replace('.', "_")));
             scatter(&file, &format!("{label} against {axis}"), axis, label, &pts)?;
         }
     }
     let pts: Vec<(f64, f64)> = runs
         .iter()
-        .map(|(_, m)| (m["peak_temperature"], m["mse_true_cm2"]))
+        .map(|(_, m)| (m[Metric::PeakTemperature.key()], m[Metric::MseTrue.key()]))
         .filter(|(x, y)| x.is_finite() && y.is_finite())
         .collect();
     scatter(

@@ -9,7 +9,7 @@ use crate::folder::{self, at_path};
 use crate::stats::Stats;
 use esaa_cosim::closed_loop::Outcome;
 use esaa_cosim::contract::Failure;
-use esaa_cosim::run::Report;
+use esaa_cosim::run::{Metric, Report};
 use esaa_cosim::scenario::{paper_case, read_bounded, PAPER_CASES};
 use esaa_cosim::Scenario;
 use esaa_master::{CosimOptions, Coupling, Fmus, Master};
@@ -34,19 +34,6 @@ pub const MAX_CONTROLLERS: usize = 16;
 pub const MAX_RETRIES: u32 = 10;
 /// The axis that `seeds = N` adds, and the one groups are formed over.
 pub const SEED: &str = "plant.seed";
-
-/// The metrics of a run, as metrics.json names them: the columns of sweep.csv and summary.json.
-pub const METRICS: [&str; 9] = [
-    "mse_est_cm2",
-    "mse_true_cm2",
-    "peak_temperature",
-    "mean_temperature",
-    "u_rms",
-    "u_peak",
-    "kstar",
-    "saturations",
-    "wall_time_s",
-];
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -772,7 +759,7 @@ fn say(bar: &ProgressBar, line: &str) {
     bar.suspend(|| eprintln!("{line}"));
 }
 
-/// A run's [`METRICS`] by name.
+/// A run's [`Metric`]s by their names in metrics.json.
 pub type Metrics = BTreeMap<&'static str, f64>;
 
 /// A finished run's metrics (from its metrics.json), `None` for a run not finished.
@@ -783,9 +770,12 @@ pub fn metrics_of(out: &Path, job: &Job) -> Option<Metrics> {
     let text = std::fs::read_to_string(run_dir(out, &job.id).join("metrics.json")).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
     Some(
-        METRICS
+        Metric::ALL
             .iter()
-            .map(|&m| (m, v.get(m).and_then(|x| x.as_f64()).unwrap_or(f64::NAN)))
+            .map(|m| {
+                let x = v.get(m.key()).and_then(|x| x.as_f64());
+                (m.key(), x.unwrap_or(f64::NAN))
+            })
             .collect(),
     )
 }
@@ -806,7 +796,7 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
         .into_iter()
         .chain(sweep.axes.iter().map(String::as_str))
         .chain(["status"])
-        .chain(METRICS.iter().copied());
+        .chain(Metric::ALL.map(Metric::key));
     csv.write_record(header)?;
     let mut groups: BTreeMap<String, (Point, Vec<Metrics>)> = BTreeMap::new();
     let mut plotted: Vec<crate::plot::SweepRun> = Vec::new();
@@ -817,11 +807,11 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
             .into_iter()
             .chain(job.point.iter().map(|(_, v)| field(v)))
             .chain([status.to_string()])
-            .chain(
-                METRICS
-                    .iter()
-                    .map(|&m| metrics.as_ref().map_or(String::new(), |x| x[m].to_string())),
-            );
+            .chain(Metric::ALL.map(|m| {
+                metrics
+                    .as_ref()
+                    .map_or(String::new(), |x| x[m.key()].to_string())
+            }));
         csv.write_record(record)?;
         if let Some(x) = metrics {
             // The group: the point without its seed.
@@ -844,12 +834,12 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
     let summary: Vec<serde_json::Value> = groups
         .values()
         .map(|(point, runs)| {
-            let stats: serde_json::Map<String, serde_json::Value> = METRICS
+            let stats: serde_json::Map<String, serde_json::Value> = Metric::ALL
                 .iter()
-                .map(|&m| {
-                    let xs: Vec<f64> = runs.iter().map(|r| r[m]).collect();
+                .map(|m| {
+                    let xs: Vec<f64> = runs.iter().map(|r| r[m.key()]).collect();
                     (
-                        m.to_string(),
+                        m.key().to_string(),
                         serde_json::to_value(Stats::of(&xs)).expect("json"),
                     )
                 })

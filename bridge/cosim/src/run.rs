@@ -46,6 +46,66 @@ impl Report {
     }
 }
 
+/// A number metrics.json holds for every run: the one list that sweep tables, plots and the
+/// paper's claims read runs by. [`Metric::of`] ties each to the [`Report`] field it is, and
+/// [`Metric::key`] to that field's name in metrics.json (tested against the serialised report).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Metric {
+    MseEst,
+    MseTrue,
+    PeakTemperature,
+    MeanTemperature,
+    URms,
+    UPeak,
+    Kstar,
+    Saturations,
+    WallTime,
+}
+
+impl Metric {
+    pub const ALL: [Metric; 9] = [
+        Metric::MseEst,
+        Metric::MseTrue,
+        Metric::PeakTemperature,
+        Metric::MeanTemperature,
+        Metric::URms,
+        Metric::UPeak,
+        Metric::Kstar,
+        Metric::Saturations,
+        Metric::WallTime,
+    ];
+
+    /// Its name in metrics.json (and the columns of sweep.csv and summary.json).
+    pub fn key(self) -> &'static str {
+        match self {
+            Metric::MseEst => "mse_est_cm2",
+            Metric::MseTrue => "mse_true_cm2",
+            Metric::PeakTemperature => "peak_temperature",
+            Metric::MeanTemperature => "mean_temperature",
+            Metric::URms => "u_rms",
+            Metric::UPeak => "u_peak",
+            Metric::Kstar => "kstar",
+            Metric::Saturations => "saturations",
+            Metric::WallTime => "wall_time_s",
+        }
+    }
+
+    /// Its value in `r`.
+    pub fn of(self, r: &Report) -> f64 {
+        match self {
+            Metric::MseEst => r.metrics.mse_est_cm2,
+            Metric::MseTrue => r.metrics.mse_true_cm2,
+            Metric::PeakTemperature => r.metrics.peak_temperature,
+            Metric::MeanTemperature => r.metrics.mean_temperature,
+            Metric::URms => r.metrics.u_rms,
+            Metric::UPeak => r.metrics.u_peak,
+            Metric::Kstar => r.plan.kstar as f64,
+            Metric::Saturations => r.saturations as f64,
+            Metric::WallTime => r.wall_time_s,
+        }
+    }
+}
+
 /// Peak resident set size of this process so far (VmHWM), MiB; `None` off Linux.
 pub fn peak_rss_mib() -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -170,5 +230,16 @@ mod tests {
             panic!("case 4 did not plan within the default budget");
         };
         assert_eq!(report.metrics.steps, 500);
+    }
+
+    #[test]
+    fn every_metric_is_the_report_field_of_its_name_in_metrics_json() {
+        let mut s = crate::scenario::paper_case(3);
+        s.duration = 0.2;
+        let (report, _) = run_in_process(&s).unwrap();
+        let json = serde_json::to_value(&report).unwrap();
+        for m in Metric::ALL {
+            assert_eq!(json[m.key()].as_f64(), Some(m.of(&report)), "{m:?}");
+        }
     }
 }
