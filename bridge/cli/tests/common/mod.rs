@@ -6,9 +6,12 @@ use std::process::Command;
 
 pub mod cosim;
 
-/// The esaa binary under test.
+/// The esaa binary under test, its log as the command sets it (the tests read where it
+/// listens from it), whatever RUST_LOG the test's environment has.
 pub fn esaa() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_esaa"))
+    let mut c = Command::new(env!("CARGO_BIN_EXE_esaa"));
+    c.env_remove("RUST_LOG");
+    c
 }
 
 /// `esaa controller` listening on a loopback port the system picks, with `extra` arguments:
