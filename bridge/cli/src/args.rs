@@ -46,11 +46,16 @@ impl Exit for esaa_service::ServiceError {
     }
 }
 
+/// A duration option that is not a number of seconds in (0, 1e9]; shown as given.
+#[derive(Debug, thiserror::Error)]
+#[error("{0:?}: seconds, a number > 0")]
+pub struct NotSeconds(String);
+
 /// A duration option in seconds: finite, > 0 and at most 1e9.
-pub fn seconds(text: &str) -> Result<f64, String> {
+pub fn seconds(text: &str) -> Result<f64, NotSeconds> {
     match text.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 && v <= 1e9 => Ok(v),
-        _ => Err(format!("{text:?}: seconds, a number > 0")),
+        _ => Err(NotSeconds(text.into())),
     }
 }
 

@@ -601,25 +601,8 @@ impl ControllerLink for RemoteController {
                 _ => continue,
             };
             match m {
-                Message::Command {
-                    run,
-                    step,
-                    nonce,
-                    u,
-                    active,
-                    y_hat,
-                    y_ref,
-                    ..
-                } if run == self.run => {
-                    let command = protocol::Commanded {
-                        run,
-                        step,
-                        nonce,
-                        u,
-                        active,
-                        y_hat,
-                        y_ref,
-                    };
+                Message::Command { .. } if m.run() == self.run => {
+                    let command = protocol::Commanded::from_message(m).expect("a command");
                     if self.take(command, (k, t, asked), reply)? {
                         return Ok(());
                     }

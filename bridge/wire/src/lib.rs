@@ -428,6 +428,32 @@ impl Commanded {
         self.message(VERSION)
     }
 
+    /// The command `m` carries (the inverse of [`Commanded::into_message`]); None for any
+    /// other kind of message.
+    pub fn from_message(m: Message) -> Option<Self> {
+        match m {
+            Message::Command {
+                run,
+                step,
+                nonce,
+                u,
+                active,
+                y_hat,
+                y_ref,
+                ..
+            } => Some(Self {
+                run,
+                step,
+                nonce,
+                u,
+                active,
+                y_hat,
+                y_ref,
+            }),
+            _ => None,
+        }
+    }
+
     /// The same command as its run's own message of version `v`.
     fn message(self, v: u32) -> Message {
         Message::Command {
@@ -553,7 +579,16 @@ mod tests {
                 y: 5e-324,
             };
             let bytes = |m: Message| String::from_utf8(m.encode()).unwrap();
-            payloads.push(bytes(command.clone().into_message()));
+            let message = command.clone().into_message();
+            assert_eq!(
+                Commanded::from_message(message.clone()),
+                Some(command.clone())
+            );
+            assert_eq!(
+                Commanded::from_message(measured.clone().message(VERSION)),
+                None
+            );
+            payloads.push(bytes(message));
             payloads.push(bytes(measured.clone().message(VERSION)));
             let batch = |b: Batch| String::from_utf8(b.encode()).unwrap();
             payloads.push(batch(Batch::Commands {
