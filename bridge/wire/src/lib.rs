@@ -2,19 +2,24 @@
 //! serde, versioned, documented for other implementations (the Python master) in
 //! docs/protocol.md, with its threat model.
 //!
-//! Version 2 is addressed. Each controller has an identity `cid` in its liveliness token
-//! [`controller_alive`] and its start key [`controller_start`]; a master picks one, sends its
-//! `start` there, and from then on master and controller talk on the keys of that run alone
-//! ([`to_controller`], [`to_master`]), the master holding the run's token [`master_alive`]. Ids
-//! are short words ([`check_id`]) and every message is at most [`MAX_MESSAGE`] bytes, so no key
-//! or echo can be made large.
+//! Version 3 is addressed and sealed. Each controller has an identity `cid` in its liveliness
+//! token [`controller_alive`] and its start key [`controller_start`]; a master picks one, sends
+//! its `start` there, and from then on master and controller talk on the keys of that run alone
+//! ([`to_controller`], [`to_master`]), the master holding the run's token [`master_alive`].
+//! Everything after the start travels sealed under the run's key ([`seal`]), agreed in the start
+//! and the controller's first answer: an [`Envelope`] on a run's keys, a [`Sealed`] item in a
+//! lane's [`Batch`]. Ids are short words ([`check_id`]) and every sample is at most
+//! [`MAX_MESSAGE`] bytes, so no key or echo can be made large.
 
+pub mod seal;
+
+pub use seal::{Direction, Ephemeral, RunKey, SealError, Sealed};
 pub use esaa_cosim::summary::{one_based, windows, Phase1, Phase1Step, PlanSummary, Window};
 use esaa_cosim::Scenario;
 use serde::{Deserialize, Serialize};
 
 /// Bumped on any change a peer of the previous version would misread.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// Largest message either side reads, bytes (a `start` with its scenario is about 2 KB).
 pub const MAX_MESSAGE: usize = 64 * 1024;
@@ -167,6 +172,8 @@ pub enum Message {
     Start {
         v: u32,
         run: String,
+        /// The master's X25519 public key for this offer (base64).
+        key: String,
         plant: PlantInfo,
         scenario: Box<Scenario>,
         /// The lane the run's measurements will come on (and its commands go back on)
@@ -192,9 +199,6 @@ pub enum Message {
         v: u32,
         run: String,
         step: u64,
-        /// Fresh random for each measurement; the command must echo it, so a command forged
-        /// before the measurement was seen cannot be taken for its answer.
-        nonce: u64,
         t: f64,
         y: f64,
     },
@@ -203,8 +207,6 @@ pub enum Message {
         v: u32,
         run: String,
         step: u64,
-        /// The nonce of the measurement it answers.
-        nonce: u64,
         u: Vec<f64>,
         active: Vec<bool>,
         y_hat: f64,
@@ -320,10 +322,6 @@ impl Message {
         if bytes.len() > MAX_MESSAGE {
             return Err(DecodeError::TooLarge(bytes.len()));
         }
-        let malformed = |e: serde_json::Error| DecodeError::Malformed {
-            reason: e.to_string(),
-            head: bounded_head(bytes),
-        };
         // The common case in one parse (two for a step's messages); only a payload that fails
         // it is read again for its version, so that another version's message is named as such.
         let fast = Head::of(bytes).and_then(|head| match (head.kind.as_deref()?, head.v?) {
@@ -344,7 +342,7 @@ impl Message {
                         run: run.map(|r| r.into_owned()).filter(|r| check_id(r).is_ok()),
                         kind: kind.map(|k| k.into_owned()).filter(|k| check_id(k).is_ok()),
                     },
-                    _ => malformed(e),
+                    _ => malformed(e, bytes),
                 });
             }
         };
@@ -386,22 +384,20 @@ impl<'a> Head<'a> {
     }
 }
 
-/// One run's measurement in a lane's `measurements`.
+/// A measurement's fields beside its type and version (its plain read, [`Head`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Measured {
     pub run: String,
     pub step: u64,
-    pub nonce: u64,
     pub t: f64,
     pub y: f64,
 }
 
-/// One run's command in a lane's `commands`: the fields of [`Message::Command`].
+/// A command's fields beside its type and version: the fields of [`Message::Command`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Commanded {
     pub run: String,
     pub step: u64,
-    pub nonce: u64,
     pub u: Vec<f64>,
     pub active: Vec<bool>,
     pub y_hat: f64,
@@ -415,7 +411,6 @@ impl Measured {
             v,
             run: self.run,
             step: self.step,
-            nonce: self.nonce,
             t: self.t,
             y: self.y,
         }
@@ -435,7 +430,6 @@ impl Commanded {
             Message::Command {
                 run,
                 step,
-                nonce,
                 u,
                 active,
                 y_hat,
@@ -444,7 +438,6 @@ impl Commanded {
             } => Some(Self {
                 run,
                 step,
-                nonce,
                 u,
                 active,
                 y_hat,
@@ -460,7 +453,6 @@ impl Commanded {
             v,
             run: self.run,
             step: self.step,
-            nonce: self.nonce,
             u: self.u,
             active: self.active,
             y_hat: self.y_hat,
@@ -469,7 +461,8 @@ impl Commanded {
     }
 }
 
-/// The messages of a lane: many runs' measurements, or their commands, in one sample.
+/// The messages of a lane: many runs' measurements, or their commands, in one sample, each
+/// sealed under its own run's key.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum Batch {
@@ -477,14 +470,33 @@ pub enum Batch {
     Measurements {
         v: u32,
         lane: String,
-        items: Vec<Measured>,
+        items: Vec<Sealed>,
     },
     /// Controller -> master.
     Commands {
         v: u32,
         lane: String,
-        items: Vec<Commanded>,
+        items: Vec<Sealed>,
     },
+}
+
+/// A malformed payload described with bounded text: serde's own text quotes what it read, which
+/// comes from the network.
+fn malformed(e: serde_json::Error, bytes: &[u8]) -> DecodeError {
+    DecodeError::Malformed {
+        reason: cut(&e.to_string()),
+        head: bounded_head(bytes),
+    }
+}
+
+/// At most [`SHOWN`] characters of `text` (which may quote untrusted text), unquoted.
+pub fn cut(text: &str) -> String {
+    if text.chars().count() <= SHOWN {
+        text.to_owned()
+    } else {
+        let head: String = text.chars().take(SHOWN).collect();
+        format!("{head}...")
+    }
 }
 
 impl Batch {
@@ -498,30 +510,8 @@ impl Batch {
         if bytes.len() > MAX_MESSAGE {
             return Err(DecodeError::TooLarge(bytes.len()));
         }
-        /// A lane message's fields beside its type and version.
-        #[derive(Deserialize)]
-        struct Items<T> {
-            lane: String,
-            items: Vec<T>,
-        }
-        let fast = Head::of(bytes).and_then(|head| match (head.kind.as_deref()?, head.v?) {
-            ("measurements", v) => {
-                let Items { lane, items } = serde_json::from_slice(bytes).ok()?;
-                Some(Batch::Measurements { v, lane, items })
-            }
-            ("commands", v) => {
-                let Items { lane, items } = serde_json::from_slice(bytes).ok()?;
-                Some(Batch::Commands { v, lane, items })
-            }
-            _ => None,
-        });
-        let b: Batch = fast
-            .map_or_else(|| serde_json::from_slice(bytes), Ok)
-            .map_err(|e| DecodeError::Malformed {
-                reason: e.to_string(),
-                head: bounded_head(bytes),
-            })?;
-        let (Batch::Measurements { v, lane, .. } | Batch::Commands { v, lane, .. }) = &b;
+        let b: Batch = serde_json::from_slice(bytes).map_err(|e| malformed(e, bytes))?;
+        let (Batch::Measurements { v, lane, items } | Batch::Commands { v, lane, items }) = &b;
         if *v != VERSION {
             return Err(DecodeError::Version {
                 got: *v,
@@ -530,13 +520,124 @@ impl Batch {
             });
         }
         check_id(lane).map_err(DecodeError::Id)?;
-        match &b {
-            Batch::Measurements { items, .. } => items.iter().try_for_each(|i| check_id(&i.run)),
-            Batch::Commands { items, .. } => items.iter().try_for_each(|i| check_id(&i.run)),
-        }
-        .map_err(DecodeError::Id)?;
+        items
+            .iter()
+            .try_for_each(|i| check_id(&i.run))
+            .map_err(DecodeError::Id)?;
         Ok(b)
     }
+}
+
+/// How the controller introduces itself in its first message of a run (counter 0): its id, its
+/// public key for the run and, where it holds a certificate, the certificate (DER, base64) and
+/// its signature (base64) over the run's [`seal::transcript`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Hello {
+    pub controller: String,
+    pub key: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cert: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sig: Option<String>,
+}
+
+/// A run's sealed message (or fragment) on the run's own keys.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Envelope {
+    pub sealed: Sealed,
+    pub hello: Option<Hello>,
+}
+
+/// The envelope as the wire spells it.
+#[derive(Serialize, Deserialize)]
+struct EnvelopeWire<'a> {
+    #[serde(rename = "type", borrow)]
+    kind: std::borrow::Cow<'a, str>,
+    v: u32,
+    run: String,
+    n: u64,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    more: bool,
+    #[serde(rename = "box")]
+    sealed: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    hello: Option<Hello>,
+}
+
+impl Envelope {
+    pub fn encode(&self) -> Vec<u8> {
+        serde_json::to_vec(&EnvelopeWire {
+            kind: "sealed".into(),
+            v: VERSION,
+            run: self.sealed.run.clone(),
+            n: self.sealed.n,
+            more: self.sealed.more,
+            sealed: self.sealed.sealed.clone(),
+            hello: self.hello.clone(),
+        })
+        .expect("messages are plain data")
+    }
+
+    /// Parses a sealed message within [`MAX_MESSAGE`] of this version with a valid run id (and
+    /// controller id, in a hello); a message of another version is named as such.
+    pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
+        if bytes.len() > MAX_MESSAGE {
+            return Err(DecodeError::TooLarge(bytes.len()));
+        }
+        let w: EnvelopeWire = match serde_json::from_slice(bytes) {
+            Ok(w) => w,
+            Err(e) => {
+                return Err(match serde_json::from_slice::<Head>(bytes) {
+                    Ok(Head {
+                        v: Some(got),
+                        kind,
+                        run,
+                    }) if got != VERSION => DecodeError::Version {
+                        got,
+                        run: run.map(|r| r.into_owned()).filter(|r| check_id(r).is_ok()),
+                        kind: kind.map(|k| k.into_owned()).filter(|k| check_id(k).is_ok()),
+                    },
+                    _ => malformed(e, bytes),
+                })
+            }
+        };
+        if w.v != VERSION {
+            return Err(DecodeError::Version {
+                got: w.v,
+                run: check_id(&w.run).is_ok().then(|| w.run.clone()),
+                kind: None,
+            });
+        }
+        if w.kind != "sealed" {
+            return Err(DecodeError::Malformed {
+                reason: format!("a {} outside a sealed envelope", bounded(&w.kind)),
+                head: bounded_head(bytes),
+            });
+        }
+        check_id(&w.run).map_err(DecodeError::Id)?;
+        if let Some(h) = &w.hello {
+            check_id(&h.controller).map_err(DecodeError::Id)?;
+        }
+        Ok(Self {
+            sealed: Sealed {
+                run: w.run,
+                n: w.n,
+                more: w.more,
+                sealed: w.sealed,
+            },
+            hello: w.hello,
+        })
+    }
+}
+
+/// The refusal of a start of protocol version `got`, in that version's own form (so that its
+/// master reads it): the only message sent unsealed besides a start.
+pub fn version_refusal(got: u32, run: &str, message: &str) -> Vec<u8> {
+    serde_json::to_vec(&serde_json::json!({
+        "type": "error", "v": got, "run": run, "step": null, "code": "version",
+        "message": message,
+    }))
+    .expect("plain data")
 }
 
 #[cfg(test)]
@@ -561,11 +662,10 @@ mod tests {
     #[test]
     fn the_plain_read_of_a_steps_messages_equals_the_enums() {
         let mut payloads: Vec<String> = Vec::new();
-        for (step, nonce, x) in [(0, 0, 0.0), (7, (1 << 53) - 1, -0.0), (u64::MAX, 1, 1e308)] {
+        for (step, x) in [(0, 0.0), (7, -0.0), (u64::MAX, 1e308)] {
             let command = Commanded {
                 run: "r1".into(),
                 step,
-                nonce,
                 u: vec![x, 5e-324, -x],
                 active: vec![true, false, true],
                 y_hat: x,
@@ -574,7 +674,6 @@ mod tests {
             let measured = Measured {
                 run: "r1".into(),
                 step,
-                nonce,
                 t: x,
                 y: 5e-324,
             };
@@ -590,36 +689,25 @@ mod tests {
             );
             payloads.push(bytes(message));
             payloads.push(bytes(measured.clone().message(VERSION)));
-            let batch = |b: Batch| String::from_utf8(b.encode()).unwrap();
-            payloads.push(batch(Batch::Commands {
-                v: VERSION,
-                lane: "l1".into(),
-                items: vec![command.clone(), command],
-            }));
-            payloads.push(batch(Batch::Measurements {
-                v: VERSION,
-                lane: "l1".into(),
-                items: vec![measured],
-            }));
         }
-        let m = r#""run":"r1","step":1,"nonce":2,"t":0.5"#;
+        let m = r#""run":"r1","step":1,"t":0.5"#;
         for odd in [
-            format!(r#"{{"v":2,{m},"y":1.5,"type":"measurement"}}"#),
-            format!(r#"  {{"type":"measurement","v":2,{m},"y":1.5,"x":{{"a":[1]}}}}"#),
-            format!(r#"{{"type":"measurement","v":2,{m},"y":1.5,"y":2.5}}"#),
-            format!(r#"{{"type":"measurement","type":"measurement","v":2,{m},"y":1.5}}"#),
+            format!(r#"{{"v":3,{m},"y":1.5,"type":"measurement"}}"#),
+            format!(r#"  {{"type":"measurement","v":3,{m},"y":1.5,"x":{{"a":[1]}}}}"#),
+            format!(r#"{{"type":"measurement","v":3,{m},"y":1.5,"y":2.5}}"#),
+            format!(r#"{{"type":"measurement","type":"measurement","v":3,{m},"y":1.5}}"#),
             format!(r#"{{"type":"measurement","v":"2",{m},"y":1.5}}"#),
-            format!(r#"{{"type":"measurement","v":2,"v":2,{m},"y":1.5}}"#),
-            format!(r#"{{"type":"me\u0061surement","v":2,{m},"y":1.5}}"#),
-            format!(r#"{{"type":"measurement","v":2,{m}}}"#),
-            format!(r#"{{"type":"measurement","v":2,{m},"y":null}}"#),
-            format!(r#"{{"type":"measurement","v":3,{m},"y":1.5}}"#),
-            format!(r#"{{"type":"command","v":3,{m},"y":1.5}}"#),
-            r#"{"type":"measurement","v":2,"run":"r\u0031","step":1,"nonce":2,"t":0.5,"y":1.5}"#
-                .into(),
+            format!(r#"{{"type":"measurement","v":3,"v":3,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"me\u0061surement","v":3,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"measurement","v":3,{m}}}"#),
+            format!(r#"{{"type":"measurement","v":3,{m},"y":null}}"#),
+            format!(r#"{{"type":"measurement","v":2,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"command","v":2,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"measurement","v":3,{m},"y":1.5,"nonce":7}}"#),
+            r#"{"type":"measurement","v":3,"run":"r\u0031","step":1,"t":0.5,"y":1.5}"#.into(),
             r#"["measurement",2,"r1",1,2,0.5,1.5]"#.into(),
-            r#"{"type":"commands","v":2,"lane":"l1","items":[{"run":"r1"}]}"#.into(),
-            r#"{"type":"measurements","v":2,"lane":"l1","items":[],"lane":"l2"}"#.into(),
+            r#"{"type":"commands","v":3,"lane":"l1","items":[{"run":"r1"}]}"#.into(),
+            r#"{"type":"measurements","v":3,"lane":"l1","items":[],"lane":"l2"}"#.into(),
             r#"{"lane":"l1","items":[],"type":"measurements","v":2}"#.into(),
         ] {
             payloads.push(odd);
@@ -634,10 +722,6 @@ mod tests {
                 )),
                 Err(_) => assert!(Message::decode(bytes).is_err(), "{p}"),
             }
-            match serde_json::from_slice::<Batch>(bytes) {
-                Ok(b) => assert_eq!(Batch::decode(bytes).unwrap(), b, "{p}"),
-                Err(_) => assert!(Batch::decode(bytes).is_err(), "{p}"),
-            }
         }
     }
 
@@ -647,7 +731,6 @@ mod tests {
             v: VERSION,
             run: "r1".into(),
             step: 7,
-            nonce: 42,
             u: vec![0.5, -0.25],
             active: vec![true, false],
             y_hat: 0.1,
@@ -656,7 +739,7 @@ mod tests {
         let bytes = m.encode();
         assert_eq!(
             String::from_utf8(bytes.clone()).unwrap(),
-            r#"{"type":"command","v":2,"run":"r1","step":7,"nonce":42,"u":[0.5,-0.25],"active":[true,false],"y_hat":0.1,"y_ref":0.2}"#
+            r#"{"type":"command","v":3,"run":"r1","step":7,"u":[0.5,-0.25],"active":[true,false],"y_hat":0.1,"y_ref":0.2}"#
         );
         assert_eq!(Message::decode(&bytes).unwrap(), m);
         assert!(matches!(
@@ -674,49 +757,82 @@ mod tests {
         );
         assert_eq!(
             Message::decode(old).unwrap_err().to_string(),
-            "protocol version 1 received, this peer speaks version 2"
+            "protocol version 1 received, this peer speaks version 3"
         );
         let huge = vec![b' '; MAX_MESSAGE + 1];
         assert_eq!(
             Message::decode(&huge).unwrap_err(),
             DecodeError::TooLarge(MAX_MESSAGE + 1)
         );
-        let long_id = format!(r#"{{"type":"stop","v":2,"run":"{}"}}"#, "x".repeat(1000));
+        let long_id = format!(r#"{{"type":"stop","v":3,"run":"{}"}}"#, "x".repeat(1000));
         let err = Message::decode(long_id.as_bytes()).unwrap_err().to_string();
         assert!(err.starts_with("bad run id") && err.len() < 200, "{err}");
     }
 
     #[test]
     fn lane_messages_round_trip_and_bad_ids_are_refused() {
+        let item = Sealed {
+            run: "r1".into(),
+            n: 3,
+            more: false,
+            sealed: "AAAA".into(),
+        };
         let b = Batch::Measurements {
             v: VERSION,
             lane: "l1".into(),
-            items: vec![Measured {
-                run: "r1".into(),
-                step: 3,
-                nonce: 9,
-                t: 0.003,
-                y: 0.5,
-            }],
+            items: vec![item.clone()],
         };
         let bytes = b.encode();
         assert_eq!(
             String::from_utf8(bytes.clone()).unwrap(),
-            r#"{"type":"measurements","v":2,"lane":"l1","items":[{"run":"r1","step":3,"nonce":9,"t":0.003,"y":0.5}]}"#
+            r#"{"type":"measurements","v":3,"lane":"l1","items":[{"run":"r1","n":3,"box":"AAAA"}]}"#
         );
         assert_eq!(Batch::decode(&bytes).unwrap(), b);
-        let bad_run = br#"{"type":"commands","v":2,"lane":"l1","items":[{"run":"a/b","step":0,"nonce":0,"u":[],"active":[],"y_hat":0,"y_ref":0}]}"#;
+        let bad_run = br#"{"type":"commands","v":3,"lane":"l1","items":[{"run":"a/b","n":0,"box":""}]}"#;
         assert!(matches!(Batch::decode(bad_run), Err(DecodeError::Id(_))));
-        let bad_lane = br#"{"type":"commands","v":2,"lane":"**","items":[]}"#;
+        let bad_lane = br#"{"type":"commands","v":3,"lane":"**","items":[]}"#;
         assert!(matches!(Batch::decode(bad_lane), Err(DecodeError::Id(_))));
-        let other = br#"{"type":"commands","v":3,"lane":"l1","items":[]}"#;
+        let other = br#"{"type":"commands","v":2,"lane":"l1","items":[]}"#;
         assert!(matches!(
             Batch::decode(other),
-            Err(DecodeError::Version { got: 3, .. })
+            Err(DecodeError::Version { got: 2, .. })
         ));
+        // A run's own sealed message, with and without the controller's hello.
+        let envelope = Envelope {
+            sealed: Sealed { more: true, ..item },
+            hello: Some(Hello {
+                controller: "c1".into(),
+                key: "k".into(),
+                cert: None,
+                sig: None,
+            }),
+        };
+        let bytes = envelope.encode();
+        assert_eq!(
+            String::from_utf8(bytes.clone()).unwrap(),
+            r#"{"type":"sealed","v":3,"run":"r1","n":3,"more":true,"box":"AAAA","hello":{"controller":"c1","key":"k"}}"#
+        );
+        assert_eq!(Envelope::decode(&bytes).unwrap(), envelope);
+        let v2 = br#"{"type":"error","v":2,"run":"r1","step":null,"code":"version","message":"m"}"#;
+        assert!(matches!(
+            Envelope::decode(v2),
+            Err(DecodeError::Version { got: 2, .. })
+        ));
+        let as_json = |b: &[u8]| serde_json::from_slice::<serde_json::Value>(b).unwrap();
+        assert_eq!(as_json(&version_refusal(2, "r1", "m")), as_json(v2));
+        let clear = br#"{"type":"command","v":3,"run":"r1","n":0,"box":""}"#;
+        assert!(matches!(
+            Envelope::decode(clear),
+            Err(DecodeError::Malformed { .. })
+        ));
+        // serde's text quotes what it read: cut to the bound.
+        let long = format!(r#"{{"type":"sealed","v":3,"{}":1}}"#, "q".repeat(60_000));
+        let err = Envelope::decode(long.as_bytes()).unwrap_err().to_string();
+        assert!(err.len() < 3 * SHOWN, "{} bytes: {err:.100}", err.len());
         let start = |lane: &str| Message::Start {
             v: VERSION,
             run: "r".into(),
+            key: Ephemeral::new().public(),
             plant: PlantInfo {
                 actuators: 10,
                 dt: 1e-3,
