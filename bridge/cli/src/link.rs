@@ -21,6 +21,13 @@ pub struct TimeoutsArgs {
     /// Seconds without a command after which the controller counts as dead.
     #[arg(id = "command_timeout", long = "command-timeout", value_name = "S", default_value_t = Timeouts::DEFAULT.command, value_parser = seconds)]
     pub command: f64,
+    /// Seconds to wait for a controller's first answer to a start (it answers at once, before
+    /// planning); a controller silent that long is passed over for the next.
+    #[arg(id = "answer_timeout", long = "answer-timeout", value_name = "S", default_value_t = Timeouts::DEFAULT.answer, value_parser = seconds)]
+    pub answer: f64,
+    /// Seconds to wait for a controller's plan once it has accepted the run.
+    #[arg(id = "plan_timeout", long = "plan-timeout", value_name = "S", default_value_t = Timeouts::DEFAULT.plan, value_parser = seconds)]
+    pub plan: f64,
     /// Microseconds to busy-wait for each command before sleeping (0: sleep at once). A
     /// sleeping thread takes longer to wake on a small machine than the round trip;
     /// the spin costs up to that much CPU per step. Off when this process may use one CPU
@@ -35,8 +42,9 @@ impl TimeoutsArgs {
         Timeouts {
             controller: self.controller,
             command: self.command,
+            answer: self.answer,
+            plan: self.plan,
             spin_us: self.spin_us,
-            ..Timeouts::DEFAULT
         }
     }
 }

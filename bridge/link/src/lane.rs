@@ -11,7 +11,7 @@
 
 use crate::transport::Event;
 use crate::LinkError;
-use esaa_wire::{self as protocol, Batch, Measured, VERSION};
+use esaa_wire::{self as protocol, Batch, Sealed, VERSION};
 use std::collections::HashMap;
 use std::sync::{mpsc, Arc, Mutex, MutexGuard};
 use std::time::Duration;
@@ -46,7 +46,7 @@ struct State {
     /// Runs stepping on the lane, and where their commands go.
     members: HashMap<String, mpsc::Sender<Event>>,
     /// This round's measurements.
-    pending: Vec<Measured>,
+    pending: Vec<Sealed>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -109,7 +109,7 @@ impl Lane {
                 let state = lock(&state);
                 for item in items {
                     if let Some(tx) = state.members.get(&item.run) {
-                        let _ = tx.send(Event::Decoded(Box::new(item.into_message())));
+                        let _ = tx.send(Event::Sealed(item));
                     }
                 }
             };
@@ -123,7 +123,7 @@ impl Lane {
         })
     }
 
-    fn send(&self, items: Vec<Measured>) -> Result<(), LinkError> {
+    fn send(&self, items: Vec<Sealed>) -> Result<(), LinkError> {
         if items.is_empty() {
             return Ok(());
         }
@@ -140,7 +140,7 @@ impl Lane {
 }
 
 /// The round, if it is complete: every member's measurement in.
-fn complete(state: &mut State) -> Vec<Measured> {
+fn complete(state: &mut State) -> Vec<Sealed> {
     if !state.pending.is_empty() && state.pending.len() >= state.members.len() {
         std::mem::take(&mut state.pending)
     } else {
@@ -167,8 +167,8 @@ impl Seat {
         lock(&self.lane.state).members.insert(self.run.clone(), tx);
     }
 
-    /// Puts this run's measurement into the round, which goes out if it is now complete.
-    pub fn submit(&self, m: Measured) -> Result<(), LinkError> {
+    /// Puts this run's sealed measurement into the round, which goes out if it is now complete.
+    pub fn submit(&self, m: Sealed) -> Result<(), LinkError> {
         let round = {
             let mut state = lock(&self.lane.state);
             state.pending.push(m);

@@ -3,6 +3,7 @@
 //! [`remote::Hub`]) and lanes, which carry many runs' steps in one message. It speaks
 //! `esaa-wire`; it knows no FMI and no command line.
 
+pub mod identity;
 pub mod lane;
 pub mod remote;
 pub mod transport;

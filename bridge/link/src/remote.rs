@@ -1,22 +1,25 @@
-//! The master's end of the Zenoh link (protocol version 2): a [`ControllerLink`] that picks a
+//! The master's end of the Zenoh link (protocol version 3): a [`ControllerLink`] that picks a
 //! controller (the first free one, or the one named), starts a run on it and exchanges
 //! measurement(k) -> command(k) on the run's own keys, noticing at once when the controller goes
 //! away (its liveliness token disappears) and within `command_timeout` when it goes silent.
 //!
-//! Every message is untrusted. A `ready` must be a plausible plan for the scenario; a command
-//! must be for the step asked, after it was asked, with the active set the plan gives for that
-//! time and zero force on every inactive actuator. Commands for other steps are ignored; a
-//! second, different command for a step already applied fails the run (an injected message).
-//! An `error` is advisory: the run fails with its text only if no command follows in time, so a
-//! forged one cannot end a run.
+//! Everything after the start is sealed under the run's key, agreed with the controller asked
+//! (and, where the master holds the deployment's CA, signed by a controller's certificate:
+//! [`crate::identity`]); anything that does not open under it is ignored, so nobody else can
+//! read, forge, replay or race the run. What opens is still checked: a `ready` must be a
+//! plausible plan for the scenario, a command must be for the step asked with the active set the
+//! plan gives for that time and zero force on every inactive actuator.
 
+use crate::identity::Trust;
 use crate::lane::{Lanes, Seat, LINGER};
 use crate::transport::{self, Event};
 use crate::LinkError;
 use esaa_cosim::contract::{ControllerLink, Failure, Reply};
 use esaa_cosim::Scenario;
+use esaa_wire::seal::{public_key, transcript};
 use esaa_wire::{
-    self as protocol, bounded, ErrorCode, Message, PlanSummary, PlantInfo, Window, VERSION,
+    self as protocol, bounded, DecodeError, Direction, Envelope, Ephemeral, ErrorCode, Message,
+    PlanSummary, PlantInfo, RunKey, Sealed, Window, VERSION,
 };
 use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -30,6 +33,9 @@ use zenoh::{Session, Wait};
 pub struct Timeouts {
     /// Seconds to wait for a controller peer to appear.
     pub controller: f64,
+    /// Seconds to wait for a controller's first answer to a start (it answers at once, before
+    /// planning): a controller silent for this long is passed over for the next.
+    pub answer: f64,
     /// Seconds to wait for the controller's plan.
     pub plan: f64,
     /// Seconds without a command after which the controller counts as dead.
@@ -44,6 +50,7 @@ pub struct Timeouts {
 impl Timeouts {
     pub const DEFAULT: Timeouts = Timeouts {
         controller: 20.0,
+        answer: 5.0,
         plan: 300.0,
         command: 1.0,
         spin_us: SPIN_US,
@@ -84,9 +91,8 @@ pub struct RemoteController {
     /// The plan's windows, to check each command's active set.
     windows: Vec<Window>,
     dt: f64,
-    /// The last command applied: (step, nonce, forces, flags), to tell a repeat from an
-    /// injected conflict.
-    applied: Option<(u64, u64, Vec<f64>, Vec<bool>)>,
+    /// The run's key, once agreed with the controller asked.
+    key: Option<RunKey>,
     stopped: bool,
     /// The run's place on a lane, when its measurements and commands travel on one.
     seat: Option<Seat>,
@@ -104,7 +110,10 @@ const MAX_SEEN: usize = 1024;
 /// A controller's answer to a start.
 enum Offer {
     Planned(PlanSummary, Option<String>),
+    /// Busy, or refused for its load: the next controller may take the run.
     Busy,
+    /// Gone, silent or not the controller it claims to be: offered again only if its token
+    /// comes back.
     Gone,
 }
 
@@ -112,7 +121,6 @@ enum Offer {
 struct Asked {
     k: u64,
     t: f64,
-    nonce: u64,
     /// The command timeout runs out.
     deadline: Instant,
     /// On a lane: when to send the round without the runs still missing from it.
@@ -127,14 +135,20 @@ pub struct Hub {
     pub session: Session,
     pub ns: String,
     watch: Watch,
+    /// The deployment's CA, when the master holds one: every controller must then prove its
+    /// identity.
+    trust: Option<Trust>,
 }
 
 impl Hub {
-    pub fn new(session: &Session, ns: &str) -> Result<Self, LinkError> {
+    /// The hub of `session` on `ns`; with `trust`, only controllers whose certificate it
+    /// vouches for serve its runs.
+    pub fn new(session: &Session, ns: &str, trust: Option<Trust>) -> Result<Self, LinkError> {
         Ok(Self {
             session: session.clone(),
             ns: ns.into(),
             watch: Watch::new(session, ns)?,
+            trust,
         })
     }
 }
@@ -260,6 +274,7 @@ impl RemoteController {
         let start = Message::Start {
             v: VERSION,
             run: run.clone(),
+            key: String::new(),
             plant,
             scenario: Box::new(Scenario {
                 // The master's own business: FMU path and preload libraries stay here.
@@ -277,7 +292,7 @@ impl RemoteController {
             spin: spin_window(timeouts.spin_us),
             windows: Vec::new(),
             dt: scenario.dt,
-            applied: None,
+            key: None,
             stopped: false,
             seat: None,
             asked: None,
@@ -285,7 +300,7 @@ impl RemoteController {
             _subscribers: (messages, controllers),
             session: session.clone(),
         };
-        let plan = link.claim(ns, start, scenario, timeouts, choice, lanes)?;
+        let plan = link.claim(hub, start, scenario, timeouts, choice, lanes)?;
         if let Some(seat) = &link.seat {
             seat.join(tx);
         }
@@ -296,13 +311,14 @@ impl RemoteController {
     /// Offers the run to the controllers as they appear until one plans it.
     fn claim(
         &mut self,
-        ns: &str,
+        hub: &Hub,
         mut start: Message,
         scenario: &Scenario,
         timeouts: &Timeouts,
         choice: Option<&str>,
         lanes: Option<(&Lanes, usize)>,
     ) -> Result<PlanSummary, Failure> {
+        let ns = hub.ns.as_str();
         let deadline = Instant::now() + duration(timeouts.controller);
         let mut waiting: Vec<String> = Vec::new();
         let mut busy: Vec<String> = Vec::new();
@@ -310,7 +326,7 @@ impl RemoteController {
         let mut seen: Vec<Event> = Vec::new();
         loop {
             while let Some(cid) = waiting.pop() {
-                let offer = self.offer(ns, &cid, &mut start, scenario, timeouts, lanes, &mut seen);
+                let offer = self.offer(hub, &cid, &mut start, scenario, timeouts, lanes, &mut seen);
                 match offer? {
                     Offer::Planned(plan, _) => return Ok(plan),
                     Offer::Busy => busy.push(cid),
@@ -359,7 +375,7 @@ impl RemoteController {
     #[allow(clippy::too_many_arguments)]
     fn offer(
         &mut self,
-        ns: &str,
+        hub: &Hub,
         cid: &str,
         start: &mut Message,
         scenario: &Scenario,
@@ -370,14 +386,18 @@ impl RemoteController {
         let seat = lanes
             .map(|(lanes, size)| lanes.seat(cid, &self.run, size))
             .transpose()?;
-        if let Message::Start { lane, .. } = start {
+        // A fresh key for each offer: each controller asked agrees its own run key.
+        let ours = Ephemeral::new();
+        if let Message::Start { lane, key, .. } = start {
             *lane = seat.as_ref().map(|s| s.lane().to_owned());
+            *key = ours.public();
         }
+        self.key = None;
         self.session
-            .put(protocol::controller_start(ns, cid), start.encode())
+            .put(protocol::controller_start(&hub.ns, cid), start.encode())
             .wait()
             .map_err(|e| LinkError::zenoh("publish", e))?;
-        let offer = self.wait_for_ready(cid, scenario, duration(timeouts.plan), seen)?;
+        let offer = self.wait_for_ready(hub, &ours, cid, scenario, timeouts, seen)?;
         if let Offer::Planned(_, lane) = &offer {
             self.cid = cid.to_owned();
             // On the lane only if the controller says it serves it there.
@@ -387,50 +407,68 @@ impl RemoteController {
     }
 
     /// What `cid` made of the run's start: its plan and the lane it serves the run on, busy, or
-    /// gone. Other controllers' tokens seen meanwhile are kept in `events`, in order, for the
+    /// gone. Only what opens under a key agreed with `cid` (and, with trust, signed by it)
+    /// counts. Other controllers' tokens seen meanwhile are kept in `events`, in order, for the
     /// caller's next offers.
     fn wait_for_ready(
         &mut self,
+        hub: &Hub,
+        ours: &Ephemeral,
         cid: &str,
         scenario: &Scenario,
-        timeout: Duration,
+        timeouts: &Timeouts,
         others: &mut Vec<Event>,
     ) -> Result<Offer, Failure> {
-        let deadline = Instant::now() + timeout;
+        let started = Instant::now();
+        let answer_by = started + duration(timeouts.answer);
+        let ready_by = started + duration(timeouts.plan);
+        // Why answers were not taken, for the message when none comes.
+        let mut refused: Option<String> = None;
         loop {
+            let deadline = if self.key.is_some() { ready_by } else { answer_by.min(ready_by) };
             let left = deadline.saturating_duration_since(Instant::now());
             match self.events.recv_timeout(left) {
-                Ok(Event::Message(bytes)) => match Message::decode(&bytes) {
-                    Ok(Message::Ready {
-                        run,
-                        controller,
-                        plan,
-                        lane,
-                        ..
-                    }) if run == self.run && controller == cid => {
-                        esaa_cosim::summary::plausible(&plan, scenario).map_err(|e| {
-                            Failure::Injection(format!(
-                                "controller {cid}: an implausible plan: {e}"
-                            ))
-                        })?;
-                        return Ok(Offer::Planned(plan, lane));
-                    }
-                    Ok(Message::Error {
-                        run, code, message, ..
-                    }) if run == self.run => {
-                        if code == ErrorCode::Busy {
-                            return Ok(Offer::Busy);
+                Ok(Event::Message(bytes)) => {
+                    let m = match self.open_answer(hub, ours, cid, &bytes) {
+                        Ok(Some(m)) => m,
+                        Ok(None) => continue,
+                        Err(why) => {
+                            refused = Some(why);
+                            continue;
                         }
-                        return Err(Failure::Refused {
-                            code: code.name().into(),
-                            message: format!(
-                                "the controller refused the run: {}",
-                                bounded(&message)
-                            ),
-                        });
+                    };
+                    match m {
+                        Message::Ready {
+                            run,
+                            controller,
+                            plan,
+                            lane,
+                            ..
+                        } if run == self.run && controller == cid => {
+                            esaa_cosim::summary::plausible(&plan, scenario).map_err(|e| {
+                                Failure::Injection(format!(
+                                    "controller {cid}: an implausible plan: {e}"
+                                ))
+                            })?;
+                            return Ok(Offer::Planned(plan, lane));
+                        }
+                        Message::Error { code, message, .. } => {
+                            if code == ErrorCode::Busy {
+                                log::info!("controller {cid}: {}", bounded(&message));
+                                return Ok(Offer::Busy);
+                            }
+                            return Err(Failure::Refused {
+                                code: code.name().into(),
+                                message: format!(
+                                    "controller {cid} refused the run: {}",
+                                    bounded(&message)
+                                ),
+                            });
+                        }
+                        // `accepted`: the controller is planning; wait for the plan.
+                        _ => continue,
                     }
-                    _ => continue,
-                },
+                }
                 Ok(Event::Gone(key)) if protocol::controller_of(&key) == Some(cid) => {
                     return Ok(Offer::Gone)
                 }
@@ -439,13 +477,67 @@ impl RemoteController {
                     others.push(e)
                 }
                 Ok(_) => continue,
+                Err(_) if self.key.is_none() && Instant::now() < ready_by => {
+                    // Silent, or not who it claims to be: the next controller may take the run.
+                    let why = refused.map_or_else(
+                        || format!("no answer within {:.1} s", timeouts.answer),
+                        |r| format!("its answers were refused: {r}"),
+                    );
+                    log::warn!("controller {cid} passed over: {why}");
+                    return Ok(Offer::Gone);
+                }
                 Err(_) => {
+                    let why = refused.map_or_else(String::new, |r| format!(" ({r})"));
                     return Err(Failure::Timeout(format!(
-                        "no plan from controller {cid} after {:.0} s",
-                        timeout.as_secs_f64()
-                    )))
+                        "no plan from controller {cid} after {:.0} s{why}",
+                        timeouts.plan
+                    )));
                 }
             }
+        }
+    }
+
+    /// The message `bytes` carries if it opens under the key agreed with `cid` (agreed now from
+    /// its hello, if not yet); None for what is not for this run (or not whole yet), Err with
+    /// the reason for an answer that claims to be `cid`'s and is not taken.
+    fn open_answer(
+        &mut self,
+        hub: &Hub,
+        ours: &Ephemeral,
+        cid: &str,
+        bytes: &[u8],
+    ) -> Result<Option<Message>, String> {
+        let envelope = match Envelope::decode(bytes) {
+            Ok(e) if e.sealed.run == self.run => e,
+            Err(DecodeError::Version { got, run: Some(r), .. }) if r == self.run => {
+                return Err(format!(
+                    "a message of protocol version {got} (this master speaks {VERSION})"
+                ))
+            }
+            _ => return Ok(None),
+        };
+        if self.key.is_none() {
+            let Some(hello) = envelope.hello.as_ref().filter(|h| h.controller == cid) else {
+                return Ok(None);
+            };
+            let theirs = public_key(&hello.key).map_err(|e| e.to_string())?;
+            let t = transcript(&self.run, cid, &ours.public_bytes(), &theirs);
+            if let Some(trust) = &hub.trust {
+                trust.check(hello, &t)?;
+            }
+            let mut key = ours
+                .agree(&theirs, &t, &self.run, Direction::ToController)
+                .map_err(|e| e.to_string())?;
+            // Kept only if the answer opens under it: a forgery uses up nothing.
+            let opened = key.open(&envelope.sealed).map_err(|e| e.to_string())?;
+            self.key = Some(key);
+            return opened.map(|plain| inner(&plain)).transpose();
+        }
+        let key = self.key.as_mut().expect("agreed");
+        match key.open(&envelope.sealed) {
+            Ok(Some(plain)) => inner(&plain).map(Some),
+            Ok(None) => Ok(None),
+            Err(_) => Ok(None),
         }
     }
 
@@ -454,9 +546,21 @@ impl RemoteController {
         &self.cid
     }
 
-    fn send(&self, m: &Message) -> Result<(), LinkError> {
+    /// Seals `m` under the run's key (a step's message: one fragment).
+    fn seal(&mut self, m: &Message) -> Option<Sealed> {
+        Some(self.key.as_mut()?.seal_one(&m.encode()))
+    }
+
+    fn send(&mut self, m: &Message) -> Result<(), LinkError> {
+        let Some(sealed) = self.seal(m) else {
+            return Ok(()); // no run key: nothing was started
+        };
+        let envelope = Envelope {
+            sealed,
+            hello: None,
+        };
         self.publisher
-            .put(m.encode())
+            .put(envelope.encode())
             .wait()
             .map_err(|e| LinkError::zenoh("publish", e))
     }
@@ -522,30 +626,25 @@ impl ControllerLink for RemoteController {
     }
 
     fn ask(&mut self, k: u64, t: f64, y: f64) -> Result<(), Failure> {
-        // 53 bits: exact as a JSON number in every language.
-        let nonce = rand::random::<u64>() >> 11;
-        match &self.seat {
-            Some(seat) => seat.submit(protocol::Measured {
-                run: self.run.clone(),
-                step: k,
-                nonce,
-                t,
-                y,
-            })?,
-            None => self.send(&Message::Measurement {
-                v: VERSION,
-                run: self.run.clone(),
-                step: k,
-                nonce,
-                t,
-                y,
-            })?,
+        let m = Message::Measurement {
+            v: VERSION,
+            run: self.run.clone(),
+            step: k,
+            t,
+            y,
+        };
+        if self.seat.is_some() {
+            let sealed = self
+                .seal(&m)
+                .ok_or_else(|| Failure::Failed("no run key".into()))?;
+            self.seat.as_ref().expect("on a lane").submit(sealed)?;
+        } else {
+            self.send(&m)?;
         }
         let now = Instant::now();
         self.asked = Some(Asked {
             k,
             t,
-            nonce,
             deadline: now + self.command_timeout,
             hurry: self.seat.as_ref().map(|_| now + LINGER),
         });
@@ -556,14 +655,12 @@ impl ControllerLink for RemoteController {
         let Some(Asked {
             k,
             t,
-            nonce: asked,
             deadline,
             mut hurry,
         }) = self.asked.take()
         else {
             return Err(Failure::Failed("no measurement asked".into()));
         };
-        let mut advisory: Option<(ErrorCode, String)> = None;
         loop {
             let event = match self.next_event(hurry.map_or(deadline, |h| h.min(deadline))) {
                 Some(e) => e,
@@ -575,24 +672,18 @@ impl ControllerLink for RemoteController {
                     continue;
                 }
                 None => {
-                    return Err(match advisory {
-                        Some((code, m)) => Failure::Refused {
-                            code: code.name().into(),
-                            message: format!("the controller stopped the run: {m}"),
-                        },
-                        None => Failure::Timeout(format!(
-                            "no command from the controller within {:.3} s",
-                            self.command_timeout.as_secs_f64()
-                        )),
-                    })
+                    return Err(Failure::Timeout(format!(
+                        "no command from the controller within {:.3} s",
+                        self.command_timeout.as_secs_f64()
+                    )))
                 }
             };
-            let m = match event {
-                Event::Message(bytes) => match Message::decode(&bytes) {
-                    Ok(m) => m,
+            let sealed = match event {
+                Event::Message(bytes) => match Envelope::decode(&bytes) {
+                    Ok(e) => e.sealed,
                     Err(_) => continue,
                 },
-                Event::Decoded(m) => *m,
+                Event::Sealed(s) => s,
                 Event::Gone(key) if protocol::controller_of(&key) == Some(self.cid.as_str()) => {
                     return Err(Failure::ControllerGone(
                         "the controller went away (its liveliness token was dropped)".into(),
@@ -600,22 +691,39 @@ impl ControllerLink for RemoteController {
                 }
                 _ => continue,
             };
+            // What does not open under the run's key is nobody's we know: ignored.
+            let Some(key) = self.key.as_mut() else {
+                continue;
+            };
+            let Ok(Some(plain)) = key.open(&sealed) else {
+                continue;
+            };
+            let m = inner(&plain).map_err(|e| {
+                Failure::Failed(format!("the controller sent a malformed message: {e}"))
+            })?;
             match m {
-                Message::Command { .. } if m.run() == self.run => {
+                Message::Command { .. } => {
                     let command = protocol::Commanded::from_message(m).expect("a command");
-                    if self.take(command, (k, t, asked), reply)? {
+                    if self.take(command, (k, t), reply)? {
                         return Ok(());
                     }
                 }
-                Message::Error {
-                    run, code, message, ..
-                } if run == self.run => {
-                    advisory = Some((code, bounded(&message)));
+                Message::Error { code, message, .. } => {
+                    // Sealed: the controller's own word, which nobody else can forge.
+                    return Err(Failure::Refused {
+                        code: code.name().into(),
+                        message: format!("the controller stopped the run: {}", bounded(&message)),
+                    });
                 }
                 _ => continue,
             }
         }
     }
+}
+
+/// A run's message opened under its key, of this version and run.
+fn inner(plain: &[u8]) -> Result<Message, String> {
+    Message::decode(plain).map_err(|e| e.to_string())
 }
 
 /// No controller took the run within `timeouts.controller`.
@@ -635,35 +743,25 @@ fn no_controller(choice: Option<&str>, ns: &str, busy: usize, timeouts: &Timeout
 }
 
 impl RemoteController {
-    /// Applies `c` into `reply` if it answers the measurement `asked` = (k, t, nonce): true
-    /// then, false for an early or stale command (never applied), a failure for one no honest
-    /// controller sends.
+    /// Applies `c` (opened under the run's key) into `reply` if it answers the measurement of
+    /// step k at t: true then, false for another step's (never applied), a failure for one no
+    /// correct controller sends.
     fn take(
         &mut self,
         c: protocol::Commanded,
-        (k, t, asked): (u64, f64, u64),
+        (k, t): (u64, f64),
         reply: &mut Reply,
     ) -> Result<bool, Failure> {
         let protocol::Commanded {
             step,
-            nonce,
             u,
             active,
             y_hat,
             y_ref,
             ..
         } = c;
-        if step != k || nonce != asked {
-            // Without the nonce it answers nothing we asked: ignored. With it, a
-            // repeat of the last step is harmless, a different one injected.
-            if let Some((s, n, au, aa)) = &self.applied {
-                if *s == step && *n == nonce && (au != &u || aa != &active) {
-                    return Err(Failure::Injection(format!(
-                        "two different commands for step {step}: an injected message (secure the network: docs/protocol.md)"
-                    )));
-                }
-            }
-            return Ok(false); // early or stale: never applied
+        if step != k {
+            return Ok(false); // not the step asked: never applied
         }
         if u.len() != reply.u.len() || active.len() != reply.active.len() {
             return Err(Failure::Injection(format!(
@@ -682,7 +780,6 @@ impl RemoteController {
         reply.active.copy_from_slice(&active);
         reply.y_hat = y_hat;
         reply.y_ref = y_ref;
-        self.applied = Some((k, asked, u, active));
         Ok(true)
     }
 }

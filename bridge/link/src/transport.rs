@@ -126,9 +126,9 @@ pub enum Event {
     Alive(String),
     /// It disappeared: that process or its session is gone.
     Gone(String),
-    /// A message already decoded by whoever took it off the network (a lane, which delivers
-    /// each run's command to that run).
-    Decoded(Box<esaa_wire::Message>),
+    /// A run's sealed message taken off the network by a lane, which delivers each run's
+    /// command to that run.
+    Sealed(esaa_wire::Sealed),
 }
 
 /// A peer session (master or controller) on `net`.

@@ -8,6 +8,7 @@ use esaa_cosim::run::Report;
 use esaa_cosim::scenario::FmuSection;
 use esaa_cosim::Scenario;
 use esaa_fmi::{Causality, Fmu, Instance, Kind};
+use esaa_link::identity::Trust;
 use esaa_link::lane::Lanes;
 use esaa_link::remote::{Hub, RemoteController, Timeouts};
 use esaa_link::transport::{self, Network};
@@ -278,7 +279,8 @@ impl Master {
                     "the master's session listens on no TCP endpoint for its controllers".into(),
                 )
             })?;
-        let hub = Hub::new(&session, &network.namespace)?;
+        // Its own children, reached on loopback only: nothing to check their hellos against.
+        let hub = Hub::new(&session, &network.namespace, None)?;
         let spawned = (0..children.count)
             .map(|i| ChildController::spawn(&network.namespace, children, &endpoint, i))
             .collect::<Result<Vec<_>, _>>()?;
@@ -307,9 +309,16 @@ impl Master {
                 let at = transport::listening(&session).join(" ");
                 log::info!("listening on {at}");
             }
+            let trust = Trust::load(&self.network.security)?;
+            if trust.is_none() {
+                log::warn!(
+                    "no --tls-ca: controllers cannot prove who they are, so whoever sees a run's start could answer it as its controller (docs/protocol.md, \"Threat model\")"
+                );
+            }
             *slot = Some(std::sync::Arc::new(Hub::new(
                 &session,
                 &self.network.namespace,
+                trust,
             )?));
         }
         Ok(slot.as_ref().expect("just opened").clone())

@@ -1,11 +1,12 @@
-//! Answering measurements, from zenoh's own thread: a run's measurement on its own keys or a
-//! lane's batch, each checked, ticked and answered with its command.
+//! Answering measurements, from zenoh's own thread: a run's sealed measurement on its own keys
+//! or in a lane's batch, opened under the run's key, checked, ticked and answered with its
+//! sealed command.
 
 use crate::quiet::{Ignored, Warm};
 use esaa_controller::Controller;
 use esaa_link::transport;
 use esaa_link::LinkError;
-use esaa_wire::{self as protocol, bounded, Batch, ErrorCode, Message, VERSION};
+use esaa_wire::{self as protocol, bounded, Batch, Envelope, ErrorCode, Message, RunKey, Sealed, VERSION};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -20,45 +21,72 @@ pub(crate) struct Stepping {
     pub(crate) last_activity: Instant,
     /// The command message, reused step after step.
     pub(crate) reply: Message,
+    /// The run's key: opens its measurements, seals its answers.
+    pub(crate) key: RunKey,
+    /// The run's communication step, s: a measurement's `t` must be its step's time.
+    pub(crate) dt: f64,
     pub(crate) publisher: Publisher<'static>,
     /// Say when the first command goes out (verbose): the run is then under way.
     pub(crate) announce: bool,
 }
 
-/// Ticks the run for the measurement `(step, nonce, y)` into its command message `st.reply`:
-/// the one path from a measurement to its command, on a run's own keys and on lanes. Err with
-/// a reason: not the step awaited, ignored; without: the tick refused it, and the run's master
-/// has been told.
-pub(crate) fn advance(
-    id: &str,
-    st: &mut Stepping,
-    step: u64,
-    nonce: u64,
-    y: f64,
-) -> Result<(), Option<String>> {
+impl Stepping {
+    /// Seals `m` for the run's master (a step's message: one fragment).
+    pub(crate) fn seal(&mut self, m: &Message) -> Sealed {
+        self.key.seal_one(&m.encode())
+    }
+
+    /// Tells the master why its message cannot be answered (it came under the run's key:
+    /// the master's own, so it is told, not ignored).
+    fn refuse(&mut self, id: &str, step: Option<u64>, message: String) -> Sealed {
+        log::warn!("run {id}: {message}");
+        self.seal(&Message::Error {
+            v: VERSION,
+            run: id.into(),
+            step,
+            code: ErrorCode::Other,
+            message,
+        })
+    }
+}
+
+/// Opens `sealed` under the run's key and ticks it into its command, sealed: the one path from a
+/// measurement to its command, on a run's own keys and on lanes. Ok(None): nothing to answer
+/// (a stop); Err with a reason: not the run's (does not open), ignored.
+pub(crate) fn advance(id: &str, st: &mut Stepping, sealed: &Sealed) -> Result<Option<Sealed>, String> {
+    let plain = match st.key.open(sealed) {
+        Ok(Some(p)) => p,
+        Ok(None) => return Ok(None), // a fragment: no measurement is that long
+        Err(e) => return Err(e.to_string()),
+    };
+    let (step, t, y) = match Message::decode(&plain) {
+        Ok(Message::Measurement { run, step, t, y, .. }) if run == id => (step, t, y),
+        Ok(Message::Stop { .. }) => return Ok(None), // advisory: the token ends the run
+        Ok(other) => {
+            let why = format!("a {} is not a message a master sends", other.kind());
+            return Ok(Some(st.refuse(id, None, why)));
+        }
+        Err(e) => return Ok(Some(st.refuse(id, None, format!("malformed: {e}")))),
+    };
     if step != st.next {
-        return Err(Some(format!(
-            "measurement for step {step}, expected {}",
-            st.next
-        )));
+        let why = format!("measurement for step {step}, expected {}", st.next);
+        return Ok(Some(st.refuse(id, Some(step), why)));
+    }
+    let expected = step as f64 * st.dt;
+    if !(t.is_finite() && (t - expected).abs() <= 0.5 * st.dt) {
+        let why = format!("measurement {step} at t = {t} s, expected {expected} s");
+        return Ok(Some(st.refuse(id, Some(step), why)));
     }
     let c = match st.controller.tick(step, y) {
-        Ok(c) => c,
-        Err(e) => {
-            let error = Message::Error {
-                v: VERSION,
-                run: id.into(),
-                step: Some(step),
-                code: ErrorCode::Other,
-                message: e.to_string(),
-            };
-            let _ = st.publisher.put(error.encode()).wait();
-            return Err(None);
+        Ok(c) if c.u.iter().all(|u| u.is_finite()) && c.y_hat.is_finite() => c,
+        Ok(_) => {
+            let why = format!("the measurement y = {y} drives the forces beyond any finite value");
+            return Ok(Some(st.refuse(id, Some(step), why)));
         }
+        Err(e) => return Ok(Some(st.refuse(id, Some(step), e.to_string()))),
     };
     if let Message::Command {
         step: s,
-        nonce: n,
         u,
         active,
         y_hat,
@@ -67,7 +95,6 @@ pub(crate) fn advance(
     } = &mut st.reply
     {
         *s = step;
-        *n = nonce;
         u.clear();
         u.extend_from_slice(c.u);
         active.clear();
@@ -80,7 +107,8 @@ pub(crate) fn advance(
     if step == 0 && st.announce {
         log::info!("run {id}: stepping");
     }
-    Ok(())
+    let reply = st.reply.encode();
+    Ok(Some(st.key.seal_one(&reply)))
 }
 
 /// Answers the next measurement of `run` (called on zenoh's thread); anything else is ignored.
@@ -97,32 +125,29 @@ pub(crate) fn on_message(
             .unwrap_or_else(|p| p.into_inner())
             .note(|| format!("run {id}: {why}"))
     };
-    let (step, nonce, y) = match Message::decode(bytes) {
-        Ok(Message::Measurement {
-            run: r,
-            step,
-            nonce,
-            y,
-            ..
-        }) if r == id => (step, nonce, y),
-        Ok(Message::Stop { .. }) => return, // advisory: the token ends the run
-        Ok(other) => return ignore(format!("a {} message", other.kind())),
+    let sealed = match Envelope::decode(bytes) {
+        Ok(e) => e.sealed,
         Err(e) => return ignore(e.to_string()),
     };
     let mut st = run.lock().unwrap_or_else(|p| p.into_inner());
-    match advance(id, &mut st, step, nonce, y) {
-        Ok(()) => {
-            if let Err(e) = st.publisher.put(st.reply.encode()).wait() {
+    match advance(id, &mut st, &sealed) {
+        Ok(Some(answer)) => {
+            let bytes = Envelope {
+                sealed: answer,
+                hello: None,
+            }
+            .encode();
+            if let Err(e) = st.publisher.put(bytes).wait() {
                 log::warn!("run {id}: publish failed: {e}");
             }
             // Only answers keep the core awake: ignored messages cost no spinning.
             warm.touch();
         }
-        Err(Some(why)) => {
+        Ok(None) => {}
+        Err(why) => {
             drop(st);
             ignore(why)
         }
-        Err(None) => {}
     }
 }
 
@@ -170,7 +195,7 @@ impl Lanes {
 
 /// Commands of one lane as messages of at most [`protocol::MAX_MESSAGE`] bytes: halved until
 /// they fit (a master decides how many runs share a lane; no item comes near the bound).
-pub(crate) fn commands_within(lane: &str, items: Vec<protocol::Commanded>, out: &mut Vec<Vec<u8>>) {
+pub(crate) fn commands_within(lane: &str, items: Vec<Sealed>, out: &mut Vec<Vec<u8>>) {
     let batch = Batch::Commands {
         v: VERSION,
         lane: lane.into(),
@@ -222,29 +247,10 @@ pub(crate) fn on_lane(
             continue;
         };
         let mut st = run.lock().unwrap_or_else(|p| p.into_inner());
-        match advance(&m.run, &mut st, m.step, m.nonce, m.y) {
-            Ok(()) => {
-                if let Message::Command {
-                    u,
-                    active,
-                    y_hat,
-                    y_ref,
-                    ..
-                } = &st.reply
-                {
-                    answers.push(protocol::Commanded {
-                        run: m.run,
-                        step: m.step,
-                        nonce: m.nonce,
-                        u: u.clone(),
-                        active: active.clone(),
-                        y_hat: *y_hat,
-                        y_ref: *y_ref,
-                    });
-                }
-            }
-            Err(Some(why)) => ignore(format!("run {}: {why}", m.run)),
-            Err(None) => {}
+        match advance(&m.run, &mut st, &m) {
+            Ok(Some(answer)) => answers.push(answer),
+            Ok(None) => {}
+            Err(why) => ignore(format!("run {}: {why}", m.run)),
         }
     }
     if answers.is_empty() {
@@ -266,14 +272,12 @@ mod tests {
 
     #[test]
     fn a_lane_reply_too_large_for_one_message_goes_in_several() {
-        let item = |i: usize| protocol::Commanded {
+        // A command of 200 actuators sealed is about 8 KB.
+        let item = |i: usize| Sealed {
             run: format!("run{i:028}"),
-            step: u64::MAX,
-            nonce: (1 << 53) - 1,
-            u: vec![-1.234_567_890_123_456_7e-300; 200],
-            active: vec![false; 200],
-            y_hat: f64::MIN_POSITIVE,
-            y_ref: -f64::MAX,
+            n: u64::MAX,
+            more: false,
+            sealed: "A".repeat(8000),
         };
         let items: Vec<_> = (0..100).map(item).collect();
         let mut out = Vec::new();

@@ -1,14 +1,16 @@
-//! The controller as a Zenoh service, protocol version 2 (docs/protocol.md): an identity in its
+//! The controller as a Zenoh service, protocol version 3 (docs/protocol.md): an identity in its
 //! liveliness token and start key, many runs at once up to a capacity, each planned by a worker
-//! thread within a time and memory budget, then served on its own keys.
+//! thread on its own thread pool within a time and memory budget, then served on its own keys.
 //!
-//! Every message is untrusted. The service answers only a well-formed `start` sent to its own
-//! start key (ready, or an error naming the run that asked) and the next measurement of a run it
-//! serves (a command, published from the subscriber's own thread as fast as a raw ping-pong).
-//! Anything else is counted and ignored, logged at most once a second in bounded form: garbage,
-//! other versions, other runs' traffic, out-of-order or repeated measurements, a second start of
-//! an active run. A run ends when its master's liveliness token goes away, when it falls silent
-//! for the idle timeout, or after its last step; `stop` alone never ends one early.
+//! Every message is untrusted. The service answers every `start` on its own start key whose
+//! master holds the run's token, once and at once (sealed under the run's key agreed from the
+//! start: `accepted`, then `ready`, or an error naming the field or the cause), and the next
+//! measurement of a run it serves that opens under the run's key (a command, published from the
+//! subscriber's own thread as fast as a raw ping-pong). Anything else is counted and ignored,
+//! logged at most once a second in bounded form: garbage, other versions, other runs' traffic, a
+//! second start of an active run, starts whose master holds no token. A run ends when its
+//! master's liveliness token goes away, when it falls silent for the idle timeout, or after its
+//! last step; `stop` alone never ends one early.
 
 mod answer;
 mod quiet;
@@ -17,9 +19,14 @@ use answer::{bounded_subscriber, on_lane, on_message, Lanes, Stepping};
 use esaa_controller::Budget;
 use esaa_cosim::run::{peak_rss_mib, plan_run_within, Planned};
 use esaa_cosim::Scenario;
+use esaa_link::identity::Identity;
 use esaa_link::transport::{self, Event, Network};
 use esaa_link::LinkError;
-use esaa_wire::{self as protocol, check_id, DecodeError, ErrorCode, Message, PlantInfo, VERSION};
+use esaa_wire::seal::{public_key, transcript};
+use esaa_wire::{
+    self as protocol, check_id, DecodeError, Direction, Envelope, Ephemeral, ErrorCode, Hello,
+    Message, PlantInfo, RunKey, VERSION,
+};
 use quiet::{Ignored, Warm};
 use std::collections::{HashMap, HashSet};
 use std::sync::mpsc::{self, RecvTimeoutError};
@@ -84,6 +91,32 @@ struct Served {
     _subscriber: Option<Subscriber<()>>,
 }
 
+/// How long a start waits for its master's token to reach this controller (it is declared
+/// before the start is sent, but may travel another path); then it is dropped unanswered.
+const TOKEN_WAIT: Duration = Duration::from_secs(5);
+
+/// Refusals (errors answering starts) sent per second at most; beyond, starts are ignored.
+const REFUSALS_PER_S: u32 = 50;
+
+/// A start taken off the start key: the run, its master's public key, and what to do.
+struct Start {
+    run: String,
+    master_key: [u8; 32],
+    what: Asked,
+    since: Instant,
+}
+
+/// What a start asks for.
+enum Asked {
+    Plan {
+        plant: PlantInfo,
+        scenario: Box<Scenario>,
+        lane: Option<String>,
+    },
+    /// Not a valid start; answered with this.
+    Refuse(ErrorCode, String),
+}
+
 /// What the main loop waits for.
 enum Work {
     Net(Event),
@@ -93,6 +126,7 @@ enum Work {
         run: String,
         name: String,
         steps: u64,
+        dt: f64,
         lane: Option<String>,
         result: Box<Result<Planned, (ErrorCode, String)>>,
     },
@@ -133,7 +167,12 @@ struct Service<'a> {
     cid: String,
     opts: &'a ServiceOptions,
     tx: mpsc::Sender<Work>,
-    planning: HashSet<String>,
+    /// The certificate that signs this controller's hellos, if it holds one.
+    identity: Option<Identity>,
+    /// Starts waiting for their master's token, oldest first (bounded).
+    waiting: Vec<Start>,
+    /// Runs being planned, with their keys.
+    planning: HashMap<String, RunKey>,
     /// Runs whose master went away while they were being planned.
     abandoned: HashSet<String>,
     /// Runs whose master's token is alive: a plan is served only to a master that is there.
@@ -144,11 +183,30 @@ struct Service<'a> {
     warm: Arc<Warm>,
     ended: u64,
     last_refusal: Option<Instant>,
+    /// Refusals sent in the current second: (its start, count).
+    refusals: (Instant, u32),
 }
 
 impl Service<'_> {
-    fn reply_error(&self, run: &str, code: ErrorCode, message: String) {
-        // Busy answers repeat while masters wait for a free slot: verbose only.
+    /// Publishes `m` sealed under `key` on the run's key to its master; `hello` introduces
+    /// this controller in its first message.
+    fn send(&self, run: &str, key: &mut RunKey, hello: Option<Hello>, m: &Message) {
+        let mut hello = hello;
+        for sealed in key.seal(&m.encode()) {
+            let bytes = Envelope {
+                sealed,
+                hello: hello.take(),
+            }
+            .encode();
+            if let Err(e) = self.session.put(protocol::to_master(&self.ns, run), bytes).wait() {
+                log::warn!("run {run}: publish failed: {e}");
+                return;
+            }
+        }
+    }
+
+    /// Refuses `run` with `code`: sealed, logged (busy only verbosely: masters retry it).
+    fn reply_error(&self, run: &str, key: &mut RunKey, hello: Option<Hello>, code: ErrorCode, message: String) {
         if code == ErrorCode::Busy {
             log::info!("run {run}: {message}");
         } else {
@@ -161,13 +219,7 @@ impl Service<'_> {
             code,
             message,
         };
-        if let Err(e) = self
-            .session
-            .put(protocol::to_master(&self.ns, run), m.encode())
-            .wait()
-        {
-            log::warn!("publish failed: {e}");
-        }
+        self.send(run, key, hello, &m);
     }
 
     fn ignore(&self, why: impl FnOnce() -> String) {
@@ -178,14 +230,15 @@ impl Service<'_> {
     }
 
     fn on_start(&mut self, bytes: &[u8]) {
-        let (run, plant, scenario, lane) = match Message::decode(bytes) {
+        let (run, key, what) = match Message::decode(bytes) {
             Ok(Message::Start {
                 run,
+                key,
                 plant,
                 scenario,
                 lane,
                 ..
-            }) => (run, plant, scenario, lane),
+            }) => (run, key, Asked::Plan { plant, scenario, lane }),
             Ok(other) => return self.ignore(|| format!("a {} on the start key", other.kind())),
             Err(DecodeError::Version {
                 got,
@@ -194,25 +247,115 @@ impl Service<'_> {
             }) if k == "start" => {
                 return self.refuse_version(&run, got, false);
             }
-            Err(e) => return self.ignore(|| e.to_string()),
+            Err(e) => match protocol::start_problem(bytes) {
+                Some((run, key, why)) => (
+                    run,
+                    key,
+                    Asked::Refuse(ErrorCode::BadScenario, format!("not a valid start: {why}")),
+                ),
+                None => return self.ignore(|| e.to_string()),
+            },
         };
-        if self.planning.contains(&run) || self.serving.contains_key(&run) {
+        let Ok(master_key) = public_key(&key) else {
+            // Nothing to seal an answer with.
+            return self.ignore(|| format!("run {run}: a start without a valid key"));
+        };
+        if self.planning.contains_key(&run) || self.serving.contains_key(&run) {
             return self.ignore(|| format!("a second start of active run {run}"));
         }
-        if self.planning.len() + self.serving.len() >= self.opts.capacity {
-            return self.reply_error(
-                &run,
-                ErrorCode::Busy,
-                format!(
-                    "busy: controller {} serves {} runs, its capacity",
-                    self.cid, self.opts.capacity
-                ),
-            );
+        let start = Start {
+            run,
+            master_key,
+            what,
+            since: Instant::now(),
+        };
+        if self.masters.contains(&start.run) {
+            self.answer(start);
+        } else {
+            // Its token may still be on its way; beyond the bound the oldest goes.
+            self.waiting.retain(|w| w.run != start.run);
+            if self.waiting.len() >= self.opts.capacity.max(16) * 4 {
+                let old = self.waiting.remove(0);
+                self.ignore(|| format!("run {}: its master holds no token", old.run));
+            }
+            self.waiting.push(start);
         }
-        if let Err(e) = check_start(&plant, &scenario) {
-            return self.reply_error(&run, ErrorCode::BadScenario, format!("scenario {e}"));
+    }
+
+    /// Whether a refusal may go out now (at most [`REFUSALS_PER_S`] a second).
+    fn may_refuse(&mut self) -> bool {
+        let (since, count) = &mut self.refusals;
+        if since.elapsed() >= Duration::from_secs(1) {
+            *since = Instant::now();
+            *count = 0;
         }
-        self.planning.insert(run.clone());
+        *count += 1;
+        *count <= REFUSALS_PER_S
+    }
+
+    /// Answers a start whose master holds the run's token: the key agreed and this controller
+    /// introduced in the first message, then a refusal, or `accepted` and the plan begun.
+    fn answer(&mut self, start: Start) {
+        let Start {
+            run,
+            master_key,
+            what,
+            ..
+        } = start;
+        let refusal = match &what {
+            Asked::Refuse(code, message) => Some((*code, message.clone())),
+            Asked::Plan { .. } if self.planning.len() + self.serving.len() >= self.opts.capacity => {
+                Some((
+                    ErrorCode::Busy,
+                    format!(
+                        "busy: controller {} serves {} runs, its capacity",
+                        self.cid, self.opts.capacity
+                    ),
+                ))
+            }
+            Asked::Plan {
+                plant, scenario, ..
+            } => check_start(plant, scenario)
+                .err()
+                .map(|e| (ErrorCode::BadScenario, format!("scenario {e}"))),
+        };
+        if refusal.is_some() && !self.may_refuse() {
+            return self.ignore(|| format!("run {run}: refused within the second's quota"));
+        }
+        let ours = Ephemeral::new();
+        let t = transcript(&run, &self.cid, &master_key, &ours.public_bytes());
+        let Ok(mut key) = ours.agree(&master_key, &t, &run, Direction::ToMaster) else {
+            return self.ignore(|| format!("run {run}: a start with a low-order key"));
+        };
+        let (cert, sig) = match &self.identity {
+            Some(id) => {
+                let (c, s) = id.sign(&t);
+                (Some(c), Some(s))
+            }
+            None => (None, None),
+        };
+        let hello = Some(Hello {
+            controller: self.cid.clone(),
+            key: ours.public(),
+            cert,
+            sig,
+        });
+        if let Some((code, message)) = refusal {
+            return self.reply_error(&run, &mut key, hello, code, message);
+        }
+        let Asked::Plan {
+            plant,
+            scenario,
+            lane,
+        } = what
+        else {
+            unreachable!("refused above")
+        };
+        let accepted = Message::Accepted {
+            v: VERSION,
+            run: run.clone(),
+        };
+        self.send(&run, &mut key, hello, &accepted);
         let (tx, budget) = (self.tx.clone(), self.opts.plan_budget);
         let name = scenario.name.clone();
         let spawned = std::thread::Builder::new()
@@ -222,32 +365,54 @@ impl Service<'_> {
                 move || {
                     esaa_cosim::sched::lower_priority();
                     let budget = Budget::ending_in(budget);
-                    let result = plan_run_within(&scenario, plant.steps, budget).map_err(|e| {
-                        let code = match e {
-                            esaa_controller::PlanError::Budget(_)
-                            | esaa_controller::PlanError::Forecast { .. } => ErrorCode::Budget,
-                            _ => ErrorCode::CannotPlan,
-                        };
-                        (code, format!("cannot plan: {e}"))
-                    });
+                    let result = plan_alone(|| plan_run_within(&scenario, plant.steps, budget))
+                        .map_err(|e| {
+                            let code = match e {
+                                esaa_controller::PlanError::Budget(_)
+                                | esaa_controller::PlanError::Forecast { .. } => ErrorCode::Budget,
+                                _ => ErrorCode::CannotPlan,
+                            };
+                            (code, format!("cannot plan: {e}"))
+                        });
                     let _ = tx.send(Work::Planned {
                         run,
                         name: scenario.name.clone(),
                         steps: plant.steps,
+                        dt: scenario.dt,
                         lane,
                         result: Box::new(result),
                     });
                 }
             });
-        if let Err(e) = spawned {
-            self.planning.remove(&run);
-            self.reply_error(
+        match spawned {
+            Err(e) => self.reply_error(
                 &run,
-                ErrorCode::Other,
-                format!("cannot start a planner: {e}"),
-            );
-        } else {
-            log::info!("run {run} ({name}): planning");
+                &mut key,
+                None,
+                ErrorCode::Busy,
+                format!("busy: cannot start a planner: {e}"),
+            ),
+            Ok(_) => {
+                log::info!("run {run} ({name}): planning");
+                self.planning.insert(run, key);
+            }
+        }
+    }
+
+    /// Starts whose master's token has come are answered; those waiting too long dropped.
+    fn on_tokens(&mut self) {
+        let mut i = 0;
+        while i < self.waiting.len() {
+            let w = &self.waiting[i];
+            if self.masters.contains(&w.run) {
+                let start = self.waiting.remove(i);
+                self.answer(start);
+            } else if w.since.elapsed() > TOKEN_WAIT {
+                let start = self.waiting.remove(i);
+                self.ignore(|| format!("run {}: its master holds no token", start.run));
+            } else {
+                i += 1;
+            }
         }
     }
 
@@ -264,30 +429,27 @@ impl Service<'_> {
             "this controller speaks protocol version {VERSION}, the master version {got}: upgrade the master (docs/protocol.md)"
         );
         log::warn!("run {run}: {message}");
-        let m = Message::Error {
-            v: VERSION,
-            run: run.into(),
-            step: None,
-            code: ErrorCode::Version,
-            message,
-        };
         let key = if old_keys {
             protocol::v1::to_master(&self.ns)
         } else {
             protocol::to_master(&self.ns, run)
         };
-        let _ = self.session.put(key, m.encode()).wait();
+        // In the master's own version, which is the form it reads.
+        let m = protocol::version_refusal(got, run, &message);
+        let _ = self.session.put(key, m).wait();
     }
 
     fn on_planned(
         &mut self,
         run: String,
         name: String,
-        steps: u64,
+        (steps, dt): (u64, f64),
         lane: Option<String>,
         result: Result<Planned, (ErrorCode, String)>,
     ) -> Result<(), LinkError> {
-        self.planning.remove(&run);
+        let Some(mut key) = self.planning.remove(&run) else {
+            return Ok(());
+        };
         if self.abandoned.remove(&run) || !self.masters.contains(&run) {
             self.ended += 1;
             self.ignore(|| format!("run {run}: no master holds its token; plan dropped"));
@@ -297,7 +459,7 @@ impl Service<'_> {
             Ok(p) => p,
             Err((code, message)) => {
                 self.ended += 1;
-                self.reply_error(&run, code, message);
+                self.reply_error(&run, &mut key, None, code, message);
                 return Ok(());
             }
         };
@@ -317,16 +479,19 @@ impl Service<'_> {
                 plan.kstar
             );
         }
+        // The plan first (in fragments if it is long), then the run's key goes to its stepping.
+        self.send(&run, &mut key, None, &ready);
         let stepping = Arc::new(Mutex::new(Stepping {
             controller: planned.controller,
             next: 0,
             steps,
             last_activity: Instant::now(),
+            key,
+            dt,
             reply: Message::Command {
                 v: VERSION,
                 run: run.clone(),
                 step: 0,
-                nonce: 0,
                 u: Vec::new(),
                 active: Vec::new(),
                 y_hat: 0.0,
@@ -349,12 +514,6 @@ impl Service<'_> {
             }
             None => Some(self.own_keys(&run, &stepping)?),
         };
-        let st = stepping.lock().unwrap_or_else(|p| p.into_inner());
-        let sent = st.publisher.put(ready.encode()).wait();
-        drop(st);
-        if let Err(e) = sent {
-            log::warn!("run {run}: publish failed: {e}");
-        }
         self.serving.insert(
             run,
             Served {
@@ -413,7 +572,7 @@ impl Service<'_> {
             return;
         };
         self.masters.remove(&run);
-        if self.planning.contains(&run) {
+        if self.planning.contains_key(&run) {
             self.abandoned.insert(run);
         } else {
             self.end(&run, None);
@@ -450,11 +609,6 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
             opts.capacity
         )));
     }
-    // Plans solve their candidates on rayon's pool: its threads get the planners' low priority
-    // too. (Already built, e.g. by an embedding program: then its own.)
-    let _ = rayon::ThreadPoolBuilder::new()
-        .start_handler(|_| esaa_cosim::sched::lower_priority())
-        .build_global();
     let session = transport::open(net)?;
     let ns = net.namespace.clone();
     let cid = match &opts.name {
@@ -503,13 +657,19 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
         // A listener on port 0 is reached through the port read back here.
         log::info!(target: LISTENING, "listening on {}", transport::listening(&session).join(" "));
     }
+    let identity = Identity::load(&net.security)?;
+    if identity.is_none() {
+        log::info!("no certificate: this controller's hellos are unsigned");
+    }
     let mut svc = Service {
         session,
         ns,
         cid,
         opts,
         tx,
-        planning: HashSet::new(),
+        identity,
+        waiting: Vec::new(),
+        planning: HashMap::new(),
         abandoned: HashSet::new(),
         masters: HashSet::new(),
         serving: HashMap::new(),
@@ -518,6 +678,7 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
         warm,
         ended: 0,
         last_refusal: None,
+        refusals: (Instant::now(), 0),
     };
     svc.run(&rx)
 }
@@ -565,6 +726,7 @@ impl Service<'_> {
             }
             // A steady stream of starts must not keep silent runs alive.
             self.idle_runs();
+            self.on_tokens();
         }
     }
 
@@ -572,11 +734,12 @@ impl Service<'_> {
         match work {
             Work::Net(Event::Message(bytes)) => self.on_start(&bytes),
             Work::Net(Event::Gone(key)) => self.on_gone(&key),
-            Work::Net(Event::Decoded(_)) => {} // no lane delivers here
+            Work::Net(Event::Sealed(_)) => {} // no lane delivers here
             Work::Net(Event::Alive(key)) => {
                 // Bounded by what the network holds; ids are checked.
                 if let Some(run) = protocol::run_of(&key) {
                     self.masters.insert(run.to_owned());
+                    self.on_tokens();
                 }
             }
             Work::OldStart(bytes) => {
@@ -597,11 +760,28 @@ impl Service<'_> {
                 run,
                 name,
                 steps,
+                dt,
                 lane,
                 result,
-            } => self.on_planned(run, name, steps, lane, *result)?,
+            } => self.on_planned(run, name, (steps, dt), lane, *result)?,
         }
         Ok(())
+    }
+}
+
+/// Runs `plan` on a thread pool of its own: a heavy plan keeps its helpers busy for minutes, and
+/// on one shared pool a light plan's work would queue behind them (an n = 10 plan of 0.18 s was
+/// refused after 138 s beside a 200-actuator one). Each plan's threads then share the cores with
+/// every other plan's, at the planners' low priority.
+fn plan_alone<T: Send>(plan: impl FnOnce() -> T + Send) -> T {
+    match rayon::ThreadPoolBuilder::new()
+        .num_threads(esaa_cosim::sched::cpus())
+        .start_handler(|_| esaa_cosim::sched::lower_priority())
+        .build()
+    {
+        Ok(pool) => pool.install(plan),
+        // No threads to be had: the plan runs on this one.
+        Err(_) => plan(),
     }
 }
 

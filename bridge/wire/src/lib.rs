@@ -181,6 +181,8 @@ pub enum Message {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         lane: Option<String>,
     },
+    /// Controller -> master, at once: the start is taken and being planned; `ready` follows.
+    Accepted { v: u32, run: String },
     /// Controller -> master: planned and ready for step 0.
     Ready {
         v: u32,
@@ -282,6 +284,7 @@ impl Message {
     pub fn run(&self) -> &str {
         match self {
             Message::Start { run, .. }
+            | Message::Accepted { run, .. }
             | Message::Ready { run, .. }
             | Message::Measurement { run, .. }
             | Message::Command { run, .. }
@@ -294,6 +297,7 @@ impl Message {
     pub fn kind(&self) -> &'static str {
         match self {
             Message::Start { .. } => "start",
+            Message::Accepted { .. } => "accepted",
             Message::Ready { .. } => "ready",
             Message::Measurement { .. } => "measurement",
             Message::Command { .. } => "command",
@@ -305,6 +309,7 @@ impl Message {
     pub fn version(&self) -> u32 {
         match self {
             Message::Start { v, .. }
+            | Message::Accepted { v, .. }
             | Message::Ready { v, .. }
             | Message::Measurement { v, .. }
             | Message::Command { v, .. }
@@ -628,6 +633,54 @@ impl Envelope {
             hello: w.hello,
         })
     }
+}
+
+/// What is wrong with a `start` of this version that names its run and key but does not
+/// decode: (run, key, the field and why, bounded), so that it is answered `bad_scenario` rather
+/// than left unanswered. None for anything else (not a start, no run or key to answer).
+pub fn start_problem(bytes: &[u8]) -> Option<(String, String, String)> {
+    #[derive(Deserialize)]
+    struct Named {
+        #[serde(rename = "type")]
+        kind: String,
+        v: u32,
+        run: String,
+        key: String,
+    }
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)] // read only for its errors
+    struct Fields {
+        #[serde(rename = "type")]
+        kind: String,
+        v: u32,
+        run: String,
+        key: String,
+        plant: PlantInfo,
+        scenario: Box<Scenario>,
+        #[serde(default)]
+        lane: Option<String>,
+    }
+    if bytes.len() > MAX_MESSAGE {
+        return None;
+    }
+    let named: Named = serde_json::from_slice(bytes).ok()?;
+    if named.kind != "start" || named.v != VERSION || check_id(&named.run).is_err() {
+        return None;
+    }
+    let why = match serde_path_to_error::deserialize::<_, Fields>(
+        &mut serde_json::Deserializer::from_slice(bytes),
+    ) {
+        Ok(f) => match f.lane.as_deref().map(check_id) {
+            Some(Err(e)) => format!("lane: {e}"),
+            _ => return None,
+        },
+        Err(e) => {
+            let path = e.path().to_string();
+            format!("{}: {}", cut(&path), cut(&e.into_inner().to_string()))
+        }
+    };
+    Some((named.run, named.key, why))
 }
 
 /// The refusal of a start of protocol version `got`, in that version's own form (so that its

@@ -5,7 +5,11 @@
 pub use super::{esaa, poll, port, root, wait_for, Logged, Reap, PATIENCE};
 pub use esaa_cosim::scenario::paper_case;
 pub use esaa_link::transport::{self, Event, Network};
-pub use esaa_wire::{self as protocol, Batch, Message, PlantInfo, VERSION};
+pub use esaa_wire::seal::{public_key, transcript};
+pub use esaa_wire::{
+    self as protocol, Batch, Direction, Envelope, Ephemeral, Hello, Message, PlantInfo, RunKey,
+    Sealed, VERSION,
+};
 pub use std::path::{Path, PathBuf};
 pub use std::process::{Child, Command, Output, Stdio};
 pub use std::sync::mpsc;
@@ -233,6 +237,34 @@ pub struct Raw {
     pub tx: mpsc::Sender<Event>,
     pub subs: Vec<zenoh::pubsub::Subscriber<()>>,
     pub tokens: Vec<zenoh::liveliness::LivelinessToken>,
+    /// The runs it started as a master, with their keys.
+    pub runs: std::sync::Mutex<std::collections::HashMap<String, RawRun>>,
+}
+
+/// A run a [`Raw`] started: its key for the offer and, once agreed, the run key.
+pub struct RawRun {
+    pub ours: Ephemeral,
+    pub cid: String,
+    pub key: Option<RunKey>,
+}
+
+/// An envelope sealed under a key nobody holds, with counter `n`: what an attacker without the
+/// run's key can send at best.
+pub fn forged(run: &str, n: u64, m: &Message) -> Vec<u8> {
+    let mut sealed = stranger_key(run).seal_one(&m.encode());
+    sealed.n = n;
+    Envelope {
+        sealed,
+        hello: None,
+    }
+    .encode()
+}
+
+/// A run key agreed with a stranger's public key: valid crypto, nobody's run.
+pub fn stranger_key(run: &str) -> RunKey {
+    let (a, b) = (Ephemeral::new(), Ephemeral::new());
+    a.agree(&b.public_bytes(), b"stranger", run, Direction::ToMaster)
+        .unwrap()
 }
 
 impl Raw {
@@ -249,6 +281,7 @@ impl Raw {
             tx,
             subs: Vec::new(),
             tokens: Vec::new(),
+            runs: Default::default(),
         }
     }
 
@@ -277,14 +310,16 @@ impl Raw {
         self.session.put(key, bytes).wait().unwrap();
     }
 
-    /// The next decodable message within `timeout`, or `None`.
+    /// The next message within `timeout` that it can read: one of its own runs', opened under
+    /// the run's key (agreed from the controller's hello), or one sent in the clear (a start, a
+    /// version refusal of this version); `None` if none came.
     pub fn next(&self, timeout: Duration) -> Option<Message> {
         let deadline = Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
             match self.events.recv_timeout(left) {
                 Ok(Event::Message(bytes)) => {
-                    if let Ok(m) = Message::decode(&bytes) {
+                    if let Some(m) = self.read(&bytes) {
                         return Some(m);
                     }
                 }
@@ -294,20 +329,80 @@ impl Raw {
         }
     }
 
+    /// What `bytes` says, if this side can read it.
+    pub fn read(&self, bytes: &[u8]) -> Option<Message> {
+        let Ok(envelope) = Envelope::decode(bytes) else {
+            return Message::decode(bytes).ok();
+        };
+        self.open(&envelope.sealed, envelope.hello.as_ref())
+    }
+
+    /// Opens a sealed message of one of its runs (agreeing the key from `hello` first).
+    pub fn open(&self, sealed: &Sealed, hello: Option<&Hello>) -> Option<Message> {
+        let mut runs = self.runs.lock().unwrap();
+        let r = runs.get_mut(&sealed.run)?;
+        if r.key.is_none() {
+            let hello = hello.filter(|h| h.controller == r.cid)?;
+            let theirs = public_key(&hello.key).ok()?;
+            let t = transcript(&sealed.run, &r.cid, &r.ours.public_bytes(), &theirs);
+            r.key = Some(
+                r.ours
+                    .agree(&theirs, &t, &sealed.run, Direction::ToController)
+                    .ok()?,
+            );
+        }
+        let plain = r.key.as_mut()?.open(sealed).ok()??;
+        Message::decode(&plain).ok()
+    }
+
+    /// `m` sealed under the key of its run, one of this side's.
+    pub fn seal(&self, m: &Message) -> Sealed {
+        let mut runs = self.runs.lock().unwrap();
+        let key = runs.get_mut(m.run()).and_then(|r| r.key.as_mut());
+        key.expect("a run of this side's, started").seal_one(&m.encode())
+    }
+
     /// Starts `run` of `s` on controller `cid` as a master would (holding the run's token) and
     /// returns the answer.
     pub fn start(&mut self, cid: &str, run: &str, s: &esaa_cosim::Scenario) -> Message {
         self.start_on(cid, run, s, None)
     }
 
-    /// [`Raw::start`], the run on `lane` when given.
-    pub fn start_on(
-        &mut self,
+    /// The start of `run` of `s` as a master sends it, its key remembered for the answer.
+    pub fn start_message(
+        &self,
         cid: &str,
         run: &str,
         s: &esaa_cosim::Scenario,
         lane: Option<&str>,
     ) -> Message {
+        let ours = Ephemeral::new();
+        let key = ours.public();
+        self.runs.lock().unwrap().insert(
+            run.into(),
+            RawRun {
+                ours,
+                cid: cid.into(),
+                key: None,
+            },
+        );
+        Message::Start {
+            v: VERSION,
+            run: run.into(),
+            key,
+            plant: PlantInfo {
+                actuators: s.plant.actuators,
+                dt: s.dt,
+                steps: s.steps(),
+                model: "raw".into(),
+            },
+            scenario: Box::new(s.clone()),
+            lane: lane.map(str::to_owned),
+        }
+    }
+
+    /// Holds `run`'s master token and listens to its answers.
+    pub fn hold(&mut self, run: &str) {
         let token = self
             .session
             .liveliness()
@@ -316,40 +411,73 @@ impl Raw {
             .unwrap();
         self.tokens.push(token);
         self.listen(&protocol::to_master("default", run));
-        let plant = PlantInfo {
-            actuators: s.plant.actuators,
-            dt: s.dt,
-            steps: s.steps(),
-            model: "raw".into(),
-        };
-        self.put(
-            &protocol::controller_start("default", cid),
-            Message::Start {
-                v: VERSION,
-                run: run.into(),
-                plant,
-                scenario: Box::new(s.clone()),
-                lane: lane.map(str::to_owned),
+    }
+
+    /// [`Raw::start`], the run on `lane` when given: the answer after `accepted`.
+    pub fn start_on(
+        &mut self,
+        cid: &str,
+        run: &str,
+        s: &esaa_cosim::Scenario,
+        lane: Option<&str>,
+    ) -> Message {
+        self.hold(run);
+        let start = self.start_message(cid, run, s, lane);
+        self.put(&protocol::controller_start("default", cid), start.encode());
+        loop {
+            match self.next(Duration::from_secs(60)) {
+                Some(Message::Accepted { .. }) => continue,
+                Some(m) => return m,
+                None => panic!("no answer to the start of {run}"),
             }
-            .encode(),
-        );
-        self.next(Duration::from_secs(60))
-            .expect("an answer to the start")
+        }
     }
 
     pub fn measure(&self, run: &str, step: u64) {
+        let m = Message::Measurement {
+            v: VERSION,
+            run: run.into(),
+            step,
+            t: step as f64 * 1e-3,
+            y: 0.0,
+        };
+        let sealed = self.seal(&m);
         self.put(
             &protocol::to_controller("default", run),
-            Message::Measurement {
-                v: VERSION,
-                run: run.into(),
-                step,
-                nonce: step,
-                t: step as f64 * 1e-3,
-                y: 0.0,
+            Envelope {
+                sealed,
+                hello: None,
             }
             .encode(),
         );
+    }
+
+    /// A lane's measurements: (run, step) each, sealed under each run's key (a run not of this
+    /// side's under a stranger's).
+    pub fn measurements(&self, lane: &str, items: &[(&str, u64)]) -> Vec<u8> {
+        let items = items
+            .iter()
+            .map(|&(run, step)| {
+                let m = Message::Measurement {
+                    v: VERSION,
+                    run: run.into(),
+                    step,
+                    t: step as f64 * 1e-3,
+                    y: 0.0,
+                };
+                if self.runs.lock().unwrap().contains_key(run) {
+                    self.seal(&m)
+                } else {
+                    stranger_key(run).seal_one(&m.encode())
+                }
+            })
+            .collect();
+        Batch::Measurements {
+            v: VERSION,
+            lane: lane.into(),
+            items,
+        }
+        .encode()
     }
 
     /// Eve on a thread of her own: `forge` (which waits for what it answers) is called until
@@ -383,29 +511,6 @@ impl Attack {
     }
 }
 
-/// A lane's measurements: (run, step) each, the nonce 1000 step + the run's last letter.
-pub fn measurements(lane: &str, items: &[(&str, u64)]) -> Vec<u8> {
-    Batch::Measurements {
-        v: VERSION,
-        lane: lane.into(),
-        items: items
-            .iter()
-            .map(|&(run, step)| protocol::Measured {
-                run: run.into(),
-                step,
-                nonce: nonce(run, step),
-                t: step as f64 * 1e-3,
-                y: 0.0,
-            })
-            .collect(),
-    }
-    .encode()
-}
-
-pub fn nonce(run: &str, step: u64) -> u64 {
-    1000 * step + u64::from(*run.as_bytes().last().unwrap())
-}
-
 /// What came back, in order, until (and with) the first reply that answers `run`'s `step`:
 /// (key kind, run, step) of every command, in a lane's message or its own.
 pub fn replies_until(raw: &Raw, run: &str, step: u64) -> Vec<(String, u64)> {
@@ -416,25 +521,21 @@ pub fn replies_until(raw: &Raw, run: &str, step: u64) -> Vec<(String, u64)> {
         let Ok(Event::Message(bytes)) = raw.events.recv_timeout(left) else {
             panic!("no reply for {run} step {step}; seen {seen:?}");
         };
-        let got: Vec<(String, u64, u64)> = match (Batch::decode(&bytes), Message::decode(&bytes)) {
-            (Ok(Batch::Commands { items, .. }), _) => items
-                .into_iter()
-                .map(|c| (format!("lane:{}", c.run), c.step, c.nonce))
+        let got: Vec<(String, u64)> = match Batch::decode(&bytes) {
+            Ok(Batch::Commands { items, .. }) => items
+                .iter()
+                .filter_map(|s| match raw.open(s, None) {
+                    Some(Message::Command { run, step, .. }) => Some((format!("lane:{run}"), step)),
+                    _ => None,
+                })
                 .collect(),
-            (
-                _,
-                Ok(Message::Command {
-                    run, step, nonce, ..
-                }),
-            ) => vec![(format!("own:{run}"), step, nonce)],
-            _ => continue,
+            _ => match raw.read(&bytes) {
+                Some(Message::Command { run, step, .. }) => vec![(format!("own:{run}"), step)],
+                _ => continue,
+            },
         };
-        for (who, st, n) in got {
-            let r = who.split_once(':').unwrap().1.to_owned();
-            if who.starts_with("lane:") {
-                assert_eq!(n, nonce(&r, st), "the nonce echoed");
-            }
-            let done = r == run && st == step;
+        for (who, st) in got {
+            let done = who.split_once(':').unwrap().1 == run && st == step;
             seen.push((who, st));
             if done {
                 return seen;
@@ -483,30 +584,115 @@ pub fn hand_written_controller(
     (endpoint, handle)
 }
 
-/// A fake controller: `answer` for each message it gets.
-pub fn fake_controller(
-    answer: fn(Message) -> Option<Vec<u8>>,
+/// The controller's end of a run as a hand-written controller plays it: the key agreed from the
+/// start, and its hello on the first message.
+pub struct Answering {
+    pub key: RunKey,
+    pub hello: Option<Hello>,
+}
+
+impl Answering {
+    /// Takes the start `m` as controller `cid` (None for anything but a start with a key).
+    pub fn accept(cid: &str, m: &Message) -> Option<Self> {
+        let Message::Start { run, key, .. } = m else {
+            return None;
+        };
+        let theirs = public_key(key).ok()?;
+        let ours = Ephemeral::new();
+        let t = transcript(run, cid, &theirs, &ours.public_bytes());
+        Some(Self {
+            key: ours.agree(&theirs, &t, run, Direction::ToMaster).ok()?,
+            hello: Some(Hello {
+                controller: cid.into(),
+                key: ours.public(),
+                cert: None,
+                sig: None,
+            }),
+        })
+    }
+
+    /// `m` sealed for the master: the envelopes to publish (several for a long message).
+    pub fn envelopes(&mut self, m: &Message) -> Vec<Vec<u8>> {
+        self.key
+            .seal(&m.encode())
+            .into_iter()
+            .map(|sealed| {
+                Envelope {
+                    sealed,
+                    hello: self.hello.take(),
+                }
+                .encode()
+            })
+            .collect()
+    }
+
+    /// The master's message in `bytes`, if it opens under the run's key.
+    pub fn open(&mut self, bytes: &[u8]) -> Option<Message> {
+        let e = Envelope::decode(bytes).ok()?;
+        Message::decode(&self.key.open(&e.sealed).ok()??).ok()
+    }
+}
+
+/// What a fake controller sends: a message sealed under the run's key, or raw bytes.
+pub enum Reply {
+    Sealed(Message),
+    Raw(Vec<u8>),
+}
+
+/// A hand-written controller `name` playing the protocol's crypto correctly: `answer` for
+/// each message of a run it gets (the start, then what opens under the run's key), until
+/// 15 s of silence.
+pub fn answering_controller(
+    name: &'static str,
+    answer: impl Fn(Message) -> Vec<Reply> + Send + 'static,
 ) -> (String, std::thread::JoinHandle<()>) {
-    hand_written_controller("fake", move |session, rx| {
+    hand_written_controller(name, move |session, rx| {
+        let mut runs: std::collections::HashMap<String, Answering> = Default::default();
         while let Ok(e) = rx.recv_timeout(Duration::from_secs(15)) {
             let Event::Message(bytes) = e else { continue };
-            let Ok(m) = Message::decode(&bytes) else {
-                continue;
+            let m = match Message::decode(&bytes) {
+                Ok(m @ Message::Start { .. }) => {
+                    let Some(a) = Answering::accept(name, &m) else {
+                        continue;
+                    };
+                    runs.insert(m.run().to_owned(), a);
+                    m
+                }
+                _ => {
+                    let Ok(e) = Envelope::decode(&bytes) else {
+                        continue;
+                    };
+                    let Some(m) = runs.get_mut(&e.sealed.run).and_then(|a| a.open(&bytes)) else {
+                        continue;
+                    };
+                    m
+                }
             };
             let run = m.run().to_owned();
-            if let Some(reply) = answer(m) {
-                session
-                    .put(protocol::to_master("default", &run), reply)
-                    .wait()
-                    .unwrap();
+            for reply in answer(m) {
+                let out = match reply {
+                    Reply::Sealed(m) => runs.get_mut(&run).unwrap().envelopes(&m),
+                    Reply::Raw(b) => vec![b],
+                };
+                for bytes in out {
+                    session
+                        .put(protocol::to_master("default", &run), bytes)
+                        .wait()
+                        .unwrap();
+                }
             }
         }
     })
 }
 
+/// A fake controller: `answer` for each message it gets.
+pub fn fake_controller(answer: fn(Message) -> Vec<Reply>) -> (String, std::thread::JoinHandle<()>) {
+    answering_controller("fake", answer)
+}
+
 /// A 1 s run of paper case 1 against a fake controller: it must fail (exit 1); its stderr and
 /// the folder holding its output `out`.
-pub fn master_against_fake(answer: fn(Message) -> Option<Vec<u8>>) -> (String, tempfile::TempDir) {
+pub fn master_against_fake(answer: fn(Message) -> Vec<Reply>) -> (String, tempfile::TempDir) {
     let (endpoint, fake) = fake_controller(answer);
     let dir = tempfile::tempdir().unwrap();
     let file = case(dir.path(), 1, 1.0, false);
@@ -520,44 +706,35 @@ pub fn master_against_fake(answer: fn(Message) -> Option<Vec<u8>>) -> (String, t
     (stderr, dir)
 }
 
-pub fn implausible_ready(m: Message) -> Option<Vec<u8>> {
+pub fn implausible_ready(m: Message) -> Vec<Reply> {
     match m {
-        Message::Start { run, .. } => Some(
-            Message::Ready {
-                v: VERSION,
-                run,
-                controller: "fake".into(),
-                lane: None,
-                plan: protocol::PlanSummary {
+        Message::Start { run, .. } => vec![Reply::Sealed(Message::Ready {
+            v: VERSION,
+            run,
+            controller: "fake".into(),
+            lane: None,
+            plan: protocol::PlanSummary {
+                kstar: 1,
+                kstar_pinned: false,
+                phase1: protocol::Phase1 {
                     kstar: 1,
-                    kstar_pinned: false,
-                    phase1: protocol::Phase1 {
-                        kstar: 1,
-                        steps: vec![],
-                        floor: None,
-                    },
-                    sets: vec![],
-                    plan_time_s: 0.0,
+                    steps: vec![],
+                    floor: None,
                 },
-            }
-            .encode(),
-        ),
-        Message::Measurement {
-            run, step, nonce, ..
-        } => Some(
-            Message::Command {
-                v: VERSION,
-                run,
-                step,
-                nonce,
-                u: vec![1000.0; 10],
-                active: vec![true; 10],
-                y_hat: 0.0,
-                y_ref: 0.0,
-            }
-            .encode(),
-        ),
-        _ => None,
+                sets: vec![],
+                plan_time_s: 0.0,
+            },
+        })],
+        Message::Measurement { run, step, .. } => vec![Reply::Sealed(Message::Command {
+            v: VERSION,
+            run,
+            step,
+            u: vec![1000.0; 10],
+            active: vec![true; 10],
+            y_hat: 0.0,
+            y_ref: 0.0,
+        })],
+        _ => vec![],
     }
 }
 
@@ -589,50 +766,63 @@ pub fn laneless_controller(runs: usize) -> (String, std::thread::JoinHandle<()>)
             let Ok(Event::Message(bytes)) = rx.recv_timeout(PATIENCE) else {
                 panic!("the master went silent");
             };
-            let reply = match Message::decode(&bytes) {
-                Ok(Message::Start {
-                    run,
-                    plant,
-                    scenario,
-                    ..
-                }) => {
-                    let planned = esaa_cosim::run::plan_run(&scenario, plant.steps).unwrap();
-                    serving.insert(run.clone(), planned.controller);
-                    Message::Ready {
-                        v: VERSION,
+            let (run, reply) = match Message::decode(&bytes) {
+                Ok(m @ Message::Start { .. }) => {
+                    let a = Answering::accept("old", &m).unwrap();
+                    let Message::Start {
                         run,
+                        plant,
+                        scenario,
+                        ..
+                    } = m
+                    else {
+                        unreachable!()
+                    };
+                    let planned = esaa_cosim::run::plan_run(&scenario, plant.steps).unwrap();
+                    serving.insert(run.clone(), (planned.controller, a));
+                    let ready = Message::Ready {
+                        v: VERSION,
+                        run: run.clone(),
                         controller: "old".into(),
                         lane: None,
                         plan: planned.summary,
+                    };
+                    (run.clone(), ready)
+                }
+                _ => {
+                    let Ok(e) = Envelope::decode(&bytes) else {
+                        continue;
+                    };
+                    let run = e.sealed.run.clone();
+                    let Some((controller, a)) = serving.get_mut(&run) else {
+                        continue;
+                    };
+                    match a.open(&bytes) {
+                        Some(Message::Measurement { step, y, .. }) => {
+                            let c = controller.tick(step, y).unwrap();
+                            let command = Message::Command {
+                                v: VERSION,
+                                run: run.clone(),
+                                step,
+                                u: c.u.to_vec(),
+                                active: c.active.to_vec(),
+                                y_hat: c.y_hat,
+                                y_ref: c.y_ref,
+                            };
+                            (run, command)
+                        }
+                        Some(Message::Stop { .. }) => {
+                            finished += usize::from(serving.remove(&run).is_some());
+                            continue;
+                        }
+                        _ => continue,
                     }
                 }
-                Ok(Message::Measurement {
-                    run,
-                    step,
-                    nonce,
-                    y,
-                    ..
-                }) => {
-                    let c = serving.get_mut(&run).unwrap().tick(step, y).unwrap();
-                    Message::Command {
-                        v: VERSION,
-                        run,
-                        step,
-                        nonce,
-                        u: c.u.to_vec(),
-                        active: c.active.to_vec(),
-                        y_hat: c.y_hat,
-                        y_ref: c.y_ref,
-                    }
-                }
-                Ok(Message::Stop { run, .. }) => {
-                    finished += usize::from(serving.remove(&run).is_some());
-                    continue;
-                }
-                _ => continue,
             };
-            let key = protocol::to_master("default", reply.run());
-            session.put(key, reply.encode()).wait().unwrap();
+            let key = protocol::to_master("default", &run);
+            for bytes in serving.get_mut(&run).unwrap().1.envelopes(&reply) {
+                session.put(&key, bytes).wait().unwrap();
+            }
         }
     })
 }
