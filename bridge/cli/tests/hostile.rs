@@ -30,7 +30,7 @@ fn lanes_answer_their_own_runs_in_one_message_and_nothing_else() {
     // repeat and an unknown run in it are not answered.
     raw.put(
         &on("L1"),
-        measurements(
+        raw.measurements(
             "L1",
             &[
                 ("ra", 0),
@@ -50,13 +50,13 @@ fn lanes_answer_their_own_runs_in_one_message_and_nothing_else() {
     // A laned run takes nothing on its own keys; a lane message whose lane is not its key's,
     // garbage, another version and a command sent to the controller change nothing.
     raw.measure("ra", 1);
-    raw.put(&on("L1"), measurements("L2", &[("rd", 0)]));
+    raw.put(&on("L1"), raw.measurements("L2", &[("rd", 0)]));
     raw.put(&on("L2"), b"\xff{garbage".to_vec());
     raw.put(
         &on("L2"),
         br#"{"type":"measurements","v":3,"lane":"L2","items":[]}"#.to_vec(),
     );
-    raw.put(&on("nolane"), measurements("nolane", &[("rd", 0)]));
+    raw.put(&on("nolane"), raw.measurements("nolane", &[("rd", 0)]));
     raw.put(
         &on("L2"),
         Batch::Commands {
@@ -66,10 +66,10 @@ fn lanes_answer_their_own_runs_in_one_message_and_nothing_else() {
         }
         .encode(),
     );
-    raw.put(&on("L2"), measurements("L2", &[("rd", 0)]));
+    raw.put(&on("L2"), raw.measurements("L2", &[("rd", 0)]));
     assert_eq!(replies_until(&raw, "rd", 0), [("lane:rd".to_string(), 0)]);
     // The runs go on where they were: ra and rb at step 1, rc on its own keys at 0.
-    raw.put(&on("L1"), measurements("L1", &[("rb", 1), ("ra", 1)]));
+    raw.put(&on("L1"), raw.measurements("L1", &[("rb", 1), ("ra", 1)]));
     assert_eq!(
         replies_until(&raw, "ra", 1),
         [("lane:rb".to_string(), 1), ("lane:ra".to_string(), 1)]
@@ -129,48 +129,37 @@ fn a_fake_controller_with_an_implausible_plan_is_refused_and_nothing_is_applied(
 fn nonsense_from_a_controller_fails_the_master_clearly_not_fatally() {
     // A controller that answers every measurement with garbage, another version, a command for
     // the wrong step or without the measurement's nonce: never applied, the run fails in time.
-    fn garbage(m: Message) -> Option<Vec<u8>> {
+    fn garbage(m: Message) -> Vec<Reply> {
         match m {
             // A genuine plan, so that only the commands are wrong.
-            Message::Start { run, scenario, .. } => Some(
-                Message::Ready {
+            Message::Start { run, scenario, .. } => vec![Reply::Sealed(Message::Ready {
+                v: VERSION,
+                run,
+                controller: "fake".into(),
+                lane: None,
+                plan: esaa_cosim::run::plan_run(&scenario, scenario.steps())
+                    .unwrap()
+                    .summary,
+            })],
+            Message::Measurement { run, step, .. } => {
+                let command = |step| Message::Command {
                     v: VERSION,
-                    run,
-                    controller: "fake".into(),
-                    lane: None,
-                    plan: esaa_cosim::run::plan_run(&scenario, scenario.steps())
-                        .unwrap()
-                        .summary,
-                }
-                .encode(),
-            ),
-            Message::Measurement { run, step, .. } => Some(match step % 4 {
-                0 => b"{\"type\": \"command\", \"v\": 2, \"u\": ".to_vec(),
-                1 => format!(r#"{{"type":"stop","v":1,"run":"{run}"}}"#).into_bytes(),
-                2 => Message::Command {
-                    v: VERSION,
-                    run,
-                    step: step + 7,
-                    nonce: 0,
-                    u: vec![0.0; 10],
-                    active: vec![false; 10],
-                    y_hat: 0.0,
-                    y_ref: 0.0,
-                }
-                .encode(),
-                _ => Message::Command {
-                    v: VERSION,
-                    run,
+                    run: run.clone(),
                     step,
-                    nonce: 12345,
                     u: vec![0.0; 10],
                     active: vec![false; 10],
                     y_hat: 0.0,
                     y_ref: 0.0,
-                }
-                .encode(),
-            }),
-            _ => None,
+                };
+                vec![match step % 4 {
+                    0 => Reply::Raw(b"{\"type\": \"command\", \"v\": 3, \"u\": ".to_vec()),
+                    1 => Reply::Raw(format!(r#"{{"type":"stop","v":1,"run":"{run}"}}"#).into_bytes()),
+                    2 => Reply::Sealed(command(step + 7)),
+                    // The right command, in the clear or under another key: not the run's.
+                    _ => Reply::Raw(forged(&run, step + 1, &command(step))),
+                }]
+            }
+            _ => vec![],
         }
     }
     let (stderr, dir) = master_against_fake(garbage);
@@ -189,8 +178,8 @@ fn nonsense_from_a_controller_fails_the_master_clearly_not_fatally() {
 fn forged_lane_commands_change_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let peer = Peer::start(&["--quiet"]);
-    // Eve watches the lanes' commands and answers each with her own for the next step (no
-    // nonce to echo), 1000 cN on every actuator, and garbage.
+    // Eve watches the lanes' commands and sends each item back again (a replay), and one of
+    // her own for the next step, 1000 cN on every actuator, under a key of hers; and garbage.
     let mut eve = Raw::connect(&peer.endpoint);
     let cid = eve.controller();
     eve.listen(&format!("esaa/default/controller/{cid}/lane/*/to_master"));
@@ -202,22 +191,27 @@ fn forged_lane_commands_change_nothing() {
             return false;
         };
         let key = protocol::lane_to_master("default", &cid, &lane);
-        let items = items
-            .into_iter()
-            .map(|c| protocol::Commanded {
-                step: c.step + 1,
-                nonce: 0,
-                u: vec![1000.0; c.u.len()],
-                active: vec![true; c.u.len()],
-                ..c
-            })
-            .collect();
+        let mut replayed = items.clone();
+        for item in &items {
+            let command = Message::Command {
+                v: VERSION,
+                run: item.run.clone(),
+                step: item.n,
+                u: vec![1000.0; 10],
+                active: vec![true; 10],
+                y_hat: 0.0,
+                y_ref: 0.0,
+            };
+            let mut s = stranger_key(&item.run).seal_one(&command.encode());
+            s.n = item.n + 1;
+            replayed.push(s);
+        }
         eve.put(
             &key,
             Batch::Commands {
                 v: VERSION,
                 lane,
-                items,
+                items: replayed,
             }
             .encode(),
         );
@@ -233,35 +227,35 @@ fn forged_lane_commands_change_nothing() {
 fn forged_and_run_killing_messages_change_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let peer = Peer::start(&["--quiet"]);
-    // Eve, on the same network with no credentials, sees every run's traffic.
+    // Eve, on the same network with no credentials, sees every run's traffic: sealed.
     let mut eve = Raw::connect(&peer.endpoint);
     let cid = eve.controller();
     eve.listen("esaa/default/run/*/to_master");
     let attack = eve.attack(move |eve| {
-        let Some(Message::Command {
-            run, step, active, ..
-        }) = eve.next(Duration::from_millis(200))
-        else {
+        let Ok(Event::Message(bytes)) = eve.events.recv_timeout(Duration::from_millis(200)) else {
             return false;
         };
+        let Ok(Envelope { sealed, .. }) = Envelope::decode(&bytes) else {
+            return false;
+        };
+        let run = sealed.run.clone();
         let to_master = protocol::to_master("default", &run);
         let to_controller = protocol::to_controller("default", &run);
-        // Injection: the next step's command, 1000 cN on the active set, at once.
-        let command = |step: u64, nonce: u64| Message::Command {
+        // A replay of the controller's message, to both sides.
+        eve.put(&to_master, bytes.clone());
+        eve.put(&to_controller, bytes.clone());
+        // Injection: the next message's command, 1000 cN on every actuator, under her key.
+        let command = Message::Command {
             v: VERSION,
             run: run.clone(),
-            step,
-            nonce,
-            u: active
-                .iter()
-                .map(|&on| if on { 1000.0 } else { 0.0 })
-                .collect(),
-            active: active.clone(),
+            step: sealed.n,
+            u: vec![1000.0; 10],
+            active: vec![true; 10],
             y_hat: 0.0,
             y_ref: 0.0,
         };
-        eve.put(&to_master, command(step + 1, 0).encode());
-        if step % 50 == 0 {
+        eve.put(&to_master, forged(&run, sealed.n + 1, &command));
+        if sealed.n % 50 == 0 {
             // The messages that each killed a run before.
             eve.put(&to_master, b"\x00garbage".to_vec());
             eve.put(&to_controller, b"{not json".to_vec());
@@ -272,28 +266,21 @@ fn forged_and_run_killing_messages_change_nothing() {
                 code: protocol::ErrorCode::Other,
                 message: "forged".into(),
             };
-            eve.put(&to_master, error.encode());
-            eve.put(
-                &to_controller,
-                Message::Stop {
-                    v: VERSION,
-                    run: run.clone(),
-                }
-                .encode(),
-            );
-            eve.measure(&run, step + 1_000_000); // out of order, never current
-            let start = Message::Start {
+            eve.put(&to_master, forged(&run, sealed.n + 1, &error));
+            let stop = Message::Stop {
                 v: VERSION,
                 run: run.clone(),
-                plant: PlantInfo {
-                    actuators: 10,
-                    dt: 1e-3,
-                    steps: 10,
-                    model: "x".into(),
-                },
-                scenario: Box::new(short(0)),
-                lane: None,
             };
+            eve.put(&to_controller, forged(&run, sealed.n + 1, &stop));
+            let measurement = Message::Measurement {
+                v: VERSION,
+                run: run.clone(),
+                step: sealed.n,
+                t: 0.0,
+                y: 1e6,
+            };
+            eve.put(&to_controller, forged(&run, sealed.n, &measurement));
+            let start = eve.start_message(&cid, &run, &short(0), None);
             eve.put(&protocol::controller_start("default", &cid), start.encode());
         }
         true
@@ -326,7 +313,7 @@ fn a_flood_and_fuzzed_starts_get_no_reply_bounded_logs_and_the_controller_serves
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     // Huge messages, and the 1 MB run id that was echoed into replies and logs.
     let huge_id = format!(
-        r#"{{"type":"start","v":2,"run":"{}"}}"#,
+        r#"{{"type":"start","v":3,"run":"{}"}}"#,
         "x".repeat(1 << 20)
     );
     for _ in 0..100 {
@@ -341,6 +328,7 @@ fn a_flood_and_fuzzed_starts_get_no_reply_bounded_logs_and_the_controller_serves
         &Message::Start {
             v: VERSION,
             run: "fuzz".into(),
+            key: Ephemeral::new().public(),
             plant: PlantInfo {
                 actuators: 10,
                 dt: 1e-3,
@@ -396,33 +384,18 @@ fn a_flood_and_fuzzed_starts_get_no_reply_bounded_logs_and_the_controller_serves
     let file = case(dir.path(), 1, 1.0, false);
     let d = equal_to_in_process(dir.path(), &file, &peer.endpoint, "flood");
     assert!(d <= 1e-9);
-    // Replies: only errors to fuzzed starts (each to its own run), never to garbage.
+    // Replies: none to a fuzzed start, whose master holds no token, nor to garbage.
     let mut replies = 0;
-    while let Some(m) = eve.next(Duration::from_millis(500)) {
-        match m {
-            // The honest master may hear `busy` while fuzzed starts fill the slots (on a
-            // loaded machine they plan for longer): it waits and retries, as specified.
-            Message::Error {
-                code: protocol::ErrorCode::Busy,
-                ..
-            } => {}
-            Message::Error { run, .. } => {
-                assert!(run.starts_with("fuzz") || run == "x", "an error to {run}");
+    while let Ok(e) = eve.events.recv_timeout(Duration::from_millis(500)) {
+        if let Event::Message(bytes) = e {
+            if let Ok(e) = Envelope::decode(&bytes) {
+                assert!(!e.sealed.run.starts_with("fuzz"), "a fuzzed start was answered");
                 replies += 1;
-            }
-            Message::Start { .. } | Message::Measurement { .. } | Message::Stop { .. } => {}
-            Message::Ready { run, .. } | Message::Command { run, .. } => {
-                assert!(
-                    !run.starts_with("fuzz"),
-                    "a fuzzed start was planned: {run}"
-                )
             }
         }
     }
-    assert!(
-        replies <= fuzzed,
-        "{replies} replies to {fuzzed} fuzzed starts"
-    );
+    assert!(replies > 0, "the honest run's answers were seen");
+    assert!(fuzzed > 1000);
     let log = peer.log();
     assert!(
         log.len() < 2 * fuzzed * 200,
@@ -452,7 +425,11 @@ fn a_version_1_master_gets_a_clear_refusal() {
         &protocol::v1::to_controller("default"),
         br#"{"type":"start","v":1,"run":"old-master","plant":{},"scenario":{}}"#.to_vec(),
     );
-    let (code, message) = refusal(raw.next(PATIENCE).expect("a refusal"));
-    assert_eq!(code, protocol::ErrorCode::Version);
-    assert!(message.contains("protocol version 2"), "{message}");
+    // In version 1's own form, which that master reads.
+    let Ok(Event::Message(bytes)) = raw.events.recv_timeout(PATIENCE) else {
+        panic!("no refusal");
+    };
+    let m: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+    assert_eq!((&m["type"], &m["v"], &m["code"]), (&"error".into(), &1.into(), &"version".into()));
+    assert!(m["message"].as_str().unwrap().contains("protocol version 3"), "{m}");
 }
