@@ -6,6 +6,7 @@ Usage: python esaa_master.py SCENARIO.toml FMU --connect tcp/127.0.0.1:7447 [--o
 """
 
 import argparse
+import base64
 import json
 import os
 import queue
@@ -16,9 +17,14 @@ import tomllib
 
 import fmpy
 import zenoh
+from cryptography.hazmat.primitives import hashes
+from cryptography.hazmat.primitives.asymmetric.x25519 import X25519PrivateKey, X25519PublicKey
+from cryptography.hazmat.primitives.ciphers.aead import ChaCha20Poly1305
+from cryptography.hazmat.primitives.kdf.hkdf import HKDF
 from fmpy.fmi2 import FMU2Slave
 
-VERSION = 2
+VERSION = 3
+TO_CONTROLLER, TO_MASTER = 0, 1
 # The scenario's [plant] keys the esaa FMU has as parameters of the same name.
 INTEGER_PARAMETERS = {"seed"}
 BOOLEAN_PARAMETERS = {"noise"}
@@ -45,6 +51,58 @@ def controller_of(key):
     return parts[3] if len(parts) == 5 and parts[2] == "controller" and parts[4] == "alive" else None
 
 
+def transcript(run, cid, master_key, controller_key):
+    """What the run key is bound to: the protocol, run, controller and both public keys, each
+    preceded by its length in one byte."""
+    out = b"esaa/3"
+    for part in (run.encode(), cid.encode(), master_key, controller_key):
+        out += bytes([len(part)]) + part
+    return out
+
+
+class RunKey:
+    """A run's key at the master's end: seals what it sends, opens what the controller sends,
+    each message under its counter and direction (docs/protocol.md, "Sealing")."""
+
+    def __init__(self, secret, master_key, controller_key, run, cid):
+        shared = secret.exchange(X25519PublicKey.from_public_bytes(controller_key))
+        t = transcript(run, cid, master_key, controller_key)
+        key = HKDF(algorithm=hashes.SHA256(), length=32, salt=b"esaa/3 run key", info=t).derive(shared)
+        self.aead, self.run, self.sent, self.seen, self.partial = ChaCha20Poly1305(key), run, 0, None, b""
+
+    def _nonce_ad(self, direction, n):
+        return bytes([direction, 0, 0, 0]) + n.to_bytes(8, "big"), self.run.encode() + bytes([direction]) + n.to_bytes(8, "big")
+
+    def seal(self, plaintext):
+        nonce, ad = self._nonce_ad(TO_CONTROLLER, self.sent)
+        envelope = {"type": "sealed", "v": VERSION, "run": self.run, "n": self.sent,
+                    "box": base64.b64encode(self.aead.encrypt(nonce, plaintext, ad)).decode()}
+        self.sent += 1
+        return json.dumps(envelope).encode()
+
+    def open(self, m):
+        """The whole message once its last fragment is in; None for what does not open (not the
+        controller's), a replay, or a fragment with more to come."""
+        n = m.get("n")
+        if not isinstance(n, int) or (self.seen is not None and n <= self.seen):
+            return None
+        nonce, ad = self._nonce_ad(TO_MASTER, n)
+        try:
+            plain = self.aead.decrypt(nonce, base64.b64decode(m.get("box", ""), validate=True), ad)
+        except Exception:
+            return None
+        follows = n == (0 if self.seen is None else self.seen + 1)
+        self.seen = n
+        if self.partial and not follows:
+            self.partial = b""
+            return None
+        self.partial += plain
+        if m.get("more"):
+            return None
+        whole, self.partial = self.partial, b""
+        return whole
+
+
 class Link:
     """The master's end of one run: one queue fed by the run's subscriber and the watch of the
     controllers' tokens."""
@@ -52,6 +110,7 @@ class Link:
     def __init__(self, session, namespace, run):
         self.session, self.ns, self.run = session, namespace, run
         self.cid = None
+        self.secret = self.key = None
         self.events = queue.Queue()
         self.sub = session.declare_subscriber(
             f"esaa/{namespace}/run/{run}/to_master", lambda s: self.events.put(("message", s.payload.to_bytes())))
@@ -63,6 +122,9 @@ class Link:
 
     def message(self, **fields):
         return json.dumps({"v": VERSION, "run": self.run, **fields}).encode()
+
+    def send(self, **fields):
+        self.pub.put(self.key.seal(self.message(**fields)))
 
     def _event(self, deadline, silence):
         """The next (kind, payload) event before the deadline; ControllerGone(silence) after it."""
@@ -78,16 +140,20 @@ class Link:
             kind, cid = self._event(deadline, f"no free controller after {timeout} s")
             if kind != "alive" or cid is None:
                 continue
-            self.session.put(f"esaa/{self.ns}/controller/{cid}/start", self.message(type="start", **start))
+            # A fresh key for each offer; the controller's comes in its first answer.
+            self.secret, self.key = X25519PrivateKey.generate(), None
+            ours = self.secret.public_key().public_bytes_raw()
+            self.session.put(f"esaa/{self.ns}/controller/{cid}/start",
+                             self.message(type="start", key=base64.b64encode(ours).decode(), **start))
             try:
-                ready = self._answer(cid, plan_timeout)
+                ready = self._answer(cid, ours, plan_timeout)
             except ControllerGone:
                 continue
             if ready is not None:
                 self.cid = cid
                 return ready
 
-    def _answer(self, cid, timeout):
+    def _answer(self, cid, ours, timeout):
         deadline = time.monotonic() + timeout
         while True:
             kind, payload = self._event(deadline, f"no plan from {cid} within {timeout} s")
@@ -95,7 +161,7 @@ class Link:
                 raise ControllerGone(f"controller {cid} went away")
             if kind != "message":
                 continue
-            m = self._decode(payload)
+            m = self._decode(payload, cid, ours)
             if m is None:
                 continue
             if m["type"] == "ready" and m.get("controller") == cid:
@@ -105,31 +171,49 @@ class Link:
                     return None
                 raise RuntimeError(f"the controller refused the run: {m['message'][:200]}")
 
-    def _decode(self, payload):
-        """A message of this run and version, or None (ignored, as the protocol says)."""
+    def _decode(self, payload, cid=None, ours=None):
+        """A message of this run and version that opens under the run's key (agreed from the
+        hello of `cid`'s first answer if not yet), or None (ignored, as the protocol says). This
+        master holds no CA: it takes an unsigned hello (docs/protocol.md, "Threat model")."""
         if len(payload) > 64 * 1024:
             return None
         try:
             m = json.loads(payload)
         except ValueError:
             return None
-        if not isinstance(m, dict) or m.get("v") != VERSION or m.get("run") != self.run:
+        if not isinstance(m, dict) or m.get("type") != "sealed" or m.get("v") != VERSION or m.get("run") != self.run:
             return None
-        return m
+        if self.key is None:
+            hello = m.get("hello")
+            if cid is None or not isinstance(hello, dict) or hello.get("controller") != cid:
+                return None
+            try:
+                theirs = base64.b64decode(hello.get("key", ""), validate=True)
+                key = RunKey(self.secret, ours, theirs, self.run, cid)
+            except Exception:
+                return None
+            plain = key.open(m)
+            if plain is None and key.seen is None:
+                return None  # did not open: not the controller's; the key is not kept
+            self.key = key
+        else:
+            plain = self.key.open(m)
+        if plain is None:
+            return None
+        try:
+            inner = json.loads(plain)
+        except ValueError:
+            return None
+        if not isinstance(inner, dict) or inner.get("v") != VERSION or inner.get("run") != self.run:
+            return None
+        return inner
 
     def command(self, step, t, y, timeout):
-        """Sends measurement `step` and returns its command; errors are advisory."""
-        nonce = secrets.randbits(53)
-        self.pub.put(self.message(type="measurement", step=step, nonce=nonce, t=t, y=y))
+        """Sends measurement `step` and returns its command; a (sealed) error ends the run."""
+        self.send(type="measurement", step=step, t=t, y=y)
         deadline = time.monotonic() + timeout
-        advisory = None
         while True:
-            try:
-                kind, payload = self._event(deadline, "")
-            except ControllerGone:
-                if advisory:
-                    raise RuntimeError(f"the controller stopped the run: {advisory}") from None
-                raise ControllerGone(f"no command from the controller within {timeout} s") from None
+            kind, payload = self._event(deadline, f"no command from the controller within {timeout} s")
             if kind == "gone" and payload == self.cid:
                 raise ControllerGone("the controller went away")
             if kind != "message":
@@ -138,12 +222,12 @@ class Link:
             if m is None:
                 continue
             if m["type"] == "error":
-                advisory = str(m.get("message", ""))[:200]
-            elif m["type"] == "command" and m.get("step") == step and m.get("nonce") == nonce:
+                raise RuntimeError(f"the controller stopped the run: {str(m.get('message', ''))[:200]}")
+            if m["type"] == "command" and m.get("step") == step:
                 return m
 
     def stop(self):
-        self.pub.put(self.message(type="stop"))
+        self.send(type="stop")
 
 
 def run(scenario_path, fmu_path, connect, out_dir, namespace="default", command_timeout=1.0):

@@ -90,29 +90,13 @@ fn a_heavy_plan_neither_delays_another_run_nor_outlives_its_budget() {
     heavy.plant.actuators = 200;
     heavy.selection.kstar = None;
     let heavy_run = "heavy";
-    let token = raw
-        .session
-        .liveliness()
-        .declare_token(protocol::master_alive("default", heavy_run))
-        .wait()
-        .unwrap();
-    raw.listen(&protocol::to_master("default", heavy_run));
-    raw.put(
-        &protocol::controller_start("default", &cid),
-        Message::Start {
-            v: VERSION,
-            run: heavy_run.into(),
-            plant: PlantInfo {
-                actuators: 200,
-                dt: heavy.dt,
-                steps: heavy.steps(),
-                model: "raw".into(),
-            },
-            scenario: Box::new(heavy),
-            lane: None,
-        }
-        .encode(),
-    );
+    raw.hold(heavy_run);
+    let start = raw.start_message(&cid, heavy_run, &heavy, None);
+    raw.put(&protocol::controller_start("default", &cid), start.encode());
+    assert!(matches!(
+        raw.next(PATIENCE),
+        Some(Message::Accepted { .. })
+    ));
     peer.wait_for("run heavy (paper-case4): planning");
     // Meanwhile an honest run is planned and served to the end, equal to the in-process run.
     let file = case(dir.path(), 4, 2.0, false);
@@ -135,7 +119,7 @@ fn a_heavy_plan_neither_delays_another_run_nor_outlives_its_budget() {
     assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
     let (code, message) = refusal(raw.next(Duration::from_secs(60)).expect("the heavy answer"));
     assert_eq!(code, protocol::ErrorCode::Budget, "{message}");
-    drop(token);
+    raw.tokens.clear();
     // Logged once the master's token has gone, after the master exited.
     peer.wait_for("finished after 2000 steps");
 }

@@ -3,7 +3,7 @@
 //! and masters connecting through it with peer.json5; user/password on top.
 
 use esaa_link::transport::{self, Event, Network, Security};
-use esaa_wire::{self as protocol, Message, VERSION};
+use esaa_wire::{self as protocol, Envelope, Message, VERSION};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::mpsc;
@@ -11,6 +11,7 @@ use std::time::Duration;
 use zenoh::Wait;
 
 mod common;
+use common::cosim::Answering;
 use common::{esaa, port, root, Logged, Reap};
 
 /// Certificates for router, controller, master and intruder in `dir/certs`.
@@ -124,36 +125,52 @@ fn fake_controller(certs: &Path, endpoint: &str) -> std::thread::JoinHandle<usiz
         .unwrap();
         let _m = transport::subscribe(&session, "esaa/default/run/*/to_controller", tx).unwrap();
         let mut seen = 0;
+        let mut runs: std::collections::HashMap<String, Answering> = Default::default();
         while let Ok(Event::Message(bytes)) = rx.recv_timeout(Duration::from_secs(8)) {
             seen += 1;
-            let reply = match Message::decode(&bytes) {
-                Ok(Message::Start { run, scenario, .. }) => Message::Ready {
-                    v: VERSION,
-                    run,
-                    controller: "evil".into(),
-                    lane: None,
-                    plan: esaa_cosim::run::plan_run(&scenario, scenario.steps())
-                        .unwrap()
-                        .summary,
-                },
-                Ok(Message::Measurement {
-                    run, step, nonce, ..
-                }) => Message::Command {
-                    v: VERSION,
-                    run,
-                    step,
-                    nonce,
-                    u: vec![1000.0; 10],
-                    active: vec![true; 10],
-                    y_hat: 0.0,
-                    y_ref: 0.0,
-                },
-                _ => continue,
+            let (run, reply) = match Message::decode(&bytes) {
+                Ok(m @ Message::Start { .. }) => {
+                    let a = Answering::accept("evil", &m).unwrap();
+                    let Message::Start { run, scenario, .. } = m else {
+                        unreachable!()
+                    };
+                    runs.insert(run.clone(), a);
+                    let ready = Message::Ready {
+                        v: VERSION,
+                        run: run.clone(),
+                        controller: "evil".into(),
+                        lane: None,
+                        plan: esaa_cosim::run::plan_run(&scenario, scenario.steps())
+                            .unwrap()
+                            .summary,
+                    };
+                    (run, ready)
+                }
+                _ => {
+                    let Ok(e) = Envelope::decode(&bytes) else {
+                        continue;
+                    };
+                    let run = e.sealed.run.clone();
+                    let Some(Message::Measurement { step, .. }) =
+                        runs.get_mut(&run).and_then(|a| a.open(&bytes))
+                    else {
+                        continue;
+                    };
+                    let command = Message::Command {
+                        v: VERSION,
+                        run: run.clone(),
+                        step,
+                        u: vec![1000.0; 10],
+                        active: vec![true; 10],
+                        y_hat: 0.0,
+                        y_ref: 0.0,
+                    };
+                    (run, command)
+                }
             };
-            let run = reply.run().to_owned();
-            let _ = session
-                .put(protocol::to_master("default", &run), reply.encode())
-                .wait();
+            for bytes in runs.get_mut(&run).unwrap().envelopes(&reply) {
+                let _ = session.put(protocol::to_master("default", &run), bytes).wait();
+            }
         }
         seen
     })

@@ -17,7 +17,6 @@ fn command() -> Vec<u8> {
         v: VERSION,
         run: "bench-run-0123456789".into(),
         step: 12345,
-        nonce: 1234567890123456789,
         u: vec![0.123456789012345; 10],
         active: vec![true; 10],
         y_hat: 0.123456789012345,
@@ -111,7 +110,6 @@ fn main() {
         v: VERSION,
         run: "bench-run-0123456789".into(),
         step: 12345,
-        nonce: 1234567890123456789,
         t: 12.345,
         y: 0.123456789012345,
     }
