@@ -153,7 +153,9 @@ fn nonsense_from_a_controller_fails_the_master_clearly_not_fatally() {
                 };
                 vec![match step % 4 {
                     0 => Reply::Raw(b"{\"type\": \"command\", \"v\": 3, \"u\": ".to_vec()),
-                    1 => Reply::Raw(format!(r#"{{"type":"stop","v":1,"run":"{run}"}}"#).into_bytes()),
+                    1 => {
+                        Reply::Raw(format!(r#"{{"type":"stop","v":1,"run":"{run}"}}"#).into_bytes())
+                    }
                     2 => Reply::Sealed(command(step + 7)),
                     // The right command, in the clear or under another key: not the run's.
                     _ => Reply::Raw(forged(&run, step + 1, &command(step))),
@@ -389,7 +391,10 @@ fn a_flood_and_fuzzed_starts_get_no_reply_bounded_logs_and_the_controller_serves
     while let Ok(e) = eve.events.recv_timeout(Duration::from_millis(500)) {
         if let Event::Message(bytes) = e {
             if let Ok(e) = Envelope::decode(&bytes) {
-                assert!(!e.sealed.run.starts_with("fuzz"), "a fuzzed start was answered");
+                assert!(
+                    !e.sealed.run.starts_with("fuzz"),
+                    "a fuzzed start was answered"
+                );
                 replies += 1;
             }
         }
@@ -430,6 +435,15 @@ fn a_version_1_master_gets_a_clear_refusal() {
         panic!("no refusal");
     };
     let m: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-    assert_eq!((&m["type"], &m["v"], &m["code"]), (&"error".into(), &1.into(), &"version".into()));
-    assert!(m["message"].as_str().unwrap().contains("protocol version 3"), "{m}");
+    assert_eq!(
+        (&m["type"], &m["v"], &m["code"]),
+        (&"error".into(), &1.into(), &"version".into())
+    );
+    assert!(
+        m["message"]
+            .as_str()
+            .unwrap()
+            .contains("protocol version 3"),
+        "{m}"
+    );
 }

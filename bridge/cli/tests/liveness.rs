@@ -93,10 +93,7 @@ fn a_heavy_plan_neither_delays_another_run_nor_outlives_its_budget() {
     raw.hold(heavy_run);
     let start = raw.start_message(&cid, heavy_run, &heavy, None);
     raw.put(&protocol::controller_start("default", &cid), start.encode());
-    assert!(matches!(
-        raw.next(PATIENCE),
-        Some(Message::Accepted { .. })
-    ));
+    assert!(matches!(raw.next(PATIENCE), Some(Message::Accepted { .. })));
     peer.wait_for("run heavy (paper-case4): planning");
     // Meanwhile an honest run is planned and served to the end, equal to the in-process run.
     let file = case(dir.path(), 4, 2.0, false);

@@ -169,7 +169,9 @@ fn fake_controller(certs: &Path, endpoint: &str) -> std::thread::JoinHandle<usiz
                 }
             };
             for bytes in runs.get_mut(&run).unwrap().envelopes(&reply) {
-                let _ = session.put(protocol::to_master("default", &run), bytes).wait();
+                let _ = session
+                    .put(protocol::to_master("default", &run), bytes)
+                    .wait();
             }
         }
         seen

@@ -93,9 +93,13 @@ impl Trust {
         let (Some(cert), Some(sig)) = (&hello.cert, &hello.sig) else {
             return Err("it did not prove its identity (no certificate in its hello)".into());
         };
-        let der = CertificateDer::from(B64.decode(cert).map_err(|_| "a certificate not in base64")?);
+        let der = CertificateDer::from(
+            B64.decode(cert)
+                .map_err(|_| "a certificate not in base64")?,
+        );
         let sig = B64.decode(sig).map_err(|_| "a signature not in base64")?;
-        let cert = webpki::EndEntityCert::try_from(&der).map_err(|e| format!("its certificate: {e}"))?;
+        let cert =
+            webpki::EndEntityCert::try_from(&der).map_err(|e| format!("its certificate: {e}"))?;
         cert.verify_for_usage(
             webpki::ALL_VERIFICATION_ALGS,
             &self.anchors,

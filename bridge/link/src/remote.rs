@@ -425,7 +425,11 @@ impl RemoteController {
         // Why answers were not taken, for the message when none comes.
         let mut refused: Option<String> = None;
         loop {
-            let deadline = if self.key.is_some() { ready_by } else { answer_by.min(ready_by) };
+            let deadline = if self.key.is_some() {
+                ready_by
+            } else {
+                answer_by.min(ready_by)
+            };
             let left = deadline.saturating_duration_since(Instant::now());
             match self.events.recv_timeout(left) {
                 Ok(Event::Message(bytes)) => {
@@ -509,7 +513,9 @@ impl RemoteController {
     ) -> Result<Option<Message>, String> {
         let envelope = match Envelope::decode(bytes) {
             Ok(e) if e.sealed.run == self.run => e,
-            Err(DecodeError::Version { got, run: Some(r), .. }) if r == self.run => {
+            Err(DecodeError::Version {
+                got, run: Some(r), ..
+            }) if r == self.run => {
                 return Err(format!(
                     "a message of protocol version {got} (this master speaks {VERSION})"
                 ))

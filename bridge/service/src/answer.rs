@@ -6,7 +6,9 @@ use crate::quiet::{Ignored, Warm};
 use esaa_controller::Controller;
 use esaa_link::transport;
 use esaa_link::LinkError;
-use esaa_wire::{self as protocol, bounded, Batch, Envelope, ErrorCode, Message, RunKey, Sealed, VERSION};
+use esaa_wire::{
+    self as protocol, bounded, Batch, Envelope, ErrorCode, Message, RunKey, Sealed, VERSION,
+};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -53,14 +55,20 @@ impl Stepping {
 /// Opens `sealed` under the run's key and ticks it into its command, sealed: the one path from a
 /// measurement to its command, on a run's own keys and on lanes. Ok(None): nothing to answer
 /// (a stop); Err with a reason: not the run's (does not open), ignored.
-pub(crate) fn advance(id: &str, st: &mut Stepping, sealed: &Sealed) -> Result<Option<Sealed>, String> {
+pub(crate) fn advance(
+    id: &str,
+    st: &mut Stepping,
+    sealed: &Sealed,
+) -> Result<Option<Sealed>, String> {
     let plain = match st.key.open(sealed) {
         Ok(Some(p)) => p,
         Ok(None) => return Ok(None), // a fragment: no measurement is that long
         Err(e) => return Err(e.to_string()),
     };
     let (step, t, y) = match Message::decode(&plain) {
-        Ok(Message::Measurement { run, step, t, y, .. }) if run == id => (step, t, y),
+        Ok(Message::Measurement {
+            run, step, t, y, ..
+        }) if run == id => (step, t, y),
         Ok(Message::Stop { .. }) => return Ok(None), // advisory: the token ends the run
         Ok(other) => {
             let why = format!("a {} is not a message a master sends", other.kind());

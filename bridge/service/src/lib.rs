@@ -198,7 +198,11 @@ impl Service<'_> {
                 hello: hello.take(),
             }
             .encode();
-            if let Err(e) = self.session.put(protocol::to_master(&self.ns, run), bytes).wait() {
+            if let Err(e) = self
+                .session
+                .put(protocol::to_master(&self.ns, run), bytes)
+                .wait()
+            {
                 log::warn!("run {run}: publish failed: {e}");
                 return;
             }
@@ -206,7 +210,14 @@ impl Service<'_> {
     }
 
     /// Refuses `run` with `code`: sealed, logged (busy only verbosely: masters retry it).
-    fn reply_error(&self, run: &str, key: &mut RunKey, hello: Option<Hello>, code: ErrorCode, message: String) {
+    fn reply_error(
+        &self,
+        run: &str,
+        key: &mut RunKey,
+        hello: Option<Hello>,
+        code: ErrorCode,
+        message: String,
+    ) {
         if code == ErrorCode::Busy {
             log::info!("run {run}: {message}");
         } else {
@@ -238,7 +249,15 @@ impl Service<'_> {
                 scenario,
                 lane,
                 ..
-            }) => (run, key, Asked::Plan { plant, scenario, lane }),
+            }) => (
+                run,
+                key,
+                Asked::Plan {
+                    plant,
+                    scenario,
+                    lane,
+                },
+            ),
             Ok(other) => return self.ignore(|| format!("a {} on the start key", other.kind())),
             Err(DecodeError::Version {
                 got,
@@ -304,7 +323,9 @@ impl Service<'_> {
         } = start;
         let refusal = match &what {
             Asked::Refuse(code, message) => Some((*code, message.clone())),
-            Asked::Plan { .. } if self.planning.len() + self.serving.len() >= self.opts.capacity => {
+            Asked::Plan { .. }
+                if self.planning.len() + self.serving.len() >= self.opts.capacity =>
+            {
                 Some((
                     ErrorCode::Busy,
                     format!(

@@ -1,14 +1,15 @@
 //! The wire protocol's per-step cost: one measurement and one command (a run on its own keys),
-//! and a lane's batch of 8 (a sweep's group), each encoded and decoded.
+//! each encoded and decoded, sealed and opened; and a lane's batch of 8 sealed items (a sweep's
+//! group).
 use criterion::{criterion_group, criterion_main, Criterion};
-use esaa_wire::{Batch, Commanded, Measured, Message, VERSION};
+use esaa_wire::seal::transcript;
+use esaa_wire::{Batch, Commanded, Direction, Envelope, Ephemeral, Message, RunKey, VERSION};
 use std::hint::black_box;
 
 fn command(run: &str) -> Commanded {
     Commanded {
         run: run.into(),
         step: 12345,
-        nonce: 1234567890123456789 >> 11,
         u: (0..10).map(|i| 0.123456789012345 * i as f64).collect(),
         active: (0..10).map(|i| i % 3 == 0).collect(),
         y_hat: 0.123456789012345,
@@ -16,14 +17,16 @@ fn command(run: &str) -> Commanded {
     }
 }
 
-fn measured(run: &str) -> Measured {
-    Measured {
-        run: run.into(),
-        step: 12345,
-        nonce: 1234567890123456789 >> 11,
-        t: 12.345,
-        y: 0.123456789012345,
-    }
+/// Both ends' keys of `run`.
+fn keys(run: &str) -> (RunKey, RunKey) {
+    let (m, c) = (Ephemeral::new(), Ephemeral::new());
+    let t = transcript(run, "c", &m.public_bytes(), &c.public_bytes());
+    let to_controller = Direction::ToController;
+    (
+        m.agree(&c.public_bytes(), &t, run, to_controller).unwrap(),
+        c.agree(&m.public_bytes(), &t, run, Direction::ToMaster)
+            .unwrap(),
+    )
 }
 
 fn protocol(c: &mut Criterion) {
@@ -32,26 +35,73 @@ fn protocol(c: &mut Criterion) {
         v: VERSION,
         run: run.into(),
         step: 12345,
-        nonce: 1234567890123456789 >> 11,
         t: 12.345,
         y: 0.123456789012345,
     };
     let cmd = command(run).into_message();
-    let runs: Vec<String> = (0..8).map(|i| format!("{run}-{i}")).collect();
-    let ms = Batch::Measurements {
-        v: VERSION,
-        lane: "lane-0123456789abcdef".into(),
-        items: runs.iter().map(|r| measured(r)).collect(),
-    };
-    let cs = Batch::Commands {
-        v: VERSION,
-        lane: "lane-0123456789abcdef".into(),
-        items: runs.iter().map(|r| command(r)).collect(),
-    };
     let mut g = c.benchmark_group("protocol");
     for (name, msg) in [("measurement", &m), ("command", &cmd)] {
         encode_decode(&mut g, name, msg.encode(), || msg.encode(), Message::decode);
     }
+    // The command as the wire carries it: sealed in its envelope, and opened again (each open
+    // by a fresh pair of keys, whose counter takes it once).
+    let (_, mut controller) = keys(run);
+    g.bench_function("command_sealed/seal", |b| {
+        b.iter(|| {
+            let sealed = controller.seal_one(&cmd.encode());
+            black_box(
+                Envelope {
+                    sealed,
+                    hello: None,
+                }
+                .encode(),
+            )
+        })
+    });
+    g.bench_function("command_sealed/open", |b| {
+        b.iter_batched(
+            || {
+                let (m, mut c) = keys(run);
+                let sealed = c.seal_one(&cmd.encode());
+                (
+                    m,
+                    Envelope {
+                        sealed,
+                        hello: None,
+                    }
+                    .encode(),
+                )
+            },
+            |(mut m, bytes)| {
+                let e = Envelope::decode(black_box(&bytes)).unwrap();
+                let plain = m.open(&e.sealed).unwrap().unwrap();
+                Message::decode(&plain).unwrap()
+            },
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    let runs: Vec<String> = (0..8).map(|i| format!("{run}-{i}")).collect();
+    let items = |m: &dyn Fn(&str) -> Message| {
+        runs.iter()
+            .map(|r| keys(r).0.seal_one(&m(r).encode()))
+            .collect::<Vec<_>>()
+    };
+    let ms = Batch::Measurements {
+        v: VERSION,
+        lane: "lane-0123456789abcdef".into(),
+        items: items(&|r| Message::Measurement {
+            v: VERSION,
+            run: r.into(),
+            step: 12345,
+            t: 12.345,
+            y: 0.123456789012345,
+        }),
+    };
+    let cs = Batch::Commands {
+        v: VERSION,
+        lane: "lane-0123456789abcdef".into(),
+        items: items(&|r| command(r).into_message()),
+    };
     for (name, batch) in [("lane_measurements_8", &ms), ("lane_commands_8", &cs)] {
         encode_decode(
             &mut g,

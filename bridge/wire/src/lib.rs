@@ -13,9 +13,9 @@
 
 pub mod seal;
 
-pub use seal::{Direction, Ephemeral, RunKey, SealError, Sealed};
 pub use esaa_cosim::summary::{one_based, windows, Phase1, Phase1Step, PlanSummary, Window};
 use esaa_cosim::Scenario;
+pub use seal::{Direction, Ephemeral, RunKey, SealError, Sealed};
 use serde::{Deserialize, Serialize};
 
 /// Bumped on any change a peer of the previous version would misread.
@@ -841,7 +841,8 @@ mod tests {
             r#"{"type":"measurements","v":3,"lane":"l1","items":[{"run":"r1","n":3,"box":"AAAA"}]}"#
         );
         assert_eq!(Batch::decode(&bytes).unwrap(), b);
-        let bad_run = br#"{"type":"commands","v":3,"lane":"l1","items":[{"run":"a/b","n":0,"box":""}]}"#;
+        let bad_run =
+            br#"{"type":"commands","v":3,"lane":"l1","items":[{"run":"a/b","n":0,"box":""}]}"#;
         assert!(matches!(Batch::decode(bad_run), Err(DecodeError::Id(_))));
         let bad_lane = br#"{"type":"commands","v":3,"lane":"**","items":[]}"#;
         assert!(matches!(Batch::decode(bad_lane), Err(DecodeError::Id(_))));

@@ -53,9 +53,19 @@ pub enum SealError {
 
 /// The bytes both ends bind a run key to, and a certificate holder signs: the protocol, the
 /// run, the controller and both public keys, each field length-prefixed.
-pub fn transcript(run: &str, controller: &str, master_key: &[u8], controller_key: &[u8]) -> Vec<u8> {
+pub fn transcript(
+    run: &str,
+    controller: &str,
+    master_key: &[u8],
+    controller_key: &[u8],
+) -> Vec<u8> {
     let mut out = b"esaa/3".to_vec();
-    for part in [run.as_bytes(), controller.as_bytes(), master_key, controller_key] {
+    for part in [
+        run.as_bytes(),
+        controller.as_bytes(),
+        master_key,
+        controller_key,
+    ] {
         // Ids are at most 64 bytes, keys 32: a byte of length is enough and unambiguous.
         out.push(u8::try_from(part.len()).expect("ids and keys are short"));
         out.extend_from_slice(part);
@@ -289,7 +299,10 @@ mod tests {
     fn a_sealed_message_opens_once_at_the_other_end_only() {
         let (mut master, mut controller) = pair();
         let s = master.seal_one(b"measurement 0");
-        assert_eq!(controller.open(&s).unwrap().as_deref(), Some(&b"measurement 0"[..]));
+        assert_eq!(
+            controller.open(&s).unwrap().as_deref(),
+            Some(&b"measurement 0"[..])
+        );
         // Replayed: refused.
         assert_eq!(
             controller.open(&s),
@@ -323,7 +336,11 @@ mod tests {
         assert_eq!(parts.len(), 4);
         for p in &parts {
             let envelope = serde_json::to_vec(p).unwrap();
-            assert!(envelope.len() + 2048 < crate::MAX_MESSAGE, "{}", envelope.len());
+            assert!(
+                envelope.len() + 2048 < crate::MAX_MESSAGE,
+                "{}",
+                envelope.len()
+            );
         }
         let mut whole = None;
         for (i, p) in parts.iter().enumerate() {

@@ -359,7 +359,8 @@ impl Raw {
     pub fn seal(&self, m: &Message) -> Sealed {
         let mut runs = self.runs.lock().unwrap();
         let key = runs.get_mut(m.run()).and_then(|r| r.key.as_mut());
-        key.expect("a run of this side's, started").seal_one(&m.encode())
+        key.expect("a run of this side's, started")
+            .seal_one(&m.encode())
     }
 
     /// Starts `run` of `s` on controller `cid` as a master would (holding the run's token) and
