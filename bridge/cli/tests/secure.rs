@@ -308,3 +308,80 @@ fn a_wrong_password_is_refused() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// Findings 3 and 7 of the run-security issue: on plain TCP, a fake controller that takes the
+/// honest controller's name (and answers first, with 1000 cN on every actuator) captured
+/// `--controller NAME`. A master holding the deployment's CA now takes only a hello signed by a
+/// controller's certificate: the fake's answers are refused and the honest controller's run
+/// equals the in-process one.
+#[test]
+fn a_squatting_controller_without_a_certificate_is_refused_on_plain_tcp() {
+    use common::cosim::{answering_controller, case, check, max_difference, trace, Reply};
+    let dir = tempfile::tempdir().unwrap();
+    let certs = certificates(dir.path());
+    let f = |name: &str| certs.join(name).to_string_lossy().into_owned();
+    let honest = Logged::spawn(esaa().args([
+        "controller",
+        "--name",
+        "ctl",
+        "--listen",
+        "tcp/127.0.0.1:0",
+        "--tls-cert",
+        &f("controller.pem"),
+        "--tls-key",
+        &f("controller.key"),
+        "--tls-ca",
+        &f("ca.pem"),
+    ]));
+    let honest_at = format!("tcp/127.0.0.1:{}", port(&honest.endpoint("tcp")));
+    let (fake_at, fake) = answering_controller("ctl", |m| match m {
+        Message::Start { run, scenario, .. } => vec![Reply::Sealed(Message::Ready {
+            v: VERSION,
+            run,
+            controller: "ctl".into(),
+            lane: None,
+            plan: esaa_cosim::run::plan_run(&scenario, scenario.steps())
+                .unwrap()
+                .summary,
+        })],
+        Message::Measurement { run, step, .. } => vec![Reply::Sealed(Message::Command {
+            v: VERSION,
+            run,
+            step,
+            u: vec![1000.0; 10],
+            active: vec![true; 10],
+            y_hat: 0.0,
+            y_ref: 0.0,
+        })],
+        _ => vec![],
+    });
+    let file = case(dir.path(), 4, 1.0, false);
+    let out = dir.path().join("co");
+    let o = esaa()
+        .arg("run")
+        .arg(&file)
+        .args(["--connect", &fake_at, "--connect", &honest_at])
+        .args(["--controller", "ctl"])
+        // Certificates, over plain TCP: the CA checks the controller's hello.
+        .args(tls_args(&certs, "master"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    check(&o);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let inproc = dir.path().join("in");
+    check(
+        &esaa()
+            .args(["run", "--in-process"])
+            .arg(&file)
+            .arg("--out")
+            .arg(&inproc)
+            .output()
+            .unwrap(),
+    );
+    let d = max_difference(&trace(&inproc), &trace(&out));
+    assert!(d <= 1e-9, "the run differs from in process by {d:e}: {stderr}");
+    drop(honest);
+    fake.join().unwrap();
+}
