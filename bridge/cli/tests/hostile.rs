@@ -447,3 +447,92 @@ fn a_version_1_master_gets_a_clear_refusal() {
         "{m}"
     );
 }
+
+/// Finding 9 of the run-security issue: a start that is valid JSON but not a valid scenario was
+/// logged "malformed" and never answered. Now each is answered `bad_scenario` naming the field,
+/// and a measurement that drives the forces beyond any finite value (finding 11) gets an error,
+/// not `"u": [null, ...]`.
+#[test]
+fn every_start_is_answered_and_a_bad_one_names_its_field() {
+    let peer = Peer::start(&["--quiet"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    let cases: [(&str, fn(&mut serde_json::Value), &str); 6] = [
+        (
+            "unknown",
+            |m| m["scenario"]["plant"]["stiffness"] = 1.into(),
+            "stiffness",
+        ),
+        (
+            "type",
+            |m| m["scenario"]["plant"]["k1"] = "stiff".into(),
+            "scenario.plant.k1",
+        ),
+        (
+            "enum",
+            |m| m["scenario"]["selection"]["mode"] = "all".into(),
+            "scenario.selection.mode",
+        ),
+        (
+            "null",
+            |m| m["scenario"]["reference"] = serde_json::Value::Null,
+            "scenario.reference",
+        ),
+        (
+            "integer",
+            |m| m["plant"]["steps"] = 10.0.into(),
+            "plant.steps",
+        ),
+        (
+            "field",
+            |m| m["scenario"]["x".repeat(60_000).as_str()] = 1.into(),
+            "xxxx",
+        ),
+    ];
+    for (run, spoil, field) in cases {
+        raw.hold(run);
+        let start = raw.start_message(&cid, run, &short(0), None);
+        let mut json: serde_json::Value = serde_json::from_slice(&start.encode()).unwrap();
+        spoil(&mut json);
+        raw.put(
+            &protocol::controller_start("default", &cid),
+            serde_json::to_vec(&json).unwrap(),
+        );
+        let (code, message) = refusal(raw.next(PATIENCE).expect("an answer"));
+        assert_eq!(code, protocol::ErrorCode::BadScenario, "{run}: {message}");
+        assert!(message.contains(field), "{run}: {message}");
+        assert!(message.len() < 400, "{run}: {} bytes", message.len());
+    }
+    assert!(matches!(
+        raw.start(&cid, "ok", &short(0)),
+        Message::Ready { .. }
+    ));
+    // Every command finite (as long as the state stays finite), else an error: never a `null`.
+    for step in 0..100 {
+        let m = Message::Measurement {
+            v: VERSION,
+            run: "ok".into(),
+            step,
+            t: step as f64 * 1e-3,
+            y: 1e300,
+        };
+        let sealed = raw.seal(&m);
+        raw.put(
+            &protocol::to_controller("default", "ok"),
+            Envelope {
+                sealed,
+                hello: None,
+            }
+            .encode(),
+        );
+        match raw.next(PATIENCE).expect("an answer") {
+            Message::Command { u, .. } => assert!(u.iter().all(|u| u.is_finite()), "{u:?}"),
+            m => {
+                let (code, message) = refusal(m);
+                assert_eq!(code, protocol::ErrorCode::Other);
+                assert!(message.contains("finite"), "{message}");
+                return;
+            }
+        }
+    }
+}

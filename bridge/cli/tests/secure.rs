@@ -381,7 +381,10 @@ fn a_squatting_controller_without_a_certificate_is_refused_on_plain_tcp() {
             .unwrap(),
     );
     let d = max_difference(&trace(&inproc), &trace(&out));
-    assert!(d <= 1e-9, "the run differs from in process by {d:e}: {stderr}");
+    assert!(
+        d <= 1e-9,
+        "the run differs from in process by {d:e}: {stderr}"
+    );
     drop(honest);
     fake.join().unwrap();
 }
