@@ -26,6 +26,9 @@ pub enum PlanError {
         threads: usize,
         left_s: f64,
     },
+    /// The estimator's gains did not converge within their memory bound.
+    #[error("the Kalman gains have not converged after {steps} steps ({mib} MiB, their memory bound): give the estimator measurement noise (controller.V > 0) or the plant damping")]
+    Gains { steps: usize, mib: usize },
     #[error(transparent)]
     Setting(#[from] InvalidSetting),
     #[error("tracker for actuators {}: {source}", one_based(set))]

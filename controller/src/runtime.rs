@@ -7,6 +7,9 @@ use crate::{Design, Plan, PlanError, Reference};
 use esaa_model::{discretize, Lti};
 use nalgebra::{DMatrix, DVector};
 
+/// Most bytes the Kalman gains of one run may take (one vector a step until they converge).
+pub const MAX_GAIN_BYTES: usize = 256 << 20;
+
 /// What the controller answers to measurement k.
 #[derive(Clone, Copy, Debug)]
 pub struct Actuation<'a> {
@@ -81,15 +84,25 @@ impl Controller {
         let ns = lti.states();
         let n = lti.inputs();
         let output = ns / 2 - 1;
+        // One gain a step until they converge: bounded in memory as in time, so that gains
+        // that never converge (V = 0 on an undamped chain) cannot fill the memory.
+        let per_gain = ns * std::mem::size_of::<f64>() + std::mem::size_of::<DVector<f64>>();
+        let most = (MAX_GAIN_BYTES / per_gain).max(1);
         let kalman = kalman_gains(
             &disc,
             output,
             design.w,
             design.p0,
-            steps as usize,
+            (steps as usize).min(most),
             plan.deadline,
         )
         .map_err(|_| PlanError::Budget(0.0))?;
+        if !kalman.converged && (steps as usize) > most {
+            return Err(PlanError::Gains {
+                steps: most,
+                mib: MAX_GAIN_BYTES >> 20,
+            });
+        }
         let segments = plan
             .segments
             .iter()

@@ -536,3 +536,36 @@ fn every_start_is_answered_and_a_bad_one_names_its_field() {
         }
     }
 }
+
+/// Finding 5 of the run-security issue: with `controller.V = 0` and an undamped plant the
+/// Kalman gains never converge, and the controller stored one per step (+375 B a step: 1.5 GB
+/// and an abort under a 2.5 GB cap, taking a concurrent run down). Now the gains are bounded in
+/// memory as in time: the start is refused with `budget`, the controller stays small and
+/// serves the next run.
+#[test]
+fn gains_that_never_converge_are_refused_within_their_memory_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let peer = Peer::start(&[]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    let mut s = paper_case(2);
+    s.controller.v = 0.0;
+    s.plant.c1 = 0.0;
+    s.plant.c2 = 0.0;
+    s.duration = 5000.0;
+    s.dt = 1e-3;
+    let (code, message) = refusal(raw.start(&cid, "bomb", &s));
+    assert_eq!(code, protocol::ErrorCode::Budget, "{message}");
+    assert!(message.contains("Kalman gains"), "{message}");
+    let file = case(dir.path(), 1, 1.0, false);
+    assert!(equal_to_in_process(dir.path(), &file, &peer.endpoint, "after") <= 1e-9);
+    let log = peer.log();
+    let rss: f64 = log
+        .lines()
+        .find_map(|l| l.split("peak resident memory ").nth(1))
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .expect("the finished run logs its memory");
+    // 256 MiB of gains at most, and the rest of a controller.
+    assert!(rss < 400.0, "controller peak memory {rss} MiB");
+}

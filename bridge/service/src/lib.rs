@@ -390,7 +390,8 @@ impl Service<'_> {
                         .map_err(|e| {
                             let code = match e {
                                 esaa_controller::PlanError::Budget(_)
-                                | esaa_controller::PlanError::Forecast { .. } => ErrorCode::Budget,
+                                | esaa_controller::PlanError::Forecast { .. }
+                                | esaa_controller::PlanError::Gains { .. } => ErrorCode::Budget,
                                 _ => ErrorCode::CannotPlan,
                             };
                             (code, format!("cannot plan: {e}"))
