@@ -569,3 +569,27 @@ fn gains_that_never_converge_are_refused_within_their_memory_bound() {
     // 256 MiB of gains at most, and the rest of a controller.
     assert!(rss < 400.0, "controller peak memory {rss} MiB");
 }
+
+/// Finding 8 of the run-security issue: over ~1 400 switching windows the `ready` exceeded the
+/// 64 KiB message bound (case 4 for 8 000 s at dt 0.01: 76 154 bytes), both sides dropped it and
+/// the run could never start. Now a long message goes in sealed fragments; the largest plan the
+/// bounds allow is checked in esaa-wire's `the_largest_message_travels_in_fragments...` and in
+/// `a_plan_of_the_most_windows_goes_in_fragments`.
+#[test]
+fn a_plan_too_long_for_one_message_reaches_the_master() {
+    let peer = Peer::start(&["--quiet"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    let mut s = paper_case(3);
+    // Windows of 0.4 s for 700 s: as many as case 4 has in 8 000 s, planned in seconds.
+    s.duration = 700.0;
+    s.selection.active_time = 0.6;
+    s.selection.rest_time = 0.2;
+    let Message::Ready { plan, .. } = raw.start(&cid, "long", &s) else {
+        panic!("no plan: {:?}", raw.start(&cid, "long2", &s))
+    };
+    assert!(plan.sets.len() > 1400, "{} windows", plan.sets.len());
+    let one = serde_json::to_vec(&plan).unwrap().len();
+    assert!(one > protocol::MAX_MESSAGE, "{one} bytes");
+    assert!(esaa_cosim::summary::plausible(&plan, &s).is_ok());
+}

@@ -729,7 +729,7 @@ impl ControllerLink for RemoteController {
 
 /// A run's message opened under its key, of this version and run.
 fn inner(plain: &[u8]) -> Result<Message, String> {
-    Message::decode(plain).map_err(|e| e.to_string())
+    Message::decode_opened(plain).map_err(|e| e.to_string())
 }
 
 /// No controller took the run within `timeouts.controller`.

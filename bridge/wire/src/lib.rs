@@ -264,7 +264,7 @@ impl ErrorCode {
 /// Why bytes are not a message this peer takes.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DecodeError {
-    #[error("message of {0} bytes, more than {MAX_MESSAGE}")]
+    #[error("message of {0} bytes, more than its bound")]
     TooLarge(usize),
     #[error("malformed message ({reason}): {head}")]
     Malformed { reason: String, head: String },
@@ -324,7 +324,17 @@ impl Message {
 
     /// Parses a message within [`MAX_MESSAGE`], of this version, with a valid run id.
     pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
-        if bytes.len() > MAX_MESSAGE {
+        Self::decode_within(bytes, MAX_MESSAGE)
+    }
+
+    /// [`Message::decode`] of a message opened under a run key: reassembled from fragments, it
+    /// may be up to [`seal::MAX_SEALED`] bytes (a long plan).
+    pub fn decode_opened(bytes: &[u8]) -> Result<Self, DecodeError> {
+        Self::decode_within(bytes, seal::MAX_SEALED)
+    }
+
+    fn decode_within(bytes: &[u8], most: usize) -> Result<Self, DecodeError> {
+        if bytes.len() > most {
             return Err(DecodeError::TooLarge(bytes.len()));
         }
         // The common case in one parse (two for a step's messages); only a payload that fails
@@ -901,6 +911,71 @@ mod tests {
             Message::decode(&start("x y").encode()),
             Err(DecodeError::Id(_))
         ));
+    }
+
+    /// The largest plan the scenario bounds allow (10^5 windows of floor(200/2) = 100
+    /// actuators) goes sealed in fragments that each fit a sample, and reads back whole.
+    #[test]
+    fn a_plan_of_the_most_windows_goes_in_fragments() {
+        let set: Vec<usize> = (101..=200).collect();
+        let windows = esaa_cosim::scenario::limits::MAX_WINDOWS as usize;
+        let plan = PlanSummary {
+            kstar: 100,
+            kstar_pinned: true,
+            phase1: Phase1 {
+                kstar: 100,
+                steps: vec![],
+                floor: None,
+            },
+            sets: (0..windows)
+                .map(|i| Window {
+                    t_on: i as f64 * 0.987_654_321,
+                    t_off: (i + 1) as f64 * 0.987_654_321,
+                    set: set.clone(),
+                })
+                .collect(),
+            plan_time_s: 1.0,
+        };
+        let ready = Message::Ready {
+            v: VERSION,
+            run: "r".repeat(MAX_ID),
+            controller: "c".repeat(MAX_ID),
+            lane: Some("l".repeat(MAX_ID)),
+            plan,
+        };
+        let (m, c) = (Ephemeral::new(), Ephemeral::new());
+        let t = seal::transcript("r", "c", &m.public_bytes(), &c.public_bytes());
+        let run = "r".repeat(MAX_ID);
+        let mut master = m
+            .agree(&c.public_bytes(), &t, &run, Direction::ToController)
+            .unwrap();
+        let mut controller = c
+            .agree(&m.public_bytes(), &t, &run, Direction::ToMaster)
+            .unwrap();
+        let bytes = ready.encode();
+        assert!(
+            bytes.len() > 100 * MAX_MESSAGE && bytes.len() < seal::MAX_SEALED,
+            "{}",
+            bytes.len()
+        );
+        let mut whole = None;
+        let hello = Hello {
+            controller: "c".repeat(MAX_ID),
+            key: c.public(),
+            cert: Some("C".repeat(2000)),
+            sig: Some("S".repeat(100)),
+        };
+        for sealed in controller.seal(&bytes) {
+            let envelope = Envelope {
+                sealed,
+                hello: Some(hello.clone()),
+            }
+            .encode();
+            assert!(envelope.len() <= MAX_MESSAGE, "{}", envelope.len());
+            let e = Envelope::decode(&envelope).unwrap();
+            whole = master.open(&e.sealed).unwrap().or(whole);
+        }
+        assert_eq!(Message::decode_opened(&whole.unwrap()).unwrap(), ready);
     }
 
     #[test]

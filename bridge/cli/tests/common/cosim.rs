@@ -352,7 +352,7 @@ impl Raw {
             );
         }
         let plain = r.key.as_mut()?.open(sealed).ok()??;
-        Message::decode(&plain).ok()
+        Message::decode_opened(&plain).ok()
     }
 
     /// `m` sealed under the key of its run, one of this side's.
