@@ -225,15 +225,15 @@ fn forged_lane_commands_change_nothing() {
     assert!(attack.end() > 100, "the attack hardly ran");
 }
 
-#[test]
-fn forged_and_run_killing_messages_change_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let peer = Peer::start(&["--quiet"]);
-    // Eve, on the same network with no credentials, sees every run's traffic: sealed.
-    let mut eve = Raw::connect(&peer.endpoint);
-    let cid = eve.controller();
+/// The takeover of finding 1 of the run-security issue, and every message that once killed a
+/// run: Eve sees every run's traffic and, for each message the controller sends, replays it to
+/// both sides, injects the next command (1000 cN on every actuator, under a key of hers: the
+/// master's measurement k+1 raced and answered, as she did on version 2 for 4 499 of 5 000
+/// steps), and now and then a forged error, stop, measurement, garbage and a second start.
+fn takeover(mut eve: Raw, cid: String) -> Attack {
     eve.listen("esaa/default/run/*/to_master");
-    let attack = eve.attack(move |eve| {
+    eve.listen("esaa/default/run/*/to_controller");
+    eve.attack(move |eve| {
         let Ok(Event::Message(bytes)) = eve.events.recv_timeout(Duration::from_millis(200)) else {
             return false;
         };
@@ -286,9 +286,18 @@ fn forged_and_run_killing_messages_change_nothing() {
             eve.put(&protocol::controller_start("default", &cid), start.encode());
         }
         true
-    });
+    })
+}
+
+/// Runs case 4 for 2 s through `endpoint` under [`takeover`] by a peer connected to `eve_at`:
+/// equal to the in-process run, no forced force applied.
+fn taken_over_run_is_untouched(endpoint: &str, eve_at: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut eve = Raw::connect(eve_at);
+    let cid = eve.controller();
+    let attack = takeover(eve, cid);
     let file = case(dir.path(), 4, 2.0, false);
-    let d = equal_to_in_process(dir.path(), &file, &peer.endpoint, "attacked");
+    let d = equal_to_in_process(dir.path(), &file, endpoint, "attacked");
     let forged = attack.end();
     assert!(forged > 1000, "the attacker forged only {forged} commands");
     assert!(
@@ -301,6 +310,25 @@ fn forged_and_run_killing_messages_change_nothing() {
             .all(|r| r[5..15].iter().all(|u| u.abs() < 100.0)),
         "a forged force was applied"
     );
+}
+
+#[test]
+fn forged_and_run_killing_messages_change_nothing() {
+    let peer = Peer::start(&["--quiet"]);
+    taken_over_run_is_untouched(&peer.endpoint, &peer.endpoint);
+}
+
+#[test]
+fn a_takeover_through_a_router_changes_nothing() {
+    let router = Logged::spawn(esaa().args(["router", "--listen", "tcp/127.0.0.1:0"]));
+    let at = format!("tcp/127.0.0.1:{}", port(&router.endpoint("tcp")));
+    let _controller = Reap(
+        esaa()
+            .args(["controller", "--quiet", "--connect", &at])
+            .spawn()
+            .unwrap(),
+    );
+    taken_over_run_is_untouched(&at, &at);
 }
 
 #[test]
