@@ -388,3 +388,98 @@ fn a_squatting_controller_without_a_certificate_is_refused_on_plain_tcp() {
     drop(honest);
     fake.join().unwrap();
 }
+
+/// Finding 2 of the run-security issue: the access control let both roles subscribe to
+/// `esaa/**`, so a second `master` certificate saw every start, measurement and command and
+/// could end other masters' runs. Now a master subscribes only to what masters read, and a run's
+/// messages are sealed: a rival master sees no start and no byte of a run's payload, and its
+/// forged messages change nothing.
+#[test]
+fn another_master_certificate_reads_nothing_of_a_run_and_cannot_end_it() {
+    use common::cosim::forged;
+    let dir = tempfile::tempdir().unwrap();
+    let certs = certificates(dir.path());
+    let (_router, endpoint) = router(&certs, &[]);
+    let _controller = controller(&certs, &endpoint, &[]);
+    let net = Network {
+        connect: vec![endpoint.clone()],
+        config: Some(peer_config().into()),
+        security: Security {
+            tls_ca: Some(certs.join("ca.pem")),
+            tls_cert: Some(certs.join("master.pem")),
+            tls_key: Some(certs.join("master.key")),
+            ..Security::default()
+        },
+        ..Network::default()
+    };
+    let session = transport::open(&net).unwrap();
+    let (tx, rx) = mpsc::channel();
+    let mut subs = Vec::new();
+    for key in [
+        "esaa/**",
+        "esaa/default/controller/*/start",
+        "esaa/default/run/*/to_controller",
+        "esaa/default/run/*/to_master",
+    ] {
+        // Refused by the router, or accepted and fed: either way declared here.
+        if let Ok(s) = transport::subscribe(&session, key, tx.clone()) {
+            subs.push(s);
+        }
+    }
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let rival = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let mut seen: Vec<Vec<u8>> = Vec::new();
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                let Ok(Event::Message(bytes)) = rx.recv_timeout(Duration::from_millis(200)) else {
+                    continue;
+                };
+                if let Ok(e) = Envelope::decode(&bytes) {
+                    let run = e.sealed.run.clone();
+                    let m = Message::Stop {
+                        v: VERSION,
+                        run: run.clone(),
+                    };
+                    for key in [
+                        protocol::to_controller("default", &run),
+                        protocol::to_master("default", &run),
+                    ] {
+                        let _ = session.put(&key, forged(&run, e.sealed.n + 1, &m)).wait();
+                        let _ = session.put(&key, bytes.clone()).wait();
+                    }
+                }
+                seen.push(bytes);
+            }
+            seen
+        })
+    };
+    let o = master(dir.path(), &certs, &endpoint, "master", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let seen = rival.join().unwrap();
+    drop(subs);
+    assert!(!seen.is_empty(), "the rival saw the run's messages pass");
+    for bytes in &seen {
+        let e = Envelope::decode(bytes).expect("only sealed messages");
+        let text = String::from_utf8_lossy(bytes);
+        assert!(
+            !text.contains("\"step\"") && !text.contains("secured") && e.hello.is_some() == (e.sealed.n == 0),
+            "a payload in the clear: {text:.200}"
+        );
+    }
+    let inproc = dir.path().join("in");
+    assert!(esaa()
+        .args(["run", "--in-process"])
+        .arg(dir.path().join("s.toml"))
+        .arg("--out")
+        .arg(&inproc)
+        .status()
+        .unwrap()
+        .success());
+    assert_eq!(
+        std::fs::read_to_string(inproc.join("trace.csv")).unwrap(),
+        std::fs::read_to_string(dir.path().join("out-master/trace.csv")).unwrap(),
+        "the run differs from the in-process run"
+    );
+}
