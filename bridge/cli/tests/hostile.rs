@@ -621,3 +621,51 @@ fn a_plan_too_long_for_one_message_reaches_the_master() {
     assert!(one > protocol::MAX_MESSAGE, "{one} bytes");
     assert!(esaa_cosim::summary::plausible(&plan, &s).is_ok());
 }
+
+/// Finding 7 of the run-security issue: a fake controller that takes starts and never answers
+/// stalled a master for 301 s while an honest controller was up. Now a controller answers a
+/// start at once (`accepted`), and the master passes over one silent past `--answer-timeout`.
+#[test]
+fn a_silent_controller_is_passed_over_for_an_honest_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let (started_tx, started) = mpsc::channel();
+    let (fake_at, fake) = hand_written_controller("silent", move |_, rx| {
+        let mut told = false;
+        while let Ok(e) = rx.recv_timeout(Duration::from_secs(10)) {
+            if matches!(e, Event::Message(_)) && !told {
+                told = true;
+                started_tx.send(()).unwrap();
+            }
+        }
+    });
+    let file = case(dir.path(), 1, 1.0, false);
+    let out = dir.path().join("co");
+    let run = master(&file, &fake_at, &out, &["--answer-timeout", "1"]);
+    // The start went to the silent one, the only controller there is; then an honest one comes.
+    started.recv_timeout(PATIENCE).expect("the start reached the silent controller");
+    let _honest = Reap(
+        esaa()
+            .args(["controller", "--quiet", "--connect", &fake_at])
+            .spawn()
+            .unwrap(),
+    );
+    let o = run.wait_with_output().unwrap();
+    check(&o);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("passed over"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let inproc = dir.path().join("in");
+    check(
+        &esaa()
+            .args(["run", "--in-process"])
+            .arg(&file)
+            .arg("--out")
+            .arg(&inproc)
+            .output()
+            .unwrap(),
+    );
+    assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
+    fake.join().unwrap();
+}
