@@ -669,3 +669,54 @@ fn a_silent_controller_is_passed_over_for_an_honest_one() {
     assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
     fake.join().unwrap();
 }
+
+/// Finding 6 of the run-security issue: one session declaring 12 000 run tokens puts the
+/// controller at a full core inside zenoh's routing for about as many milliseconds (zenoh 1.10
+/// handles each declaration in about 1 ms here, whoever declared it and whether or not anyone
+/// watches it: a bare `esaa router` spent 7.2 s of CPU on the same flood), and a run stepping
+/// meanwhile with the default 1 s command timeout fails. That cost is zenoh's, not bounded here
+/// (docs/protocol.md, "Threat model"); what is ours: the controller neither dies nor grows, and
+/// an honest run beside the flood, given a command timeout longer than the flood lasts, is
+/// served and equals the in-process run.
+#[test]
+fn a_flood_of_run_tokens_delays_but_does_not_corrupt_an_honest_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let peer = Peer::start(&[]);
+    let mut eve = Raw::connect(&peer.endpoint);
+    eve.controller();
+    for i in 0..12_000 {
+        let token = eve
+            .session
+            .liveliness()
+            .declare_token(protocol::master_alive("default", &format!("flood{i}")))
+            .wait()
+            .unwrap();
+        eve.tokens.push(token);
+    }
+    let file = case(dir.path(), 4, 2.0, false);
+    let (co, inproc) = (dir.path().join("co"), dir.path().join("in"));
+    check(
+        &master(&file, &peer.endpoint, &co, &["--command-timeout", "120"])
+            .wait_with_output()
+            .unwrap(),
+    );
+    check(
+        &esaa()
+            .args(["run", "--in-process"])
+            .arg(&file)
+            .arg("--out")
+            .arg(&inproc)
+            .output()
+            .unwrap(),
+    );
+    assert!(max_difference(&trace(&inproc), &trace(&co)) <= 1e-9);
+    drop(eve);
+    let log = peer.log();
+    let rss: f64 = log
+        .lines()
+        .find_map(|l| l.split("peak resident memory ").nth(1))
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .expect("the finished run logs its memory");
+    assert!(rss < 300.0, "controller peak memory {rss} MiB");
+}
