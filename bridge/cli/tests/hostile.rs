@@ -642,7 +642,9 @@ fn a_silent_controller_is_passed_over_for_an_honest_one() {
     let out = dir.path().join("co");
     let run = master(&file, &fake_at, &out, &["--answer-timeout", "1"]);
     // The start went to the silent one, the only controller there is; then an honest one comes.
-    started.recv_timeout(PATIENCE).expect("the start reached the silent controller");
+    started
+        .recv_timeout(PATIENCE)
+        .expect("the start reached the silent controller");
     let _honest = Reap(
         esaa()
             .args(["controller", "--quiet", "--connect", &fake_at])

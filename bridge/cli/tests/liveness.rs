@@ -120,3 +120,58 @@ fn a_heavy_plan_neither_delays_another_run_nor_outlives_its_budget() {
     // Logged once the master's token has gone, after the master exited.
     peer.wait_for("finished after 2000 steps");
 }
+
+/// Finding 4 of the run-security issue: one tokenless 200-actuator start held the shared rayon
+/// pool, and an honest n = 10 plan (0.18 s alone) was refused `cannot_plan` after 138 s; 16 such
+/// starts filled the capacity. Now a start whose master holds no token is never planned (nor
+/// answered), and a heavy plan whose master does hold one runs on a pool of its own: an honest
+/// run beside 16 tokenless heavy starts and one planned heavy start is served and equals the
+/// in-process run.
+#[test]
+fn heavy_starts_neither_fill_the_capacity_nor_starve_an_honest_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let peer = Peer::start(&["--plan-budget", "60"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    let mut heavy = paper_case(3);
+    heavy.plant.actuators = 200;
+    heavy.selection.kstar = None;
+    for i in 0..16 {
+        let start = raw.start_message(&cid, &format!("tokenless{i}"), &heavy, None);
+        raw.put(&protocol::controller_start("default", &cid), start.encode());
+    }
+    raw.hold("held");
+    let start = raw.start_message(&cid, "held", &heavy, None);
+    raw.put(&protocol::controller_start("default", &cid), start.encode());
+    peer.wait_for("run held (paper-case4): planning");
+    let file = case(dir.path(), 4, 2.0, false);
+    let out = dir.path().join("co");
+    check(
+        &master(&file, &peer.endpoint, &out, &[])
+            .wait_with_output()
+            .unwrap(),
+    );
+    let inproc = dir.path().join("in");
+    check(
+        &esaa()
+            .args(["run", "--in-process"])
+            .arg(&file)
+            .arg("--out")
+            .arg(&inproc)
+            .output()
+            .unwrap(),
+    );
+    assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
+    let metrics = std::fs::read_to_string(out.join("metrics.json")).unwrap();
+    let plan_s =
+        serde_json::from_str::<serde_json::Value>(&metrics).unwrap()["plan_time_s"].clone();
+    eprintln!("honest plan beside the heavy starts: {plan_s} s");
+    raw.tokens.clear();
+    let log = peer.log();
+    // (Dropped unanswered after a while, the tokenless starts are logged as ignored.)
+    assert!(
+        !log.lines()
+            .any(|l| l.contains("run tokenless") && l.contains("planning")),
+        "a tokenless start was planned: {log}"
+    );
+}

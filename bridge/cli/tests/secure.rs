@@ -464,7 +464,9 @@ fn another_master_certificate_reads_nothing_of_a_run_and_cannot_end_it() {
         let e = Envelope::decode(bytes).expect("only sealed messages");
         let text = String::from_utf8_lossy(bytes);
         assert!(
-            !text.contains("\"step\"") && !text.contains("secured") && e.hello.is_some() == (e.sealed.n == 0),
+            !text.contains("\"step\"")
+                && !text.contains("secured")
+                && e.hello.is_some() == (e.sealed.n == 0),
             "a payload in the clear: {text:.200}"
         );
     }
