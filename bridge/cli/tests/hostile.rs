@@ -722,3 +722,53 @@ fn a_flood_of_run_tokens_delays_but_does_not_corrupt_an_honest_run() {
         .expect("the finished run logs its memory");
     assert!(rss < 300.0, "controller peak memory {rss} MiB");
 }
+
+/// Finding 10 of the run-security issue: every bad start was answered and logged with no rate
+/// limit (10 000 lines and replies in seconds). Now refusals go out at most 50 a second, and the
+/// log says so in bounded form.
+#[test]
+fn refusals_are_rate_limited() {
+    let peer = Peer::start(&[]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    let mut bad = short(0);
+    bad.plant.actuators = 1 << 40;
+    let runs: Vec<String> = (0..400).map(|i| format!("bad{i}")).collect();
+    for run in &runs {
+        raw.hold(run);
+    }
+    let began = Instant::now();
+    for run in &runs {
+        let start = raw.start_message(&cid, run, &bad, None);
+        raw.put(&protocol::controller_start("default", &cid), start.encode());
+    }
+    // One honest start after them is answered (possibly after the quota's second).
+    let mut answered = 0;
+    let mut honest = None;
+    for attempt in 0.. {
+        let run = format!("ok{attempt}");
+        raw.hold(&run);
+        let start = raw.start_message(&cid, &run, &short(0), None);
+        raw.put(&protocol::controller_start("default", &cid), start.encode());
+        while let Some(m) = raw.next(Duration::from_millis(500)) {
+            match m {
+                Message::Error { run, .. } if run.starts_with("bad") => answered += 1,
+                Message::Ready { run: r, .. } if r == run => honest = Some(r),
+                _ => {}
+            }
+        }
+        if honest.is_some() || attempt > 20 {
+            break;
+        }
+    }
+    let elapsed = began.elapsed().as_secs_f64();
+    assert!(honest.is_some(), "the honest start was not answered");
+    assert!(answered > 0);
+    assert!(
+        (answered as f64) <= 50.0 * (elapsed + 1.0),
+        "{answered} refusals in {elapsed:.1} s"
+    );
+    let log = peer.log();
+    let refusals = log.lines().filter(|l| l.contains("plant.actuators")).count();
+    assert!(refusals <= answered + 5, "{refusals} log lines for {answered} refusals");
+}
