@@ -82,6 +82,8 @@ pub struct Plan {
     /// The deadline of the budget it was made within, by which [`crate::Controller::new`]
     /// must also have computed its Kalman gains (part of the plan's work).
     pub deadline: Option<Instant>,
+    /// The bytes those Kalman gains may take (the budget's).
+    pub gain_bytes: usize,
 }
 
 /// What one plan may cost: wall time, and the bytes of solved trackers kept for reuse.
@@ -92,6 +94,9 @@ pub struct Budget {
     /// Trackers beyond this many bytes are solved again when needed instead of kept: Phase 1
     /// at n = 100 solves thousands of sets of 1.3 MB each; their costs are always kept.
     pub memo_bytes: usize,
+    /// The Kalman gains (one vector a step until they converge) may take this many bytes;
+    /// gains that have not converged by then are refused ([`PlanError::Gains`]).
+    pub gain_bytes: usize,
 }
 
 impl Default for Budget {
@@ -99,6 +104,7 @@ impl Default for Budget {
         Self {
             deadline: None,
             memo_bytes: 256 << 20,
+            gain_bytes: 256 << 20,
         }
     }
 }
@@ -643,6 +649,7 @@ fn plan_with(
         segments,
         trackers,
         deadline: memo.budget.deadline,
+        gain_bytes: memo.budget.gain_bytes,
     })
 }
 

@@ -7,9 +7,6 @@ use crate::{Design, Plan, PlanError, Reference};
 use esaa_model::{discretize, Lti};
 use nalgebra::{DMatrix, DVector};
 
-/// Most bytes the Kalman gains of one run may take (one vector a step until they converge).
-pub const MAX_GAIN_BYTES: usize = 256 << 20;
-
 /// What the controller answers to measurement k.
 #[derive(Clone, Copy, Debug)]
 pub struct Actuation<'a> {
@@ -87,7 +84,7 @@ impl Controller {
         // One gain a step until they converge: bounded in memory as in time, so that gains
         // that never converge (V = 0 on an undamped chain) cannot fill the memory.
         let per_gain = ns * std::mem::size_of::<f64>() + std::mem::size_of::<DVector<f64>>();
-        let most = (MAX_GAIN_BYTES / per_gain).max(1);
+        let most = (plan.gain_bytes / per_gain).max(1);
         let kalman = kalman_gains(
             &disc,
             output,
@@ -100,7 +97,7 @@ impl Controller {
         if !kalman.converged && (steps as usize) > most {
             return Err(PlanError::Gains {
                 steps: most,
-                mib: MAX_GAIN_BYTES >> 20,
+                mib: plan.gain_bytes >> 20,
             });
         }
         let segments = plan

@@ -2,7 +2,9 @@
 //! plain settings (`esaa_link::transport::Network`, `esaa_service::ServiceOptions`).
 
 use esaa_link::transport::{Network, Security, DEFAULT_NAMESPACE};
-use esaa_service::{ServiceOptions, CAPACITY, IDLE_TIMEOUT_S, PLAN_BUDGET_S, SPIN_US};
+use esaa_service::{
+    ServiceOptions, CAPACITY, IDLE_TIMEOUT_S, PLAN_BUDGET_S, PLAN_MEMORY_MIB, SPIN_US,
+};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -142,6 +144,11 @@ pub struct ControllerArgs {
     /// Seconds one run's planning may take before it is cancelled.
     #[arg(long, default_value_t = PLAN_BUDGET_S, value_parser = seconds)]
     pub plan_budget: f64,
+    /// MiB one run's plan may keep of solved trackers (beyond, they are solved again when
+    /// needed), and of Kalman gains (gains that have not converged by then are refused).
+    #[arg(long, value_name = "MIB", default_value_t = PLAN_MEMORY_MIB,
+          value_parser = clap::value_parser!(u64).range(1..=1 << 20))]
+    pub plan_memory: u64,
     /// Serve this many runs, then exit (default: serve forever).
     #[arg(long)]
     pub runs: Option<u64>,
@@ -187,6 +194,8 @@ impl ControllerArgs {
                 name: self.name.clone(),
                 capacity: self.capacity,
                 plan_budget: Duration::from_secs_f64(self.plan_budget),
+                // At most 2^40 bytes: within usize on the 64-bit targets esaa builds for.
+                plan_memory: usize::try_from(self.plan_memory << 20).unwrap_or(usize::MAX),
                 idle_timeout: Duration::from_secs_f64(self.idle_timeout),
                 runs: self.runs,
                 spin: Duration::from_micros(self.spin_us.into()),

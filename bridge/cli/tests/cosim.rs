@@ -131,3 +131,43 @@ fn a_controller_without_lanes_serves_a_sweep_on_the_runs_own_keys() {
     sweep_equal_to_in_process(dir.path(), &short_sweep(dir.path(), 3), &endpoint, 3);
     old.join().unwrap();
 }
+
+/// A controller that refuses a run with `budget` (here: a budget of 1 ms) may be loaded rather
+/// than the run too heavy: the master offers the run to the next controller, which plans it.
+/// (Controller "a" is asked first: a run is offered in the order of the controllers' keys.)
+#[test]
+fn a_run_refused_for_its_budget_moves_on_to_another_controller() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = Peer::start(&["--name", "a", "--plan-budget", "0.001"]);
+    let _b = Reap(
+        esaa()
+            .args([
+                "controller",
+                "--connect",
+                &a.endpoint,
+                "--name",
+                "b",
+                "--quiet",
+            ])
+            .spawn()
+            .unwrap(),
+    );
+    let mut raw = Raw::connect(&a.endpoint);
+    let watch = transport::watch_liveliness(
+        &raw.session,
+        &protocol::controllers_alive("default"),
+        raw.tx.clone(),
+    )
+    .unwrap();
+    raw.subs.push(watch);
+    let mut seen = std::collections::HashSet::new();
+    while seen.len() < 2 {
+        if let Event::Alive(key) = raw.events.recv_timeout(PATIENCE).unwrap() {
+            seen.insert(key);
+        }
+    }
+    let file = case(dir.path(), 4, 1.0, false);
+    assert!(equal_to_in_process(dir.path(), &file, &a.endpoint, "moved") <= 1e-9);
+    let log = a.log();
+    assert!(log.contains("cannot plan"), "{log}");
+}

@@ -474,6 +474,28 @@ fn a_version_1_master_gets_a_clear_refusal() {
             .contains("protocol version 3"),
         "{m}"
     );
+    // A version-2 master, likewise, in version 2's form on its run's key (refusals go out at
+    // most once a second: it asks until one comes, as its retries would).
+    let cid = raw.controller();
+    raw.listen(&protocol::to_master("default", "v2run"));
+    let deadline = Instant::now() + PATIENCE;
+    let answer = loop {
+        assert!(
+            Instant::now() < deadline,
+            "no refusal for the version-2 start"
+        );
+        raw.put(
+            &protocol::controller_start("default", &cid),
+            br#"{"type":"start","v":2,"run":"v2run","plant":{},"scenario":{}}"#.to_vec(),
+        );
+        if let Ok(Event::Message(bytes)) = raw.events.recv_timeout(Duration::from_millis(300)) {
+            break serde_json::from_slice::<serde_json::Value>(&bytes).unwrap();
+        }
+    };
+    assert_eq!(
+        (&answer["v"], &answer["code"], &answer["run"]),
+        (&2.into(), &"version".into(), &"v2run".into())
+    );
 }
 
 /// Finding 9 of the run-security issue: a start that is valid JSON but not a valid scenario was
@@ -485,7 +507,9 @@ fn every_start_is_answered_and_a_bad_one_names_its_field() {
     let peer = Peer::start(&["--quiet"]);
     let mut raw = Raw::connect(&peer.endpoint);
     let cid = raw.controller();
-    let cases: [(&str, fn(&mut serde_json::Value), &str); 6] = [
+    /// A start's JSON spoiled one way.
+    type Spoil = fn(&mut serde_json::Value);
+    let cases: [(&str, Spoil, &str); 6] = [
         (
             "unknown",
             |m| m["scenario"]["plant"]["stiffness"] = 1.into(),
@@ -535,6 +559,26 @@ fn every_start_is_answered_and_a_bad_one_names_its_field() {
         raw.start(&cid, "ok", &short(0)),
         Message::Ready { .. }
     ));
+    // A measurement whose time is not its step's is refused, and changes nothing.
+    let late = Message::Measurement {
+        v: VERSION,
+        run: "ok".into(),
+        step: 0,
+        t: 5.0,
+        y: 0.0,
+    };
+    let sealed = raw.seal(&late);
+    raw.put(
+        &protocol::to_controller("default", "ok"),
+        Envelope {
+            sealed,
+            hello: None,
+        }
+        .encode(),
+    );
+    let (code, message) = refusal(raw.next(PATIENCE).expect("an answer"));
+    assert_eq!(code, protocol::ErrorCode::Other);
+    assert!(message.contains("t = 5"), "{message}");
     // Every command finite (as long as the state stays finite), else an error: never a `null`.
     for step in 0..100 {
         let m = Message::Measurement {
@@ -573,7 +617,8 @@ fn every_start_is_answered_and_a_bad_one_names_its_field() {
 #[test]
 fn gains_that_never_converge_are_refused_within_their_memory_bound() {
     let dir = tempfile::tempdir().unwrap();
-    let peer = Peer::start(&[]);
+    // 16 MiB of gains: refused after 50 000 steps of the recursion, in seconds.
+    let peer = Peer::start(&["--plan-memory", "16"]);
     let mut raw = Raw::connect(&peer.endpoint);
     let cid = raw.controller();
     let mut s = paper_case(2);
@@ -594,8 +639,8 @@ fn gains_that_never_converge_are_refused_within_their_memory_bound() {
         .and_then(|r| r.split(' ').next())
         .and_then(|v| v.parse().ok())
         .expect("the finished run logs its memory");
-    // 256 MiB of gains at most, and the rest of a controller.
-    assert!(rss < 400.0, "controller peak memory {rss} MiB");
+    // 16 MiB of gains at most, and the rest of a controller.
+    assert!(rss < 200.0, "controller peak memory {rss} MiB");
 }
 
 /// Finding 8 of the run-security issue: over ~1 400 switching windows the `ready` exceeded the
@@ -769,6 +814,12 @@ fn refusals_are_rate_limited() {
         "{answered} refusals in {elapsed:.1} s"
     );
     let log = peer.log();
-    let refusals = log.lines().filter(|l| l.contains("plant.actuators")).count();
-    assert!(refusals <= answered + 5, "{refusals} log lines for {answered} refusals");
+    let refusals = log
+        .lines()
+        .filter(|l| l.contains("plant.actuators"))
+        .count();
+    assert!(
+        refusals <= answered + 5,
+        "{refusals} log lines for {answered} refusals"
+    );
 }

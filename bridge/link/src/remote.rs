@@ -115,6 +115,9 @@ enum Offer {
     /// Gone, silent or not the controller it claims to be: offered again only if its token
     /// comes back.
     Gone,
+    /// Refused `budget`: this controller could not plan it in time, which may be its load;
+    /// another may, and it is not asked again.
+    OverBudget(Failure),
 }
 
 /// A measurement sent, awaiting its command.
@@ -322,6 +325,10 @@ impl RemoteController {
         let deadline = Instant::now() + duration(timeouts.controller);
         let mut waiting: Vec<String> = Vec::new();
         let mut busy: Vec<String> = Vec::new();
+        // Controllers that refused the run for its budget: not asked again.
+        let mut over: Vec<String> = Vec::new();
+        // The latest such refusal: the run's, once no other controller is known.
+        let mut refusal: Option<Failure> = None;
         // Tokens that came and went while a controller was being asked: looked at next.
         let mut seen: Vec<Event> = Vec::new();
         loop {
@@ -332,6 +339,21 @@ impl RemoteController {
                     Offer::Busy => busy.push(cid),
                     // Offered again only if its token comes back.
                     Offer::Gone => {}
+                    Offer::OverBudget(f) => {
+                        over.push(cid);
+                        refusal = Some(f);
+                    }
+                }
+            }
+            if let Some(f) = &refusal {
+                if busy.is_empty() && seen.is_empty() {
+                    // Every controller reported so far was asked: the refusal stands unless
+                    // another one is already on its way.
+                    match self.events.try_recv() {
+                        Ok(e) => seen.push(e),
+                        Err(_) => return Err(f.clone()),
+                    }
+                    continue;
                 }
             }
             // All known controllers busy: offer the run to them again shortly.
@@ -351,7 +373,7 @@ impl RemoteController {
                     let Some(cid) = protocol::controller_of(&key) else {
                         continue;
                     };
-                    let known = busy.iter().chain(&waiting).any(|b| b == cid);
+                    let known = busy.iter().chain(&waiting).chain(&over).any(|b| b == cid);
                     if choice.is_none_or(|c| c == cid) && !known {
                         waiting.push(cid.to_owned());
                     }
@@ -393,10 +415,11 @@ impl RemoteController {
             *key = ours.public();
         }
         self.key = None;
-        self.session
-            .put(protocol::controller_start(&hub.ns, cid), start.encode())
-            .wait()
-            .map_err(|e| LinkError::zenoh("publish", e))?;
+        transport::put(
+            &self.session,
+            protocol::controller_start(&hub.ns, cid),
+            start.encode(),
+        )?;
         let offer = self.wait_for_ready(hub, &ours, cid, scenario, timeouts, seen)?;
         if let Offer::Planned(_, lane) = &offer {
             self.cid = cid.to_owned();
@@ -461,13 +484,17 @@ impl RemoteController {
                                 log::info!("controller {cid}: {}", bounded(&message));
                                 return Ok(Offer::Busy);
                             }
-                            return Err(Failure::Refused {
+                            let refused = Failure::Refused {
                                 code: code.name().into(),
                                 message: format!(
                                     "controller {cid} refused the run: {}",
                                     bounded(&message)
                                 ),
-                            });
+                            };
+                            if code == ErrorCode::Budget {
+                                return Ok(Offer::OverBudget(refused));
+                            }
+                            return Err(refused);
                         }
                         // `accepted`: the controller is planning; wait for the plan.
                         _ => continue,

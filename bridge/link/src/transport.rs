@@ -227,6 +227,18 @@ pub fn lockstep_publisher(
         .map_err(|e| LinkError::zenoh("publisher", e))
 }
 
+/// Publishes one message on `key` as [`lockstep_publisher`] does (express, blocking when the
+/// link's queue is full): a start, an answer to one, or a plan's fragment that zenoh's default
+/// dropped under load would leave its run waiting for a timeout.
+pub fn put(session: &Session, key: String, bytes: Vec<u8>) -> Result<(), LinkError> {
+    session
+        .put(key, bytes)
+        .express(true)
+        .congestion_control(zenoh::qos::CongestionControl::Block)
+        .wait()
+        .map_err(|e| LinkError::zenoh("publish", e))
+}
+
 /// Messages on `key`, each handed with its key to `take` on zenoh's thread; one over
 /// [`MAX_MESSAGE`](esaa_wire::MAX_MESSAGE) is not copied: `too_large` gets its key and
 /// size instead. Lives as long as the returned subscriber.

@@ -44,6 +44,8 @@ pub const CAPACITY: usize = 16;
 pub const LISTENING: &str = "esaa_service::listening";
 /// The most runs one controller serves at once.
 pub const MAX_CAPACITY: usize = 1024;
+/// MiB one plan may keep of solved trackers, and of Kalman gains, by default.
+pub const PLAN_MEMORY_MIB: u64 = 256;
 /// Microseconds a core is kept awake after each answer, by default (docs/benchmarks-log.md).
 pub const SPIN_US: u32 = 0;
 pub use esaa_cosim::run::PLAN_BUDGET_S;
@@ -63,6 +65,8 @@ pub struct ServiceOptions {
     pub name: Option<String>,
     pub capacity: usize,
     pub plan_budget: Duration,
+    /// Bytes one plan may keep of solved trackers, and separately of Kalman gains.
+    pub plan_memory: usize,
     /// A run with no message for this long is abandoned.
     pub idle_timeout: Duration,
     /// Serve this many runs, then return (None: forever).
@@ -77,6 +81,7 @@ impl Default for ServiceOptions {
             name: None,
             capacity: CAPACITY,
             plan_budget: Duration::from_secs_f64(PLAN_BUDGET_S),
+            plan_memory: (PLAN_MEMORY_MIB as usize) << 20,
             idle_timeout: Duration::from_secs_f64(IDLE_TIMEOUT_S),
             runs: None,
             spin: Duration::from_micros(SPIN_US.into()),
@@ -198,10 +203,7 @@ impl Service<'_> {
                 hello: hello.take(),
             }
             .encode();
-            if let Err(e) = self
-                .session
-                .put(protocol::to_master(&self.ns, run), bytes)
-                .wait()
+            if let Err(e) = transport::put(&self.session, protocol::to_master(&self.ns, run), bytes)
             {
                 log::warn!("run {run}: publish failed: {e}");
                 return;
@@ -378,6 +380,7 @@ impl Service<'_> {
         };
         self.send(&run, &mut key, hello, &accepted);
         let (tx, budget) = (self.tx.clone(), self.opts.plan_budget);
+        let memory = self.opts.plan_memory;
         let name = scenario.name.clone();
         let spawned = std::thread::Builder::new()
             .name(format!("plan-{}", &run[..run.len().min(8)]))
@@ -385,7 +388,11 @@ impl Service<'_> {
                 let run = run.clone();
                 move || {
                     esaa_cosim::sched::lower_priority();
-                    let budget = Budget::ending_in(budget);
+                    let budget = Budget {
+                        memo_bytes: memory,
+                        gain_bytes: memory,
+                        ..Budget::ending_in(budget)
+                    };
                     let result = plan_alone(|| plan_run_within(&scenario, plant.steps, budget))
                         .map_err(|e| {
                             let code = match e {
@@ -458,7 +465,7 @@ impl Service<'_> {
         };
         // In the master's own version, which is the form it reads.
         let m = protocol::version_refusal(got, run, &message);
-        let _ = self.session.put(key, m).wait();
+        let _ = transport::put(&self.session, key, m);
     }
 
     fn on_planned(

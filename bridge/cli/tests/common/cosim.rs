@@ -307,7 +307,7 @@ impl Raw {
     }
 
     pub fn put(&self, key: &str, bytes: Vec<u8>) {
-        self.session.put(key, bytes).wait().unwrap();
+        transport::put(&self.session, key.to_owned(), bytes).unwrap();
     }
 
     /// The next message within `timeout` that it can read: one of its own runs', opened under
@@ -676,10 +676,7 @@ pub fn answering_controller(
                     Reply::Raw(b) => vec![b],
                 };
                 for bytes in out {
-                    session
-                        .put(protocol::to_master("default", &run), bytes)
-                        .wait()
-                        .unwrap();
+                    transport::put(session, protocol::to_master("default", &run), bytes).unwrap();
                 }
             }
         }
@@ -822,7 +819,7 @@ pub fn laneless_controller(runs: usize) -> (String, std::thread::JoinHandle<()>)
             };
             let key = protocol::to_master("default", &run);
             for bytes in serving.get_mut(&run).unwrap().1.envelopes(&reply) {
-                session.put(&key, bytes).wait().unwrap();
+                transport::put(session, key.clone(), bytes).unwrap();
             }
         }
     })
