@@ -11,6 +11,7 @@ import json
 import os
 import queue
 import secrets
+import struct
 import sys
 import time
 import tomllib
@@ -25,6 +26,35 @@ from fmpy.fmi2 import FMU2Slave
 
 VERSION = 3
 TO_CONTROLLER, TO_MASTER = 0, 1
+FRAME = 0xE3  # the first byte of a sealed frame
+
+
+def frame_encode(run, n, sealed, more=False):
+    """A sealed frame without hello (docs/protocol.md, "Sealing")."""
+    return struct.pack(">BBQB", FRAME, 1 if more else 0, n, len(run)) + run.encode() + sealed
+
+
+def frame_decode(payload):
+    """(run, n, more, hello or None, ciphertext) of a sealed frame, or None."""
+    if len(payload) < 11 or payload[0] != FRAME or payload[1] & ~3:
+        return None
+    flags, n, length = payload[1], int.from_bytes(payload[2:10], "big"), payload[10]
+    run, rest = payload[11:11 + length], payload[11 + length:]
+    if len(run) != length:
+        return None
+    hello = None
+    if flags & 2:
+        if len(rest) < 2:
+            return None
+        h = int.from_bytes(rest[:2], "big")
+        if len(rest) < 2 + h:
+            return None
+        try:
+            hello = json.loads(rest[2:2 + h])
+        except ValueError:
+            return None
+        rest = rest[2 + h:]
+    return run.decode("ascii", "replace"), n, bool(flags & 1), hello, rest
 # The scenario's [plant] keys the esaa FMU has as parameters of the same name.
 INTEGER_PARAMETERS = {"seed"}
 BOOLEAN_PARAMETERS = {"noise"}
@@ -75,20 +105,18 @@ class RunKey:
 
     def seal(self, plaintext):
         nonce, ad = self._nonce_ad(TO_CONTROLLER, self.sent)
-        envelope = {"type": "sealed", "v": VERSION, "run": self.run, "n": self.sent,
-                    "box": base64.b64encode(self.aead.encrypt(nonce, plaintext, ad)).decode()}
+        frame = frame_encode(self.run, self.sent, self.aead.encrypt(nonce, plaintext, ad))
         self.sent += 1
-        return json.dumps(envelope).encode()
+        return frame
 
-    def open(self, m):
+    def open(self, n, more, sealed):
         """The whole message once its last fragment is in; None for what does not open (not the
         controller's), a replay, or a fragment with more to come."""
-        n = m.get("n")
-        if not isinstance(n, int) or (self.seen is not None and n <= self.seen):
+        if self.seen is not None and n <= self.seen:
             return None
         nonce, ad = self._nonce_ad(TO_MASTER, n)
         try:
-            plain = self.aead.decrypt(nonce, base64.b64decode(m.get("box", ""), validate=True), ad)
+            plain = self.aead.decrypt(nonce, sealed, ad)
         except Exception:
             return None
         follows = n == (0 if self.seen is None else self.seen + 1)
@@ -97,7 +125,7 @@ class RunKey:
             self.partial = b""
             return None
         self.partial += plain
-        if m.get("more"):
+        if more:
             return None
         whole, self.partial = self.partial, b""
         return whole
@@ -177,14 +205,11 @@ class Link:
         master holds no CA: it takes an unsigned hello (docs/protocol.md, "Threat model")."""
         if len(payload) > 64 * 1024:
             return None
-        try:
-            m = json.loads(payload)
-        except ValueError:
+        frame = frame_decode(payload)
+        if frame is None or frame[0] != self.run:
             return None
-        if not isinstance(m, dict) or m.get("type") != "sealed" or m.get("v") != VERSION or m.get("run") != self.run:
-            return None
+        _, n, more, hello, sealed = frame
         if self.key is None:
-            hello = m.get("hello")
             if cid is None or not isinstance(hello, dict) or hello.get("controller") != cid:
                 return None
             try:
@@ -192,12 +217,12 @@ class Link:
                 key = RunKey(self.secret, ours, theirs, self.run, cid)
             except Exception:
                 return None
-            plain = key.open(m)
+            plain = key.open(n, more, sealed)
             if plain is None and key.seen is None:
                 return None  # did not open: not the controller's; the key is not kept
             self.key = key
         else:
-            plain = self.key.open(m)
+            plain = self.key.open(n, more, sealed)
         if plain is None:
             return None
         try:

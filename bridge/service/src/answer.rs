@@ -285,7 +285,7 @@ mod tests {
             run: format!("run{i:028}"),
             n: u64::MAX,
             more: false,
-            sealed: "A".repeat(8000),
+            sealed: vec![0xA5; 6000],
         };
         let items: Vec<_> = (0..100).map(item).collect();
         let mut out = Vec::new();

@@ -557,90 +557,106 @@ pub struct Hello {
 }
 
 /// A run's sealed message (or fragment) on the run's own keys.
+///
+/// It travels as a binary frame, not JSON: a step's messages are the protocol's hot path, and
+/// JSON would add base64 and a second parse to each. The frame is [`FRAME`], a flags byte
+/// (1: more fragments follow, 2: a hello is present), the counter n (8 bytes big-endian), the
+/// run id's length (1 byte) and the run id, then, with a hello, its JSON's length (2 bytes
+/// big-endian) and the JSON, then the ciphertext with its tag. Its first byte is never `{`,
+/// so it cannot be taken for a JSON message (a refusal of another version).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Envelope {
     pub sealed: Sealed,
     pub hello: Option<Hello>,
 }
 
-/// The envelope as the wire spells it.
-#[derive(Serialize, Deserialize)]
-struct EnvelopeWire<'a> {
-    #[serde(rename = "type", borrow)]
-    kind: std::borrow::Cow<'a, str>,
-    v: u32,
-    run: String,
-    n: u64,
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    more: bool,
-    #[serde(rename = "box")]
-    sealed: String,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    hello: Option<Hello>,
-}
+/// The first byte of a sealed frame: "sealed, version 3".
+pub const FRAME: u8 = 0xE3;
 
 impl Envelope {
     pub fn encode(&self) -> Vec<u8> {
-        serde_json::to_vec(&EnvelopeWire {
-            kind: "sealed".into(),
-            v: VERSION,
-            run: self.sealed.run.clone(),
-            n: self.sealed.n,
-            more: self.sealed.more,
-            sealed: self.sealed.sealed.clone(),
-            hello: self.hello.clone(),
-        })
-        .expect("messages are plain data")
+        let Sealed {
+            run,
+            n,
+            more,
+            sealed,
+        } = &self.sealed;
+        let hello = self
+            .hello
+            .as_ref()
+            .map(|h| serde_json::to_vec(h).expect("plain data"));
+        let mut out = Vec::with_capacity(
+            16 + run.len() + sealed.len() + hello.as_ref().map_or(0, |h| h.len() + 2),
+        );
+        out.push(FRAME);
+        out.push(u8::from(*more) | if hello.is_some() { 2 } else { 0 });
+        out.extend_from_slice(&n.to_be_bytes());
+        // Run ids are checked ids, at most 64 bytes; a hello is a few kB at most.
+        out.push(u8::try_from(run.len()).expect("a run id"));
+        out.extend_from_slice(run.as_bytes());
+        if let Some(h) = hello {
+            out.extend_from_slice(&u16::try_from(h.len()).expect("a hello").to_be_bytes());
+            out.extend_from_slice(&h);
+        }
+        out.extend_from_slice(sealed);
+        out
     }
 
-    /// Parses a sealed message within [`MAX_MESSAGE`] of this version with a valid run id (and
-    /// controller id, in a hello); a message of another version is named as such.
+    /// Parses a sealed frame within [`MAX_MESSAGE`] with a valid run id (and controller id, in
+    /// a hello); a JSON message of another version (a refusal) is named as such.
     pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
         if bytes.len() > MAX_MESSAGE {
             return Err(DecodeError::TooLarge(bytes.len()));
         }
-        let w: EnvelopeWire = match serde_json::from_slice(bytes) {
-            Ok(w) => w,
-            Err(e) => {
-                return Err(match serde_json::from_slice::<Head>(bytes) {
-                    Ok(Head {
-                        v: Some(got),
-                        kind,
-                        run,
-                    }) if got != VERSION => DecodeError::Version {
-                        got,
-                        run: run.map(|r| r.into_owned()).filter(|r| check_id(r).is_ok()),
-                        kind: kind.map(|k| k.into_owned()).filter(|k| check_id(k).is_ok()),
-                    },
-                    _ => malformed(e, bytes),
-                })
-            }
+        let malformed = |reason: &str| DecodeError::Malformed {
+            reason: reason.into(),
+            head: bounded_head(bytes),
         };
-        if w.v != VERSION {
-            return Err(DecodeError::Version {
-                got: w.v,
-                run: check_id(&w.run).is_ok().then(|| w.run.clone()),
-                kind: None,
+        if bytes.first() != Some(&FRAME) {
+            return Err(match serde_json::from_slice::<Head>(bytes) {
+                Ok(Head {
+                    v: Some(got),
+                    kind,
+                    run,
+                }) if got != VERSION => DecodeError::Version {
+                    got,
+                    run: run.map(|r| r.into_owned()).filter(|r| check_id(r).is_ok()),
+                    kind: kind.map(|k| k.into_owned()).filter(|k| check_id(k).is_ok()),
+                },
+                _ => malformed("not a sealed frame"),
             });
         }
-        if w.kind != "sealed" {
-            return Err(DecodeError::Malformed {
-                reason: format!("a {} outside a sealed envelope", bounded(&w.kind)),
-                head: bounded_head(bytes),
-            });
+        let short = || malformed("a sealed frame cut short");
+        let (&flags, rest) = bytes[1..].split_first().ok_or_else(short)?;
+        if flags & !3 != 0 {
+            return Err(malformed("unknown flags in a sealed frame"));
         }
-        check_id(&w.run).map_err(DecodeError::Id)?;
-        if let Some(h) = &w.hello {
+        let (n, rest) = rest.split_first_chunk::<8>().ok_or_else(short)?;
+        let (&len, rest) = rest.split_first().ok_or_else(short)?;
+        let (run, mut rest) = rest.split_at_checked(len.into()).ok_or_else(short)?;
+        let run = std::str::from_utf8(run).map_err(|_| malformed("a run id not in UTF-8"))?;
+        check_id(run).map_err(DecodeError::Id)?;
+        let hello = if flags & 2 != 0 {
+            let (len, after) = rest.split_first_chunk::<2>().ok_or_else(short)?;
+            let (json, after) = after
+                .split_at_checked(u16::from_be_bytes(*len).into())
+                .ok_or_else(short)?;
+            rest = after;
+            let h: Hello =
+                serde_json::from_slice(json).map_err(|e| malformed(&cut(&e.to_string())))?;
             check_id(&h.controller).map_err(DecodeError::Id)?;
-        }
+            Some(h)
+        } else {
+            None
+        };
         Ok(Self {
             sealed: Sealed {
-                run: w.run,
-                n: w.n,
-                more: w.more,
-                sealed: w.sealed,
+                run: run.to_owned(),
+                n: u64::from_be_bytes(*n),
+                more: flags & 1 != 0,
+                sealed: rest.to_vec(),
             },
-            hello: w.hello,
+            hello,
         })
     }
 }
@@ -838,7 +854,7 @@ mod tests {
             run: "r1".into(),
             n: 3,
             more: false,
-            sealed: "AAAA".into(),
+            sealed: vec![0, 0, 0],
         };
         let b = Batch::Measurements {
             v: VERSION,
@@ -872,11 +888,32 @@ mod tests {
             }),
         };
         let bytes = envelope.encode();
-        assert_eq!(
-            String::from_utf8(bytes.clone()).unwrap(),
-            r#"{"type":"sealed","v":3,"run":"r1","n":3,"more":true,"box":"AAAA","hello":{"controller":"c1","key":"k"}}"#
-        );
+        let hello = br#"{"controller":"c1","key":"k"}"#;
+        let mut frame = vec![
+            FRAME,
+            3,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            3,
+            2,
+            b'r',
+            b'1',
+            0,
+            hello.len() as u8,
+        ];
+        frame.extend_from_slice(hello);
+        frame.extend_from_slice(&[0, 0, 0]);
+        assert_eq!(bytes, frame);
         assert_eq!(Envelope::decode(&bytes).unwrap(), envelope);
+        // Every cut of a frame is refused, none panics.
+        for end in 0..bytes.len() - 3 {
+            assert!(Envelope::decode(&bytes[..end]).is_err(), "{end}");
+        }
         let v2 = br#"{"type":"error","v":2,"run":"r1","step":null,"code":"version","message":"m"}"#;
         assert!(matches!(
             Envelope::decode(v2),
@@ -890,8 +927,11 @@ mod tests {
             Err(DecodeError::Malformed { .. })
         ));
         // serde's text quotes what it read: cut to the bound.
-        let long = format!(r#"{{"type":"sealed","v":3,"{}":1}}"#, "q".repeat(60_000));
-        let err = Envelope::decode(long.as_bytes()).unwrap_err().to_string();
+        let long = format!(
+            r#"{{"type":"measurements","v":3,"{}":1}}"#,
+            "q".repeat(60_000)
+        );
+        let err = Batch::decode(long.as_bytes()).unwrap_err().to_string();
         assert!(err.len() < 3 * SHOWN, "{} bytes: {err:.100}", err.len());
         let start = |lane: &str| Message::Start {
             v: VERSION,

@@ -144,7 +144,8 @@ pub fn public_key(text: &str) -> Result<[u8; 32], SealError> {
     bytes.try_into().map_err(|_| SealError::Key)
 }
 
-/// One sealed message (or fragment) of a run: counter, continuation flag, ciphertext (base64).
+/// One sealed message (or fragment) of a run: counter, continuation flag, ciphertext with its
+/// tag (base64 where it travels in JSON, a lane's items).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sealed {
     pub run: String,
@@ -153,8 +154,25 @@ pub struct Sealed {
     /// The message continues in fragment n + 1.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub more: bool,
-    #[serde(rename = "box")]
-    pub sealed: String,
+    #[serde(rename = "box", with = "base64_text")]
+    pub sealed: Vec<u8>,
+}
+
+/// Bytes as base64 text in JSON.
+mod base64_text {
+    use super::B64;
+    use base64::Engine;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(bytes: &[u8], s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&B64.encode(bytes))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<u8>, D::Error> {
+        let text = std::borrow::Cow::<'de, str>::deserialize(d)?;
+        B64.decode(text.as_bytes())
+            .map_err(serde::de::Error::custom)
+    }
 }
 
 /// A run's key at one end, with its counters: what it sent and what it took.
@@ -211,7 +229,8 @@ impl RunKey {
     fn seal_fragment(&mut self, chunk: &[u8], more: bool) -> Sealed {
         let n = self.sent;
         self.sent += 1;
-        let mut buf = chunk.to_vec();
+        let mut buf = Vec::with_capacity(chunk.len() + CHACHA20_POLY1305.tag_len());
+        buf.extend_from_slice(chunk);
         self.key
             .seal_in_place_append_tag(
                 Self::nonce(self.out, n),
@@ -223,7 +242,7 @@ impl RunKey {
             run: self.run.clone(),
             n,
             more,
-            sealed: B64.encode(&buf),
+            sealed: buf,
         }
     }
 
@@ -243,7 +262,7 @@ impl RunKey {
         if s.run != self.run || s.sealed.len() > crate::MAX_MESSAGE {
             return Err(SealError::Open);
         }
-        let mut buf = B64.decode(&s.sealed).map_err(|_| SealError::Open)?;
+        let mut buf = s.sealed.clone();
         let plain = self
             .key
             .open_in_place(
@@ -314,9 +333,7 @@ mod tests {
         // Tampered: a bit flipped in the box, or another run's name, does not open.
         let s1 = master.seal_one(b"measurement 1");
         let mut bad = s1.clone();
-        let mut bytes = B64.decode(&bad.sealed).unwrap();
-        bytes[0] ^= 1;
-        bad.sealed = B64.encode(bytes);
+        bad.sealed[0] ^= 1;
         assert_eq!(controller.open(&bad), Err(SealError::Open));
         let mut other = s1.clone();
         other.run = "r2".into();
