@@ -128,7 +128,8 @@ fn a_fake_controller_with_an_implausible_plan_is_refused_and_nothing_is_applied(
 #[test]
 fn nonsense_from_a_controller_fails_the_master_clearly_not_fatally() {
     // A controller that answers every measurement with garbage, another version, a command for
-    // the wrong step or without the measurement's nonce: never applied, the run fails in time.
+    // the wrong step, or the right command under a key not the run's: never applied, the run
+    // fails in time.
     fn garbage(m: Message) -> Vec<Reply> {
         match m {
             // A genuine plan, so that only the commands are wrong.

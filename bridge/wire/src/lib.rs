@@ -399,7 +399,7 @@ impl<'a> Head<'a> {
     }
 }
 
-/// A measurement's fields beside its type and version (its plain read, [`Head`]).
+/// A measurement's fields beside its type and version (its plain read).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Measured {
     pub run: String,
