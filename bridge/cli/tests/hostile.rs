@@ -270,6 +270,21 @@ fn takeover(mut eve: Raw, cid: String) -> Attack {
                 message: "forged".into(),
             };
             eve.put(&to_master, forged(&run, sealed.n + 1, &error));
+            // While the master waits for its plan (after `accepted`, n = 0): a forged `busy`
+            // and a forged, plausible-looking `ready`, each of which once ended or stalled it.
+            let busy = Message::Error {
+                v: VERSION,
+                run: run.clone(),
+                step: None,
+                code: protocol::ErrorCode::Busy,
+                message: "busy".into(),
+            };
+            eve.put(&to_master, forged(&run, sealed.n + 1, &busy));
+            if let Some(Reply::Sealed(ready)) =
+                implausible_ready(eve.start_message(&cid, &run, &short(0), None)).pop()
+            {
+                eve.put(&to_master, forged(&run, sealed.n + 1, &ready));
+            }
             let stop = Message::Stop {
                 v: VERSION,
                 run: run.clone(),
