@@ -43,9 +43,9 @@ fn protocol(c: &mut Criterion) {
     for (name, msg) in [("measurement", &m), ("command", &cmd)] {
         encode_decode(&mut g, name, msg.encode(), || msg.encode(), Message::decode);
     }
-    // The command as the wire carries it: sealed in its envelope, and opened again (each open
-    // by a fresh pair of keys, whose counter takes it once).
-    let (_, mut controller) = keys(run);
+    // The command as the wire carries it: sealed in its frame, and opened again. The frames to
+    // open are sealed first (untimed), each with the next counter, as a run's stream is.
+    let (mut master, mut controller) = keys(run);
     g.bench_function("command_sealed/seal", |b| {
         b.iter(|| {
             let sealed = controller.seal_one(&cmd.encode());
@@ -59,26 +59,25 @@ fn protocol(c: &mut Criterion) {
         })
     });
     g.bench_function("command_sealed/open", |b| {
-        b.iter_batched(
-            || {
-                let (m, mut c) = keys(run);
-                let sealed = c.seal_one(&cmd.encode());
-                (
-                    m,
+        b.iter_custom(|iters| {
+            let frames: Vec<Vec<u8>> = (0..iters)
+                .map(|_| {
+                    let sealed = controller.seal_one(&cmd.encode());
                     Envelope {
                         sealed,
                         hello: None,
                     }
-                    .encode(),
-                )
-            },
-            |(mut m, bytes)| {
-                let e = Envelope::decode(black_box(&bytes)).unwrap();
-                let plain = m.open(&e.sealed).unwrap().unwrap();
-                Message::decode(&plain).unwrap()
-            },
-            criterion::BatchSize::SmallInput,
-        )
+                    .encode()
+                })
+                .collect();
+            let began = std::time::Instant::now();
+            for bytes in &frames {
+                let e = Envelope::decode(black_box(bytes)).unwrap();
+                let plain = master.open(&e.sealed).unwrap().unwrap();
+                black_box(Message::decode_opened(&plain).unwrap());
+            }
+            began.elapsed()
+        })
     });
     let runs: Vec<String> = (0..8).map(|i| format!("{run}-{i}")).collect();
     let items = |m: &dyn Fn(&str) -> Message| {
