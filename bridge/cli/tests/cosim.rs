@@ -73,20 +73,7 @@ fn three_controllers_serve_six_concurrent_masters_each_equal_to_in_process() {
         .unwrap();
     let _reap = (Reap(b), Reap(c));
     // Every controller up before the masters come (the masters would wait for them anyway).
-    let mut raw = Raw::connect(&a.endpoint);
-    let watch = transport::watch_liveliness(
-        &raw.session,
-        &protocol::controllers_alive("default"),
-        raw.tx.clone(),
-    )
-    .unwrap();
-    raw.subs.push(watch);
-    let mut seen = std::collections::HashSet::new();
-    while seen.len() < 3 {
-        if let Event::Alive(key) = raw.events.recv_timeout(PATIENCE).unwrap() {
-            seen.insert(key);
-        }
-    }
+    Raw::connect(&a.endpoint).controllers(3);
     let files: Vec<PathBuf> = (0..6)
         .map(|i| {
             let f = case(dir.path(), [1, 2, 3, 4, 5, 4][i], 1.0, i % 2 == 0);
@@ -152,20 +139,7 @@ fn a_run_refused_for_its_budget_moves_on_to_another_controller() {
             .spawn()
             .unwrap(),
     );
-    let mut raw = Raw::connect(&a.endpoint);
-    let watch = transport::watch_liveliness(
-        &raw.session,
-        &protocol::controllers_alive("default"),
-        raw.tx.clone(),
-    )
-    .unwrap();
-    raw.subs.push(watch);
-    let mut seen = std::collections::HashSet::new();
-    while seen.len() < 2 {
-        if let Event::Alive(key) = raw.events.recv_timeout(PATIENCE).unwrap() {
-            seen.insert(key);
-        }
-    }
+    Raw::connect(&a.endpoint).controllers(2);
     let file = case(dir.path(), 4, 1.0, false);
     assert!(equal_to_in_process(dir.path(), &file, &a.endpoint, "moved") <= 1e-9);
     let log = a.log();

@@ -455,12 +455,7 @@ fn a_flood_and_fuzzed_starts_get_no_reply_bounded_logs_and_the_controller_serves
         !log.contains(&"x".repeat(100)),
         "the huge id was echoed into the log"
     );
-    let rss: f64 = log
-        .lines()
-        .find_map(|l| l.split("peak resident memory ").nth(1))
-        .and_then(|r| r.split(' ').next())
-        .and_then(|v| v.parse().ok())
-        .expect("the finished run logs its memory");
+    let rss = peak_rss_mib(&log);
     assert!(rss < 300.0, "controller peak memory {rss} MiB");
 }
 
@@ -649,12 +644,7 @@ fn gains_that_never_converge_are_refused_within_their_memory_bound() {
     let file = case(dir.path(), 1, 1.0, false);
     assert!(equal_to_in_process(dir.path(), &file, &peer.endpoint, "after") <= 1e-9);
     let log = peer.log();
-    let rss: f64 = log
-        .lines()
-        .find_map(|l| l.split("peak resident memory ").nth(1))
-        .and_then(|r| r.split(' ').next())
-        .and_then(|v| v.parse().ok())
-        .expect("the finished run logs its memory");
+    let rss = peak_rss_mib(&log);
     // 16 MiB of gains at most, and the rest of a controller.
     assert!(rss < 200.0, "controller peak memory {rss} MiB");
 }
@@ -719,16 +709,7 @@ fn a_silent_controller_is_passed_over_for_an_honest_one() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let inproc = dir.path().join("in");
-    check(
-        &esaa()
-            .args(["run", "--in-process"])
-            .arg(&file)
-            .arg("--out")
-            .arg(&inproc)
-            .output()
-            .unwrap(),
-    );
+    let inproc = in_process(dir.path(), &file, "in");
     assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
     fake.join().unwrap();
 }
@@ -757,30 +738,12 @@ fn a_flood_of_run_tokens_delays_but_does_not_corrupt_an_honest_run() {
         eve.tokens.push(token);
     }
     let file = case(dir.path(), 4, 2.0, false);
-    let (co, inproc) = (dir.path().join("co"), dir.path().join("in"));
-    check(
-        &master(&file, &peer.endpoint, &co, &["--command-timeout", "120"])
-            .wait_with_output()
-            .unwrap(),
-    );
-    check(
-        &esaa()
-            .args(["run", "--in-process"])
-            .arg(&file)
-            .arg("--out")
-            .arg(&inproc)
-            .output()
-            .unwrap(),
-    );
-    assert!(max_difference(&trace(&inproc), &trace(&co)) <= 1e-9);
+    let extra = ["--command-timeout", "120"];
+    let d = equal_to_in_process_with(dir.path(), &file, &peer.endpoint, "flooded", &extra);
+    assert!(d <= 1e-9);
     drop(eve);
     let log = peer.log();
-    let rss: f64 = log
-        .lines()
-        .find_map(|l| l.split("peak resident memory ").nth(1))
-        .and_then(|r| r.split(' ').next())
-        .and_then(|v| v.parse().ok())
-        .expect("the finished run logs its memory");
+    let rss = peak_rss_mib(&log);
     assert!(rss < 300.0, "controller peak memory {rss} MiB");
 }
 

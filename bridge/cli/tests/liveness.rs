@@ -97,23 +97,7 @@ fn a_heavy_plan_neither_delays_another_run_nor_outlives_its_budget() {
     peer.wait_for("run heavy (paper-case4): planning");
     // Meanwhile an honest run is planned and served to the end, equal to the in-process run.
     let file = case(dir.path(), 4, 2.0, false);
-    let out = dir.path().join("co");
-    check(
-        &master(&file, &peer.endpoint, &out, &[])
-            .wait_with_output()
-            .unwrap(),
-    );
-    let inproc = dir.path().join("in");
-    check(
-        &esaa()
-            .args(["run", "--in-process"])
-            .arg(&file)
-            .arg("--out")
-            .arg(&inproc)
-            .output()
-            .unwrap(),
-    );
-    assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
+    assert!(equal_to_in_process(dir.path(), &file, &peer.endpoint, "honest") <= 1e-9);
     let (code, message) = refusal(raw.next(Duration::from_secs(60)).expect("the heavy answer"));
     assert_eq!(code, protocol::ErrorCode::Budget, "{message}");
     raw.tokens.clear();
@@ -145,24 +129,8 @@ fn heavy_starts_neither_fill_the_capacity_nor_starve_an_honest_plan() {
     raw.put(&protocol::controller_start("default", &cid), start.encode());
     peer.wait_for("run held (paper-case4): planning");
     let file = case(dir.path(), 4, 2.0, false);
-    let out = dir.path().join("co");
-    check(
-        &master(&file, &peer.endpoint, &out, &[])
-            .wait_with_output()
-            .unwrap(),
-    );
-    let inproc = dir.path().join("in");
-    check(
-        &esaa()
-            .args(["run", "--in-process"])
-            .arg(&file)
-            .arg("--out")
-            .arg(&inproc)
-            .output()
-            .unwrap(),
-    );
-    assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
-    let metrics = std::fs::read_to_string(out.join("metrics.json")).unwrap();
+    assert!(equal_to_in_process(dir.path(), &file, &peer.endpoint, "honest") <= 1e-9);
+    let metrics = std::fs::read_to_string(dir.path().join("co-honest/metrics.json")).unwrap();
     let plan_s =
         serde_json::from_str::<serde_json::Value>(&metrics).unwrap()["plan_time_s"].clone();
     eprintln!("honest plan beside the heavy starts: {plan_s} s");

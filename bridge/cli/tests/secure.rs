@@ -316,7 +316,9 @@ fn a_wrong_password_is_refused() {
 /// equals the in-process one.
 #[test]
 fn a_squatting_controller_without_a_certificate_is_refused_on_plain_tcp() {
-    use common::cosim::{answering_controller, case, check, max_difference, trace, Reply};
+    use common::cosim::{
+        answering_controller, case, check, in_process, max_difference, trace, Reply,
+    };
     let dir = tempfile::tempdir().unwrap();
     let certs = certificates(dir.path());
     let f = |name: &str| certs.join(name).to_string_lossy().into_owned();
@@ -370,16 +372,7 @@ fn a_squatting_controller_without_a_certificate_is_refused_on_plain_tcp() {
         .unwrap();
     check(&o);
     let stderr = String::from_utf8_lossy(&o.stderr);
-    let inproc = dir.path().join("in");
-    check(
-        &esaa()
-            .args(["run", "--in-process"])
-            .arg(&file)
-            .arg("--out")
-            .arg(&inproc)
-            .output()
-            .unwrap(),
-    );
+    let inproc = in_process(dir.path(), &file, "in");
     let d = max_difference(&trace(&inproc), &trace(&out));
     assert!(
         d <= 1e-9,

@@ -347,18 +347,7 @@ impl Message {
         let m: Message = match fast.map_or_else(|| serde_json::from_slice(bytes), Ok) {
             Ok(m) => m,
             Err(e) => {
-                return Err(match serde_json::from_slice::<Head>(bytes) {
-                    Ok(Head {
-                        v: Some(got),
-                        kind,
-                        run,
-                    }) if got != VERSION => DecodeError::Version {
-                        got,
-                        run: run.map(|r| r.into_owned()).filter(|r| check_id(r).is_ok()),
-                        kind: kind.map(|k| k.into_owned()).filter(|k| check_id(k).is_ok()),
-                    },
-                    _ => malformed(e, bytes),
-                });
+                return Err(other_version(bytes).unwrap_or_else(|| malformed(e, bytes)));
             }
         };
         if m.version() != VERSION {
@@ -373,6 +362,23 @@ impl Message {
             check_id(l).map_err(DecodeError::Id)?;
         }
         Ok(m)
+    }
+}
+
+/// The error for a JSON message of another version than this one (named with its run and type,
+/// when they are ids), if `bytes` is one.
+fn other_version(bytes: &[u8]) -> Option<DecodeError> {
+    match serde_json::from_slice::<Head>(bytes).ok()? {
+        Head {
+            v: Some(got),
+            kind,
+            run,
+        } if got != VERSION => Some(DecodeError::Version {
+            got,
+            run: run.map(|r| r.into_owned()).filter(|r| check_id(r).is_ok()),
+            kind: kind.map(|k| k.into_owned()).filter(|k| check_id(k).is_ok()),
+        }),
+        _ => None,
     }
 }
 
@@ -613,18 +619,7 @@ impl Envelope {
             head: bounded_head(bytes),
         };
         if bytes.first() != Some(&FRAME) {
-            return Err(match serde_json::from_slice::<Head>(bytes) {
-                Ok(Head {
-                    v: Some(got),
-                    kind,
-                    run,
-                }) if got != VERSION => DecodeError::Version {
-                    got,
-                    run: run.map(|r| r.into_owned()).filter(|r| check_id(r).is_ok()),
-                    kind: kind.map(|k| k.into_owned()).filter(|k| check_id(k).is_ok()),
-                },
-                _ => malformed("not a sealed frame"),
-            });
+            return Err(other_version(bytes).unwrap_or_else(|| malformed("not a sealed frame")));
         }
         let short = || malformed("a sealed frame cut short");
         let (&flags, rest) = bytes[1..].split_first().ok_or_else(short)?;

@@ -290,6 +290,23 @@ impl Raw {
         self.subs.push(sub);
     }
 
+    /// Waits until `n` controllers have shown up.
+    pub fn controllers(&mut self, n: usize) {
+        let watch = transport::watch_liveliness(
+            &self.session,
+            &protocol::controllers_alive("default"),
+            self.tx.clone(),
+        )
+        .unwrap();
+        self.subs.push(watch);
+        let mut seen = std::collections::HashSet::new();
+        while seen.len() < n {
+            if let Event::Alive(key) = self.events.recv_timeout(PATIENCE).unwrap() {
+                seen.insert(key);
+            }
+        }
+    }
+
     /// The id of the first controller to show up.
     pub fn controller(&mut self) -> String {
         let watch = transport::watch_liveliness(
@@ -738,18 +755,48 @@ pub fn implausible_ready(m: Message) -> Vec<Reply> {
 
 /// Runs `file` co-simulated through `endpoint` and in process; the largest trace difference.
 pub fn equal_to_in_process(dir: &Path, file: &Path, endpoint: &str, tag: &str) -> f64 {
-    let (co, inproc) = (dir.join(format!("co-{tag}")), dir.join(format!("in-{tag}")));
-    check(&master(file, endpoint, &co, &[]).wait_with_output().unwrap());
+    equal_to_in_process_with(dir, file, endpoint, tag, &[])
+}
+
+/// [`equal_to_in_process`] with the master's `extra` arguments.
+pub fn equal_to_in_process_with(
+    dir: &Path,
+    file: &Path,
+    endpoint: &str,
+    tag: &str,
+    extra: &[&str],
+) -> f64 {
+    let co = dir.join(format!("co-{tag}"));
+    check(
+        &master(file, endpoint, &co, extra)
+            .wait_with_output()
+            .unwrap(),
+    );
+    max_difference(&trace(&in_process(dir, file, tag)), &trace(&co))
+}
+
+/// Runs `file` in process into `dir/in-TAG`, which it returns.
+pub fn in_process(dir: &Path, file: &Path, tag: &str) -> PathBuf {
+    let out = dir.join(format!("in-{tag}"));
     check(
         &esaa()
             .args(["run", "--in-process"])
             .arg(file)
             .arg("--out")
-            .arg(&inproc)
+            .arg(&out)
             .output()
             .unwrap(),
     );
-    max_difference(&trace(&inproc), &trace(&co))
+    out
+}
+
+/// The peak resident memory a controller's log gives for its first finished run, MiB.
+pub fn peak_rss_mib(log: &str) -> f64 {
+    log.lines()
+        .find_map(|l| l.split("peak resident memory ").nth(1))
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .expect("the finished run logs its memory")
 }
 
 /// A controller from before lanes: it plans for real and answers on each run's own keys, and
