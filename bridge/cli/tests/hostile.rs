@@ -680,18 +680,22 @@ fn a_plan_too_long_for_one_message_reaches_the_master() {
 fn a_silent_controller_is_passed_over_for_an_honest_one() {
     let dir = tempfile::tempdir().unwrap();
     let (started_tx, started) = mpsc::channel();
+    let (done_tx, done) = mpsc::channel::<()>();
+    // Silent, and alive (its token held) until the test is done with it.
     let (fake_at, fake) = hand_written_controller("silent", move |_, rx| {
         let mut told = false;
-        while let Ok(e) = rx.recv_timeout(Duration::from_secs(10)) {
-            if matches!(e, Event::Message(_)) && !told {
-                told = true;
-                started_tx.send(()).unwrap();
+        while matches!(done.try_recv(), Err(mpsc::TryRecvError::Empty)) {
+            if let Ok(Event::Message(_)) = rx.recv_timeout(Duration::from_millis(100)) {
+                if !told {
+                    told = true;
+                    started_tx.send(()).unwrap();
+                }
             }
         }
     });
     let file = case(dir.path(), 1, 1.0, false);
     let out = dir.path().join("co");
-    let run = master(&file, &fake_at, &out, &["--answer-timeout", "1"]);
+    let run = master(&file, &fake_at, &out, &["--answer-timeout", "10"]);
     // The start went to the silent one, the only controller there is; then an honest one comes.
     started
         .recv_timeout(PATIENCE)
@@ -711,6 +715,7 @@ fn a_silent_controller_is_passed_over_for_an_honest_one() {
     );
     let inproc = in_process(dir.path(), &file, "in");
     assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
+    done_tx.send(()).unwrap();
     fake.join().unwrap();
 }
 
