@@ -121,27 +121,34 @@ fn a_controller_without_lanes_serves_a_sweep_on_the_runs_own_keys() {
 
 /// A controller that refuses a run with `budget` (here: a budget of 1 ms) may be loaded rather
 /// than the run too heavy: the master offers the run to the next controller, which plans it.
-/// (Controller "a" is asked first: a run is offered in the order of the controllers' keys.)
+/// Controller b is busy (capacity 1, taken) until a has refused, so that a is asked whatever
+/// order the master learns of them in.
 #[test]
 fn a_run_refused_for_its_budget_moves_on_to_another_controller() {
     let dir = tempfile::tempdir().unwrap();
-    let a = Peer::start(&["--name", "a", "--plan-budget", "0.001"]);
-    let _b = Reap(
-        esaa()
-            .args([
-                "controller",
-                "--connect",
-                &a.endpoint,
-                "--name",
-                "b",
-                "--quiet",
-            ])
-            .spawn()
-            .unwrap(),
-    );
-    Raw::connect(&a.endpoint).controllers(2);
+    let b = Peer::start(&["--name", "b", "--capacity", "1", "--quiet"]);
+    let mut raw = Raw::connect(&b.endpoint);
+    raw.controllers(1);
+    assert!(matches!(
+        raw.start("b", "occupy", &short(0)),
+        Message::Ready { .. }
+    ));
+    let a = Peer::start(&[
+        "--name",
+        "a",
+        "--plan-budget",
+        "0.001",
+        "--connect",
+        &b.endpoint,
+    ]);
+    raw.controllers(2);
     let file = case(dir.path(), 4, 1.0, false);
-    assert!(equal_to_in_process(dir.path(), &file, &a.endpoint, "moved") <= 1e-9);
-    let log = a.log();
-    assert!(log.contains("cannot plan"), "{log}");
+    let co = dir.path().join("co");
+    let run = master(&file, &a.endpoint, &co, &[]);
+    a.wait_for("cannot plan");
+    // b is free again once the run that held it has lost its master.
+    raw.tokens.clear();
+    check(&run.wait_with_output().unwrap());
+    let inproc = in_process(dir.path(), &file, "moved");
+    assert!(max_difference(&trace(&inproc), &trace(&co)) <= 1e-9);
 }

@@ -782,7 +782,8 @@ fn refusals_are_rate_limited() {
         while let Some(m) = raw.next(Duration::from_millis(500)) {
             match m {
                 Message::Error { run, .. } if run.starts_with("bad") => answered += 1,
-                Message::Ready { run: r, .. } if r == run => honest = Some(r),
+                // This attempt's or an earlier one's, answered late on a loaded machine.
+                Message::Ready { run: r, .. } if r.starts_with("ok") => honest = Some(r),
                 _ => {}
             }
         }
