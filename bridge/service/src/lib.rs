@@ -196,15 +196,14 @@ impl Service<'_> {
     /// Publishes `m` sealed under `key` on the run's key to its master; `hello` introduces
     /// this controller in its first message.
     fn send(&self, run: &str, key: &mut RunKey, hello: Option<Hello>, m: &Message) {
-        let mut hello = hello;
-        for sealed in key.seal(&m.encode()) {
-            let bytes = Envelope {
-                sealed,
-                hello: hello.take(),
-            }
-            .encode();
-            if let Err(e) = transport::put(&self.session, protocol::to_master(&self.ns, run), bytes)
-            {
+        self.publish(run, frames(key, hello, m));
+    }
+
+    /// Publishes `frames` on the run's key to its master, in order.
+    fn publish(&self, run: &str, frames: Vec<Vec<u8>>) {
+        for bytes in frames {
+            let key = protocol::to_master(&self.ns, run);
+            if let Err(e) = transport::put(&self.session, key, bytes) {
                 log::warn!("run {run}: publish failed: {e}");
                 return;
             }
@@ -508,8 +507,9 @@ impl Service<'_> {
                 plan.kstar
             );
         }
-        // The plan first (in fragments if it is long), then the run's key goes to its stepping.
-        self.send(&run, &mut key, None, &ready);
+        // Sealed now (in fragments if it is long), since the run's key goes to its stepping; sent
+        // once the run's measurements are taken, or the first could come before its subscriber.
+        let ready = frames(&mut key, None, &ready);
         let stepping = Arc::new(Mutex::new(Stepping {
             controller: planned.controller,
             next: 0,
@@ -543,6 +543,7 @@ impl Service<'_> {
             }
             None => Some(self.own_keys(&run, &stepping)?),
         };
+        self.publish(&run, ready);
         self.serving.insert(
             run,
             Served {
@@ -796,6 +797,21 @@ impl Service<'_> {
         }
         Ok(())
     }
+}
+
+/// `m` sealed under `key` as the frames that carry it (several for a long message), `hello` in
+/// the first.
+fn frames(key: &mut RunKey, mut hello: Option<Hello>, m: &Message) -> Vec<Vec<u8>> {
+    key.seal(&m.encode())
+        .into_iter()
+        .map(|sealed| {
+            Envelope {
+                sealed,
+                hello: hello.take(),
+            }
+            .encode()
+        })
+        .collect()
 }
 
 /// Runs `plan` on a thread pool of its own: a heavy plan keeps its helpers busy for minutes, and
