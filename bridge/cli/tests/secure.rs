@@ -317,7 +317,7 @@ fn a_wrong_password_is_refused() {
 #[test]
 fn a_squatting_controller_without_a_certificate_is_refused_on_plain_tcp() {
     use common::cosim::{
-        answering_controller, case, check, in_process, max_difference, trace, Reply,
+        answering_controller, case, check, forceful, in_process, max_difference, trace, Reply,
     };
     let dir = tempfile::tempdir().unwrap();
     let certs = certificates(dir.path());
@@ -346,15 +346,7 @@ fn a_squatting_controller_without_a_certificate_is_refused_on_plain_tcp() {
                 .unwrap()
                 .summary,
         })],
-        Message::Measurement { run, step, .. } => vec![Reply::Sealed(Message::Command {
-            v: VERSION,
-            run,
-            step,
-            u: vec![1000.0; 10],
-            active: vec![true; 10],
-            y_hat: 0.0,
-            y_ref: 0.0,
-        })],
+        Message::Measurement { run, step, .. } => vec![Reply::Sealed(forceful(run, step))],
         _ => vec![],
     });
     let file = case(dir.path(), 4, 1.0, false);

@@ -721,6 +721,19 @@ pub fn master_against_fake(answer: fn(Message) -> Vec<Reply>) -> (String, tempfi
     (stderr, dir)
 }
 
+/// The command a hostile controller answers with: 1000 cN on every actuator of ten.
+pub fn forceful(run: String, step: u64) -> Message {
+    Message::Command {
+        v: VERSION,
+        run,
+        step,
+        u: vec![1000.0; 10],
+        active: vec![true; 10],
+        y_hat: 0.0,
+        y_ref: 0.0,
+    }
+}
+
 pub fn implausible_ready(m: Message) -> Vec<Reply> {
     match m {
         Message::Start { run, .. } => vec![Reply::Sealed(Message::Ready {
@@ -740,15 +753,7 @@ pub fn implausible_ready(m: Message) -> Vec<Reply> {
                 plan_time_s: 0.0,
             },
         })],
-        Message::Measurement { run, step, .. } => vec![Reply::Sealed(Message::Command {
-            v: VERSION,
-            run,
-            step,
-            u: vec![1000.0; 10],
-            active: vec![true; 10],
-            y_hat: 0.0,
-            y_ref: 0.0,
-        })],
+        Message::Measurement { run, step, .. } => vec![Reply::Sealed(forceful(run, step))],
         _ => vec![],
     }
 }
