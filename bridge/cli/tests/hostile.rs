@@ -578,15 +578,7 @@ fn every_start_is_answered_and_a_bad_one_names_its_field() {
         t: 5.0,
         y: 0.0,
     };
-    let sealed = raw.seal(&late);
-    raw.put(
-        &protocol::to_controller("default", "ok"),
-        Envelope {
-            sealed,
-            hello: None,
-        }
-        .encode(),
-    );
+    raw.send(&late);
     let (code, message) = refusal(raw.next(PATIENCE).expect("an answer"));
     assert_eq!(code, protocol::ErrorCode::Other);
     assert!(message.contains("t = 5"), "{message}");
@@ -599,15 +591,7 @@ fn every_start_is_answered_and_a_bad_one_names_its_field() {
             t: step as f64 * 1e-3,
             y: 1e300,
         };
-        let sealed = raw.seal(&m);
-        raw.put(
-            &protocol::to_controller("default", "ok"),
-            Envelope {
-                sealed,
-                hello: None,
-            }
-            .encode(),
-        );
+        raw.send(&m);
         match raw.next(PATIENCE).expect("an answer") {
             Message::Command { u, .. } => assert!(u.iter().all(|u| u.is_finite()), "{u:?}"),
             m => {

@@ -62,6 +62,23 @@ impl Identity {
     }
 }
 
+/// Why a controller's hello does not prove it is a controller of the deployment.
+#[derive(Debug, thiserror::Error)]
+pub enum NotProven {
+    #[error("it did not prove its identity (no certificate in its hello)")]
+    NoCertificate,
+    #[error("a {0} not in base64")]
+    Encoding(&'static str),
+    #[error("its certificate: {0}")]
+    Certificate(webpki::Error),
+    #[error("its certificate is not one of this deployment's CA: {0}")]
+    Chain(webpki::Error),
+    #[error("its certificate is not a controller's (common name {0})")]
+    Role(String),
+    #[error("its signature of the run does not verify: {0}")]
+    Signature(webpki::Error),
+}
+
 /// A master's trust: the deployment's CA, to check each controller's hello.
 pub struct Trust {
     anchors: Vec<TrustAnchor<'static>>,
@@ -89,17 +106,18 @@ impl Trust {
     }
 
     /// Whether `hello` proves that a `controller` certificate of this CA signed `transcript`.
-    pub fn check(&self, hello: &Hello, transcript: &[u8]) -> Result<(), String> {
+    pub fn check(&self, hello: &Hello, transcript: &[u8]) -> Result<(), NotProven> {
         let (Some(cert), Some(sig)) = (&hello.cert, &hello.sig) else {
-            return Err("it did not prove its identity (no certificate in its hello)".into());
+            return Err(NotProven::NoCertificate);
         };
         let der = CertificateDer::from(
             B64.decode(cert)
-                .map_err(|_| "a certificate not in base64")?,
+                .map_err(|_| NotProven::Encoding("certificate"))?,
         );
-        let sig = B64.decode(sig).map_err(|_| "a signature not in base64")?;
-        let cert =
-            webpki::EndEntityCert::try_from(&der).map_err(|e| format!("its certificate: {e}"))?;
+        let sig = B64
+            .decode(sig)
+            .map_err(|_| NotProven::Encoding("signature"))?;
+        let cert = webpki::EndEntityCert::try_from(&der).map_err(NotProven::Certificate)?;
         cert.verify_for_usage(
             webpki::ALL_VERIFICATION_ALGS,
             &self.anchors,
@@ -109,16 +127,14 @@ impl Trust {
             None,
             None,
         )
-        .map_err(|e| format!("its certificate is not one of this deployment's CA: {e}"))?;
+        .map_err(NotProven::Chain)?;
         let name = common_name(der.as_ref());
         if name.as_deref() != Some(CONTROLLER_ROLE) {
-            return Err(format!(
-                "its certificate is not a controller's (common name {})",
-                esaa_wire::bounded(name.as_deref().unwrap_or(""))
-            ));
+            let shown = esaa_wire::bounded(name.as_deref().unwrap_or(""));
+            return Err(NotProven::Role(shown));
         }
         cert.verify_signature(webpki::ring::ECDSA_P256_SHA256, transcript, &sig)
-            .map_err(|e| format!("its signature of the run does not verify: {e}"))
+            .map_err(NotProven::Signature)
     }
 }
 

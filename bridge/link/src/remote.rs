@@ -110,7 +110,7 @@ const MAX_SEEN: usize = 1024;
 /// A controller's answer to a start.
 enum Offer {
     Planned(PlanSummary, Option<String>),
-    /// Busy, or refused for its load: the next controller may take the run.
+    /// At capacity: the next controller may take the run, and this one later.
     Busy,
     /// Gone, silent or not the controller it claims to be: offered again only if its token
     /// comes back.
@@ -556,7 +556,7 @@ impl RemoteController {
             let theirs = public_key(&hello.key).map_err(|e| e.to_string())?;
             let t = transcript(&self.run, cid, &ours.public_bytes(), &theirs);
             if let Some(trust) = &hub.trust {
-                trust.check(hello, &t)?;
+                trust.check(hello, &t).map_err(|e| e.to_string())?;
             }
             let mut key = ours
                 .agree(&theirs, &t, &self.run, Direction::ToController)
@@ -566,11 +566,15 @@ impl RemoteController {
             self.key = Some(key);
             return opened.map(|plain| inner(&plain)).transpose();
         }
-        let key = self.key.as_mut().expect("agreed");
-        match key.open(&envelope.sealed) {
-            Ok(Some(plain)) => inner(&plain).map(Some),
-            Ok(None) => Ok(None),
-            Err(_) => Ok(None),
+        self.opened(&envelope.sealed)
+    }
+
+    /// The message `sealed` completes if it opens under the run's key; None for what does not
+    /// open (nobody's we know) or is not whole yet, Err for a malformed message that opens.
+    fn opened(&mut self, sealed: &Sealed) -> Result<Option<Message>, String> {
+        match self.key.as_mut().map(|k| k.open(sealed)) {
+            Some(Ok(Some(plain))) => inner(&plain).map(Some),
+            _ => Ok(None),
         }
     }
 
@@ -588,12 +592,8 @@ impl RemoteController {
         let Some(sealed) = self.seal(m) else {
             return Ok(()); // no run key: nothing was started
         };
-        let envelope = Envelope {
-            sealed,
-            hello: None,
-        };
         self.publisher
-            .put(envelope.encode())
+            .put(Envelope::from(sealed).encode())
             .wait()
             .map_err(|e| LinkError::zenoh("publish", e))
     }
@@ -724,16 +724,12 @@ impl ControllerLink for RemoteController {
                 }
                 _ => continue,
             };
-            // What does not open under the run's key is nobody's we know: ignored.
-            let Some(key) = self.key.as_mut() else {
-                continue;
-            };
-            let Ok(Some(plain)) = key.open(&sealed) else {
-                continue;
-            };
-            let m = inner(&plain).map_err(|e| {
+            let opened = self.opened(&sealed).map_err(|e| {
                 Failure::Failed(format!("the controller sent a malformed message: {e}"))
             })?;
+            let Some(m) = opened else {
+                continue;
+            };
             match m {
                 Message::Command { .. } => {
                     let command = protocol::Commanded::from_message(m).expect("a command");

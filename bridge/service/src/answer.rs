@@ -140,12 +140,7 @@ pub(crate) fn on_message(
     let mut st = run.lock().unwrap_or_else(|p| p.into_inner());
     match advance(id, &mut st, &sealed) {
         Ok(Some(answer)) => {
-            let bytes = Envelope {
-                sealed: answer,
-                hello: None,
-            }
-            .encode();
-            if let Err(e) = st.publisher.put(bytes).wait() {
+            if let Err(e) = st.publisher.put(Envelope::from(answer).encode()).wait() {
                 log::warn!("run {id}: publish failed: {e}");
             }
             // Only answers keep the core awake: ignored messages cost no spinning.

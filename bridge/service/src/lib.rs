@@ -196,7 +196,7 @@ impl Service<'_> {
     /// Publishes `m` sealed under `key` on the run's key to its master; `hello` introduces
     /// this controller in its first message.
     fn send(&self, run: &str, key: &mut RunKey, hello: Option<Hello>, m: &Message) {
-        self.publish(run, frames(key, hello, m));
+        self.publish(run, Envelope::frames(key, hello, m));
     }
 
     /// Publishes `frames` on the run's key to its master, in order.
@@ -429,17 +429,13 @@ impl Service<'_> {
 
     /// Starts whose master's token has come are answered; those waiting too long dropped.
     fn on_tokens(&mut self) {
-        let mut i = 0;
-        while i < self.waiting.len() {
-            let w = &self.waiting[i];
-            if self.masters.contains(&w.run) {
-                let start = self.waiting.remove(i);
+        for start in std::mem::take(&mut self.waiting) {
+            if self.masters.contains(&start.run) {
                 self.answer(start);
-            } else if w.since.elapsed() > TOKEN_WAIT {
-                let start = self.waiting.remove(i);
+            } else if start.since.elapsed() > TOKEN_WAIT {
                 self.ignore(|| format!("run {}: its master holds no token", start.run));
             } else {
-                i += 1;
+                self.waiting.push(start);
             }
         }
     }
@@ -509,7 +505,7 @@ impl Service<'_> {
         }
         // Sealed now (in fragments if it is long), since the run's key goes to its stepping; sent
         // once the run's measurements are taken, or the first could come before its subscriber.
-        let ready = frames(&mut key, None, &ready);
+        let ready = Envelope::frames(&mut key, None, &ready);
         let stepping = Arc::new(Mutex::new(Stepping {
             controller: planned.controller,
             next: 0,
@@ -797,21 +793,6 @@ impl Service<'_> {
         }
         Ok(())
     }
-}
-
-/// `m` sealed under `key` as the frames that carry it (several for a long message), `hello` in
-/// the first.
-fn frames(key: &mut RunKey, mut hello: Option<Hello>, m: &Message) -> Vec<Vec<u8>> {
-    key.seal(&m.encode())
-        .into_iter()
-        .map(|sealed| {
-            Envelope {
-                sealed,
-                hello: hello.take(),
-            }
-            .encode()
-        })
-        .collect()
 }
 
 /// Runs `plan` on a thread pool of its own: a heavy plan keeps its helpers busy for minutes, and

@@ -49,13 +49,7 @@ fn protocol(c: &mut Criterion) {
     g.bench_function("command_sealed/seal", |b| {
         b.iter(|| {
             let sealed = controller.seal_one(&cmd.encode());
-            black_box(
-                Envelope {
-                    sealed,
-                    hello: None,
-                }
-                .encode(),
-            )
+            black_box(Envelope::from(sealed).encode())
         })
     });
     g.bench_function("command_sealed/open", |b| {
@@ -63,11 +57,7 @@ fn protocol(c: &mut Criterion) {
             let frames: Vec<Vec<u8>> = (0..iters)
                 .map(|_| {
                     let sealed = controller.seal_one(&cmd.encode());
-                    Envelope {
-                        sealed,
-                        hello: None,
-                    }
-                    .encode()
+                    Envelope::from(sealed).encode()
                 })
                 .collect();
             let began = std::time::Instant::now();

@@ -579,7 +579,32 @@ pub struct Envelope {
 /// The first byte of a sealed frame: "sealed, version 3".
 pub const FRAME: u8 = 0xE3;
 
+impl From<Sealed> for Envelope {
+    /// A step's message: no hello.
+    fn from(sealed: Sealed) -> Self {
+        Self {
+            sealed,
+            hello: None,
+        }
+    }
+}
+
 impl Envelope {
+    /// `m` sealed under `key` as the frames that carry it on a run's own keys (several for a
+    /// long message), `hello` in the first.
+    pub fn frames(key: &mut RunKey, mut hello: Option<Hello>, m: &Message) -> Vec<Vec<u8>> {
+        key.seal(&m.encode())
+            .into_iter()
+            .map(|sealed| {
+                Envelope {
+                    sealed,
+                    hello: hello.take(),
+                }
+                .encode()
+            })
+            .collect()
+    }
+
     pub fn encode(&self) -> Vec<u8> {
         let Sealed {
             run,

@@ -253,11 +253,7 @@ pub struct RawRun {
 pub fn forged(run: &str, n: u64, m: &Message) -> Vec<u8> {
     let mut sealed = stranger_key(run).seal_one(&m.encode());
     sealed.n = n;
-    Envelope {
-        sealed,
-        hello: None,
-    }
-    .encode()
+    Envelope::from(sealed).encode()
 }
 
 /// A run key agreed with a stranger's public key: valid crypto, nobody's run.
@@ -290,8 +286,8 @@ impl Raw {
         self.subs.push(sub);
     }
 
-    /// Waits until `n` controllers have shown up.
-    pub fn controllers(&mut self, n: usize) {
+    /// Watches the controllers' tokens: each appears as an event.
+    fn watch_controllers(&mut self) {
         let watch = transport::watch_liveliness(
             &self.session,
             &protocol::controllers_alive("default"),
@@ -299,6 +295,11 @@ impl Raw {
         )
         .unwrap();
         self.subs.push(watch);
+    }
+
+    /// Waits until `n` controllers have shown up.
+    pub fn controllers(&mut self, n: usize) {
+        self.watch_controllers();
         let mut seen = std::collections::HashSet::new();
         while seen.len() < n {
             if let Event::Alive(key) = self.events.recv_timeout(PATIENCE).unwrap() {
@@ -309,13 +310,7 @@ impl Raw {
 
     /// The id of the first controller to show up.
     pub fn controller(&mut self) -> String {
-        let watch = transport::watch_liveliness(
-            &self.session,
-            &protocol::controllers_alive("default"),
-            self.tx.clone(),
-        )
-        .unwrap();
-        self.subs.push(watch);
+        self.watch_controllers();
         loop {
             if let Event::Alive(key) = self.events.recv_timeout(PATIENCE).unwrap() {
                 return protocol::controller_of(&key).unwrap().to_owned();
@@ -452,22 +447,19 @@ impl Raw {
     }
 
     pub fn measure(&self, run: &str, step: u64) {
-        let m = Message::Measurement {
+        self.send(&Message::Measurement {
             v: VERSION,
             run: run.into(),
             step,
             t: step as f64 * 1e-3,
             y: 0.0,
-        };
-        let sealed = self.seal(&m);
-        self.put(
-            &protocol::to_controller("default", run),
-            Envelope {
-                sealed,
-                hello: None,
-            }
-            .encode(),
-        );
+        });
+    }
+
+    /// `m` sealed under its run's key (one of this side's) on the run's key to its controller.
+    pub fn send(&self, m: &Message) {
+        let frame = Envelope::from(self.seal(m)).encode();
+        self.put(&protocol::to_controller("default", m.run()), frame);
     }
 
     /// A lane's measurements: (run, step) each, sealed under each run's key (a run not of this
@@ -631,17 +623,7 @@ impl Answering {
 
     /// `m` sealed for the master: the envelopes to publish (several for a long message).
     pub fn envelopes(&mut self, m: &Message) -> Vec<Vec<u8>> {
-        self.key
-            .seal(&m.encode())
-            .into_iter()
-            .map(|sealed| {
-                Envelope {
-                    sealed,
-                    hello: self.hello.take(),
-                }
-                .encode()
-            })
-            .collect()
+        Envelope::frames(&mut self.key, self.hello.take(), m)
     }
 
     /// The master's message in `bytes`, if it opens under the run's key.
