@@ -1,8 +1,8 @@
 //! The ESAA plant of esaa-model behind the [`Model`] contract.
 
 use crate::description::guid;
-use crate::model::{Model, ModelError};
 use crate::variables::{esaa_variables, vr, Variable, MAX_ACTUATORS};
+use esaa_fmi_export::{Log, Model, ModelError};
 use esaa_model::{Params, Plant, Snapshot, StepError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -191,7 +191,7 @@ impl Model for EsaaPlant {
         Ok(())
     }
 
-    fn initialize(&mut self) -> Result<(), ModelError> {
+    fn initialize(&mut self, _log: &dyn Log) -> Result<(), ModelError> {
         self.plant().map(|_| ())
     }
 

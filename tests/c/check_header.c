@@ -1,9 +1,9 @@
 /* Compiled with the official FMI 2.0 headers (fmpy ships them): every declaration of
- * esaa_plant.h must be compatible with the standard's function type, and every function must
+ * esaa_fmu.h must be compatible with the standard's function type, and every function must
  * link against libesaa_plant.so. Built and run by tests/python/test_fmu.py. */
 #include <stdio.h>
 #include <string.h>
-#include "esaa_plant.h"
+#include "esaa_fmu.h"
 
 int main(void) {
     fmi2GetTypesPlatformTYPE *pGetTypesPlatform = fmi2GetTypesPlatform;

@@ -3,6 +3,7 @@
 //! variability, logging and time. A model's error says which FMI status it means; the layer
 //! logs its message and answers with that status.
 
+use crate::instance::Log;
 use crate::variables::Variable;
 use std::path::Path;
 
@@ -19,6 +20,8 @@ pub enum ModelError {
 }
 
 pub trait Model: Sized + Send + 'static {
+    /// Log categories beyond the layer's (`description::LOG_CATEGORIES`), always logged.
+    const CATEGORIES: &'static [(&'static str, &'static str)] = &[];
     /// Builds the model, reading its configuration from the FMU's resources folder if given.
     fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError>;
     /// The GUID of the model description this model implements.
@@ -31,8 +34,18 @@ pub trait Model: Sized + Send + 'static {
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), ModelError>;
     fn get_boolean(&mut self, vr: u32) -> Result<bool, ModelError>;
     fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), ModelError>;
-    /// Parameters are final: build whatever depends on them.
-    fn initialize(&mut self) -> Result<(), ModelError>;
+    /// Only models with String variables are asked.
+    fn get_string(&mut self, vr: u32) -> Result<String, ModelError> {
+        Err(ModelError::Error(format!("{vr} is not a String variable")))
+    }
+    fn set_string(&mut self, vr: u32, value: &str) -> Result<(), ModelError> {
+        let _ = value;
+        Err(ModelError::Error(format!("{vr} is not a String variable")))
+    }
+    /// Parameters are final: build whatever depends on them, reporting on long work to `log`.
+    fn initialize(&mut self, log: &dyn Log) -> Result<(), ModelError>;
+    /// The simulation is over (fmi2Terminate): let go of what is shared (a remote run).
+    fn terminate(&mut self) {}
     /// Advances by h > 0 with the inputs held.
     fn do_step(&mut self, h: f64) -> Result<(), ModelError>;
     /// Time advanced since initialisation, s (kept drift-free by the model).

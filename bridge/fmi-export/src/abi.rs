@@ -1,4 +1,5 @@
-//! The C ABI: every `extern "C"` function and every `unsafe` of the crate. Each exported body
+//! The C ABI: the generic bodies of the FMI 2.0 functions, which [`export_fmi2!`](crate::export_fmi2)
+//! exports for one model, and every `unsafe` of the crate. Each body
 //! runs inside `with`: the handle's tag is checked before the instance is used, pointers and
 //! lengths are checked, and a panic is caught, logged through the host's logger and answered
 //! with fmi2Fatal. Pointer ownership: the host owns every pointer it passes (strings are copied
@@ -7,12 +8,12 @@
 //!
 //! No process-wide state: the instance pointer is the handle, so a host that unloads and
 //! reloads the library between instantiations (ECOS does) keeps every instance working. The
-//! library is linked with `-z nodelete` (build.rs), so the code and the static data that live
+//! library must be linked with `-z nodelete` (each FMU's build.rs), so the code and the static data that live
 //! instances point into (the logger's vtable, unit names) stay mapped across a dlclose.
 #![allow(non_camel_case_types, non_snake_case, clippy::missing_safety_doc)]
 
-use crate::esaa::EsaaPlant;
 use crate::instance::{Instance, Log, State, Status};
+use crate::model::Model;
 use std::collections::HashSet;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -93,16 +94,18 @@ const FREED: u64 = u64::from_be_bytes(*b"ESAAFREE");
 /// fmi2FreeInstance only the tag and the host's logger remain (a few dozen bytes, never
 /// reused), so a call on a freed handle is reported instead of touching freed memory.
 #[repr(C)]
-struct Component {
+struct Component<M: Model> {
     tag: u64,
-    live: Option<Live>,
+    live: Option<Live<M>>,
     /// The logger of a freed instance.
     freed: Option<Box<dyn Log>>,
 }
 
-struct Live {
-    instance: Instance<EsaaPlant>,
+struct Live<M: Model> {
+    instance: Instance<M>,
     states: HashSet<usize>,
+    /// What the last fmi2GetString returned: valid until the next call, as FMI 2.0 allows.
+    strings: Vec<CString>,
 }
 
 fn status(s: Status) -> fmi2Status {
@@ -120,14 +123,18 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// Runs `f` on the live component `c`: NULL or a freed handle is refused (a freed one with a
 /// logged reason); a panic is logged and becomes fmi2Fatal (the instance is then in error).
 /// A pointer this FMU never returned is the host's undefined behaviour, as everywhere in FMI.
-fn with(c: fmi2Component, function: &str, f: impl FnOnce(&mut Live) -> Status) -> fmi2Status {
+fn with<M: Model>(
+    c: fmi2Component,
+    function: &str,
+    f: impl FnOnce(&mut Live<M>) -> Status,
+) -> fmi2Status {
     if c.is_null() {
         return status(Status::Error);
     }
     // SAFETY: a non-NULL handle is one fmi2Instantiate returned (FMI's contract); it stays
     // allocated after fmi2FreeInstance, so the tag can always be read. FMI forbids concurrent
     // calls on one instance.
-    let component = unsafe { &mut *(c as *mut Component) };
+    let component = unsafe { &mut *(c as *mut Component<M>) };
     let live = match (component.tag, component.live.as_mut()) {
         (LIVE, Some(live)) => live,
         (FREED, _) => {
@@ -220,20 +227,17 @@ fn resource_path(uri: &str) -> Option<PathBuf> {
     Some(PathBuf::from(String::from_utf8(out).ok()?))
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+pub fn fmi2GetTypesPlatform() -> *const c_char {
     c"default".as_ptr()
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetVersion() -> *const c_char {
+pub fn fmi2GetVersion() -> *const c_char {
     c"2.0".as_ptr()
 }
 
 /// Copies every string it is given; returns NULL (after logging why) on a wrong type or GUID,
 /// missing arguments or a bad configuration.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2Instantiate(
+pub unsafe fn fmi2Instantiate<M: Model>(
     instanceName: fmi2String,
     fmuType: fmi2Type,
     fmuGUID: fmi2String,
@@ -280,7 +284,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 return fail(log, "fmi2Instantiate: fmuGUID must not be NULL");
             };
             let resources = string(fmuResourceLocation).and_then(|uri| resource_path(&uri));
-            match Instance::<EsaaPlant>::new(&guid, resources.as_deref(), log) {
+            match Instance::<M>::new(&guid, resources.as_deref(), log) {
                 Ok(instance) => {
                     // Errors and warnings are always logged; the verbose logCalls category waits
                     // for fmi2SetDebugLogging, so a host's loggingOn does not flood its log.
@@ -290,6 +294,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
                         live: Some(Live {
                             instance,
                             states: HashSet::new(),
+                            strings: Vec::new(),
                         }),
                         freed: None,
                     });
@@ -304,8 +309,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
 
 /// Frees the instance and every FMU state it handed out; the handle's shell stays, tagged as
 /// freed, so a second call (or any call) on it is logged and ignored.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+pub unsafe fn fmi2FreeInstance<M: Model>(c: fmi2Component) {
     // SAFETY: the host keeps FMI 2.0's contract for `c`: every non-NULL pointer is valid
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
@@ -315,7 +319,7 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
                 return;
             }
             // SAFETY: as in `with`.
-            let component = &mut *(c as *mut Component);
+            let component = &mut *(c as *mut Component<M>);
             match (component.tag, component.live.take()) {
                 (LIVE, Some(live)) => {
                     for s in &live.states {
@@ -340,8 +344,7 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetDebugLogging(
+pub unsafe fn fmi2SetDebugLogging<M: Model>(
     c: fmi2Component,
     loggingOn: fmi2Boolean,
     nCategories: usize,
@@ -351,7 +354,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2SetDebugLogging", |comp| {
+        with::<M>(c, "fmi2SetDebugLogging", |comp| {
             let Some(cats) = slice(categories, nCategories) else {
                 return comp
                     .instance
@@ -373,8 +376,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     }
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SetupExperiment(
+pub unsafe fn fmi2SetupExperiment<M: Model>(
     c: fmi2Component,
     toleranceDefined: fmi2Boolean,
     tolerance: fmi2Real,
@@ -383,51 +385,47 @@ pub extern "C" fn fmi2SetupExperiment(
     stopTime: fmi2Real,
 ) -> fmi2Status {
     let _ = (toleranceDefined, tolerance);
-    with(c, "fmi2SetupExperiment", |comp| {
+    with::<M>(c, "fmi2SetupExperiment", |comp| {
         comp.instance
             .setup_experiment(startTime, (stopTimeDefined != 0).then_some(stopTime))
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-    with(c, "fmi2EnterInitializationMode", |comp| {
+pub unsafe fn fmi2EnterInitializationMode<M: Model>(c: fmi2Component) -> fmi2Status {
+    with::<M>(c, "fmi2EnterInitializationMode", |comp| {
         comp.instance.enter_initialization_mode()
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-    with(c, "fmi2ExitInitializationMode", |comp| {
+pub unsafe fn fmi2ExitInitializationMode<M: Model>(c: fmi2Component) -> fmi2Status {
+    with::<M>(c, "fmi2ExitInitializationMode", |comp| {
         comp.instance.exit_initialization_mode()
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-    with(c, "fmi2Terminate", |comp| comp.instance.terminate())
+pub unsafe fn fmi2Terminate<M: Model>(c: fmi2Component) -> fmi2Status {
+    with::<M>(c, "fmi2Terminate", |comp| comp.instance.terminate())
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-    with(c, "fmi2Reset", |comp| comp.instance.reset())
+pub unsafe fn fmi2Reset<M: Model>(c: fmi2Component) -> fmi2Status {
+    with::<M>(c, "fmi2Reset", |comp| comp.instance.reset())
 }
 
 /// fmi2GetReal/fmi2GetInteger: the C and Rust types are the same (f64, i32), so the host's
 /// arrays are passed straight through, nothing is copied or allocated.
-unsafe fn get_direct<T>(
+unsafe fn get_direct<M: Model, T>(
     c: fmi2Component,
     function: &'static str,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut T,
-    get: impl FnOnce(&mut Instance<EsaaPlant>, &[u32], &mut [T]) -> Status,
+    get: impl FnOnce(&mut Instance<M>, &[u32], &mut [T]) -> Status,
 ) -> fmi2Status {
     // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, function, |comp| {
+        with::<M>(c, function, |comp| {
             match (slice(vr, nvr), slice_mut(value, nvr)) {
                 (Some(vrs), Some(out)) => get(&mut comp.instance, vrs, out),
                 _ => comp
@@ -439,19 +437,19 @@ unsafe fn get_direct<T>(
 }
 
 /// fmi2SetReal/fmi2SetInteger, as [`get_direct`].
-unsafe fn set_direct<T>(
+unsafe fn set_direct<M: Model, T>(
     c: fmi2Component,
     function: &'static str,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const T,
-    set: impl FnOnce(&mut Instance<EsaaPlant>, &[u32], &[T]) -> Status,
+    set: impl FnOnce(&mut Instance<M>, &[u32], &[T]) -> Status,
 ) -> fmi2Status {
     // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, function, |comp| {
+        with::<M>(c, function, |comp| {
             match (slice(vr, nvr), slice(value, nvr)) {
                 (Some(vrs), Some(values)) => set(&mut comp.instance, vrs, values),
                 _ => comp
@@ -462,9 +460,7 @@ unsafe fn set_direct<T>(
     }
 }
 
-// Written out, not generated by a macro, so that cbindgen declares them in the header.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetReal(
+pub unsafe fn fmi2GetReal<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -473,11 +469,10 @@ pub unsafe extern "C" fn fmi2GetReal(
     // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
-    unsafe { get_direct(c, "fmi2GetReal", vr, nvr, value, |i, v, o| i.get_real(v, o)) }
+    unsafe { get_direct::<M, _>(c, "fmi2GetReal", vr, nvr, value, |i, v, o| i.get_real(v, o)) }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetReal(
+pub unsafe fn fmi2SetReal<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -486,11 +481,10 @@ pub unsafe extern "C" fn fmi2SetReal(
     // SAFETY: the host keeps FMI 2.0's contract for `c`, `vr`, `value`: every non-NULL pointer is valid
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
-    unsafe { set_direct(c, "fmi2SetReal", vr, nvr, value, |i, v, x| i.set_real(v, x)) }
+    unsafe { set_direct::<M, _>(c, "fmi2SetReal", vr, nvr, value, |i, v, x| i.set_real(v, x)) }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetInteger(
+pub unsafe fn fmi2GetInteger<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -500,14 +494,13 @@ pub unsafe extern "C" fn fmi2GetInteger(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        get_direct(c, "fmi2GetInteger", vr, nvr, value, |i, v, o| {
+        get_direct::<M, _>(c, "fmi2GetInteger", vr, nvr, value, |i, v, o| {
             i.get_integer(v, o)
         })
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetInteger(
+pub unsafe fn fmi2SetInteger<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -517,15 +510,14 @@ pub unsafe extern "C" fn fmi2SetInteger(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        set_direct(c, "fmi2SetInteger", vr, nvr, value, |i, v, x| {
+        set_direct::<M, _>(c, "fmi2SetInteger", vr, nvr, value, |i, v, x| {
             i.set_integer(v, x)
         })
     }
 }
 
 /// fmi2Boolean is an int: values are converted to and from bool.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetBoolean(
+pub unsafe fn fmi2GetBoolean<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -535,7 +527,7 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2GetBoolean", |comp| {
+        with::<M>(c, "fmi2GetBoolean", |comp| {
             let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
                 return comp.instance.error("fmi2GetBoolean: vr or value is NULL");
             };
@@ -551,8 +543,7 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetBoolean(
+pub unsafe fn fmi2SetBoolean<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -562,7 +553,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2SetBoolean", |comp| {
+        with::<M>(c, "fmi2SetBoolean", |comp| {
             let (Some(vrs), Some(values)) = (slice(vr, nvr), slice(value, nvr)) else {
                 return comp.instance.error("fmi2SetBoolean: vr or value is NULL");
             };
@@ -572,8 +563,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetString(
+pub unsafe fn fmi2GetString<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -583,17 +573,26 @@ pub unsafe extern "C" fn fmi2GetString(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2GetString", |comp| {
-            match (slice(vr, nvr), slice_mut(value, nvr)) {
-                (Some(vrs), Some(_)) => comp.instance.strings("fmi2GetString", vrs),
-                _ => comp.instance.error("fmi2GetString: vr or value is NULL"),
+        with::<M>(c, "fmi2GetString", |comp| {
+            let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
+                return comp.instance.error("fmi2GetString: vr or value is NULL");
+            };
+            let mut got = vec![String::new(); nvr];
+            let s = comp.instance.get_string(vrs, &mut got);
+            if s == Status::Ok {
+                comp.strings = (got.into_iter())
+                    .map(|v| CString::new(v.replace('\0', " ")).expect("NULs replaced"))
+                    .collect();
+                for (o, v) in out.iter_mut().zip(&comp.strings) {
+                    *o = v.as_ptr();
+                }
             }
+            s
         })
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetString(
+pub unsafe fn fmi2SetString<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -603,19 +602,25 @@ pub unsafe extern "C" fn fmi2SetString(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2SetString", |comp| {
-            match (slice(vr, nvr), slice(value, nvr)) {
-                (Some(vrs), Some(_)) => comp.instance.strings("fmi2SetString", vrs),
-                _ => comp.instance.error("fmi2SetString: vr or value is NULL"),
+        with::<M>(c, "fmi2SetString", |comp| {
+            let (Some(vrs), Some(values)) = (slice(vr, nvr), slice(value, nvr)) else {
+                return comp.instance.error("fmi2SetString: vr or value is NULL");
+            };
+            let mut owned = Vec::with_capacity(nvr);
+            for &p in values {
+                match string(p) {
+                    Some(v) => owned.push(v),
+                    None => return comp.instance.error("fmi2SetString: a value is NULL"),
+                }
             }
+            comp.instance.set_string(vrs, &owned)
         })
     }
 }
 
 /// Saves into `*FMUstate`: a new state when it is NULL, else the given one (of this instance)
 /// is overwritten.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetFMUstate(
+pub unsafe fn fmi2GetFMUstate<M: Model>(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
@@ -623,7 +628,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2GetFMUstate", |comp| {
+        with::<M>(c, "fmi2GetFMUstate", |comp| {
             if FMUstate.is_null() {
                 return comp.instance.error("fmi2GetFMUstate: FMUstate is NULL");
             }
@@ -646,13 +651,12 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
+pub unsafe fn fmi2SetFMUstate<M: Model>(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
     // SAFETY: the host keeps FMI 2.0's contract for `c`, `FMUstate`: every non-NULL pointer is valid
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2SetFMUstate", |comp| {
+        with::<M>(c, "fmi2SetFMUstate", |comp| {
             if !comp.states.contains(&(FMUstate as usize)) {
                 return comp
                     .instance
@@ -664,8 +668,7 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(
+pub unsafe fn fmi2FreeFMUstate<M: Model>(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
@@ -673,7 +676,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2FreeFMUstate", |comp| {
+        with::<M>(c, "fmi2FreeFMUstate", |comp| {
             if FMUstate.is_null() || (*FMUstate).is_null() {
                 return Status::Ok;
             }
@@ -689,8 +692,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+pub unsafe fn fmi2SerializedFMUstateSize<M: Model>(
     c: fmi2Component,
     FMUstate: fmi2FMUstate,
     size: *mut usize,
@@ -699,7 +701,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2SerializedFMUstateSize", |comp| {
+        with::<M>(c, "fmi2SerializedFMUstateSize", |comp| {
             if size.is_null() || !comp.states.contains(&(FMUstate as usize)) {
                 return comp.instance.error("fmi2SerializedFMUstateSize: size is NULL or FMUstate is not a state of this instance");
             }
@@ -709,8 +711,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SerializeFMUstate(
+pub unsafe fn fmi2SerializeFMUstate<M: Model>(
     c: fmi2Component,
     FMUstate: fmi2FMUstate,
     serializedState: *mut fmi2Byte,
@@ -720,7 +721,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2SerializeFMUstate", |comp| {
+        with::<M>(c, "fmi2SerializeFMUstate", |comp| {
             if !comp.states.contains(&(FMUstate as usize)) {
                 return comp
                     .instance
@@ -744,8 +745,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+pub unsafe fn fmi2DeSerializeFMUstate<M: Model>(
     c: fmi2Component,
     serializedState: *const fmi2Byte,
     size: usize,
@@ -755,7 +755,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2DeSerializeFMUstate", |comp| {
+        with::<M>(c, "fmi2DeSerializeFMUstate", |comp| {
             let Some(bytes) = slice(serializedState as *const u8, size) else {
                 return comp
                     .instance
@@ -787,8 +787,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     }
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetDirectionalDerivative(
+pub unsafe fn fmi2GetDirectionalDerivative<M: Model>(
     c: fmi2Component,
     vUnknown_ref: *const fmi2ValueReference,
     nUnknown: usize,
@@ -805,15 +804,14 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
         dvKnown,
         dvUnknown,
     );
-    with(c, "fmi2GetDirectionalDerivative", |comp| {
+    with::<M>(c, "fmi2GetDirectionalDerivative", |comp| {
         comp.instance.error(
             "fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative = false)",
         )
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SetRealInputDerivatives(
+pub unsafe fn fmi2SetRealInputDerivatives<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -821,13 +819,12 @@ pub extern "C" fn fmi2SetRealInputDerivatives(
     value: *const fmi2Real,
 ) -> fmi2Status {
     let _ = (vr, nvr, order, value);
-    with(c, "fmi2SetRealInputDerivatives", |comp| {
+    with::<M>(c, "fmi2SetRealInputDerivatives", |comp| {
         comp.instance.error("fmi2SetRealInputDerivatives: inputs are held constant over a step (canInterpolateInputs = false)")
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetRealOutputDerivatives(
+pub unsafe fn fmi2GetRealOutputDerivatives<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -835,49 +832,45 @@ pub extern "C" fn fmi2GetRealOutputDerivatives(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     let _ = (vr, nvr, order, value);
-    with(c, "fmi2GetRealOutputDerivatives", |comp| {
+    with::<M>(c, "fmi2GetRealOutputDerivatives", |comp| {
         comp.instance
             .error("fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder = 0)")
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2DoStep(
+pub unsafe fn fmi2DoStep<M: Model>(
     c: fmi2Component,
     currentCommunicationPoint: fmi2Real,
     communicationStepSize: fmi2Real,
     noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
     let _ = noSetFMUStatePriorToCurrentPoint;
-    with(c, "fmi2DoStep", |comp| {
+    with::<M>(c, "fmi2DoStep", |comp| {
         comp.instance
             .do_step(currentCommunicationPoint, communicationStepSize)
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-    with(c, "fmi2CancelStep", |comp| {
+pub unsafe fn fmi2CancelStep<M: Model>(c: fmi2Component) -> fmi2Status {
+    with::<M>(c, "fmi2CancelStep", |comp| {
         comp.instance
             .error("fmi2CancelStep: steps are synchronous, there is none to cancel")
     })
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetStatus(
+pub unsafe fn fmi2GetStatus<M: Model>(
     c: fmi2Component,
     s: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
     let _ = (s, value);
-    with(c, "fmi2GetStatus", |comp| {
+    with::<M>(c, "fmi2GetStatus", |comp| {
         comp.instance
             .error("fmi2GetStatus: steps are synchronous, no status is pending")
     })
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealStatus(
+pub unsafe fn fmi2GetRealStatus<M: Model>(
     c: fmi2Component,
     s: fmi2StatusKind,
     value: *mut fmi2Real,
@@ -886,7 +879,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2GetRealStatus", |comp| {
+        with::<M>(c, "fmi2GetRealStatus", |comp| {
             if s != FMI2_LAST_SUCCESSFUL_TIME || value.is_null() {
                 return comp.instance.error(
                     "fmi2GetRealStatus: only fmi2LastSuccessfulTime, into a non-NULL value",
@@ -899,21 +892,19 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(
+pub unsafe fn fmi2GetIntegerStatus<M: Model>(
     c: fmi2Component,
     s: fmi2StatusKind,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
     let _ = (s, value);
-    with(c, "fmi2GetIntegerStatus", |comp| {
+    with::<M>(c, "fmi2GetIntegerStatus", |comp| {
         comp.instance
             .error("fmi2GetIntegerStatus: no Integer status is defined for Co-Simulation")
     })
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(
+pub unsafe fn fmi2GetBooleanStatus<M: Model>(
     c: fmi2Component,
     s: fmi2StatusKind,
     value: *mut fmi2Boolean,
@@ -922,7 +913,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     // for what the call reads or writes (NULL is checked before use), and a component is one
     // this library returned (`with` checks that it is live).
     unsafe {
-        with(c, "fmi2GetBooleanStatus", |comp| {
+        with::<M>(c, "fmi2GetBooleanStatus", |comp| {
             if s != FMI2_TERMINATED || value.is_null() {
                 return comp
                     .instance
@@ -934,24 +925,146 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetStringStatus(
+pub unsafe fn fmi2GetStringStatus<M: Model>(
     c: fmi2Component,
     s: fmi2StatusKind,
     value: *mut fmi2String,
 ) -> fmi2Status {
     let _ = (s, value);
-    with(c, "fmi2GetStringStatus", |comp| {
+    with::<M>(c, "fmi2GetStringStatus", |comp| {
         comp.instance
             .error("fmi2GetStringStatus: steps are synchronous, no status is pending")
     })
 }
 
+/// Exports the FMI 2.0 Co-Simulation functions of the model `$model` from the crate that invokes
+/// it, a cdylib: `#[no_mangle]` wrappers over this module's generic functions, in a module
+/// `fmi2`. Invoke it once, in a crate no other links: two FMUs' C symbols cannot link together.
+/// The table below is also what the header test hands cbindgen (`include/esaa_fmu.h`).
+#[macro_export]
+macro_rules! export_fmi2 {
+    ($model:ty) => {
+        /// The model these functions serve.
+        type Fmi2Model = $model;
+
+        /// The FMI 2.0 functions (`esaa_fmi_export::export_fmi2!`).
+        #[allow(unsafe_code, non_snake_case, clippy::missing_safety_doc)]
+        pub mod fmi2 {
+            use $crate::abi::*;
+            type M = super::Fmi2Model;
+
+            #[no_mangle]
+            pub extern "C" fn fmi2GetTypesPlatform() -> *const ::std::ffi::c_char {
+                $crate::abi::fmi2GetTypesPlatform()
+            }
+
+            #[no_mangle]
+            pub extern "C" fn fmi2GetVersion() -> *const ::std::ffi::c_char {
+                $crate::abi::fmi2GetVersion()
+            }
+
+            $crate::export_fmi2! { @functions
+            fmi2Instantiate(instanceName: fmi2String, fmuType: fmi2Type, fmuGUID: fmi2String, fmuResourceLocation: fmi2String, functions: *const fmi2CallbackFunctions, visible: fmi2Boolean, loggingOn: fmi2Boolean) -> fmi2Component;
+            fmi2FreeInstance(c: fmi2Component) -> ();
+            fmi2SetDebugLogging(c: fmi2Component, loggingOn: fmi2Boolean, nCategories: usize, categories: *const fmi2String) -> fmi2Status;
+            fmi2SetupExperiment(c: fmi2Component, toleranceDefined: fmi2Boolean, tolerance: fmi2Real, startTime: fmi2Real, stopTimeDefined: fmi2Boolean, stopTime: fmi2Real) -> fmi2Status;
+            fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status;
+            fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status;
+            fmi2Terminate(c: fmi2Component) -> fmi2Status;
+            fmi2Reset(c: fmi2Component) -> fmi2Status;
+            fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status;
+            fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status;
+            fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status;
+            fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status;
+            fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status;
+            fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status;
+            fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status;
+            fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String) -> fmi2Status;
+            fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status;
+            fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status;
+            fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status;
+            fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: fmi2FMUstate, size: *mut usize) -> fmi2Status;
+            fmi2SerializeFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate, serializedState: *mut fmi2Byte, size: usize) -> fmi2Status;
+            fmi2DeSerializeFMUstate(c: fmi2Component, serializedState: *const fmi2Byte, size: usize, FMUstate: *mut fmi2FMUstate) -> fmi2Status;
+            fmi2GetDirectionalDerivative(c: fmi2Component, vUnknown_ref: *const fmi2ValueReference, nUnknown: usize, vKnown_ref: *const fmi2ValueReference, nKnown: usize, dvKnown: *const fmi2Real, dvUnknown: *mut fmi2Real) -> fmi2Status;
+            fmi2SetRealInputDerivatives(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, order: *const fmi2Integer, value: *const fmi2Real) -> fmi2Status;
+            fmi2GetRealOutputDerivatives(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, order: *const fmi2Integer, value: *mut fmi2Real) -> fmi2Status;
+            fmi2DoStep(c: fmi2Component, currentCommunicationPoint: fmi2Real, communicationStepSize: fmi2Real, noSetFMUStatePriorToCurrentPoint: fmi2Boolean) -> fmi2Status;
+            fmi2CancelStep(c: fmi2Component) -> fmi2Status;
+            fmi2GetStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status;
+            fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status;
+            fmi2GetIntegerStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status;
+            fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status;
+            fmi2GetStringStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status;
+            }
+        }
+    };
+    (@functions $($name:ident($($arg:ident: $t:ty),*) -> $r:ty;)*) => {
+        $(
+            #[no_mangle]
+            pub unsafe extern "C" fn $name($($arg: $t),*) -> $r {
+                // SAFETY: the host's FMI 2.0 contract, which the generic function relies on.
+                unsafe { $crate::abi::$name::<M>($($arg),*) }
+            }
+        )*
+    };
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::description::guid;
+    use crate::model::ModelError;
+    use crate::variables::Variable;
     use std::sync::Mutex;
+
+    /// The least model: no variables, nothing evolves.
+    struct Probe;
+
+    impl Model for Probe {
+        fn instantiate(_: Option<&std::path::Path>) -> Result<Self, ModelError> {
+            Ok(Probe)
+        }
+        fn guid(&self) -> String {
+            "probe".into()
+        }
+        fn variables(&self) -> &[Variable] {
+            &[]
+        }
+        fn get_real(&mut self, _: u32) -> Result<f64, ModelError> {
+            Ok(0.0)
+        }
+        fn set_real(&mut self, _: u32, _: f64) -> Result<(), ModelError> {
+            Ok(())
+        }
+        fn get_integer(&mut self, _: u32) -> Result<i32, ModelError> {
+            Ok(0)
+        }
+        fn set_integer(&mut self, _: u32, _: i32) -> Result<(), ModelError> {
+            Ok(())
+        }
+        fn get_boolean(&mut self, _: u32) -> Result<bool, ModelError> {
+            Ok(false)
+        }
+        fn set_boolean(&mut self, _: u32, _: bool) -> Result<(), ModelError> {
+            Ok(())
+        }
+        fn initialize(&mut self, _: &dyn Log) -> Result<(), ModelError> {
+            Ok(())
+        }
+        fn do_step(&mut self, _: f64) -> Result<(), ModelError> {
+            Ok(())
+        }
+        fn elapsed(&self) -> f64 {
+            0.0
+        }
+        fn reset(&mut self) {}
+        fn save(&self) -> Vec<u8> {
+            Vec::new()
+        }
+        fn load(&mut self, _: &[u8]) -> Result<(), ModelError> {
+            Ok(())
+        }
+    }
 
     /// Stands in for the host's variadic logger: the FMU passes "%s" and one string, which the
     /// x86_64/aarch64 Linux conventions deliver like a sixth ordinary argument.
@@ -993,10 +1106,10 @@ mod tests {
             stepFinished: None,
             componentEnvironment: &log as *const _ as *mut c_void,
         };
-        let (name, g) = (CString::new("p").unwrap(), CString::new(guid(10)).unwrap());
+        let (name, g) = (c"p", c"probe");
         // SAFETY: NUL-terminated strings and callbacks owned by this test, alive for the call.
         let c = unsafe {
-            fmi2Instantiate(
+            fmi2Instantiate::<Probe>(
                 name.as_ptr(),
                 1,
                 g.as_ptr(),
@@ -1007,24 +1120,32 @@ mod tests {
             )
         };
         assert!(!c.is_null());
-        let s = with(c, "fmi2Probe", |_| panic!("boom"));
+        let s = with::<Probe>(c, "fmi2Probe", |_| panic!("boom"));
         assert_eq!(s, Status::Fatal as fmi2Status);
         assert!(log
             .lock()
             .unwrap()
             .iter()
             .any(|m| m == "fmi2Probe: internal error (panic): boom"));
-        assert_eq!(fmi2EnterInitializationMode(c), Status::Error as fmi2Status);
-        assert!(log
-            .lock()
-            .unwrap()
-            .last()
-            .unwrap()
-            .contains("in the error state"));
-        assert_eq!(fmi2Reset(c), Status::Ok as fmi2Status);
-        assert_eq!(fmi2EnterInitializationMode(c), Status::Ok as fmi2Status);
-        // SAFETY: the instance made above, freed once.
-        unsafe { fmi2FreeInstance(c) };
+        // SAFETY: the instance made above, live until fmi2FreeInstance.
+        unsafe {
+            assert_eq!(
+                fmi2EnterInitializationMode::<Probe>(c),
+                Status::Error as fmi2Status
+            );
+            assert!(log
+                .lock()
+                .unwrap()
+                .last()
+                .unwrap()
+                .contains("in the error state"));
+            assert_eq!(fmi2Reset::<Probe>(c), Status::Ok as fmi2Status);
+            assert_eq!(
+                fmi2EnterInitializationMode::<Probe>(c),
+                Status::Ok as fmi2Status
+            );
+            fmi2FreeInstance::<Probe>(c);
+        }
     }
 
     #[test]

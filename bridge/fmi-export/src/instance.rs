@@ -99,6 +99,7 @@ fn kind(v: &Variable) -> Kind {
         Value::Real(_) => Kind::Real,
         Value::Integer(_) => Kind::Integer,
         Value::Boolean(_) => Kind::Boolean,
+        Value::String(_) => Kind::String,
     }
 }
 
@@ -180,7 +181,10 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
-        let known = ["logStatusError", "logStatusWarning", "logCalls"];
+        let known: Vec<&str> = (crate::description::LOG_CATEGORIES.iter())
+            .chain(M::CATEGORIES)
+            .map(|(name, _)| *name)
+            .collect();
         if let Some(bad) = categories.iter().find(|c| !known.contains(&c.as_str())) {
             return self.error(&format!(
                 "fmi2SetDebugLogging: unknown log category {bad:?} (known: {})",
@@ -219,7 +223,7 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.allowed("fmi2ExitInitializationMode", &[State::InitializationMode]) {
             return s;
         }
-        if let Err(e) = self.model.initialize() {
+        if let Err(e) = self.model.initialize(&*self.log) {
             return self.error(&format!("fmi2ExitInitializationMode: {e}"));
         }
         self.state = State::StepComplete;
@@ -230,6 +234,7 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.allowed("fmi2Terminate", &[State::StepComplete]) {
             return s;
         }
+        self.model.terminate();
         self.state = State::Terminated;
         Status::Ok
     }
@@ -324,18 +329,13 @@ impl<M: Model> Instance<M> {
         })
     }
 
-    /// There are no String variables: only empty calls succeed.
-    pub fn strings(&mut self, function: &str, vrs: &[u32]) -> Status {
-        match vrs.first() {
-            None => Status::Ok,
-            Some(&vr) => self
-                .variable(function, Kind::String, vr)
-                .err()
-                .unwrap_or(Status::Error),
-        }
+    pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> Status {
+        self.get("fmi2GetString", Kind::String, vrs, out, |m, vr| {
+            m.get_string(vr)
+        })
     }
 
-    fn get<T: Copy>(
+    fn get<T>(
         &mut self,
         function: &str,
         k: Kind,
@@ -376,8 +376,14 @@ impl<M: Model> Instance<M> {
         })
     }
 
+    pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Status {
+        self.set("fmi2SetString", Kind::String, vrs, values, |m, vr, v| {
+            m.set_string(vr, &v)
+        })
+    }
+
     /// All checks come before any change, so a refused call sets nothing.
-    fn set<T: Copy + std::fmt::Debug + Finite>(
+    fn set<T: Clone + std::fmt::Debug + Finite>(
         &mut self,
         function: &str,
         k: Kind,
@@ -386,7 +392,7 @@ impl<M: Model> Instance<M> {
         set: impl Fn(&mut M, u32, T) -> Result<(), ModelError>,
     ) -> Status {
         let mut only_inputs = true;
-        for (&vr, &value) in vrs.iter().zip(values) {
+        for (&vr, value) in vrs.iter().zip(values) {
             let v = match self.variable(function, k, vr) {
                 Ok(v) => v,
                 Err(s) => return s,
@@ -402,8 +408,8 @@ impl<M: Model> Instance<M> {
         // Inputs (the per-step path) can only fail the finiteness check above; a parameter
         // the model refuses restores the values this call had already set.
         let before = (!only_inputs).then(|| self.model.save());
-        for (&vr, &value) in vrs.iter().zip(values) {
-            if let Err(e) = set(&mut self.model, vr, value) {
+        for (&vr, value) in vrs.iter().zip(values) {
+            if let Err(e) = set(&mut self.model, vr, value.clone()) {
                 if let Some(before) = &before {
                     let _ = self.model.load(before);
                 }
@@ -505,6 +511,12 @@ impl Finite for f64 {
 }
 
 impl Finite for i32 {
+    fn finite(&self) -> bool {
+        true
+    }
+}
+
+impl Finite for String {
     fn finite(&self) -> bool {
         true
     }
