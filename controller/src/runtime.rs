@@ -28,6 +28,21 @@ pub enum TickError {
     NonFinite { step: u64, value: f64 },
 }
 
+/// What evolves in a [`Controller`] from tick to tick: with the same plan, a controller restored
+/// to it answers exactly as the one it was taken from (an FMU state).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TickState {
+    /// The next step expected.
+    pub step: u64,
+    pub segment: usize,
+    /// The prior estimate for `step`.
+    pub zhat: Vec<f64>,
+    /// The reference generator's state at `step`.
+    pub r: Vec<f64>,
+    /// The last command.
+    pub u: Vec<f64>,
+}
+
 #[derive(Clone)]
 struct Segment {
     start: u64,
@@ -203,6 +218,46 @@ impl Controller {
             y_hat,
             y_ref,
         })
+    }
+
+    /// The state between ticks.
+    pub fn tick_state(&self) -> TickState {
+        TickState {
+            step: self.step,
+            segment: self.segment,
+            zhat: self.zhat.as_slice().to_vec(),
+            r: self.r.as_slice().to_vec(),
+            u: self.u.as_slice().to_vec(),
+        }
+    }
+
+    /// Restores a state taken from a controller of the same plan; refuses one of another shape
+    /// (and changes nothing then).
+    pub fn restore(&mut self, s: &TickState) -> Result<(), String> {
+        let shape = (self.zhat.len(), self.r.len(), self.u.len());
+        if (s.zhat.len(), s.r.len(), s.u.len()) != shape || s.segment >= self.segments.len() {
+            return Err("a state of another controller (its dimensions or segments differ)".into());
+        }
+        let next = self
+            .segments
+            .get(s.segment + 1)
+            .map_or(u64::MAX, |g| g.start);
+        if !((s.segment == 0 || self.segments[s.segment].start <= s.step) && s.step < next) {
+            return Err(format!(
+                "segment {} is not the one of step {}",
+                s.segment, s.step
+            ));
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !(finite(&s.zhat) && finite(&s.r) && finite(&s.u)) {
+            return Err("a state holding non-finite values".into());
+        }
+        self.step = s.step;
+        self.segment = s.segment;
+        self.zhat.copy_from_slice(&s.zhat);
+        self.r.copy_from_slice(&s.r);
+        self.u.copy_from_slice(&s.u);
+        Ok(())
     }
 
     /// Number of Kalman gains precomputed before steady state (or the cap).

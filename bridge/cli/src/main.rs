@@ -81,16 +81,26 @@ enum Action {
         #[command(flatten)]
         args: ControllerArgs,
     },
-    /// Package the plant as an FMI 2.0 Co-Simulation FMU from the plant library (beside this
-    /// binary, $ESAA_PLANT_LIBRARY or --binary).
+    /// Package the plant (or, with --controller, the controller) as an FMI 2.0 Co-Simulation
+    /// FMU from its library (beside this binary, $ESAA_PLANT_LIBRARY /
+    /// $ESAA_CONTROLLER_LIBRARY or --binary).
     Fmu {
-        /// Number of actuators n of the FMU.
-        #[arg(long, default_value_t = 10)]
-        actuators: usize,
-        #[arg(long, default_value = "esaa_plant.fmu")]
-        out: PathBuf,
-        /// The plant library to package [default: $ESAA_PLANT_LIBRARY, else libesaa_plant.so
-        /// beside this binary].
+        /// Number of actuators n of the FMU [default: 10; with --controller, the scenario's].
+        #[arg(long)]
+        actuators: Option<usize>,
+        /// The controller FMU (docs/controller-fmu.md) instead of the plant's.
+        #[arg(long)]
+        controller: bool,
+        /// With --controller: the scenario packaged as the `scenario` parameter's start value,
+        /// a file or an embedded paper case [default: paper-case4].
+        #[arg(long, requires = "controller")]
+        scenario: Option<PathBuf>,
+        /// [default: esaa_plant.fmu, with --controller esaa_controller.fmu]
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// The library to package [default: $ESAA_PLANT_LIBRARY (with --controller
+        /// $ESAA_CONTROLLER_LIBRARY), else libesaa_plant.so (libesaa_control.so) beside this
+        /// binary].
         #[arg(long)]
         binary: Option<PathBuf>,
         /// Write only modelDescription.xml to this file (e.g. the committed
@@ -200,10 +210,27 @@ fn main() -> ExitCode {
         Action::Phase1 { file, json } => phase1(&file, json),
         Action::Fmu {
             actuators,
+            controller,
+            scenario,
             out,
             binary,
             description,
-        } => fmu(actuators, &out, binary.as_deref(), description.as_deref()),
+        } => {
+            let package = if controller {
+                controller_package(scenario.as_deref(), actuators)
+            } else {
+                esaa_fmu_package::plant(actuators.unwrap_or(10)).map_err(|e| e.to_string())
+            };
+            match package {
+                Ok(p) => fmu(
+                    &p,
+                    out.as_deref(),
+                    binary.as_deref(),
+                    description.as_deref(),
+                ),
+                Err(e) => fail(BAD_INPUT, &e),
+            }
+        }
         Action::Replay {
             schedule,
             set,
@@ -282,19 +309,38 @@ fn router(network: &NetworkArgs) -> ExitCode {
     }
 }
 
+/// The controller FMU of `scenario` (a file or an embedded paper case), with its array resized
+/// to `actuators` if given.
+fn controller_package(
+    scenario: Option<&Path>,
+    actuators: Option<usize>,
+) -> Result<esaa_fmu_package::Package, String> {
+    let name = scenario.unwrap_or(Path::new("paper-case4"));
+    let embedded = PAPER_CASES.iter().position(|(n, _)| Path::new(n) == name);
+    let mut s = match embedded {
+        Some(i) => paper_case(i),
+        None => Scenario::load(name).map_err(|e| e.to_string())?,
+    };
+    if let Some(n) = actuators {
+        s.plant.actuators = n;
+        s.validate()
+            .map_err(|e| format!("{} with --actuators {n}: {e}", name.display()))?;
+    }
+    // The plant is the master's: an FMU path of the scenario means nothing inside the FMU.
+    s.fmu = Default::default();
+    let text = toml::to_string(&s).expect("a scenario serialises");
+    esaa_fmu_package::controller(&s, &text).map_err(|e| e.to_string())
+}
+
 fn fmu(
-    actuators: usize,
-    out: &Path,
+    package: &esaa_fmu_package::Package,
+    out: Option<&Path>,
     binary: Option<&Path>,
     description: Option<&Path>,
 ) -> ExitCode {
-    use esaa_fmu_package::{self as package, PackageError};
+    use esaa_fmu_package::PackageError;
     if let Some(file) = description {
-        let xml = match package::description(actuators) {
-            Ok(xml) => xml,
-            Err(e) => return fail(BAD_INPUT, &e),
-        };
-        return match std::fs::write(file, xml) {
+        return match std::fs::write(file, &package.description) {
             Ok(()) => {
                 eprintln!("wrote {}", file.display());
                 ExitCode::SUCCESS
@@ -302,16 +348,13 @@ fn fmu(
             Err(e) => fail(RUN_FAILED, &format!("{}: {e}", file.display())),
         };
     }
-    let result = package::fmu_guid(actuators).and_then(|guid| {
-        let lib = package::plant_library(binary)?;
-        package::write_fmu(actuators, &lib, out).map(|()| guid)
-    });
+    let out = out.unwrap_or(Path::new(package.file));
+    let result = package
+        .library(binary)
+        .and_then(|lib| package.write(&lib, out));
     match result {
-        Ok(guid) => {
-            eprintln!(
-                "wrote {} ({actuators} actuators, GUID {guid})",
-                out.display()
-            );
+        Ok(()) => {
+            eprintln!("wrote {} (GUID {})", out.display(), package.guid);
             ExitCode::SUCCESS
         }
         Err(

@@ -1,0 +1,295 @@
+//! Packaging esaa's FMUs, each a [`Package`]: its modelDescription.xml (generated from its
+//! variable table), its shared library as binaries/linux64/<identifier>.so and its resources.
+//! - The plant, `esaa_plant.fmu` ([`plant`]): resources/config.json holds n, which the binary
+//!   reads to check the GUID.
+//! - The controller, `esaa_controller.fmu` ([`controller`]): resources/config.json (n, the
+//!   default experiment) and resources/scenario.toml, the `scenario` parameter's start value.
+//!
+//! A library is a build artifact, never built here: [`Package::library`] finds it in one
+//! documented order (an explicit path, its environment variable, beside the running binary) and
+//! otherwise says which command builds it.
+
+use esaa_plant::description::{guid, model_description, MODEL_IDENTIFIER};
+use esaa_plant::esaa::{Config, CONFIG_FILE};
+pub use esaa_plant::variables::MAX_ACTUATORS;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The environment variable naming the plant library.
+pub const LIBRARY_VAR: &str = "ESAA_PLANT_LIBRARY";
+/// The environment variable naming the controller FMU's library.
+pub const CONTROLLER_LIBRARY_VAR: &str = "ESAA_CONTROLLER_LIBRARY";
+
+/// An FMU to write.
+pub struct Package {
+    /// modelIdentifier: the library is binaries/linux64/<identifier>.so.
+    pub identifier: &'static str,
+    /// The environment variable that may name the library.
+    pub library_var: &'static str,
+    /// The FMU's file name by default.
+    pub file: &'static str,
+    pub description: String,
+    pub guid: String,
+    /// (path under resources/, bytes).
+    pub resources: Vec<(String, Vec<u8>)>,
+}
+
+/// The plant FMU for `actuators`.
+pub fn plant(actuators: usize) -> Result<Package, PackageError> {
+    check(actuators)?;
+    let config = serde_json::to_vec(&Config { actuators }).expect("plain data");
+    Ok(Package {
+        identifier: MODEL_IDENTIFIER,
+        library_var: LIBRARY_VAR,
+        file: "esaa_plant.fmu",
+        description: model_description(actuators),
+        guid: guid(actuators),
+        resources: vec![(CONFIG_FILE.into(), config)],
+    })
+}
+
+/// The controller FMU for `scenario` (its TOML text, already validated by the caller): the
+/// array size and default experiment are the scenario's.
+pub fn controller(scenario: &esaa_cosim::Scenario, text: &str) -> Result<Package, PackageError> {
+    use esaa_controller_fmu::{description, Config, CONFIG_FILE, SCENARIO_FILE};
+    check(scenario.plant.actuators)?;
+    let config = Config {
+        actuators: scenario.plant.actuators,
+        stop: scenario.duration,
+        step: scenario.dt,
+    };
+    Ok(Package {
+        identifier: description::MODEL_IDENTIFIER,
+        library_var: CONTROLLER_LIBRARY_VAR,
+        file: "esaa_controller.fmu",
+        description: description::model_description(&config),
+        guid: description::guid(&config),
+        resources: vec![
+            (
+                CONFIG_FILE.into(),
+                serde_json::to_vec(&config).expect("plain data"),
+            ),
+            (SCENARIO_FILE.into(), text.as_bytes().to_vec()),
+        ],
+    })
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PackageError {
+    #[error("actuators must be 1..={MAX_ACTUATORS}, got {0}")]
+    Actuators(usize),
+    #[error("{0}: no such file")]
+    NoSuchLibrary(PathBuf),
+    #[error("the FMU library {path} is not beside the esaa binary and {var} is not set; build it with `cargo build --release` in the esaa workspace (it lands beside target/release/esaa), or set {var} or --binary to its path")]
+    NotFound { path: String, var: &'static str },
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: not an FMI 2.0 Co-Simulation library: {reason}")]
+    NotALibrary { path: PathBuf, reason: String },
+    #[error("{0}: exists and is not a regular file; the FMU is written only to a new path or over a file")]
+    NotAFile(PathBuf),
+    #[error("{path}: {source}")]
+    Zip {
+        path: PathBuf,
+        source: zip::result::ZipError,
+    },
+}
+
+/// Checks that `bytes` (read from `path`) are a shared library exporting every FMI 2.0
+/// Co-Simulation function, read from its symbol table, without loading it.
+fn check_library(path: &Path, bytes: &[u8]) -> Result<(), PackageError> {
+    use object::{Object, ObjectKind, ObjectSymbol};
+    let bad = |reason: String| PackageError::NotALibrary {
+        path: path.into(),
+        reason,
+    };
+    let file = object::File::parse(bytes).map_err(|e| bad(e.to_string()))?;
+    if file.kind() != ObjectKind::Dynamic {
+        return Err(bad(format!(
+            "a {:?} object, not a shared library",
+            file.kind()
+        )));
+    }
+    let exported: std::collections::HashSet<&[u8]> = file
+        .dynamic_symbols()
+        .filter(|s| s.is_definition() && s.is_global())
+        .filter_map(|s| s.name_bytes().ok())
+        .collect();
+    let missing: Vec<&str> = (esaa_fmi::library::FUNCTIONS.iter().copied())
+        .filter(|f| !exported.contains(f.as_bytes()))
+        .collect();
+    if !missing.is_empty() {
+        return Err(bad(format!(
+            "{} of the {} functions are not exported ({}{})",
+            missing.len(),
+            esaa_fmi::library::FUNCTIONS.len(),
+            missing[..missing.len().min(5)].join(", "),
+            if missing.len() > 5 { ", ..." } else { "" }
+        )));
+    }
+    Ok(())
+}
+
+/// The plant library's file name on this platform (`libesaa_plant.so` on Linux).
+pub fn library_name() -> String {
+    library_file(MODEL_IDENTIFIER)
+}
+
+fn library_file(identifier: &str) -> String {
+    use std::env::consts::{DLL_PREFIX, DLL_SUFFIX};
+    format!("{DLL_PREFIX}{identifier}{DLL_SUFFIX}")
+}
+
+/// The plant's shared library ([`Package::library`] of the plant).
+pub fn plant_library(explicit: Option<&Path>) -> Result<PathBuf, PackageError> {
+    find_library(explicit, LIBRARY_VAR, MODEL_IDENTIFIER)
+}
+
+/// `explicit` if given, else `$var`, else the file beside the running binary (where `cargo
+/// build` puts them all).
+fn find_library(
+    explicit: Option<&Path>,
+    var: &'static str,
+    identifier: &str,
+) -> Result<PathBuf, PackageError> {
+    let named = explicit
+        .map(Path::to_path_buf)
+        .or_else(|| std::env::var_os(var).map(PathBuf::from));
+    if let Some(p) = named {
+        return if p.is_file() {
+            Ok(p)
+        } else {
+            Err(PackageError::NoSuchLibrary(p))
+        };
+    }
+    let name = library_file(identifier);
+    let beside = std::env::current_exe()
+        .ok()
+        .and_then(|exe| exe.parent().map(|d| d.join(&name)));
+    let path = match beside {
+        Some(lib) if lib.is_file() => return Ok(lib),
+        Some(lib) => lib.display().to_string(),
+        None => name,
+    };
+    Err(PackageError::NotFound { path, var })
+}
+
+/// The modelDescription.xml of the plant for `actuators`.
+pub fn description(actuators: usize) -> Result<String, PackageError> {
+    plant(actuators).map(|p| p.description)
+}
+
+/// The GUID of the plant FMU for `actuators` (valid n only).
+pub fn fmu_guid(actuators: usize) -> Result<String, PackageError> {
+    plant(actuators).map(|p| p.guid)
+}
+
+fn check(actuators: usize) -> Result<(), PackageError> {
+    if (1..=MAX_ACTUATORS).contains(&actuators) {
+        Ok(())
+    } else {
+        Err(PackageError::Actuators(actuators))
+    }
+}
+
+/// Writes the plant FMU for `actuators` to `out` with the shared library `binary`.
+pub fn write_fmu(actuators: usize, binary: &Path, out: &Path) -> Result<(), PackageError> {
+    plant(actuators)?.write(binary, out)
+}
+
+impl Package {
+    /// Its shared library: `explicit` if given, else its environment variable's, else the file
+    /// beside the running binary.
+    pub fn library(&self, explicit: Option<&Path>) -> Result<PathBuf, PackageError> {
+        find_library(explicit, self.library_var, self.identifier)
+    }
+
+    /// Writes the FMU to `out` with the shared library `binary`. Written beside the target and
+    /// renamed, and the partial file removed on any failure, so a failure never leaves a half
+    /// FMU behind and never touches an FMU already at `out`.
+    pub fn write(&self, binary: &Path, out: &Path) -> Result<(), PackageError> {
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| PackageError::Io { path, source }
+        };
+        let library = std::fs::read(binary).map_err(io(binary))?;
+        check_library(binary, &library)?;
+        // A device node, FIFO, folder or symlink at `out` is never replaced.
+        match std::fs::symlink_metadata(out) {
+            Ok(m) if !m.file_type().is_file() => return Err(PackageError::NotAFile(out.into())),
+            _ => {}
+        }
+        if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(io(dir))?;
+        }
+        // Unique per process and call: two packagers writing one path at once never share a
+        // partial file (the last rename wins, with a whole FMU).
+        static CALL: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let call = CALL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let partial = out.with_extension(format!("fmu.partial-{}-{call}", std::process::id()));
+        let written = self
+            .write_zip(&library, &partial)
+            .and_then(|()| std::fs::rename(&partial, out).map_err(io(out)));
+        if written.is_err() {
+            let _ = std::fs::remove_file(&partial);
+        }
+        written
+    }
+
+    fn write_zip(&self, library: &[u8], path: &Path) -> Result<(), PackageError> {
+        let io = |source| PackageError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        let zip_err = |source| PackageError::Zip {
+            path: path.to_path_buf(),
+            source,
+        };
+        let file = std::fs::File::create(path).map_err(io)?;
+        let mut zip = zip::ZipWriter::new(file);
+        let options = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .unix_permissions(0o644);
+        let mut entries: Vec<(String, &[u8])> = vec![
+            ("modelDescription.xml".into(), self.description.as_bytes()),
+            (format!("binaries/linux64/{}.so", self.identifier), library),
+        ];
+        for (name, bytes) in &self.resources {
+            entries.push((format!("resources/{name}"), bytes));
+        }
+        for (name, bytes) in entries {
+            let options = if name.ends_with(".so") {
+                options.unix_permissions(0o755)
+            } else {
+                options
+            };
+            zip.start_file(name, options).map_err(zip_err)?;
+            zip.write_all(bytes).map_err(io)?;
+        }
+        zip.finish().map_err(zip_err)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_that_is_not_an_fmi_library_is_refused_and_nothing_is_written() {
+        let dir = tempfile::tempdir().unwrap();
+        let lib = dir.path().join("lib.so");
+        std::fs::write(&lib, b"not really a library").unwrap();
+        let out = dir.path().join("x.fmu");
+        let err = write_fmu(10, &lib, &out).unwrap_err();
+        assert!(matches!(err, PackageError::NotALibrary { .. }), "{err}");
+        // This test's own executable is an ELF object, but exports no FMI function.
+        let exe = std::env::current_exe().unwrap();
+        let err = write_fmu(10, &exe, &out).unwrap_err();
+        assert!(matches!(err, PackageError::NotALibrary { .. }), "{err}");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+}
