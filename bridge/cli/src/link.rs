@@ -55,6 +55,7 @@ pub struct LinkArgs {
     /// Plant and controller in this process (no FMU, no Zenoh).
     #[arg(long)]
     pub in_process: bool,
+
     /// Without --connect, --listen or --zenoh-config, a controller peer is started as a child
     /// process on loopback; with them, the master waits for one to appear there.
     #[command(flatten)]
@@ -69,7 +70,7 @@ pub struct LinkArgs {
 impl LinkArgs {
     pub fn coupling(&self) -> Coupling {
         if self.in_process {
-            return Coupling::InProcess;
+            return Coupling::InProcess { input_delay: 0 };
         }
         Coupling::Cosim {
             network: Box::new(self.network.settings()),
@@ -96,6 +97,7 @@ pub fn children(count: usize, capacity: usize) -> Result<Children, Failure> {
 /// packaged FMUs; nothing in process.
 pub struct Runs {
     cosim: Option<(Box<Master>, CosimOptions, Fmus)>,
+    input_delay: usize,
 }
 
 impl Runs {
@@ -106,7 +108,10 @@ impl Runs {
             controller,
         } = coupling
         else {
-            return Ok(Self { cosim: None });
+            return Ok(Self {
+                cosim: None,
+                input_delay: coupling.input_delay(),
+            });
         };
         let options = CosimOptions {
             timeouts: *timeouts,
@@ -120,6 +125,7 @@ impl Runs {
         let master = Master::open(network, &children(1, 1)?)?;
         Ok(Self {
             cosim: Some((Box::new(master), options, Fmus::new(work))),
+            input_delay: 0,
         })
     }
 
@@ -130,7 +136,8 @@ impl Runs {
                     return Err(Failure::BadInput(e));
                 }
                 // A scenario that validates but cannot be planned: a failed run, as remotely.
-                run::run_in_process(s).map_err(|e| Failure::Failed(format!("cannot plan: {e}")))
+                run::run_in_process_delayed(s, self.input_delay)
+                    .map_err(|e| Failure::Failed(format!("cannot plan: {e}")))
             }
             Some((master, options, fmus)) => master.run(s, &fmus.for_scenario(s)?, options),
         }

@@ -16,6 +16,7 @@ use esaa_cosim::contract::Failure;
 use esaa_cosim::run::{self, Report};
 use esaa_cosim::scenario::{paper_case, PAPER_CASES};
 use esaa_cosim::Scenario;
+use esaa_master::Coupling;
 use link::{LinkArgs, Runs};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -42,6 +43,11 @@ enum Action {
         out: Option<PathBuf>,
         #[command(flatten)]
         link: LinkArgs,
+        /// With --in-process: each command reaches the plant this many steps late (1: what the
+        /// plant gets beside the controller FMU under a Jacobi master such as libcosim).
+        #[arg(long, value_name = "STEPS", default_value_t = 0, requires = "in_process",
+              value_parser = clap::value_parser!(u32).range(0..=1000))]
+        input_delay: u32,
     },
     /// Reproduce the paper's five cases; writes one folder per case and summary.json. With
     /// --seeds N, each case over noise seeds 1..=N as a sweep: every metric as mean ± 95% CI and
@@ -180,7 +186,12 @@ fn main() -> ExitCode {
         _ => {}
     }
     match action {
-        Action::Run { file, out, link } => run_file(&file, out, &link),
+        Action::Run {
+            file,
+            out,
+            link,
+            input_delay,
+        } => run_file(&file, out, &link, input_delay as usize),
         Action::Paper {
             out,
             seeds: 1,
@@ -242,14 +253,18 @@ fn main() -> ExitCode {
 }
 
 /// `esaa run FILE`: the scenario's results into `out` (default results/NAME).
-fn run_file(file: &Path, out: Option<PathBuf>, link: &LinkArgs) -> ExitCode {
+fn run_file(file: &Path, out: Option<PathBuf>, link: &LinkArgs, input_delay: usize) -> ExitCode {
     let s = match Scenario::load(file) {
         Ok(s) => s,
         Err(e) => return fail(BAD_INPUT, &e),
     };
     let dir = out.unwrap_or_else(|| Path::new("results").join(&s.name));
     // The network cannot be reached (or a controller started): the run failed.
-    let link = match Runs::open(&link.coupling()) {
+    let coupling = match link.coupling() {
+        Coupling::InProcess { .. } => Coupling::InProcess { input_delay },
+        cosim => cosim,
+    };
+    let link = match Runs::open(&coupling) {
         Ok(l) => l,
         Err(e) => return fail(e.code(), &e),
     };

@@ -564,7 +564,7 @@ fn write_run(job: &Job, out: &Path, report: &Report, outcome: &Outcome) -> Resul
 /// to `retries` times; progress and ETA on a terminal. Err: (message, bad input?).
 pub fn execute(sweep: &Sweep, out: &Path, via: &Coupling) -> Result<Done, SweepError> {
     let settings = &sweep.settings;
-    if let Coupling::InProcess = via {
+    if let Coupling::InProcess { .. } = via {
         let refused = sweep.jobs.iter().find_map(|j| {
             esaa_cosim::run::in_process_refusal(&j.scenario).map(|why| SweepError::Refused {
                 run: j.id.clone(),
@@ -595,7 +595,7 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Coupling) -> Result<Done, SweepE
     // Co-simulated, runs go in groups stepped together by one thread each (one lane per
     // group and controller); in process, one run a thread.
     let (workers, group) = match via {
-        Coupling::InProcess => (settings.in_flight, 1),
+        Coupling::InProcess { .. } => (settings.in_flight, 1),
         Coupling::Cosim { .. } => groups(settings.in_flight),
     };
     let cosim = open_cosim(via, settings, workers, group)?;
@@ -654,7 +654,7 @@ fn open_cosim(
     group: usize,
 ) -> Result<Option<(Master, CosimOptions)>, SweepError> {
     Ok(match via {
-        Coupling::InProcess => None,
+        Coupling::InProcess { .. } => None,
         Coupling::Cosim {
             network,
             timeouts,

@@ -4,7 +4,7 @@
 //! in-process run and the co-simulation master).
 
 use crate::closed_loop::{self, Outcome};
-use crate::inproc::{InProcess, ModelPlant};
+use crate::inproc::{Delayed, InProcess, ModelPlant};
 use crate::summary::{self, PlanSummary};
 use crate::trace::Metrics;
 use crate::Scenario;
@@ -194,23 +194,33 @@ pub fn in_process_refusal(s: &Scenario) -> Option<String> {
 /// too large to plan in it (n = 200 on a small machine) fails `cannot plan` here as it does
 /// co-simulated, instead of running for as long as it takes.
 pub fn run_in_process(s: &Scenario) -> Result<(Report, Outcome), PlanError> {
-    run_in_process_within(s, default_budget())
+    run_in_process_within(s, default_budget(), 0)
 }
 
-/// [`run_in_process`] with planning cancelled once `budget` has passed.
+/// [`run_in_process`] with each command reaching the plant `input_delay` steps late
+/// ([`Delayed`]); the trace records the commands as the controller gave them.
+pub fn run_in_process_delayed(
+    s: &Scenario,
+    input_delay: usize,
+) -> Result<(Report, Outcome), PlanError> {
+    run_in_process_within(s, default_budget(), input_delay)
+}
+
+/// [`run_in_process_delayed`] with planning cancelled once `budget` has passed.
 pub fn run_in_process_within(
     s: &Scenario,
     budget: std::time::Duration,
+    input_delay: usize,
 ) -> Result<(Report, Outcome), PlanError> {
     let Planned {
         controller,
         summary,
     } = plan_run_within(s, s.steps(), Budget::ending_in(budget))?;
     let plant = esaa_model::Plant::new(s.plant.clone()).expect("scenario validated");
-    let mut plant = ModelPlant(plant);
+    let mut plant = Delayed::new(ModelPlant(plant), input_delay);
     let mut link = InProcess::new(controller);
     let outcome = closed_loop::run(&mut plant, &mut link, 0.0, s.dt, s.steps(), &s.name);
-    let report = Report::new(s, summary, &outcome, plant.0.saturations());
+    let report = Report::new(s, summary, &outcome, plant.plant.0.saturations());
     Ok((report, outcome))
 }
 
@@ -222,7 +232,7 @@ mod tests {
     fn an_in_process_plan_past_its_budget_fails_and_one_within_it_runs() {
         let mut s = crate::scenario::paper_case(3);
         s.duration = 0.5;
-        let Err(err) = run_in_process_within(&s, std::time::Duration::ZERO) else {
+        let Err(err) = run_in_process_within(&s, std::time::Duration::ZERO, 0) else {
             panic!("planned with no time at all");
         };
         assert!(matches!(err, PlanError::Budget(_)), "{err}");

@@ -574,7 +574,8 @@ impl Drop for ChildController {
 /// the plant's FMU co-simulated against a controller service on `network`.
 #[derive(Clone, Debug)]
 pub enum Coupling {
-    InProcess,
+    /// Each command reaches the plant `input_delay` steps late (0: at once).
+    InProcess { input_delay: usize },
     Cosim {
         /// Without endpoints or a config file, the master starts its own controllers.
         network: Box<Network>,
@@ -582,6 +583,16 @@ pub enum Coupling {
         /// Every run on this controller (its id), else the first free one.
         controller: Option<String>,
     },
+}
+
+impl Coupling {
+    /// The in-process input delay (none in a co-simulation).
+    pub fn input_delay(&self) -> usize {
+        match self {
+            Coupling::InProcess { input_delay } => *input_delay,
+            Coupling::Cosim { .. } => 0,
+        }
+    }
 }
 
 /// The plant FMUs of one command's runs: the one a scenario names, or esaa's plant FMU,
