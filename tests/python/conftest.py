@@ -72,3 +72,18 @@ def replay(esaa: Path, rows, settings, stop, tmp_path: Path):
 
 
 OUTPUTS = ["y", "y_true"] + [f"T[{i}]" for i in range(1, N + 1)]
+
+
+def start_controller(esaa, *args, listen="tcp/127.0.0.1:0", command="controller"):
+    """`esaa controller` (or `esaa router`) on a port the system picks: (process, endpoint), once
+    it has said where it listens (its stderr is left for the caller to read on)."""
+    env = {k: v for k, v in os.environ.items() if k != "RUST_LOG"}  # its log as it sets it
+    p = subprocess.Popen([esaa, command, "--listen", listen, *args],
+                         stderr=subprocess.PIPE, text=True, env=env)
+    scheme = listen.split("/", 1)[0] + "/"
+    for line in p.stderr:
+        if "listening on " in line:
+            at = line.split("listening on ", 1)[1].split()
+            return p, next(e for e in at if e.startswith(scheme))
+    p.wait()
+    raise RuntimeError(f"esaa {command} ended before it said where it listens")

@@ -9,25 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, start_controller
 
 sys.path.insert(0, str(Path(__file__).parent))
 import esaa_master  # noqa: E402
-
-
-def start_controller(esaa, *args):
-    """`esaa controller` on a loopback port the system picks: (process, endpoint), once it has
-    said where it listens (its stderr is left for the caller to read on)."""
-    import os
-    env = {k: v for k, v in os.environ.items() if k != "RUST_LOG"}  # its log as it sets it
-    p = subprocess.Popen([esaa, "controller", "--listen", "tcp/127.0.0.1:0", *args],
-                         stderr=subprocess.PIPE, text=True, env=env)
-    for line in p.stderr:
-        if "listening on " in line:
-            at = line.split("listening on ", 1)[1].split()
-            return p, next(e for e in at if e.startswith("tcp/"))
-    p.wait()
-    raise RuntimeError("the controller ended before it said where it listens")
 
 
 @pytest.fixture
