@@ -395,3 +395,68 @@ def test_libcosim_reports_a_killed_controller_service_as_an_error(esaa, tmp_path
     finally:
         p.kill()
         master.kill()
+
+
+@pytest.fixture(scope="module")
+def secured(tmp_path_factory, esaa):
+    """A router with mutual TLS and the access control of docs/secure, and a controller behind
+    it holding the controller certificate: (certificates folder, the router's endpoint)."""
+    certs = tmp_path_factory.mktemp("secure") / "certs"
+    subprocess.run(["bash", ROOT / "docs" / "secure" / "make-certs.sh", certs], check=True,
+                   capture_output=True)
+
+    def tls(role):
+        return ["--tls-ca", certs / "ca.pem", "--tls-cert", certs / f"{role}.pem",
+                "--tls-key", certs / f"{role}.key"]
+
+    router, at = start_controller(esaa, "--zenoh-config", ROOT / "docs" / "secure" / "router.json5",
+                                  *tls("router"), listen="tls/localhost:0", command="router")
+    drained(router)
+    endpoint = "tls/localhost:" + at.rsplit(":", 1)[1]
+    controller = drained(subprocess.Popen(
+        [esaa, "controller", "--quiet", "--connect", endpoint, "--zenoh-config",
+         ROOT / "docs" / "secure" / "peer.json5", *tls("controller")],
+        stderr=subprocess.PIPE, text=True))
+    yield certs, endpoint
+    for p in (controller, router):
+        p.kill()
+        p.wait()
+
+
+def secure_strings(certs, endpoint, role):
+    return {"endpoint": endpoint, "zenoh_config": str(ROOT / "docs" / "secure" / "peer.json5"),
+            "tls_ca": str(certs / "ca.pem"), "tls_cert": str(certs / f"{role}.pem"),
+            "tls_key": str(certs / f"{role}.key")}
+
+
+def test_the_remote_mode_through_a_router_with_mutual_tls_equals_the_local_mode(
+        fmu, controller_fmu, references, secured):
+    certs, endpoint = secured
+    rows = cosimulate.run(fmu, controller_fmu, STEPS, secure_strings(certs, endpoint, "master"))
+    assert_gauss_seidel(rows, references("case4", 0))
+
+
+@pytest.mark.parametrize("role", ["intruder", "none"])
+def test_a_controller_fmu_without_a_valid_certificate_reaches_no_controller_and_says_so(
+        fmu, controller_fmu, secured, capfd, role):
+    """The intruder's certificate is valid but may declare nothing; without one the TLS link is
+    refused. Either way initialisation fails, within the controller timeout, with the reason."""
+    certs, endpoint = secured
+    strings = secure_strings(certs, endpoint, "intruder")
+    if role == "none":
+        del strings["tls_cert"], strings["tls_key"]
+    c, cv = cosimulate.load(controller_fmu, "controller")
+    try:
+        for name, value in strings.items():
+            c.setString([cv[name]], [value])
+        c.setReal([cv["controller_timeout"]], [3.0])
+        c.setupExperiment(startTime=0.0)
+        c.enterInitializationMode()
+        started = time.monotonic()
+        with pytest.raises(FMICallException):
+            c.exitInitializationMode()
+        assert time.monotonic() - started < 3.0 + 10.0
+    finally:
+        c.freeInstance()
+    log = capfd.readouterr()
+    assert "remote mode:" in log.out + log.err, log
