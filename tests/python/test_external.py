@@ -19,3 +19,53 @@ def test_the_stiffening_plant_fmu_runs_to_the_end_and_is_tracked(esaa, tmp_path)
           f"MSE est {metrics['mse_est_cm2']:.5f} cm2, K* {metrics['kstar']}")
     # Tracks the 1 cm sinusoid: mean squared error well below 1% of the reference power (0.5).
     assert metrics["mse_true_cm2"] < 0.005
+
+
+def test_the_controller_fmu_drives_the_external_plant_in_every_master(esaa, tmp_path):
+    """The controller FMU packaged with the external scenario beside the pythonfmu plant: fmpy
+    (controller first) gives `esaa run`'s trace; libcosim and ECOS (Jacobi) give fmpy's in
+    Jacobi order, to 1e-9."""
+    import sys
+
+    import numpy as np
+
+    sys.path.insert(0, str(ROOT / "docs" / "systems"))
+    import cosimulate
+    from test_controller_fmu import N, ecos, libcosim_run
+
+    scenario = subprocess.run([ROOT / "scripts" / "build-external-fmu.sh"], check=True, cwd=ROOT,
+                              capture_output=True, text=True).stdout.strip()
+    plant = str(ROOT / "target" / "fmus" / "stiff_chain.fmu")
+    folder = tmp_path / "system"
+    folder.mkdir()
+    controller = folder / "esaa_controller.fmu"
+    subprocess.run([esaa, "fmu", "--controller", "--scenario", ROOT / scenario, "--out", controller],
+                   check=True, capture_output=True)
+    subprocess.run([esaa, "run", ROOT / scenario, "--out", tmp_path / "run"], check=True, cwd=ROOT,
+                   capture_output=True)
+    ref = np.genfromtxt(tmp_path / "run" / "trace.csv", delimiter=",", names=True)
+    rows = np.array(cosimulate.run(plant, str(controller)))
+    assert rows.shape == (10_000, 3 + N)
+    assert np.max(np.abs(rows[:, 1] - ref["y"])) <= 1e-9
+    assert np.max(np.abs(rows[:, 2] - ref["y_true"])) <= 1e-9
+
+    jacobi = np.array(cosimulate.run(plant, str(controller), order="jacobi"))
+    (folder / "esaa_plant.fmu").symlink_to(plant)
+    (folder / "OspSystemStructure.xml").write_text(
+        (ROOT / "docs" / "systems" / "OspSystemStructure.xml").read_text())
+    after = np.array(libcosim_run(folder, 10_000))
+    assert np.max(np.abs(after[:-1, :2] - jacobi[1:, 1:3])) <= 1e-9
+    ssp = folder / "ssp"
+    (ssp / "resources").mkdir(parents=True)
+    (ssp / "SystemStructure.ssd").write_text(
+        (ROOT / "docs" / "systems" / "SystemStructure.ssd").read_text())
+    (ssp / "resources" / "esaa_plant.fmu").symlink_to(plant)
+    (ssp / "resources" / "esaa_controller.fmu").symlink_to(controller)
+    with ecos().EcosSimulation(ssp_path=str(ssp), step_size=1e-3) as sim:
+        sim.init()
+        got = []
+        for _ in range(10_000):
+            sim.step(1)
+            got.append([sim.get_real("plant::y"), sim.get_real("plant::y_true")])
+        sim.terminate()
+    assert np.max(np.abs(np.array(got)[:-1] - jacobi[1:, 1:3])) <= 1e-9
