@@ -646,3 +646,44 @@ fn a_sweep_whose_claims_cannot_be_written_fails() {
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("claims.json"), "{err}");
 }
+
+#[test]
+fn the_controller_fmu_is_packaged_from_its_scenario_and_bad_input_is_refused_clearly() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = write(dir.path(), "bad.toml", "name = \"bad\"\nduration = -1.0\n");
+    refused(
+        &["fmu", "--controller", "--scenario", &bad],
+        &["bad.toml", "duration"],
+    );
+    refused(
+        &["fmu", "--controller", "--actuators", "0"],
+        &["paper-case4", "plant.actuators"],
+    );
+    // --scenario belongs to the controller FMU.
+    refused(&["fmu", "--scenario", &bad], &["--controller"]);
+    let xml = dir.path().join("md.xml");
+    let o = esaa(&[
+        "fmu",
+        "--controller",
+        "--actuators",
+        "25",
+        "--description",
+        xml.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&xml).unwrap();
+    assert!(text.contains(r#"modelIdentifier="esaa_control""#));
+    assert!(text.contains(r#"name="u[25]""#) && !text.contains(r#"name="u[26]""#));
+    let fmu = dir.path().join("c.fmu");
+    let o = esaa(&["fmu", "--controller", "--out", fmu.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
+    for name in [
+        "modelDescription.xml",
+        "binaries/linux64/esaa_control.so",
+        "resources/config.json",
+        "resources/scenario.toml",
+    ] {
+        assert!(zip.by_name(name).is_ok(), "{name}");
+    }
+}
