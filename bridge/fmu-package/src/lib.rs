@@ -1,5 +1,5 @@
 //! Packaging esaa's FMUs, each a [`Package`]: its modelDescription.xml (generated from its
-//! variable table), its shared library as binaries/linux64/<identifier>.so and its resources.
+//! variable table), its shared library as `binaries/linux64/<identifier>.so` and its resources.
 //! - The plant, `esaa_plant.fmu` ([`plant`]): resources/config.json holds n, which the binary
 //!   reads to check the GUID.
 //! - The controller, `esaa_controller.fmu` ([`controller`]): resources/config.json (n, the
@@ -22,7 +22,7 @@ pub const CONTROLLER_LIBRARY_VAR: &str = "ESAA_CONTROLLER_LIBRARY";
 
 /// An FMU to write.
 pub struct Package {
-    /// modelIdentifier: the library is binaries/linux64/<identifier>.so.
+    /// modelIdentifier: the library is `binaries/linux64/<identifier>.so`.
     pub identifier: &'static str,
     /// The environment variable that may name the library.
     pub library_var: &'static str,
