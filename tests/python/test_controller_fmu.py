@@ -318,9 +318,13 @@ def test_fmu_states_restore_the_local_controller_exactly(controller_fmu):
     c.freeInstance()
 
 
-def test_a_controller_service_killed_mid_run_fails_the_next_step_within_the_command_timeout(
-        esaa, fmu, controller_fmu):
-    """fmpy's error path: the doStep returns fmi2Error, fmpy raises, the system is freed."""
+@pytest.mark.parametrize("fault", ["killed", "frozen"])
+def test_a_controller_service_lost_mid_run_fails_the_next_step_within_the_command_timeout(
+        esaa, fmu, controller_fmu, capfd, fault):
+    """fmpy's error path: the doStep returns fmi2Error with the reason and fmpy raises. A killed
+    service's token goes at once; a frozen one (SIGSTOP) is noticed by the command timeout."""
+    import signal
+
     p, endpoint = start_controller(esaa, "--quiet")
     drained(p)
     rows = []
@@ -337,8 +341,11 @@ def test_a_controller_service_killed_mid_run_fails_the_next_step_within_the_comm
         with pytest.raises(FMICallException):
             for k in range(STEPS):
                 if k == 1000:
-                    p.kill()
-                    p.wait()
+                    if fault == "killed":
+                        p.kill()
+                        p.wait()
+                    else:
+                        p.send_signal(signal.SIGSTOP)
                 c.setReal([cv["y"]], plant.getReal([pv["y"]]))
                 started = time.monotonic()
                 try:
@@ -350,12 +357,41 @@ def test_a_controller_service_killed_mid_run_fails_the_next_step_within_the_comm
                 rows.append(k)
         # The failing step ended within the command timeout (1 s) and a margin for a loaded machine.
         assert took < 1.0 + 2.0
-        assert 1000 <= len(rows) < STEPS
+        assert len(rows) == 1000
+        log = capfd.readouterr().out
+        assert "fmi2DoStep: step 1000" in log, log
+        if fault == "frozen":
+            assert "no command from the controller within 1.000 s" in log, log
     finally:
         p.kill()
         p.wait()
         for f in (plant, c):
             f.freeInstance()
+
+
+def test_terminate_ends_the_run_on_the_service(esaa, fmu, controller_fmu):
+    """A service of capacity 1 takes a second FMU's run once the first has terminated, while the
+    first instance (its session, its token) is still alive."""
+    p, endpoint = start_controller(esaa, "--quiet", "--capacity", "1")
+    drained(p)
+    instances = []
+    try:
+        for name in ("first", "second"):
+            c, cv = cosimulate.load(controller_fmu, name)
+            instances.append(c)
+            c.setString([cv["endpoint"]], [endpoint])
+            c.setReal([cv["controller_timeout"]], [10.0])
+            c.setupExperiment(startTime=0.0)
+            c.enterInitializationMode()
+            c.exitInitializationMode()
+            c.setReal([cv["y"]], [0.1])
+            c.doStep(0.0, 1e-3)
+            c.terminate()
+    finally:
+        for c in instances:
+            c.freeInstance()
+        p.kill()
+        p.wait()
 
 
 LIBCOSIM_FAULT = """

@@ -152,3 +152,42 @@ fn a_run_refused_for_its_budget_moves_on_to_another_controller() {
     let inproc = in_process(dir.path(), &file, "moved");
     assert!(max_difference(&trace(&inproc), &trace(&co)) <= 1e-9);
 }
+
+#[test]
+fn a_sealed_stop_ends_the_run_and_frees_its_capacity_at_once() {
+    // fmi2Terminate of the controller FMU sends it, while its session and token live on: the
+    // controller's capacity must not wait for the token or the idle timeout.
+    // Never idle within the test: only the stop can end the first run.
+    let peer = Peer::start(&["--capacity", "1", "--idle-timeout", "100000"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    let mut s = short(3);
+    s.duration = 1.0;
+    assert!(matches!(
+        raw.start(&cid, "first", &s),
+        Message::Ready { .. }
+    ));
+    raw.measure("first", 0);
+    assert!(matches!(
+        raw.next(PATIENCE),
+        Some(Message::Command { step: 0, .. })
+    ));
+    // A stop under a stranger's key changes nothing: the controller stays busy.
+    let stop = |run: &str| Message::Stop {
+        v: VERSION,
+        run: run.into(),
+    };
+    raw.put(
+        &protocol::to_controller("default", "first"),
+        forged("first", 1, &stop("first")),
+    );
+    let (code, _) = refusal(raw.start(&cid, "second", &s));
+    assert_eq!(code, protocol::ErrorCode::Busy);
+    // The run's own stop ends it, and the next start is served, the first run's token still held.
+    raw.send(&stop("first"));
+    peer.wait_for("run first (paper-case4): stopped by its master at step 1 of 1000");
+    assert!(matches!(
+        raw.start(&cid, "third", &s),
+        Message::Ready { .. }
+    ));
+}

@@ -21,6 +21,9 @@ pub(crate) struct Stepping {
     pub(crate) next: u64,
     pub(crate) steps: u64,
     pub(crate) last_activity: Instant,
+    /// Its master said the run is over (a `stop` that opened under the run's key: only its
+    /// master can send one); the service ends it at its next turn.
+    pub(crate) stopped: bool,
     /// The command message, reused step after step.
     pub(crate) reply: Message,
     /// The run's key: opens its measurements, seals its answers.
@@ -69,7 +72,10 @@ pub(crate) fn advance(
         Ok(Message::Measurement {
             run, step, t, y, ..
         }) if run == id => (step, t, y),
-        Ok(Message::Stop { .. }) => return Ok(None), // advisory: the token ends the run
+        Ok(Message::Stop { run, .. }) if run == id => {
+            st.stopped = true;
+            return Ok(None);
+        }
         Ok(other) => {
             let why = format!("a {} is not a message a master sends", other.kind());
             return Ok(Some(st.refuse(id, None, why)));

@@ -322,6 +322,8 @@ impl Service<'_> {
             what,
             ..
         } = start;
+        // A run its master has just stopped frees its place for this one.
+        self.idle_runs();
         let refusal = match &what {
             Asked::Refuse(code, message) => Some((*code, message.clone())),
             Asked::Plan { .. }
@@ -511,6 +513,7 @@ impl Service<'_> {
             next: 0,
             steps,
             last_activity: Instant::now(),
+            stopped: false,
             key,
             dt,
             reply: Message::Command {
@@ -575,12 +578,16 @@ impl Service<'_> {
             .unwrap_or_else(|p| p.into_inner())
             .remove(run);
         self.ended += 1;
-        let (next, steps) = {
+        let (next, steps, stopped) = {
             let st = served.run.lock().unwrap_or_else(|p| p.into_inner());
-            (st.next, st.steps)
+            (st.next, st.steps, st.stopped)
         };
         match why {
             Some(w) => log::warn!("run {run} ({}): {w}", served.name),
+            None if stopped => log::info!(
+                "run {run} ({}): stopped by its master at step {next} of {steps}",
+                served.name
+            ),
             None if next >= steps => log::info!(
                 "run {run} ({}): finished after {next} steps (peak resident memory {:.1} MiB)",
                 served.name,
@@ -605,16 +612,20 @@ impl Service<'_> {
         }
     }
 
+    /// Ends the runs their masters stopped and those silent for the idle timeout.
     fn idle_runs(&mut self) {
-        let idle: Vec<String> = self
-            .serving
-            .iter()
-            .filter(|(_, s)| {
-                let st = s.run.lock().unwrap_or_else(|p| p.into_inner());
-                st.last_activity.elapsed() > self.opts.idle_timeout
-            })
-            .map(|(r, _)| r.clone())
-            .collect();
+        let (mut stopped, mut idle) = (Vec::new(), Vec::new());
+        for (run, s) in &self.serving {
+            let st = s.run.lock().unwrap_or_else(|p| p.into_inner());
+            if st.stopped {
+                stopped.push(run.clone());
+            } else if st.last_activity.elapsed() > self.opts.idle_timeout {
+                idle.push(run.clone());
+            }
+        }
+        for run in stopped {
+            self.end(&run, None);
+        }
         for run in idle {
             self.end(
                 &run,
