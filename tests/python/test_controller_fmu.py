@@ -394,6 +394,34 @@ def test_terminate_ends_the_run_on_the_service(esaa, fmu, controller_fmu):
         p.wait()
 
 
+def test_ecos_steps_on_past_a_lost_controller_service_with_the_actuators_released(
+        esaa, tmp_path, fmu, controller_fmu):
+    """ECOS's error path: its step ignores the controller FMU's fmi2Error and goes on, so the
+    FMU releases the actuators (zero force, no active set) instead of holding the last command."""
+    import os
+    import signal
+
+    folder = system(tmp_path, fmu, controller_fmu)
+    p, endpoint = start_controller(esaa, "--quiet")
+    drained(p)
+    try:
+        with ecos().EcosSimulation(ssp_path=str(folder / "ssp"), step_size=1e-3) as sim:
+            sim.set_string("controller::endpoint", endpoint)
+            sim.init()
+            sim.step(1000)
+            assert any(sim.get_real(f"controller::u[{i}]") != 0 for i in range(1, N + 1))
+            os.kill(p.pid, signal.SIGKILL)
+            p.wait()
+            sim.step(10)
+            assert sim.get_time() == pytest.approx(1.010)  # ECOS went on
+            assert all(sim.get_real(f"controller::u[{i}]") == 0 for i in range(1, N + 1))
+            assert sim.get_real("controller::active") == 0
+            sim.terminate()
+    finally:
+        p.kill()
+        p.wait()
+
+
 LIBCOSIM_FAULT = """
 import sys
 from libcosimpy.CosimExecution import CosimExecution

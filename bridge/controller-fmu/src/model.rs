@@ -329,10 +329,15 @@ impl Model for ControllerFmu {
         if let Some(i) = index(r, vr::U, n) {
             return Ok(self.out.u[i]);
         }
+        if let Some(i) = index(r, vr::G, n) {
+            return Ok(f64::from(u8::from(self.out.g[i])));
+        }
         match r {
             vr::Y => Ok(self.y),
             vr::Y_REF => Ok(self.out.y_ref),
             vr::Y_HAT => Ok(self.out.y_hat),
+            vr::ACTIVE => Ok(self.out.g.iter().filter(|&&g| g).count() as f64),
+            vr::KSTAR => Ok(f64::from(self.out.kstar)),
             _ => Err(unknown(r)),
         }
     }
@@ -361,8 +366,6 @@ impl Model for ControllerFmu {
         Ok(match r {
             vr::SPIN_US => self.settings.spin_us,
             vr::ACTUATORS => self.config.actuators as i32,
-            vr::ACTIVE => self.out.g.iter().filter(|&&g| g).count() as i32,
-            vr::KSTAR => self.out.kstar,
             _ => return Err(unknown(r)),
         })
     }
@@ -379,8 +382,7 @@ impl Model for ControllerFmu {
     }
 
     fn get_boolean(&mut self, r: u32) -> Result<bool, ModelError> {
-        let i = index(r, vr::G, self.config.actuators).ok_or_else(|| unknown(r))?;
-        Ok(self.out.g[i])
+        Err(unknown(r))
     }
 
     fn set_boolean(&mut self, r: u32, _: bool) -> Result<(), ModelError> {
@@ -454,20 +456,26 @@ impl Model for ControllerFmu {
             )));
         }
         let t = k as f64 * run.dt;
-        match &mut run.engine {
-            Engine::Local(c) => {
-                let a = c.tick(k, self.y).map_err(error)?;
+        let commanded = match &mut run.engine {
+            Engine::Local(c) => c.tick(k, self.y).map_err(error).map(|a| {
                 run.reply.u.copy_from_slice(a.u);
                 run.reply.active.copy_from_slice(a.active);
                 run.reply.y_hat = a.y_hat;
                 run.reply.y_ref = a.y_ref;
-            }
+            }),
             Engine::Remote(remote) => {
                 let link = &mut remote.0;
                 link.ask(k, t, self.y)
                     .and_then(|()| link.answer(&mut run.reply))
-                    .map_err(|e| error(format!("step {k} (t = {t} s): {e}")))?;
+                    .map_err(|e| error(format!("step {k} (t = {t} s): {e}")))
             }
+        };
+        if let Err(e) = commanded {
+            // No command: the actuators are released, never held at the last one, for a
+            // master that steps on past the error (ECOS does).
+            self.out.u.fill(0.0);
+            self.out.g.fill(false);
+            return Err(e);
         }
         self.out.u.copy_from_slice(&run.reply.u);
         self.out.g.copy_from_slice(&run.reply.active);

@@ -185,13 +185,15 @@ pub fn controller_variables(n: usize) -> Vec<Variable> {
         unit,
         description,
     };
-    let discrete = |name: String, vr: u32, value: Value, description: String| Variable {
+    // Flags and counts are Reals too (0/1, whole numbers): every master reads and plots a Real,
+    // and cofmpy reads every output as one.
+    let discrete = |name: String, vr: u32, description: String| Variable {
         name,
         vr,
         causality: Output,
         variability: Variability::Discrete,
         initial: Initial::Calculated,
-        value,
+        value: Value::Real(None),
         unit: None,
         description,
     };
@@ -207,8 +209,7 @@ pub fn controller_variables(n: usize) -> Vec<Variable> {
         v.push(discrete(
             format!("g[{i}]"),
             vr::G + i as u32,
-            Value::Boolean(None),
-            format!("Whether actuator {i} is in the active set of the last command"),
+            format!("1 when actuator {i} is in the active set of the last command, else 0"),
         ));
     }
     v.push(real(
@@ -226,13 +227,11 @@ pub fn controller_variables(n: usize) -> Vec<Variable> {
     v.push(discrete(
         "active".into(),
         vr::ACTIVE,
-        Value::Integer(None),
         "Size of the active set of the last command".into(),
     ));
     v.push(discrete(
         "kstar".into(),
         vr::KSTAR,
-        Value::Integer(None),
         "K*, the size of the switched sets (0 before initialisation)".into(),
     ));
     v

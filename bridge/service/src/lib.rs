@@ -584,14 +584,14 @@ impl Service<'_> {
         };
         match why {
             Some(w) => log::warn!("run {run} ({}): {w}", served.name),
-            None if stopped => log::info!(
-                "run {run} ({}): stopped by its master at step {next} of {steps}",
-                served.name
-            ),
             None if next >= steps => log::info!(
                 "run {run} ({}): finished after {next} steps (peak resident memory {:.1} MiB)",
                 served.name,
                 peak_rss_mib().unwrap_or(f64::NAN)
+            ),
+            None if stopped => log::info!(
+                "run {run} ({}): stopped by its master at step {next} of {steps}",
+                served.name
             ),
             None => log::warn!(
                 "run {run} ({}): the master went away at step {next}",
