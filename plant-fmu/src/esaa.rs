@@ -1,7 +1,7 @@
 //! The ESAA plant of esaa-model behind the [`Model`] contract.
 
 use crate::description::guid;
-use crate::variables::{esaa_variables, vr, Variable, MAX_ACTUATORS};
+use crate::variables::{esaa_variables, index, vr, Variable, MAX_ACTUATORS};
 use esaa_fmi_export::{Log, Model, ModelError};
 use esaa_model::{Params, Plant, Snapshot, StepError};
 use serde::{Deserialize, Serialize};
@@ -65,16 +65,6 @@ impl EsaaPlant {
     fn real_param(vr: u32) -> Option<&'static esaa_model::Real> {
         esaa_model::REALS.get(vr.checked_sub(vr::REALS)? as usize)
     }
-
-    /// 0-based index into a block of `len` starting at `base` + 1.
-    fn index(vr: u32, base: u32, len: usize) -> Option<usize> {
-        let i = vr.checked_sub(base + 1)? as usize;
-        (i < len).then_some(i)
-    }
-}
-
-fn unknown(vr: u32) -> ModelError {
-    ModelError::Error(format!("value reference {vr} is not one of this model's"))
 }
 
 impl Model for EsaaPlant {
@@ -105,7 +95,7 @@ impl Model for EsaaPlant {
             return Ok((p.get)(&self.params));
         }
         let n = self.n;
-        if let Some(i) = Self::index(r, vr::U, n) {
+        if let Some(i) = index(r, vr::U, n) {
             return Ok(self.inputs[i]);
         }
         let plant = self.plant()?;
@@ -113,14 +103,14 @@ impl Model for EsaaPlant {
             vr::Y => plant.y(),
             vr::Y_TRUE => plant.y_true(),
             _ => {
-                if let Some(i) = Self::index(r, vr::T, n) {
+                if let Some(i) = index(r, vr::T, n) {
                     plant.temperatures()[i]
-                } else if let Some(j) = Self::index(r, vr::X, 2 * n) {
+                } else if let Some(j) = index(r, vr::X, 2 * n) {
                     plant.positions()[j]
-                } else if let Some(j) = Self::index(r, vr::VEL, 2 * n) {
+                } else if let Some(j) = index(r, vr::VEL, 2 * n) {
                     plant.velocities()[j]
                 } else {
-                    return Err(unknown(r));
+                    return Err(ModelError::unknown(r));
                 }
             }
         })
@@ -138,12 +128,14 @@ impl Model for EsaaPlant {
                 name.unwrap_or("?")
             )));
         }
-        if let Some(i) = Self::index(r, vr::U, self.n) {
+        if let Some(i) = index(r, vr::U, self.n) {
             self.inputs[i] = value;
             return Ok(());
         }
         let before = self.params.clone();
-        (Self::real_param(r).ok_or_else(|| unknown(r))?.set)(&mut self.params, value);
+        (Self::real_param(r)
+            .ok_or_else(|| ModelError::unknown(r))?
+            .set)(&mut self.params, value);
         // Refused where it is set: a value outside its range never reaches a step.
         if let Err(e) = self.params.validate() {
             self.params = before;
@@ -159,13 +151,13 @@ impl Model for EsaaPlant {
             vr::SEED => Ok(self.params.seed as i32),
             vr::ACTUATORS => Ok(self.n as i32),
             vr::SATURATIONS => Ok(self.plant()?.saturations().min(i32::MAX as u64) as i32),
-            _ => Err(unknown(r)),
+            _ => Err(ModelError::unknown(r)),
         }
     }
 
     fn set_integer(&mut self, r: u32, value: i32) -> Result<(), ModelError> {
         if r != vr::SEED {
-            return Err(unknown(r));
+            return Err(ModelError::unknown(r));
         }
         if value < 0 {
             return Err(ModelError::Error(format!("seed must be >= 0, got {value}")));
@@ -178,13 +170,13 @@ impl Model for EsaaPlant {
     fn get_boolean(&mut self, r: u32) -> Result<bool, ModelError> {
         match r {
             vr::NOISE => Ok(self.params.noise),
-            _ => Err(unknown(r)),
+            _ => Err(ModelError::unknown(r)),
         }
     }
 
     fn set_boolean(&mut self, r: u32, value: bool) -> Result<(), ModelError> {
         if r != vr::NOISE {
-            return Err(unknown(r));
+            return Err(ModelError::unknown(r));
         }
         self.params.noise = value;
         self.plant = None;

@@ -3,7 +3,7 @@
 //! doStep.
 
 use crate::description::{guid, CATEGORIES};
-use crate::variables::{controller_variables, vr, Variable, MAX_ACTUATORS, REALS, STRINGS};
+use crate::variables::{controller_variables, index, vr, Variable, MAX_ACTUATORS, REALS, STRINGS};
 use esaa_controller::{Budget, Controller, TickState};
 use esaa_cosim::contract::{ControllerLink, Reply};
 use esaa_cosim::run::{plan_run_within, PLAN_BUDGET_S};
@@ -139,16 +139,6 @@ struct Saved {
 
 fn error(message: impl std::fmt::Display) -> ModelError {
     ModelError::Error(message.to_string())
-}
-
-fn unknown(vr: u32) -> ModelError {
-    error(format!("value reference {vr} is not one of this model's"))
-}
-
-/// 0-based index into a block of `len` starting at `base` + 1.
-fn index(vr: u32, base: u32, len: usize) -> Option<usize> {
-    let i = vr.checked_sub(base + 1)? as usize;
-    (i < len).then_some(i)
 }
 
 impl ControllerFmu {
@@ -338,7 +328,7 @@ impl Model for ControllerFmu {
             vr::Y_HAT => Ok(self.out.y_hat),
             vr::ACTIVE => Ok(self.out.g.iter().filter(|&&g| g).count() as f64),
             vr::KSTAR => Ok(f64::from(self.out.kstar)),
-            _ => Err(unknown(r)),
+            _ => Err(ModelError::unknown(r)),
         }
     }
 
@@ -358,7 +348,7 @@ impl Model for ControllerFmu {
                 self.y = value;
                 Ok(())
             }
-            _ => Err(unknown(r)),
+            _ => Err(ModelError::unknown(r)),
         }
     }
 
@@ -366,7 +356,7 @@ impl Model for ControllerFmu {
         Ok(match r {
             vr::SPIN_US => self.settings.spin_us,
             vr::ACTUATORS => self.config.actuators as i32,
-            _ => return Err(unknown(r)),
+            _ => return Err(ModelError::unknown(r)),
         })
     }
 
@@ -377,25 +367,25 @@ impl Model for ControllerFmu {
                 Ok(())
             }
             vr::SPIN_US => Err(error(format!("spin_us must be 0..=100000, got {value}"))),
-            _ => Err(unknown(r)),
+            _ => Err(ModelError::unknown(r)),
         }
     }
 
     fn get_boolean(&mut self, r: u32) -> Result<bool, ModelError> {
-        Err(unknown(r))
+        Err(ModelError::unknown(r))
     }
 
     fn set_boolean(&mut self, r: u32, _: bool) -> Result<(), ModelError> {
-        Err(unknown(r))
+        Err(ModelError::unknown(r))
     }
 
     fn get_string(&mut self, r: u32) -> Result<String, ModelError> {
-        let i = index(r, vr::STRINGS - 1, STRINGS.len()).ok_or_else(|| unknown(r))?;
+        let i = index(r, vr::STRINGS - 1, STRINGS.len()).ok_or_else(|| ModelError::unknown(r))?;
         Ok(self.settings.strings[i].clone())
     }
 
     fn set_string(&mut self, r: u32, value: &str) -> Result<(), ModelError> {
-        let i = index(r, vr::STRINGS - 1, STRINGS.len()).ok_or_else(|| unknown(r))?;
+        let i = index(r, vr::STRINGS - 1, STRINGS.len()).ok_or_else(|| ModelError::unknown(r))?;
         let most = if STRINGS[i].name == "scenario" {
             MAX_FILE as usize
         } else {

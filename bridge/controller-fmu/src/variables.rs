@@ -7,6 +7,12 @@ use esaa_link::remote::Timeouts;
 /// The largest array (the scenario's bound).
 pub const MAX_ACTUATORS: usize = esaa_model::MAX_ACTUATORS;
 
+const _: () = assert!(
+    STRINGS.len() < (vr::REALS - vr::STRINGS) as usize
+        && REALS.len() <= (vr::SPIN_US - vr::REALS) as usize,
+    "the parameters' value references run into the next block's"
+);
+
 /// Value references: scalars below 100, arrays in blocks of 1000 (index i at base + i).
 pub mod vr {
     /// The String parameters, in [`super::STRINGS`]' order: the first at 1.

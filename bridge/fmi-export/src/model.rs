@@ -19,6 +19,14 @@ pub enum ModelError {
     Error(String),
 }
 
+impl ModelError {
+    /// A value reference the model does not have (the layer passes only the table's, so this
+    /// is the model's own slip).
+    pub fn unknown(vr: u32) -> Self {
+        Self::Error(format!("value reference {vr} is not one of this model's"))
+    }
+}
+
 pub trait Model: Sized + Send + 'static {
     /// Log categories beyond the layer's (`description::LOG_CATEGORIES`), always logged.
     const CATEGORIES: &'static [(&'static str, &'static str)] = &[];

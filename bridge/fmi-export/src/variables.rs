@@ -62,3 +62,10 @@ pub const UNITS: &[(&str, [i8; 3], f64)] = &[
     ("s", [0, 0, 1], 1.0),
     ("1/s", [0, 0, -1], 1.0),
 ];
+
+/// The 0-based index of value reference `vr` in a block of `len` variables whose first is at
+/// `base` + 1, if it is one of them.
+pub fn index(vr: u32, base: u32, len: usize) -> Option<usize> {
+    let i = vr.checked_sub(base + 1)? as usize;
+    (i < len).then_some(i)
+}
