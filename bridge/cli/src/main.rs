@@ -369,7 +369,12 @@ fn fmu(
         .and_then(|lib| package.write(&lib, out));
     match result {
         Ok(()) => {
-            eprintln!("wrote {} (GUID {})", out.display(), package.guid);
+            eprintln!(
+                "wrote {} ({} actuators, GUID {})",
+                out.display(),
+                package.actuators,
+                package.guid
+            );
             ExitCode::SUCCESS
         }
         Err(

@@ -28,6 +28,8 @@ pub struct Package {
     pub library_var: &'static str,
     /// The FMU's file name by default.
     pub file: &'static str,
+    /// The array size it is made for.
+    pub actuators: usize,
     pub description: String,
     pub guid: String,
     /// (path under resources/, bytes).
@@ -42,6 +44,7 @@ pub fn plant(actuators: usize) -> Result<Package, PackageError> {
         identifier: MODEL_IDENTIFIER,
         library_var: LIBRARY_VAR,
         file: "esaa_plant.fmu",
+        actuators,
         description: model_description(actuators),
         guid: guid(actuators),
         resources: vec![(CONFIG_FILE.into(), config)],
@@ -62,6 +65,7 @@ pub fn controller(scenario: &esaa_cosim::Scenario, text: &str) -> Result<Package
         identifier: description::MODEL_IDENTIFIER,
         library_var: CONTROLLER_LIBRARY_VAR,
         file: "esaa_controller.fmu",
+        actuators: config.actuators,
         description: description::model_description(&config),
         guid: description::guid(&config),
         resources: vec![
