@@ -118,6 +118,18 @@ def test_fmpy_gauss_seidel_equals_the_in_process_run(fmu, controller_fmu, cases,
     assert_gauss_seidel(rows, references(case, 0))
 
 
+def test_a_controller_fmu_packaged_with_its_endpoint_runs_remote_without_setting_a_string(
+        esaa, tmp_path, fmu, references, service, capfd):
+    """For masters that cannot set a String parameter (cofmpy): `esaa fmu --controller --set`."""
+    packaged = tmp_path / "remote.fmu"
+    subprocess.run([esaa, "fmu", "--controller", "--set", f"endpoint={service}", "--out",
+                    packaged], check=True, capture_output=True)
+    rows = cosimulate.run(fmu, str(packaged), 2000)
+    ref = references("case4", 0)
+    assert np.max(np.abs(np.array(rows)[:, 2] - ref["y_true"][:2000])) <= 1e-9
+    assert "run on controller" in capfd.readouterr().out  # the remote mode, not the local
+
+
 def test_fmpy_jacobi_equals_the_in_process_run_with_a_step_of_delay(fmu, controller_fmu, cases,
                                                                     references):
     rows = np.array(cosimulate.run(fmu, controller_fmu, STEPS, order="jacobi"))

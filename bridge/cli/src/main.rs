@@ -101,6 +101,10 @@ enum Action {
         /// a file or an embedded paper case [default: paper-case4].
         #[arg(long, requires = "controller")]
         scenario: Option<PathBuf>,
+        /// With --controller: a start value of a String parameter, NAME=VALUE (repeatable), e.g.
+        /// --set endpoint=tls/host:7447 for masters that cannot set Strings.
+        #[arg(long = "set", value_name = "NAME=VALUE", requires = "controller")]
+        set: Vec<String>,
         /// [default: esaa_plant.fmu, with --controller esaa_controller.fmu]
         #[arg(long)]
         out: Option<PathBuf>,
@@ -223,12 +227,13 @@ fn main() -> ExitCode {
             actuators,
             controller,
             scenario,
+            set,
             out,
             binary,
             description,
         } => {
             let package = if controller {
-                controller_package(scenario.as_deref(), actuators)
+                controller_package(scenario.as_deref(), actuators, &set)
             } else {
                 esaa_fmu_package::plant(actuators.unwrap_or(10)).map_err(|e| e.to_string())
             };
@@ -329,7 +334,15 @@ fn router(network: &NetworkArgs) -> ExitCode {
 fn controller_package(
     scenario: Option<&Path>,
     actuators: Option<usize>,
+    set: &[String],
 ) -> Result<esaa_fmu_package::Package, String> {
+    let mut parameters = std::collections::BTreeMap::new();
+    for s in set {
+        let Some((name, value)) = s.split_once('=') else {
+            return Err(format!("--set {s}: NAME=VALUE expected"));
+        };
+        parameters.insert(name.to_string(), value.to_string());
+    }
     let name = scenario.unwrap_or(Path::new("paper-case4"));
     let embedded = PAPER_CASES.iter().position(|(n, _)| Path::new(n) == name);
     let mut s = match embedded {
@@ -344,7 +357,7 @@ fn controller_package(
     // The plant is the master's: an FMU path of the scenario means nothing inside the FMU.
     s.fmu = Default::default();
     let text = toml::to_string(&s).expect("a scenario serialises");
-    esaa_fmu_package::controller(&s, &text).map_err(|e| e.to_string())
+    esaa_fmu_package::controller(&s, &text, parameters).map_err(|e| e.to_string())
 }
 
 fn fmu(

@@ -659,8 +659,21 @@ fn the_controller_fmu_is_packaged_from_its_scenario_and_bad_input_is_refused_cle
         &["fmu", "--controller", "--actuators", "0"],
         &["paper-case4", "plant.actuators"],
     );
-    // --scenario belongs to the controller FMU.
+    // --scenario and --set belong to the controller FMU.
     refused(&["fmu", "--scenario", &bad], &["--controller"]);
+    refused(&["fmu", "--set", "endpoint=x"], &["--controller"]);
+    refused(
+        &["fmu", "--controller", "--set", "speed=1"],
+        &["--set speed", "endpoint, namespace"],
+    );
+    refused(
+        &["fmu", "--controller", "--set", "scenario=x.toml"],
+        &["--set scenario"],
+    );
+    refused(
+        &["fmu", "--controller", "--set", "endpoint"],
+        &["NAME=VALUE"],
+    );
     let xml = dir.path().join("md.xml");
     let o = esaa(&[
         "fmu",
@@ -673,6 +686,20 @@ fn the_controller_fmu_is_packaged_from_its_scenario_and_bad_input_is_refused_cle
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&xml).unwrap();
     assert!(text.contains(r#"modelIdentifier="esaa_control""#));
+    let o = esaa(&[
+        "fmu",
+        "--controller",
+        "--set",
+        "endpoint=tls/10.0.0.7:7447",
+        "--description",
+        xml.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let set = std::fs::read_to_string(&xml).unwrap();
+    assert!(
+        set.contains(r#"<String start="tls/10.0.0.7:7447"/>"#),
+        "{set}"
+    );
     assert!(text.contains(r#"name="u[25]""#) && !text.contains(r#"name="u[26]""#));
     let fmu = dir.path().join("c.fmu");
     let o = esaa(&["fmu", "--controller", "--out", fmu.to_str().unwrap()]);

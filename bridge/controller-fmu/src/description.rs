@@ -25,7 +25,7 @@ fn describe(c: &Config, f: impl FnOnce(&Description) -> String) -> String {
         stop: c.stop,
         step: c.step,
         categories: CATEGORIES,
-        variables: &controller_variables(c.actuators),
+        variables: &controller_variables(c.actuators, &c.parameters),
     })
 }
 

@@ -3,7 +3,9 @@
 //! doStep.
 
 use crate::description::{guid, CATEGORIES};
-use crate::variables::{controller_variables, index, vr, Variable, MAX_ACTUATORS, REALS, STRINGS};
+use crate::variables::{
+    check_starts, controller_variables, index, vr, Variable, MAX_ACTUATORS, REALS, STRINGS,
+};
 use esaa_controller::{Budget, Controller, TickState};
 use esaa_cosim::contract::{ControllerLink, Reply};
 use esaa_cosim::run::{plan_run_within, PLAN_BUDGET_S};
@@ -15,6 +17,7 @@ use esaa_link::remote::{Hub, RemoteController, Timeouts};
 use esaa_link::transport::{self, Network, Security};
 use esaa_wire::PlantInfo;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -32,6 +35,10 @@ pub struct Config {
     /// The packaged scenario's duration and dt: the default experiment.
     pub stop: f64,
     pub step: f64,
+    /// Start values of String parameters other than the table's (`esaa fmu --controller
+    /// --set`): a deployment's endpoint, say.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub parameters: BTreeMap<String, String>,
 }
 
 /// The parameters as set (in the tables' orders).
@@ -42,17 +49,24 @@ struct Settings {
     spin_us: i32,
 }
 
-impl Default for Settings {
-    fn default() -> Self {
+impl Settings {
+    /// The start values of the FMU packaged with `config`.
+    fn start(config: &Config) -> Self {
         Self {
-            strings: STRINGS.iter().map(|p| p.start.to_string()).collect(),
+            strings: (STRINGS.iter())
+                .map(|p| {
+                    config
+                        .parameters
+                        .get(p.name)
+                        .map_or(p.start, String::as_str)
+                })
+                .map(String::from)
+                .collect(),
             reals: REALS.iter().map(|p| p.start).collect(),
             spin_us: Timeouts::DEFAULT.spin_us as i32,
         }
     }
-}
 
-impl Settings {
     fn text(&self, name: &str) -> &str {
         let i = STRINGS
             .iter()
@@ -149,12 +163,13 @@ impl ControllerFmu {
                 "actuators must be 1..={MAX_ACTUATORS}, got {n}"
             )));
         }
+        check_starts(&config.parameters).map_err(|e| error(format!("{CONFIG_FILE}: {e}")))?;
         Ok(Self {
-            vars: controller_variables(n),
+            vars: controller_variables(n, &config.parameters),
             out: Outputs::zero(n),
+            settings: Settings::start(&config),
             config,
             resources,
-            settings: Settings::default(),
             y: 0.0,
             run: None,
         })
@@ -491,7 +506,7 @@ impl Model for ControllerFmu {
 
     fn reset(&mut self) {
         self.run = None;
-        self.settings = Settings::default();
+        self.settings = Settings::start(&self.config);
         self.y = 0.0;
         self.out = Outputs::zero(self.config.actuators);
     }

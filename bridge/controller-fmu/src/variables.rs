@@ -123,18 +123,24 @@ pub const REALS: [Number; 4] = [
     },
 ];
 
-/// The controller FMU's variables for `n` actuators, in the order of modelDescription.xml.
-pub fn controller_variables(n: usize) -> Vec<Variable> {
+/// The controller FMU's variables for `n` actuators, in the order of modelDescription.xml;
+/// `starts` gives String parameters other start values than the table's (checked by
+/// [`check_starts`]).
+pub fn controller_variables(
+    n: usize,
+    starts: &std::collections::BTreeMap<String, String>,
+) -> Vec<Variable> {
     use Causality::*;
     let mut v = Vec::new();
     for (i, p) in STRINGS.iter().enumerate() {
+        let start = starts.get(p.name).map_or(p.start, String::as_str);
         v.push(Variable {
             name: p.name.into(),
             vr: vr::STRINGS + i as u32,
             causality: Parameter,
             variability: Variability::Fixed,
             initial: Initial::Exact,
-            value: Value::String(Some(p.start.into())),
+            value: Value::String(Some(start.into())),
             unit: None,
             description: p.description.into(),
         });
@@ -241,4 +247,25 @@ pub fn controller_variables(n: usize) -> Vec<Variable> {
         "K*, the size of the switched sets (0 before initialisation)".into(),
     ));
     v
+}
+
+/// Start values a packager may give String parameters: any but `scenario` (the packaged file),
+/// each at most `MAX_PATH` bytes.
+pub fn check_starts(starts: &std::collections::BTreeMap<String, String>) -> Result<(), String> {
+    for (name, value) in starts {
+        if name == "scenario" || !STRINGS.iter().any(|p| p.name == name) {
+            let names: Vec<&str> = (STRINGS.iter().map(|p| p.name))
+                .filter(|n| *n != "scenario")
+                .collect();
+            return Err(format!(
+                "{name}: not a String parameter a package may set (these are: {})",
+                names.join(", ")
+            ));
+        }
+        let most = esaa_cosim::scenario::limits::MAX_PATH;
+        if value.len() > most || value.contains(['\n', '\0']) {
+            return Err(format!("{name}: at most {most} bytes on one line"));
+        }
+    }
+    Ok(())
 }

@@ -52,14 +52,21 @@ pub fn plant(actuators: usize) -> Result<Package, PackageError> {
 }
 
 /// The controller FMU for `scenario` (its TOML text, already validated by the caller): the
-/// array size and default experiment are the scenario's.
-pub fn controller(scenario: &esaa_cosim::Scenario, text: &str) -> Result<Package, PackageError> {
-    use esaa_controller_fmu::{description, Config, CONFIG_FILE, SCENARIO_FILE};
+/// array size and default experiment are the scenario's; `parameters` are start values of its
+/// String parameters (an endpoint, say).
+pub fn controller(
+    scenario: &esaa_cosim::Scenario,
+    text: &str,
+    parameters: std::collections::BTreeMap<String, String>,
+) -> Result<Package, PackageError> {
+    use esaa_controller_fmu::{description, variables, Config, CONFIG_FILE, SCENARIO_FILE};
     check(scenario.plant.actuators)?;
+    variables::check_starts(&parameters).map_err(PackageError::Parameter)?;
     let config = Config {
         actuators: scenario.plant.actuators,
         stop: scenario.duration,
         step: scenario.dt,
+        parameters,
     };
     Ok(Package {
         identifier: description::MODEL_IDENTIFIER,
@@ -84,6 +91,8 @@ pub enum PackageError {
     Actuators(usize),
     #[error("{0}: no such file")]
     NoSuchLibrary(PathBuf),
+    #[error("--set {0}")]
+    Parameter(String),
     #[error("the FMU library {path} is not beside the esaa binary and {var} is not set; build it with `cargo build --release` in the esaa workspace (it lands beside target/release/esaa), or set {var} or --binary to its path")]
     NotFound { path: String, var: &'static str },
     #[error("{path}: {source}")]
