@@ -354,10 +354,7 @@ fn controller_package(
         s.validate()
             .map_err(|e| format!("{} with --actuators {n}: {e}", name.display()))?;
     }
-    // The plant is the master's: an FMU path of the scenario means nothing inside the FMU.
-    s.fmu = Default::default();
-    let text = toml::to_string(&s).expect("a scenario serialises");
-    esaa_fmu_package::controller(&s, &text, parameters).map_err(|e| e.to_string())
+    esaa_fmu_package::controller(&s, parameters).map_err(|e| e.to_string())
 }
 
 fn fmu(

@@ -27,8 +27,7 @@ fn bench(c: &mut Criterion) {
     s.duration = 5e3;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("esaa_controller.fmu");
-    let text = toml::to_string(&s).unwrap();
-    let package = esaa_fmu_package::controller(&s, &text, Default::default()).unwrap();
+    let package = esaa_fmu_package::controller(&s, Default::default()).unwrap();
     package.write(&library(), &path).unwrap();
     let fmu = Fmu::open(&path).unwrap();
     let vr = |name: &str| fmu.description.variable(name).unwrap().value_reference;

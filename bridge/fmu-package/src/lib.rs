@@ -51,16 +51,21 @@ pub fn plant(actuators: usize) -> Result<Package, PackageError> {
     })
 }
 
-/// The controller FMU for `scenario` (its TOML text, already validated by the caller): the
-/// array size and default experiment are the scenario's; `parameters` are start values of its
-/// String parameters (an endpoint, say).
+/// The controller FMU for `scenario` (validated by the caller), packaged as its `scenario`
+/// parameter's start value without its `[fmu]` section (the plant is the master's): the array
+/// size and default experiment are the scenario's; `parameters` are start values of its String
+/// parameters (an endpoint, say).
 pub fn controller(
     scenario: &esaa_cosim::Scenario,
-    text: &str,
     parameters: std::collections::BTreeMap<String, String>,
 ) -> Result<Package, PackageError> {
     use esaa_controller_fmu::{description, variables, Config, CONFIG_FILE, SCENARIO_FILE};
     check(scenario.plant.actuators)?;
+    let text = toml::to_string(&esaa_cosim::Scenario {
+        fmu: Default::default(),
+        ..scenario.clone()
+    })
+    .expect("a scenario serialises");
     variables::check_starts(&parameters).map_err(PackageError::Parameter)?;
     let config = Config {
         actuators: scenario.plant.actuators,
@@ -80,7 +85,7 @@ pub fn controller(
                 CONFIG_FILE.into(),
                 serde_json::to_vec(&config).expect("plain data"),
             ),
-            (SCENARIO_FILE.into(), text.as_bytes().to_vec()),
+            (SCENARIO_FILE.into(), text.into_bytes()),
         ],
     })
 }
@@ -146,11 +151,6 @@ fn check_library(path: &Path, bytes: &[u8]) -> Result<(), PackageError> {
     Ok(())
 }
 
-/// The plant library's file name on this platform (`libesaa_plant.so` on Linux).
-pub fn library_name() -> String {
-    library_file(MODEL_IDENTIFIER)
-}
-
 fn library_file(identifier: &str) -> String {
     use std::env::consts::{DLL_PREFIX, DLL_SUFFIX};
     format!("{DLL_PREFIX}{identifier}{DLL_SUFFIX}")
@@ -188,16 +188,6 @@ fn find_library(
         None => name,
     };
     Err(PackageError::NotFound { path, var })
-}
-
-/// The modelDescription.xml of the plant for `actuators`.
-pub fn description(actuators: usize) -> Result<String, PackageError> {
-    plant(actuators).map(|p| p.description)
-}
-
-/// The GUID of the plant FMU for `actuators` (valid n only).
-pub fn fmu_guid(actuators: usize) -> Result<String, PackageError> {
-    plant(actuators).map(|p| p.guid)
 }
 
 fn check(actuators: usize) -> Result<(), PackageError> {
