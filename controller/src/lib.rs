@@ -16,6 +16,6 @@ mod tracker;
 
 pub use plan::{plan, plan_phase1, plan_within, Budget, Plan, PlanError, Segment};
 pub use reference::Reference;
-pub use runtime::{Actuation, Controller, TickError, TickState};
+pub use runtime::{Actuation, Controller, RestoreError, TickError, TickState};
 pub use settings::{Design, InvalidSetting, Mode, Selection};
 pub use tracker::{Tracker, TrackingProblem};

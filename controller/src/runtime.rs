@@ -43,6 +43,17 @@ pub struct TickState {
     pub u: Vec<f64>,
 }
 
+/// Why a [`TickState`] does not fit a controller ([`Controller::restore`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RestoreError {
+    #[error("a state of another controller (its dimensions or segments differ)")]
+    Shape,
+    #[error("segment {segment} is not the one of step {step}")]
+    Segment { segment: usize, step: u64 },
+    #[error("a state holding non-finite values")]
+    NonFinite,
+}
+
 #[derive(Clone)]
 struct Segment {
     start: u64,
@@ -233,24 +244,24 @@ impl Controller {
 
     /// Restores a state taken from a controller of the same plan; refuses one of another shape
     /// (and changes nothing then).
-    pub fn restore(&mut self, s: &TickState) -> Result<(), String> {
+    pub fn restore(&mut self, s: &TickState) -> Result<(), RestoreError> {
         let shape = (self.zhat.len(), self.r.len(), self.u.len());
         if (s.zhat.len(), s.r.len(), s.u.len()) != shape || s.segment >= self.segments.len() {
-            return Err("a state of another controller (its dimensions or segments differ)".into());
+            return Err(RestoreError::Shape);
         }
         let next = self
             .segments
             .get(s.segment + 1)
             .map_or(u64::MAX, |g| g.start);
         if !((s.segment == 0 || self.segments[s.segment].start <= s.step) && s.step < next) {
-            return Err(format!(
-                "segment {} is not the one of step {}",
-                s.segment, s.step
-            ));
+            return Err(RestoreError::Segment {
+                segment: s.segment,
+                step: s.step,
+            });
         }
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !(finite(&s.zhat) && finite(&s.r) && finite(&s.u)) {
-            return Err("a state holding non-finite values".into());
+            return Err(RestoreError::NonFinite);
         }
         self.step = s.step;
         self.segment = s.segment;

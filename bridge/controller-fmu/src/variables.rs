@@ -1,6 +1,7 @@
 //! The controller FMU's variable table: the one source of truth for its names, value
 //! references, causality, variability, start values, units and descriptions.
 
+use esaa_cosim::scenario::limits::MAX_PATH;
 pub use esaa_fmi_export::variables::*;
 use esaa_link::remote::Timeouts;
 
@@ -251,21 +252,30 @@ pub fn controller_variables(
 
 /// Start values a packager may give String parameters: any but `scenario` (the packaged file),
 /// each at most `MAX_PATH` bytes.
-pub fn check_starts(starts: &std::collections::BTreeMap<String, String>) -> Result<(), String> {
+pub fn check_starts(starts: &std::collections::BTreeMap<String, String>) -> Result<(), BadStart> {
     for (name, value) in starts {
         if name == "scenario" || !STRINGS.iter().any(|p| p.name == name) {
-            let names: Vec<&str> = (STRINGS.iter().map(|p| p.name))
-                .filter(|n| *n != "scenario")
-                .collect();
-            return Err(format!(
-                "{name}: not a String parameter a package may set (these are: {})",
-                names.join(", ")
-            ));
+            return Err(BadStart::Name(name.clone()));
         }
-        let most = esaa_cosim::scenario::limits::MAX_PATH;
-        if value.len() > most || value.contains(['\n', '\0']) {
-            return Err(format!("{name}: at most {most} bytes on one line"));
+        if value.len() > MAX_PATH || value.contains(['\n', '\0']) {
+            return Err(BadStart::Value(name.clone()));
         }
     }
     Ok(())
+}
+
+/// A start value [`check_starts`] refuses.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum BadStart {
+    #[error("{0}: not a String parameter a package may set (these are: {names})", names = settable().join(", "))]
+    Name(String),
+    #[error("{0}: at most {MAX_PATH} bytes on one line")]
+    Value(String),
+}
+
+/// The String parameters a package may give start values.
+fn settable() -> Vec<&'static str> {
+    (STRINGS.iter().map(|p| p.name))
+        .filter(|n| *n != "scenario")
+        .collect()
 }

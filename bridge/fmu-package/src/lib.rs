@@ -66,7 +66,7 @@ pub fn controller(
         ..scenario.clone()
     })
     .expect("a scenario serialises");
-    variables::check_starts(&parameters).map_err(PackageError::Parameter)?;
+    variables::check_starts(&parameters)?;
     let config = Config {
         actuators: scenario.plant.actuators,
         stop: scenario.duration,
@@ -97,7 +97,7 @@ pub enum PackageError {
     #[error("{0}: no such file")]
     NoSuchLibrary(PathBuf),
     #[error("--set {0}")]
-    Parameter(String),
+    Parameter(#[from] esaa_controller_fmu::variables::BadStart),
     #[error("the FMU library {path} is not beside the esaa binary and {var} is not set; build it with `cargo build --release` in the esaa workspace (it lands beside target/release/esaa), or set {var} or --binary to its path")]
     NotFound { path: String, var: &'static str },
     #[error("{path}: {source}")]
