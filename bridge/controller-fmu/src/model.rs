@@ -99,6 +99,14 @@ struct Outputs {
 }
 
 impl Outputs {
+    /// The command of a step.
+    fn set(&mut self, u: &[f64], g: &[bool], y_ref: f64, y_hat: f64) {
+        self.u.copy_from_slice(u);
+        self.g.copy_from_slice(g);
+        self.y_ref = y_ref;
+        self.y_hat = y_hat;
+    }
+
     fn zero(n: usize) -> Self {
         Self {
             u: vec![0.0; n],
@@ -128,6 +136,7 @@ struct Run {
     /// The next step.
     k: u64,
     engine: Engine,
+    /// The remote mode's answer, reused step after step.
     reply: Reply,
 }
 
@@ -461,17 +470,16 @@ impl Model for ControllerFmu {
             )));
         }
         let t = k as f64 * run.dt;
+        let out = &mut self.out;
         let commanded = match &mut run.engine {
             Engine::Local(c) => c.tick(k, self.y).map_err(error).map(|a| {
-                run.reply.u.copy_from_slice(a.u);
-                run.reply.active.copy_from_slice(a.active);
-                run.reply.y_hat = a.y_hat;
-                run.reply.y_ref = a.y_ref;
+                out.set(a.u, a.active, a.y_ref, a.y_hat);
             }),
             Engine::Remote(remote) => {
-                let link = &mut remote.0;
+                let (link, r) = (&mut remote.0, &mut run.reply);
                 link.ask(k, t, self.y)
-                    .and_then(|()| link.answer(&mut run.reply))
+                    .and_then(|()| link.answer(r))
+                    .map(|()| out.set(&r.u, &r.active, r.y_ref, r.y_hat))
                     .map_err(|e| error(format!("step {k} (t = {t} s): {e}")))
             }
         };
@@ -482,10 +490,6 @@ impl Model for ControllerFmu {
             self.out.g.fill(false);
             return Err(e);
         }
-        self.out.u.copy_from_slice(&run.reply.u);
-        self.out.g.copy_from_slice(&run.reply.active);
-        self.out.y_ref = run.reply.y_ref;
-        self.out.y_hat = run.reply.y_hat;
         run.k += 1;
         Ok(())
     }
