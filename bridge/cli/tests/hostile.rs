@@ -314,8 +314,10 @@ fn taken_over_run_is_untouched(endpoint: &str, eve_at: &str) {
     let attack = takeover(eve, cid);
     let file = case(dir.path(), 4, 2.0, false);
     let d = equal_to_in_process(dir.path(), &file, endpoint, "attacked");
+    // How many messages Eve got to attack depends on how fast her thread runs beside the run
+    // (995 of 2 000 steps on a loaded CI machine); that she attacked at all is what matters.
     let forged = attack.end();
-    assert!(forged > 1000, "the attacker forged only {forged} commands");
+    assert!(forged > 100, "the attacker forged only {forged} commands");
     assert!(
         d <= 1e-9,
         "the attacked run differs from the in-process run by {d:e}"
