@@ -70,7 +70,16 @@ fn tick(c: &mut Criterion) {
     let (design, selection) = (Design::default(), Selection::default());
     let steps = 30_000;
     let p = plan(&lti, &sinusoid(), &design, &selection, 30.0).unwrap();
-    let fresh = Controller::new(&p, &lti, &sinusoid(), &design, 1e-3, steps, None).unwrap();
+    let fresh = Controller::new(
+        &p,
+        &lti,
+        &sinusoid(),
+        &design,
+        1e-3,
+        steps,
+        &Params::default(),
+    )
+    .unwrap();
     let mut ctl = fresh.clone();
     let mut k = 0u64;
     c.bench_function("tick/n=10", |b| {

@@ -84,6 +84,8 @@ pub struct Plan {
     pub deadline: Option<Instant>,
     /// The bytes those Kalman gains may take (the budget's).
     pub gain_bytes: usize,
+    /// The selection it was made for (the thermal mode's weight law).
+    pub selection: Selection,
 }
 
 /// What one plan may cost: wall time, and the bytes of solved trackers kept for reuse.
@@ -341,7 +343,7 @@ impl<'a> Trackers<'a> {
             let phase1 = memo.phase1(crew, selection.beta)?;
             let kstar = selection.kstar.unwrap_or(phase1.kstar);
             let schedule = match selection.mode {
-                Mode::Full => Schedule::full(n, duration),
+                Mode::Full | Mode::Thermal => Schedule::full(n, duration),
                 Mode::Switching => {
                     let best = |set: &[usize], candidates: &[usize], price: Price<'_>| {
                         memo.best_addition(crew, set, candidates, price, None)
@@ -650,6 +652,7 @@ fn plan_with(
         trackers,
         deadline: memo.budget.deadline,
         gain_bytes: memo.budget.gain_bytes,
+        selection: selection.clone(),
     })
 }
 

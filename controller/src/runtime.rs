@@ -3,8 +3,8 @@
 use crate::estimator::{kalman_gains, KalmanGains};
 use crate::plan::one_based;
 use crate::solvers::dense::spectral_radius;
-use crate::{Design, Plan, PlanError, Reference};
-use esaa_model::{discretize, Lti};
+use crate::{Design, Mode, Plan, PlanError, Reference, Selection, TrackingProblem};
+use esaa_model::{discretize, Lti, Params, Thermal};
 use nalgebra::{DMatrix, DVector};
 
 /// What the controller answers to measurement k.
@@ -26,6 +26,14 @@ pub enum TickError {
     OutOfOrder { expected: u64, got: u64 },
     #[error("measurement for step {step} is not finite ({value})")]
     NonFinite { step: u64, value: f64 },
+    /// The thermal mode's gain for new weights did not solve, or would not hold the sampled
+    /// loop stable: the run stops rather than go on with a gain it cannot vouch for.
+    #[error("step {step}: the gain for the weights R = {weights:?} {reason}")]
+    Reweight {
+        step: u64,
+        weights: Vec<f64>,
+        reason: String,
+    },
 }
 
 /// What evolves in a [`Controller`] from tick to tick: with the same plan, a controller restored
@@ -41,6 +49,12 @@ pub struct TickState {
     pub r: Vec<f64>,
     /// The last command.
     pub u: Vec<f64>,
+    /// Thermal mode: the predicted temperatures after the last command.
+    #[serde(default)]
+    pub temperatures: Vec<f64>,
+    /// Thermal mode: the weights of the gain in use.
+    #[serde(default)]
+    pub weights: Vec<f64>,
 }
 
 /// Why a [`TickState`] does not fit a controller ([`Controller::restore`]).
@@ -52,6 +66,25 @@ pub enum RestoreError {
     Segment { segment: usize, step: u64 },
     #[error("a state holding non-finite values")]
     NonFinite,
+    #[error("a state whose weights give no certified gain")]
+    Weights,
+}
+
+/// The thermal mode ([`Mode::Thermal`]): the controller predicts every actuator's temperature
+/// from its own commands with the plant's thermal model, and every `every` steps re-solves the
+/// gain with R_i from [`Selection::thermal_weight`]. The new gain takes effect at the next
+/// step, so the gain sequence is a function of the commands alone: any master, in process or
+/// over the wire, gets the same one.
+#[derive(Clone)]
+struct Reweighting {
+    problem: TrackingProblem,
+    selection: Selection,
+    r: f64,
+    heat: Thermal,
+    decay: f64,
+    every: u64,
+    temperatures: Vec<f64>,
+    weights: Vec<f64>,
 }
 
 #[derive(Clone)]
@@ -72,6 +105,8 @@ pub struct Controller {
     gains: Vec<DMatrix<f64>>,
     segments: Vec<Segment>,
     u_max: Option<f64>,
+    reweighting: Option<Reweighting>,
+    h: f64,
     // Per-tick state and scratch.
     step: u64,
     segment: usize,
@@ -83,8 +118,10 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// Prepares a run of `steps` ticks of length `h`. `u_max`, if any, is applied to the command
-    /// so that the estimator knows the force the plant really gets.
+    /// Prepares a run of `steps` ticks of length `h` on the array `plant` (whose model the
+    /// controller knows: `u_max`, if any, is applied to the command so that the estimator knows
+    /// the force the plant really gets; the thermal mode predicts temperatures with its
+    /// thermal constants).
     ///
     /// Certifies the sampled loop it will run (docs/numerics.md): the estimator's error
     /// dynamics (I - L C) Ad with its last gain, and for every active set G the state feedback
@@ -101,7 +138,7 @@ impl Controller {
         design: &Design,
         h: f64,
         steps: u64,
-        u_max: Option<f64>,
+        plant: &Params,
     ) -> Result<Self, PlanError> {
         let disc = discretize(lti, design.v, h);
         let ns = lti.states();
@@ -165,6 +202,19 @@ impl Controller {
                 spectral_radius(&closed),
             )?;
         }
+        let reweighting = (plan.selection.mode == Mode::Thermal).then(|| {
+            let heat = Thermal::of(plant);
+            Reweighting {
+                problem: TrackingProblem::new(lti, reference, design),
+                selection: plan.selection.clone(),
+                r: design.r,
+                heat,
+                decay: heat.decay(h),
+                every: ((plan.selection.reweight_period / h).round() as u64).max(1),
+                temperatures: vec![0.0; n],
+                weights: vec![design.r; n],
+            }
+        });
         Ok(Self {
             fd: (reference.f() * h).exp(),
             ad: disc.ad,
@@ -173,7 +223,9 @@ impl Controller {
             kalman,
             gains: plan.trackers.iter().map(|t| t.gain.clone()).collect(),
             segments,
-            u_max,
+            u_max: plant.u_max,
+            reweighting,
+            h,
             step: 0,
             segment: 0,
             zhat: DVector::zeros(ns),
@@ -205,16 +257,19 @@ impl Controller {
         {
             self.segment += 1;
         }
-        let seg = &self.segments[self.segment];
         let ns = self.zhat.len();
         self.aug.rows_mut(0, ns).copy_from(&self.zhat);
         self.aug.rows_mut(ns, self.r.len()).copy_from(&self.r);
-        self.u.gemv(-1.0, &self.gains[seg.gain], &self.aug, 0.0);
+        let gain = self.segments[self.segment].gain;
+        self.u.gemv(-1.0, &self.gains[gain], &self.aug, 0.0);
         if let Some(lim) = self.u_max {
             self.u.apply(|v| *v = v.clamp(-lim, lim));
         }
         let y_hat = self.zhat[self.output];
         let y_ref = self.r[0];
+        if self.reweighting.is_some() {
+            self.reweigh(step)?;
+        }
 
         // Prediction to the next sample with the force actually applied; aug still holds z^.
         self.zhat.gemv(1.0, &self.ad, &self.aug.rows(0, ns), 0.0);
@@ -225,10 +280,74 @@ impl Controller {
         Ok(Actuation {
             step,
             u: self.u.as_slice(),
-            active: &seg.mask,
+            active: &self.segments[self.segment].mask,
             y_hat,
             y_ref,
         })
+    }
+
+    /// Thermal mode: advances the predicted temperatures by this step's command and, every
+    /// `every` steps, puts in the gain for the weights they call for (from the next step on).
+    fn reweigh(&mut self, step: u64) -> Result<(), TickError> {
+        let Some(w) = self.reweighting.as_mut() else {
+            return Ok(());
+        };
+        let h = self.h;
+        for (t, u) in w.temperatures.iter_mut().zip(self.u.iter()) {
+            *t = w.heat.step(*t, *u, h, w.decay);
+        }
+        if (step + 1) % w.every != 0 {
+            return Ok(());
+        }
+        let weights: Vec<f64> = w
+            .temperatures
+            .iter()
+            .map(|t| w.selection.thermal_weight(w.r, t - w.heat.t_amb))
+            .collect();
+        if weights == w.weights {
+            return Ok(());
+        }
+        let gain = self
+            .weighted_gain(&weights)
+            .map_err(|reason| TickError::Reweight {
+                step,
+                weights: weights.clone(),
+                reason,
+            })?;
+        let seg = self.segments[self.segment].gain;
+        self.gains[seg] = gain;
+        if let Some(w) = self.reweighting.as_mut() {
+            w.weights = weights;
+        }
+        Ok(())
+    }
+
+    /// The gain of every actuator under weights R = diag(`weights`), certified as
+    /// [`Self::new`] certifies the plan's: the sampled state feedback of spectral radius < 1.
+    fn weighted_gain(&self, weights: &[f64]) -> Result<DMatrix<f64>, String> {
+        let w = self.reweighting.as_ref().expect("the thermal mode");
+        let all: Vec<usize> = (0..weights.len()).collect();
+        let tracker = w
+            .problem
+            .solve_weighted(&all, weights)
+            .map_err(|e| format!("did not solve: {e}"))?;
+        let ns = self.ad.nrows();
+        let closed = &self.ad - &self.bd * tracker.gain.columns(0, ns);
+        match spectral_radius(&closed) {
+            Some(r) if r < 1.0 => Ok(tracker.gain),
+            r => Err(format!(
+                "leaves the sampled loop unstable (spectral radius {})",
+                r.unwrap_or(f64::NAN)
+            )),
+        }
+    }
+
+    /// Thermal mode: the predicted temperatures after the last command and the weights of the
+    /// gain in use (empty in the other modes).
+    pub fn thermal(&self) -> (&[f64], &[f64]) {
+        self.reweighting
+            .as_ref()
+            .map_or((&[], &[]), |w| (&w.temperatures, &w.weights))
     }
 
     /// The state between ticks.
@@ -239,6 +358,8 @@ impl Controller {
             zhat: self.zhat.as_slice().to_vec(),
             r: self.r.as_slice().to_vec(),
             u: self.u.as_slice().to_vec(),
+            temperatures: self.thermal().0.to_vec(),
+            weights: self.thermal().1.to_vec(),
         }
     }
 
@@ -259,9 +380,24 @@ impl Controller {
                 step: s.step,
             });
         }
+        let (temperatures, weights) = self.thermal();
+        if (s.temperatures.len(), s.weights.len()) != (temperatures.len(), weights.len()) {
+            return Err(RestoreError::Shape);
+        }
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if !(finite(&s.zhat) && finite(&s.r) && finite(&s.u)) {
+        if !(finite(&s.zhat) && finite(&s.r) && finite(&s.u) && finite(&s.temperatures)) {
             return Err(RestoreError::NonFinite);
+        }
+        if s.weights != weights {
+            let gain = self
+                .weighted_gain(&s.weights)
+                .map_err(|_| RestoreError::Weights)?;
+            let seg = self.segments[s.segment].gain;
+            self.gains[seg] = gain;
+        }
+        if let Some(w) = self.reweighting.as_mut() {
+            w.temperatures.copy_from_slice(&s.temperatures);
+            w.weights.copy_from_slice(&s.weights);
         }
         self.step = s.step;
         self.segment = s.segment;

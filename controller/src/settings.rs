@@ -10,6 +10,10 @@ pub struct InvalidSetting {
     pub reason: String,
 }
 
+/// The most the thermal mode multiplies a weight by: past it the force is all but off, and
+/// the Riccati equations stay well scaled.
+pub const MAX_WEIGHT: f64 = 1e6;
+
 /// Longest active or rest time, s.
 pub const MAX_SELECTION_TIME: f64 = 1e5;
 
@@ -100,6 +104,9 @@ pub enum Mode {
     Full,
     /// Phase 2 switching between sets of K* actuators.
     Switching,
+    /// All actuators, each force weighted by its predicted temperature: R_i = R (1 + ΔT^_i /
+    /// theta)^p, the gains re-solved every `reweight_period` (docs/thermal.md).
+    Thermal,
 }
 
 /// The two-phase selection: Phase 1 picks K*, Phase 2 switches between sets.
@@ -119,6 +126,13 @@ pub struct Selection {
     pub overlap_time: Option<f64>,
     /// Pins K*: Phase 1 is then reported, not used.
     pub kstar: Option<usize>,
+    /// Thermal mode: theta, the temperature rise (above T_amb) that multiplies a force's
+    /// weight by 2^p.
+    pub temperature_scale: f64,
+    /// Thermal mode: the exponent p of the weight law.
+    pub weight_exponent: f64,
+    /// Thermal mode: how often the weights and gains follow the predicted temperatures, s.
+    pub reweight_period: f64,
 }
 
 impl Default for Selection {
@@ -131,6 +145,9 @@ impl Default for Selection {
             overlap: true,
             overlap_time: None,
             kstar: None,
+            temperature_scale: 0.1,
+            weight_exponent: 2.0,
+            reweight_period: 0.1,
         }
     }
 }
@@ -161,6 +178,15 @@ impl Selection {
             (0.0..=most).contains(&t_hat),
             &format!("(T^, given or (T - T~)/2) between 0 and min(T, T~) = {most} s"),
         )?;
+        within("temperature_scale", self.temperature_scale, 1e-9, 1e9, "")?;
+        within("weight_exponent", self.weight_exponent, 0.0, 8.0, "")?;
+        within(
+            "reweight_period",
+            self.reweight_period,
+            1e-6,
+            MAX_SELECTION_TIME,
+            "s",
+        )?;
         if let Some(k) = self.kstar {
             if k == 0 || k > actuators {
                 return Err(InvalidSetting {
@@ -170,6 +196,13 @@ impl Selection {
             }
         }
         Ok(())
+    }
+
+    /// The thermal mode's weight on a force whose actuator is `rise` above ambient:
+    /// R (1 + max(rise, 0) / theta)^p, capped at [`MAX_WEIGHT`] times R.
+    pub fn thermal_weight(&self, r: f64, rise: f64) -> f64 {
+        let factor = (1.0 + rise.max(0.0) / self.temperature_scale).powf(self.weight_exponent);
+        r * factor.min(MAX_WEIGHT)
     }
 
     /// T^: the overlap of consecutive sets (0 without overlap).

@@ -101,20 +101,40 @@ impl TrackingProblem {
 
     /// Solves the tracking ARE with actuators `set` (0-based) active.
     pub fn solve(&self, set: &[usize]) -> Result<Tracker, SolveError> {
-        self.solve_refining(set, true)
+        self.solve_refining(set, &vec![self.r; set.len()], true)
+    }
+
+    /// As [`Self::solve`] with a weight of its own on each force: R = diag(`r`), `r[j]` the
+    /// weight of actuator `set[j]` (the thermal mode's temperature-dependent weights).
+    pub fn solve_weighted(&self, set: &[usize], r: &[f64]) -> Result<Tracker, SolveError> {
+        if r.len() != set.len() {
+            return Err(SolveError::Dimension {
+                matrix: "R",
+                expected: (set.len(), set.len()),
+                got: (r.len(), r.len()),
+            });
+        }
+        if r.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+            return Err(SolveError::NotPositiveDefinite { matrix: "R" });
+        }
+        self.solve_refining(set, r, true)
     }
 
     /// As [`Self::solve`], the plant CARE unrefined ([`CareFamily::solve_unrefined`]): for
     /// bounds, whose margin follows [`Tracker::residual`].
     pub fn solve_unrefined(&self, set: &[usize]) -> Result<Tracker, SolveError> {
-        self.solve_refining(set, false)
+        self.solve_refining(set, &vec![self.r; set.len()], false)
     }
 
-    fn solve_refining(&self, set: &[usize], refine: bool) -> Result<Tracker, SolveError> {
+    fn solve_refining(
+        &self,
+        set: &[usize],
+        weights: &[f64],
+        refine: bool,
+    ) -> Result<Tracker, SolveError> {
         let (ns, n, p) = (self.a_g.nrows(), self.b.ncols(), self.h.ncols());
         let bg = self.b.select_columns(set);
-        let k = set.len();
-        let r = DMatrix::identity(k, k) * self.r;
+        let r = DMatrix::from_diagonal(&DVector::from_column_slice(weights));
         let plant = if refine {
             self.plant.solve(&bg, &r)
         } else {
@@ -125,24 +145,32 @@ impl TrackingProblem {
         let acl_t = (&self.a_g - &bg * &plant.k).transpose();
         let ctq = self.c.transpose() * self.q;
         let p12 = self.p12(&acl_t, &plant.k, set, &(&ctq * &self.h))?;
-        // P12' S P12 = (B'P12)'(B'P12) / R, and the active rows of the gain are
-        // R^-1 B' [P11 P12] = [K, B'P12 / R].
+        // P12' S P12 = (B'P12)' R^-1 (B'P12), and the active rows of the gain are
+        // R^-1 B' [P11 P12] = [K, R^-1 B'P12].
         let bp12 = bg.transpose() * &p12;
-        let m22 = self.h.transpose() * self.q * &self.h - bp12.transpose() * &bp12 / self.r;
+        let mut scaled = bp12.clone();
+        for (mut row, w) in scaled.row_iter_mut().zip(weights) {
+            row /= *w;
+        }
+        let m22 = self.h.transpose() * self.q * &self.h - bp12.transpose() * &scaled;
         let p22 = lyap(&self.f_g.transpose(), &m22)?;
 
         let mut gain = DMatrix::zeros(n, ns + p);
         for (row, &i) in set.iter().enumerate() {
             gain.view_mut((i, 0), (1, ns)).copy_from(&plant.k.row(row));
-            gain.view_mut((i, ns), (1, p))
-                .copy_from(&(bp12.row(row) / self.r));
+            gain.view_mut((i, ns), (1, p)).copy_from(&scaled.row(row));
         }
-        // Tr(Q~ P) = Q C_aug P C_aug'; Tr(P S_aug P) = ||G B' [P11 P12]||_F² / R = R ||gain||_F².
+        // Tr(Q~ P) = Q C_aug P C_aug'; Tr(P S_aug P) = Σ_i ||row i of B' [P11 P12]||² / R_i
+        // = Σ_i R_i ||row i of the gain||².
         let tracking = self.q
             * ((&self.c * &p11 * self.c.transpose())[0]
                 - 2.0 * (&self.c * &p12 * self.h.transpose())[0]
                 + (&self.h * &p22 * self.h.transpose())[0]);
-        let effort = gain.norm_squared() * self.r;
+        let effort: f64 = set
+            .iter()
+            .zip(weights)
+            .map(|(&i, w)| w * gain.row(i).norm_squared())
+            .sum();
         Ok(Tracker {
             set: set.to_vec(),
             p11,

@@ -36,7 +36,16 @@ fn tick_does_not_allocate() {
     let (design, selection) = (Design::default(), Selection::default());
     let p = plan(&lti, &reference, &design, &selection, 12.0).unwrap();
     let steps = 12_000;
-    let mut ctl = Controller::new(&p, &lti, &reference, &design, 1e-3, steps, None).unwrap();
+    let mut ctl = Controller::new(
+        &p,
+        &lti,
+        &reference,
+        &design,
+        1e-3,
+        steps,
+        &Params::default(),
+    )
+    .unwrap();
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     let mut sum = 0.0;
     for k in 0..steps {

@@ -12,7 +12,16 @@ fn a_restored_controller_answers_as_the_original_and_a_foreign_state_is_refused(
     };
     let (design, selection) = (Design::default(), Selection::default());
     let p = plan(&lti, &reference, &design, &selection, 12.0).unwrap();
-    let mut a = Controller::new(&p, &lti, &reference, &design, 1e-3, 12_000, None).unwrap();
+    let mut a = Controller::new(
+        &p,
+        &lti,
+        &reference,
+        &design,
+        1e-3,
+        12_000,
+        &Params::default(),
+    )
+    .unwrap();
     let y = |k: u64| (k as f64 * 1e-3).sin();
     // Past a switching boundary (every 5 s) before the state is taken.
     for k in 0..6_000 {

@@ -142,11 +142,7 @@ impl Plant {
         params.validate()?;
         let lti = Lti::new(&params);
         let (ns, n) = (lti.states(), params.actuators);
-        let thermal = Thermal {
-            a: params.a,
-            b: params.b,
-            t_amb: params.t_amb,
-        };
+        let thermal = Thermal::of(&params);
         let (action, b) = (Action::new(&lti.a), Sparse::from_dense(&lti.b));
         let now = Evolving {
             z: DVector::zeros(ns),
@@ -218,7 +214,7 @@ impl Plant {
         self.before.copy_from(&self.now);
         for (dst, &src) in self.now.applied.iter_mut().zip(u) {
             *dst = match self.params.u_max {
-                Some(lim) if src.abs() > lim => {
+                Some(lim) if src.abs() >= lim => {
                     self.now.saturations += 1;
                     src.clamp(-lim, lim)
                 }
@@ -592,7 +588,8 @@ impl Plant {
         self.now.applied.as_slice()
     }
 
-    /// How many force samples the `u_max` limit has clipped since the last reset.
+    /// How many force samples the `u_max` limit has held (clipped, or arrived at it already
+    /// limited by the controller) since the last reset.
     pub fn saturations(&self) -> u64 {
         self.now.saturations
     }
@@ -715,6 +712,10 @@ mod tests {
         p.step(&[2.0, -0.1], 1e-3).unwrap();
         assert_eq!(p.applied(), &[0.5, -0.1]);
         assert_eq!(p.saturations(), 1);
+        // A force the controller has already limited arrives at the limit: the limit held it,
+        // and it counts (esaa's controller clamps its commands, and its runs reported 0).
+        p.step(&[0.5, -0.5], 1e-3).unwrap();
+        assert_eq!(p.saturations(), 3);
     }
 
     #[test]

@@ -9,6 +9,15 @@ pub struct Thermal {
 }
 
 impl Thermal {
+    /// The thermal constants of an array's parameters.
+    pub fn of(params: &crate::Params) -> Self {
+        Self {
+            a: params.a,
+            b: params.b,
+            t_amb: params.t_amb,
+        }
+    }
+
     /// Exact solution over a step h with u held constant: T relaxes to T_ss = T_amb + b u² / a
     /// with factor e^{-a h}; `decay` is that factor, precomputed per step size. With a = 0 the
     /// actuator only accumulates heat, T += b u² h.

@@ -38,7 +38,8 @@ def quiet_scenario(tmp_path_factory):
 @pytest.fixture(scope="module")
 def cases(tmp_path_factory):
     """name -> (scenario file, plant start values)."""
-    return {"case4": (CASE4, {}), "quiet": (quiet_scenario(tmp_path_factory), {"noise": False})}
+    return {"case4": (CASE4, {}), "quiet": (quiet_scenario(tmp_path_factory), {"noise": False}),
+            "thermal": (ROOT / "scenarios" / "thermal.toml", {})}
 
 
 @pytest.fixture(scope="module")
@@ -107,7 +108,7 @@ def test_fmpy_validates_the_controller_fmu(controller_fmu):
 
 
 @pytest.mark.parametrize("mode", ["local", "remote"])
-@pytest.mark.parametrize("case", ["case4", "quiet"])
+@pytest.mark.parametrize("case", ["case4", "quiet", "thermal"])
 def test_fmpy_gauss_seidel_equals_the_in_process_run(fmu, controller_fmu, cases, references,
                                                      service, mode, case):
     scenario, plant = cases[case]

@@ -30,9 +30,10 @@ def read(path):
     return np.loadtxt(path, delimiter=",", skiprows=1)
 
 
-@pytest.mark.parametrize("case,noise", [(1, "false"), (4, "false"), (4, "true")])
+@pytest.mark.parametrize("case,noise", [("paper-case1", "false"), ("paper-case4", "false"),
+                                        ("paper-case4", "true"), ("thermal", "true")])
 def test_python_master_trace_equals_the_in_process_run(esaa, fmu, controller, tmp_path, case, noise):
-    text = (ROOT / "scenarios" / f"paper-case{case}.toml").read_text()
+    text = (ROOT / "scenarios" / f"{case}.toml").read_text()
     scenario = tmp_path / "s.toml"
     scenario.write_text(text.replace("duration = 30.0", "duration = 2.0").replace("noise = true", f"noise = {noise}"))
     esaa_master.run(str(scenario), fmu, [controller], str(tmp_path / "py"))

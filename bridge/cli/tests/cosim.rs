@@ -9,11 +9,14 @@ fn cosimulated_paper_cases_equal_the_in_process_loop() {
     let dir = tempfile::tempdir().unwrap();
     let mut runs = vec![];
     for i in 1..=5 {
-        runs.push((i, false));
+        runs.push((format!("paper-case{i}"), false));
     }
-    runs.push((4, true)); // noise on: the same seed gives the same trace
+    runs.push(("paper-case4".into(), true)); // noise on: the same seed gives the same trace
+                                             // The thermal mode's gains change every 0.1 s with the temperatures its commands predict:
+                                             // the same gains on either side of the wire.
+    runs.push(("thermal".into(), true));
     for (i, noise) in runs {
-        let file = case(dir.path(), i, 2.0, noise);
+        let file = scenario(dir.path(), &i, 2.0, noise);
         let (a, b) = (
             dir.path().join(format!("in{i}{noise}")),
             dir.path().join(format!("co{i}{noise}")),

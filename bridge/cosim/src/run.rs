@@ -148,7 +148,7 @@ pub fn plan_run_within(s: &Scenario, steps: u64, budget: Budget) -> Result<Plann
         &s.controller,
         s.dt,
         steps,
-        s.plant.u_max,
+        &s.plant,
     )
     // The gains ran past the plan's deadline: name the budget, as the plan does.
     .map_err(|e| e.naming(&budget, start))?;

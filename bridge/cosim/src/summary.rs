@@ -125,7 +125,7 @@ pub fn plausible(plan: &PlanSummary, scenario: &Scenario) -> Result<(), Implausi
         ));
     }
     let size = match scenario.selection.mode {
-        esaa_controller::Mode::Full => n,
+        esaa_controller::Mode::Full | esaa_controller::Mode::Thermal => n,
         esaa_controller::Mode::Switching => plan.kstar,
     };
     let ordered = plan.windows_ordered();

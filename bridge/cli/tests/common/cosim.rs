@@ -38,15 +38,19 @@ pub fn max_difference(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
 
 /// Paper case `i` (1-based) shortened to `duration`, with noise on or off.
 pub fn case(dir: &Path, i: usize, duration: f64, noise: bool) -> PathBuf {
-    let text =
-        std::fs::read_to_string(root().join(format!("scenarios/paper-case{i}.toml"))).unwrap();
+    scenario(dir, &format!("paper-case{i}"), duration, noise)
+}
+
+/// `scenarios/NAME.toml` cut to `duration`, noise on or off, written into `dir`.
+pub fn scenario(dir: &Path, name: &str, duration: f64, noise: bool) -> PathBuf {
+    let text = std::fs::read_to_string(root().join(format!("scenarios/{name}.toml"))).unwrap();
     let mut s: toml::Value = toml::from_str(&text).unwrap();
     s["duration"] = duration.into();
     s.as_table_mut()
         .unwrap()
         .entry("plant")
         .or_insert(toml::Value::Table(Default::default()))["noise"] = noise.into();
-    let path = dir.join(format!("case{i}-{noise}.toml"));
+    let path = dir.join(format!("{name}-{noise}.toml"));
     std::fs::write(&path, toml::to_string(&s).unwrap()).unwrap();
     path
 }
