@@ -296,7 +296,7 @@ impl Controller {
         for (t, u) in w.temperatures.iter_mut().zip(self.u.iter()) {
             *t = w.heat.step(*t, *u, h, w.decay);
         }
-        if (step + 1) % w.every != 0 {
+        if !(step + 1).is_multiple_of(w.every) {
             return Ok(());
         }
         let weights: Vec<f64> = w

@@ -59,7 +59,7 @@ fn the_thermal_mode_predicts_the_plants_temperatures_weighs_by_them_and_keeps_th
         assert_eq!(predicted, plant.temperatures(), "step {k}");
         assert!(u.iter().all(|v| v.abs() <= 0.6), "step {k}: {u:?}");
         limited += u.iter().filter(|v| v.abs() == 0.6).count();
-        if (k + 1) % every == 0 {
+        if (k + 1).is_multiple_of(every) {
             let law: Vec<f64> = predicted
                 .iter()
                 .map(|t| selection.thermal_weight(r, *t))
