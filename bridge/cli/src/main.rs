@@ -4,6 +4,7 @@ mod args;
 mod claims;
 mod experiment;
 mod folder;
+mod front;
 mod link;
 mod plot;
 mod replay;

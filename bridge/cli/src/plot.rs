@@ -276,3 +276,68 @@ fn scatter(path: &Path, title: &str, x: &str, y: &str, pts: &[(f64, f64)]) -> Pl
     root.present()?;
     Ok(())
 }
+
+/// front.png: each group of seeds at its mean peak temperature (log scale) and true MSE, with
+/// its 95% confidence intervals as bars, one colour per family.
+pub fn front(path: &Path, groups: &[crate::front::Group]) -> PlotResult {
+    let ok = |g: &&crate::front::Group| g.peak.mean > 0.0 && g.mse.mean.is_finite();
+    let shown: Vec<&crate::front::Group> = groups.iter().filter(ok).collect();
+    if shown.is_empty() {
+        return Ok(());
+    }
+    fonts();
+    let ci = |s: &crate::stats::Stats| s.ci95.unwrap_or([s.mean, s.mean]);
+    let (x0, x1) = shown.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), g| {
+        let [a, b] = ci(&g.peak);
+        (lo.min(a.max(g.peak.mean * 0.5)), hi.max(b))
+    });
+    let (y0, y1) = bounds(shown.iter().flat_map(|g| ci(&g.mse)));
+    let mut families: Vec<&str> = shown.iter().map(|g| g.family.as_str()).collect();
+    families.sort();
+    families.dedup();
+    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "tracking against heating: mean over seeds, 95% CI",
+            ("sans-serif", 22),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(90)
+        .build_cartesian_2d((x0 * 0.9..x1 * 1.1).log_scale(), y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("peak temperature rise")
+        .y_desc("MSE, true output (cm²)")
+        .draw()?;
+    for (f, family) in families.iter().enumerate() {
+        let colour = palette(f);
+        let mine: Vec<&&crate::front::Group> =
+            shown.iter().filter(|g| g.family == *family).collect();
+        chart.draw_series(mine.iter().map(|g| {
+            let [lo, hi] = ci(&g.mse);
+            let (x, y) = (g.peak.mean, g.mse.mean);
+            ErrorBar::new_vertical(x, lo, y, hi, colour.stroke_width(1), 6)
+        }))?;
+        chart.draw_series(mine.iter().map(|g| {
+            let [lo, hi] = ci(&g.peak);
+            let (x, y) = (g.peak.mean, g.mse.mean);
+            ErrorBar::new_horizontal(y, lo, x, hi, colour.stroke_width(1), 6)
+        }))?;
+        chart
+            .draw_series(
+                mine.iter()
+                    .map(|g| Circle::new((g.peak.mean, g.mse.mean), 4, colour.filled())),
+            )?
+            .label(*family)
+            .legend(move |(x, y)| Circle::new((x, y), 4, colour.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

@@ -5,6 +5,7 @@
 
 use crate::experiment;
 use crate::folder::{self, at_path};
+use crate::front;
 
 use crate::stats::Stats;
 use esaa_cosim::closed_loop::Outcome;
@@ -34,6 +35,8 @@ pub const MAX_CONTROLLERS: usize = 16;
 pub const MAX_RETRIES: u32 = 10;
 /// The axis that `seeds = N` adds, and the one groups are formed over.
 pub const SEED: &str = "plant.seed";
+/// The axis whose value names a group's family in front.md and front.png.
+pub const FAMILY: &str = "selection.mode";
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -854,8 +857,26 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
     let file = out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).expect("json") + "\n";
     folder::write_atomic(&file, text.as_bytes())?;
+    let front: Vec<front::Group> = groups
+        .iter()
+        .map(|(name, (point, runs))| {
+            let of = |m: Metric| Stats::of(&runs.iter().map(|r| r[m.key()]).collect::<Vec<_>>());
+            front::Group {
+                name: name.clone(),
+                family: point
+                    .iter()
+                    .find(|(a, _)| a == FAMILY)
+                    .map_or("-".into(), |(_, v)| field(v)),
+                peak: of(Metric::PeakTemperature),
+                mse: of(Metric::MseTrue),
+            }
+        })
+        .collect();
+    let file = out.join("front.md");
+    folder::write_atomic(&file, front::table(&front).as_bytes())?;
     let plots = out.join("plots");
     std::fs::create_dir_all(&plots).map_err(|e| at_path(&plots, e))?;
     crate::plot::sweep(&plots, &sweep.axes, &plotted).map_err(|e| at_path(&plots, e))?;
+    crate::plot::front(&plots.join("front.png"), &front).map_err(|e| at_path(&plots, e))?;
     Ok(all)
 }
