@@ -14,6 +14,10 @@ pub struct InvalidSetting {
 /// the Riccati equations stay well scaled.
 pub const MAX_WEIGHT: f64 = 1e6;
 
+/// The thermal mode's largest array: its gains are re-solved inside the control tick, and a
+/// CARE of 4n states grows as n³ (about 1 ms at n = 10, 20 ms at n = 25 here).
+pub const MAX_THERMAL_ACTUATORS: usize = 50;
+
 /// Longest active or rest time, s.
 pub const MAX_SELECTION_TIME: f64 = 1e5;
 
@@ -178,6 +182,16 @@ impl Selection {
             (0.0..=most).contains(&t_hat),
             &format!("(T^, given or (T - T~)/2) between 0 and min(T, T~) = {most} s"),
         )?;
+        if self.mode == Mode::Thermal && actuators > MAX_THERMAL_ACTUATORS {
+            return Err(InvalidSetting {
+                field: "mode",
+                reason: format!(
+                    "\"thermal\" re-solves the gains inside the control tick, for at most \
+                     {MAX_THERMAL_ACTUATORS} actuators (about 20 ms at 25; {actuators} would \
+                     outlast the command timeout)"
+                ),
+            });
+        }
         within("temperature_scale", self.temperature_scale, 1e-9, 1e9, "")?;
         within("weight_exponent", self.weight_exponent, 0.0, 8.0, "")?;
         within(

@@ -119,3 +119,15 @@ fn a_restored_thermal_controller_answers_as_the_original() {
     let (mut full, _) = controller(Mode::Full, &params);
     assert!(full.restore(&state).is_err());
 }
+
+#[test]
+fn the_thermal_mode_is_refused_beyond_its_array_size_naming_the_field() {
+    let selection = Selection {
+        mode: Mode::Thermal,
+        ..Selection::default()
+    };
+    assert!(selection.validate(50).is_ok());
+    let e = selection.validate(51).unwrap_err();
+    assert_eq!(e.field, "mode");
+    assert!(e.reason.contains("at most 50"), "{e}");
+}
