@@ -152,3 +152,66 @@ fn schedule_respects_rest_times_and_kstar() {
         assert_eq!(p.trackers[s.tracker].set, s.set);
     }
 }
+
+/// Every step of a run keeps its mode's rules, under a force limit that binds: forces within
+/// it and counted when held there, no force on an inactive actuator; switching: sets of K*
+/// (2 K* where two overlap), an actuator back on only after T~ of rest; full and thermal: all
+/// actuators on.
+#[test]
+fn every_mode_keeps_its_rules_on_every_step_of_a_run() {
+    let thermal = Scenario::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/thermal.toml"),
+    )
+    .unwrap();
+    for (name, mut s) in [
+        ("full", paper_case(2)),
+        ("switching", paper_case(3)),
+        ("thermal", thermal),
+    ] {
+        s.plant.u_max = Some(0.5);
+        let (report, outcome) = run_in_process(&s).unwrap();
+        assert!(outcome.error.is_none(), "{name}: {:?}", outcome.error);
+        let tr = &outcome.trace;
+        let n = tr.n;
+        let (mut held, mut rested) = (0u64, 0);
+        let mut off_since = vec![Some(0usize); n];
+        for k in 0..tr.len() {
+            let (u, g) = (&tr.u[k * n..(k + 1) * n], &tr.g[k * n..(k + 1) * n]);
+            for i in 0..n {
+                assert!(u[i].abs() <= 0.5, "{name} step {k}: u{} = {}", i + 1, u[i]);
+                held += u64::from(u[i].abs() == 0.5);
+                if !g[i] {
+                    assert_eq!(u[i], 0.0, "{name} step {k}: force on inactive {}", i + 1);
+                }
+            }
+            let on = g.iter().filter(|&&a| a).count();
+            if name == "switching" {
+                assert!(on == 4 || on == 8, "{name} step {k}: {on} active");
+                for i in 0..n {
+                    match (g[i], off_since[i]) {
+                        (true, Some(since)) if since > 0 => {
+                            assert!(
+                                (k - since) as f64 * s.dt >= 2.5 - 1e-9,
+                                "{name}: actuator {} back on at step {k} after {} steps",
+                                i + 1,
+                                k - since
+                            );
+                            rested += 1;
+                            off_since[i] = None;
+                        }
+                        (true, Some(_)) => off_since[i] = None,
+                        (false, None) => off_since[i] = Some(k),
+                        _ => {}
+                    }
+                }
+            } else {
+                assert_eq!(on, n, "{name} step {k}");
+            }
+        }
+        assert!(held > 0, "{name}: the limit never bound");
+        assert_eq!(report.saturations, held, "{name}: saturations reported");
+        if name == "switching" {
+            assert!(rested > 5, "only {rested} returns from rest checked");
+        }
+    }
+}
