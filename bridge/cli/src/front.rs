@@ -53,7 +53,9 @@ pub fn table(groups: &[Group]) -> String {
             .unwrap_or(std::cmp::Ordering::Equal)
     });
     let mut s = String::from(
-        "| family | group | runs | peak temperature [95% CI] | MSE true, cm² [95% CI] | dominated by |\n\
+        "Each group of seeds: mean and 95% CI. \"Dominated by\": a group with a lower mean peak \
+         temperature and a true MSE no higher, the CIs apart on at least one of the two.\n\n\
+         | family | group | runs | peak temperature [95% CI] | MSE true, cm² [95% CI] | dominated by |\n\
          |---|---|---|---|---|---|\n",
     );
     for i in order {

@@ -310,8 +310,10 @@ pub fn front(path: &Path, groups: &[crate::front::Group]) -> PlotResult {
         .configure_mesh()
         .x_desc("peak temperature rise")
         .y_desc("MSE, true output (cm²)")
+        .y_label_formatter(&|y| format!("{y:.2e}"))
         .draw()?;
-    for (f, family) in families.iter().enumerate() {
+    // The last family drawn lies on top: the first in name order (the paper's "full").
+    for (f, family) in families.iter().enumerate().rev() {
         let colour = palette(f);
         let mine: Vec<&&crate::front::Group> =
             shown.iter().filter(|g| g.family == *family).collect();
