@@ -10,6 +10,9 @@ pub struct InvalidSetting {
     pub reason: String,
 }
 
+/// The largest weight R on a force: beyond it the Riccati equations are badly scaled.
+pub const MAX_R: f64 = 1e9;
+
 /// The most the thermal mode multiplies a weight by: past it the force is all but off, and
 /// the Riccati equations stay well scaled.
 pub const MAX_WEIGHT: f64 = 1e6;
@@ -86,7 +89,7 @@ impl Design {
         // Q = 0 prices no tracking error: the tracker then has nothing to minimise but effort,
         // and the Riccati solve of the discounted problem has no verified solution.
         within("Q", self.q, 1e-9, 1e9, "")?;
-        within("R", self.r, 1e-9, 1e9, "")?;
+        within("R", self.r, 1e-9, MAX_R, "")?;
         within("P0", self.p0, 0.0, 1e6, "")?;
         within("V", self.v, 0.0, 1e6, "")?;
         within(
@@ -213,10 +216,11 @@ impl Selection {
     }
 
     /// The thermal mode's weight on a force whose actuator is `rise` above ambient:
-    /// R (1 + max(rise, 0) / theta)^p, capped at [`MAX_WEIGHT`] times R.
+    /// R (1 + max(rise, 0) / theta)^p, capped at [`MAX_WEIGHT`] times R and at [`MAX_R`]
+    /// (unless R itself is larger).
     pub fn thermal_weight(&self, r: f64, rise: f64) -> f64 {
         let factor = (1.0 + rise.max(0.0) / self.temperature_scale).powf(self.weight_exponent);
-        r * factor.min(MAX_WEIGHT)
+        (r * factor.min(MAX_WEIGHT)).min(MAX_R.max(r))
     }
 
     /// T^: the overlap of consecutive sets (0 without overlap).

@@ -80,6 +80,10 @@ fn the_thermal_mode_predicts_the_plants_temperatures_weighs_by_them_and_keeps_th
     // The hotter actuator weighs more: the law is increasing.
     assert!(selection.thermal_weight(r, 0.2) > selection.thermal_weight(r, 0.1));
     assert_eq!(selection.thermal_weight(r, -1.0), r);
+    // Capped: at 1e6 R, and at the largest R a scenario may give.
+    assert_eq!(selection.thermal_weight(r, 1e300), r * 1e6);
+    assert_eq!(selection.thermal_weight(1e6, 1e300), 1e9);
+    assert_eq!(selection.thermal_weight(1e9, 1e300), 1e9);
 }
 
 #[test]
