@@ -33,6 +33,11 @@ fn care(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::from_parameter(n), &set, |b, set| {
             b.iter(|| black_box(problem.solve(set).unwrap()))
         });
+        // The thermal mode's re-solve: the same problem with a weight of its own per force.
+        let weights: Vec<f64> = (0..n).map(|i| 0.01 * (1.0 + i as f64)).collect();
+        g.bench_with_input(BenchmarkId::new("weighted", n), &set, |b, set| {
+            b.iter(|| black_box(problem.solve_weighted(set, &weights).unwrap()))
+        });
     }
     g.finish();
 }
@@ -95,5 +100,40 @@ fn tick(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, care, phase1_bench, tick);
+/// A thermal-mode tick, amortised: one re-solve of the gains every 100 ticks (Δw = 0.1 s).
+fn thermal_tick(c: &mut Criterion) {
+    let lti = lti(10);
+    let design = Design::default();
+    let selection = Selection {
+        mode: esaa_controller::Mode::Thermal,
+        ..Selection::default()
+    };
+    let steps = 30_000;
+    let p = plan(&lti, &sinusoid(), &design, &selection, 30.0).unwrap();
+    let fresh = Controller::new(
+        &p,
+        &lti,
+        &sinusoid(),
+        &design,
+        1e-3,
+        steps,
+        &Params::default(),
+    )
+    .unwrap();
+    let mut ctl = fresh.clone();
+    let mut k = 0u64;
+    c.bench_function("tick/thermal n=10", |b| {
+        b.iter(|| {
+            if k == steps {
+                (ctl, k) = (fresh.clone(), 0);
+            }
+            let y = (k as f64 * 1e-3 * 0.4 * std::f64::consts::PI).sin();
+            let cmd = ctl.tick(k, black_box(y)).unwrap();
+            k += 1;
+            black_box(cmd.u[0])
+        })
+    });
+}
+
+criterion_group!(benches, care, phase1_bench, tick, thermal_tick);
 criterion_main!(benches);

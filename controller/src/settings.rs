@@ -18,7 +18,7 @@ pub const MAX_R: f64 = 1e9;
 pub const MAX_WEIGHT: f64 = 1e6;
 
 /// The thermal mode's largest array: its gains are re-solved inside the control tick, and a
-/// CARE of 4n states grows as n³ (about 1 ms at n = 10, 20 ms at n = 25 here).
+/// CARE of 4n states grows as n³ (about 0.6 ms at n = 10, 5 ms at n = 25 here).
 pub const MAX_THERMAL_ACTUATORS: usize = 50;
 
 /// Longest active or rest time, s.
@@ -190,7 +190,7 @@ impl Selection {
                 field: "mode",
                 reason: format!(
                     "\"thermal\" re-solves the gains inside the control tick, for at most \
-                     {MAX_THERMAL_ACTUATORS} actuators (about 20 ms at 25; {actuators} would \
+                     {MAX_THERMAL_ACTUATORS} actuators (about 5 ms at 25; {actuators} would \
                      outlast the command timeout)"
                 ),
             });
