@@ -70,44 +70,11 @@ fn phase1_bench(c: &mut Criterion) {
     g.finish();
 }
 
-fn tick(c: &mut Criterion) {
-    let lti = lti(10);
-    let (design, selection) = (Design::default(), Selection::default());
-    let steps = 30_000;
-    let p = plan(&lti, &sinusoid(), &design, &selection, 30.0).unwrap();
-    let fresh = Controller::new(
-        &p,
-        &lti,
-        &sinusoid(),
-        &design,
-        1e-3,
-        steps,
-        &Params::default(),
-    )
-    .unwrap();
-    let mut ctl = fresh.clone();
-    let mut k = 0u64;
-    c.bench_function("tick/n=10", |b| {
-        b.iter(|| {
-            if k == steps {
-                // A new run every 30 s of simulated time; the clone is amortised over 30 000 ticks.
-                (ctl, k) = (fresh.clone(), 0);
-            }
-            let cmd = ctl.tick(k, black_box(0.5)).unwrap();
-            k += 1;
-            black_box(cmd.u[0])
-        })
-    });
-}
-
-/// A thermal-mode tick, amortised: one re-solve of the gains every 100 ticks (Δw = 0.1 s).
-fn thermal_tick(c: &mut Criterion) {
+/// One control tick of a 30 s run of `selection` at n = 10, amortised over the run (a new run
+/// every 30 000 ticks), named `name`.
+fn tick_of(c: &mut Criterion, name: &str, selection: Selection) {
     let lti = lti(10);
     let design = Design::default();
-    let selection = Selection {
-        mode: esaa_controller::Mode::Thermal,
-        ..Selection::default()
-    };
     let steps = 30_000;
     let p = plan(&lti, &sinusoid(), &design, &selection, 30.0).unwrap();
     let fresh = Controller::new(
@@ -122,9 +89,10 @@ fn thermal_tick(c: &mut Criterion) {
     .unwrap();
     let mut ctl = fresh.clone();
     let mut k = 0u64;
-    c.bench_function("tick/thermal n=10", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             if k == steps {
+                // The clone is amortised over 30 000 ticks.
                 (ctl, k) = (fresh.clone(), 0);
             }
             let y = (k as f64 * 1e-3 * 0.4 * std::f64::consts::PI).sin();
@@ -135,5 +103,15 @@ fn thermal_tick(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, care, phase1_bench, tick, thermal_tick);
+fn tick(c: &mut Criterion) {
+    tick_of(c, "tick/n=10", Selection::default());
+    // The thermal mode: one re-solve of the gains every 100 ticks (Δw = 0.1 s).
+    let thermal = Selection {
+        mode: esaa_controller::Mode::Thermal,
+        ..Selection::default()
+    };
+    tick_of(c, "tick/thermal n=10", thermal);
+}
+
+criterion_group!(benches, care, phase1_bench, tick);
 criterion_main!(benches);
