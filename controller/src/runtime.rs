@@ -81,10 +81,37 @@ struct Reweighting {
     selection: Selection,
     r: f64,
     heat: Thermal,
+    h: f64,
     decay: f64,
     every: u64,
     temperatures: Vec<f64>,
     weights: Vec<f64>,
+}
+
+impl Reweighting {
+    /// The gain of every actuator under weights R = diag(`weights`), certified as
+    /// [`Controller::new`] certifies the plan's: the sampled state feedback Ad - Bd K_z of
+    /// spectral radius < 1.
+    fn gain(
+        &self,
+        weights: &[f64],
+        ad: &DMatrix<f64>,
+        bd: &DMatrix<f64>,
+    ) -> Result<DMatrix<f64>, String> {
+        let all: Vec<usize> = (0..weights.len()).collect();
+        let tracker = self
+            .problem
+            .solve_weighted(&all, weights)
+            .map_err(|e| format!("did not solve: {e}"))?;
+        let closed = ad - bd * tracker.gain.columns(0, ad.nrows());
+        match spectral_radius(&closed) {
+            Some(r) if r < 1.0 => Ok(tracker.gain),
+            r => Err(format!(
+                "leaves the sampled loop unstable (spectral radius {})",
+                r.unwrap_or(f64::NAN)
+            )),
+        }
+    }
 }
 
 #[derive(Clone)]
@@ -106,7 +133,6 @@ pub struct Controller {
     segments: Vec<Segment>,
     u_max: Option<f64>,
     reweighting: Option<Reweighting>,
-    h: f64,
     // Per-tick state and scratch.
     step: u64,
     segment: usize,
@@ -209,6 +235,7 @@ impl Controller {
                 selection: plan.selection.clone(),
                 r: design.r,
                 heat,
+                h,
                 decay: heat.decay(h),
                 every: ((plan.selection.reweight_period / h).round() as u64).max(1),
                 temperatures: vec![0.0; n],
@@ -225,7 +252,6 @@ impl Controller {
             segments,
             u_max: plant.u_max,
             reweighting,
-            h,
             step: 0,
             segment: 0,
             zhat: DVector::zeros(ns),
@@ -267,9 +293,7 @@ impl Controller {
         }
         let y_hat = self.zhat[self.output];
         let y_ref = self.r[0];
-        if self.reweighting.is_some() {
-            self.reweigh(step)?;
-        }
+        self.reweigh(step)?;
 
         // Prediction to the next sample with the force actually applied; aug still holds z^.
         self.zhat.gemv(1.0, &self.ad, &self.aug.rows(0, ns), 0.0);
@@ -292,9 +316,8 @@ impl Controller {
         let Some(w) = self.reweighting.as_mut() else {
             return Ok(());
         };
-        let h = self.h;
         for (t, u) in w.temperatures.iter_mut().zip(self.u.iter()) {
-            *t = w.heat.step(*t, *u, h, w.decay);
+            *t = w.heat.step(*t, *u, w.h, w.decay);
         }
         if !(step + 1).is_multiple_of(w.every) {
             return Ok(());
@@ -307,39 +330,16 @@ impl Controller {
         if weights == w.weights {
             return Ok(());
         }
-        let gain = self
-            .weighted_gain(&weights)
+        let gain = w
+            .gain(&weights, &self.ad, &self.bd)
             .map_err(|reason| TickError::Reweight {
                 step,
                 weights: weights.clone(),
                 reason,
             })?;
-        let seg = self.segments[self.segment].gain;
-        self.gains[seg] = gain;
-        if let Some(w) = self.reweighting.as_mut() {
-            w.weights = weights;
-        }
+        w.weights = weights;
+        self.gains[self.segments[self.segment].gain] = gain;
         Ok(())
-    }
-
-    /// The gain of every actuator under weights R = diag(`weights`), certified as
-    /// [`Self::new`] certifies the plan's: the sampled state feedback of spectral radius < 1.
-    fn weighted_gain(&self, weights: &[f64]) -> Result<DMatrix<f64>, String> {
-        let w = self.reweighting.as_ref().expect("the thermal mode");
-        let all: Vec<usize> = (0..weights.len()).collect();
-        let tracker = w
-            .problem
-            .solve_weighted(&all, weights)
-            .map_err(|e| format!("did not solve: {e}"))?;
-        let ns = self.ad.nrows();
-        let closed = &self.ad - &self.bd * tracker.gain.columns(0, ns);
-        match spectral_radius(&closed) {
-            Some(r) if r < 1.0 => Ok(tracker.gain),
-            r => Err(format!(
-                "leaves the sampled loop unstable (spectral radius {})",
-                r.unwrap_or(f64::NAN)
-            )),
-        }
     }
 
     /// Thermal mode: the predicted temperatures after the last command and the weights of the
@@ -352,14 +352,15 @@ impl Controller {
 
     /// The state between ticks.
     pub fn tick_state(&self) -> TickState {
+        let (temperatures, weights) = self.thermal();
         TickState {
             step: self.step,
             segment: self.segment,
             zhat: self.zhat.as_slice().to_vec(),
             r: self.r.as_slice().to_vec(),
             u: self.u.as_slice().to_vec(),
-            temperatures: self.thermal().0.to_vec(),
-            weights: self.thermal().1.to_vec(),
+            temperatures: temperatures.to_vec(),
+            weights: weights.to_vec(),
         }
     }
 
@@ -388,14 +389,13 @@ impl Controller {
         if !(finite(&s.zhat) && finite(&s.r) && finite(&s.u) && finite(&s.temperatures)) {
             return Err(RestoreError::NonFinite);
         }
-        if s.weights != weights {
-            let gain = self
-                .weighted_gain(&s.weights)
-                .map_err(|_| RestoreError::Weights)?;
-            let seg = self.segments[s.segment].gain;
-            self.gains[seg] = gain;
-        }
         if let Some(w) = self.reweighting.as_mut() {
+            if s.weights != w.weights {
+                let gain = w
+                    .gain(&s.weights, &self.ad, &self.bd)
+                    .map_err(|_| RestoreError::Weights)?;
+                self.gains[self.segments[s.segment].gain] = gain;
+            }
             w.temperatures.copy_from_slice(&s.temperatures);
             w.weights.copy_from_slice(&s.weights);
         }

@@ -857,21 +857,26 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
     let file = out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).expect("json") + "\n";
     folder::write_atomic(&file, text.as_bytes())?;
-    // A group is named by the axes that tell groups apart (and its family by its mode).
-    let varies = |axis: &str| {
-        let mut values = groups
-            .values()
-            .map(|(p, _)| p.iter().find(|(a, _)| a == axis).map(|(_, v)| field(v)));
-        let first = values.next().flatten();
-        values.any(|v| v != first)
-    };
+    // A group is named by the axes that tell groups apart (and its family by its mode). Found
+    // once, in one pass over the groups: a sweep may hold 10 000 of them.
+    let varying: Vec<&String> = sweep
+        .axes
+        .iter()
+        .filter(|axis| {
+            let mut values = groups
+                .values()
+                .map(|(p, _)| p.iter().find(|(a, _)| a == *axis).map(|(_, v)| field(v)));
+            let first = values.next().flatten();
+            values.any(|v| v != first)
+        })
+        .collect();
     let front: Vec<front::Group> = groups
         .values()
         .map(|(point, runs)| {
             let of = |m: Metric| Stats::of(&runs.iter().map(|r| r[m.key()]).collect::<Vec<_>>());
             let named: Point = point
                 .iter()
-                .filter(|(a, _)| a != FAMILY && varies(a))
+                .filter(|(a, _)| a != FAMILY && varying.contains(&a))
                 .cloned()
                 .collect();
             front::Group {
