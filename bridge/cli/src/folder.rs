@@ -93,6 +93,10 @@ const OURS: [&str; 8] = [
 struct Done {
     /// SHA-256 of the scenario as TOML.
     scenario: String,
+    /// The files the run read beyond its scenario (the FMU, preloaded libraries): path ->
+    /// SHA-256. Absent in folders of esaa before it recorded them: none read.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    inputs: BTreeMap<String, String>,
     /// file name -> SHA-256 of its bytes.
     files: BTreeMap<String, String>,
 }
@@ -110,6 +114,185 @@ pub enum State {
     Damaged(String),
 }
 
+/// What a run's results depend on: its scenario (hashed as TOML) and every file it reads
+/// beyond it (the `[fmu]` plant and its preloaded libraries, hashed). A folder of another FMU's
+/// run is not a finished run of this one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Identity {
+    scenario: String,
+    inputs: BTreeMap<String, String>,
+}
+
+impl Identity {
+    /// The identity of a run of `s`, hashing the files it names (an error names the file and
+    /// its field: it cannot be run either). `hashed` caches a file's hash by path across the
+    /// runs of one command, which share their FMU.
+    pub fn of(
+        s: &esaa_cosim::Scenario,
+        hashed: &mut BTreeMap<String, String>,
+    ) -> Result<Self, std::io::Error> {
+        let mut inputs = BTreeMap::new();
+        if !s.fmu.path.is_empty() {
+            let files = std::iter::once(("fmu.path", &s.fmu.path))
+                .chain(s.fmu.preload.iter().map(|p| ("fmu.preload", p)));
+            for (field, path) in files {
+                let hash = match hashed.get(path) {
+                    Some(h) => h.clone(),
+                    None => {
+                        let h = file_sha256(Path::new(path))
+                            .map_err(|e| refused_at(Path::new(path), field, e))?;
+                        hashed.insert(path.clone(), h.clone());
+                        h
+                    }
+                };
+                inputs.insert(path.clone(), hash);
+            }
+        }
+        Ok(Self {
+            scenario: sha256(
+                toml::to_string(s)
+                    .expect("a scenario serialises")
+                    .as_bytes(),
+            ),
+            inputs,
+        })
+    }
+
+    /// The hash of an input file, by the path the scenario gives.
+    pub fn input(&self, path: &str) -> Option<&str> {
+        self.inputs.get(path).map(String::as_str)
+    }
+}
+
+/// Copies the regular file `from` to `to` (made new), returning the copy's SHA-256: what is
+/// hashed is what is copied.
+pub fn copy_hashed(from: &Path, to: &Path) -> std::io::Result<String> {
+    let mut src = open_regular(from)?;
+    let mut dst = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(to)?;
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        let n = src.read(&mut buf)?;
+        if n == 0 {
+            return Ok(hex(&h.finalize()));
+        }
+        h.update(&buf[..n]);
+        std::io::Write::write_all(&mut dst, &buf[..n])?;
+    }
+}
+
+/// A path esaa will not read or write: a symlink, FIFO, device or folder where a regular file
+/// belongs, a file where a folder belongs, a file it did not make. The command's input is at
+/// fault (exit 2); nothing was touched.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {why}", path.display())]
+pub struct Refused {
+    pub path: PathBuf,
+    pub why: String,
+}
+
+impl Refused {
+    pub fn io(path: &Path, why: impl Into<String>) -> std::io::Error {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            Self {
+                path: path.to_path_buf(),
+                why: why.into(),
+            },
+        )
+    }
+}
+
+/// Whether `e` is a [`Refused`] path (bad input), not a failure of the machine.
+pub fn is_refused(e: &std::io::Error) -> bool {
+    e.get_ref().is_some_and(|inner| inner.is::<Refused>())
+}
+
+/// An input file that cannot be read, as a refusal naming its scenario field.
+fn refused_at(path: &Path, field: &str, e: std::io::Error) -> std::io::Error {
+    Refused::io(path, format!("{field}: {e}"))
+}
+
+/// Opens `path` for reading only if it is a regular file: never through a symlink, never
+/// blocking on a FIFO or device (checked on the open file, so the path cannot be swapped).
+pub fn open_regular(path: &Path) -> std::io::Result<std::fs::File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+        .open(path)
+        .map_err(|e| match e.raw_os_error() {
+            Some(libc::ELOOP) => Refused::io(path, "a symlink; esaa does not follow links"),
+            _ => e,
+        })?;
+    if !file.metadata()?.is_file() {
+        return Err(Refused::io(path, "not a regular file"));
+    }
+    Ok(file)
+}
+
+/// The text of a regular file (as [`open_regular`]) of at most `max` bytes.
+pub fn read_regular(path: &Path, max: u64) -> std::io::Result<String> {
+    let mut text = String::new();
+    open_regular(path)?
+        .take(max + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > max {
+        return Err(Refused::io(path, format!("more than {max} bytes")));
+    }
+    Ok(text)
+}
+
+/// Largest done.json read, bytes (its run's files are a handful of names and hashes).
+const MAX_DONE: u64 = 1 << 20;
+
+/// The rule of every file esaa writes: `path` is absent or a regular file (which it replaces);
+/// a symlink, FIFO, device or folder there is refused.
+pub fn check_output(path: &Path) -> std::io::Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(at_path(path, e)),
+        Ok(m) if m.file_type().is_file() => Ok(()),
+        Ok(m) => Err(Refused::io(path, not_a(&m, "regular file"))),
+    }
+}
+
+/// The rule of every folder esaa writes into: `dir` is absent (then made) or a folder, not a
+/// symlink to one, nor a file.
+pub fn real_dir(dir: &Path) -> std::io::Result<()> {
+    match std::fs::symlink_metadata(dir) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            std::fs::create_dir_all(dir).map_err(|e| at_path(dir, e))
+        }
+        Err(e) => Err(at_path(dir, e)),
+        Ok(m) if m.file_type().is_dir() => Ok(()),
+        Ok(m) => Err(Refused::io(dir, not_a(&m, "folder"))),
+    }
+}
+
+/// "a symlink, not a folder", and the like.
+fn not_a(m: &std::fs::Metadata, wanted: &str) -> String {
+    use std::os::unix::fs::FileTypeExt;
+    let t = m.file_type();
+    let what = if t.is_symlink() {
+        "a symlink"
+    } else if t.is_dir() {
+        "a folder"
+    } else if t.is_fifo() {
+        "a FIFO"
+    } else if t.is_block_device() || t.is_char_device() {
+        "a device"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "a file"
+    };
+    format!("{what}, not a {wanted}; esaa writes no other kind and follows no links")
+}
+
 /// Hex SHA-256 of `bytes`.
 pub fn sha256(bytes: &[u8]) -> String {
     hex(&Sha256::digest(bytes))
@@ -120,8 +303,8 @@ fn hex(d: &[u8]) -> String {
 }
 
 /// Hex SHA-256 of a file's bytes, read in blocks.
-fn file_sha256(path: &Path) -> std::io::Result<String> {
-    let mut f = std::fs::File::open(path)?;
+pub fn file_sha256(path: &Path) -> std::io::Result<String> {
+    let mut f = open_regular(path)?;
     let mut h = Sha256::new();
     let mut buf = vec![0u8; 1 << 16];
     loop {
@@ -133,12 +316,16 @@ fn file_sha256(path: &Path) -> std::io::Result<String> {
     }
 }
 
-/// What `dir` holds for the scenario whose TOML hashes to `scenario`.
-pub fn state(dir: &Path, scenario: &str) -> State {
+/// What `dir` holds for a run of `identity`.
+pub fn state(dir: &Path, identity: &Identity) -> State {
     if std::fs::symlink_metadata(dir).is_err() {
         return State::Absent;
     }
-    let text = match std::fs::read_to_string(dir.join(DONE)) {
+    match std::fs::symlink_metadata(dir) {
+        Ok(m) if m.is_dir() => {}
+        _ => return State::Damaged("not a folder".into()),
+    }
+    let text = match read_regular(&dir.join(DONE), MAX_DONE) {
         Ok(t) => t,
         Err(e) => return State::Damaged(format!("{DONE}: {e}")),
     };
@@ -146,8 +333,11 @@ pub fn state(dir: &Path, scenario: &str) -> State {
         Ok(d) => d,
         Err(e) => return State::Damaged(format!("{DONE}: {e}")),
     };
-    if done.scenario != scenario {
+    if done.scenario != identity.scenario {
         return State::Foreign;
+    }
+    if done.inputs != identity.inputs {
+        return State::Damaged("made from other input files (an FMU or library changed)".into());
     }
     for (name, hash) in &done.files {
         match file_sha256(&dir.join(name)) {
@@ -165,23 +355,93 @@ pub struct Staging {
     committed: bool,
 }
 
-impl Staging {
-    /// A new, uniquely named hidden folder beside `dest` (same file system: the rename is atomic).
-    pub fn beside(dest: &Path) -> std::io::Result<Self> {
-        static N: AtomicU64 = AtomicU64::new(0);
-        let parent = match dest.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
+/// `.{name}.partial-{pid}-{k}`: the one spelling of a staging name, which [`clean_stale`]
+/// recognises exactly (a name of the user's that merely contains ".partial" is never touched).
+fn staging_name(name: &str, k: u64) -> String {
+    format!(".{name}.partial-{}-{k}", std::process::id())
+}
+
+/// The (name, pid, old) of a staging folder's or partial file's name, if it is spelled by
+/// [`staging_name`] (with `-old` after it: the results it replaced, see [`replace`]).
+fn parse_staging(entry: &str) -> Option<(&str, u32, bool)> {
+    let (name, rest) = entry.strip_prefix('.')?.rsplit_once(".partial-")?;
+    let (rest, old) = match rest.strip_suffix("-old") {
+        Some(r) => (r, true),
+        None => (rest, false),
+    };
+    let (pid, k) = rest.split_once('-')?;
+    let digits = |t: &str| !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit());
+    (digits(pid) && digits(k) && !name.is_empty()).then_some(())?;
+    Some((name, pid.parse().ok()?, old))
+}
+
+/// Whether the process `pid` that named a staging folder is gone: not running, or this very
+/// process (a pid reused) that has no such folder registered. Where `/proc` is not there to
+/// tell, a process is taken to run: nothing is removed.
+fn left_by_dead(pid: u32, path: &Path) -> bool {
+    if pid == std::process::id() {
+        return !STAGING.lock().is_ok_and(|s| s.iter().any(|p| p == path));
+    }
+    Path::new("/proc/self").exists() && !Path::new("/proc").join(pid.to_string()).exists()
+}
+
+/// Removes from `parent` what a killed esaa left there: staging folders and partial files of
+/// the destinations `mine` names, spelled exactly as [`staging_name`] spells them, made by a
+/// process no longer running, holding nothing but esaa's files; says so on stderr. A folder
+/// `-old` (results a run was replacing) goes only once its destination is in place again.
+pub fn clean_stale(parent: &Path, mine: impl Fn(&str) -> bool) {
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file_name = entry.file_name();
+        let Some(entry_name) = file_name.to_str() else {
+            continue;
         };
+        let Some((name, pid, old)) = parse_staging(entry_name) else {
+            continue;
+        };
+        let path = entry.path();
+        if !mine(name) || !left_by_dead(pid, &path) {
+            continue;
+        }
+        if old && std::fs::symlink_metadata(parent.join(name)).is_err() {
+            continue;
+        }
+        let Ok(kind) = entry.file_type() else {
+            continue;
+        };
+        let removed = if kind.is_dir() && only_ours(&path).unwrap_or(false) {
+            std::fs::remove_dir_all(&path)
+        } else if kind.is_file() {
+            std::fs::remove_file(&path)
+        } else {
+            continue;
+        };
+        if removed.is_ok() {
+            eprintln!(
+                "{}: removed, left by esaa process {pid}, which is gone",
+                path.display()
+            );
+        }
+    }
+}
+
+impl Staging {
+    /// A new, uniquely named hidden folder beside `dest` (same file system: the rename is
+    /// atomic), after removing the ones that killed processes left there.
+    pub fn beside(dest: &Path) -> std::io::Result<Self> {
+        let (parent, name) = parent_and_name(dest);
         std::fs::create_dir_all(&parent)?;
-        let name = dest
-            .file_name()
-            .map_or("out".into(), |n| n.to_string_lossy());
-        let path = parent.join(format!(
-            ".{name}.partial-{}-{}",
-            std::process::id(),
-            N.fetch_add(1, Ordering::Relaxed)
-        ));
+        clean_stale(&parent, |n| n == name);
+        Self::in_clean(&parent, &name)
+    }
+
+    /// [`Staging::beside`] `parent/name` where [`clean_stale`] has already run (a sweep cleans
+    /// its runs/ once, not once per run).
+    pub fn in_clean(parent: &Path, name: &str) -> std::io::Result<Self> {
+        static N: AtomicU64 = AtomicU64::new(0);
+        let path = parent.join(staging_name(name, N.fetch_add(1, Ordering::Relaxed)));
         std::fs::create_dir(&path)?;
         if let Ok(mut s) = STAGING.lock() {
             s.push(path.clone());
@@ -196,9 +456,9 @@ impl Staging {
         &self.path
     }
 
-    /// Seals the folder (done.json over every file in it, for the scenario `toml`) and renames
+    /// Seals the folder (done.json over every file in it, for a run of `identity`) and renames
     /// it to `dest`, which must not exist.
-    pub fn commit(mut self, scenario_toml: &str, dest: &Path) -> std::io::Result<()> {
+    pub fn commit(mut self, identity: &Identity, dest: &Path) -> std::io::Result<()> {
         let mut files = BTreeMap::new();
         for entry in std::fs::read_dir(&self.path)? {
             let p = entry?.path();
@@ -210,7 +470,8 @@ impl Staging {
             files.insert(name, file_sha256(&p)?);
         }
         let done = Done {
-            scenario: sha256(scenario_toml.as_bytes()),
+            scenario: identity.scenario.clone(),
+            inputs: identity.inputs.clone(),
             files,
         };
         let text = serde_json::to_string_pretty(&done).expect("json") + "\n";
@@ -219,6 +480,18 @@ impl Staging {
         self.committed = true;
         Ok(())
     }
+}
+
+/// The folder a path is in (`.` for a bare name) and its last component.
+fn parent_and_name(path: &Path) -> (PathBuf, String) {
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .map_or("out".into(), |n| n.to_string_lossy().into_owned());
+    (parent, name)
 }
 
 impl Drop for Staging {
@@ -232,8 +505,12 @@ impl Drop for Staging {
     }
 }
 
-/// Whether every entry of `dir` is a file esaa writes into a run's folder.
+/// Whether `dir` is a folder (not a link to one) whose every entry is a file esaa writes into a
+/// run's folder.
 pub fn only_ours(dir: &Path) -> std::io::Result<bool> {
+    if !std::fs::symlink_metadata(dir)?.file_type().is_dir() {
+        return Ok(false);
+    }
     for entry in std::fs::read_dir(dir)? {
         let entry = entry?;
         let name = entry.file_name();
@@ -264,27 +541,36 @@ pub(crate) fn at_path(path: &Path, e: impl std::fmt::Display) -> std::io::Error 
     std::io::Error::other(format!("{}: {e}", path.display()))
 }
 
+/// Whether `dest` may be replaced by a run's results: absent, or a folder of esaa's files
+/// only (a refusal otherwise, before anything is computed).
+pub fn check_results_dir(dest: &Path) -> std::io::Result<()> {
+    match std::fs::symlink_metadata(dest) {
+        Err(_) => Ok(()),
+        Ok(m) if !m.file_type().is_dir() => Err(Refused::io(dest, not_a(&m, "folder"))),
+        Ok(_) if only_ours(dest).map_err(|e| at_path(dest, e))? => Ok(()),
+        Ok(_) => Err(Refused::io(
+            dest,
+            "holds files esaa did not write; choose another --out",
+        )),
+    }
+}
+
 /// Replaces `dest` (absent, or a results folder of esaa's files only) by the committed staging:
 /// the old folder is moved aside first and removed only once the new one is in place.
-pub fn replace(staging: Staging, scenario_toml: &str, dest: &Path) -> std::io::Result<()> {
+pub fn replace(staging: Staging, identity: &Identity, dest: &Path) -> std::io::Result<()> {
     let at = |e, p: &Path| at_path(p, e);
+    check_results_dir(dest)?;
     let old = match std::fs::symlink_metadata(dest) {
         Err(_) => None,
-        Ok(m) if m.is_dir() && only_ours(dest).map_err(|e| at(e, dest))? => {
+        Ok(_) => {
             // Unique like the staging folder; kept (not registered for removal) should the
             // process die between the two renames: the previous results are never lost.
             let old = PathBuf::from(format!("{}-old", staging.path().display()));
             std::fs::rename(dest, &old).map_err(|e| at(e, dest))?;
             Some(old)
         }
-        Ok(_) => {
-            return Err(std::io::Error::other(format!(
-                "{}: holds files esaa did not write; choose another --out",
-                dest.display()
-            )))
-        }
     };
-    if let Err(e) = staging.commit(scenario_toml, dest) {
+    if let Err(e) = staging.commit(identity, dest) {
         if let Some(old) = &old {
             let _ = std::fs::rename(old, dest);
         }
@@ -296,45 +582,79 @@ pub fn replace(staging: Staging, scenario_toml: &str, dest: &Path) -> std::io::R
     Ok(())
 }
 
-/// An exclusive lock on a folder (its `.lock` file), held until dropped; waits, saying so, while
-/// another process holds it.
+/// Moves every file of `from` (a folder of ours) into `to`, each under [`check_output`]'s rule.
+pub fn move_files(from: &Path, to: &Path) -> std::io::Result<()> {
+    for entry in std::fs::read_dir(from).map_err(|e| at_path(from, e))? {
+        let entry = entry.map_err(|e| at_path(from, e))?;
+        let dest = to.join(entry.file_name());
+        check_output(&dest)?;
+        std::fs::rename(entry.path(), &dest).map_err(|e| at_path(&dest, e))?;
+    }
+    Ok(())
+}
+
+/// An exclusive lock on a folder, held until dropped: an advisory lock of the folder itself
+/// (no lock file to be a FIFO or a link), which it makes if absent and refuses if it is not a
+/// real folder. Waits, saying so, while another process holds it. A run replaces its folder
+/// by a rename, so a lock taken on the folder it replaced is taken again on the new one.
 pub struct Lock(#[allow(dead_code)] std::fs::File);
 
 impl Lock {
     pub fn take(dir: &Path) -> std::io::Result<Self> {
-        let path = dir.join(".lock");
-        let at = |e| at_path(&path, e);
-        std::fs::create_dir_all(dir).map_err(|e| at_path(dir, e))?;
-        let file = std::fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&path)
-            .map_err(at)?;
-        match file.try_lock() {
-            Ok(()) => {}
-            Err(std::fs::TryLockError::WouldBlock) => {
-                eprintln!(
-                    "{}: another esaa is writing it; waiting for it to finish",
-                    dir.display()
-                );
-                file.lock().map_err(at)?;
+        use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
+        let at = |e| at_path(dir, e);
+        let mut said = false;
+        loop {
+            real_dir(dir)?;
+            let file = std::fs::OpenOptions::new()
+                .read(true)
+                .custom_flags(libc::O_DIRECTORY | libc::O_NOFOLLOW)
+                .open(dir)
+                .map_err(at)?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(std::fs::TryLockError::WouldBlock) => {
+                    if !said {
+                        eprintln!(
+                            "{}: another esaa is writing it; waiting for it to finish",
+                            dir.display()
+                        );
+                        said = true;
+                    }
+                    file.lock().map_err(at)?;
+                }
+                Err(std::fs::TryLockError::Error(e)) => return Err(at(e)),
             }
-            Err(std::fs::TryLockError::Error(e)) => return Err(at(e)),
+            let held = file.metadata().map_err(at)?;
+            match std::fs::symlink_metadata(dir) {
+                Ok(now) if now.ino() == held.ino() && now.dev() == held.dev() => {
+                    return Ok(Self(file))
+                }
+                _ => continue,
+            }
         }
-        Ok(Self(file))
     }
 }
 
-/// Writes `path` whole or not at all: `write` fills a file beside it, renamed over it once
-/// written; on any failure the partial file is removed and `path` is as it was.
+/// Writes `path` whole or not at all: `write` fills a new file beside it, renamed over it once
+/// written; on any failure the partial file is removed and `path` is as it was. `path` must be
+/// absent or a regular file ([`check_output`]).
 pub fn write_atomic_with<E: From<std::io::Error>>(
     path: &Path,
     write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), E>,
 ) -> Result<(), E> {
-    let partial = path.with_extension(format!("partial-{}", std::process::id()));
+    use std::os::unix::fs::OpenOptionsExt;
+    static N: AtomicU64 = AtomicU64::new(0);
+    check_output(path)?;
+    let (parent, name) = parent_and_name(path);
+    let partial = parent.join(staging_name(&name, N.fetch_add(1, Ordering::Relaxed)));
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .custom_flags(libc::O_NOFOLLOW)
+        .open(&partial)?;
     let written = (|| {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(&partial)?);
+        let mut w = std::io::BufWriter::new(file);
         write(&mut w)?;
         std::io::Write::flush(&mut w)?;
         std::fs::rename(&partial, path)?;
@@ -348,7 +668,13 @@ pub fn write_atomic_with<E: From<std::io::Error>>(
 
 /// [`write_atomic_with`] of `bytes`; the error names `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    write_atomic_with(path, |w| std::io::Write::write_all(w, bytes)).map_err(|e| at_path(path, e))
+    write_atomic_with(path, |w| std::io::Write::write_all(w, bytes)).map_err(|e| {
+        if is_refused(&e) {
+            e
+        } else {
+            at_path(path, e)
+        }
+    })
 }
 
 #[cfg(test)]
@@ -361,12 +687,21 @@ mod tests {
         let dest = dir.path().join("r0000");
         let s = Staging::beside(&dest).unwrap();
         std::fs::write(s.path().join("metrics.json"), "{}").unwrap();
-        s.commit("a = 1", &dest).unwrap();
-        assert_eq!(state(&dest, &sha256(b"a = 1")), State::Finished);
-        assert_eq!(state(&dest, &sha256(b"a = 2")), State::Foreign);
+        let id = |name: &str| Identity {
+            scenario: sha256(name.as_bytes()),
+            inputs: BTreeMap::new(),
+        };
+        s.commit(&id("a"), &dest).unwrap();
+        assert_eq!(state(&dest, &id("a")), State::Finished);
+        assert_eq!(state(&dest, &id("b")), State::Foreign);
+        let mut other_fmu = id("a");
+        other_fmu
+            .inputs
+            .insert("p.fmu".into(), sha256(b"another plant"));
+        assert!(matches!(state(&dest, &other_fmu), State::Damaged(_)));
         std::fs::write(dest.join("metrics.json"), "{").unwrap();
-        assert!(matches!(state(&dest, &sha256(b"a = 1")), State::Damaged(_)));
-        assert_eq!(state(&dir.path().join("none"), "x"), State::Absent);
+        assert!(matches!(state(&dest, &id("a")), State::Damaged(_)));
+        assert_eq!(state(&dir.path().join("none"), &id("x")), State::Absent);
         // No staging folder is left behind.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
@@ -417,13 +752,17 @@ mod tests {
         std::fs::create_dir(&dest).unwrap();
         std::fs::write(dest.join("thesis.tex"), "mine").unwrap();
         let s = Staging::beside(&dest).unwrap();
-        assert!(replace(s, "a", &dest).is_err());
+        let id = Identity {
+            scenario: sha256(b"a"),
+            inputs: BTreeMap::new(),
+        };
+        assert!(replace(s, &id, &dest).is_err());
         assert!(dest.join("thesis.tex").is_file());
         std::fs::remove_file(dest.join("thesis.tex")).unwrap();
         std::fs::write(dest.join("trace.csv"), "old").unwrap();
         let s = Staging::beside(&dest).unwrap();
         std::fs::write(s.path().join("trace.csv"), "new").unwrap();
-        replace(s, "a", &dest).unwrap();
+        replace(s, &id, &dest).unwrap();
         assert_eq!(
             std::fs::read_to_string(dest.join("trace.csv")).unwrap(),
             "new"

@@ -366,12 +366,12 @@ fn fmu(
 ) -> ExitCode {
     use esaa_fmu_package::PackageError;
     if let Some(file) = description {
-        return match std::fs::write(file, &package.description) {
+        return match folder::write_atomic(file, package.description.as_bytes()) {
             Ok(()) => {
                 eprintln!("wrote {}", file.display());
                 ExitCode::SUCCESS
             }
-            Err(e) => fail(RUN_FAILED, &format!("{}: {e}", file.display())),
+            Err(e) => fail(io_code(&e), &e),
         };
     }
     let out = out.unwrap_or(Path::new(package.file));
@@ -427,6 +427,10 @@ fn replay(schedule: &Path, set: &[String], dt: f64, stop: f64, out: Option<&Path
     match out {
         // Into a file beside the target, renamed once whole: a failed replay keeps what was there.
         Some(file) => {
+            // Refused before the replay runs: what is there is not a regular file.
+            if let Err(e) = folder::check_output(file) {
+                return fail(io_code(&e), &e);
+            }
             let written =
                 folder::write_atomic_with(file, |w| replay::replay(params, &rows, dt, stop, w));
             if let Err(e) = written {
@@ -458,26 +462,30 @@ fn fail(code: u8, e: &dyn std::fmt::Display) -> ExitCode {
 /// killed mid-write leaves the previous results as they were.
 fn run_one(link: &Runs, s: &Scenario, origin: &Path, dir: &Path) -> Result<Report, ExitCode> {
     let at = |e: &Failure| format!("{}: {e}", origin.display());
-    // Refused before the run, not after it: a folder of the user's is never written into.
-    if dir.is_dir() && !folder::only_ours(dir).unwrap_or(false) {
-        return Err(fail(
-            BAD_INPUT,
-            &format!(
-                "--out {}: holds files esaa did not write; choose another folder",
-                dir.display()
-            ),
-        ));
-    }
+    let io_fail = |e: std::io::Error| fail(io_code(&e), &e);
+    // Refused before the run, not after it: a folder of the user's, a file, a FIFO or a link
+    // is never written into, and two runs into one folder take turns.
+    folder::check_results_dir(dir).map_err(io_fail)?;
+    let made = std::fs::symlink_metadata(dir).is_err();
+    let _lock = folder::Lock::take(dir).map_err(io_fail)?;
+    folder::check_results_dir(dir).map_err(io_fail)?;
     let (report, outcome) = match link.run(s) {
         Ok(r) => r,
-        Err(e) => return Err(fail(e.code(), &at(&e))),
+        Err(e) => {
+            if made {
+                // The empty folder the lock made (removed only if still empty).
+                let _ = std::fs::remove_dir(dir);
+            }
+            return Err(fail(e.code(), &at(&e)));
+        }
     };
     let written = folder::Staging::beside(dir)
         .map_err(|e| format!("{}: {e}", dir.display()))
         .and_then(|staging| {
             experiment::write_results(staging.path(), s, &report, &outcome, true)?;
-            let scenario = toml::to_string(s).expect("a scenario serialises");
-            folder::replace(staging, &scenario, dir).map_err(|e| e.to_string())
+            let identity =
+                folder::Identity::of(s, &mut Default::default()).map_err(|e| e.to_string())?;
+            folder::replace(staging, &identity, dir).map_err(|e| e.to_string())
         });
     if let Err(e) = written {
         return Err(fail(RUN_FAILED, &e));
@@ -496,7 +504,19 @@ fn run_one(link: &Runs, s: &Scenario, origin: &Path, dir: &Path) -> Result<Repor
     Ok(report)
 }
 
+/// The exit code of an I/O error: 2 for a path esaa refuses to write, 1 otherwise.
+fn io_code(e: &std::io::Error) -> u8 {
+    if folder::is_refused(e) {
+        BAD_INPUT
+    } else {
+        RUN_FAILED
+    }
+}
+
 fn paper(link: &Runs, out: &Path) -> ExitCode {
+    if let Err(e) = folder::real_dir(out) {
+        return fail(io_code(&e), &e);
+    }
     let mut reports = Vec::new();
     for (i, (name, _)) in PAPER_CASES.iter().enumerate() {
         let s = paper_case(i);
@@ -506,12 +526,9 @@ fn paper(link: &Runs, out: &Path) -> ExitCode {
             Err(code) => return code,
         }
     }
-    let summary = serde_json::to_string_pretty(&reports).expect("reports serialise");
-    if let Err(e) = std::fs::write(out.join("summary.json"), summary + "\n") {
-        return fail(
-            RUN_FAILED,
-            &format!("{}: {e}", out.join("summary.json").display()),
-        );
+    let summary = serde_json::to_string_pretty(&reports).expect("reports serialise") + "\n";
+    if let Err(e) = folder::write_atomic(&out.join("summary.json"), summary.as_bytes()) {
+        return fail(io_code(&e), &e);
     }
     print_table(&reports);
     eprintln!("summary in {}", out.join("summary.json").display());
@@ -583,6 +600,10 @@ fn phase1(file: &Path, json: bool) -> ExitCode {
         Ok(s) => s,
         Err(e) => return fail(BAD_INPUT, &e),
     };
+    // The plant a run would load, checked as the run checks it.
+    if let Err(e) = esaa_master::check_plant(&s) {
+        return fail(e.code(), &format!("{}: {e}", file.display()));
+    }
     match run::phase1(&s) {
         Ok(report) => {
             if json {

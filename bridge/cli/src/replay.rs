@@ -47,21 +47,46 @@ pub fn read_schedule(file: &Path, n: usize) -> Result<Vec<(f64, Vec<f64>)>, Repl
         .flexible(true)
         .from_reader(text.as_bytes());
     // The line a record starts on: its position may fall on blank lines before it, which the
-    // csv crate skips (and leaves out of its own line count).
-    let line_at = |p: Option<&csv::Position>| {
+    // csv crate skips (and leaves out of its own line count). Counted on from the last record,
+    // never from the start of the file (records come in order).
+    let bytes = text.as_bytes();
+    let (mut counted_to, mut lines) = (0usize, 1usize);
+    let mut line_at = |p: Option<&csv::Position>| {
         p.map_or(0, |p| {
-            let bytes = text.as_bytes();
-            let mut at = p.byte() as usize;
+            let mut at = (p.byte() as usize).min(bytes.len());
             while bytes.get(at).is_some_and(|b| matches!(b, b'\n' | b'\r')) {
                 at += 1;
             }
-            bytes[..at.min(bytes.len())]
-                .iter()
-                .filter(|&&b| b == b'\n')
-                .count()
-                + 1
+            if at > counted_to {
+                lines += bytes[counted_to..at]
+                    .iter()
+                    .filter(|&&b| b == b'\n')
+                    .count();
+                counted_to = at;
+            }
+            lines
         })
     };
+    let expected: Vec<String> = std::iter::once("time".to_string())
+        .chain((1..=n).map(|i| format!("u[{i}]")))
+        .collect();
+    let header = reader.headers().map_err(|e| err(1, e.to_string()))?;
+    if header.iter().ne(expected.iter().map(String::as_str)) {
+        let shown: String = header
+            .iter()
+            .collect::<Vec<_>>()
+            .join(",")
+            .chars()
+            .take(80)
+            .collect();
+        return Err(err(
+            1,
+            format!(
+                "the header is {shown:?}; a schedule starts with the line {}",
+                expected.join(",")
+            ),
+        ));
+    }
     for record in reader.records() {
         let record = record.map_err(|e| err(line_at(e.position()), e.to_string()))?;
         let line = line_at(record.position());
@@ -87,7 +112,7 @@ pub fn read_schedule(file: &Path, n: usize) -> Result<Vec<(f64, Vec<f64>)>, Repl
         rows.push((t, values[1..].to_vec()));
     }
     if rows.is_empty() {
-        return Err(err(1, "no rows".into()));
+        return Err(err(2, "no rows after the header".into()));
     }
     Ok(rows)
 }

@@ -115,6 +115,8 @@ pub struct Job {
     pub scenario: Scenario,
     /// (axis, value), in the sweep's axis order, the seed included.
     pub point: Vec<(String, toml::Value)>,
+    /// What its results depend on: the scenario and the files it names (hashed at load).
+    pub identity: folder::Identity,
 }
 
 /// A loaded sweep: its runs and how to run them.
@@ -193,17 +195,21 @@ impl Sweep {
             return Err(at(format!("{} runs, at most {MAX_RUNS}", points.len())));
         }
         let names: Vec<String> = axes.into_iter().map(|(a, _)| a).collect();
+        let mut hashed = BTreeMap::new();
         let jobs = points
             .into_iter()
             .enumerate()
             .map(|(i, point)| {
                 let id = run_id(i);
-                let scenario = apply(&base, &id, &point)
-                    .map_err(|e| at(format!("run {id} ({}): {e}", describe(&point))))?;
+                let run = |e: String| at(format!("run {id} ({}): {e}", describe(&point)));
+                let scenario = apply(&base, &id, &point).map_err(run)?;
+                let identity =
+                    folder::Identity::of(&scenario, &mut hashed).map_err(|e| run(e.to_string()))?;
                 Ok(Job {
                     id,
                     scenario,
                     point,
+                    identity,
                 })
             })
             .collect::<Result<Vec<_>, String>>()?;
@@ -227,10 +233,13 @@ impl Sweep {
                 let scenario = apply(&base, &id, &seed_point).expect("seeds are valid");
                 let mut point = vec![("case".to_string(), toml::Value::String(name.to_string()))];
                 point.extend(seed_point);
+                let identity = folder::Identity::of(&scenario, &mut BTreeMap::new())
+                    .expect("an embedded case names no file");
                 jobs.push(Job {
                     id,
                     scenario,
                     point,
+                    identity,
                 });
             }
         }
@@ -376,6 +385,7 @@ impl crate::args::Exit for SweepError {
             self,
             Self::Refused { .. } | Self::OtherSweep(_) | Self::ForeignRuns { .. }
         ) || matches!(self, Self::Master(f) | Self::Fmu(f) if f.is_bad_input())
+            || matches!(self, Self::Io(e) if folder::is_refused(e))
     }
 }
 
@@ -388,8 +398,6 @@ pub struct Done {
     pub failed: Vec<(String, String)>,
 }
 
-const PARTIAL: &str = ".partial";
-
 fn run_dir(out: &Path, id: &str) -> PathBuf {
     out.join("runs").join(id)
 }
@@ -401,12 +409,9 @@ impl Job {
     }
 
     /// What its folder under `out` holds: a run is finished only by its own content (its
-    /// scenario's hash and its files', in done.json), never by its folder's name.
+    /// identity and its files' hashes, in done.json), never by its folder's name.
     fn state(&self, out: &Path) -> folder::State {
-        folder::state(
-            &run_dir(out, &self.id),
-            &folder::sha256(self.scenario_toml().as_bytes()),
-        )
+        folder::state(&run_dir(out, &self.id), &self.identity)
     }
 }
 
@@ -427,38 +432,61 @@ fn fingerprint(sweep: &Sweep) -> serde_json::Value {
 }
 
 /// Makes `out` the sweep's folder, locked for as long as the returned lock lives: new, or one
-/// this same sweep wrote before (resumed); partial run folders of an interrupted invocation are
-/// removed.
-fn prepare(sweep: &Sweep, out: &Path) -> Result<folder::Lock, SweepError> {
+/// this same sweep wrote before (resumed); what killed invocations left (staging folders and
+/// partial files, by their exact names) is removed. Everything that could refuse the sweep is
+/// decided before anything is written: a refused sweep leaves the folder as it was.
+fn prepare(sweep: &Sweep, out: &Path) -> Result<(folder::Lock, Vec<usize>), SweepError> {
     let lock = folder::Lock::take(out)?;
     let runs = out.join("runs");
-    std::fs::create_dir_all(&runs).map_err(|e| at_path(&runs, e))?;
+    folder::real_dir(&runs)?;
     let file = out.join("sweep.json");
     let mine = fingerprint(sweep);
-    match std::fs::read_to_string(&file) {
-        Ok(text) => {
-            let theirs: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
-            if theirs != mine {
-                return Err(SweepError::OtherSweep(file));
+    let text = serde_json::to_string_pretty(&mine).expect("json") + "\n";
+    let write = match folder::read_regular(&file, MAX_FINGERPRINT) {
+        // A file that is not JSON was cut short (a full disk, a copy): healed, like a run's
+        // files; another sweep's sweep.json parses and differs.
+        Ok(theirs) => match serde_json::from_str::<serde_json::Value>(&theirs) {
+            Ok(theirs) if theirs == mine => false,
+            Ok(_) => return Err(SweepError::OtherSweep(file)),
+            Err(e) => {
+                eprintln!("{}: damaged ({e}); writing it again", file.display());
+                true
             }
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            let text = serde_json::to_string_pretty(&mine).expect("json") + "\n";
-            folder::write_atomic(&file, text.as_bytes())?;
-        }
+        },
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => true,
+        Err(e) if folder::is_refused(&e) => return Err(e.into()),
         Err(e) => return Err(at_path(&file, e).into()),
+    };
+    let ids: std::collections::BTreeSet<&str> = sweep.jobs.iter().map(|j| j.id.as_str()).collect();
+    folder::clean_stale(&runs, |name| ids.contains(name));
+    folder::clean_stale(out, |name| name == PLOTS || OUR_FILES.contains(&name));
+    for name in OUR_FILES {
+        folder::check_output(&out.join(name))?;
     }
-    for entry in std::fs::read_dir(&runs).map_err(|e| at_path(&runs, e))? {
-        let path = entry.map_err(|e| at_path(&runs, e))?.path();
-        if path
-            .file_name()
-            .is_some_and(|n| n.to_string_lossy().contains(PARTIAL))
-        {
-            std::fs::remove_dir_all(&path).map_err(|e| at_path(&path, e))?;
-        }
+    if std::fs::symlink_metadata(out.join(PLOTS)).is_ok() {
+        folder::real_dir(&out.join(PLOTS))?;
     }
-    Ok(lock)
+    let todo = unfinished(sweep, out)?;
+    if write {
+        folder::write_atomic(&file, text.as_bytes())?;
+    }
+    Ok((lock, todo))
 }
+
+/// Largest sweep.json read, bytes: its runs' scenarios, at most [`MAX_RUNS`] of a bounded size.
+const MAX_FINGERPRINT: u64 = 1 << 30;
+
+/// The folder of a sweep's plots.
+const PLOTS: &str = "plots";
+
+/// The files a sweep writes into its folder, beside runs/ and plots/.
+const OUR_FILES: [&str; 5] = [
+    "sweep.json",
+    "sweep.csv",
+    "summary.json",
+    "front.md",
+    "claims.json",
+];
 
 /// The runs still to do: a run folder that is not a finished run of its job is cleared (esaa's
 /// own files) or set aside (anything of the user's in it, said on stderr); a finished run of
@@ -501,12 +529,53 @@ fn unfinished(sweep: &Sweep, out: &Path) -> Result<Vec<usize>, SweepError> {
     Ok(todo)
 }
 
+/// The `[fmu]` plants of a sweep's runs, each copied once into the sweep's temporary folder
+/// and checked against the hash its runs' identity names: a run's results come from the bytes
+/// its done.json records, whatever happens to the file while the sweep runs.
+struct Pinned {
+    dir: tempfile::TempDir,
+    copies: Mutex<BTreeMap<String, PathBuf>>,
+}
+
+impl Pinned {
+    fn new() -> std::io::Result<Self> {
+        Ok(Self {
+            dir: tempfile::Builder::new()
+                .prefix(&folder::temp_prefix("pinned"))
+                .tempdir()?,
+            copies: Mutex::new(BTreeMap::new()),
+        })
+    }
+
+    /// The plant FMU `job` runs: its pinned copy, or esaa's own packaged for its size.
+    fn fmu(&self, job: &Job, fmus: &Fmus) -> Result<PathBuf, Failure> {
+        let path = &job.scenario.fmu.path;
+        if path.is_empty() {
+            return fmus.for_scenario(&job.scenario);
+        }
+        let mut copies = self.copies.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(copy) = copies.get(path) {
+            return Ok(copy.clone());
+        }
+        let copy = self.dir.path().join(format!("{}.fmu", copies.len()));
+        let hash = folder::copy_hashed(Path::new(path), &copy)
+            .map_err(|e| Failure::BadInput(format!("fmu.path: {path}: {e}")))?;
+        if job.identity.input(path) != Some(hash.as_str()) {
+            return Err(Failure::BadInput(format!(
+                "fmu.path: {path} changed after the sweep was loaded; run the sweep again"
+            )));
+        }
+        copies.insert(path.clone(), copy.clone());
+        Ok(copy)
+    }
+}
+
 /// One attempt at each of `jobs`, run together (co-simulated; in process without `cosim`,
 /// one after another), each written into a partial folder and renamed into place.
 fn attempt(
     jobs: &[&Job],
     out: &Path,
-    fmus: &Fmus,
+    (fmus, pinned): (&Fmus, &Pinned),
     cosim: Option<(&Master, &CosimOptions)>,
 ) -> Vec<Result<(), String>> {
     let results: Vec<Result<(Report, Outcome), String>> = match cosim {
@@ -514,10 +583,8 @@ fn attempt(
             if let Err(e) = master.revive() {
                 return jobs.iter().map(|_| Err(e.to_string())).collect();
             }
-            let paths: Result<Vec<PathBuf>, Failure> = jobs
-                .iter()
-                .map(|j| fmus.for_scenario(&j.scenario))
-                .collect();
+            let paths: Result<Vec<PathBuf>, Failure> =
+                jobs.iter().map(|j| pinned.fmu(j, fmus)).collect();
             let paths = match paths {
                 Ok(p) => p,
                 Err(e) => return jobs.iter().map(|_| Err(e.to_string())).collect(),
@@ -553,13 +620,14 @@ fn write_run(job: &Job, out: &Path, report: &Report, outcome: &Outcome) -> Resul
         return Err(e.to_string());
     }
     let dir = run_dir(out, &job.id);
-    let staging = folder::Staging::beside(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let staging = folder::Staging::in_clean(&out.join("runs"), &job.id)
+        .map_err(|e| format!("{}: {e}", dir.display()))?;
     experiment::write_results(staging.path(), &job.scenario, report, outcome, false)?;
     let text = job.scenario_toml();
     let toml_file = staging.path().join("scenario.toml");
     std::fs::write(&toml_file, &text).map_err(|e| format!("{}: {e}", toml_file.display()))?;
     staging
-        .commit(&text, &dir)
+        .commit(&job.identity, &dir)
         .map_err(|e| format!("{}: {e}", dir.display()))
 }
 
@@ -578,11 +646,8 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Coupling) -> Result<Done, SweepE
             return Err(e);
         }
     }
-    let _lock = prepare(sweep, out)?;
-    let todo: VecDeque<(usize, u32)> = unfinished(sweep, out)?
-        .into_iter()
-        .map(|i| (i, 0))
-        .collect();
+    let (_lock, todo) = prepare(sweep, out)?;
+    let todo: VecDeque<(usize, u32)> = todo.into_iter().map(|i| (i, 0)).collect();
     let skipped = sweep.jobs.len() - todo.len();
     if todo.is_empty() {
         return Ok(Done {
@@ -602,12 +667,14 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Coupling) -> Result<Done, SweepE
         Coupling::Cosim { .. } => groups(settings.in_flight),
     };
     let cosim = open_cosim(via, settings, workers, group)?;
-    // One FMU per array size, packaged before any run needs it.
+    // One FMU per array size, packaged before any run needs it; the scenarios' own FMUs
+    // copied and checked against their hashes.
     let fmus = Fmus::new(work);
+    let pinned =
+        Pinned::new().map_err(|e| std::io::Error::other(format!("temporary folder: {e}")))?;
     if cosim.is_some() {
         for &(i, _) in &todo {
-            fmus.for_scenario(&sweep.jobs[i].scenario)
-                .map_err(SweepError::Fmu)?;
+            pinned.fmu(&sweep.jobs[i], &fmus).map_err(SweepError::Fmu)?;
         }
     }
     let bar = progress(todo.len());
@@ -628,7 +695,7 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Coupling) -> Result<Done, SweepE
                 }
                 (m, o)
             });
-            let (tally, fmus) = (&tally, &fmus);
+            let (tally, fmus) = (&tally, (&fmus, &pinned));
             scope.spawn(move || {
                 while let Some(batch) = tally.next_batch(group) {
                     let jobs: Vec<&Job> = batch.iter().map(|&(i, _)| &sweep.jobs[i]).collect();
@@ -770,7 +837,7 @@ pub fn metrics_of(out: &Path, job: &Job) -> Option<Metrics> {
     if job.state(out) != folder::State::Finished {
         return None;
     }
-    let text = std::fs::read_to_string(run_dir(out, &job.id).join("metrics.json")).ok()?;
+    let text = folder::read_regular(&run_dir(out, &job.id).join("metrics.json"), 1 << 20).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
     Some(
         Metric::ALL
@@ -892,9 +959,13 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
         .collect();
     let file = out.join("front.md");
     folder::write_atomic(&file, front::table(&front).as_bytes())?;
+    // Drawn into a folder of ours, then moved in file by file under the rule of every output:
+    // a link planted in plots/ is refused, never written through.
     let plots = out.join("plots");
-    std::fs::create_dir_all(&plots).map_err(|e| at_path(&plots, e))?;
-    crate::plot::sweep(&plots, &sweep.axes, &plotted).map_err(|e| at_path(&plots, e))?;
-    crate::plot::front(&plots.join("front.png"), &front).map_err(|e| at_path(&plots, e))?;
+    folder::real_dir(&plots)?;
+    let drawn = folder::Staging::in_clean(out, PLOTS)?;
+    crate::plot::sweep(drawn.path(), &sweep.axes, &plotted).map_err(|e| at_path(&plots, e))?;
+    crate::plot::front(&drawn.path().join("front.png"), &front).map_err(|e| at_path(&plots, e))?;
+    folder::move_files(drawn.path(), &plots)?;
     Ok(all)
 }

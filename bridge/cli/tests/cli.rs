@@ -330,6 +330,8 @@ fn an_fmu_plant_is_never_silently_replaced_by_esaas_own_in_process() {
         "ext.toml",
         "name = \"ext\"\nduration = 0.1\n[fmu]\npath = \"some.fmu\"\n",
     );
+    // A file there, which a sweep hashes as its runs' input before it refuses to run it.
+    write(dir.path(), "some.fmu", "not run");
     let sweep = write(dir.path(), "s.toml", "base = \"ext.toml\"\nseeds = 2\n");
     let out = dir.path().join("o");
     for args in [
@@ -630,7 +632,7 @@ fn a_sweep_with_more_axes_than_a_scenario_has_fields_is_refused_at_once() {
 #[test]
 fn a_sweep_whose_claims_cannot_be_written_fails() {
     // claims.json could not be written (here a folder holds its name): the error was printed
-    // and the command exited 0.
+    // and the command exited 0. It is now refused before any run, as bad input.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("o");
     std::fs::create_dir_all(out.join("claims.json")).unwrap();
@@ -643,8 +645,9 @@ fn a_sweep_whose_claims_cannot_be_written_fails() {
         out.to_str().unwrap(),
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("claims.json"), "{err}");
+    assert!(!out.join("runs/r0000").exists(), "{err}");
 }
 
 #[test]

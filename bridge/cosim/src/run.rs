@@ -178,12 +178,29 @@ fn default_budget() -> std::time::Duration {
 }
 
 /// Why `s` cannot run in process, if it cannot: an `[fmu]` plant needs the co-simulation (in
-/// process the plant is esaa's own model, so its numbers would silently be another plant's).
+/// process the plant is esaa's own model, so its numbers would silently be another plant's),
+/// and so does any other `[fmu]` field set (a mapping or preload in process would be ignored).
 pub fn in_process_refusal(s: &Scenario) -> Option<String> {
-    (!s.fmu.path.is_empty()).then(|| {
-        format!(
+    if !s.fmu.path.is_empty() {
+        return Some(format!(
             "fmu.path: {}: an FMU plant runs only as a co-simulation; drop --in-process",
             s.fmu.path
+        ));
+    }
+    let d = crate::scenario::FmuSection::default();
+    let f = &s.fmu;
+    let set = [
+        ("input", f.input != d.input),
+        ("output", f.output != d.output),
+        ("true_output", f.true_output != d.true_output),
+        ("temperature", f.temperature != d.temperature),
+        ("parameters", f.parameters != d.parameters),
+        ("preload", f.preload != d.preload),
+    ];
+    set.iter().find(|(_, differs)| *differs).map(|(field, _)| {
+        format!(
+            "fmu.{field}: set, but in process the plant is esaa's own model, which it would \
+             not apply to; drop it or drop --in-process"
         )
     })
 }

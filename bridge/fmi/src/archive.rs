@@ -56,6 +56,40 @@ pub struct Fmu {
 /// temporary folder by accident.
 const MAX_UNPACKED: u64 = 2 << 30;
 
+/// Most entries an FMU archive may hold: a plant FMU has a dozen; reading the central directory
+/// of hundreds of thousands of empty entries alone takes seconds.
+pub const MAX_ENTRIES: usize = 10_000;
+
+/// Largest modelDescription.xml read, bytes: esaa's plant at 1 000 actuators describes itself
+/// in well under 1 MiB; it is read and parsed whole.
+pub const MAX_DESCRIPTION: u64 = 16 << 20;
+
+const DESCRIPTION: &str = "modelDescription.xml";
+
+/// The entry count the archive's end-of-central-directory record claims, read from its tail
+/// before the directory itself is parsed (`None`: no such record, which the zip reader then
+/// reports). A ZIP64 count (0xFFFF) is above any bound and reported as such.
+fn entries_claimed(file: &mut std::fs::File) -> std::io::Result<Option<u64>> {
+    use std::io::{Seek, SeekFrom};
+    const EOCD: [u8; 4] = [0x50, 0x4b, 0x05, 0x06];
+    let len = file.seek(SeekFrom::End(0))?;
+    let tail = len.min(22 + 0xFFFF);
+    file.seek(SeekFrom::Start(len - tail))?;
+    let mut bytes = Vec::with_capacity(tail as usize);
+    (&mut *file).take(tail).read_to_end(&mut bytes)?;
+    file.seek(SeekFrom::Start(0))?;
+    let Some(at) = (0..bytes.len().saturating_sub(21))
+        .rev()
+        .find(|&i| bytes[i..i + 4] == EOCD)
+    else {
+        return Ok(None);
+    };
+    Ok(Some(u64::from(u16::from_le_bytes([
+        bytes[at + 10],
+        bytes[at + 11],
+    ]))))
+}
+
 /// Writes every entry of `zip` under `dir`: only regular files and folders whose paths stay
 /// inside it (no symlink, device or `..`), and at most `max` bytes counted as they are written
 /// (an archive's own size fields may lie).
@@ -81,7 +115,7 @@ fn unpack(zip: &mut zip::ZipArchive<std::fs::File>, dir: &Path, max: u64) -> Res
                 ))
             }
         };
-        let target = dir.join(relative);
+        let target = dir.join(&relative);
         if folder {
             std::fs::create_dir_all(&target).map_err(|e| format!("{name}: {e}"))?;
             continue;
@@ -95,6 +129,23 @@ fn unpack(zip: &mut zip::ZipArchive<std::fs::File>, dir: &Path, max: u64) -> Res
             .open(&target)
             .map_err(|e| format!("{name}: {e}"))?;
         let room = max - written;
+        // The description is read whole: bounded on its own, far below the archive's bound.
+        if relative == Path::new(DESCRIPTION) {
+            let n = std::io::copy(&mut (&mut entry).take(MAX_DESCRIPTION + 1), &mut out)
+                .map_err(|e| format!("{name}: {e}"))?;
+            if n > MAX_DESCRIPTION {
+                return Err(format!(
+                    "{DESCRIPTION}: more than the {MAX_DESCRIPTION} bytes this importer reads"
+                ));
+            }
+            written += n;
+            if written > max {
+                return Err(format!(
+                    "unpacks to more than the {max} bytes this importer accepts"
+                ));
+            }
+            continue;
+        }
         let n = std::io::copy(&mut (&mut entry).take(room + 1), &mut out)
             .map_err(|e| format!("{name}: {e}"))?;
         written += n;
@@ -130,7 +181,16 @@ impl Fmu {
             path: path.into(),
             reason: e.to_string(),
         };
+        let mut file = file;
+        let claimed = entries_claimed(&mut file).map_err(|e| io(&e))?;
+        let too_many = |n: u64| zip_err(&format!("{n} entries, at most {MAX_ENTRIES}"));
+        if let Some(n) = claimed.filter(|&n| n > MAX_ENTRIES as u64) {
+            return Err(too_many(n));
+        }
         let mut zip = zip::ZipArchive::new(file).map_err(|e| zip_err(&e))?;
+        if zip.len() > MAX_ENTRIES {
+            return Err(too_many(zip.len() as u64));
+        }
         // The pid in the name lets an interrupted `esaa` find and remove its own folders.
         let dir = tempfile::Builder::new()
             .prefix(&format!("esaa-fmu-{}-", std::process::id()))
@@ -142,7 +202,7 @@ impl Fmu {
             reason,
         };
         // Unpacked as a regular file above, so its size is bounded and reading it cannot block.
-        let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml"))
+        let xml = std::fs::read_to_string(dir.path().join(DESCRIPTION))
             .map_err(|e| described(e.to_string()))?;
         let description = ModelDescription::parse(&xml).map_err(|e| described(e.to_string()))?;
         if description.fmi_version != "2.0" {
@@ -373,6 +433,35 @@ mod tests {
             "{written} bytes written under a 4096 limit ({r:?})"
         );
         assert!(r.is_err(), "a lying archive unpacked");
+    }
+
+    #[test]
+    fn entries_and_the_description_are_bounded_before_they_are_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let many = dir.path().join("many.fmu");
+        archive(&many, |w| {
+            for i in 0..=MAX_ENTRIES {
+                w.start_file(format!("e{i}"), SimpleFileOptions::default())
+                    .unwrap();
+            }
+        });
+        let e = open_err(&many);
+        assert!(e.contains("many.fmu") && e.contains("entries"), "{e}");
+        let big = dir.path().join("big.fmu");
+        archive(&big, |w| {
+            let o =
+                SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+            w.start_file(DESCRIPTION, o).unwrap();
+            let block = vec![b' '; 1 << 20];
+            for _ in 0..=(MAX_DESCRIPTION >> 20) {
+                w.write_all(&block).unwrap();
+            }
+        });
+        let e = open_err(&big);
+        assert!(
+            e.contains("big.fmu") && e.contains("bytes this importer reads"),
+            "{e}"
+        );
     }
 
     #[test]

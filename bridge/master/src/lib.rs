@@ -114,6 +114,18 @@ impl Mapping {
     }
 }
 
+/// Checks the scenario's `[fmu]` plant as a run would before its first step: the archive
+/// opened, the section's variables found, the preloads loaded, the FMU instantiated and
+/// initialised (Ok for esaa's own plant, which `path = ""` names). What a run refuses, this
+/// refuses with the same failure.
+pub fn check_plant(s: &Scenario) -> Result<(), Failure> {
+    if s.fmu.path.is_empty() {
+        return Ok(());
+    }
+    let fmu = Fmu::open(Path::new(&s.fmu.path)).map_err(|e| Failure::BadInput(e.to_string()))?;
+    FmuPlant::new(&fmu, s.plant.actuators, &s.plant, &s.fmu, s.duration).map(drop)
+}
+
 impl FmuPlant {
     /// Instantiates and initialises the FMU for a run from 0 to `stop`, with `params` set on
     /// its parameters of the same names when `section.parameters`. A mistake in the scenario's
