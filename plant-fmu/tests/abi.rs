@@ -199,7 +199,7 @@ fn bad_values_and_references_are_refused_and_change_nothing() {
     );
     assert!(f
         .last_error()
-        .contains("k1 cannot be set: not in step-complete mode"));
+        .contains("k1 cannot be set: not settable in step-complete mode"));
     // SAFETY: the C ABI under test, called as FMI 2.0 prescribes (symbols of its signatures, valid pointers, a live instance) unless the test breaks one on purpose, which the library must survive.
     assert_eq!(unsafe { (api().fmi2SetReal)(f.c, &vr::Y, 1, &5.0) }, ERROR);
     assert!(f

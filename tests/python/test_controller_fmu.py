@@ -435,6 +435,26 @@ def test_ecos_steps_on_past_a_lost_controller_service_with_the_actuators_release
         p.wait()
 
 
+def test_ecos_ignores_a_failed_initialisation_and_the_ok_output_shows_it(tmp_path, fmu,
+                                                                        controller_fmu):
+    """ECOS's init() returns True although the controller FMU's fmi2ExitInitializationMode
+    failed, and steps on with zero force: the `ok` output is what an ECOS user asserts on."""
+    folder = system(tmp_path, fmu, controller_fmu)
+    bad = CASE4.read_text().replace("duration = 30.0", "duration = -1.0")
+    with ecos().EcosSimulation(ssp_path=str(folder / "ssp"), step_size=1e-3) as sim:
+        sim.set_string("controller::scenario", bad)
+        sim.init()  # ECOS's own verdict, which this test does not rely on
+        sim.step(10)
+        assert sim.get_real("controller::ok") == 0
+        assert all(sim.get_real(f"controller::u[{i}]") == 0 for i in range(1, N + 1))
+        sim.terminate()
+    with ecos().EcosSimulation(ssp_path=str(folder / "ssp"), step_size=1e-3) as sim:
+        sim.init()
+        sim.step(10)
+        assert sim.get_real("controller::ok") == 1
+        sim.terminate()
+
+
 LIBCOSIM_FAULT = """
 import sys
 from libcosimpy.CosimExecution import CosimExecution

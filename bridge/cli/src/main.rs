@@ -106,6 +106,11 @@ enum Action {
         /// --set endpoint=tls/host:7447 for masters that cannot set Strings.
         #[arg(long = "set", value_name = "NAME=VALUE", requires = "controller")]
         set: Vec<String>,
+        /// With --controller: the package's modelIdentifier and library name [default:
+        /// esaa_control]; give packages of different scenarios their own for masters that cache
+        /// FMUs by identifier (FMI++).
+        #[arg(long, value_name = "NAME", requires = "controller")]
+        identifier: Option<String>,
         /// [default: esaa_plant.fmu, with --controller esaa_controller.fmu]
         #[arg(long)]
         out: Option<PathBuf>,
@@ -229,12 +234,13 @@ fn main() -> ExitCode {
             controller,
             scenario,
             set,
+            identifier,
             out,
             binary,
             description,
         } => {
             let package = if controller {
-                controller_package(scenario.as_deref(), actuators, &set)
+                controller_package(scenario.as_deref(), actuators, &set, identifier.as_deref())
             } else {
                 esaa_fmu_package::plant(actuators.unwrap_or(10)).map_err(|e| e.to_string())
             };
@@ -336,6 +342,7 @@ fn controller_package(
     scenario: Option<&Path>,
     actuators: Option<usize>,
     set: &[String],
+    identifier: Option<&str>,
 ) -> Result<esaa_fmu_package::Package, String> {
     let mut parameters = std::collections::BTreeMap::new();
     for s in set {
@@ -355,7 +362,7 @@ fn controller_package(
         s.validate()
             .map_err(|e| format!("{} with --actuators {n}: {e}", name.display()))?;
     }
-    esaa_fmu_package::controller(&s, parameters).map_err(|e| e.to_string())
+    esaa_fmu_package::controller(&s, parameters, identifier).map_err(|e| e.to_string())
 }
 
 fn fmu(

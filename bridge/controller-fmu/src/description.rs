@@ -14,10 +14,13 @@ pub const CATEGORIES: &[(&str, &str)] = &[(
 )];
 
 fn describe(c: &Config, f: impl FnOnce(&Description) -> String) -> String {
+    let packaged = c.scenario_sha256.as_ref().map_or(String::new(), |h| {
+        format!("; packaged scenario SHA-256 {h}")
+    });
     f(&Description {
-        identifier: MODEL_IDENTIFIER,
+        identifier: c.identifier.as_deref().unwrap_or(MODEL_IDENTIFIER),
         description: format!(
-            "The esaa controller of an array of {} electromagnetic soft actuators: Kalman filter, discounted LQG tracker and actuator switching, computed in the FMU or by a controller service over Zenoh (cm, cN, s)",
+            "The esaa controller of an array of {} electromagnetic soft actuators: Kalman filter, discounted LQG tracker and actuator switching, computed in the FMU or by a controller service over Zenoh (cm, cN, s){packaged}",
             c.actuators
         ),
         tool: "esaa-controller-fmu",

@@ -14,4 +14,4 @@ pub mod description;
 mod model;
 pub mod variables;
 
-pub use model::{Config, ControllerFmu, CONFIG_FILE, SCENARIO_FILE};
+pub use model::{sha256, Config, ControllerFmu, CONFIG_FILE, SCENARIO_FILE};

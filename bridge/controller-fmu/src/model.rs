@@ -39,6 +39,24 @@ pub struct Config {
     /// --set`): a deployment's endpoint, say.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub parameters: BTreeMap<String, String>,
+    /// The modelIdentifier it was packaged under (`esaa fmu --controller --identifier`), when
+    /// not [`MODEL_IDENTIFIER`](crate::description::MODEL_IDENTIFIER): masters that cache FMUs
+    /// by identifier (FMI++) then tell two packages apart.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub identifier: Option<String>,
+    /// SHA-256 of the packaged resources/scenario.toml: in the description, so the GUID of
+    /// packages of different scenarios differs, and checked at instantiation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario_sha256: Option<String>,
+}
+
+/// Hex SHA-256 of `bytes`: the packaged scenario's fingerprint.
+pub fn sha256(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// The parameters as set (in the tables' orders).
@@ -96,6 +114,9 @@ struct Outputs {
     y_ref: f64,
     y_hat: f64,
     kstar: i32,
+    /// The `ok` output: initialised, and no step failed since.
+    #[serde(default)]
+    ok: bool,
 }
 
 impl Outputs {
@@ -114,6 +135,7 @@ impl Outputs {
             y_ref: 0.0,
             y_hat: 0.0,
             kstar: 0,
+            ok: false,
         }
     }
 }
@@ -324,6 +346,17 @@ impl Model for ControllerFmu {
             .map_err(|e| error(format!("{}: {e}", file.display())))?;
         let config: Config =
             serde_json::from_str(&text).map_err(|e| error(format!("{}: {e}", file.display())))?;
+        if let Some(expected) = &config.scenario_sha256 {
+            let packaged = dir.join(SCENARIO_FILE);
+            let bytes = std::fs::read(&packaged)
+                .map_err(|e| error(format!("{}: {e}", packaged.display())))?;
+            if &sha256(&bytes) != expected {
+                return Err(error(format!(
+                    "{}: not the scenario this FMU was packaged with (its GUID names another); package it again with esaa fmu --controller",
+                    packaged.display()
+                )));
+            }
+        }
         Self::new(config, Some(dir.to_path_buf()))
     }
 
@@ -352,6 +385,7 @@ impl Model for ControllerFmu {
             vr::Y_HAT => Ok(self.out.y_hat),
             vr::ACTIVE => Ok(self.out.g.iter().filter(|&&g| g).count() as f64),
             vr::KSTAR => Ok(f64::from(self.out.kstar)),
+            vr::OK => Ok(f64::from(u8::from(self.out.ok))),
             _ => Err(ModelError::unknown(r)),
         }
     }
@@ -436,6 +470,7 @@ impl Model for ControllerFmu {
         let n = self.config.actuators;
         self.out = Outputs::zero(n);
         self.out.kstar = kstar as i32;
+        self.out.ok = true;
         self.run = Some(Run {
             settings: self.settings.clone(),
             dt: s.dt,
@@ -488,6 +523,7 @@ impl Model for ControllerFmu {
             // master that steps on past the error (ECOS does).
             self.out.u.fill(0.0);
             self.out.g.fill(false);
+            self.out.ok = false;
             return Err(e);
         }
         run.k += 1;

@@ -27,6 +27,7 @@ pub mod vr {
     pub const Y_HAT: u32 = 42;
     pub const ACTIVE: u32 = 43;
     pub const KSTAR: u32 = 44;
+    pub const OK: u32 = 45;
     pub const U: u32 = 1000;
     pub const G: u32 = 2000;
 }
@@ -246,6 +247,11 @@ pub fn controller_variables(
         "kstar".into(),
         vr::KSTAR,
         "K*, the size of the switched sets (0 before initialisation)".into(),
+    ));
+    v.push(discrete(
+        "ok".into(),
+        vr::OK,
+        "1 while the controller commands the actuators: initialised and every step answered; 0 before, and after a failed initialisation or step (a master that ignores an FMU's error status, as ECOS's init() does, can assert on it)".into(),
     ));
     v
 }

@@ -1017,12 +1017,17 @@ mod tests {
     use crate::variables::Variable;
     use std::sync::Mutex;
 
-    /// The least model: no variables, nothing evolves.
-    struct Probe;
+    /// The least model: no variables, nothing evolves; its initialisation fails when its
+    /// resources folder is named `refuse`.
+    struct Probe {
+        refuse: bool,
+    }
 
     impl Model for Probe {
-        fn instantiate(_: Option<&std::path::Path>) -> Result<Self, ModelError> {
-            Ok(Probe)
+        fn instantiate(r: Option<&std::path::Path>) -> Result<Self, ModelError> {
+            Ok(Probe {
+                refuse: r.is_some_and(|p| p.ends_with("refuse")),
+            })
         }
         fn guid(&self) -> String {
             "probe".into()
@@ -1049,6 +1054,9 @@ mod tests {
             Ok(())
         }
         fn initialize(&mut self, _: &dyn Log) -> Result<(), ModelError> {
+            if self.refuse {
+                return Err(ModelError::Error("refused".into()));
+            }
             Ok(())
         }
         fn do_step(&mut self, _: f64) -> Result<(), ModelError> {
@@ -1144,6 +1152,52 @@ mod tests {
                 fmi2EnterInitializationMode::<Probe>(c),
                 Status::Ok as fmi2Status
             );
+            fmi2FreeInstance::<Probe>(c);
+        }
+    }
+
+    #[test]
+    fn a_failed_initialisation_leaves_the_error_state_and_says_so() {
+        // A second fmi2ExitInitializationMode after a failed one succeeded: a master that
+        // retried (or ignored the status) ran an uninitialised controller.
+        let log: Mutex<Vec<String>> = Mutex::new(Vec::new());
+        let callbacks = fmi2CallbackFunctions {
+            // SAFETY: see `capture`.
+            logger: Some(unsafe { std::mem::transmute::<Capture, fmi2CallbackLogger>(capture) }),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: &log as *const _ as *mut c_void,
+        };
+        let (name, g, r) = (c"p", c"probe", c"file:///refuse");
+        // SAFETY: NUL-terminated strings and callbacks owned by this test, alive for the calls;
+        // the instance is live until fmi2FreeInstance.
+        unsafe {
+            let c = fmi2Instantiate::<Probe>(
+                name.as_ptr(),
+                1,
+                g.as_ptr(),
+                r.as_ptr(),
+                &callbacks,
+                0,
+                0,
+            );
+            assert!(!c.is_null());
+            let error = Status::Error as fmi2Status;
+            assert_eq!(
+                fmi2EnterInitializationMode::<Probe>(c),
+                Status::Ok as fmi2Status
+            );
+            assert_eq!(fmi2ExitInitializationMode::<Probe>(c), error);
+            assert!(log.lock().unwrap().last().unwrap().contains("refused"));
+            assert_eq!(fmi2ExitInitializationMode::<Probe>(c), error);
+            assert_eq!(fmi2DoStep::<Probe>(c, 0.0, 1e-3, 0), error);
+            assert!(log
+                .lock()
+                .unwrap()
+                .last()
+                .unwrap()
+                .contains("in the error state"));
             fmi2FreeInstance::<Probe>(c);
         }
     }

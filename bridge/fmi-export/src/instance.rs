@@ -224,6 +224,9 @@ impl<M: Model> Instance<M> {
             return s;
         }
         if let Err(e) = self.model.initialize(&*self.log) {
+            // FMI 2.0 (2.1.3): an fmi2Error leaves only reset, free or a saved state; a second
+            // attempt must not succeed as if the first had not failed.
+            self.state = State::Error;
             return self.error(&format!("fmi2ExitInitializationMode: {e}"));
         }
         self.state = State::StepComplete;
@@ -295,7 +298,9 @@ impl<M: Model> Instance<M> {
         }
         let why = match (v.causality, v.variability) {
             (_, Variability::Constant) => "it is a constant".to_string(),
-            (Causality::Parameter | Causality::Input, _) => format!("not in {}", self.state.name()),
+            (Causality::Parameter | Causality::Input, _) => {
+                format!("not settable in {}", self.state.name())
+            }
             _ => "it is calculated by the FMU".to_string(),
         };
         Err(self.error(&format!("{function}: {} cannot be set: {why}", v.name)))

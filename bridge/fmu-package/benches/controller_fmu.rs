@@ -27,7 +27,7 @@ fn bench(c: &mut Criterion) {
     s.duration = 5e3;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("esaa_controller.fmu");
-    let package = esaa_fmu_package::controller(&s, Default::default()).unwrap();
+    let package = esaa_fmu_package::controller(&s, Default::default(), None).unwrap();
     package.write(&library(), &path).unwrap();
     let fmu = Fmu::open(&path).unwrap();
     let vr = |name: &str| fmu.description.variable(name).unwrap().value_reference;

@@ -23,7 +23,10 @@ pub const CONTROLLER_LIBRARY_VAR: &str = "ESAA_CONTROLLER_LIBRARY";
 /// An FMU to write.
 pub struct Package {
     /// modelIdentifier: the library is `binaries/linux64/<identifier>.so`.
-    pub identifier: &'static str,
+    pub identifier: String,
+    /// The build artifact's name (`lib<artifact>.so` beside the esaa binary), the identifier
+    /// of the package by default.
+    pub artifact: &'static str,
     /// The environment variable that may name the library.
     pub library_var: &'static str,
     /// The FMU's file name by default.
@@ -41,7 +44,8 @@ pub fn plant(actuators: usize) -> Result<Package, PackageError> {
     check(actuators)?;
     let config = serde_json::to_vec(&Config { actuators }).expect("plain data");
     Ok(Package {
-        identifier: MODEL_IDENTIFIER,
+        identifier: MODEL_IDENTIFIER.into(),
+        artifact: MODEL_IDENTIFIER,
         library_var: LIBRARY_VAR,
         file: "esaa_plant.fmu",
         actuators,
@@ -54,10 +58,12 @@ pub fn plant(actuators: usize) -> Result<Package, PackageError> {
 /// The controller FMU for `scenario` (validated by the caller), packaged as its `scenario`
 /// parameter's start value without its `[fmu]` section (the plant is the master's): the array
 /// size and default experiment are the scenario's; `parameters` are start values of its String
-/// parameters (an endpoint, say).
+/// parameters (an endpoint, say); `identifier` its modelIdentifier and library name, if not
+/// the default `esaa_control`. The GUID covers all of them and the scenario's text.
 pub fn controller(
     scenario: &esaa_cosim::Scenario,
     parameters: std::collections::BTreeMap<String, String>,
+    identifier: Option<&str>,
 ) -> Result<Package, PackageError> {
     use esaa_controller_fmu::{description, variables, Config, CONFIG_FILE, SCENARIO_FILE};
     check(scenario.plant.actuators)?;
@@ -67,14 +73,24 @@ pub fn controller(
     })
     .expect("a scenario serialises");
     variables::check_starts(&parameters)?;
+    if let Some(name) = identifier {
+        check_identifier(name)?;
+    }
     let config = Config {
         actuators: scenario.plant.actuators,
         stop: scenario.duration,
         step: scenario.dt,
         parameters,
+        identifier: identifier
+            .filter(|&n| n != description::MODEL_IDENTIFIER)
+            .map(str::to_owned),
+        scenario_sha256: Some(esaa_controller_fmu::sha256(text.as_bytes())),
     };
     Ok(Package {
-        identifier: description::MODEL_IDENTIFIER,
+        identifier: identifier
+            .unwrap_or(description::MODEL_IDENTIFIER)
+            .to_owned(),
+        artifact: description::MODEL_IDENTIFIER,
         library_var: CONTROLLER_LIBRARY_VAR,
         file: "esaa_controller.fmu",
         actuators: config.actuators,
@@ -90,8 +106,30 @@ pub fn controller(
     })
 }
 
+/// Longest modelIdentifier given, bytes.
+pub const MAX_IDENTIFIER: usize = 64;
+
+/// A modelIdentifier is a C identifier (FMI 2.0, 2.2.1: it names the binary and may prefix
+/// its functions), here of at most [`MAX_IDENTIFIER`] bytes.
+fn check_identifier(name: &str) -> Result<(), PackageError> {
+    let mut bytes = name.bytes();
+    let first = bytes
+        .next()
+        .is_some_and(|b| b.is_ascii_alphabetic() || b == b'_');
+    if first
+        && name.len() <= MAX_IDENTIFIER
+        && bytes.all(|b| b.is_ascii_alphanumeric() || b == b'_')
+    {
+        Ok(())
+    } else {
+        Err(PackageError::Identifier(name.chars().take(80).collect()))
+    }
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum PackageError {
+    #[error("--identifier {0:?}: a C identifier (letters, digits, _; not starting with a digit) of at most {MAX_IDENTIFIER} bytes")]
+    Identifier(String),
     #[error("actuators must be 1..={MAX_ACTUATORS}, got {0}")]
     Actuators(usize),
     #[error("{0}: no such file")]
@@ -207,7 +245,7 @@ impl Package {
     /// Its shared library: `explicit` if given, else its environment variable's, else the file
     /// beside the running binary.
     pub fn library(&self, explicit: Option<&Path>) -> Result<PathBuf, PackageError> {
-        find_library(explicit, self.library_var, self.identifier)
+        find_library(explicit, self.library_var, self.artifact)
     }
 
     /// Writes the FMU to `out` with the shared library `binary`. Written beside the target and
