@@ -12,4 +12,6 @@ if [ ! -x "$venv/bin/python" ] || ! cmp -s "$req" "$stamp"; then
   "$venv/bin/pip" install -q --disable-pip-version-check -r "$req" >&2
   cp "$req" "$stamp"
 fi
+# FMI++ builds from its sdist with a patch (scripts/fmipp.sh), beside the pinned wheels.
+scripts/fmipp.sh "$venv"
 echo "$PWD/$venv/bin/python"
