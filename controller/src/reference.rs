@@ -104,13 +104,13 @@ impl Reference {
         if !(amplitude.is_finite() && amplitude.abs() <= MAX_AMPLITUDE) {
             return Err((
                 "amplitude",
-                format!("must be finite and within +-{MAX_AMPLITUDE:e} cm, got {amplitude}"),
+                format!("must be finite and within +-{MAX_AMPLITUDE:e} cm, got {amplitude:?}"),
             ));
         }
         if !(frequency.is_finite() && (0.0..=MAX_FREQUENCY).contains(&frequency)) {
             return Err((
                 "frequency",
-                format!("must be finite and in [0, {MAX_FREQUENCY:e}] Hz, got {frequency}"),
+                format!("must be finite and in [0, {MAX_FREQUENCY:e}] Hz, got {frequency:?}"),
             ));
         }
         Ok(())

@@ -41,7 +41,7 @@ fn check(field: &'static str, value: f64, ok: bool, what: &str) -> Result<(), In
     } else {
         Err(InvalidSetting {
             field,
-            reason: format!("must be finite and {what}, got {value}"),
+            reason: format!("must be finite and {what}, got {value:?}"),
         })
     }
 }

@@ -216,7 +216,8 @@ pub fn out_of_range(value: f64, lo: f64, hi: f64, unit: &str) -> Option<String> 
     } else {
         format!(" {unit}")
     };
-    Some(format!("must be in [{lo:e}, {hi:e}]{unit}, got {value}"))
+    // `{value:?}`: the shortest text that reads back as the value (5e-324, not 390 digits).
+    Some(format!("must be in [{lo:e}, {hi:e}]{unit}, got {value:?}"))
 }
 
 #[cfg(test)]

@@ -233,7 +233,7 @@ fn a_parameter_out_of_range_is_refused_where_it_is_set() {
             (
                 real_vr("m"),
                 -1.0,
-                "parameter m: must be in [1e-9, 1e3] kg, got -1",
+                "parameter m: must be in [1e-9, 1e3] kg, got -1.0",
             ),
             (real_vr("m"), 1e-300, "parameter m: must be in"),
             (real_vr("k1"), 1e300, "parameter k1: must be in"),

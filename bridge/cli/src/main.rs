@@ -164,6 +164,17 @@ struct SweepArgs {
 }
 
 impl SweepArgs {
+    /// The options given, checked under their own names before they override a file's.
+    fn check(&self) -> Result<(), String> {
+        let d = sweep::Settings::default();
+        sweep::Settings {
+            in_flight: self.in_flight.unwrap_or(d.in_flight),
+            retries: self.retries.unwrap_or(d.retries),
+            controllers: self.controllers.unwrap_or(d.controllers),
+        }
+        .validate_as(|name| format!("--{}", name.replace('_', "-")))
+    }
+
     fn over(&self, mut s: sweep::Settings) -> sweep::Settings {
         s.in_flight = self.in_flight.unwrap_or(s.in_flight);
         s.retries = self.retries.unwrap_or(s.retries);
@@ -291,6 +302,9 @@ fn run_file(file: &Path, out: Option<PathBuf>, link: &LinkArgs, input_delay: usi
 
 /// `esaa paper --seeds N`: the five cases over seeds as a sweep, then the claims.
 fn paper_seeds(seeds: u64, sweep: &SweepArgs, out: &Path, link: &LinkArgs) -> ExitCode {
+    if let Err(e) = sweep.check() {
+        return fail(BAD_INPUT, &e);
+    }
     let plan = sweep::Sweep::paper(seeds, sweep.over(sweep::Settings::default()));
     match run_sweep(&plan, out, link) {
         // The claims are the command's result: one not written is a failure.
@@ -304,6 +318,9 @@ fn paper_seeds(seeds: u64, sweep: &SweepArgs, out: &Path, link: &LinkArgs) -> Ex
 
 /// `esaa sweep FILE`: its runs into `out` (default results/FILE-STEM).
 fn sweep_file(file: &Path, out: Option<PathBuf>, sweep: &SweepArgs, link: &LinkArgs) -> ExitCode {
+    if let Err(e) = sweep.check() {
+        return fail(BAD_INPUT, &e);
+    }
     let mut plan = match sweep::Sweep::load(file) {
         Ok(p) => p,
         Err(e) => return fail(BAD_INPUT, &e),

@@ -87,19 +87,27 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// The settings checked, an error naming the field of the sweep file's `[run]`.
     pub fn validate(&self) -> Result<(), String> {
+        self.validate_as(|name| format!("run.{name}"))
+    }
+
+    /// The settings checked, an error naming each as `named` names it (`run.in_flight` in a
+    /// sweep file, `--in-flight` on the command line).
+    pub fn validate_as(&self, named: impl Fn(&str) -> String) -> Result<(), String> {
         let within = |name: &str, v: usize, max: usize| {
             if (1..=max).contains(&v) {
                 Ok(())
             } else {
-                Err(format!("run.{name}: {v}, must be 1..={max}"))
+                Err(format!("{}: {v}, must be 1..={max}", named(name)))
             }
         };
         within("in_flight", self.in_flight, MAX_IN_FLIGHT)?;
         within("controllers", self.controllers, MAX_CONTROLLERS)?;
         if self.retries > MAX_RETRIES {
             return Err(format!(
-                "run.retries: {}, at most {MAX_RETRIES}",
+                "{}: {}, at most {MAX_RETRIES}",
+                named("retries"),
                 self.retries
             ));
         }
@@ -168,6 +176,13 @@ impl Sweep {
         }
         let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
         for (name, values) in &file.axes {
+            if name == "name" {
+                return Err(at(
+                    "axes.name: a sweep names its runs (the base's name and the run's id); \
+                     vary a field that changes the run"
+                        .into(),
+                ));
+            }
             let toml::Value::Array(values) = values else {
                 return Err(at(format!("axes.{name}: a list of values")));
             };
@@ -868,7 +883,8 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
         .chain(["status"])
         .chain(Metric::ALL.map(Metric::key));
     csv.write_record(header)?;
-    let mut groups: BTreeMap<String, (Point, Vec<Metrics>)> = BTreeMap::new();
+    // Each group's runs with their seeds (the seed axis's value, "" without one).
+    let mut groups: BTreeMap<String, (Point, Vec<Metrics>, Vec<String>)> = BTreeMap::new();
     let mut plotted: Vec<crate::plot::SweepRun> = Vec::new();
     let all: Vec<Option<Metrics>> = sweep.jobs.iter().map(|j| metrics_of(out, j)).collect();
     for (job, metrics) in sweep.jobs.iter().zip(all.iter().cloned()) {
@@ -891,10 +907,12 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
                 .filter(|(a, _)| a != SEED)
                 .cloned()
                 .collect();
+            let seed = job.point.iter().find(|(a, _)| a == SEED);
             let g = groups
                 .entry(describe(&point))
-                .or_insert_with(|| (point, Vec::new()));
+                .or_insert_with(|| (point, Vec::new(), Vec::new()));
             g.1.push(x.clone());
+            g.2.push(seed.map_or(String::new(), |(_, v)| field(v)));
             plotted.push((&job.point[..], x));
         }
     }
@@ -903,7 +921,7 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
     folder::write_atomic(&file, &csv)?;
     let summary: Vec<serde_json::Value> = groups
         .values()
-        .map(|(point, runs)| {
+        .map(|(point, runs, _)| {
             let stats: serde_json::Map<String, serde_json::Value> = Metric::ALL
                 .iter()
                 .map(|m| {
@@ -932,14 +950,14 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
         .filter(|axis| {
             let mut values = groups
                 .values()
-                .map(|(p, _)| p.iter().find(|(a, _)| a == *axis).map(|(_, v)| field(v)));
+                .map(|(p, ..)| p.iter().find(|(a, _)| a == *axis).map(|(_, v)| field(v)));
             let first = values.next().flatten();
             values.any(|v| v != first)
         })
         .collect();
     let front: Vec<front::Group> = groups
         .values()
-        .map(|(point, runs)| {
+        .map(|(point, runs, seeds)| {
             let of = |m: Metric| Stats::of(&runs.iter().map(|r| r[m.key()]).collect::<Vec<_>>());
             let named: Point = point
                 .iter()
@@ -954,6 +972,12 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
                     .map_or("-".into(), |(_, v)| field(v)),
                 peak: of(Metric::PeakTemperature),
                 mse: of(Metric::MseTrue),
+                seeds: (seeds.iter().zip(runs))
+                    .map(|(seed, r)| {
+                        let pair = (r[Metric::PeakTemperature.key()], r[Metric::MseTrue.key()]);
+                        (seed.clone(), pair)
+                    })
+                    .collect(),
             }
         })
         .collect();

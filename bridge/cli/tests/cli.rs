@@ -529,6 +529,7 @@ fn a_sampled_loop_that_would_diverge_is_refused_the_same_way_in_every_command() 
         .join("\n");
     let file = write(dir.path(), "coarse.toml", &coarse);
     let out = dir.path().join("o");
+    let mut reasons = Vec::new();
     for args in [
         vec!["run", &file, "--in-process", "--out", out.to_str().unwrap()],
         vec!["run", &file, "--out", out.to_str().unwrap()],
@@ -542,7 +543,19 @@ fn a_sampled_loop_that_would_diverge_is_refused_the_same_way_in_every_command() 
             "{err}"
         );
         assert!(err.contains("coarse.toml"), "{err}");
+        // The reason whole: the co-simulation's came cut to "... (140 bytes)".
+        assert!(!err.contains("bytes)"), "{err}");
+        let reason = err
+            .split("sampled closed loop")
+            .nth(1)
+            .unwrap_or("")
+            .to_string();
+        reasons.push(reason.trim_end().trim_end_matches('"').to_string());
     }
+    assert!(
+        reasons[0].len() > 20 && reasons[1].starts_with(&reasons[0]),
+        "{reasons:?}"
+    );
     assert!(!out.join("trace.csv").exists());
     // Q = 0 never planned: now refused as bad input, in every command alike.
     let q0 = write(

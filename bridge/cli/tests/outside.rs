@@ -497,3 +497,32 @@ fn a_sweep_redoes_the_runs_of_an_fmu_that_changed() {
         stderr(&o)
     );
 }
+
+#[test]
+fn options_and_axes_are_named_as_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let mut c = esaa();
+    c.args([
+        "paper",
+        "--seeds",
+        "2",
+        "--in-flight",
+        "0",
+        "--in-process",
+        "--out",
+    ])
+    .arg(&out);
+    let o = bounded(c, Duration::from_secs(60));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--in-flight: 0"), "{}", stderr(&o));
+    let file = dir.path().join("ax.toml");
+    std::fs::write(
+        &file,
+        "base = \"paper-case4\"\n[axes]\nname = [\"a\", \"b\"]\n",
+    )
+    .unwrap();
+    let o = bounded(sweep_cmd(&file, &out), Duration::from_secs(60));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("axes.name"), "{}", stderr(&o));
+}

@@ -165,13 +165,13 @@ impl Scenario {
         }
         if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= MAX_DURATION) {
             return Err(Invalid(format!(
-                "duration: must be > 0 and <= {MAX_DURATION:e} s, got {}",
+                "duration: must be > 0 and <= {MAX_DURATION:e} s, got {:?}",
                 self.duration
             )));
         }
         if !(self.dt.is_finite() && self.dt >= MIN_DT && self.dt <= self.duration) {
             return Err(Invalid(format!(
-                "dt: must be >= {MIN_DT:e} s and at most the duration, got {}",
+                "dt: must be >= {MIN_DT:e} s and at most the duration, got {:?}",
                 self.dt
             )));
         }
@@ -309,13 +309,53 @@ pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, TomlEr
             let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
             format!("line {line}, column {column}: ")
         });
-        let field = if path == "." {
-            String::new()
-        } else {
-            format!("{path}: ")
+        let message = inner.message();
+        // serde names a missing field in its message, under the section's path.
+        let missing = message
+            .strip_prefix("missing field `")
+            .and_then(|m| m.strip_suffix('`'));
+        let field = match (path.as_str(), missing) {
+            (".", Some(name)) => format!("{name}: "),
+            (_, Some(name)) => format!("{path}.{name}: "),
+            // A value the TOML parser itself refuses (an integer past i64) reaches serde
+            // without a path: the key is read off the line it is on.
+            (".", None) => inner
+                .span()
+                .and_then(|span| key_at(text, span.start))
+                .map_or(String::new(), |k| format!("{k}: ")),
+            _ => format!("{path}: "),
         };
-        TomlError(format!("{field}{at}{}", inner.message()))
+        TomlError(format!("{field}{at}{message}"))
     })
+}
+
+/// "section.key" of the `key = value` line holding byte `at`, when the key and its section are
+/// bare TOML keys (letters, digits, `_`, `-`; at most 64 bytes): a field name, never an echo of
+/// arbitrary text from the file.
+fn key_at(text: &str, at: usize) -> Option<String> {
+    let at = at.min(text.len());
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line = &text[start..];
+    let line = &line[..line.find('\n').unwrap_or(line.len())];
+    let bare = |k: &str| {
+        !k.is_empty()
+            && k.len() <= 64
+            && k.bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+    };
+    let key = line.split_once('=')?.0.trim();
+    if !bare(key) {
+        return None;
+    }
+    let section = text[..start].lines().rev().find_map(|l| {
+        let l = l.trim();
+        l.strip_prefix('[')?.strip_suffix(']').map(str::trim)
+    });
+    match section {
+        None => Some(key.to_owned()),
+        Some(s) if s.split('.').all(bare) => Some(format!("{s}.{key}")),
+        Some(_) => None,
+    }
 }
 
 /// Opens `path` for reading only if it is a regular file: a FIFO, device or folder is refused
@@ -395,6 +435,30 @@ mod tests {
     #[test]
     fn empty_file_is_all_defaults() {
         assert_eq!(parse("").unwrap(), Scenario::default());
+    }
+
+    #[test]
+    fn every_error_names_its_field_and_shows_numbers_short() {
+        let err = |text: &str| {
+            Scenario::parse(text, Path::new("s.toml"))
+                .unwrap_err()
+                .to_string()
+        };
+        let e = err("[reference]\nkind = \"step\"\n[reference2]\n");
+        assert!(e.contains("s.toml"), "{e}");
+        let e = err("[reference]\namplitude = 1.0\n");
+        assert!(e.contains("reference.kind: "), "{e}");
+        let e = err("[plant]\nseed = 99999999999999999999\n");
+        assert!(e.contains("plant.seed: line 2"), "{e}");
+        let e = err("[controller]\nQ = 5e-324\n");
+        assert!(
+            e.contains("controller.Q") && e.contains("got 5e-324"),
+            "{e}"
+        );
+        assert!(e.len() < 120, "{e}");
+        // A key that is not a bare name is not echoed.
+        let e = err("[plant]\n\"root:x:0:0\" = 99999999999999999999\n");
+        assert!(!e.contains("root:x"), "{e}");
     }
 
     #[test]

@@ -488,7 +488,7 @@ impl RemoteController {
                                 code: code.name().into(),
                                 message: format!(
                                     "controller {cid} refused the run: {}",
-                                    bounded(&message)
+                                    esaa_wire::bounded_reason(&message)
                                 ),
                             };
                             if code == ErrorCode::Budget {
@@ -741,7 +741,10 @@ impl ControllerLink for RemoteController {
                     // Sealed: the controller's own word, which nobody else can forge.
                     return Err(Failure::Refused {
                         code: code.name().into(),
-                        message: format!("the controller stopped the run: {}", bounded(&message)),
+                        message: format!(
+                            "the controller stopped the run: {}",
+                            esaa_wire::bounded_reason(&message)
+                        ),
                     });
                 }
                 _ => continue,

@@ -49,12 +49,25 @@ pub struct NotAnId(pub String);
 /// Characters of untrusted text that logs and error messages show at most.
 pub const SHOWN: usize = 80;
 
+/// Characters of a controller's reason (a refusal, the end of a run) shown at most: a
+/// `cannot plan` names its cause in about 150, which [`SHOWN`] cut short.
+pub const REASON_SHOWN: usize = 1000;
+
 /// At most [`SHOWN`] characters of untrusted text, for logs and error messages.
 pub fn bounded(text: &str) -> String {
-    if text.chars().count() <= SHOWN {
+    bounded_to(text, SHOWN)
+}
+
+/// A controller's reason, as [`bounded`] shows text but up to [`REASON_SHOWN`] characters.
+pub fn bounded_reason(text: &str) -> String {
+    bounded_to(text, REASON_SHOWN)
+}
+
+fn bounded_to(text: &str, most: usize) -> String {
+    if text.chars().count() <= most {
         format!("{text:?}")
     } else {
-        let head: String = text.chars().take(SHOWN).collect();
+        let head: String = text.chars().take(most).collect();
         format!("{head:?}... ({} bytes)", text.len())
     }
 }
