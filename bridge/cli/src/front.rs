@@ -99,9 +99,9 @@ fn percent(s: &Stats) -> String {
     }
 }
 
-/// front.md: one row per group, by family then peak temperature; "dominated by" names, with
-/// its family, the dominating group of another family with the least true MSE (any family if
-/// none other), and its paired differences from the row's group.
+/// front.md: one row per group, by family then peak temperature; "dominated by" names, of each
+/// other family, its dominating group with the least true MSE (of the group's own family when
+/// no other dominates it), with its paired differences from the row's group.
 pub fn table(groups: &[Group]) -> String {
     let mut order: Vec<usize> = (0..groups.len()).collect();
     order.sort_by(|&a, &b| {
@@ -114,23 +114,46 @@ pub fn table(groups: &[Group]) -> String {
          by\" names (family: group) one whose paired differences from this group over the seeds \
          both ran, in percent of this group's mean with their 95% CI, show it cooler or \
          tracking better (the CI below zero) and not worse on the other figure (that CI not \
-         above zero); of several, the one of another family with the least true MSE.\n\n\
+         above zero); of each other family that has one, the one with the least true MSE.\n\n\
          | family | group | runs | peak temperature [95% CI] | MSE true, cm² [95% CI] | dominated by | its peak, paired | its MSE, paired |\n\
          |---|---|---|---|---|---|---|---|\n",
     );
     for i in order {
         let g = &groups[i];
         let d = dominators(groups, i);
-        let best = d
+        // Of each other family, its dominator with the least MSE (of the group's own family
+        // when no other family dominates it).
+        let mut families: Vec<&str> = d
             .iter()
-            .filter(|&&j| groups[j].family != g.family)
-            .chain(&d)
-            .min_by(|&&a, &&b| groups[a].mse.mean.total_cmp(&groups[b].mse.mean));
-        let (by, peak, mse) = best.map_or(("-".into(), "".into(), "".into()), |&j| {
-            let c = compare(&groups[j], g);
-            let by = format!("{} ({} seeds)", groups[j].label(), c.pairs);
-            (by, percent(&c.peak), percent(&c.mse))
-        });
+            .map(|&j| groups[j].family.as_str())
+            .filter(|&f| f != g.family)
+            .collect();
+        families.sort();
+        families.dedup();
+        if families.is_empty() && !d.is_empty() {
+            families.push(g.family.as_str());
+        }
+        let best: Vec<usize> = families
+            .iter()
+            .filter_map(|&f| {
+                (d.iter().copied())
+                    .filter(|&j| groups[j].family == f)
+                    .min_by(|&a, &b| groups[a].mse.mean.total_cmp(&groups[b].mse.mean))
+            })
+            .collect();
+        let column = |cell: &dyn Fn(usize, &Comparison) -> String| {
+            best.iter()
+                .map(|&j| cell(j, &compare(&groups[j], g)))
+                .collect::<Vec<_>>()
+                .join("<br>")
+        };
+        let by = if best.is_empty() {
+            "-".to_string()
+        } else {
+            column(&|j, c| format!("{} ({} seeds)", groups[j].label(), c.pairs))
+        };
+        let peak = column(&|_, c| percent(&c.peak));
+        let mse = column(&|_, c| percent(&c.mse));
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {by} | {peak} | {mse} |",

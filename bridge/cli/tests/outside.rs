@@ -39,9 +39,14 @@ fn stderr(o: &Output) -> String {
 }
 
 fn mkfifo(path: &Path) {
+    assert!(try_mkfifo(path), "mkfifo {}", path.display());
+}
+
+/// A FIFO at `path`, if one can be made there (its parent a folder).
+fn try_mkfifo(path: &Path) -> bool {
     let c = std::ffi::CString::new(path.to_str().unwrap()).unwrap();
     // SAFETY: mkfifo on a path of our own temporary folder.
-    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    unsafe { libc::mkfifo(c.as_ptr(), 0o600) == 0 }
 }
 
 const BASE: &str = "name = \"small\"\nduration = 0.5\n[plant]\nactuators = 4\n[selection]\nactive_time = 0.25\nrest_time = 0.125\nkstar = 2\n";
@@ -525,4 +530,146 @@ fn options_and_axes_are_named_as_given() {
     let o = bounded(sweep_cmd(&file, &out), Duration::from_secs(60));
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("axes.name"), "{}", stderr(&o));
+}
+
+/// Where the folder fuzz plants things, under `--out` (and one beside it).
+const PLACES: [&str; 17] = [
+    ".lock",
+    "sweep.json",
+    "sweep.csv",
+    "summary.json",
+    "front.md",
+    "plots",
+    "plots/front.png",
+    "plots/mse_true_cm2_vs_controller_R.png",
+    "runs",
+    "runs/r0000",
+    "runs/r0000/done.json",
+    "runs/r0000/trace.csv",
+    "runs/r0001/metrics.json",
+    "runs/.r0000.partial-1-0",
+    "runs/thesis.partial",
+    "runs/r0001.partial",
+    "../.o.partial-1-0",
+];
+
+/// The places of [`PLACES`] that are esaa's own output files.
+const ESAAS: [&str; 9] = [
+    "sweep.json",
+    "sweep.csv",
+    "summary.json",
+    "front.md",
+    "plots/front.png",
+    "plots/mse_true_cm2_vs_controller_R.png",
+    "runs/r0000/done.json",
+    "runs/r0000/trace.csv",
+    "runs/r0001/metrics.json",
+];
+
+/// What the fuzz plants at a place.
+#[derive(Clone, Copy, Debug)]
+enum Hazard {
+    LinkToVictimFolder,
+    LinkToVictimFile,
+    DanglingLinkIntoVictim,
+    Fifo,
+    UsersFile,
+    UsersFolder,
+}
+
+const HAZARDS: [Hazard; 6] = [
+    Hazard::LinkToVictimFolder,
+    Hazard::LinkToVictimFile,
+    Hazard::DanglingLinkIntoVictim,
+    Hazard::Fifo,
+    Hazard::UsersFile,
+    Hazard::UsersFolder,
+];
+
+/// Seeded: a finished sweep's folder with symlinks, FIFOs and the user's own files planted in
+/// it, rerun. Whatever the exit code, nothing outside `--out` changes (a victim folder beside
+/// it keeps its bytes and gains nothing), every file of the user's is still under the sweep's
+/// folder, and no case blocks. `ESAA_FUZZ_FOLDERS` cases (default 12), seed `ESAA_FUZZ_SEED`.
+#[test]
+fn planted_links_fifos_and_files_never_escape_block_or_vanish() {
+    use rand::{Rng, SeedableRng};
+    let env = |name: &str, default: u64| {
+        std::env::var(name)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(env("ESAA_FUZZ_SEED", 32));
+    let template = tempfile::tempdir().unwrap();
+    let file = sweep_file(template.path(), "s.toml", "0.01, 0.02");
+    let finished = template.path().join("o");
+    assert!(sweep(&file, &finished).status.success());
+    for case in 0..env("ESAA_FUZZ_FOLDERS", 12) {
+        let dir = tempfile::tempdir().unwrap();
+        let victim = dir.path().join("victim");
+        std::fs::create_dir(&victim).unwrap();
+        std::fs::write(victim.join("front.png"), "the user's").unwrap();
+        std::fs::write(victim.join("sweep.json"), "{}").unwrap();
+        let out = dir.path().join("o");
+        let copied = Command::new("cp")
+            .arg("-a")
+            .arg(&finished)
+            .arg(&out)
+            .status()
+            .unwrap();
+        assert!(copied.success());
+        let mut planted = Vec::new();
+        for k in 0..rng.random_range(1..4) {
+            let place = PLACES[rng.random_range(0..PLACES.len())];
+            let hazard = HAZARDS[rng.random_range(0..HAZARDS.len())];
+            let at = out.join(place);
+            if std::fs::symlink_metadata(&at).is_ok_and(|m| m.is_dir()) {
+                std::fs::rename(&at, dir.path().join(format!("moved-{k}"))).unwrap();
+            } else {
+                let _ = std::fs::remove_file(&at);
+            }
+            if let Some(parent) = at.parent() {
+                if std::fs::symlink_metadata(parent).is_err() {
+                    let _ = std::fs::create_dir_all(parent);
+                }
+            }
+            let mine = format!(
+                "the user's {case}-{} at {place} ({hazard:?})",
+                planted.len()
+            );
+            let made = match hazard {
+                Hazard::LinkToVictimFolder => symlink(&victim, &at).is_ok(),
+                Hazard::LinkToVictimFile => symlink(victim.join("front.png"), &at).is_ok(),
+                Hazard::DanglingLinkIntoVictim => symlink(victim.join("new"), &at).is_ok(),
+                Hazard::Fifo => try_mkfifo(&at),
+                Hazard::UsersFile => std::fs::write(&at, &mine).is_ok(),
+                Hazard::UsersFolder => {
+                    std::fs::create_dir(&at).is_ok()
+                        && std::fs::write(at.join("notes.txt"), &mine).is_ok()
+                }
+            };
+            // A file at one of esaa's own names is esaa's to replace; anything else is the user's.
+            let ours = matches!(hazard, Hazard::UsersFile) && ESAAS.contains(&place);
+            if made && !ours && matches!(hazard, Hazard::UsersFile | Hazard::UsersFolder) {
+                planted.push(mine);
+            }
+        }
+        let before = snapshot(&victim);
+        let o = bounded(sweep_cmd(&file, &out), Duration::from_secs(120));
+        let code = o.status.code();
+        assert!(
+            matches!(code, Some(0..=2)),
+            "case {case}: {code:?}: {}",
+            stderr(&o)
+        );
+        assert_eq!(snapshot(&victim), before, "case {case}: {}", stderr(&o));
+        let kept: Vec<Vec<u8>> = snapshot(dir.path()).into_iter().map(|(_, b)| b).collect();
+        for mine in &planted {
+            assert!(
+                kept.iter().any(|b| b == mine.as_bytes()),
+                "case {case}: {mine:?} is gone: {}",
+                stderr(&o)
+            );
+        }
+    }
 }
