@@ -50,7 +50,10 @@ fn main() {
             .and_then(|s| s.parse().ok())
             .unwrap_or(60.0),
     );
-    println!("{:>4} {:<6} {:<18} {:>10} {:>8}", "n", "noise", "steps", "30 s in", "ratio");
+    println!(
+        "{:>4} {:<6} {:<18} {:>10} {:>8}",
+        "n", "noise", "steps", "30 s in", "ratio"
+    );
     for &n in &sizes {
         for noise in [true, false] {
             let mut constant = f64::NAN;
@@ -62,7 +65,11 @@ fn main() {
                 if !random {
                     constant = median;
                 }
-                let name = if random { "random 0.5-1.5 s" } else { "constant 1 s" };
+                let name = if random {
+                    "random 0.5-1.5 s"
+                } else {
+                    "constant 1 s"
+                };
                 let capped = if ended { "" } else { " (capped)" };
                 println!(
                     "{n:>4} {:<6} {name:<18} {:>8.3} s {:>7.2}x{capped}",

@@ -310,10 +310,18 @@ pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, TomlEr
             format!("line {line}, column {column}: ")
         });
         let message = inner.message();
-        // serde names a missing field in its message, under the section's path.
-        let missing = message
-            .strip_prefix("missing field `")
-            .and_then(|m| m.strip_suffix('`'));
+        // serde names a missing or unknown field in its message, under the section's path:
+        // named in the path too when it is a bare key (never an echo of arbitrary text).
+        let missing = ["missing field `", "unknown field `"]
+            .iter()
+            .find_map(|p| message.strip_prefix(p))
+            .and_then(|m| m.split('`').next())
+            .filter(|k| {
+                !k.is_empty()
+                    && k.len() <= 64
+                    && k.bytes()
+                        .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+            });
         let field = match (path.as_str(), missing) {
             (".", Some(name)) => format!("{name}: "),
             (_, Some(name)) => format!("{path}.{name}: "),
@@ -448,6 +456,8 @@ mod tests {
         assert!(e.contains("s.toml"), "{e}");
         let e = err("[reference]\namplitude = 1.0\n");
         assert!(e.contains("reference.kind: "), "{e}");
+        let e = err("[reference]\nkind = \"step\"\nlevels = [1.0]\n");
+        assert!(e.contains("reference.levels: "), "{e}");
         let e = err("[plant]\nseed = 99999999999999999999\n");
         assert!(e.contains("plant.seed: line 2"), "{e}");
         let e = err("[controller]\nQ = 5e-324\n");
