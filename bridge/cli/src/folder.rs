@@ -139,7 +139,8 @@ impl Identity {
                 let hash = match hashed.get(path) {
                     Some(h) => h.clone(),
                     None => {
-                        let h = file_sha256(Path::new(path))
+                        let h = open_input(Path::new(path))
+                            .and_then(hash_file)
                             .map_err(|e| refused_at(Path::new(path), field, e))?;
                         hashed.insert(path.clone(), h.clone());
                         h
@@ -167,7 +168,7 @@ impl Identity {
 /// Copies the regular file `from` to `to` (made new), returning the copy's SHA-256: what is
 /// hashed is what is copied.
 pub fn copy_hashed(from: &Path, to: &Path) -> std::io::Result<String> {
-    let mut src = open_regular(from)?;
+    let mut src = open_input(from)?;
     let mut dst = std::fs::OpenOptions::new()
         .write(true)
         .create_new(true)
@@ -302,9 +303,18 @@ fn hex(d: &[u8]) -> String {
     d.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// Hex SHA-256 of a file's bytes, read in blocks.
+/// Hex SHA-256 of a file's bytes under a folder of ours, read in blocks (never through a link).
 pub fn file_sha256(path: &Path) -> std::io::Result<String> {
-    let mut f = open_regular(path)?;
+    hash_file(open_regular(path)?)
+}
+
+/// Opens an input file (an FMU, a library): a link to a regular file is the user's to give
+/// (libpython3.X.so is one), but a FIFO or device is refused, never blocked on.
+fn open_input(path: &Path) -> std::io::Result<std::fs::File> {
+    esaa_cosim::scenario::open_regular(path)
+}
+
+fn hash_file(mut f: std::fs::File) -> std::io::Result<String> {
     let mut h = Sha256::new();
     let mut buf = vec![0u8; 1 << 16];
     loop {

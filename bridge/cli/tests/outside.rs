@@ -461,13 +461,15 @@ fn with_a_note(fmu: &Path) {
 #[test]
 fn a_sweep_redoes_the_runs_of_an_fmu_that_changed() {
     let dir = tempfile::tempdir().unwrap();
-    let fmu = dir.path().join("plant.fmu");
+    // Given through a link, as input files may be (libpython3.X.so is one).
+    let fmu = dir.path().join("real.fmu");
     let o = esaa()
         .args(["fmu", "--actuators", "4", "--out"])
         .arg(&fmu)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
+    symlink(&fmu, dir.path().join("plant.fmu")).unwrap();
     std::fs::write(
         dir.path().join("base.toml"),
         format!("{BASE}[fmu]\npath = \"plant.fmu\"\n"),
