@@ -33,6 +33,12 @@ impl Exit for esaa_cosim::contract::Failure {
     }
 }
 
+impl Exit for esaa_experiment::sweep::SweepError {
+    fn bad_input(&self) -> bool {
+        self.is_bad_input()
+    }
+}
+
 impl Exit for esaa_link::LinkError {
     fn bad_input(&self) -> bool {
         matches!(self, esaa_link::LinkError::Setting { .. })

@@ -2,11 +2,11 @@
 //! command that runs its scenarios one at a time holds open for them.
 
 use crate::args::{seconds, NetworkArgs};
-use crate::folder;
 use esaa_cosim::closed_loop::Outcome;
 use esaa_cosim::contract::Failure;
 use esaa_cosim::run::{self, Report};
 use esaa_cosim::Scenario;
+use esaa_experiment::folder;
 use esaa_link::remote::Timeouts;
 use esaa_master::{Children, CosimOptions, Coupling, Fmus, Master};
 

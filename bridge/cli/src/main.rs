@@ -1,15 +1,8 @@
 //! `esaa`: run scenarios, reproduce the paper, inspect Phase 1.
 
 mod args;
-mod claims;
-mod experiment;
-mod folder;
-mod front;
 mod link;
-mod plot;
 mod replay;
-mod stats;
-mod sweep;
 
 use args::{ControllerArgs, Exit, NetworkArgs, BAD_INPUT, RUN_FAILED};
 use clap::{Parser, Subcommand};
@@ -17,6 +10,7 @@ use esaa_cosim::contract::Failure;
 use esaa_cosim::run::{self, Report};
 use esaa_cosim::scenario::{paper_case, PAPER_CASES};
 use esaa_cosim::Scenario;
+use esaa_experiment::{claims, folder, results, sweep};
 use esaa_master::Coupling;
 use link::{LinkArgs, Runs};
 use std::path::{Path, PathBuf};
@@ -506,7 +500,7 @@ fn run_one(link: &Runs, s: &Scenario, origin: &Path, dir: &Path) -> Result<Repor
     let written = folder::Staging::beside(dir)
         .map_err(|e| format!("{}: {e}", dir.display()))
         .and_then(|staging| {
-            experiment::write_results(staging.path(), s, &report, &outcome, true)?;
+            results::write_results(staging.path(), s, &report, &outcome, true)?;
             let identity =
                 folder::Identity::of(s, &mut Default::default()).map_err(|e| e.to_string())?;
             folder::replace(staging, &identity, dir).map_err(|e| e.to_string())
@@ -570,7 +564,7 @@ fn run_sweep(
     if let Err(e) = plan.settings.validate() {
         return Err(fail(BAD_INPUT, &e));
     }
-    let done = match sweep::execute(plan, out, &link.coupling()) {
+    let done = match sweep::execute(plan, out, &link.coupling(), &link::children) {
         Ok(d) => d,
         Err(e) => return Err(fail(e.code(), &e)),
     };

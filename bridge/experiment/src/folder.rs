@@ -396,7 +396,7 @@ fn left_by_dead(pid: u32, path: &Path) -> bool {
 }
 
 /// Removes from `parent` what a killed esaa left there: staging folders and partial files of
-/// the destinations `mine` names, spelled exactly as [`staging_name`] spells them, made by a
+/// the destinations `mine` names, spelled exactly `.NAME.partial-PID-K`, made by a
 /// process no longer running, holding nothing but esaa's files; says so on stderr. A folder
 /// `-old` (results a run was replacing) goes only once its destination is in place again.
 pub fn clean_stale(parent: &Path, mine: impl Fn(&str) -> bool) {

@@ -3,9 +3,9 @@
 //! folder written atomically so that a rerun resumes; then sweep.csv, summary.json (mean,
 //! standard deviation and 95% confidence interval per group of seeds) and plots.
 
-use crate::experiment;
 use crate::folder::{self, at_path};
 use crate::front;
+use crate::results;
 
 use crate::stats::Stats;
 use esaa_cosim::closed_loop::Outcome;
@@ -13,7 +13,7 @@ use esaa_cosim::contract::Failure;
 use esaa_cosim::run::{Metric, Report};
 use esaa_cosim::scenario::{paper_case, read_bounded, PAPER_CASES};
 use esaa_cosim::Scenario;
-use esaa_master::{CosimOptions, Coupling, Fmus, Master};
+use esaa_master::{Children, CosimOptions, Coupling, Fmus, Master};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Deserialize;
 use std::collections::{BTreeMap, VecDeque};
@@ -392,10 +392,10 @@ pub enum SweepError {
     Fmu(Failure),
 }
 
-impl crate::args::Exit for SweepError {
+impl SweepError {
     /// Whether the input is at fault (exit 2), rather than the machine or a part of the
     /// co-simulation (exit 1).
-    fn bad_input(&self) -> bool {
+    pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
             Self::Refused { .. } | Self::OtherSweep(_) | Self::ForeignRuns { .. }
@@ -637,7 +637,7 @@ fn write_run(job: &Job, out: &Path, report: &Report, outcome: &Outcome) -> Resul
     let dir = run_dir(out, &job.id);
     let staging = folder::Staging::in_clean(&out.join("runs"), &job.id)
         .map_err(|e| format!("{}: {e}", dir.display()))?;
-    experiment::write_results(staging.path(), &job.scenario, report, outcome, false)?;
+    results::write_results(staging.path(), &job.scenario, report, outcome, false)?;
     let text = job.scenario_toml();
     let toml_file = staging.path().join("scenario.toml");
     std::fs::write(&toml_file, &text).map_err(|e| format!("{}: {e}", toml_file.display()))?;
@@ -648,7 +648,14 @@ fn write_run(job: &Job, out: &Path, report: &Report, outcome: &Outcome) -> Resul
 
 /// Runs every unfinished run of `sweep` into `out`, `in_flight` at a time, retrying failures up
 /// to `retries` times; progress and ETA on a terminal. Err: (message, bad input?).
-pub fn execute(sweep: &Sweep, out: &Path, via: &Coupling) -> Result<Done, SweepError> {
+/// `controllers(count, capacity)` says how to start local controller processes (the CLI's
+/// binary, its `controller` subcommand) when `via` names no network.
+pub fn execute(
+    sweep: &Sweep,
+    out: &Path,
+    via: &Coupling,
+    controllers: &dyn Fn(usize, usize) -> Result<Children, Failure>,
+) -> Result<Done, SweepError> {
     let settings = &sweep.settings;
     if let Coupling::InProcess { .. } = via {
         let refused = sweep.jobs.iter().find_map(|j| {
@@ -681,7 +688,7 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Coupling) -> Result<Done, SweepE
         Coupling::InProcess { .. } => (settings.in_flight, 1),
         Coupling::Cosim { .. } => groups(settings.in_flight),
     };
-    let cosim = open_cosim(via, settings, workers, group)?;
+    let cosim = open_cosim(via, settings, (workers, group), controllers)?;
     // One FMU per array size, packaged before any run needs it; the scenarios' own FMUs
     // copied and checked against their hashes.
     let fmus = Fmus::new(work);
@@ -735,8 +742,8 @@ pub fn execute(sweep: &Sweep, out: &Path, via: &Coupling) -> Result<Done, SweepE
 fn open_cosim(
     via: &Coupling,
     settings: &Settings,
-    workers: usize,
-    group: usize,
+    (workers, group): (usize, usize),
+    controllers: &dyn Fn(usize, usize) -> Result<Children, Failure>,
 ) -> Result<Option<(Master, CosimOptions)>, SweepError> {
     Ok(match via {
         Coupling::InProcess { .. } => None,
@@ -761,8 +768,8 @@ fn open_cosim(
             // share it, and no more (up to `transport::ONE_IO_MAX_RUNS`, its zenoh I/O is on
             // one thread; a group of MAX_GROUP fits).
             let capacity = group * workers.div_ceil(settings.controllers.max(1));
-            let children = crate::link::children(settings.controllers, capacity)
-                .map_err(SweepError::Master)?;
+            let children =
+                controllers(settings.controllers, capacity).map_err(SweepError::Master)?;
             let master = Master::open(network, &children).map_err(SweepError::Master)?;
             Some((master, options))
         }
