@@ -302,10 +302,14 @@ fn paper_seeds(seeds: u64, sweep: &SweepArgs, out: &Path, link: &LinkArgs) -> Ex
     let plan = sweep::Sweep::paper(seeds, sweep.over(sweep::Settings::default()));
     match run_sweep(&plan, out, link) {
         // The claims are the command's result: one not written is a failure.
-        Ok(runs) => match claims::report(&plan, out, &runs) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => fail(RUN_FAILED, &e.to_string()),
-        },
+        Ok(runs) => {
+            let (shown, written) = claims::report(&plan, out, &runs);
+            print!("{shown}");
+            match written {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => fail(RUN_FAILED, &e.to_string()),
+            }
+        }
         Err(code) => code,
     }
 }

@@ -53,23 +53,30 @@ fn series(plan: &Sweep, runs: &[Option<Metrics>], case: &str, metric: Metric) ->
         .collect()
 }
 
-/// Prints the per-case table and the claims, and writes claims.json into `out`, from the runs'
-/// metrics as [`crate::sweep::report`] read them. Err (naming the file) when claims.json cannot
-/// be written: the claims are the command's result.
-pub fn report(plan: &Sweep, out: &Path, runs: &[Option<Metrics>]) -> std::io::Result<()> {
+/// The per-case table and the claims as text (for the caller to show), and the writing of
+/// claims.json into `out`, from the runs' metrics as [`crate::sweep::report`] read them. The
+/// write's Err names the file: the claims are the command's result.
+pub fn report(plan: &Sweep, out: &Path, runs: &[Option<Metrics>]) -> (String, std::io::Result<()>) {
+    use std::fmt::Write;
     let cases: Vec<&str> = esaa_cosim::scenario::PAPER_CASES
         .iter()
         .map(|c| c.0)
         .collect();
     let seeds = plan.jobs.len() / cases.len();
-    println!("{seeds} seeds per case; mean ± 95% confidence half-width");
-    println!(
+    let mut shown = String::new();
+    let _ = writeln!(
+        shown,
+        "{seeds} seeds per case; mean ± 95% confidence half-width"
+    );
+    let _ = writeln!(
+        shown,
         "{:<12} {:>22} {:>22} {:>18} {:>18}",
         "case", "MSE est cm2", "MSE true cm2", "peak T", "u rms"
     );
     for case in &cases {
         let show = |m: Metric, d: usize| Stats::of(&series(plan, runs, case, m)).show(d);
-        println!(
+        let _ = writeln!(
+            shown,
             "{:<12} {:>22} {:>22} {:>18} {:>18}",
             case,
             show(Metric::MseEst, 6),
@@ -78,8 +85,12 @@ pub fn report(plan: &Sweep, out: &Path, runs: &[Option<Metrics>]) -> std::io::Re
             show(Metric::URms, 4)
         );
     }
-    println!();
-    println!("{:<72} {:>9} {:>11}", "claim", "holds in", "p (paired)");
+    let _ = writeln!(shown);
+    let _ = writeln!(
+        shown,
+        "{:<72} {:>9} {:>11}",
+        "claim", "holds in", "p (paired)"
+    );
     let mut claims = Vec::new();
     for (claim, a, metric, b) in CLAIMS {
         let test = paired_greater(
@@ -87,12 +98,14 @@ pub fn report(plan: &Sweep, out: &Path, runs: &[Option<Metrics>]) -> std::io::Re
             &series(plan, runs, b, metric),
         );
         let p = test.p_value.map_or("n/a".into(), |p| format!("{p:.2e}"));
-        println!(
+        let _ = writeln!(
+            shown,
             "{:<72} {:>5}/{:<3} {:>11}",
             claim, test.holds, test.pairs, p
         );
         claims.push(Claim { claim, test });
     }
     let text = serde_json::to_string_pretty(&claims).expect("json") + "\n";
-    crate::folder::write_atomic(&out.join("claims.json"), text.as_bytes())
+    let written = crate::folder::write_atomic(&out.join("claims.json"), text.as_bytes());
+    (shown, written)
 }
