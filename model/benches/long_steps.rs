@@ -9,6 +9,8 @@
 //!
 //! `cargo bench -p esaa-model --bench long_steps` (ESAA_BENCH_N=10,50 to choose sizes).
 use esaa_model::{Params, Plant};
+
+mod shared;
 use rand::{Rng, SeedableRng};
 use std::time::{Duration, Instant};
 
@@ -39,17 +41,8 @@ fn run(n: usize, noise: bool, random: bool, cap: Duration) -> (f64, bool) {
 }
 
 fn main() {
-    let sizes: Vec<usize> = std::env::var("ESAA_BENCH_N")
-        .unwrap_or_else(|_| "10,50".into())
-        .split(',')
-        .filter_map(|s| s.trim().parse().ok())
-        .collect();
-    let cap = Duration::from_secs_f64(
-        std::env::var("ESAA_BENCH_CAP_S")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(60.0),
-    );
+    let sizes = shared::sizes("10,50");
+    let cap = shared::cap(60.0);
     println!(
         "{:>4} {:<6} {:<18} {:>10} {:>8}",
         "n", "noise", "steps", "30 s in", "ratio"

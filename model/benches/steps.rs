@@ -12,6 +12,8 @@
 //!
 //! `cargo bench -p esaa-model --bench steps` (ESAA_BENCH_N=10,100,200 to choose sizes).
 use esaa_model::{Params, Plant};
+
+mod shared;
 use std::time::{Duration, Instant};
 
 /// (name, noise on, h(k)).
@@ -53,17 +55,8 @@ fn run(
 }
 
 fn main() {
-    let sizes: Vec<usize> = std::env::var("ESAA_BENCH_N")
-        .unwrap_or_else(|_| "10,100,200".into())
-        .split(',')
-        .filter_map(|s| s.trim().parse().ok())
-        .collect();
-    let cap = Duration::from_secs_f64(
-        std::env::var("ESAA_BENCH_CAP_S")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(120.0),
-    );
+    let sizes = shared::sizes("10,100,200");
+    let cap = shared::cap(120.0);
     let at = |k: usize| k as f64 * 1e-3;
     let jitter = move |k: usize| at(k + 1) - at(k);
     let sequences: [Sequence; 5] = [

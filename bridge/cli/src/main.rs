@@ -159,7 +159,7 @@ struct SweepArgs {
 
 impl SweepArgs {
     /// The options given, checked under their own names before they override a file's.
-    fn check(&self) -> Result<(), String> {
+    fn check(&self) -> Result<(), sweep::BadSetting> {
         let d = sweep::Settings::default();
         sweep::Settings {
             in_flight: self.in_flight.unwrap_or(d.in_flight),

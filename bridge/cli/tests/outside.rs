@@ -6,36 +6,23 @@
 use std::os::unix::fs::symlink;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 mod common;
-use common::esaa;
+use common::{counts, esaa, poll, stderr, Logged};
 
-/// The command's output, or a failure (the child killed) if it has not ended within `limit`:
-/// a FIFO blocked on must fail the test, not hang it.
+/// The command's exit status and stderr (stdout is not read), or a failure naming the command
+/// if it has not ended within `limit`: a FIFO blocked on must fail the test, not hang it. The
+/// child is killed and reaped whatever happens.
 fn bounded(mut c: Command, limit: Duration) -> Output {
-    let mut child = c
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > limit {
-            child.kill().unwrap();
-            let o = child.wait_with_output().unwrap();
-            panic!(
-                "still running after {limit:?}: {}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
+    let what = format!("{c:?} to end within {limit:?}");
+    let mut child = Logged::spawn(c.stdout(Stdio::null()));
+    let status = poll(what, limit, || child.child().try_wait().unwrap());
+    Output {
+        status,
+        stdout: Vec::new(),
+        stderr: child.log().into_bytes(),
     }
-    child.wait_with_output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn mkfifo(path: &Path) {
@@ -75,20 +62,6 @@ fn sweep_cmd(file: &Path, out: &Path) -> Command {
 
 fn sweep(file: &Path, out: &Path) -> Output {
     bounded(sweep_cmd(file, out), Duration::from_secs(300))
-}
-
-/// (finished before, ran now) from the sweep's closing line.
-fn counts(o: &Output) -> (usize, usize) {
-    let e = stderr(o);
-    let line = e
-        .lines()
-        .find(|l| l.starts_with("sweep: "))
-        .unwrap_or_else(|| panic!("no closing line: {e}"));
-    let number = |after: &str| -> usize {
-        let head = &line[..line.find(after).unwrap_or_else(|| panic!("{line}"))];
-        head.rsplit(' ').nth(1).unwrap().parse().unwrap()
-    };
-    (number("finished before"), number("ran now"))
 }
 
 /// Every file under `dir` with its bytes (links as their targets), to show nothing changed.

@@ -6,6 +6,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
+mod common;
+use common::{counts, stderr};
+
 fn esaa() -> Command {
     Command::new(env!("CARGO_BIN_EXE_esaa"))
 }
@@ -35,24 +38,6 @@ fn sweep(file: &Path, out: &Path) -> Output {
         .arg("--in-process")
         .output()
         .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// (finished before, ran now) from the sweep's closing line.
-fn counts(o: &Output) -> (usize, usize) {
-    let e = stderr(o);
-    let line = e
-        .lines()
-        .find(|l| l.starts_with("sweep: "))
-        .unwrap_or_else(|| panic!("no closing line: {e}"));
-    let number = |after: &str| -> usize {
-        let head = &line[..line.find(after).unwrap_or_else(|| panic!("{line}"))];
-        head.rsplit(' ').nth(1).unwrap().parse().unwrap()
-    };
-    (number("finished before"), number("ran now"))
 }
 
 #[test]

@@ -140,7 +140,7 @@ impl Identity {
                     Some(h) => h.clone(),
                     None => {
                         let h = open_input(Path::new(path))
-                            .and_then(hash_file)
+                            .and_then(|f| hash_file(f, &mut std::io::sink()))
                             .map_err(|e| refused_at(Path::new(path), field, e))?;
                         hashed.insert(path.clone(), h.clone());
                         h
@@ -168,21 +168,12 @@ impl Identity {
 /// Copies the regular file `from` to `to` (made new), returning the copy's SHA-256: what is
 /// hashed is what is copied.
 pub fn copy_hashed(from: &Path, to: &Path) -> std::io::Result<String> {
-    let mut src = open_input(from)?;
+    let src = open_input(from)?;
     let mut dst = std::fs::OpenOptions::new()
         .write(true)
         .create_new(true)
         .open(to)?;
-    let mut h = Sha256::new();
-    let mut buf = vec![0u8; 1 << 16];
-    loop {
-        let n = src.read(&mut buf)?;
-        if n == 0 {
-            return Ok(hex(&h.finalize()));
-        }
-        h.update(&buf[..n]);
-        std::io::Write::write_all(&mut dst, &buf[..n])?;
-    }
+    hash_file(src, &mut dst)
 }
 
 /// A path esaa will not read or write: a symlink, FIFO, device or folder where a regular file
@@ -305,7 +296,7 @@ fn hex(d: &[u8]) -> String {
 
 /// Hex SHA-256 of a file's bytes under a folder of ours, read in blocks (never through a link).
 pub fn file_sha256(path: &Path) -> std::io::Result<String> {
-    hash_file(open_regular(path)?)
+    hash_file(open_regular(path)?, &mut std::io::sink())
 }
 
 /// Opens an input file (an FMU, a library): a link to a regular file is the user's to give
@@ -314,7 +305,8 @@ fn open_input(path: &Path) -> std::io::Result<std::fs::File> {
     esaa_cosim::scenario::open_regular(path)
 }
 
-fn hash_file(mut f: std::fs::File) -> std::io::Result<String> {
+/// Hex SHA-256 of `f`'s bytes, read in blocks, each also written to `copy`.
+fn hash_file(mut f: std::fs::File, copy: &mut impl std::io::Write) -> std::io::Result<String> {
     let mut h = Sha256::new();
     let mut buf = vec![0u8; 1 << 16];
     loop {
@@ -323,6 +315,7 @@ fn hash_file(mut f: std::fs::File) -> std::io::Result<String> {
             return Ok(hex(&h.finalize()));
         }
         h.update(&buf[..n]);
+        copy.write_all(&buf[..n])?;
     }
 }
 

@@ -86,30 +86,43 @@ impl Default for Settings {
     }
 }
 
+/// A `[run]` setting out of its range, named as its origin names it.
+#[derive(Debug, PartialEq, thiserror::Error)]
+#[error("{name}: {value}, {range}")]
+pub struct BadSetting {
+    /// `run.in_flight` in a sweep file, `--in-flight` on the command line.
+    pub name: String,
+    pub value: u64,
+    /// "must be 1..=64", "at most 10".
+    pub range: String,
+}
+
 impl Settings {
     /// The settings checked, an error naming the field of the sweep file's `[run]`.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), BadSetting> {
         self.validate_as(|name| format!("run.{name}"))
     }
 
     /// The settings checked, an error naming each as `named` names it (`run.in_flight` in a
     /// sweep file, `--in-flight` on the command line).
-    pub fn validate_as(&self, named: impl Fn(&str) -> String) -> Result<(), String> {
+    pub fn validate_as(&self, named: impl Fn(&str) -> String) -> Result<(), BadSetting> {
+        let bad = |name: &str, value: u64, range: String| BadSetting {
+            name: named(name),
+            value,
+            range,
+        };
         let within = |name: &str, v: usize, max: usize| {
             if (1..=max).contains(&v) {
                 Ok(())
             } else {
-                Err(format!("{}: {v}, must be 1..={max}", named(name)))
+                Err(bad(name, v as u64, format!("must be 1..={max}")))
             }
         };
         within("in_flight", self.in_flight, MAX_IN_FLIGHT)?;
         within("controllers", self.controllers, MAX_CONTROLLERS)?;
         if self.retries > MAX_RETRIES {
-            return Err(format!(
-                "{}: {}, at most {MAX_RETRIES}",
-                named("retries"),
-                self.retries
-            ));
+            let range = format!("at most {MAX_RETRIES}");
+            return Err(bad("retries", u64::from(self.retries), range));
         }
         Ok(())
     }
@@ -890,8 +903,8 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
         .chain(["status"])
         .chain(Metric::ALL.map(Metric::key));
     csv.write_record(header)?;
-    // Each group's runs with their seeds (the seed axis's value, "" without one).
-    let mut groups: BTreeMap<String, (Point, Vec<Metrics>, Vec<String>)> = BTreeMap::new();
+    // Each group's runs, each with its seed (the seed axis's value, "" without one).
+    let mut groups: BTreeMap<String, (Point, Vec<(String, Metrics)>)> = BTreeMap::new();
     let mut plotted: Vec<crate::plot::SweepRun> = Vec::new();
     let all: Vec<Option<Metrics>> = sweep.jobs.iter().map(|j| metrics_of(out, j)).collect();
     for (job, metrics) in sweep.jobs.iter().zip(all.iter().cloned()) {
@@ -915,11 +928,11 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
                 .cloned()
                 .collect();
             let seed = job.point.iter().find(|(a, _)| a == SEED);
+            let seed = seed.map_or(String::new(), |(_, v)| field(v));
             let g = groups
                 .entry(describe(&point))
-                .or_insert_with(|| (point, Vec::new(), Vec::new()));
-            g.1.push(x.clone());
-            g.2.push(seed.map_or(String::new(), |(_, v)| field(v)));
+                .or_insert_with(|| (point, Vec::new()));
+            g.1.push((seed, x.clone()));
             plotted.push((&job.point[..], x));
         }
     }
@@ -928,11 +941,11 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
     folder::write_atomic(&file, &csv)?;
     let summary: Vec<serde_json::Value> = groups
         .values()
-        .map(|(point, runs, _)| {
+        .map(|(point, runs)| {
             let stats: serde_json::Map<String, serde_json::Value> = Metric::ALL
                 .iter()
                 .map(|m| {
-                    let xs: Vec<f64> = runs.iter().map(|r| r[m.key()]).collect();
+                    let xs: Vec<f64> = runs.iter().map(|(_, r)| r[m.key()]).collect();
                     (
                         m.key().to_string(),
                         serde_json::to_value(Stats::of(&xs)).expect("json"),
@@ -957,15 +970,16 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
         .filter(|axis| {
             let mut values = groups
                 .values()
-                .map(|(p, ..)| p.iter().find(|(a, _)| a == *axis).map(|(_, v)| field(v)));
+                .map(|(p, _)| p.iter().find(|(a, _)| a == *axis).map(|(_, v)| field(v)));
             let first = values.next().flatten();
             values.any(|v| v != first)
         })
         .collect();
     let front: Vec<front::Group> = groups
         .values()
-        .map(|(point, runs, seeds)| {
-            let of = |m: Metric| Stats::of(&runs.iter().map(|r| r[m.key()]).collect::<Vec<_>>());
+        .map(|(point, runs)| {
+            let of =
+                |m: Metric| Stats::of(&runs.iter().map(|(_, r)| r[m.key()]).collect::<Vec<_>>());
             let named: Point = point
                 .iter()
                 .filter(|(a, _)| a != FAMILY && varying.contains(&a))
@@ -979,7 +993,7 @@ pub fn report(sweep: &Sweep, out: &Path) -> std::io::Result<Vec<Option<Metrics>>
                     .map_or("-".into(), |(_, v)| field(v)),
                 peak: of(Metric::PeakTemperature),
                 mse: of(Metric::MseTrue),
-                seeds: (seeds.iter().zip(runs))
+                seeds: (runs.iter())
                     .map(|(seed, r)| {
                         let pair = (r[Metric::PeakTemperature.key()], r[Metric::MseTrue.key()]);
                         (seed.clone(), pair)

@@ -1103,17 +1103,22 @@ mod tests {
         *const c_char,
     );
 
-    #[test]
-    fn a_panic_inside_a_call_becomes_fatal_and_is_logged() {
-        let log: Mutex<Vec<String>> = Mutex::new(Vec::new());
-        let callbacks = fmi2CallbackFunctions {
+    /// Callbacks whose logger appends each message to `log`, which must outlive the instance.
+    fn capturing(log: &Mutex<Vec<String>>) -> fmi2CallbackFunctions {
+        fmi2CallbackFunctions {
             // SAFETY: see `capture`.
             logger: Some(unsafe { std::mem::transmute::<Capture, fmi2CallbackLogger>(capture) }),
             allocateMemory: None,
             freeMemory: None,
             stepFinished: None,
-            componentEnvironment: &log as *const _ as *mut c_void,
-        };
+            componentEnvironment: log as *const _ as *mut c_void,
+        }
+    }
+
+    #[test]
+    fn a_panic_inside_a_call_becomes_fatal_and_is_logged() {
+        let log: Mutex<Vec<String>> = Mutex::new(Vec::new());
+        let callbacks = capturing(&log);
         let (name, g) = (c"p", c"probe");
         // SAFETY: NUL-terminated strings and callbacks owned by this test, alive for the call.
         let c = unsafe {
@@ -1161,14 +1166,7 @@ mod tests {
         // A second fmi2ExitInitializationMode after a failed one succeeded: a master that
         // retried (or ignored the status) ran an uninitialised controller.
         let log: Mutex<Vec<String>> = Mutex::new(Vec::new());
-        let callbacks = fmi2CallbackFunctions {
-            // SAFETY: see `capture`.
-            logger: Some(unsafe { std::mem::transmute::<Capture, fmi2CallbackLogger>(capture) }),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &log as *const _ as *mut c_void,
-        };
+        let callbacks = capturing(&log);
         let (name, g, r) = (c"p", c"probe", c"file:///refuse");
         // SAFETY: NUL-terminated strings and callbacks owned by this test, alive for the calls;
         // the instance is live until fmi2FreeInstance.

@@ -2,7 +2,7 @@
 #![allow(dead_code, unused_imports)]
 
 pub use esaa_testkit::{poll, port, root, wait_for, Logged, Reap, PATIENCE};
-use std::process::Command;
+use std::process::{Command, Output};
 
 pub mod cosim;
 
@@ -26,4 +26,23 @@ pub fn controller(extra: &[&str]) -> (Logged, String) {
     );
     let endpoint = c.endpoint("tcp");
     (c, endpoint)
+}
+
+/// A command's stderr as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// (finished before, ran now) from the sweep's closing line.
+pub fn counts(o: &Output) -> (usize, usize) {
+    let e = stderr(o);
+    let line = e
+        .lines()
+        .find(|l| l.starts_with("sweep: "))
+        .unwrap_or_else(|| panic!("no closing line: {e}"));
+    let number = |after: &str| -> usize {
+        let head = &line[..line.find(after).unwrap_or_else(|| panic!("{line}"))];
+        head.rsplit(' ').nth(1).unwrap().parse().unwrap()
+    };
+    (number("finished before"), number("ran now"))
 }
