@@ -2,13 +2,9 @@
 //! command that runs its scenarios one at a time holds open for them.
 
 use crate::args::{seconds, NetworkArgs};
-use esaa_cosim::closed_loop::Outcome;
 use esaa_cosim::contract::Failure;
-use esaa_cosim::run::{self, Report};
-use esaa_cosim::Scenario;
-use esaa_experiment::folder;
 use esaa_link::remote::Timeouts;
-use esaa_master::{Children, CosimOptions, Coupling, Fmus, Master};
+use esaa_master::{Children, Coupling};
 
 /// How long the master waits (the defaults are [`Timeouts::DEFAULT`]'s). The ids are explicit:
 /// a field named like another option (`--controller`) would share its id, and clap would hand
@@ -90,56 +86,4 @@ pub fn children(count: usize, capacity: usize) -> Result<Children, Failure> {
         count,
         capacity,
     })
-}
-
-/// What a command that runs its scenarios one at a time holds open: for co-simulation one
-/// session and one controller child (unless the user named the network, capacity 1) and the
-/// packaged FMUs; nothing in process.
-pub struct Runs {
-    cosim: Option<(Box<Master>, CosimOptions, Fmus)>,
-    input_delay: usize,
-}
-
-impl Runs {
-    pub fn open(coupling: &Coupling) -> Result<Self, Failure> {
-        let Coupling::Cosim {
-            network,
-            timeouts,
-            controller,
-        } = coupling
-        else {
-            return Ok(Self {
-                cosim: None,
-                input_delay: coupling.input_delay(),
-            });
-        };
-        let options = CosimOptions {
-            timeouts: *timeouts,
-            controller: controller.clone(),
-            progress: true,
-        };
-        let work = tempfile::Builder::new()
-            .prefix(&folder::temp_prefix("run"))
-            .tempdir()
-            .map_err(|e| Failure::Failed(format!("temporary folder: {e}")))?;
-        let master = Master::open(network, &children(1, 1)?)?;
-        Ok(Self {
-            cosim: Some((Box::new(master), options, Fmus::new(work))),
-            input_delay: 0,
-        })
-    }
-
-    pub fn run(&self, s: &Scenario) -> Result<(Report, Outcome), Failure> {
-        match &self.cosim {
-            None => {
-                if let Some(e) = run::in_process_refusal(s) {
-                    return Err(Failure::BadInput(e));
-                }
-                // A scenario that validates but cannot be planned: a failed run, as remotely.
-                run::run_in_process_delayed(s, self.input_delay)
-                    .map_err(|e| Failure::Failed(format!("cannot plan: {e}")))
-            }
-            Some((master, options, fmus)) => master.run(s, &fmus.for_scenario(s)?, options),
-        }
-    }
 }

@@ -6,13 +6,13 @@ mod replay;
 
 use args::{ControllerArgs, Exit, NetworkArgs, BAD_INPUT, RUN_FAILED};
 use clap::{Parser, Subcommand};
-use esaa_cosim::contract::Failure;
 use esaa_cosim::run::{self, Report};
 use esaa_cosim::scenario::{paper_case, PAPER_CASES};
 use esaa_cosim::Scenario;
+use esaa_experiment::results::RunError;
 use esaa_experiment::{claims, folder, results, sweep};
-use esaa_master::Coupling;
-use link::{LinkArgs, Runs};
+use esaa_master::{Coupling, Runs};
+use link::LinkArgs;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -155,6 +155,14 @@ struct SweepArgs {
     /// Local controller processes, without a network given [run.controllers, else 2].
     #[arg(long)]
     controllers: Option<usize>,
+    /// Run only the K-th of N shares of the runs (every N-th from the K-th), e.g. one per job of
+    /// a Slurm array, each into its own --out; --merge brings the shares together.
+    #[arg(long, value_name = "K/N", conflicts_with = "merge")]
+    shard: Option<sweep::Shard>,
+    /// Run nothing: bring the finished runs of these folders (shards' --out) into --out by run
+    /// identity, then write the tables, front and plots (repeatable).
+    #[arg(long, value_name = "DIR")]
+    merge: Vec<PathBuf>,
 }
 
 impl SweepArgs {
@@ -167,6 +175,14 @@ impl SweepArgs {
             controllers: self.controllers.unwrap_or(d.controllers),
         }
         .validate_as(|name| format!("--{}", name.replace('_', "-")))
+    }
+
+    /// The runs this invocation is about: a shard's, or all of them.
+    fn share(&self, plan: sweep::Sweep) -> sweep::Sweep {
+        match self.shard {
+            Some(shard) => plan.shard(shard),
+            None => plan,
+        }
     }
 
     fn over(&self, mut s: sweep::Settings) -> sweep::Settings {
@@ -212,7 +228,7 @@ fn main() -> ExitCode {
             seeds: 1,
             link,
             ..
-        } => match Runs::open(&link.coupling()) {
+        } => match link::children(1, 1).and_then(|c| Runs::open(&link.coupling(), &c)) {
             Ok(link) => paper(&link, &out),
             Err(e) => fail(e.code(), &e),
         },
@@ -281,7 +297,7 @@ fn run_file(file: &Path, out: Option<PathBuf>, link: &LinkArgs, input_delay: usi
         Coupling::InProcess { .. } => Coupling::InProcess { input_delay },
         cosim => cosim,
     };
-    let link = match Runs::open(&coupling) {
+    let link = match link::children(1, 1).and_then(|c| Runs::open(&coupling, &c)) {
         Ok(l) => l,
         Err(e) => return fail(e.code(), &e),
     };
@@ -299,8 +315,13 @@ fn paper_seeds(seeds: u64, sweep: &SweepArgs, out: &Path, link: &LinkArgs) -> Ex
     if let Err(e) = sweep.check() {
         return fail(BAD_INPUT, &e);
     }
-    let plan = sweep::Sweep::paper(seeds, sweep.over(sweep::Settings::default()));
-    match run_sweep(&plan, out, link) {
+    let plan = sweep.share(sweep::Sweep::paper(
+        seeds,
+        sweep.over(sweep::Settings::default()),
+    ));
+    match run_sweep(&plan, out, sweep, link) {
+        // A share of the runs makes no claims: the merged sweep does.
+        Ok(_) if sweep.shard.is_some() => ExitCode::SUCCESS,
         // The claims are the command's result: one not written is a failure.
         Ok(runs) => {
             let (shown, written) = claims::report(&plan, out, &runs);
@@ -324,13 +345,14 @@ fn sweep_file(file: &Path, out: Option<PathBuf>, sweep: &SweepArgs, link: &LinkA
         Err(e) => return fail(BAD_INPUT, &e),
     };
     plan.settings = sweep.over(plan.settings);
+    let plan = sweep.share(plan);
     let out = out.unwrap_or_else(|| {
         let stem = file
             .file_stem()
             .map_or("sweep".into(), |s| s.to_string_lossy());
         Path::new("results").join(stem.as_ref())
     });
-    match run_sweep(&plan, &out, link) {
+    match run_sweep(&plan, &out, sweep, link) {
         Ok(_) => ExitCode::SUCCESS,
         Err(code) => code,
     }
@@ -480,50 +502,16 @@ fn fail(code: u8, e: &dyn std::fmt::Display) -> ExitCode {
 
 /// Runs, writes results (also after a failure: the trace so far is kept), returns the report.
 /// `origin` is the scenario's file, which every message names.
-/// The results go into a staging folder beside `dir`, renamed over it once whole: a rerun
-/// killed mid-write leaves the previous results as they were.
 fn run_one(link: &Runs, s: &Scenario, origin: &Path, dir: &Path) -> Result<Report, ExitCode> {
-    let at = |e: &Failure| format!("{}: {e}", origin.display());
-    let io_fail = |e: std::io::Error| fail(io_code(&e), &e);
-    // Refused before the run, not after it: a folder of the user's, a file, a FIFO or a link
-    // is never written into, and two runs into one folder take turns.
-    folder::check_results_dir(dir).map_err(io_fail)?;
-    let made = std::fs::symlink_metadata(dir).is_err();
-    let _lock = folder::Lock::take(dir).map_err(io_fail)?;
-    folder::check_results_dir(dir).map_err(io_fail)?;
-    let (report, outcome) = match link.run(s) {
-        Ok(r) => r,
-        Err(e) => {
-            if made {
-                // The empty folder the lock made (removed only if still empty).
-                let _ = std::fs::remove_dir(dir);
-            }
-            return Err(fail(e.code(), &at(&e)));
+    match results::run_into(dir, s, |s| link.run(s)) {
+        Ok((report, _)) => {
+            eprintln!("{}: results in {}", s.name, dir.display());
+            Ok(report)
         }
-    };
-    let written = folder::Staging::beside(dir)
-        .map_err(|e| format!("{}: {e}", dir.display()))
-        .and_then(|staging| {
-            results::write_results(staging.path(), s, &report, &outcome, true)?;
-            let identity =
-                folder::Identity::of(s, &mut Default::default()).map_err(|e| e.to_string())?;
-            folder::replace(staging, &identity, dir).map_err(|e| e.to_string())
-        });
-    if let Err(e) = written {
-        return Err(fail(RUN_FAILED, &e));
+        Err(RunError::Folder(e)) => Err(fail(io_code(&e), &e)),
+        Err(RunError::Run(e)) => Err(fail(e.code(), &format!("{}: {e}", origin.display()))),
+        Err(e @ (RunError::Write(_) | RunError::Failed { .. })) => Err(fail(RUN_FAILED, &e)),
     }
-    if let Some(e) = &outcome.error {
-        return Err(fail(
-            RUN_FAILED,
-            &format!(
-                "{}: {e} (trace up to the failure in {})",
-                s.name,
-                dir.display()
-            ),
-        ));
-    }
-    eprintln!("{}: results in {}", s.name, dir.display());
-    Ok(report)
 }
 
 /// The exit code of an I/O error: 2 for a path esaa refuses to write, 1 otherwise.
@@ -557,44 +545,68 @@ fn paper(link: &Runs, out: &Path) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// Runs a sweep's unfinished runs and writes its tables and plots; a run that failed every
-/// attempt makes it fail (exit 1) after the tables are written.
+/// Runs a sweep's unfinished runs (with `--merge`, brings them from the shares' folders) and
+/// writes its tables and plots; a run that failed every attempt, or is missing from every
+/// share, makes it fail (exit 1) after the tables are written.
 /// Returns the runs' metrics (as [`sweep::report`]).
 fn run_sweep(
     plan: &sweep::Sweep,
     out: &Path,
+    args: &SweepArgs,
     link: &LinkArgs,
 ) -> Result<Vec<Option<sweep::Metrics>>, ExitCode> {
     if let Err(e) = plan.settings.validate() {
         return Err(fail(BAD_INPUT, &e));
     }
-    let done = match sweep::execute(plan, out, &link.coupling(), &link::children) {
-        Ok(d) => d,
-        Err(e) => return Err(fail(e.code(), &e)),
+    let unfinished = if args.merge.is_empty() {
+        let done = match sweep::execute(plan, out, &link.coupling(), &link::children) {
+            Ok(d) => d,
+            Err(e) => return Err(fail(e.code(), &e)),
+        };
+        eprintln!(
+            "sweep: {} runs: {} finished before, {} ran now, {} failed; results in {}",
+            plan.jobs.len(),
+            done.skipped,
+            done.ran,
+            done.failed.len(),
+            out.display()
+        );
+        let ids: Vec<String> = done.failed.into_iter().map(|(id, _)| id).collect();
+        (!ids.is_empty()).then(|| {
+            format!(
+                "runs {} failed; rerun the same command to retry them",
+                ids.join(", ")
+            )
+        })
+    } else {
+        let merged = match sweep::merge(plan, out, &args.merge) {
+            Ok(m) => m,
+            Err(e) => return Err(fail(e.code(), &e)),
+        };
+        eprintln!(
+            "sweep: {} runs: {} finished before, {} taken from {} folders, {} missing; results in {}",
+            plan.jobs.len(),
+            merged.kept,
+            merged.taken,
+            args.merge.len(),
+            merged.missing.len(),
+            out.display()
+        );
+        (!merged.missing.is_empty()).then(|| {
+            format!(
+                "runs {} are finished in none of the folders merged",
+                merged.missing.join(", ")
+            )
+        })
     };
     let runs = match sweep::report(plan, out) {
         Ok(runs) => runs,
         Err(e) => return Err(fail(RUN_FAILED, &e)),
     };
-    eprintln!(
-        "sweep: {} runs: {} finished before, {} ran now, {} failed; results in {}",
-        plan.jobs.len(),
-        done.skipped,
-        done.ran,
-        done.failed.len(),
-        out.display()
-    );
-    if !done.failed.is_empty() {
-        let ids: Vec<&str> = done.failed.iter().map(|(id, _)| id.as_str()).collect();
-        return Err(fail(
-            RUN_FAILED,
-            &format!(
-                "runs {} failed; rerun the same command to retry them",
-                ids.join(", ")
-            ),
-        ));
+    match unfinished {
+        Some(why) => Err(fail(RUN_FAILED, &why)),
+        None => Ok(runs),
     }
-    Ok(runs)
 }
 
 fn print_table(reports: &[Report]) {

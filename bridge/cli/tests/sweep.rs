@@ -196,3 +196,109 @@ fn a_failed_run_is_reported_on_stderr_without_a_terminal() {
     assert!(err.contains("failed after 2 attempts"), "{err}");
     assert!(err.contains("controller \"nobody\""), "{err}");
 }
+
+/// sweep.csv and summary.json without the figures that time a run (wall time), which differ
+/// from one execution to the next.
+fn untimed(out: &Path) -> (Vec<String>, serde_json::Value) {
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let timed: Vec<usize> = (0..header.len())
+        .filter(|&i| header[i].ends_with("time_s"))
+        .collect();
+    assert!(!timed.is_empty(), "{header:?}");
+    let rows = csv
+        .lines()
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            let kept: Vec<&str> = (0..cells.len())
+                .filter(|i| !timed.contains(i))
+                .map(|i| cells[i])
+                .collect();
+            kept.join(",")
+        })
+        .collect();
+    let mut summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for g in summary.as_array_mut().unwrap() {
+        let metrics = g["metrics"].as_object_mut().unwrap();
+        metrics.retain(|k, _| !k.ends_with("time_s"));
+    }
+    (rows, summary)
+}
+
+#[test]
+fn three_shards_merged_are_the_unsharded_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("s.toml");
+    std::fs::write(
+        &file,
+        "base = \"paper-case4\"\nseeds = 2\n[axes]\n\"duration\" = [0.3]\n\
+         \"selection.mode\" = [\"full\", \"thermal\"]\n",
+    )
+    .unwrap();
+    let sweep = |out: &Path, extra: &[&std::ffi::OsStr]| {
+        let o = esaa()
+            .arg("sweep")
+            .arg(&file)
+            .arg("--in-process")
+            .arg("--out")
+            .arg(out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        o
+    };
+    let whole = dir.path().join("whole");
+    sweep(&whole, &[]);
+    let shares: Vec<_> = (1..=3)
+        .map(|k| dir.path().join(format!("share{k}")))
+        .collect();
+    for (k, share) in shares.iter().enumerate() {
+        sweep(
+            share,
+            &["--shard".as_ref(), format!("{}/3", k + 1).as_ref()],
+        );
+    }
+    let counted: usize = shares
+        .iter()
+        .map(|s| std::fs::read_dir(s.join("runs")).unwrap().count())
+        .sum();
+    assert_eq!(counted, 4, "every run in exactly one share");
+    let merged = dir.path().join("merged");
+    let mut args: Vec<&std::ffi::OsStr> = Vec::new();
+    for share in &shares {
+        args.extend(["--merge".as_ref(), share.as_os_str()]);
+    }
+    let o = sweep(&merged, &args);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("4 taken from 3 folders"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(untimed(&merged), untimed(&whole));
+    for name in ["front.md"] {
+        let read = |d: &Path| std::fs::read_to_string(d.join(name)).unwrap();
+        assert_eq!(read(&merged), read(&whole), "{name}");
+    }
+    // A merge missing a share says which runs it lacks, and fails after writing the tables.
+    let partial = dir.path().join("partial");
+    let o = esaa()
+        .arg("sweep")
+        .arg(&file)
+        .arg("--out")
+        .arg(&partial)
+        .arg("--merge")
+        .arg(&shares[0])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("finished in none"));
+    assert!(partial.join("sweep.csv").is_file());
+}

@@ -84,6 +84,12 @@ impl<M: Member> Going<M> {
     /// Samples the plant and asks for the command of step k.
     fn ask(&mut self) {
         let (k, t) = (self.k, self.t());
+        if crate::watch::stopped() {
+            return self.end(Some(Failure::Failed(format!(
+                "{} at step {k}",
+                crate::watch::INTERRUPTED
+            ))));
+        }
         let asked = self
             .member
             .plant()
@@ -126,6 +132,7 @@ impl<M: Member> Going<M> {
             Err(e) => self.end(Some(e)),
             Ok(()) => {
                 self.k += 1;
+                crate::watch::stepped();
                 if self.k >= self.at.steps {
                     self.end(None);
                 }

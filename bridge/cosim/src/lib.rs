@@ -12,5 +12,6 @@ pub mod scenario;
 pub mod sched;
 pub mod summary;
 pub mod trace;
+pub mod watch;
 
 pub use scenario::{Scenario, ScenarioError};

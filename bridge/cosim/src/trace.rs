@@ -188,56 +188,66 @@ impl Trace {
             }
         }
         writeln!(w)?;
+        self.for_each_row(|row| csv_row(&mut w, &row))?;
+        w.flush()
+    }
+
+    /// Calls `f` with every row recorded, in order: from memory, or read back from the spool
+    /// (which this rewinds). One reader for every format a trace is written in.
+    pub fn for_each_row(
+        &self,
+        mut f: impl FnMut(Row<'_>) -> std::io::Result<()>,
+    ) -> std::io::Result<()> {
         let n = self.n;
-        match &self.spool {
-            None => {
-                for k in 0..self.t.len() {
-                    let row = k * n..(k + 1) * n;
-                    let head = [
+        let Some(spool) = &self.spool else {
+            for k in 0..self.t.len() {
+                let at = k * n..(k + 1) * n;
+                f(Row {
+                    head: [
                         self.t[k],
                         self.y[k],
                         self.y_ref[k],
                         self.y_true[k],
                         self.y_hat[k],
-                    ];
-                    csv_row(
-                        &mut w,
-                        &head,
-                        &self.u[row.clone()],
-                        &self.g[row.clone()],
-                        &self.temps[row],
-                    )?;
-                }
+                    ],
+                    u: &self.u[at.clone()],
+                    g: &self.g[at.clone()],
+                    temps: &self.temps[at],
+                })?;
             }
-            Some(spool) => {
-                if let Some(e) = &spool.failed {
-                    return Err(std::io::Error::new(e.kind(), format!("trace spool: {e}")));
-                }
-                // The file's cursor is shared: back to the end once read, where rows go next.
-                let mut file = &spool.file;
-                file.rewind()?;
-                let written = BufReader::with_capacity(SPOOL_CHUNK, file.take(spool.written));
-                let mut rows = written.chain(&spool.buf[..]);
-                let mut bytes = vec![0u8; row_bytes(n)];
-                let (mut u, mut g, mut temps) = (vec![0.0; n], vec![false; n], vec![0.0; n]);
-                for _ in 0..self.totals.steps {
-                    rows.read_exact(&mut bytes)?;
-                    let f = |i: usize| {
-                        let at = 8 * i;
-                        f64::from_le_bytes(bytes[at..at + 8].try_into().expect("8 bytes"))
-                    };
-                    let head = [f(0), f(1), f(2), f(3), f(4)];
-                    for i in 0..n {
-                        u[i] = f(5 + i);
-                        temps[i] = f(5 + n + i);
-                        g[i] = bytes[8 * (5 + 2 * n) + i] != 0;
-                    }
-                    csv_row(&mut w, &head, &u, &g, &temps)?;
-                }
-                file.seek(std::io::SeekFrom::End(0))?;
-            }
+            return Ok(());
+        };
+        if let Some(e) = &spool.failed {
+            return Err(std::io::Error::new(e.kind(), format!("trace spool: {e}")));
         }
-        w.flush()
+        // The file's cursor is shared: back to the end once read, where rows go next.
+        let mut file = &spool.file;
+        file.rewind()?;
+        let written = BufReader::with_capacity(SPOOL_CHUNK, file.take(spool.written));
+        let mut rows = written.chain(&spool.buf[..]);
+        let mut bytes = vec![0u8; row_bytes(n)];
+        let (mut u, mut g, mut temps) = (vec![0.0; n], vec![false; n], vec![0.0; n]);
+        for _ in 0..self.totals.steps {
+            rows.read_exact(&mut bytes)?;
+            let x = |i: usize| {
+                let at = 8 * i;
+                f64::from_le_bytes(bytes[at..at + 8].try_into().expect("8 bytes"))
+            };
+            let head = [x(0), x(1), x(2), x(3), x(4)];
+            for i in 0..n {
+                u[i] = x(5 + i);
+                temps[i] = x(5 + n + i);
+                g[i] = bytes[8 * (5 + 2 * n) + i] != 0;
+            }
+            f(Row {
+                head,
+                u: &u,
+                g: &g,
+                temps: &temps,
+            })?;
+        }
+        file.seek(std::io::SeekFrom::End(0))?;
+        Ok(())
     }
 
     /// The run's figures, from every row recorded.
@@ -281,22 +291,25 @@ impl Spool {
     }
 }
 
-fn csv_row(
-    w: &mut impl Write,
-    head: &[f64; 5],
-    u: &[f64],
-    g: &[bool],
-    temps: &[f64],
-) -> std::io::Result<()> {
-    let [t, y, y_ref, y_true, y_hat] = head;
+/// One row of a trace: t, y, y_ref, y_true, y_hat, then each actuator's force, flag and
+/// temperature.
+pub struct Row<'a> {
+    pub head: [f64; 5],
+    pub u: &'a [f64],
+    pub g: &'a [bool],
+    pub temps: &'a [f64],
+}
+
+fn csv_row(w: &mut impl Write, row: &Row<'_>) -> std::io::Result<()> {
+    let [t, y, y_ref, y_true, y_hat] = row.head;
     write!(w, "{t},{y},{y_ref},{y_true},{y_hat}")?;
-    for v in u {
+    for v in row.u {
         write!(w, ",{v}")?;
     }
-    for g in g {
+    for g in row.g {
         write!(w, ",{}", u8::from(*g))?;
     }
-    for v in temps {
+    for v in row.temps {
         write!(w, ",{v}")?;
     }
     writeln!(w)

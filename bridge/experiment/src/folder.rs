@@ -17,11 +17,7 @@ use std::sync::Mutex;
 /// The staging folders this process is writing, for [`on_interrupt`] to remove.
 static STAGING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
-/// The prefix of this process's temporary folders (`esaa-run-<pid>-...`): the interrupt handler
-/// finds them by it, whichever crate made them (the importer's are `esaa-fmu-<pid>-`).
-pub fn temp_prefix(kind: &str) -> String {
-    format!("esaa-{kind}-{}-", std::process::id())
-}
+pub use esaa_master::temp_prefix;
 
 /// On Ctrl-C or SIGTERM, removes what this process was writing (its staging folders and its
 /// temporary folders) and exits 130: an interrupted command leaves no partial results and
@@ -350,6 +346,43 @@ pub fn state(dir: &Path, identity: &Identity) -> State {
         }
     }
     State::Finished
+}
+
+/// Copies the finished run at `from` (a run of `identity`, as [`state`] proves it) to `dest`,
+/// which must not exist, sealed anew: only the files its done.json lists, each a plain name,
+/// opened without following links, and checked against its hash as it is copied. False, and
+/// nothing written, when `from` holds no finished run of `identity`.
+pub fn adopt(from: &Path, identity: &Identity, dest: &Path) -> std::io::Result<bool> {
+    if state(from, identity) != State::Finished {
+        return Ok(false);
+    }
+    let text = read_regular(&from.join(DONE), MAX_DONE)?;
+    let done: Done = serde_json::from_str(&text).map_err(std::io::Error::other)?;
+    let (parent, name) = parent_and_name(dest);
+    let staging = Staging::in_clean(&parent, &name)?;
+    for (file, hash) in &done.files {
+        let plain = Path::new(file)
+            .file_name()
+            .is_some_and(|n| n == file.as_str());
+        if !plain || file == DONE {
+            return Err(Refused::io(
+                &from.join(DONE),
+                format!("lists {file:?}, not a run's file"),
+            ));
+        }
+        let mut to = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(staging.path().join(file))?;
+        if hash_file(open_regular(&from.join(file))?, &mut to)? != *hash {
+            return Err(std::io::Error::other(format!(
+                "{}: changed while it was copied",
+                from.join(file).display()
+            )));
+        }
+    }
+    staging.commit(identity, dest)?;
+    Ok(true)
 }
 
 /// A staging folder beside a destination, removed on drop unless committed.

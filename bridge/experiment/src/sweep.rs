@@ -249,6 +249,85 @@ impl Sweep {
     }
 }
 
+/// A share of a sweep's runs, the `k`-th of `n` (1-based): what `esaa sweep --shard K/N` runs,
+/// one share per job of a batch scheduler's array.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub k: usize,
+    pub n: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        let bad = || format!("{text:?}: K/N expected, 1 <= K <= N <= {MAX_RUNS}");
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let (k, n) = (k.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
+        if k == 0 || k > n || n > MAX_RUNS {
+            return Err(bad());
+        }
+        Ok(Self { k, n })
+    }
+}
+
+impl Sweep {
+    /// Only the runs of `shard`: the i-th run where i % n = k - 1, so that every share holds
+    /// runs of every group and takes about as long. Runs keep their ids and identities: the
+    /// shares' folders merge into the whole sweep by run ([`merge`]).
+    pub fn shard(mut self, shard: Shard) -> Self {
+        let jobs = std::mem::take(&mut self.jobs);
+        self.jobs = (jobs.into_iter().enumerate())
+            .filter(|(i, _)| i % shard.n == shard.k - 1)
+            .map(|(_, j)| j)
+            .collect();
+        self
+    }
+}
+
+/// What [`merge`] brought together.
+pub struct Merged {
+    /// Runs already finished in the merged folder.
+    pub kept: usize,
+    /// Runs copied from the shares' folders.
+    pub taken: usize,
+    /// Runs finished in none of them.
+    pub missing: Vec<String>,
+}
+
+/// Brings the finished runs of `shares` (the `--out` folders of shards of `sweep`, or of any
+/// earlier sweep of the same runs) into `out` by run identity: a run is taken from the first
+/// folder where its done.json proves it finished (its scenario, its input files and every file's
+/// hash), copied and sealed anew ([`folder::adopt`]). A folder that holds a run of another
+/// scenario under the same id contributes nothing for it. Nothing is run.
+pub fn merge(sweep: &Sweep, out: &Path, shares: &[PathBuf]) -> Result<Merged, SweepError> {
+    let (_lock, todo) = prepare(sweep, out)?;
+    let mut merged = Merged {
+        kept: sweep.jobs.len() - todo.len(),
+        taken: 0,
+        missing: Vec::new(),
+    };
+    for i in todo {
+        let job = &sweep.jobs[i];
+        let mut found = false;
+        for share in shares {
+            let from = run_dir(share, &job.id);
+            if folder::adopt(&from, &job.identity, &run_dir(out, &job.id))
+                .map_err(|e| at_path(&from, e))?
+            {
+                found = true;
+                break;
+            }
+        }
+        if found {
+            merged.taken += 1;
+        } else {
+            merged.missing.push(job.id.clone());
+        }
+    }
+    Ok(merged)
+}
+
 impl Sweep {
     /// The paper's five cases, each over noise seeds 1..=`seeds`: the axes `case` and plant.seed.
     pub fn paper(seeds: u64, settings: Settings) -> Self {

@@ -644,3 +644,68 @@ impl Fmus {
         Ok(out)
     }
 }
+
+/// What a command that runs its scenarios one at a time holds open: for co-simulation one
+/// session and one controller child (unless the user named the network, capacity 1) and the
+/// packaged FMUs; nothing in process.
+pub struct Runs {
+    cosim: Option<(Box<Master>, CosimOptions, Fmus)>,
+    input_delay: usize,
+}
+
+impl Runs {
+    /// Opens what `coupling` needs; a co-simulation without a named network starts one
+    /// controller child as `children` says (its count and capacity are set to 1 here).
+    pub fn open(coupling: &Coupling, children: &Children) -> Result<Self, Failure> {
+        let Coupling::Cosim {
+            network,
+            timeouts,
+            controller,
+        } = coupling
+        else {
+            return Ok(Self {
+                cosim: None,
+                input_delay: coupling.input_delay(),
+            });
+        };
+        let options = CosimOptions {
+            timeouts: *timeouts,
+            controller: controller.clone(),
+            progress: true,
+        };
+        let work = tempfile::Builder::new()
+            .prefix(&temp_prefix("run"))
+            .tempdir()
+            .map_err(|e| Failure::Failed(format!("temporary folder: {e}")))?;
+        let one = Children {
+            count: 1,
+            capacity: 1,
+            ..children.clone()
+        };
+        let master = Master::open(network, &one)?;
+        Ok(Self {
+            cosim: Some((Box::new(master), options, Fmus::new(work))),
+            input_delay: 0,
+        })
+    }
+
+    pub fn run(&self, s: &Scenario) -> Result<(Report, Outcome), Failure> {
+        match &self.cosim {
+            None => {
+                if let Some(e) = esaa_cosim::run::in_process_refusal(s) {
+                    return Err(Failure::BadInput(e));
+                }
+                // A scenario that validates but cannot be planned: a failed run, as remotely.
+                esaa_cosim::run::run_in_process_delayed(s, self.input_delay)
+                    .map_err(|e| Failure::Failed(format!("cannot plan: {e}")))
+            }
+            Some((master, options, fmus)) => master.run(s, &fmus.for_scenario(s)?, options),
+        }
+    }
+}
+
+/// The prefix of this process's temporary folders (`esaa-run-<pid>-...`): the interrupt handler
+/// finds them by it, whichever crate made them (the importer's are `esaa-fmu-<pid>-`).
+pub fn temp_prefix(kind: &str) -> String {
+    format!("esaa-{kind}-{}-", std::process::id())
+}
