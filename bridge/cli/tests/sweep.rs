@@ -278,10 +278,8 @@ fn three_shards_merged_are_the_unsharded_sweep() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert_eq!(untimed(&merged), untimed(&whole));
-    for name in ["front.md"] {
-        let read = |d: &Path| std::fs::read_to_string(d.join(name)).unwrap();
-        assert_eq!(read(&merged), read(&whole), "{name}");
-    }
+    let front = |d: &Path| std::fs::read_to_string(d.join("front.md")).unwrap();
+    assert_eq!(front(&merged), front(&whole));
     // A merge missing a share says which runs it lacks, and fails after writing the tables.
     let partial = dir.path().join("partial");
     let o = esaa()
