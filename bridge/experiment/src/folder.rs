@@ -113,7 +113,7 @@ pub enum State {
 /// What a run's results depend on: its scenario (hashed as TOML) and every file it reads
 /// beyond it (the `[fmu]` plant and its preloaded libraries, hashed). A folder of another FMU's
 /// run is not a finished run of this one.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Identity {
     scenario: String,
     inputs: BTreeMap<String, String>,

@@ -164,11 +164,17 @@ impl Sweep {
     /// Reads and checks a sweep file: every run's scenario is built and validated before any
     /// runs, and an error names the file, the run and its values, and the field.
     pub fn load(path: &Path) -> Result<Self, String> {
-        let at = |e: String| format!("{}: {e}", path.display());
         let text = read_bounded(path, esaa_cosim::scenario::limits::MAX_FILE)
-            .map_err(|e| at(e.to_string()))?;
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        Self::parse(&text, path)
+    }
+
+    /// [`Sweep::load`] of a sweep file's text; `path` names it in messages, and a base file is
+    /// looked for beside it.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, String> {
+        let at = |e: String| format!("{}: {e}", path.display());
         let file: SweepFile =
-            esaa_cosim::scenario::from_toml(&text).map_err(|e| at(e.to_string()))?;
+            esaa_cosim::scenario::from_toml(text).map_err(|e| at(e.to_string()))?;
         file.run.validate().map_err(|e| at(e.to_string()))?;
         let base_file = path.parent().unwrap_or(Path::new("")).join(&file.base);
         let base = if base_file.is_file() {
@@ -511,7 +517,7 @@ fn run_dir(out: &Path, id: &str) -> PathBuf {
 
 impl Job {
     /// The scenario as its run folder's scenario.toml holds it.
-    fn scenario_toml(&self) -> String {
+    pub fn scenario_toml(&self) -> String {
         toml::to_string(&self.scenario).expect("a scenario serialises")
     }
 
@@ -542,7 +548,7 @@ fn fingerprint(sweep: &Sweep) -> serde_json::Value {
 /// this same sweep wrote before (resumed); what killed invocations left (staging folders and
 /// partial files, by their exact names) is removed. Everything that could refuse the sweep is
 /// decided before anything is written: a refused sweep leaves the folder as it was.
-fn prepare(sweep: &Sweep, out: &Path) -> Result<(folder::Lock, Vec<usize>), SweepError> {
+pub fn prepare(sweep: &Sweep, out: &Path) -> Result<(folder::Lock, Vec<usize>), SweepError> {
     let lock = folder::Lock::take(out)?;
     let runs = out.join("runs");
     folder::real_dir(&runs)?;
@@ -729,13 +735,61 @@ fn write_run(job: &Job, out: &Path, report: &Report, outcome: &Outcome) -> Resul
     let dir = run_dir(out, &job.id);
     let staging = folder::Staging::in_clean(&out.join("runs"), &job.id)
         .map_err(|e| format!("{}: {e}", dir.display()))?;
-    results::write_results(staging.path(), &job.scenario, report, outcome, false)?;
-    let text = job.scenario_toml();
-    let toml_file = staging.path().join("scenario.toml");
-    std::fs::write(&toml_file, &text).map_err(|e| format!("{}: {e}", toml_file.display()))?;
+    run_files(staging.path(), &job.scenario, report, outcome)?;
     staging
         .commit(&job.identity, &dir)
         .map_err(|e| format!("{}: {e}", dir.display()))
+}
+
+/// A run made elsewhere (a Dask worker) into its folder under `out`, while the caller holds
+/// the lock of [`prepare`]: `files` (name, bytes) as the worker wrote them, from a run whose
+/// identity the worker found to be `identity`, which must be the job's (the same scenario, the
+/// same FMU bytes). Written into a partial folder and renamed: whole or absent. False, and
+/// nothing written, when the run is already finished there (a task that ran twice).
+pub fn commit_files(
+    job: &Job,
+    out: &Path,
+    identity: &folder::Identity,
+    files: &[(String, Vec<u8>)],
+) -> Result<bool, String> {
+    if *identity != job.identity {
+        return Err(format!(
+            "{}: the worker ran other inputs than the sweep's (its scenario or FMU differ)",
+            job.id
+        ));
+    }
+    let dir = run_dir(out, &job.id);
+    if job.state(out) == folder::State::Finished {
+        return Ok(false);
+    }
+    let staging = folder::Staging::in_clean(&out.join("runs"), &job.id)
+        .map_err(|e| format!("{}: {e}", dir.display()))?;
+    for (name, bytes) in files {
+        let plain = Path::new(name).file_name().is_some_and(|n| n == name.as_str());
+        if !plain || name == "done.json" {
+            return Err(format!("{}: {name:?} is not a run's file", job.id));
+        }
+        let file = staging.path().join(name);
+        std::fs::write(&file, bytes).map_err(|e| format!("{}: {e}", file.display()))?;
+    }
+    staging
+        .commit(&job.identity, &dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?;
+    Ok(true)
+}
+
+/// A run's files, as [`write_run`] puts them in its folder (without done.json): for a run made
+/// away from its sweep's folder.
+pub fn run_files(
+    dir: &Path,
+    s: &Scenario,
+    report: &Report,
+    outcome: &Outcome,
+) -> Result<(), String> {
+    results::write_results(dir, s, report, outcome, false)?;
+    let text = toml::to_string(s).expect("a scenario serialises");
+    let toml_file = dir.join("scenario.toml");
+    std::fs::write(&toml_file, &text).map_err(|e| format!("{}: {e}", toml_file.display()))
 }
 
 /// Runs every unfinished run of `sweep` into `out`, `in_flight` at a time, retrying failures up
@@ -896,6 +950,10 @@ struct Tally {
 impl Tally {
     /// The next `group` runs of the queue, or None when it is empty.
     fn next_batch(&self, group: usize) -> Option<Vec<(usize, u32)>> {
+        // Asked to stop (a notebook's Ctrl-C): the runs not begun stay to do.
+        if esaa_cosim::watch::stopped() {
+            return None;
+        }
         let mut queue = self.queue.lock().expect("not poisoned");
         let batch: Vec<(usize, u32)> = (0..group).map_while(|_| queue.pop_front()).collect();
         (!batch.is_empty()).then_some(batch)

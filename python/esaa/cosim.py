@@ -1,8 +1,9 @@
 """A co-simulation master in Python, written from docs/protocol.md: fmpy steps the plant FMU,
 eclipse-zenoh carries measurement(k) -> command(k) to the Rust controller peer. It writes the
-same trace.csv columns as `esaa run`.
+same trace.csv columns as `esaa run`. Needs the `cosim` extra (fmpy, eclipse-zenoh,
+cryptography); `esaa.cosim(...)` is its face in the package.
 
-Usage: python esaa_master.py SCENARIO.toml FMU --connect tcp/127.0.0.1:7447 [--out DIR]
+Usage: python -m esaa.cosim SCENARIO.toml FMU --connect tcp/127.0.0.1:7447 [--out DIR]
 """
 
 import argparse
@@ -14,7 +15,11 @@ import secrets
 import struct
 import sys
 import time
-import tomllib
+
+try:
+    import tomllib
+except ImportError:  # Python < 3.11
+    import tomli as tomllib
 
 import fmpy
 import zenoh
@@ -64,10 +69,20 @@ class ControllerGone(Exception):
     pass
 
 
-def open_session(connect, listen=()):
+def open_session(connect, listen=(), tls=None):
+    """A zenoh peer session on explicit endpoints; `tls` (ca, cert, key) PEM paths make tls/
+    endpoints mutual TLS (docs/protocol.md, "Securing a deployment")."""
     config = zenoh.Config()
     config.insert_json5("mode", '"peer"')
     config.insert_json5("scouting/multicast/enabled", "false")
+    if tls is not None:
+        ca, cert, key = (os.fspath(p) for p in tls)
+        for name, value in [("root_ca_certificate", ca), ("connect_certificate", cert),
+                            ("connect_private_key", key), ("listen_certificate", cert),
+                            ("listen_private_key", key)]:
+            config.insert_json5(f"transport/link/tls/{name}", json.dumps(value))
+        config.insert_json5("transport/link/tls/enable_mtls", "true")
+        config.insert_json5("transport/link/tls/verify_name_on_connect", "true")
     if connect:
         config.insert_json5("connect/endpoints", json.dumps(list(connect)))
     if listen:
@@ -255,14 +270,25 @@ class Link:
         self.send(type="stop")
 
 
-def run(scenario_path, fmu_path, connect, out_dir, namespace="default", command_timeout=1.0):
+def run(scenario_path, fmu_path, connect, out_dir, namespace="default", command_timeout=1.0,
+        tls=None, progress=None):
+    """Runs a scenario file's co-simulation of the plant FMU `fmu_path` against a controller
+    service reached at `connect`; writes out_dir/trace.csv (the trace so far on a failure, which
+    is then raised) and returns the rows. `progress(k)` is called after each step."""
     with open(scenario_path, "rb") as f:
         scenario = tomllib.load(f)
+    return run_scenario(scenario, os.path.splitext(os.path.basename(scenario_path))[0], fmu_path,
+                        connect, out_dir, namespace, command_timeout, tls, progress)
+
+
+def run_scenario(scenario, name, fmu_path, connect, out_dir, namespace="default",
+                 command_timeout=1.0, tls=None, progress=None):
+    """`run` of a scenario given as the dict its TOML file holds (`name` if it has none)."""
     plant = scenario.setdefault("plant", {})
     n = plant.get("actuators", 10)
     dt = scenario.get("dt", 1e-3)
     steps = max(1, round(scenario.get("duration", 30.0) / dt))
-    scenario.setdefault("name", os.path.splitext(os.path.basename(scenario_path))[0])
+    scenario.setdefault("name", name)
     scenario.pop("fmu", None)  # the master's own paths stay here
 
     md = fmpy.read_model_description(fmu_path)
@@ -286,7 +312,7 @@ def run(scenario_path, fmu_path, connect, out_dir, namespace="default", command_
     u_refs = [vr[f"u[{i}]"].valueReference for i in range(1, n + 1)]
     out_refs = [vr["y"].valueReference, vr["y_true"].valueReference] + [vr[f"T[{i}]"].valueReference for i in range(1, n + 1)]
 
-    session = open_session(connect)
+    session = open_session(connect, tls=tls)
     link = Link(session, namespace, secrets.token_hex(16))
     rows, error = [], None
     try:
@@ -301,6 +327,8 @@ def run(scenario_path, fmu_path, connect, out_dir, namespace="default", command_
             rows.append([t, y, c["y_ref"], y_true, c["y_hat"], *c["u"], *[int(g) for g in c["active"]], *temps])
             slave.setReal(u_refs, c["u"])
             slave.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
+            if progress is not None:
+                progress(k + 1)
         link.stop()
     except Exception as e:  # the trace so far is written below either way
         error = e
@@ -330,9 +358,9 @@ def main():
     try:
         rows = run(a.scenario, a.fmu, a.connect, a.out, a.namespace)
     except Exception as e:
-        print(f"esaa_master: error: {e} (trace so far in {a.out})", file=sys.stderr)
+        print(f"esaa.cosim: error: {e} (trace so far in {a.out})", file=sys.stderr)
         return 1
-    print(f"esaa_master: {len(rows)} steps, trace in {a.out}", file=sys.stderr)
+    print(f"esaa.cosim: {len(rows)} steps, trace in {a.out}", file=sys.stderr)
     return 0
 
 
