@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every check CI runs: formatting, clippy with warnings as errors, the libraries' docs
 # without a warning, the Rust tests (release profile, the build `esaa paper` uses) and the Python
-# tests against the packaged FMU (fmpy, libcosim, the C header check). Installs what the tests need: cargo fetches the crates, and
+# tests against the packaged FMU (fmpy, libcosim, the C header check) and of the Python package. Installs what the tests need: cargo fetches the crates, and
 # scripts/python-env.sh makes the pinned venv in target/py.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,4 +13,10 @@ RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --lib
 cargo build --release
 cargo test --release --workspace
 python=$(scripts/python-env.sh)
+# The Python package: one wheel from the release build above (ESAA_PREBUILT: the binaries and
+# libraries as just built, maturin adds the extension), installed into the venv the tests use.
+rm -rf target/wheels
+PATH="$(dirname "$python"):$PATH" ESAA_PREBUILT=1 \
+  "$python" -m pip wheel -q --no-build-isolation --no-deps -w target/wheels ./python
+"$python" -m pip install -q --force-reinstall --no-deps target/wheels/esaa-*.whl
 (cd tests/python && "$python" -m pytest -q)

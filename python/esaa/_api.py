@@ -50,8 +50,10 @@ class Scenario:
             native = source._native
         elif isinstance(source, dict):
             native = _native.Scenario.from_dict(source)
-        elif isinstance(source, os.PathLike) or isinstance(source, str):
-            text = os.fspath(source)
+        elif isinstance(source, os.PathLike):
+            native = _native.Scenario.load(os.fspath(source))
+        elif isinstance(source, str):
+            text = source
             if text in _native.Scenario.paper_cases():
                 native = _native.Scenario.paper(text)
             elif "\n" in text or "=" in text:

@@ -265,7 +265,11 @@ impl Coupling {
         }
         let mut timeouts = Timeouts::DEFAULT;
         for (name, value, slot) in [
-            ("controller_timeout", controller_timeout, &mut timeouts.controller),
+            (
+                "controller_timeout",
+                controller_timeout,
+                &mut timeouts.controller,
+            ),
             ("command_timeout", command_timeout, &mut timeouts.command),
         ] {
             if let Some(v) = value {
@@ -450,14 +454,22 @@ impl Controller {
         &mut self,
         py: Python<'py>,
         y: f64,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<bool>>, f64, f64)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        f64,
+        f64,
+    )> {
         if self.step >= self.steps {
             return Err(bad(format!(
                 "y: step {} is past the scenario's {} steps",
                 self.step, self.steps
             )));
         }
-        let a = self.inner.tick(self.step, y).map_err(bad)?;
+        let a = self.inner.tick(self.step, y).map_err(|e| match e {
+            esaa_controller::TickError::Reweight { .. } => failed(e),
+            e => bad(format!("y: {e}")),
+        })?;
         let answer = (
             PyArray1::from_slice(py, a.u),
             PyArray1::from_slice(py, a.active),
@@ -477,7 +489,9 @@ impl Controller {
     fn restore(&mut self, state: &str) -> PyResult<()> {
         let s: esaa_controller::TickState =
             serde_json::from_str(state).map_err(|e| bad(format!("state: {e}")))?;
-        self.inner.restore(&s).map_err(|e| bad(format!("state: {e}")))?;
+        self.inner
+            .restore(&s)
+            .map_err(|e| bad(format!("state: {e}")))?;
         self.step = s.step;
         Ok(())
     }
@@ -517,7 +531,12 @@ fn care<'py>(
     b: PyReadonlyArray2<'py, f64>,
     q: PyReadonlyArray2<'py, f64>,
     r: PyReadonlyArray2<'py, f64>,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, f64, usize)> {
+) -> PyResult<(
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    f64,
+    usize,
+)> {
     let (a, b, q, r) = (
         matrix(&a, "A")?,
         matrix(&b, "B")?,
@@ -558,7 +577,11 @@ fn zero_based(set: &[usize], n: usize) -> PyResult<Vec<usize>> {
 /// The discounted tracker of a scenario's design for the 1-based actuator `set`: a dict of
 /// the gain K (u = -K Z), P, the cost J*(G), its tracking part and the residual.
 #[pyfunction]
-fn tracker<'py>(py: Python<'py>, scenario: &Scenario, set: Vec<usize>) -> PyResult<Bound<'py, PyDict>> {
+fn tracker<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    set: Vec<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
     let s = &scenario.inner;
     let set = zero_based(&set, s.plant.actuators)?;
     let (plant, reference, design) = (s.plant.clone(), s.reference.clone(), s.controller.clone());
@@ -580,14 +603,17 @@ fn tracker<'py>(py: Python<'py>, scenario: &Scenario, set: Vec<usize>) -> PyResu
 /// The Kalman gains of a scenario's estimator at its dt, one row a step until they converge:
 /// (gains, converged).
 #[pyfunction]
-fn kalman<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<(Bound<'py, PyArray2<f64>>, bool)> {
+fn kalman<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, bool)> {
     let s = scenario.inner.clone();
     let gains = py.detach(move || {
         let lti = esaa_model::Lti::new(&s.plant);
         let disc = esaa_model::discretize(&lti, s.controller.v, s.dt);
         let output = lti.states() / 2 - 1;
-        let deadline = std::time::Instant::now()
-            + std::time::Duration::from_secs_f64(runs::PLAN_BUDGET_S);
+        let deadline =
+            std::time::Instant::now() + std::time::Duration::from_secs_f64(runs::PLAN_BUDGET_S);
         esaa_controller::estimator::kalman_gains(
             &disc,
             output,
@@ -601,7 +627,10 @@ fn kalman<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<(Bound<'py, PyA
     let ns = gains.gains.first().map_or(0, |g| g.len());
     let flat: Vec<f64> = gains.gains.iter().flat_map(|g| g.iter().copied()).collect();
     let rows = gains.gains.len();
-    Ok((PyArray1::from_vec(py, flat).reshape([rows, ns])?, gains.converged))
+    Ok((
+        PyArray1::from_vec(py, flat).reshape([rows, ns])?,
+        gains.converged,
+    ))
 }
 
 /// Phase 1 of the plan a run makes, as JSON (`esaa phase1 --json`).
@@ -632,12 +661,16 @@ fn fmu_controller(
     set: BTreeMap<String, String>,
     identifier: Option<String>,
 ) -> PyResult<String> {
-    let package = esaa_fmu_package::controller(&scenario.inner, set, identifier.as_deref())
-        .map_err(bad)?;
+    let package =
+        esaa_fmu_package::controller(&scenario.inner, set, identifier.as_deref()).map_err(bad)?;
     write_package(&package, &out, &binary)
 }
 
-fn write_package(package: &esaa_fmu_package::Package, out: &Path, binary: &Path) -> PyResult<String> {
+fn write_package(
+    package: &esaa_fmu_package::Package,
+    out: &Path,
+    binary: &Path,
+) -> PyResult<String> {
     use esaa_fmu_package::PackageError;
     folder::check_output(out).map_err(bad)?;
     let lib = package.library(Some(binary)).map_err(bad)?;
@@ -803,8 +836,12 @@ impl Sweep {
         identity: &str,
         files: Vec<(String, Vec<u8>)>,
     ) -> PyResult<bool> {
-        let job = (self.inner.jobs.get(index))
-            .ok_or_else(|| bad(format!("index: {index}, the sweep has {}", self.inner.jobs.len())))?;
+        let job = (self.inner.jobs.get(index)).ok_or_else(|| {
+            bad(format!(
+                "index: {index}, the sweep has {}",
+                self.inner.jobs.len()
+            ))
+        })?;
         let identity: folder::Identity =
             serde_json::from_str(identity).map_err(|e| bad(format!("identity: {e}")))?;
         sweep::commit_files(job, &out, &identity, &files).map_err(failed)
@@ -858,7 +895,11 @@ fn run_job(
         let mut files = Vec::new();
         for entry in std::fs::read_dir(dir.path()).map_err(failed)? {
             let path = entry.map_err(failed)?.path();
-            let name = path.file_name().expect("a file").to_string_lossy().into_owned();
+            let name = path
+                .file_name()
+                .expect("a file")
+                .to_string_lossy()
+                .into_owned();
             files.push((name, std::fs::read(&path).map_err(failed)?));
         }
         files.sort();
@@ -889,6 +930,13 @@ fn resume() {
     esaa_cosim::watch::resume();
 }
 
+/// Panics: for the test that a panic in Rust reaches Python as an exception (the build unwinds),
+/// never an abort of the interpreter.
+#[pyfunction]
+fn _panic() {
+    panic!("a panic asked for by esaa._native._panic");
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BadInput", m.py().get_type::<BadInput>())?;
@@ -912,6 +960,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(steps, m)?,
         wrap_pyfunction!(interrupt, m)?,
         wrap_pyfunction!(resume, m)?,
+        wrap_pyfunction!(_panic, m)?,
     ] {
         m.add_function(f)?;
     }

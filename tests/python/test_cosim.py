@@ -1,18 +1,14 @@
-"""The Python master (fmpy + eclipse-zenoh) against the Rust controller peer: the same trace as
-the in-process loop."""
+"""The Python master (esaa.cosim: fmpy + eclipse-zenoh) against the Rust controller peer: the
+same trace as the in-process loop."""
 
 import subprocess
-import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+import esaa as pkg  # the package (`esaa` is the fixture of the binary)
+from esaa import cosim as esaa_master
 from conftest import ROOT, start_controller
-
-sys.path.insert(0, str(Path(__file__).parent))
-import esaa_master  # noqa: E402
 
 
 @pytest.fixture
@@ -42,6 +38,13 @@ def test_python_master_trace_equals_the_in_process_run(esaa, fmu, controller, tm
     py, rs = read(tmp_path / "py" / "trace.csv"), read(tmp_path / "rs" / "trace.csv")
     assert py.shape == rs.shape == (2000, 5 + 3 * 10)
     assert np.max(np.abs(py - rs)) <= 1e-9
+    # The package's face of the same master, and its in-process run, give the same again.
+    trace = pkg.cosim(scenario, fmu=fmu, connect=controller, out=tmp_path / "pkg", progress=False)
+    mine = pkg.run(scenario, in_process=True, progress=False).trace
+    for j, name in enumerate(pkg._api.TRACE_HEAD):
+        assert np.max(np.abs(trace[name] - rs[:, j])) <= 1e-9, name
+        assert np.max(np.abs(mine[name] - rs[:, j])) == 0.0, name
+    assert np.max(np.abs(trace["u"] - mine["u"])) <= 1e-9
 
 
 def test_python_master_reports_a_dead_controller(esaa, fmu, tmp_path):

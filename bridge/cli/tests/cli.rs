@@ -109,7 +109,11 @@ fn bad_input_gets_a_clear_error_and_exit_code() {
         ("mass.toml", "[plant]\nm = -2.94e-3", "plant.m"),
         ("nan.toml", "[plant]\nc2 = nan", "plant.c2"),
         ("beta.toml", "[selection]\nbeta = -0.1", "selection.beta"),
-        ("unknown.toml", "[controller]\nQQ = 1", "QQ"),
+        (
+            "unknown.toml",
+            "[controller]\nQQ = 1",
+            "controller.QQ: line",
+        ),
         (
             "overlap.toml",
             "[selection]\noverlap_time = 3.0",

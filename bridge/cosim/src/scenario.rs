@@ -324,6 +324,8 @@ pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, TomlEr
             });
         let field = match (path.as_str(), missing) {
             (".", Some(name)) => format!("{name}: "),
+            // An unknown key's path already ends with it.
+            (p, Some(name)) if p == name || p.ends_with(&format!(".{name}")) => format!("{p}: "),
             (_, Some(name)) => format!("{path}.{name}: "),
             // A value the TOML parser itself refuses (an integer past i64) reaches serde
             // without a path: the key is read off the line it is on.

@@ -765,7 +765,9 @@ pub fn commit_files(
     let staging = folder::Staging::in_clean(&out.join("runs"), &job.id)
         .map_err(|e| format!("{}: {e}", dir.display()))?;
     for (name, bytes) in files {
-        let plain = Path::new(name).file_name().is_some_and(|n| n == name.as_str());
+        let plain = Path::new(name)
+            .file_name()
+            .is_some_and(|n| n == name.as_str());
         if !plain || name == "done.json" {
             return Err(format!("{}: {name:?} is not a run's file", job.id));
         }
