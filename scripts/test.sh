@@ -13,10 +13,6 @@ RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --lib
 cargo build --release
 cargo test --release --workspace
 python=$(scripts/python-env.sh)
-# The Python package: one wheel from the release build above (ESAA_PREBUILT: the binaries and
-# libraries as just built, maturin adds the extension), installed into the venv the tests use.
-rm -rf target/wheels
-PATH="$(dirname "$python"):$PATH" ESAA_PREBUILT=1 \
-  "$python" -m pip wheel -q --no-build-isolation --no-deps -w target/wheels ./python
-"$python" -m pip install -q --force-reinstall --no-deps target/wheels/esaa-*.whl
+# The Python package: one wheel from the release build above, installed into the tests' venv.
+"$python" -m pip install -q --force-reinstall --no-deps "$(scripts/wheel.sh "$python")"
 (cd tests/python && "$python" -m pytest -q)

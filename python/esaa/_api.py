@@ -123,7 +123,11 @@ def _scenario(s):
 
 
 def _progress_bar(total, label, enabled):
-    from tqdm.auto import tqdm
+    try:  # a notebook's widget needs ipywidgets; without it, the terminal's bar, unwarned
+        import ipywidgets  # noqa: F401
+        from tqdm.auto import tqdm
+    except ImportError:
+        from tqdm import tqdm
 
     return tqdm(total=total, desc=label, unit="step", disable=not enabled, leave=False,
                 mininterval=0.25)
@@ -134,26 +138,33 @@ def watched(work, total_steps, label, progress=True):
     terminal's) and waits; Ctrl-C asks every run to stop, waits for them to end (what they have
     written stays) and raises KeyboardInterrupt."""
     box = {}
+    done = threading.Event()
 
     def target():
         try:
             box["value"] = work()
         except BaseException as e:  # handed to the caller below
             box["error"] = e
+        finally:
+            done.set()
 
+    # Waits on an Event, not Thread.join: a join that Ctrl-C interrupts can return early ever
+    # after (CPython's thread lock), and the run would be abandoned half-written.
     thread = threading.Thread(target=target, name=f"esaa {label}", daemon=True)
     start = _native.steps()
     bar = _progress_bar(total_steps, label, progress)
     thread.start()
     try:
-        while thread.is_alive():
-            thread.join(0.2)
+        while not done.wait(0.2):
             bar.n = min(total_steps, _native.steps() - start)
             bar.refresh()
     except KeyboardInterrupt:
         _native.interrupt()
-        thread.join()
+        done.wait()
         _native.resume()
+        error = box.get("error")
+        if error is not None and not isinstance(error, (RunFailed, KeyboardInterrupt)):
+            raise error  # not the interrupt's doing: a defect to see, not to hide
         raise
     finally:
         bar.close()
@@ -358,8 +369,9 @@ def care(A, B, Q, R):
 
 def tracker(scenario, actuators):
     """The discounted LQ tracker of a scenario's design for a set of actuators (1-based): a
-    dict of ``gain`` (u = -K Z), ``p`` (the augmented P), ``cost`` (J*(G)), ``tracking`` and the
-    CARE's ``residual``."""
+    dict of ``gain`` (u = -K Z), ``p`` (the augmented P), ``cost`` (J*(G)), ``tracking``, the
+    CARE's ``residual``, and that CARE as plain matrices ``a``, ``b``, ``q``, ``r`` (what
+    :func:`care` or another solver takes; esaa solves it by its structure, faster)."""
     try:
         actuators = [int(i) for i in actuators]
     except (TypeError, ValueError):

@@ -391,9 +391,10 @@ fn run<'py>(
                     Ok(r) => Ok(r),
                     Err(results::RunError::Folder(e)) if folder::is_refused(&e) => Err(bad(e)),
                     Err(results::RunError::Run(e)) => Err(failure(&e)),
-                    Err(results::RunError::Failed { .. }) => {
-                        unreachable!("a failed run's outcome is returned with its error")
-                    }
+                    // Failed partway or stopped: the trace so far, with its error.
+                    Err(results::RunError::Failed {
+                        report, outcome, ..
+                    }) => Ok((*report, *outcome)),
                     Err(e) => Err(failed(e)),
                 },
             })
@@ -575,7 +576,8 @@ fn zero_based(set: &[usize], n: usize) -> PyResult<Vec<usize>> {
 }
 
 /// The discounted tracker of a scenario's design for the 1-based actuator `set`: a dict of
-/// the gain K (u = -K Z), P, the cost J*(G), its tracking part and the residual.
+/// the gain K (u = -K Z), P, the cost J*(G), its tracking part, the residual, and the
+/// augmented CARE (a, b, q, r) the structured solve answers, for other solvers.
 #[pyfunction]
 fn tracker<'py>(
     py: Python<'py>,
@@ -585,13 +587,19 @@ fn tracker<'py>(
     let s = &scenario.inner;
     let set = zero_based(&set, s.plant.actuators)?;
     let (plant, reference, design) = (s.plant.clone(), s.reference.clone(), s.controller.clone());
-    let solved = py
+    let r = design.r;
+    let (solved, (a, b, q)) = py
         .detach(move || {
             let lti = esaa_model::Lti::new(&plant);
-            esaa_controller::TrackingProblem::new(&lti, &reference, &design).solve(&set)
+            let problem = esaa_controller::TrackingProblem::new(&lti, &reference, &design);
+            problem.solve(&set).map(|t| (t, problem.augmented(&set)))
         })
         .map_err(|e| failed(format!("tracker: {e}")))?;
+    let r = nalgebra::DMatrix::<f64>::identity(b.ncols(), b.ncols()) * r;
     let d = PyDict::new(py);
+    for (name, m) in [("a", &a), ("b", &b), ("q", &q), ("r", &r)] {
+        d.set_item(name, array(py, m)?)?;
+    }
     d.set_item("gain", array(py, &solved.gain)?)?;
     d.set_item("p", array(py, &solved.p())?)?;
     d.set_item("cost", solved.cost)?;

@@ -113,3 +113,24 @@ def test_a_worker_killed_mid_sweep_loses_only_its_runs_in_flight(client, cli_swe
     assert finished(out) == RUNS
     assert not [p for p in (out / "runs").iterdir() if p.name.startswith(".") or "set-aside" in p.name]
     assert_same_sweep(out, theirs)
+
+
+def test_a_sweeps_parquet_traces_are_its_csv_traces_in_pandas_and_polars(cli_sweep):
+    import pandas as pd
+    import polars as pl
+
+    _, out = cli_sweep
+    for run in sorted((out / "runs").iterdir()):
+        csv = pd.read_csv(run / "trace.csv")
+        frame = pd.read_parquet(run / "trace.parquet")
+        assert list(frame.columns) == list(csv.columns)
+        g = [c for c in csv.columns if c.startswith("g")]
+        assert all(frame[c].dtype == bool for c in g)
+        assert frame[g].astype(int).equals(csv[g].astype(int))
+        rest = [c for c in csv.columns if c not in g]
+        assert (frame[rest].to_numpy() == csv[rest].to_numpy()).all(), run.name
+        polars = pl.read_parquet(run / "trace.parquet")
+        assert polars.columns == list(csv.columns)
+        assert (polars.select(rest).to_numpy() == csv[rest].to_numpy()).all(), run.name
+        # Sealed with the run's other files: done.json vouches for it.
+        assert "trace.parquet" in (run / "done.json").read_text()

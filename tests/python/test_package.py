@@ -65,6 +65,16 @@ def test_a_co_simulated_run_equals_the_in_process_one(tmp_path):
         assert np.max(np.abs(cosim.trace[k] - inproc.trace[k])) <= 1e-9, k
 
 
+def test_co_simulated_runs_one_after_another_share_the_controller_child():
+    # Each call runs on a thread of its own that ends with it; the controller child the first
+    # starts must outlive that thread (it once died with it: PR_SET_PDEATHSIG is per thread).
+    for case in ["paper-case1", "paper-case2", "paper-case1"]:
+        s = pkg.Scenario(case, duration=0.5)
+        cosim = pkg.run(s, progress=False)
+        inproc = pkg.run(s, in_process=True, progress=False)
+        assert np.max(np.abs(cosim.trace["u"] - inproc.trace["u"])) <= 1e-9, case
+
+
 def test_scenarios_from_text_dicts_and_keywords_are_the_same_scenario(tmp_path):
     case4 = pkg.Scenario("paper-case4")
     assert pkg.Scenario(case4.to_toml()) == case4

@@ -181,13 +181,7 @@ impl Trace {
     /// compared. A spooled trace is read back from its file (which this rewinds).
     pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
         let mut w = BufWriter::new(File::create(path)?);
-        write!(w, "t,y,y_ref,y_true,y_hat")?;
-        for prefix in ["u", "g", "T"] {
-            for i in 1..=self.n {
-                write!(w, ",{prefix}{i}")?;
-            }
-        }
-        writeln!(w)?;
+        writeln!(w, "{}", columns(self.n).join(","))?;
         self.for_each_row(|row| csv_row(&mut w, &row))?;
         w.flush()
     }
@@ -289,6 +283,18 @@ impl Spool {
             self.buf.clear();
         }
     }
+}
+
+/// The names of a trace's columns for `n` actuators, in order: trace.csv's header, and every
+/// other format's.
+pub fn columns(n: usize) -> Vec<String> {
+    let head = ["t", "y", "y_ref", "y_true", "y_hat"].map(String::from);
+    let per = |p: &'static str| (1..=n).map(move |i| format!("{p}{i}"));
+    head.into_iter()
+        .chain(per("u"))
+        .chain(per("g"))
+        .chain(per("T"))
+        .collect()
 }
 
 /// One row of a trace: t, y, y_ref, y_true, y_hat, then each actuator's force, flag and

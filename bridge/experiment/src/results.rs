@@ -30,7 +30,7 @@ pub fn write_results(
 }
 
 /// Why [`run_into`] gave no results, or only a failed run's.
-#[derive(Debug, thiserror::Error)]
+#[derive(thiserror::Error)]
 pub enum RunError {
     /// The folder is refused (a file, a FIFO, a link, files of the user's: bad input) or
     /// could not be prepared.
@@ -42,13 +42,22 @@ pub enum RunError {
     /// The results could not be written.
     #[error("{0}")]
     Write(String),
-    /// The run failed partway; the trace up to the failure is in the folder.
+    /// The run failed partway (or was stopped); the trace up to the failure is in the folder,
+    /// and here.
     #[error("{}: {error} (trace up to the failure in {})", report.scenario, dir.display())]
     Failed {
         report: Box<Report>,
+        outcome: Box<Outcome>,
         error: String,
         dir: std::path::PathBuf,
     },
+}
+
+/// As its message: a trace is no debugging aid.
+impl std::fmt::Debug for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Display::fmt(self, f)
+    }
 }
 
 /// Runs `s` with `run` and writes its results folder `dir` (`esaa run`'s): refused before the
@@ -87,8 +96,9 @@ pub fn run_into(
         .map_err(RunError::Write)?;
     if let Some(e) = &outcome.error {
         return Err(RunError::Failed {
-            report: Box::new(report),
             error: e.to_string(),
+            report: Box::new(report),
+            outcome: Box::new(outcome),
             dir: dir.to_path_buf(),
         });
     }

@@ -780,8 +780,9 @@ pub fn commit_files(
     Ok(true)
 }
 
-/// A run's files, as [`write_run`] puts them in its folder (without done.json): for a run made
-/// away from its sweep's folder.
+/// A run's files (trace.csv and trace.parquet, metrics.json, scenario.toml; done.json is
+/// added when the folder is sealed): what [`write_run`] puts in its folder, and a run made
+/// away from its sweep's folder brings back.
 pub fn run_files(
     dir: &Path,
     s: &Scenario,
@@ -789,6 +790,9 @@ pub fn run_files(
     outcome: &Outcome,
 ) -> Result<(), String> {
     results::write_results(dir, s, report, outcome, false)?;
+    let parquet = dir.join("trace.parquet");
+    crate::columnar::write(&outcome.trace, &parquet)
+        .map_err(|e| format!("{}: {e}", parquet.display()))?;
     let text = toml::to_string(s).expect("a scenario serialises");
     let toml_file = dir.join("scenario.toml");
     std::fs::write(&toml_file, &text).map_err(|e| format!("{}: {e}", toml_file.display()))

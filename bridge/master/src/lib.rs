@@ -559,12 +559,11 @@ impl ChildController {
             &Self::name(i),
             "--quiet",
         ]);
-        esaa_cosim::sched::die_with_parent(&mut command);
-        let child = command
+        command
             .stdin(Stdio::null())
             // The master reports what goes wrong (the peer sends its errors over the protocol).
-            .stderr(Stdio::null())
-            .spawn()
+            .stderr(Stdio::null());
+        let child = esaa_cosim::sched::spawn_dying_with_parent(command)
             .map_err(|e| Failure::Failed(format!("cannot start the controller service: {e}")))?;
         Ok(Self(child))
     }
