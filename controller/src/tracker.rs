@@ -381,9 +381,15 @@ mod tests {
         let set = [0, 2];
         let t = problem.solve(&set).unwrap();
         let (a, b, q) = problem.augmented(&set);
-        let direct = care(&a, &b, &q, &(DMatrix::identity(2, 2) * design.r)).unwrap();
-        let err = (&direct.x - t.p()).amax() / direct.x.amax();
-        assert!(err < 1e-8, "relative difference {err:e}");
+        let r = DMatrix::identity(2, 2) * design.r;
+        // care() splits the reference block off as the tracker does; the whole route must agree.
+        let whole = crate::solvers::CareFamily::new(a.clone(), q.clone())
+            .solve(&b, &r)
+            .unwrap();
+        for direct in [care(&a, &b, &q, &r).unwrap(), whole] {
+            let err = (&direct.x - t.p()).amax() / direct.x.amax();
+            assert!(err < 1e-8, "relative difference {err:e}");
+        }
     }
 
     #[test]

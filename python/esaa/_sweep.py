@@ -1,12 +1,13 @@
-"""Sweeps from Python: here, as ``esaa sweep`` runs them, or each run a task of a Dask cluster.
+"""Sweeps from Python: here, as ``esaa sweep`` runs them, or in shares on a Dask cluster.
 
-On a cluster, each worker is a master of its own: it runs its tasks co-simulated against a
-controller child it starts once (or a controller service given by ``connect=``, e.g. through a
-zenoh router), or in process. A run's folder is written where the worker runs, into a temporary
-folder, and brought back whole with the task's result; the sweep's own process writes it into
-``out``. So the cluster needs no shared file system, only this process writes ``out`` (under the
-folder's lock, each run renamed into place whole), and a worker that dies loses only its runs in
-flight: the scheduler runs them again, and a run already in place is never written twice.
+On a cluster, each task is a share of the runs (at most 8, all in flight at once), which its
+worker makes as ``esaa sweep`` makes runs: on one lane, against a controller child it starts
+(or a controller service given by ``connect=``, e.g. through a zenoh router), or in process.
+The runs' folders are written where the worker runs, into a temporary folder, and brought back
+whole with the task's result; the sweep's own process writes them into ``out``. So the cluster
+needs no shared file system, only this process writes ``out`` (under the folder's lock, each
+run renamed into place whole), and a worker that dies loses only its runs in flight: the
+scheduler runs the share again, and a run already in place is never written twice.
 """
 
 import os
@@ -56,13 +57,14 @@ def paper_sweep(seeds):
 
 
 def sweep(source, out, *, client=None, shard=None, in_flight=None, retries=None,
-          controllers=None, progress=True, **link):
+          controllers=None, runs_per_task=None, progress=True, **link):
     """Runs a sweep (a sweep file, or the dict it holds) into `out` and writes its tables, front
     and plots; resumes by run identity as ``esaa sweep`` does.
 
     Without ``client``, here, as ``esaa sweep`` (``in_flight`` runs at once, ``controllers``
-    local controller processes). With ``client`` (a ``distributed.Client``), each run is a task
-    on the cluster (see the module's notes). ``shard=(k, n)`` runs only that share of the runs
+    local controller processes). With ``client`` (a ``distributed.Client``), the runs go to
+    the cluster's workers in shares of at most ``runs_per_task`` (default: one share per worker,
+    at most 8 runs), each a task (see the module's notes). ``shard=(k, n)`` runs only that share of the runs
     (``--shard K/N``). ``link`` is how plant and controller couple (:func:`esaa.run`'s keywords:
     ``in_process``, ``connect``, ``tls``, ...). Runs that failed every attempt raise
     :class:`RunFailed` after the tables are written; the exception's ``.swept`` says what ran.
@@ -74,7 +76,7 @@ def sweep(source, out, *, client=None, shard=None, in_flight=None, retries=None,
         skipped, ran, failed = watched(lambda: plan.execute(os.fspath(out), c), plan.steps,
                                        "sweep", progress)
     else:
-        skipped, ran, failed = _on_cluster(plan, out, client, link, progress)
+        skipped, ran, failed = _on_cluster(plan, out, client, link, progress, runs_per_task)
     claims = plan.report(os.fspath(out))
     swept = Swept(out, skipped, ran, failed, claims)
     if failed:
@@ -100,12 +102,29 @@ def merge(source, out, shares):
     return swept
 
 
-def run_task(scenario_toml, link):
-    """A Dask task: one run of a sweep on this worker. Returns (identity, [(name, bytes)])."""
-    return _native.run_job(scenario_toml, coupling(**link))
+def run_share(scenario_tomls, link, retries):
+    """A Dask task: a share of a sweep's runs, made together on this worker as ``esaa sweep``
+    makes them (in flight on one lane, against one controller child of the worker's, or the
+    network's controllers). Returns each run's (identity, files, error)."""
+    return _native.run_share(scenario_tomls, coupling(**link), retries=retries, controllers=1)
 
 
-def _on_cluster(plan, out, client, link, progress):
+def _shares(todo, client, runs_per_task):
+    """`todo` cut into shares: as many as the workers (so each has one to start with), of at
+    most `runs_per_task` runs (8 by default, one lane's group), dealt round-robin so that
+    shares are alike."""
+    if runs_per_task is not None and (isinstance(runs_per_task, bool)
+                                      or not isinstance(runs_per_task, int)
+                                      or not 1 <= runs_per_task <= 64):
+        raise BadInput(f"runs_per_task: {runs_per_task!r}, must be a whole number 1..=64")
+    if runs_per_task is None:
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
+        runs_per_task = min(8, -(-len(todo) // workers))
+    count = -(-len(todo) // max(1, runs_per_task))
+    return [todo[k::count] for k in range(count)]
+
+
+def _on_cluster(plan, out, client, link, progress, runs_per_task):
     from distributed import as_completed
 
     lock, todo = plan.prepare(os.fspath(out))
@@ -114,24 +133,35 @@ def _on_cluster(plan, out, client, link, progress):
     bar = _progress_bar(len(todo), "sweep", progress)
     bar.unit = "run"
     try:
-        # pure=False: a task is one attempt at a run, never shared with another sweep's;
-        # retries: a run that raises is tried again, as the CLI's sweep retries it.
-        futures = {client.submit(run_task, jobs[i][1], link, pure=False, retries=plan.retries,
-                                 key=f"esaa-run-{jobs[i][0]}-{os.getpid()}-{id(plan)}"): i
-                   for i in todo}
+        # A task is a share of the runs, made together on its worker as `esaa sweep` makes
+        # them: a task per run would step each run alone, paying a round of wake-ups per step
+        # that a lane shares among its runs. A share's runs are all in flight at once, so a
+        # worker that dies loses only runs in flight; the scheduler runs the share again.
+        # pure=False: a task is one attempt, never shared with another sweep's.
+        futures = {}
+        for n, share in enumerate(_shares(todo, client, runs_per_task)):
+            key = f"esaa-share-{n}-{os.getpid()}-{id(plan)}"
+            tomls = [jobs[i][1] for i in share]
+            futures[client.submit(run_share, tomls, link, plan.retries, pure=False,
+                                  retries=plan.retries, key=key)] = share
         for future in as_completed(futures):
-            i = futures[future]
+            share = futures[future]
             try:
-                identity, files = future.result()
-            except Exception as e:  # the run failed every attempt
-                failed.append((jobs[i][0], str(e)))
-            else:
+                made = future.result()
+            except Exception as e:  # the share's task failed every attempt
+                failed.extend((jobs[i][0], str(e)) for i in share)
+                bar.update(len(share))
+                continue
+            for i, (identity, files, error) in zip(share, made):
+                if error is not None:
+                    failed.append((jobs[i][0], error))
+                    continue
                 try:
                     if plan.commit(os.fspath(out), i, identity, files):
                         ran += 1
                 except RunFailed as e:
                     failed.append((jobs[i][0], str(e)))
-            bar.update(1)
+            bar.update(len(share))
     except KeyboardInterrupt:
         for future in futures:
             future.cancel()

@@ -641,13 +641,17 @@ fn kalman<'py>(
     ))
 }
 
-/// Phase 1 of the plan a run makes, as JSON (`esaa phase1 --json`).
+/// Phase 1 of the plan a run makes, as JSON (`esaa phase1 --json`'s), by the greedy alone:
+/// none of the rest of a run's plan (Kalman gains, Phase 2, the thermal mode's trackers).
 #[pyfunction]
 fn phase1(py: Python<'_>, scenario: &Scenario) -> PyResult<String> {
     let s = scenario.inner.clone();
-    let report = py
-        .detach(move || runs::phase1(&s))
-        .map_err(|e| failed(format!("cannot plan: {e}")))?;
+    let found = py.detach(move || {
+        let lti = esaa_model::Lti::new(&s.plant);
+        esaa_controller::plan_phase1(&lti, &s.reference, &s.controller, &s.selection)
+    });
+    let found = found.map_err(|e| failed(format!("cannot plan: {e}")))?;
+    let report = esaa_cosim::summary::Phase1::from(&found);
     Ok(serde_json::to_string(&report).expect("phase 1 serialises"))
 }
 
@@ -835,7 +839,7 @@ impl Sweep {
         Ok((Lock(Some(lock)), todo))
     }
 
-    /// Brings run `index`, made elsewhere by [`run_job`], into `out` (under the lock of
+    /// Brings run `index`, made elsewhere by [`run_share`], into `out` (under the lock of
     /// [`Sweep::prepare`]): False when it was already there.
     fn commit(
         &self,
@@ -878,46 +882,50 @@ impl Sweep {
     }
 }
 
-/// One run of a sweep made away from its folder (a Dask task): the scenario from its TOML, run
-/// as `coupling` says; returns its identity (JSON) and its files (name, bytes), which the
-/// sweep's own process brings in whole ([`Sweep::commit`]).
+/// A share of a sweep's runs made together here (a Dask task): the scenarios run in flight as
+/// `esaa sweep` runs them (on lanes; `controllers` local controller children, or the
+/// coupling's network), each attempted `retries` times beyond the first. Returns, in order,
+/// each run's (identity JSON, files) or the error of its last attempt, for [`Sweep::commit`].
 #[pyfunction]
-fn run_job(
+#[pyo3(signature = (scenario_tomls, coupling, retries = 0, controllers = 1))]
+fn run_share(
     py: Python<'_>,
-    scenario_toml: &str,
+    scenario_tomls: Vec<String>,
     coupling: &Coupling,
-) -> PyResult<(String, Vec<(String, Py<PyBytes>)>)> {
-    let s = esaa_cosim::Scenario::parse(scenario_toml, Path::new("<job>")).map_err(bad)?;
+    retries: u32,
+    controllers: usize,
+) -> PyResult<Vec<(Option<String>, Vec<(String, Py<PyBytes>)>, Option<String>)>> {
+    let scenarios = (scenario_tomls.iter().enumerate())
+        .map(|(i, text)| esaa_cosim::Scenario::parse(text, Path::new(&format!("<run {i}>"))))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(bad)?;
+    let settings = sweep::Settings {
+        in_flight: scenarios.len().max(1),
+        retries,
+        controllers,
+    };
+    let share = sweep::Sweep::of_scenarios(scenarios, settings).map_err(bad)?;
     let coupling = coupling.clone();
-    let made = py.detach(move || -> PyResult<(String, Vec<(String, Vec<u8>)>)> {
-        let identity = folder::Identity::of(&s, &mut Default::default()).map_err(bad)?;
-        let (report, outcome) = coupling
-            .with_runs(|runs| runs.run(&s))
-            .and_then(|r| r)
-            .map_err(|e| failure(&e))?;
-        if let Some(e) = &outcome.error {
-            return Err(failed(format!("{}: {e}", s.name)));
-        }
-        let dir = tempfile::tempdir().map_err(failed)?;
-        sweep::run_files(dir.path(), &s, &report, &outcome).map_err(failed)?;
-        let mut files = Vec::new();
-        for entry in std::fs::read_dir(dir.path()).map_err(failed)? {
-            let path = entry.map_err(failed)?.path();
-            let name = path
-                .file_name()
-                .expect("a file")
-                .to_string_lossy()
-                .into_owned();
-            files.push((name, std::fs::read(&path).map_err(failed)?));
-        }
-        files.sort();
-        let identity = serde_json::to_string(&identity).expect("an identity serialises");
-        Ok((identity, files))
-    })?;
-    let files = (made.1.into_iter())
-        .map(|(name, bytes)| (name, PyBytes::new(py, &bytes).unbind()))
-        .collect();
-    Ok((made.0, files))
+    let made = py
+        .detach(|| {
+            sweep::run_share(&share, &coupling.inner, &|count, capacity| {
+                Ok(coupling.children(count, capacity))
+            })
+        })
+        .map_err(sweep_error)?;
+    Ok(made
+        .into_iter()
+        .map(|m| match m {
+            Ok((identity, files)) => (
+                Some(serde_json::to_string(&identity).expect("an identity serialises")),
+                (files.into_iter())
+                    .map(|(name, bytes)| (name, PyBytes::new(py, &bytes).unbind()))
+                    .collect(),
+                None,
+            ),
+            Err(e) => (None, Vec::new(), Some(e)),
+        })
+        .collect())
 }
 
 /// Steps completed by every run of this process so far (for progress).
@@ -964,7 +972,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(phase1, m)?,
         wrap_pyfunction!(fmu_plant, m)?,
         wrap_pyfunction!(fmu_controller, m)?,
-        wrap_pyfunction!(run_job, m)?,
+        wrap_pyfunction!(run_share, m)?,
         wrap_pyfunction!(steps, m)?,
         wrap_pyfunction!(interrupt, m)?,
         wrap_pyfunction!(resume, m)?,

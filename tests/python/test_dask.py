@@ -94,8 +94,9 @@ def test_a_worker_killed_mid_sweep_loses_only_its_runs_in_flight(client, cli_swe
     out = tmp_path / "out"
     box = {}
     sweeping = threading.Thread(
+        # Shares of 2 runs: 6 tasks, so that some are still to come when the first lands.
         target=lambda: box.setdefault("swept", pkg.sweep(file, out, client=client,
-                                                         progress=False)))
+                                                         runs_per_task=2, progress=False)))
     sweeping.start()
     # Once a run is in, kill a worker that holds tasks (it is restarted by its nanny).
     deadline = time.monotonic() + 300

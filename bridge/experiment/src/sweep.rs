@@ -291,6 +291,69 @@ impl Sweep {
     }
 }
 
+impl Sweep {
+    /// These scenarios as a sweep of their own, without axes, run as `esaa sweep` runs its
+    /// runs ([`execute`], in flight on lanes): a cluster worker's share of another sweep's runs
+    /// ([`run_share`]).
+    pub fn of_scenarios(scenarios: Vec<Scenario>, settings: Settings) -> Result<Self, String> {
+        settings.validate().map_err(|e| e.to_string())?;
+        let mut hashed = BTreeMap::new();
+        let jobs = (scenarios.into_iter().enumerate())
+            .map(|(i, scenario)| {
+                let identity = folder::Identity::of(&scenario, &mut hashed)
+                    .map_err(|e| format!("{}: {e}", scenario.name))?;
+                Ok(Job {
+                    id: run_id(i),
+                    scenario,
+                    point: Vec::new(),
+                    identity,
+                })
+            })
+            .collect::<Result<_, String>>()?;
+        Ok(Self {
+            axes: Vec::new(),
+            jobs,
+            settings,
+        })
+    }
+}
+
+/// A run made away from its sweep's folder: its identity and files (done.json aside), for
+/// [`commit_files`]; or why it failed every attempt.
+pub type Made = Result<(folder::Identity, Vec<(String, Vec<u8>)>), String>;
+
+/// Runs `share` (a sweep of other runs' scenarios, [`Sweep::of_scenarios`]) in a temporary
+/// folder here, as `esaa sweep` runs them, and returns each run's files, in order.
+pub fn run_share(
+    share: &Sweep,
+    via: &Coupling,
+    controllers: &dyn Fn(usize, usize) -> Result<Children, Failure>,
+) -> Result<Vec<Made>, SweepError> {
+    let work = tempfile::Builder::new()
+        .prefix(&folder::temp_prefix("share"))
+        .tempdir()
+        .map_err(|e| std::io::Error::other(format!("temporary folder: {e}")))?;
+    let done = execute(share, work.path(), via, controllers)?;
+    let read = |job: &Job| -> Made {
+        if let Some((_, e)) = done.failed.iter().find(|(id, _)| *id == job.id) {
+            return Err(e.clone());
+        }
+        let dir = run_dir(work.path(), &job.id);
+        let mut files = Vec::new();
+        for entry in std::fs::read_dir(&dir).map_err(|e| format!("{}: {e}", dir.display()))? {
+            let path = entry.map_err(|e| format!("{}: {e}", dir.display()))?.path();
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+            if let Some(name) = name.filter(|n| n != "done.json") {
+                let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+                files.push((name, bytes));
+            }
+        }
+        files.sort();
+        Ok((job.identity.clone(), files))
+    };
+    Ok(share.jobs.iter().map(read).collect())
+}
+
 /// What [`merge`] brought together.
 pub struct Merged {
     /// Runs already finished in the merged folder.
@@ -781,14 +844,8 @@ pub fn commit_files(
 }
 
 /// A run's files (trace.csv and trace.parquet, metrics.json, scenario.toml; done.json is
-/// added when the folder is sealed): what [`write_run`] puts in its folder, and a run made
-/// away from its sweep's folder brings back.
-pub fn run_files(
-    dir: &Path,
-    s: &Scenario,
-    report: &Report,
-    outcome: &Outcome,
-) -> Result<(), String> {
+/// added when the folder is sealed): what [`write_run`] puts in its folder.
+fn run_files(dir: &Path, s: &Scenario, report: &Report, outcome: &Outcome) -> Result<(), String> {
     results::write_results(dir, s, report, outcome, false)?;
     let parquet = dir.join("trace.parquet");
     crate::columnar::write(&outcome.trace, &parquet)

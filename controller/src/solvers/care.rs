@@ -2,8 +2,9 @@
 
 use super::dense::{lstsq, mul, mul_to_scaled, view};
 use super::lyapunov::{contracts, is_hurwitz, lyap};
-use super::sda::{sda, Cayley};
+use super::sda::{sda, Cayley, LOW_RANK};
 use super::sign::sign_iteration;
+use super::sylvester::sylvester;
 use super::{accepted, asymmetry, check_shape, relative, symmetrize, SolveError};
 use nalgebra::DMatrix;
 
@@ -27,18 +28,149 @@ const REFINED: f64 = 1e-12;
 
 /// Solves the CARE for the stabilising X (python-control's `care(A, B, Q, R)`; u = -K x).
 ///
-/// Route: structure-preserving doubling on the Cayley transform of the Hamiltonian
-/// [[A, -S], [-Q, -A']], S = B R^-1 B'; where that fails, the stable invariant subspace from
-/// the Hamiltonian's matrix sign. Then Newton-Kleinman refinement (each step a Lyapunov solve of
-/// the closed loop) while the residual is above 1e-12 and improving. The answer is verified: relative
-/// residual <= 1e-9, symmetry, and A - S X Hurwitz.
+/// Route: where some states are autonomous (no input reaches them, no other state drives
+/// them: a reference generator, a disturbance model), by blocks ([`by_blocks`]). Otherwise, or
+/// where that answer does not verify: structure-preserving doubling on the Cayley transform of
+/// the Hamiltonian [[A, -S], [-Q, -A']], S = B R^-1 B'; where that fails, the stable invariant
+/// subspace from the Hamiltonian's matrix sign. Then Newton-Kleinman refinement (each step a
+/// Lyapunov solve of the closed loop) while the residual is above 1e-12 and improving. The
+/// answer is verified: relative residual <= 1e-9, symmetry, and A - S X Hurwitz.
 pub fn care(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
 ) -> Result<Care, SolveError> {
-    CareFamily::new(a.clone(), q.clone()).solve(b, r)
+    by_blocks(a, b, q, r).map_or_else(|| CareFamily::of(a.clone(), q.clone()).solve(b, r), Ok)
+}
+
+/// A thin F with F'F = Q to rounding, where Q's rank is at most `max_rank` (Q = C'C for a few
+/// outputs): pivoted Cholesky, stopped where the rest of the diagonal is rounding (1e-14 of
+/// the largest), checked entrywise. `None` for a Q of higher rank or not positive semidefinite.
+fn low_rank_factor(q: &DMatrix<f64>, max_rank: usize) -> Option<DMatrix<f64>> {
+    let n = q.nrows();
+    let mut rest: Vec<f64> = (0..n).map(|i| q[(i, i)]).collect();
+    let scale = rest.iter().copied().fold(0.0, f64::max);
+    if !(scale > 0.0 && scale.is_finite()) {
+        return None;
+    }
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    loop {
+        let (k, &pivot) = rest.iter().enumerate().max_by(|x, y| x.1.total_cmp(y.1))?;
+        if pivot <= 1e-14 * scale {
+            break;
+        }
+        if rows.len() == max_rank {
+            return None;
+        }
+        let root = pivot.sqrt();
+        let row: Vec<f64> = (0..n)
+            .map(|j| (q[(k, j)] - rows.iter().map(|f| f[k] * f[j]).sum::<f64>()) / root)
+            .collect();
+        for (d, v) in rest.iter_mut().zip(&row) {
+            *d -= v * v;
+        }
+        rows.push(row);
+    }
+    let f = DMatrix::from_fn(rows.len(), n, |i, j| rows[i][j]);
+    let err = (f.transpose() * &f - q).amax();
+    (!rows.is_empty() && err <= 1e-13 * scale).then_some(f)
+}
+
+/// The states no input reaches and no other state drives: rows of B that are zero, and of A
+/// zero outside the set (the largest such set, by removing states driven from outside it).
+fn autonomous(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Vec<bool> {
+    let n = a.nrows();
+    let mut free: Vec<bool> = (0..n).map(|i| b.row(i).iter().all(|x| *x == 0.0)).collect();
+    loop {
+        let driven: Vec<usize> = (0..n)
+            .filter(|&i| free[i] && (0..n).any(|j| !free[j] && a[(i, j)] != 0.0))
+            .collect();
+        if driven.is_empty() {
+            return free;
+        }
+        for i in driven {
+            free[i] = false;
+        }
+    }
+}
+
+/// The CARE by blocks, where states split into controlled ones (c) and autonomous ones (u,
+/// [`autonomous`]): with A = [[A11, A12], [0, A22]], B = [B1; 0], X = [[X11, X12], [X12', X22]],
+/// the equation's blocks are X11's CARE (A11, B1, Q11, R), the Sylvester equation
+/// (A11 - S11 X11)' X12 + X12 A22 + X11 A12 + Q12 = 0 and the Lyapunov equation
+/// A22' X22 + X22 A22 + A12'X12 + X12'A12 - X12' S11 X12 + Q22 = 0. A stabilising X needs A22
+/// Hurwitz; the closed loop is then block triangular, Hurwitz as its diagonal blocks are. The
+/// whole answer is verified on the whole equation (residual <= 1e-12, else `None` and the
+/// general route answers), so this changes speed, never what is accepted.
+fn by_blocks(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Option<Care> {
+    let (n, m) = (a.nrows(), b.ncols());
+    let shaped = a.shape() == (n, n) && b.nrows() == n && q.shape() == (n, n);
+    if !shaped
+        || r.shape() != (m, m)
+        || [a, b, q, r]
+            .iter()
+            .any(|x| !x.iter().all(|v| v.is_finite()))
+    {
+        return None;
+    }
+    let free = autonomous(a, b);
+    let u: Vec<usize> = (0..n).filter(|&i| free[i]).collect();
+    let c: Vec<usize> = (0..n).filter(|&i| !free[i]).collect();
+    if u.is_empty() || c.is_empty() {
+        return None;
+    }
+    let block =
+        |m: &DMatrix<f64>, rows: &[usize], cols: &[usize]| m.select_rows(rows).select_columns(cols);
+    let (a11, a12, a22) = (block(a, &c, &c), block(a, &c, &u), block(a, &u, &u));
+    let (q11, q12, q22) = (block(q, &c, &c), block(q, &c, &u), block(q, &u, &u));
+    let b1 = b.select_rows(&c);
+    if !is_hurwitz(&a22, None) {
+        return None;
+    }
+    let plant = CareFamily::of(a11.clone(), q11).solve(&b1, r).ok()?;
+    let acl_t = (&a11 - &b1 * &plant.k).transpose();
+    let x12 = sylvester(&acl_t, &a22, &-(&plant.x * &a12 + &q12)).ok()?;
+    let chol = r.clone().cholesky()?;
+    // K's autonomous columns R^-1 B1' X12; X12' S11 X12 = (B1' X12)' R^-1 (B1' X12).
+    let bx12 = b1.transpose() * &x12;
+    let k2 = chol.solve(&bx12);
+    let at_x12 = a12.transpose() * &x12;
+    let m22 = &at_x12 + at_x12.transpose() - bx12.transpose() * &k2 + q22;
+    let mut x22 = lyap(&a22.transpose(), &m22).ok()?;
+    symmetrize(&mut x22);
+    let mut x = DMatrix::zeros(n, n);
+    let mut k = DMatrix::zeros(m, n);
+    for (i, &ci) in c.iter().enumerate() {
+        for (j, &cj) in c.iter().enumerate() {
+            x[(ci, cj)] = plant.x[(i, j)];
+        }
+        for (j, &uj) in u.iter().enumerate() {
+            x[(ci, uj)] = x12[(i, j)];
+            x[(uj, ci)] = x12[(i, j)];
+        }
+        k.set_column(ci, &plant.k.column(i));
+    }
+    for (i, &ui) in u.iter().enumerate() {
+        for (j, &uj) in u.iter().enumerate() {
+            x[(ui, uj)] = x22[(i, j)];
+        }
+        k.set_column(ui, &k2.column(i));
+    }
+    // S = D D' with D' = L^-1 B', for the residual.
+    let d = chol.l().solve_lower_triangular(&b.transpose())?.transpose();
+    let residual = care_residual(a, &d, q, &x);
+    (residual <= REFINED).then_some(Care {
+        x,
+        k,
+        residual,
+        iterations: plant.iterations,
+    })
 }
 
 /// CAREs that share A and Q and differ in B and R, as Phase 1's candidate actuator sets do:
@@ -56,6 +188,16 @@ pub struct CareFamily {
 impl CareFamily {
     pub fn new(a: DMatrix<f64>, q: DMatrix<f64>) -> Self {
         Self::build(a, q, None)
+    }
+
+    /// As [`Self::new`], taking Q in factored form where its rank is low enough for the
+    /// doubling to gain by it ([`low_rank_factor`]); the answer is verified against Q itself.
+    pub fn of(a: DMatrix<f64>, q: DMatrix<f64>) -> Self {
+        let n = a.nrows();
+        let factor = (q.shape() == (n, n) && n >= LOW_RANK)
+            .then(|| low_rank_factor(&q, n / LOW_RANK))
+            .flatten();
+        Self::build(a, q, factor.as_ref())
     }
 
     /// The family with Q = F'F, F (r x n) given: where r is small (one tracked output gives
@@ -433,6 +575,55 @@ mod tests {
         }
 
         #[test]
+        fn autonomous_states_are_solved_by_blocks_as_the_whole_equation_is(
+            ((a1, b1, q1), p, extra, order) in (1usize..7, 1usize..3, 1usize..4).prop_flat_map(|(n, m, p)| {
+                (system(n, m), Just(p), proptest::collection::vec(-1.0f64..1.0, p * p + n * p + p),
+                 Just((0..n + p).collect::<Vec<usize>>()).prop_shuffle())
+            }),
+        ) {
+            // A tracking problem's shape: a plant (a1, b1), an autonomous stable block the plant
+            // does not drive (a22, a generator's), driving the plant through a12, and a cost on
+            // the plant's states against the block's; then the states shuffled.
+            let (n, m) = (a1.nrows(), b1.ncols());
+            let a22 = DMatrix::from_vec(p, p, extra[..p * p].to_vec()) - DMatrix::identity(p, p) * 2.0;
+            let a12 = DMatrix::from_vec(n, p, extra[p * p..p * p + n * p].to_vec());
+            let h = DMatrix::from_vec(1, p, extra[p * p + n * p..].to_vec());
+            let mut a = DMatrix::zeros(n + p, n + p);
+            a.view_mut((0, 0), (n, n)).copy_from(&a1);
+            a.view_mut((0, n), (n, p)).copy_from(&a12);
+            a.view_mut((n, n), (p, p)).copy_from(&a22);
+            let mut b = DMatrix::zeros(n + p, m);
+            b.view_mut((0, 0), (n, m)).copy_from(&b1);
+            let mut c = DMatrix::zeros(1, n + p);
+            c.view_mut((0, 0), (1, n)).copy_from(&q1.row(0));
+            c.view_mut((0, n), (1, p)).copy_from(&(-h));
+            let mut q = c.transpose() * c;
+            let plant_part = q.view((0, 0), (n, n)) + &q1;
+            q.view_mut((0, 0), (n, n)).copy_from(&plant_part);
+            let shuffle = |x: &DMatrix<f64>, rows: bool, cols: bool| {
+                let x = if rows { x.select_rows(&order) } else { x.clone() };
+                if cols { x.select_columns(&order) } else { x }
+            };
+            let (a, b, q) = (shuffle(&a, true, true), shuffle(&b, true, false), shuffle(&q, true, true));
+            let r = DMatrix::identity(m, m) * 0.5;
+            prop_assume!(is_hurwitz(&a22, None));
+            let blocks = by_blocks(&a, &b, &q, &r);
+            prop_assert!(blocks.is_some(), "the autonomous block was not split off");
+            let blocks = blocks.unwrap();
+            let whole = CareFamily::new(a.clone(), q.clone()).solve(&b, &r).unwrap();
+            let scale = whole.x.amax().max(1.0);
+            prop_assert!((&blocks.x - &whole.x).amax() / scale < 1e-8, "{:e}", (&blocks.x - &whole.x).amax() / scale);
+            prop_assert!((&blocks.k - &whole.k).amax() / whole.k.amax().max(1.0) < 1e-8);
+            prop_assert_eq!(asymmetry(&blocks.x), 0.0);
+            prop_assert!(is_hurwitz(&(&a - &b * &blocks.k), None));
+            // Driven by a controlled state, the block is no longer autonomous.
+            let mut driven = a.clone();
+            let (i, j) = (order.iter().position(|&s| s == n).unwrap(), order.iter().position(|&s| s == 0).unwrap());
+            driven[(i, j)] = 0.5;
+            prop_assert!(!autonomous(&driven, &b)[i]);
+        }
+
+        #[test]
         fn doubling_and_sign_routes_agree((a, b, q) in (1usize..8, 1usize..4).prop_flat_map(|(n, m)| system(n, m))) {
             let s = &b * b.transpose();
             let route = Route { a: &a, s: &s, d: &b, q: &q, refinements: MAX_REFINEMENTS };
@@ -467,6 +658,22 @@ mod tests {
                 prop_assert!(err < 1e-8, "relative difference {:e}", err);
                 prop_assert!(care_residual(&a, &b, &q, &factored) < 1e-12);
             }
+            // care() finds the factor itself (rank at most that of F), and answers as the
+            // dense route does.
+            let found = low_rank_factor(&q, n / LOW_RANK).expect("a low-rank Q is factored");
+            prop_assert!(found.nrows() <= f.nrows());
+            prop_assert!((found.transpose() * &found - &q).amax() <= 1e-13 * q.amax());
+            let r = DMatrix::identity(b.ncols(), b.ncols());
+            let (of, new) = (care(&a, &b, &q, &r).unwrap(), CareFamily::new(a.clone(), q.clone()).solve(&b, &r).unwrap());
+            prop_assert!((&of.x - &new.x).amax() / new.x.amax().max(1e-300) < 1e-8);
+        }
+
+        #[test]
+        fn a_full_rank_q_has_no_low_rank_factor((_, _, q) in (2usize..9, 1usize..3).prop_flat_map(|(n, m)| system(n, m))) {
+            // Q = C'C + 1e-3 I has full rank.
+            let n = q.nrows();
+            prop_assert!(low_rank_factor(&q, n / LOW_RANK).is_none());
+            prop_assert!(low_rank_factor(&q, n).is_some_and(|f| f.nrows() == n));
         }
     }
 }

@@ -110,7 +110,7 @@ impl Cayley {
 /// n / LOW_RANK. A step with H factored costs about 6 n³ + 10 n² r flops instead of 17 n³ and
 /// needs no LU; with both factored, 2 n³ + O(n² (p + r)). n / 2 measured fastest on the paper
 /// chain (n = 40: ranks 1, 2, 4, 8, 16 factored, then dense).
-const LOW_RANK: usize = 2;
+pub(crate) const LOW_RANK: usize = 2;
 
 /// The stabilising X and the number of doubling steps; `None` when the Cayley form is singular,
 /// a value is not finite, or the steps run out. `d` is a factor of S = D D', if known. The
