@@ -14,8 +14,7 @@ use std::sync::Arc;
 /// Bytes of values buffered for one row group (about: the flags count as 8).
 const ROW_GROUP_BYTES: usize = 8 << 20;
 
-/// Writes every row of `trace` to `path` as Parquet, in row groups of about
-/// [`ROW_GROUP_BYTES`].
+/// Writes every row of `trace` to `path` as Parquet, in row groups of about 8 MB.
 pub fn write(trace: &Trace, path: &Path) -> std::io::Result<()> {
     let n = trace.n;
     let names = columns(n);

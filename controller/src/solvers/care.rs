@@ -29,7 +29,7 @@ const REFINED: f64 = 1e-12;
 /// Solves the CARE for the stabilising X (python-control's `care(A, B, Q, R)`; u = -K x).
 ///
 /// Route: where some states are autonomous (no input reaches them, no other state drives
-/// them: a reference generator, a disturbance model), by blocks ([`by_blocks`]). Otherwise, or
+/// them: a reference generator, a disturbance model), by blocks (see `by_blocks`). Otherwise, or
 /// where that answer does not verify: structure-preserving doubling on the Cayley transform of
 /// the Hamiltonian [[A, -S], [-Q, -A']], S = B R^-1 B'; where that fails, the stable invariant
 /// subspace from the Hamiltonian's matrix sign. Then Newton-Kleinman refinement (each step a
@@ -191,7 +191,7 @@ impl CareFamily {
     }
 
     /// As [`Self::new`], taking Q in factored form where its rank is low enough for the
-    /// doubling to gain by it ([`low_rank_factor`]); the answer is verified against Q itself.
+    /// doubling to gain by it (pivoted Cholesky); the answer is verified against Q itself.
     pub fn of(a: DMatrix<f64>, q: DMatrix<f64>) -> Self {
         let n = a.nrows();
         let factor = (q.shape() == (n, n) && n >= LOW_RANK)
