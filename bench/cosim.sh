@@ -47,8 +47,8 @@ for placement in pinned spread; do
   "${run[@]}" $esaa controller --listen "tcp/127.0.0.1:$port" --runs 1 --quiet &
   "${run[@]}" "$python" - "$work" "$port" <<'PY'
 import sys, time
-sys.path.insert(0, "python/esaa")  # cosim.py stands alone
-import cosim as esaa_master
+sys.path.insert(0, "python/esaa")  # master.py stands alone
+import master as esaa_master
 work, port = sys.argv[1], sys.argv[2]
 t = time.perf_counter()
 rows = esaa_master.run(f"{work}/case4-5s.toml", f"{work}/esaa_plant.fmu", [f"tcp/127.0.0.1:{port}"], f"{work}/py")

@@ -408,10 +408,10 @@ def fmu(path, *, actuators=None, controller=False, scenario=None, set=None, iden
 
 def cosim(scenario, *, fmu, connect, out, tls=None, namespace="default", command_timeout=1.0,
           progress=True):
-    """The Python protocol master (esaa.cosim, fmpy + eclipse-zenoh): `scenario` stepped on the
+    """The Python protocol master (esaa.master, fmpy + eclipse-zenoh): `scenario` stepped on the
     plant FMU `fmu` against a controller service at `connect`; writes out/trace.csv and returns
     the trace as a dict of numpy columns. Needs the ``cosim`` extra."""
-    from . import cosim as master
+    from . import master
 
     s = _scenario(scenario)
     values = s.to_dict()

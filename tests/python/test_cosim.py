@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import esaa as pkg  # the package (`esaa` is the fixture of the binary)
-from esaa import cosim as esaa_master
+from esaa import master as esaa_master
 from conftest import ROOT, start_controller
 
 
@@ -45,6 +45,9 @@ def test_python_master_trace_equals_the_in_process_run(esaa, fmu, controller, tm
         assert np.max(np.abs(trace[name] - rs[:, j])) <= 1e-9, name
         assert np.max(np.abs(mine[name] - rs[:, j])) == 0.0, name
     assert np.max(np.abs(trace["u"] - mine["u"])) <= 1e-9
+    # The master's module (esaa.master) once shared the name of the function that calls it,
+    # and the first call's import put the module in the function's place.
+    assert callable(pkg.cosim) and pkg.cosim.__module__ == "esaa._api"
 
 
 def test_python_master_reports_a_dead_controller(esaa, fmu, tmp_path):

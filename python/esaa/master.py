@@ -3,7 +3,7 @@ eclipse-zenoh carries measurement(k) -> command(k) to the Rust controller peer. 
 same trace.csv columns as `esaa run`. Needs the `cosim` extra (fmpy, eclipse-zenoh,
 cryptography); `esaa.cosim(...)` is its face in the package.
 
-Usage: python -m esaa.cosim SCENARIO.toml FMU --connect tcp/127.0.0.1:7447 [--out DIR]
+Usage: python -m esaa.master SCENARIO.toml FMU --connect tcp/127.0.0.1:7447 [--out DIR]
 """
 
 import argparse
@@ -358,9 +358,9 @@ def main():
     try:
         rows = run(a.scenario, a.fmu, a.connect, a.out, a.namespace)
     except Exception as e:
-        print(f"esaa.cosim: error: {e} (trace so far in {a.out})", file=sys.stderr)
+        print(f"esaa.master: error: {e} (trace so far in {a.out})", file=sys.stderr)
         return 1
-    print(f"esaa.cosim: {len(rows)} steps, trace in {a.out}", file=sys.stderr)
+    print(f"esaa.master: {len(rows)} steps, trace in {a.out}", file=sys.stderr)
     return 0
 
 
