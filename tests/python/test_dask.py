@@ -13,6 +13,7 @@ import pytest
 from distributed import Client, LocalCluster
 
 import esaa as pkg  # the package (`esaa` is the fixture of the binary)
+from conftest import start_controller
 
 SWEEP = """base = "paper-case4"
 seeds = 4
@@ -135,3 +136,20 @@ def test_a_sweeps_parquet_traces_are_its_csv_traces_in_pandas_and_polars(cli_swe
         assert (polars.select(rest).to_numpy() == csv[rest].to_numpy()).all(), run.name
         # Sealed with the run's other files: done.json vouches for it.
         assert "trace.parquet" in (run / "done.json").read_text()
+
+
+def test_a_dask_sweep_against_a_controller_service_is_the_cli_sweep(client, cli_sweep, esaa,
+                                                                    tmp_path):
+    # The workers' masters reach one controller service over the network (connect=), as a
+    # deployment through a router does, instead of starting children of their own.
+    file, theirs = cli_sweep
+    service, endpoint = start_controller(esaa, "--quiet")
+    threading.Thread(target=lambda: [None for _ in service.stderr], daemon=True).start()
+    try:
+        swept = pkg.sweep(file, tmp_path / "out", client=client, connect=endpoint,
+                          progress=False)
+    finally:
+        service.kill()
+        service.wait()
+    assert (swept.skipped, swept.ran, swept.failed) == (0, RUNS, [])
+    assert_same_sweep(tmp_path / "out", theirs)
