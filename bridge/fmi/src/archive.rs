@@ -90,6 +90,21 @@ fn entries_claimed(file: &mut std::fs::File) -> std::io::Result<Option<u64>> {
     ]))))
 }
 
+/// Makes the folders `relative` names under `root`, one at a time, never `root` itself: where
+/// `root` is gone (removed by the interrupt handler while this thread unpacks), this fails
+/// instead of bringing its path back, as `create_dir_all` would.
+fn make_within(root: &Path, relative: &Path) -> std::io::Result<()> {
+    let mut at = root.to_path_buf();
+    for part in relative.components() {
+        at.push(part);
+        match std::fs::create_dir(&at) {
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && at.is_dir() => {}
+            other => other?,
+        }
+    }
+    Ok(())
+}
+
 /// Writes every entry of `zip` under `dir`: only regular files and folders whose paths stay
 /// inside it (no symlink, device or `..`), and at most `max` bytes counted as they are written
 /// (an archive's own size fields may lie).
@@ -116,12 +131,16 @@ fn unpack(zip: &mut zip::ZipArchive<std::fs::File>, dir: &Path, max: u64) -> Res
             }
         };
         let target = dir.join(&relative);
-        if folder {
-            std::fs::create_dir_all(&target).map_err(|e| format!("{name}: {e}"))?;
-            continue;
+        let folders = if folder {
+            Some(relative.as_path())
+        } else {
+            relative.parent()
+        };
+        if let Some(folders) = folders {
+            make_within(dir, folders).map_err(|e| format!("{name}: {e}"))?;
         }
-        if let Some(parent) = target.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| format!("{name}: {e}"))?;
+        if folder {
+            continue;
         }
         let mut out = std::fs::OpenOptions::new()
             .write(true)
@@ -433,6 +452,50 @@ mod tests {
             "{written} bytes written under a 4096 limit ({r:?})"
         );
         assert!(r.is_err(), "a lying archive unpacked");
+    }
+
+    #[test]
+    fn a_folder_removed_while_unpacking_is_not_made_again() {
+        // The interrupt handler renames the folder away and removes it while another thread
+        // may still unpack into it: a nested entry must not bring its path back.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("nested.fmu");
+        archive(&path, |w| {
+            w.add_directory("resources/deep/", SimpleFileOptions::default())
+                .unwrap();
+            w.start_file("binaries/linux64/x.so", SimpleFileOptions::default())
+                .unwrap();
+            w.write_all(b"x").unwrap();
+        });
+        let gone = dir.path().join("gone");
+        for entry in 0..2 {
+            let mut zip = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
+            let r = match entry {
+                0 => unpack(&mut zip, &gone, 4096),
+                _ => {
+                    // The file entry alone: its parents are made for it.
+                    let only = dir.path().join("file.fmu");
+                    archive(&only, |w| {
+                        w.start_file("binaries/linux64/x.so", SimpleFileOptions::default())
+                            .unwrap();
+                        w.write_all(b"x").unwrap();
+                    });
+                    let mut zip =
+                        zip::ZipArchive::new(std::fs::File::open(&only).unwrap()).unwrap();
+                    unpack(&mut zip, &gone, 4096)
+                }
+            };
+            assert!(
+                r.is_err() && !gone.exists(),
+                "{r:?}: the removed folder came back"
+            );
+        }
+        // Where the folder stands, both unpack.
+        let here = tempfile::tempdir().unwrap();
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
+        unpack(&mut zip, here.path(), 4096).unwrap();
+        assert!(here.path().join("resources/deep").is_dir());
+        assert!(here.path().join("binaries/linux64/x.so").is_file());
     }
 
     #[test]
