@@ -169,18 +169,7 @@ impl Scenario {
             let path: String = k
                 .extract()
                 .map_err(|_| bad(format!("the key {k} is not a string")))?;
-            let (parents, field) = match path.rsplit_once('.') {
-                Some((p, f)) => (p.split('.').collect::<Vec<_>>(), f),
-                None => (Vec::new(), path.as_str()),
-            };
-            let mut table = value.as_table_mut().expect("a scenario is a table");
-            for key in parents {
-                table = match table.get_mut(key) {
-                    Some(toml::Value::Table(t)) => t,
-                    _ => return Err(bad(format!("{path}: the scenario has no section {key}"))),
-                };
-            }
-            table.insert(field.to_string(), toml_value(&v, &path)?);
+            sweep::set_at(&mut value, &path, toml_value(&v, &path)?).map_err(bad)?;
         }
         let text = toml::to_string(&value).map_err(bad)?;
         Self::parse(&text, &format!("{} (replaced)", self.inner.name))

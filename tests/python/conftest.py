@@ -2,6 +2,7 @@
 
 import csv
 import io
+import json
 import os
 import subprocess
 from pathlib import Path
@@ -87,3 +88,18 @@ def start_controller(esaa, *args, listen="tcp/127.0.0.1:0", command="controller"
             return p, next(e for e in at if e.startswith(scheme))
     p.wait()
     raise RuntimeError(f"esaa {command} ended before it said where it listens")
+
+
+# A run's figures that measure the machine, not the run: left out where runs are compared.
+TIMED = ("wall_time_s", "cpu_time_s", "plan_time_s", "peak_rss_mib")
+
+
+def untimed_json(path):
+    def strip(v):
+        if isinstance(v, dict):
+            return {k: strip(x) for k, x in v.items() if k not in TIMED}
+        if isinstance(v, list):
+            return [strip(x) for x in v]
+        return v
+
+    return strip(json.loads(path.read_text()))

@@ -1,7 +1,6 @@
 """Sweeps on a Dask cluster (a LocalCluster of 2 worker processes and a scheduler over TCP): the
 CLI sweep's results exactly, the wall times aside, also when a worker is killed mid-sweep."""
 
-import json
 import os
 import signal
 import subprocess
@@ -13,7 +12,7 @@ import pytest
 from distributed import Client, LocalCluster
 
 import esaa as pkg  # the package (`esaa` is the fixture of the binary)
-from conftest import start_controller
+from conftest import TIMED, start_controller, untimed_json
 
 SWEEP = """base = "paper-case4"
 seeds = 4
@@ -22,7 +21,6 @@ seeds = 4
 "selection.mode" = ["full", "switching", "thermal"]
 """
 RUNS = 12
-TIMED = ("wall_time_s", "cpu_time_s", "plan_time_s", "peak_rss_mib")
 
 
 @pytest.fixture(scope="module")
@@ -47,17 +45,6 @@ def untimed_csv(out):
     header = lines[0].split(",")
     keep = [i for i, h in enumerate(header) if h not in TIMED]
     return [[line.split(",")[i] for i in keep] for line in lines]
-
-
-def untimed_json(path):
-    def strip(v):
-        if isinstance(v, dict):
-            return {k: strip(x) for k, x in v.items() if k not in TIMED}
-        if isinstance(v, list):
-            return [strip(x) for x in v]
-        return v
-
-    return strip(json.loads(path.read_text()))
 
 
 def assert_same_sweep(mine, theirs):

@@ -2,7 +2,6 @@
 to `esaa paper`'s, its figure written) and the Dask sweep script (2 cases x 5 seeds on a local
 cluster of worker processes, resumed by identity when run again)."""
 
-import json
 import subprocess
 import sys
 from pathlib import Path
@@ -11,14 +10,9 @@ import nbformat
 import pandas as pd
 from nbclient import NotebookClient
 
-from conftest import ROOT
+from conftest import ROOT, untimed_json
 
 EXAMPLES = ROOT / "examples"
-TIMED = ("wall_time_s", "cpu_time_s", "plan_time_s", "peak_rss_mib")
-
-
-def untimed(report):
-    return {k: v for k, v in report.items() if k not in TIMED}
 
 
 def test_the_paper_notebook_reproduces_esaa_paper(tmp_path, esaa):
@@ -31,9 +25,8 @@ def test_the_paper_notebook_reproduces_esaa_paper(tmp_path, esaa):
         assert f"paper-case{case}" in printed
     assert (tmp_path / "figure11.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     subprocess.run([esaa, "paper", "--out", tmp_path / "cli"], check=True, capture_output=True)
-    mine = json.loads((tmp_path / "paper" / "summary.json").read_text())
-    theirs = json.loads((tmp_path / "cli" / "summary.json").read_text())
-    assert [untimed(r) for r in mine] == [untimed(r) for r in theirs]
+    mine = untimed_json(tmp_path / "paper" / "summary.json")
+    assert mine == untimed_json(tmp_path / "cli" / "summary.json")
 
 
 def test_the_dask_sweep_example_runs_and_resumes(tmp_path):

@@ -499,6 +499,24 @@ fn cross_seeds(points: Vec<Point>, n: u64) -> Result<Vec<Point>, String> {
         .collect())
 }
 
+/// Sets the field a dotted `path` names (`controller.R`) in a scenario as a TOML table; its
+/// sections must exist. Checked by the scenario's validation afterwards, not here.
+pub fn set_at(scenario: &mut toml::Value, path: &str, v: toml::Value) -> Result<(), String> {
+    let (parents, field) = match path.rsplit_once('.') {
+        Some((p, f)) => (p.split('.').collect::<Vec<_>>(), f),
+        None => (Vec::new(), path),
+    };
+    let mut table = scenario.as_table_mut().expect("a scenario is a table");
+    for key in parents {
+        table = match table.get_mut(key) {
+            Some(toml::Value::Table(t)) => t,
+            _ => return Err(format!("{path}: the scenario has no section {key}")),
+        };
+    }
+    table.insert(field.to_string(), v);
+    Ok(())
+}
+
 /// The base scenario with the point's values set, named `{base}-{id}`, validated.
 pub fn apply(
     base: &Scenario,
@@ -507,18 +525,7 @@ pub fn apply(
 ) -> Result<Scenario, String> {
     let mut value = toml::Value::try_from(base).map_err(|e| e.to_string())?;
     for (path, v) in point {
-        let (parents, field) = match path.rsplit_once('.') {
-            Some((p, f)) => (p.split('.').collect::<Vec<_>>(), f),
-            None => (Vec::new(), path.as_str()),
-        };
-        let mut table = value.as_table_mut().expect("a scenario is a table");
-        for key in parents {
-            table = match table.get_mut(key) {
-                Some(toml::Value::Table(t)) => t,
-                _ => return Err(format!("{path}: the scenario has no section {key}")),
-            };
-        }
-        table.insert(field.to_string(), v.clone());
+        set_at(&mut value, path, v.clone())?;
     }
     let mut s: Scenario = value
         .try_into()
