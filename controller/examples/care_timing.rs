@@ -1,7 +1,8 @@
 //! Times the augmented tracking solve (sinusoid reference, all actuators on) for each n given,
 //! and optionally writes the same problem as JSON for other solvers (bench/care_compare.py):
 //! `cargo run --release -p esaa-controller --example care_timing -- [--dump DIR] 10 25 50 100`
-//! Prints one JSON line per n: {"n", "median_s", "runs", "residual"}.
+//! Prints one JSON line per n: {"n", "median_s", "runs", "residual"}. With `--generic`, times
+//! the general `solvers::care` on the augmented matrices instead (what `esaa.care` calls).
 use esaa_controller::{Design, Reference, TrackingProblem};
 use esaa_model::{Lti, Params};
 use nalgebra::DMatrix;
@@ -18,6 +19,8 @@ fn main() {
         args.remove(i);
         d
     });
+    let generic = args.iter().any(|a| a == "--generic");
+    args.retain(|a| a != "--generic");
     for arg in args {
         let n: usize = arg.parse().expect("n must be a whole number");
         let lti = Lti::new(&Params {
@@ -43,9 +46,16 @@ fn main() {
         let mut residual = 0.0;
         while times.len() < 5 || (budget.elapsed().as_secs_f64() < 2.0 && times.len() < 200) {
             let t = Instant::now();
-            let s = problem.solve(&set).expect("solve");
+            residual = if generic {
+                let (a, b, q) = problem.augmented(&set);
+                let r = DMatrix::<f64>::identity(n, n) * design.r;
+                esaa_controller::solvers::care(&a, &b, &q, &r)
+                    .expect("solve")
+                    .residual
+            } else {
+                problem.solve(&set).expect("solve").residual
+            };
             times.push(t.elapsed().as_secs_f64());
-            residual = s.residual;
         }
         times.sort_by(f64::total_cmp);
         println!(
