@@ -470,3 +470,90 @@ fn another_master_certificate_reads_nothing_of_a_run_and_cannot_end_it() {
         "the run differs from the in-process run"
     );
 }
+
+/// Issue 34, finding 1: a squatter holding `controller/ctl/alive` without a certificate,
+/// declared before the honest ctl starts, made every `--tls-ca --controller ctl` master started
+/// meanwhile fail with "no controller": it refused the squatter's hello and passed over the id
+/// for good, and the honest token, a twin of the squatter's, was never seen as new. Now a passed
+/// over id is offered again, with a fresh key, until the controller timeout: the honest ctl
+/// takes the run, equal to the in-process one, every time.
+#[test]
+fn a_squatter_declared_before_the_honest_controller_does_not_refuse_its_runs() {
+    use common::cosim::{
+        case, check, hand_written_controller, in_process, master, max_difference, trace, Answering,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let certs = certificates(dir.path());
+    let f = |name: &str| certs.join(name).to_string_lossy().into_owned();
+    let (started_tx, started) = mpsc::channel();
+    let (done_tx, done) = mpsc::channel::<()>();
+    // Answers every start with a plan under an unsigned hello, until the test is done with it.
+    let (squatter_at, squatter) = hand_written_controller("ctl", move |session, rx| {
+        while matches!(done.try_recv(), Err(mpsc::TryRecvError::Empty)) {
+            let Ok(Event::Message(bytes)) = rx.recv_timeout(Duration::from_millis(100)) else {
+                continue;
+            };
+            let Ok(m @ Message::Start { .. }) = Message::decode(&bytes) else {
+                continue;
+            };
+            let _ = started_tx.send(());
+            let mut a = Answering::accept("ctl", &m).unwrap();
+            let Message::Start { run, scenario, .. } = m else {
+                unreachable!()
+            };
+            let ready = Message::Ready {
+                v: VERSION,
+                run: run.clone(),
+                controller: "ctl".into(),
+                lane: None,
+                plan: esaa_cosim::run::plan_run(&scenario, scenario.steps())
+                    .unwrap()
+                    .summary,
+            };
+            for bytes in a.envelopes(&ready) {
+                let _ = transport::put(session, protocol::to_master("default", &run), bytes);
+            }
+        }
+    });
+    let file = case(dir.path(), 4, 1.0, false);
+    let inproc = trace(&in_process(dir.path(), &file, "in"));
+    let mut tls = tls_args(&certs, "master");
+    tls.extend(["--controller".into(), "ctl".into()]);
+    tls.extend(["--controller-timeout".into(), "30".into()]);
+    let tls: Vec<&str> = tls.iter().map(String::as_str).collect();
+    let first = dir.path().join("first");
+    let run = master(&file, &squatter_at, &first, &tls);
+    started
+        .recv_timeout(Duration::from_secs(60))
+        .expect("the start reached the squatter");
+    // The honest ctl comes up while that master waits, its token a twin of the squatter's.
+    let _honest = Reap(
+        esaa()
+            .args(["controller", "--quiet", "--name", "ctl", "--connect"])
+            .arg(&squatter_at)
+            .args(["--tls-cert", &f("controller.pem"), "--tls-key"])
+            .args([f("controller.key"), "--tls-ca".into(), f("ca.pem")])
+            .spawn()
+            .unwrap(),
+    );
+    let o = run.wait_with_output().unwrap();
+    check(&o);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("passed over"), "{stderr}");
+    assert!(max_difference(&inproc, &trace(&first)) <= 1e-9, "{stderr}");
+    // With both up before the master, too.
+    for i in 0..3 {
+        let out = dir.path().join(format!("both-{i}"));
+        let o = master(&file, &squatter_at, &out, &tls)
+            .wait_with_output()
+            .unwrap();
+        check(&o);
+        assert!(
+            max_difference(&inproc, &trace(&out)) <= 1e-9,
+            "try {i}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    done_tx.send(()).unwrap();
+    squatter.join().unwrap();
+}

@@ -112,9 +112,12 @@ enum Offer {
     Planned(PlanSummary, Option<String>),
     /// At capacity: the next controller may take the run, and this one later.
     Busy,
-    /// Gone, silent or not the controller it claims to be: offered again only if its token
-    /// comes back.
+    /// Its token went away: offered again only if it comes back.
     Gone,
+    /// Silent, or its answers refused (not signed by a controller's certificate, say): another
+    /// peer may hold the same token, so the id is offered again, with a fresh key, after the
+    /// others. A refused hello rules out that hello, not the id.
+    Passed(String),
     /// Refused `budget`: this controller could not plan it in time, which may be its load;
     /// another may, and it is not asked again.
     OverBudget(Failure),
@@ -221,6 +224,15 @@ impl Drop for Registration {
     }
 }
 
+/// What an offer of the run is made with, and the end of the whole search.
+#[derive(Clone, Copy)]
+struct Offering<'a> {
+    scenario: &'a Scenario,
+    timeouts: &'a Timeouts,
+    lanes: Option<(&'a Lanes, usize)>,
+    deadline: Instant,
+}
+
 /// Pause before offering a run again to controllers that were all busy.
 const BUSY_RETRY: Duration = Duration::from_millis(200);
 
@@ -325,6 +337,9 @@ impl RemoteController {
         let deadline = Instant::now() + duration(timeouts.controller);
         let mut waiting: Vec<String> = Vec::new();
         let mut busy: Vec<String> = Vec::new();
+        // Controllers passed over, and why (the latest): asked again with the busy ones.
+        let mut passed: Vec<String> = Vec::new();
+        let mut why_passed: Option<String> = None;
         // Controllers that refused the run for its budget: not asked again.
         let mut over: Vec<String> = Vec::new();
         // The latest such refusal: the run's, once no other controller is known.
@@ -333,12 +348,21 @@ impl RemoteController {
         let mut seen: Vec<Event> = Vec::new();
         loop {
             while let Some(cid) = waiting.pop() {
-                let offer = self.offer(hub, &cid, &mut start, scenario, timeouts, lanes, &mut seen);
-                match offer? {
+                let asked = Offering {
+                    scenario,
+                    timeouts,
+                    lanes,
+                    deadline,
+                };
+                match self.offer(hub, &cid, &mut start, &asked, &mut seen)? {
                     Offer::Planned(plan, _) => return Ok(plan),
                     Offer::Busy => busy.push(cid),
                     // Offered again only if its token comes back.
                     Offer::Gone => {}
+                    Offer::Passed(why) => {
+                        why_passed = Some(why);
+                        passed.push(cid);
+                    }
                     Offer::OverBudget(f) => {
                         over.push(cid);
                         refusal = Some(f);
@@ -346,7 +370,7 @@ impl RemoteController {
                 }
             }
             if let Some(f) = &refusal {
-                if busy.is_empty() && seen.is_empty() {
+                if busy.is_empty() && passed.is_empty() && seen.is_empty() {
                     // Every controller reported so far was asked: the refusal stands unless
                     // another one is already on its way.
                     match self.events.try_recv() {
@@ -356,8 +380,8 @@ impl RemoteController {
                     continue;
                 }
             }
-            // All known controllers busy: offer the run to them again shortly.
-            let retry = if busy.is_empty() {
+            // All known controllers busy or passed over: offer the run to them again shortly.
+            let retry = if busy.is_empty() && passed.is_empty() {
                 deadline
             } else {
                 (Instant::now() + BUSY_RETRY).min(deadline)
@@ -373,7 +397,10 @@ impl RemoteController {
                     let Some(cid) = protocol::controller_of(&key) else {
                         continue;
                     };
-                    let known = busy.iter().chain(&waiting).chain(&over).any(|b| b == cid);
+                    let known = (busy.iter().chain(&passed))
+                        .chain(&waiting)
+                        .chain(&over)
+                        .any(|b| b == cid);
                     if choice.is_none_or(|c| c == cid) && !known {
                         waiting.push(cid.to_owned());
                     }
@@ -382,29 +409,42 @@ impl RemoteController {
                     // A dead controller is never offered the run again (it would not answer).
                     if let Some(cid) = protocol::controller_of(&key) {
                         busy.retain(|b| b != cid);
+                        passed.retain(|b| b != cid);
                         waiting.retain(|w| w != cid);
                     }
                 }
                 Ok(_) => continue,
-                Err(_) if Instant::now() < deadline => waiting = std::mem::take(&mut busy),
-                Err(_) => return Err(no_controller(choice, ns, busy.len(), timeouts)),
+                Err(_) if Instant::now() < deadline => {
+                    // Popped from the end: the busy first, then those passed over.
+                    waiting = std::mem::take(&mut passed);
+                    waiting.append(&mut busy);
+                }
+                Err(_) => {
+                    let passed = why_passed
+                        .filter(|_| !passed.is_empty())
+                        .map(|w| (passed.len(), w));
+                    return Err(no_controller(choice, ns, busy.len(), passed, timeouts));
+                }
             }
         }
     }
 
     /// Offers the run to `cid` (on a lane seat when `lanes`) and waits for its answer; planned,
     /// the run is `cid`'s from now on.
-    #[allow(clippy::too_many_arguments)]
     fn offer(
         &mut self,
         hub: &Hub,
         cid: &str,
         start: &mut Message,
-        scenario: &Scenario,
-        timeouts: &Timeouts,
-        lanes: Option<(&Lanes, usize)>,
+        asked: &Offering<'_>,
         seen: &mut Vec<Event>,
     ) -> Result<Offer, Failure> {
+        let Offering {
+            scenario,
+            timeouts,
+            lanes,
+            deadline,
+        } = *asked;
         let seat = lanes
             .map(|(lanes, size)| lanes.seat(cid, &self.run, size))
             .transpose()?;
@@ -420,7 +460,7 @@ impl RemoteController {
             protocol::controller_start(&hub.ns, cid),
             start.encode(),
         )?;
-        let offer = self.wait_for_ready(hub, &ours, cid, scenario, timeouts, seen)?;
+        let offer = self.wait_for_ready(hub, &ours, cid, (scenario, timeouts, deadline), seen)?;
         if let Offer::Planned(_, lane) = &offer {
             self.cid = cid.to_owned();
             // On the lane only if the controller says it serves it there.
@@ -433,17 +473,18 @@ impl RemoteController {
     /// gone. Only what opens under a key agreed with `cid` (and, with trust, signed by it)
     /// counts. Other controllers' tokens seen meanwhile are kept in `events`, in order, for the
     /// caller's next offers.
+    /// The first answer is awaited for the answer timeout, and never past `search`, the end
+    /// of the whole search for a controller.
     fn wait_for_ready(
         &mut self,
         hub: &Hub,
         ours: &Ephemeral,
         cid: &str,
-        scenario: &Scenario,
-        timeouts: &Timeouts,
+        (scenario, timeouts, search): (&Scenario, &Timeouts, Instant),
         others: &mut Vec<Event>,
     ) -> Result<Offer, Failure> {
         let started = Instant::now();
-        let answer_by = started + duration(timeouts.answer);
+        let answer_by = (started + duration(timeouts.answer)).min(search);
         let ready_by = started + duration(timeouts.plan);
         // Why answers were not taken, for the message when none comes.
         let mut refused: Option<String> = None;
@@ -511,11 +552,14 @@ impl RemoteController {
                 Err(_) if self.key.is_none() && Instant::now() < ready_by => {
                     // Silent, or not who it claims to be: the next controller may take the run.
                     let why = refused.map_or_else(
-                        || format!("no answer within {:.1} s", timeouts.answer),
+                        || {
+                            let waited = answer_by.saturating_duration_since(started);
+                            format!("no answer within {:.1} s", waited.as_secs_f64())
+                        },
                         |r| format!("its answers were refused: {r}"),
                     );
                     log::warn!("controller {cid} passed over: {why}");
-                    return Ok(Offer::Gone);
+                    return Ok(Offer::Passed(why));
                 }
                 Err(_) => {
                     let why = refused.map_or_else(String::new, |r| format!(" ({r})"));
@@ -759,14 +803,27 @@ fn inner(plain: &[u8]) -> Result<Message, String> {
 }
 
 /// No controller took the run within `timeouts.controller`.
-fn no_controller(choice: Option<&str>, ns: &str, busy: usize, timeouts: &Timeouts) -> Failure {
+fn no_controller(
+    choice: Option<&str>,
+    ns: &str,
+    busy: usize,
+    passed: Option<(usize, String)>,
+    timeouts: &Timeouts,
+) -> Failure {
     let whom = choice.map_or("free controller".to_string(), |c| {
         format!("controller {c:?}")
     });
-    let seen = if busy == 0 {
+    let mut seen: Vec<String> = Vec::new();
+    if busy > 0 {
+        seen.push(format!("{busy} busy"));
+    }
+    if let Some((n, why)) = passed {
+        seen.push(format!("{n} passed over, the last: {why}"));
+    }
+    let seen = if seen.is_empty() {
         String::new()
     } else {
-        format!(" ({busy} busy)")
+        format!(" ({})", seen.join("; "))
     };
     Failure::ControllerGone(format!(
         "no {whom} on namespace {ns:?} after {:.1} s{seen} (is esaa-controller running, and are the endpoints right?)",
