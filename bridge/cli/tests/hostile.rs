@@ -794,3 +794,48 @@ fn refusals_are_rate_limited() {
         "{refusals} log lines for {answered} refusals"
     );
 }
+
+/// Issue 34, finding 2: a peer that sees a run's token and sends at once a start with that run
+/// id and a key of its own had its start planned, and the master's own start ignored as "a
+/// second start of active run": the master could open no answer and failed. A run is now its id
+/// and its master's key: the second start, under another key, is answered and served on its own
+/// (here: on its own keys though it asks for a lane), and each side opens only its own.
+#[test]
+fn a_start_that_takes_a_runs_id_first_does_not_take_its_place() {
+    let peer = Peer::start(&["--quiet"]);
+    let mut eve = Raw::connect(&peer.endpoint);
+    let mut honest = Raw::connect(&peer.endpoint);
+    let cid = eve.controller();
+    honest.controllers(1);
+    assert!(matches!(
+        eve.start(&cid, "victim", &short(0)),
+        Message::Ready { .. }
+    ));
+    // The master's own start of the same id, under its own key, asking for a lane.
+    honest.hold("victim");
+    let start = honest.start_message(&cid, "victim", &short(0), Some("L1"));
+    honest.put(&protocol::controller_start("default", &cid), start.encode());
+    let ready = loop {
+        match honest.next(Duration::from_secs(20)) {
+            Some(Message::Accepted { .. }) => continue,
+            other => break other,
+        }
+    };
+    let Some(Message::Ready { lane, .. }) = ready else {
+        panic!("the master's start was not answered: {ready:?}");
+    };
+    assert_eq!(lane, None, "a second run of one id is never put on a lane");
+    for step in 0..3 {
+        honest.measure("victim", step);
+        assert!(
+            matches!(honest.next(PATIENCE), Some(Message::Command { step: s, .. }) if s == step),
+            "step {step}"
+        );
+    }
+    // Eve's run is hers alone, and answers her.
+    eve.measure("victim", 0);
+    assert!(matches!(
+        eve.next(PATIENCE),
+        Some(Message::Command { step: 0, .. })
+    ));
+}

@@ -557,3 +557,83 @@ fn a_squatter_declared_before_the_honest_controller_does_not_refuse_its_runs() {
     done_tx.send(()).unwrap();
     squatter.join().unwrap();
 }
+
+/// Issue 34, finding 2, from outside: a peer without a certificate that sees every run's token
+/// and sends at once a start of that run id under its own key. Each `--tls-ca` master's run
+/// still equals the in-process run (it failed 2 runs in 8 before, after 20 s).
+#[test]
+fn a_run_id_pre_emptor_leaves_every_secured_run_to_its_master() {
+    use common::cosim::{case, check, in_process, master, max_difference, short, trace};
+    use esaa_wire::{Ephemeral, PlantInfo};
+    let dir = tempfile::tempdir().unwrap();
+    let certs = certificates(dir.path());
+    let f = |name: &str| certs.join(name).to_string_lossy().into_owned();
+    let honest = Logged::spawn(esaa().args([
+        "controller",
+        "--name",
+        "ctl",
+        "--listen",
+        "tcp/127.0.0.1:0",
+        "--tls-cert",
+        &f("controller.pem"),
+        "--tls-key",
+        &f("controller.key"),
+        "--tls-ca",
+        &f("ca.pem"),
+    ]));
+    let at = format!("tcp/127.0.0.1:{}", port(&honest.endpoint("tcp")));
+    let session = transport::open(&Network {
+        connect: vec![at.clone()],
+        ..Network::default()
+    })
+    .unwrap();
+    let (tx, rx) = mpsc::channel();
+    let _watch =
+        transport::watch_liveliness(&session, &protocol::masters_alive("default"), tx).unwrap();
+    let tries = 5;
+    let eve = std::thread::spawn(move || {
+        let mut sent = 0;
+        while sent < tries {
+            let Ok(e) = rx.recv_timeout(Duration::from_secs(60)) else {
+                break;
+            };
+            let Event::Alive(key) = e else { continue };
+            let Some(run) = protocol::run_of(&key) else {
+                continue;
+            };
+            let s = short(0);
+            let start = Message::Start {
+                v: VERSION,
+                run: run.into(),
+                key: Ephemeral::new().public(),
+                plant: PlantInfo {
+                    actuators: s.plant.actuators,
+                    dt: s.dt,
+                    steps: s.steps(),
+                    model: "eve".into(),
+                },
+                scenario: Box::new(s),
+                lane: None,
+            };
+            let start_key = protocol::controller_start("default", "ctl");
+            transport::put(&session, start_key, start.encode()).unwrap();
+            sent += 1;
+        }
+        sent
+    });
+    let file = case(dir.path(), 1, 1.0, false);
+    let inproc = trace(&in_process(dir.path(), &file, "in"));
+    let tls = tls_args(&certs, "master");
+    let tls: Vec<&str> = tls.iter().map(String::as_str).collect();
+    for i in 0..tries {
+        let out = dir.path().join(format!("co-{i}"));
+        let o = master(&file, &at, &out, &tls).wait_with_output().unwrap();
+        check(&o);
+        assert!(
+            max_difference(&inproc, &trace(&out)) <= 1e-9,
+            "try {i}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    assert_eq!(eve.join().unwrap(), tries, "eve raced every run");
+}

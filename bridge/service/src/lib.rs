@@ -8,7 +8,8 @@
 //! measurement of a run it serves that opens under the run's key (a command, published from the
 //! subscriber's own thread as fast as a raw ping-pong). Anything else is counted and ignored,
 //! logged at most once a second in bounded form: garbage, other versions, other runs' traffic, a
-//! second start of an active run, starts whose master holds no token. A run ends when its
+//! second start of an active run under the same key, starts whose master holds no token. A
+//! start of an active run's id under another key is another run, answered on its own. A run ends when its
 //! master's liveliness token goes away, when it falls silent for the idle timeout, or after its
 //! last step; `stop` alone never ends one early.
 
@@ -89,9 +90,20 @@ impl Default for ServiceOptions {
     }
 }
 
+/// A run as this controller holds it: its id and its master's public key. Only the master holds
+/// that key's secret, so a start of the same id under another key (a peer that saw the run's
+/// token and was quicker) is another run, served on its own and read by its own sender only.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+struct Slot {
+    run: String,
+    master: [u8; 32],
+}
+
 struct Served {
     run: Arc<Mutex<Stepping>>,
     name: String,
+    /// Stepped on a lane (not on its own keys).
+    on_lane: bool,
     /// On the run's own keys; none for a run on a lane.
     _subscriber: Option<Subscriber<()>>,
 }
@@ -128,7 +140,7 @@ enum Work {
     /// A `start` of version 1, on version 1's key.
     OldStart(Vec<u8>),
     Planned {
-        run: String,
+        slot: Slot,
         name: String,
         steps: u64,
         dt: f64,
@@ -177,12 +189,12 @@ struct Service<'a> {
     /// Starts waiting for their master's token, oldest first (bounded).
     waiting: Vec<Start>,
     /// Runs being planned, with their keys.
-    planning: HashMap<String, RunKey>,
+    planning: HashMap<Slot, RunKey>,
     /// Runs whose master went away while they were being planned.
-    abandoned: HashSet<String>,
+    abandoned: HashSet<Slot>,
     /// Runs whose master's token is alive: a plan is served only to a master that is there.
     masters: HashSet<String>,
-    serving: HashMap<String, Served>,
+    serving: HashMap<Slot, Served>,
     ignored: Arc<Mutex<Ignored>>,
     lanes: Arc<Mutex<Lanes>>,
     warm: Arc<Warm>,
@@ -280,9 +292,15 @@ impl Service<'_> {
             // Nothing to seal an answer with.
             return self.ignore(|| format!("run {run}: a start without a valid key"));
         };
-        if self.planning.contains_key(&run) || self.serving.contains_key(&run) {
+        let slot = Slot {
+            run,
+            master: master_key,
+        };
+        if self.planning.contains_key(&slot) || self.serving.contains_key(&slot) {
+            let run = slot.run;
             return self.ignore(|| format!("a second start of active run {run}"));
         }
+        let run = slot.run;
         let start = Start {
             run,
             master_key,
@@ -293,7 +311,8 @@ impl Service<'_> {
             self.answer(start);
         } else {
             // Its token may still be on its way; beyond the bound the oldest goes.
-            self.waiting.retain(|w| w.run != start.run);
+            self.waiting
+                .retain(|w| w.run != start.run || w.master_key != start.master_key);
             if self.waiting.len() >= self.opts.capacity.max(16) * 4 {
                 let old = self.waiting.remove(0);
                 self.ignore(|| format!("run {}: its master holds no token", old.run));
@@ -370,11 +389,20 @@ impl Service<'_> {
         let Asked::Plan {
             plant,
             scenario,
-            lane,
+            mut lane,
         } = what
         else {
             unreachable!("refused above")
         };
+        let slot = Slot {
+            run: run.clone(),
+            master: master_key,
+        };
+        // A lane holds one run per id: another run of this id steps on its own keys.
+        let twin = |s: &Slot| s.run == run;
+        if self.planning.keys().chain(self.serving.keys()).any(twin) {
+            lane = None;
+        }
         let accepted = Message::Accepted {
             v: VERSION,
             run: run.clone(),
@@ -386,7 +414,7 @@ impl Service<'_> {
         let spawned = std::thread::Builder::new()
             .name(format!("plan-{}", &run[..run.len().min(8)]))
             .spawn({
-                let run = run.clone();
+                let slot = slot.clone();
                 move || {
                     esaa_cosim::sched::lower_priority();
                     let budget = Budget {
@@ -405,7 +433,7 @@ impl Service<'_> {
                             (code, format!("cannot plan: {e}"))
                         });
                     let _ = tx.send(Work::Planned {
-                        run,
+                        slot,
                         name: scenario.name.clone(),
                         steps: plant.steps,
                         dt: scenario.dt,
@@ -424,7 +452,7 @@ impl Service<'_> {
             ),
             Ok(_) => {
                 log::info!("run {run} ({name}): planning");
-                self.planning.insert(run, key);
+                self.planning.insert(slot, key);
             }
         }
     }
@@ -467,16 +495,17 @@ impl Service<'_> {
 
     fn on_planned(
         &mut self,
-        run: String,
+        slot: Slot,
         name: String,
         (steps, dt): (u64, f64),
         lane: Option<String>,
         result: Result<Planned, (ErrorCode, String)>,
     ) -> Result<(), LinkError> {
-        let Some(mut key) = self.planning.remove(&run) else {
+        let Some(mut key) = self.planning.remove(&slot) else {
             return Ok(());
         };
-        if self.abandoned.remove(&run) || !self.masters.contains(&run) {
+        let run = slot.run.clone();
+        if self.abandoned.remove(&slot) || !self.masters.contains(&run) {
             self.ended += 1;
             self.ignore(|| format!("run {run}: no master holds its token; plan dropped"));
             return Ok(());
@@ -528,6 +557,7 @@ impl Service<'_> {
             publisher,
             announce: log::log_enabled!(log::Level::Info),
         }));
+        let on_lane = lane.is_some();
         let subscriber = match lane {
             Some(lane) => {
                 let mut lanes = self.lanes.lock().unwrap_or_else(|p| p.into_inner());
@@ -544,10 +574,11 @@ impl Service<'_> {
         };
         self.publish(&run, ready);
         self.serving.insert(
-            run,
+            slot,
             Served {
                 run: stepping,
                 name,
+                on_lane,
                 _subscriber: subscriber,
             },
         );
@@ -569,14 +600,17 @@ impl Service<'_> {
     }
 
     /// Ends a served run; `why` is logged (always when the run did not finish).
-    fn end(&mut self, run: &str, why: Option<String>) {
-        let Some(served) = self.serving.remove(run) else {
+    fn end(&mut self, slot: &Slot, why: Option<String>) {
+        let Some(served) = self.serving.remove(slot) else {
             return;
         };
-        self.lanes
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .remove(run);
+        let run = &slot.run;
+        if served.on_lane {
+            self.lanes
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .remove(run);
+        }
         self.ended += 1;
         let (next, steps, stopped) = {
             let st = served.run.lock().unwrap_or_else(|p| p.into_inner());
@@ -605,30 +639,32 @@ impl Service<'_> {
             return;
         };
         self.masters.remove(&run);
-        if self.planning.contains_key(&run) {
-            self.abandoned.insert(run);
-        } else {
-            self.end(&run, None);
+        let of_run = |s: &&Slot| s.run == run;
+        let planning: Vec<Slot> = self.planning.keys().filter(of_run).cloned().collect();
+        let serving: Vec<Slot> = self.serving.keys().filter(of_run).cloned().collect();
+        self.abandoned.extend(planning);
+        for slot in serving {
+            self.end(&slot, None);
         }
     }
 
     /// Ends the runs their masters stopped and those silent for the idle timeout.
     fn idle_runs(&mut self) {
         let (mut stopped, mut idle) = (Vec::new(), Vec::new());
-        for (run, s) in &self.serving {
+        for (slot, s) in &self.serving {
             let st = s.run.lock().unwrap_or_else(|p| p.into_inner());
             if st.stopped {
-                stopped.push(run.clone());
+                stopped.push(slot.clone());
             } else if st.last_activity.elapsed() > self.opts.idle_timeout {
-                idle.push(run.clone());
+                idle.push(slot.clone());
             }
         }
-        for run in stopped {
-            self.end(&run, None);
+        for slot in stopped {
+            self.end(&slot, None);
         }
-        for run in idle {
+        for slot in idle {
             self.end(
-                &run,
+                &slot,
                 Some(format!(
                     "no message for {:.1} s, abandoned",
                     self.opts.idle_timeout.as_secs_f64()
@@ -794,13 +830,13 @@ impl Service<'_> {
                 self.ignore(|| format!("{} on version 1's key", protocol::bounded_head(&bytes)));
             }
             Work::Planned {
-                run,
+                slot,
                 name,
                 steps,
                 dt,
                 lane,
                 result,
-            } => self.on_planned(run, name, (steps, dt), lane, *result)?,
+            } => self.on_planned(slot, name, (steps, dt), lane, *result)?,
         }
         Ok(())
     }
