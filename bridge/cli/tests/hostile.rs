@@ -839,3 +839,37 @@ fn a_start_that_takes_a_runs_id_first_does_not_take_its_place() {
         Some(Message::Command { step: 0, .. })
     ));
 }
+
+/// Issue 34, findings on fragments: the `more` flag is outside the associated data (version 3),
+/// so a copy of a master's sealed measurement re-marked `more` opened, was held as a fragment
+/// (up to 64 MiB a run, for the idle timeout) and used up its counter: the genuine measurement
+/// was then a replay and the run got no command. A master never sends fragments; the controller
+/// now refuses one unopened, and the genuine measurement is answered.
+#[test]
+fn a_measurement_re_marked_as_a_fragment_is_dropped_and_the_genuine_one_answered() {
+    let peer = Peer::start(&["--quiet"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    assert!(matches!(
+        raw.start(&cid, "marked", &short(0)),
+        Message::Ready { .. }
+    ));
+    let genuine = raw.seal(&Message::Measurement {
+        v: VERSION,
+        run: "marked".into(),
+        step: 0,
+        t: 0.0,
+        y: 0.0,
+    });
+    let re_marked = protocol::Sealed {
+        more: true,
+        ..genuine.clone()
+    };
+    let key = protocol::to_controller("default", "marked");
+    raw.put(&key, Envelope::from(re_marked).encode());
+    raw.put(&key, Envelope::from(genuine).encode());
+    assert!(matches!(
+        raw.next(PATIENCE),
+        Some(Message::Command { step: 0, .. })
+    ));
+}

@@ -622,6 +622,15 @@ impl RemoteController {
         }
     }
 
+    /// As [`Self::opened`] once the plan is in: a controller then sends only whole messages, and
+    /// a fragment is dropped unopened (it uses up no counter; see `RunKey::open_whole`).
+    fn opened_whole(&mut self, sealed: &Sealed) -> Result<Option<Message>, String> {
+        match self.key.as_mut().map(|k| k.open_whole(sealed)) {
+            Some(Ok(plain)) => inner(&plain).map(Some),
+            _ => Ok(None),
+        }
+    }
+
     /// The id of the controller serving this run.
     pub fn controller(&self) -> &str {
         &self.cid
@@ -768,7 +777,7 @@ impl ControllerLink for RemoteController {
                 }
                 _ => continue,
             };
-            let opened = self.opened(&sealed).map_err(|e| {
+            let opened = self.opened_whole(&sealed).map_err(|e| {
                 Failure::Failed(format!("the controller sent a malformed message: {e}"))
             })?;
             let Some(m) = opened else {

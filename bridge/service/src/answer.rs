@@ -63,11 +63,9 @@ pub(crate) fn advance(
     st: &mut Stepping,
     sealed: &Sealed,
 ) -> Result<Option<Sealed>, String> {
-    let plain = match st.key.open(sealed) {
-        Ok(Some(p)) => p,
-        Ok(None) => return Ok(None), // a fragment: no measurement is that long
-        Err(e) => return Err(e.to_string()),
-    };
+    // A master never sends fragments: one is refused unopened, never held (it could hold
+    // 64 MiB per run for the idle timeout) and uses up no counter.
+    let plain = st.key.open_whole(sealed).map_err(|e| e.to_string())?;
     let (step, t, y) = match Message::decode(&plain) {
         Ok(Message::Measurement {
             run, step, t, y, ..

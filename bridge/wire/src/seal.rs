@@ -49,6 +49,8 @@ pub enum SealError {
     Gap { got: u64, seen: u64 },
     #[error("a message of more than {MAX_SEALED} bytes")]
     TooLarge,
+    #[error("a fragment, where only whole messages are taken")]
+    Fragment,
 }
 
 /// The bytes both ends bind a run key to, and a certificate holder signs: the protocol, the
@@ -249,6 +251,19 @@ impl RunKey {
     /// Opens a fragment from the other end: the whole message once its last fragment is in,
     /// None while more are to come. A fragment that does not open, repeats or precedes one
     /// already taken is refused and changes nothing.
+    /// As [`Self::open`] for a side that never sends fragments (a master, and a controller once
+    /// its plan is sent): a fragment is refused before it is opened, so it is never held and
+    /// uses up no counter. The `more` flag is outside the associated data (protocol version 3):
+    /// a frame re-marked `more` by someone else is dropped here and its genuine copy opens.
+    pub fn open_whole(&mut self, s: &Sealed) -> Result<Vec<u8>, SealError> {
+        if s.more {
+            return Err(SealError::Fragment);
+        }
+        Ok(self
+            .open(s)?
+            .expect("a frame without `more` completes its message"))
+    }
+
     pub fn open(&mut self, s: &Sealed) -> Result<Option<Vec<u8>>, SealError> {
         let dir = match self.out {
             Direction::ToController => Direction::ToMaster,
@@ -312,6 +327,28 @@ mod tests {
             .agree(&m.public_bytes(), &t, "r1", Direction::ToMaster)
             .unwrap();
         (master, controller)
+    }
+
+    #[test]
+    fn a_frame_re_marked_as_a_fragment_is_refused_unopened_and_its_genuine_copy_opens() {
+        let (mut master, mut controller) = pair();
+        let genuine = master.seal_one(b"measurement 0");
+        let re_marked = Sealed {
+            more: true,
+            ..genuine.clone()
+        };
+        assert_eq!(controller.open_whole(&re_marked), Err(SealError::Fragment));
+        assert_eq!(controller.open_whole(&genuine).unwrap(), b"measurement 0");
+        // Where fragments are taken, the flag is not authenticated (version 3): the re-marked
+        // copy opens and is held, and the genuine one is then a replay.
+        let (mut master, mut controller) = pair();
+        let genuine = master.seal_one(b"measurement 0");
+        let re_marked = Sealed {
+            more: true,
+            ..genuine.clone()
+        };
+        assert_eq!(controller.open(&re_marked), Ok(None));
+        assert!(controller.open(&genuine).is_err());
     }
 
     #[test]
