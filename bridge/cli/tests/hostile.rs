@@ -873,3 +873,64 @@ fn a_measurement_re_marked_as_a_fragment_is_dropped_and_the_genuine_one_answered
         Some(Message::Command { step: 0, .. })
     ));
 }
+
+/// Issue 34, finding 4: a peer holding a few run tokens and sending light starts as fast as it
+/// can spent the controller's 50-a-second refusal quota, and an honest master then got no
+/// answer at all (passed over, "no answer"). `busy` now has its own quota, and each run id
+/// hears at most one `busy` in 150 ms (a master offers again every 200 ms; repeats are dropped
+/// unread), so a flood from few tokens cannot spend it: the honest master hears `busy` and
+/// says so, with the controller's count of the starts it turned away.
+#[test]
+fn a_master_hears_busy_through_a_flood_of_starts() {
+    // Capacity 2, not 1: a controller of capacity 1 does zenoh's I/O on one thread, where a
+    // flood on any link delays every other (zenoh's cost, docs/protocol.md).
+    let peer = Peer::start(&["--quiet", "--capacity", "2", "--idle-timeout", "600"]);
+    let mut eve = Raw::connect(&peer.endpoint);
+    let cid = eve.controller();
+    // Eve's runs hold both places.
+    for place in ["place0", "place1"] {
+        assert!(matches!(
+            eve.start(&cid, place, &short(0)),
+            Message::Ready { .. }
+        ));
+    }
+    let runs: Vec<String> = (0..20).map(|i| format!("flood{i}")).collect();
+    for run in &runs {
+        eve.hold(run);
+    }
+    let flooding = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let flood = {
+        let (flooding, cid) = (flooding.clone(), cid.clone());
+        std::thread::spawn(move || {
+            let mut sent = 0u64;
+            while flooding.load(std::sync::atomic::Ordering::Relaxed) {
+                let run = &runs[sent as usize % runs.len()];
+                let start = eve.start_message(&cid, run, &short(0), None);
+                eve.put(&protocol::controller_start("default", &cid), start.encode());
+                sent += 1;
+                // About 500 a second: ten times the refusal quota, and a rate this machine
+                // carries beside the master (flat out, the flood takes its cores).
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            sent
+        })
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let file = case(dir.path(), 1, 1.0, false);
+    let o = master(
+        &file,
+        &peer.endpoint,
+        &dir.path().join("co"),
+        &["--controller-timeout", "4"],
+    )
+    .wait_with_output()
+    .unwrap();
+    flooding.store(false, std::sync::atomic::Ordering::Relaxed);
+    let sent = flood.join().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("1 busy") && stderr.contains("turned away"),
+        "{sent} flooding starts: {stderr}"
+    );
+}

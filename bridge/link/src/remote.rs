@@ -18,8 +18,8 @@ use esaa_cosim::contract::{ControllerLink, Failure, Reply};
 use esaa_cosim::Scenario;
 use esaa_wire::seal::{public_key, transcript};
 use esaa_wire::{
-    self as protocol, bounded, DecodeError, Direction, Envelope, Ephemeral, ErrorCode, Message,
-    PlanSummary, PlantInfo, RunKey, Sealed, Window, VERSION,
+    self as protocol, DecodeError, Direction, Envelope, Ephemeral, ErrorCode, Message, PlanSummary,
+    PlantInfo, RunKey, Sealed, Window, VERSION,
 };
 use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -110,8 +110,9 @@ const MAX_SEEN: usize = 1024;
 /// A controller's answer to a start.
 enum Offer {
     Planned(PlanSummary, Option<String>),
-    /// At capacity: the next controller may take the run, and this one later.
-    Busy,
+    /// At capacity (its words, bounded): the next controller may take the run, and this one
+    /// later.
+    Busy(String),
     /// Its token went away: offered again only if it comes back.
     Gone,
     /// Silent, or its answers refused (not signed by a controller's certificate, say): another
@@ -337,6 +338,9 @@ impl RemoteController {
         let deadline = Instant::now() + duration(timeouts.controller);
         let mut waiting: Vec<String> = Vec::new();
         let mut busy: Vec<String> = Vec::new();
+        // The latest `busy` heard: the controller's own count of the starts it turned away tells
+        // a flood of starts from a controller merely full.
+        let mut last_busy: Option<String> = None;
         // Controllers passed over, and why (the latest): asked again with the busy ones.
         let mut passed: Vec<String> = Vec::new();
         let mut why_passed: Option<String> = None;
@@ -356,7 +360,10 @@ impl RemoteController {
                 };
                 match self.offer(hub, &cid, &mut start, &asked, &mut seen)? {
                     Offer::Planned(plan, _) => return Ok(plan),
-                    Offer::Busy => busy.push(cid),
+                    Offer::Busy(said) => {
+                        last_busy = Some(said);
+                        busy.push(cid);
+                    }
                     // Offered again only if its token comes back.
                     Offer::Gone => {}
                     Offer::Passed(why) => {
@@ -423,7 +430,8 @@ impl RemoteController {
                     let passed = why_passed
                         .filter(|_| !passed.is_empty())
                         .map(|w| (passed.len(), w));
-                    return Err(no_controller(choice, ns, busy.len(), passed, timeouts));
+                    let busy = (busy.len(), last_busy.filter(|_| !busy.is_empty()));
+                    return Err(no_controller(choice, ns, busy, passed, timeouts));
                 }
             }
         }
@@ -522,8 +530,9 @@ impl RemoteController {
                         }
                         Message::Error { code, message, .. } => {
                             if code == ErrorCode::Busy {
-                                log::info!("controller {cid}: {}", bounded(&message));
-                                return Ok(Offer::Busy);
+                                let said = esaa_wire::bounded_reason(&message);
+                                log::info!("controller {cid}: {said}");
+                                return Ok(Offer::Busy(said));
                             }
                             let refused = Failure::Refused {
                                 code: code.name().into(),
@@ -815,7 +824,7 @@ fn inner(plain: &[u8]) -> Result<Message, String> {
 fn no_controller(
     choice: Option<&str>,
     ns: &str,
-    busy: usize,
+    (busy, said): (usize, Option<String>),
     passed: Option<(usize, String)>,
     timeouts: &Timeouts,
 ) -> Failure {
@@ -824,7 +833,10 @@ fn no_controller(
     });
     let mut seen: Vec<String> = Vec::new();
     if busy > 0 {
-        seen.push(format!("{busy} busy"));
+        seen.push(match said {
+            Some(said) => format!("{busy} busy, the last: {said}"),
+            None => format!("{busy} busy"),
+        });
     }
     if let Some((n, why)) = passed {
         seen.push(format!("{n} passed over, the last: {why}"));

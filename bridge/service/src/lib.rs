@@ -14,6 +14,7 @@
 //! last step; `stop` alone never ends one early.
 
 mod answer;
+mod intake;
 mod quiet;
 
 use answer::{bounded_subscriber, on_lane, on_message, Lanes, Stepping};
@@ -28,6 +29,7 @@ use esaa_wire::{
     self as protocol, check_id, DecodeError, Direction, Envelope, Ephemeral, ErrorCode, Hello,
     Message, PlantInfo, RunKey, VERSION,
 };
+use intake::{Intake, PerSecond, BUSY_REPEAT};
 use quiet::{Ignored, Warm};
 use std::collections::{HashMap, HashSet};
 use std::sync::mpsc::{self, RecvTimeoutError};
@@ -112,8 +114,15 @@ struct Served {
 /// before the start is sent, but may travel another path); then it is dropped unanswered.
 const TOKEN_WAIT: Duration = Duration::from_secs(5);
 
-/// Refusals (errors answering starts) sent per second at most; beyond, starts are ignored.
+/// Refusals other than `busy` (errors answering starts) sent per second at most; beyond, such
+/// starts are ignored.
 const REFUSALS_PER_S: u32 = 50;
+/// `busy` answers sent per second at most. A master must hear `busy` from a full controller, so
+/// this quota is its own, and each run id hears at most one `busy` in [`BUSY_REPEAT`] (its
+/// repeats are dropped unread, [`Intake`]): a flood of starts from a few tokens cannot spend it.
+/// One from many tokens is a token flood: zenoh's cost, bounded by the access control
+/// (docs/protocol.md, "Threat model").
+const BUSY_PER_S: u32 = 5000;
 
 /// A start taken off the start key: the run, its master's public key, and what to do.
 struct Start {
@@ -200,8 +209,12 @@ struct Service<'a> {
     warm: Arc<Warm>,
     ended: u64,
     last_refusal: Option<Instant>,
-    /// Refusals sent in the current second: (its start, count).
-    refusals: (Instant, u32),
+    /// Refusals other than `busy` sent, by the second.
+    refusals: PerSecond,
+    /// `busy` answers sent, by the second.
+    busy: PerSecond,
+    /// The start key's intake: who heard `busy`, what waits to be read.
+    intake: Arc<Intake>,
 }
 
 impl Service<'_> {
@@ -321,15 +334,19 @@ impl Service<'_> {
         }
     }
 
-    /// Whether a refusal may go out now (at most [`REFUSALS_PER_S`] a second).
-    fn may_refuse(&mut self) -> bool {
-        let (since, count) = &mut self.refusals;
-        if since.elapsed() >= Duration::from_secs(1) {
-            *since = Instant::now();
-            *count = 0;
+    /// Whether a refusal with `code` may go out now to `run`: at most [`REFUSALS_PER_S`] a
+    /// second, `busy` at most [`BUSY_PER_S`] and once per run id in [`BUSY_REPEAT`].
+    fn may_refuse(&mut self, run: &str, code: ErrorCode) -> bool {
+        if code != ErrorCode::Busy {
+            return self.refusals.count() <= REFUSALS_PER_S;
         }
-        *count += 1;
-        *count <= REFUSALS_PER_S
+        if self.intake.told_busy(run) || self.busy.count() > BUSY_PER_S {
+            return false;
+        }
+        // At most this many ids can have heard `busy` within BUSY_REPEAT.
+        let most = (f64::from(BUSY_PER_S) * BUSY_REPEAT.as_secs_f64()).ceil() as usize + 1;
+        self.intake.telling_busy(run, most);
+        true
     }
 
     /// Answers a start whose master holds the run's token: the key agreed and this controller
@@ -348,11 +365,15 @@ impl Service<'_> {
             Asked::Plan { .. }
                 if self.planning.len() + self.serving.len() >= self.opts.capacity =>
             {
+                self.intake.turn_away();
                 Some((
                     ErrorCode::Busy,
                     format!(
-                        "busy: controller {} serves {} runs, its capacity",
-                        self.cid, self.opts.capacity
+                        "busy: controller {} serves {} runs, its capacity, and turned away {} \
+                         starts in the last second",
+                        self.cid,
+                        self.opts.capacity,
+                        self.intake.turned_away()
                     ),
                 ))
             }
@@ -362,8 +383,10 @@ impl Service<'_> {
                 .err()
                 .map(|e| (ErrorCode::BadScenario, format!("scenario {e}"))),
         };
-        if refusal.is_some() && !self.may_refuse() {
-            return self.ignore(|| format!("run {run}: refused within the second's quota"));
+        if let Some((code, _)) = &refusal {
+            if !self.may_refuse(&run, *code) {
+                return self.ignore(|| format!("run {run}: refused within the second's quota"));
+            }
         }
         let ours = Ephemeral::new();
         let t = transcript(&run, &self.cid, &master_key, &ours.public_bytes());
@@ -693,11 +716,22 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
     };
     let (tx, rx) = mpsc::channel::<Work>();
     let (net_tx, net_rx) = mpsc::channel::<Event>();
-    let _starts = transport::subscribe(
-        &session,
-        &protocol::controller_start(&ns, &cid),
-        net_tx.clone(),
-    )?;
+    let ignored = Arc::new(Mutex::new(Ignored::new()));
+    let intake = Intake::new(ignored.clone());
+    let _starts = {
+        let (intake, tx, ignored) = (intake.clone(), net_tx.clone(), ignored.clone());
+        transport::on_messages(
+            &session,
+            &protocol::controller_start(&ns, &cid),
+            move |_, bytes| intake.admit(bytes, &tx),
+            move |key, n| {
+                ignored
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .note(|| format!("{}: a message of {n} bytes", protocol::bounded(key)))
+            },
+        )?
+    };
     let _masters = transport::watch_liveliness(&session, &protocol::masters_alive(&ns), net_tx)?;
     // Version-1 masters publish their start on one shared key: tell them to upgrade.
     let (old_tx, old_rx) = mpsc::channel::<Event>();
@@ -705,7 +739,6 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
     forward(net_rx, old_rx, &tx);
     // Every lane's measurements, on one subscriber answering from zenoh's thread.
     let lanes = Arc::new(Mutex::new(Lanes::default()));
-    let ignored = Arc::new(Mutex::new(Ignored::new()));
     let warm = Warm::start(opts.spin);
     let _lanes = {
         let (lanes, ignored, warm) = (lanes.clone(), ignored.clone(), warm.clone());
@@ -751,7 +784,9 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
         warm,
         ended: 0,
         last_refusal: None,
-        refusals: (Instant::now(), 0),
+        refusals: PerSecond::new(),
+        busy: PerSecond::new(),
+        intake,
     };
     svc.run(&rx)
 }
@@ -800,12 +835,19 @@ impl Service<'_> {
             // A steady stream of starts must not keep silent runs alive.
             self.idle_runs();
             self.on_tokens();
+            let full = self.planning.len() + self.serving.len() >= self.opts.capacity;
+            self.intake
+                .full
+                .store(full, std::sync::atomic::Ordering::Relaxed);
         }
     }
 
     fn on_work(&mut self, work: Work) -> Result<(), LinkError> {
         match work {
-            Work::Net(Event::Message(bytes)) => self.on_start(&bytes),
+            Work::Net(Event::Message(bytes)) => {
+                self.intake.read(bytes.len());
+                self.on_start(&bytes);
+            }
             Work::Net(Event::Gone(key)) => self.on_gone(&key),
             Work::Net(Event::Sealed(_)) => {} // no lane delivers here
             Work::Net(Event::Alive(key)) => {

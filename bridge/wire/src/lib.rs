@@ -742,6 +742,14 @@ pub fn start_problem(bytes: &[u8]) -> Option<(String, String, String)> {
     Some((named.run, named.key, why))
 }
 
+/// The run id of a start of this version, read from its head alone (no scenario parsed): to
+/// triage starts before they are decoded.
+pub fn start_run(bytes: &[u8]) -> Option<String> {
+    let head = Head::of(bytes)?;
+    let start = head.kind.as_deref() == Some("start") && head.v == Some(VERSION);
+    start.then(|| head.run.map(std::borrow::Cow::into_owned))?
+}
+
 /// The refusal of a start of protocol version `got`, in that version's own form (so that its
 /// master reads it): the only message sent unsealed besides a start.
 pub fn version_refusal(got: u32, run: &str, message: &str) -> Vec<u8> {
@@ -755,6 +763,15 @@ pub fn version_refusal(got: u32, run: &str, message: &str) -> Vec<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_starts_run_is_read_from_its_head_alone() {
+        let start = br#"{"type":"start","v":3,"run":"r1","scenario":{"not":"read"}}"#;
+        assert_eq!(start_run(start).as_deref(), Some("r1"));
+        assert_eq!(start_run(br#"{"type":"start","v":2,"run":"r1"}"#), None);
+        assert_eq!(start_run(br#"{"type":"stop","v":3,"run":"r1"}"#), None);
+        assert_eq!(start_run(b"\xe3garbage"), None);
+    }
 
     #[test]
     fn untrusted_text_is_shown_by_one_bound_everywhere() {
