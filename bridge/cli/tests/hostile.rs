@@ -934,3 +934,65 @@ fn a_master_hears_busy_through_a_flood_of_starts() {
         "{sent} flooding starts: {stderr}"
     );
 }
+
+/// Peak resident memory of process `pid`, MiB (VmHWM).
+fn peak_rss_of(pid: u32) -> f64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    let line = status.lines().find(|l| l.starts_with("VmHWM:")).unwrap();
+    line.split_whitespace()
+        .nth(1)
+        .unwrap()
+        .parse::<f64>()
+        .unwrap()
+        / 1024.0
+}
+
+/// Issue 34, finding 5: 2 x 10 000 starts of 60.9 KB with an unknown field, and no token, raised
+/// the controller from 13 MB to 826 MB resident: its start channel held the whole backlog (14 ->
+/// 59 MiB here). The starts waiting to be read are now bounded in bytes (what does not fit is
+/// dropped, counted; 14 -> 20 MiB), and the controller serves an honest run after the flood.
+#[test]
+fn a_flood_of_large_starts_is_held_within_a_bounded_queue() {
+    let peer = Peer::start(&["--quiet"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    let mut start: serde_json::Value =
+        serde_json::from_slice(&raw.start_message(&cid, "flood", &short(0), None).encode())
+            .unwrap();
+    start["padding"] = serde_json::Value::String("x".repeat(60_000));
+    let key = protocol::controller_start("default", &cid);
+    let before = peak_rss_of(peer.id());
+    let floods: Vec<_> = (0..2)
+        .map(|f| {
+            let (endpoint, key, mut start) = (peer.endpoint.clone(), key.clone(), start.clone());
+            std::thread::spawn(move || {
+                // Blocking on congestion: every start reaches the controller.
+                let flood = transport::open(&Network {
+                    connect: vec![endpoint],
+                    ..Network::default()
+                })
+                .unwrap();
+                for i in 0..10_000 {
+                    start["run"] = serde_json::Value::String(format!("flood{f}x{i}"));
+                    flood
+                        .put(&key, serde_json::to_vec(&start).unwrap())
+                        .congestion_control(zenoh::qos::CongestionControl::Block)
+                        .wait()
+                        .unwrap();
+                }
+            })
+        })
+        .collect();
+    for f in floods {
+        f.join().unwrap();
+    }
+    assert!(matches!(
+        raw.start(&cid, "after", &short(0)),
+        Message::Ready { .. }
+    ));
+    let peak = peak_rss_of(peer.id());
+    eprintln!("peak resident memory {before:.0} MiB before the flood, {peak:.0} MiB after");
+    // The queue holds at most 4 MiB; before it was bounded, the backlog took 45 MiB here (quiet
+    // machine; 800 MB where the issue measured it).
+    assert!(peak < before + 25.0, "{before:.0} MiB -> {peak:.0} MiB");
+}
