@@ -447,6 +447,7 @@ fn a_flood_and_fuzzed_starts_get_no_reply_bounded_logs_and_the_controller_serves
     }
     assert!(replies > 0, "the honest run's answers were seen");
     assert!(fuzzed > 1000);
+    let rss = peak_rss_of(peer.id());
     let log = peer.log();
     assert!(
         log.len() < 2 * fuzzed * 200,
@@ -457,7 +458,6 @@ fn a_flood_and_fuzzed_starts_get_no_reply_bounded_logs_and_the_controller_serves
         !log.contains(&"x".repeat(100)),
         "the huge id was echoed into the log"
     );
-    let rss = peak_rss_mib(&log);
     assert!(rss < 300.0, "controller peak memory {rss} MiB");
 }
 
@@ -629,8 +629,7 @@ fn gains_that_never_converge_are_refused_within_their_memory_bound() {
     assert!(message.contains("Kalman gains"), "{message}");
     let file = case(dir.path(), 1, 1.0, false);
     assert!(equal_to_in_process(dir.path(), &file, &peer.endpoint, "after") <= 1e-9);
-    let log = peer.log();
-    let rss = peak_rss_mib(&log);
+    let rss = peak_rss_of(peer.id());
     // 16 MiB of gains at most, and the rest of a controller.
     assert!(rss < 200.0, "controller peak memory {rss} MiB");
 }
@@ -733,8 +732,7 @@ fn a_flood_of_run_tokens_delays_but_does_not_corrupt_an_honest_run() {
     let d = equal_to_in_process_with(dir.path(), &file, &peer.endpoint, "flooded", &extra);
     assert!(d <= 1e-9);
     drop(eve);
-    let log = peer.log();
-    let rss = peak_rss_mib(&log);
+    let rss = peak_rss_of(peer.id());
     assert!(rss < 300.0, "controller peak memory {rss} MiB");
 }
 
@@ -935,18 +933,6 @@ fn a_master_hears_busy_through_a_flood_of_starts() {
     );
 }
 
-/// Peak resident memory of process `pid`, MiB (VmHWM).
-fn peak_rss_of(pid: u32) -> f64 {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
-    let line = status.lines().find(|l| l.starts_with("VmHWM:")).unwrap();
-    line.split_whitespace()
-        .nth(1)
-        .unwrap()
-        .parse::<f64>()
-        .unwrap()
-        / 1024.0
-}
-
 /// Issue 34, finding 5: 2 x 10 000 starts of 60.9 KB with an unknown field, and no token, raised
 /// the controller from 13 MB to 826 MB resident: its start channel held the whole backlog (14 ->
 /// 59 MiB here). The starts waiting to be read are now bounded in bytes (what does not fit is
@@ -995,4 +981,35 @@ fn a_flood_of_large_starts_is_held_within_a_bounded_queue() {
     // The queue holds at most 4 MiB; before it was bounded, the backlog took 45 MiB here (quiet
     // machine; 800 MB where the issue measured it).
     assert!(peak < before + 25.0, "{before:.0} MiB -> {peak:.0} MiB");
+}
+
+/// Issue 34, finding 8: each accepted start wrote its own log lines (planning, planned, the
+/// master went away: 9 754 lines for 4 773 starts in 43 s, about 73 MB an hour). Per-run lines
+/// now have a quota a second, like refusals, and what is held back is counted in one line a
+/// second.
+#[test]
+fn accepted_starts_do_not_make_the_log_grow_with_them() {
+    let peer = Peer::start(&[]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    let began = Instant::now();
+    let runs = 150;
+    for i in 0..runs {
+        assert!(matches!(
+            raw.start(&cid, &format!("light{i}"), &short(0)),
+            Message::Ready { .. }
+        ));
+        // The master goes away: the run ends.
+        raw.tokens.clear();
+    }
+    let elapsed = began.elapsed().as_secs_f64();
+    peer.wait_for("not shown");
+    let log = peer.log();
+    let run_lines = log.lines().filter(|l| l.contains("run light")).count();
+    let held = log.lines().filter(|l| l.contains("not shown")).count();
+    assert!(
+        run_lines as f64 <= 20.0 * (elapsed + 2.5),
+        "{run_lines} run lines for {runs} runs in {elapsed:.1} s"
+    );
+    assert!(held >= 1, "no summary of the lines held back:\n{log}");
 }

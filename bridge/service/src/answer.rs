@@ -2,13 +2,14 @@
 //! or in a lane's batch, opened under the run's key, checked, ticked and answered with its
 //! sealed command.
 
-use crate::quiet::{Ignored, Warm};
+use crate::quiet::{run_line, Ignored, Warm};
 use esaa_controller::Controller;
 use esaa_link::transport;
 use esaa_link::LinkError;
 use esaa_wire::{
     self as protocol, bounded, Batch, Envelope, ErrorCode, Message, RunKey, Sealed, VERSION,
 };
+use log::Level;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -44,7 +45,7 @@ impl Stepping {
     /// Tells the master why its message cannot be answered (it came under the run's key:
     /// the master's own, so it is told, not ignored).
     fn refuse(&mut self, id: &str, step: Option<u64>, message: String) -> Sealed {
-        log::warn!("run {id}: {message}");
+        run_line(Level::Warn, || format!("run {id}: {message}"));
         self.seal(&Message::Error {
             v: VERSION,
             run: id.into(),
@@ -117,7 +118,7 @@ pub(crate) fn advance(
     st.next += 1;
     st.last_activity = Instant::now();
     if step == 0 && st.announce {
-        log::info!("run {id}: stepping");
+        run_line(Level::Info, || format!("run {id}: stepping"));
     }
     let reply = st.reply.encode();
     Ok(Some(st.key.seal_one(&reply)))
@@ -145,7 +146,7 @@ pub(crate) fn on_message(
     match advance(id, &mut st, &sealed) {
         Ok(Some(answer)) => {
             if let Err(e) = st.publisher.put(Envelope::from(answer).encode()).wait() {
-                log::warn!("run {id}: publish failed: {e}");
+                run_line(Level::Warn, || format!("run {id}: publish failed: {e}"));
             }
             // Only answers keep the core awake: ignored messages cost no spinning.
             warm.touch();

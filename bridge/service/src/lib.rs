@@ -30,7 +30,8 @@ use esaa_wire::{
     Message, PlantInfo, RunKey, VERSION,
 };
 use intake::{Intake, PerSecond, BUSY_REPEAT};
-use quiet::{Ignored, Warm};
+use log::Level;
+use quiet::{flush_run_lines, run_line, Ignored, Warm};
 use std::collections::{HashMap, HashSet};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
@@ -229,7 +230,7 @@ impl Service<'_> {
         for bytes in frames {
             let key = protocol::to_master(&self.ns, run);
             if let Err(e) = transport::put(&self.session, key, bytes) {
-                log::warn!("run {run}: publish failed: {e}");
+                run_line(Level::Warn, || format!("run {run}: publish failed: {e}"));
                 return;
             }
         }
@@ -244,11 +245,12 @@ impl Service<'_> {
         code: ErrorCode,
         message: String,
     ) {
-        if code == ErrorCode::Busy {
-            log::info!("run {run}: {message}");
+        let level = if code == ErrorCode::Busy {
+            Level::Info
         } else {
-            log::warn!("run {run}: {message}");
-        }
+            Level::Warn
+        };
+        run_line(level, || format!("run {run}: {message}"));
         let m = Message::Error {
             v: VERSION,
             run: run.into(),
@@ -474,7 +476,7 @@ impl Service<'_> {
                 format!("busy: cannot start a planner: {e}"),
             ),
             Ok(_) => {
-                log::info!("run {run} ({name}): planning");
+                run_line(Level::Info, || format!("run {run} ({name}): planning"));
                 self.planning.insert(slot, key);
             }
         }
@@ -505,7 +507,7 @@ impl Service<'_> {
         let message = format!(
             "this controller speaks protocol version {VERSION}, the master version {got}: upgrade the master (docs/protocol.md)"
         );
-        log::warn!("run {run}: {message}");
+        run_line(Level::Warn, || format!("run {run}: {message}"));
         let key = if old_keys {
             protocol::v1::to_master(&self.ns)
         } else {
@@ -551,11 +553,12 @@ impl Service<'_> {
             plan: planned.summary,
         };
         if let Message::Ready { plan, .. } = &ready {
-            log::info!(
-                "run {run} ({name}): planned in {:.2} s, K* = {}, {steps} steps",
-                plan.plan_time_s,
-                plan.kstar
-            );
+            run_line(Level::Info, || {
+                format!(
+                    "run {run} ({name}): planned in {:.2} s, K* = {}, {steps} steps",
+                    plan.plan_time_s, plan.kstar
+                )
+            });
         }
         // Sealed now (in fragments if it is long), since the run's key goes to its stepping; sent
         // once the run's measurements are taken, or the first could come before its subscriber.
@@ -639,21 +642,21 @@ impl Service<'_> {
             let st = served.run.lock().unwrap_or_else(|p| p.into_inner());
             (st.next, st.steps, st.stopped)
         };
+        let name = &served.name;
         match why {
-            Some(w) => log::warn!("run {run} ({}): {w}", served.name),
-            None if next >= steps => log::info!(
-                "run {run} ({}): finished after {next} steps (peak resident memory {:.1} MiB)",
-                served.name,
-                peak_rss_mib().unwrap_or(f64::NAN)
-            ),
-            None if stopped => log::info!(
-                "run {run} ({}): stopped by its master at step {next} of {steps}",
-                served.name
-            ),
-            None => log::warn!(
-                "run {run} ({}): the master went away at step {next}",
-                served.name
-            ),
+            Some(w) => run_line(Level::Warn, || format!("run {run} ({name}): {w}")),
+            None if next >= steps => run_line(Level::Info, || {
+                format!(
+                    "run {run} ({name}): finished after {next} steps (peak resident memory {:.1} MiB)",
+                    peak_rss_mib().unwrap_or(f64::NAN)
+                )
+            }),
+            None if stopped => run_line(Level::Info, || {
+                format!("run {run} ({name}): stopped by its master at step {next} of {steps}")
+            }),
+            None => run_line(Level::Warn, || {
+                format!("run {run} ({name}): the master went away at step {next}")
+            }),
         }
     }
 
@@ -835,6 +838,7 @@ impl Service<'_> {
             // A steady stream of starts must not keep silent runs alive.
             self.idle_runs();
             self.on_tokens();
+            flush_run_lines();
             let full = self.planning.len() + self.serving.len() >= self.opts.capacity;
             self.intake
                 .full

@@ -2,7 +2,7 @@
 //! messages it ignores, counted and logged at most once a second.
 
 use std::sync::atomic::Ordering;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// Keeps a core busy (yielding, never blocking anyone) for `window` after each answer: a
@@ -91,5 +91,62 @@ impl Ignored {
             );
             self.logged = Some(Instant::now());
         }
+    }
+}
+
+/// Per-run log lines shown a second at most: an outsider's accepted starts each wrote their own
+/// (73 MB an hour at 110 starts a second). Beyond, they are counted and summed up in one line.
+pub(crate) const RUN_LINES_PER_S: u32 = 20;
+
+struct RunLines {
+    since: Option<Instant>,
+    shown: u32,
+    held: u64,
+}
+
+static RUN_LINES: Mutex<RunLines> = Mutex::new(RunLines {
+    since: None,
+    shown: 0,
+    held: 0,
+});
+
+/// Logs a run's `line` at `level` within [`RUN_LINES_PER_S`].
+pub(crate) fn run_line(level: log::Level, line: impl FnOnce() -> String) {
+    if !log::log_enabled!(level) {
+        return;
+    }
+    let mut lines = RUN_LINES.lock().unwrap_or_else(|p| p.into_inner());
+    lines.roll();
+    if lines.shown < RUN_LINES_PER_S {
+        lines.shown += 1;
+        drop(lines);
+        log::log!(level, "{}", line());
+    } else {
+        lines.held += 1;
+    }
+}
+
+/// Says how many run lines were held back, once their second is over.
+pub(crate) fn flush_run_lines() {
+    RUN_LINES.lock().unwrap_or_else(|p| p.into_inner()).roll();
+}
+
+impl RunLines {
+    fn roll(&mut self) {
+        if self
+            .since
+            .is_some_and(|t| t.elapsed() < Duration::from_secs(1))
+        {
+            return;
+        }
+        if self.held > 0 {
+            log::warn!(
+                "{} run log lines not shown in the last second (at most {RUN_LINES_PER_S} a second)",
+                self.held
+            );
+        }
+        self.since = Some(Instant::now());
+        self.shown = 0;
+        self.held = 0;
     }
 }

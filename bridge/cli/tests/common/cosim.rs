@@ -782,12 +782,16 @@ pub fn in_process(dir: &Path, file: &Path, tag: &str) -> PathBuf {
 }
 
 /// The peak resident memory a controller's log gives for its first finished run, MiB.
-pub fn peak_rss_mib(log: &str) -> f64 {
-    log.lines()
-        .find_map(|l| l.split("peak resident memory ").nth(1))
-        .and_then(|r| r.split(' ').next())
-        .and_then(|v| v.parse().ok())
-        .expect("the finished run logs its memory")
+/// Peak resident memory of process `pid`, MiB (VmHWM), read while it runs.
+pub fn peak_rss_of(pid: u32) -> f64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    let line = status.lines().find(|l| l.starts_with("VmHWM:")).unwrap();
+    line.split_whitespace()
+        .nth(1)
+        .unwrap()
+        .parse::<f64>()
+        .unwrap()
+        / 1024.0
 }
 
 /// A controller from before lanes: it plans for real and answers on each run's own keys, and
