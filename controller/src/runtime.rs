@@ -144,6 +144,24 @@ pub struct Controller {
 }
 
 impl Controller {
+    /// Bytes it holds for its run (the Kalman gains, the tracker gains and the model), to
+    /// within the allocator's rounding: what a service that admits runs by memory counts.
+    pub fn held_bytes(&self) -> usize {
+        let f = std::mem::size_of::<f64>();
+        let matrix = |m: &DMatrix<f64>| m.len() * f;
+        let gains: usize = self.kalman.gains.iter().map(|g| g.len() * f).sum();
+        let overhead = self.kalman.gains.len() * std::mem::size_of::<DVector<f64>>();
+        let trackers: usize = self.gains.iter().map(matrix).sum();
+        let segments: usize = self.segments.iter().map(|s| s.mask.len() + 24).sum();
+        gains
+            + overhead
+            + trackers
+            + segments
+            + matrix(&self.ad)
+            + matrix(&self.bd)
+            + matrix(&self.fd)
+    }
+
     /// Prepares a run of `steps` ticks of length `h` on the array `plant` (whose model the
     /// controller knows: `u_max`, if any, is applied to the command so that the estimator knows
     /// the force the plant really gets; the thermal mode predicts temperatures with its

@@ -155,6 +155,11 @@ pub struct ControllerArgs {
     #[arg(long, value_name = "MIB", default_value_t = PLAN_MEMORY_MIB,
           value_parser = clap::value_parser!(u64).range(1..=1 << 20))]
     pub plan_memory: u64,
+    /// MiB all runs together may hold (plans' grants, served runs' gains); a start that does
+    /// not fit is answered `busy`. Default: half of this machine's memory.
+    #[arg(long, value_name = "MIB", default_value_t = esaa_service::default_memory_mib(),
+          value_parser = clap::value_parser!(u64).range(1..=1 << 30))]
+    pub memory: u64,
     /// Serve this many runs, then exit (default: serve forever).
     #[arg(long)]
     pub runs: Option<u64>,
@@ -202,6 +207,7 @@ impl ControllerArgs {
                 plan_budget: Duration::from_secs_f64(self.plan_budget),
                 // At most 2^40 bytes: within usize on the 64-bit targets esaa builds for.
                 plan_memory: usize::try_from(self.plan_memory << 20).unwrap_or(usize::MAX),
+                memory: usize::try_from(self.memory << 20).unwrap_or(usize::MAX),
                 idle_timeout: Duration::from_secs_f64(self.idle_timeout),
                 runs: self.runs,
                 spin: Duration::from_micros(self.spin_us.into()),

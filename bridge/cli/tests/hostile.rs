@@ -1013,3 +1013,43 @@ fn accepted_starts_do_not_make_the_log_grow_with_them() {
     );
     assert!(held >= 1, "no summary of the lines held back:\n{log}");
 }
+
+/// Issue 34, finding 7: `--plan-memory` bounds each plan, not the controller: 16 Kalman-gain
+/// bombs at once were all accepted and the controller rose toward 16 x the plan's budget. A
+/// controller-wide `--memory` now admits each plan with a grant within what the runs leave: 16
+/// bombs at once are each answered `busy` or refused `budget`, and the controller's peak stays
+/// below its budget (it rose past 1 GB before: one bomb per place, 64 MiB of gains each).
+#[test]
+fn gain_bombs_at_once_stay_within_the_controllers_memory_budget() {
+    let peer = Peer::start(&["--quiet", "--plan-memory", "64", "--memory", "200"]);
+    let mut raw = Raw::connect(&peer.endpoint);
+    let cid = raw.controller();
+    let mut bomb = paper_case(2);
+    bomb.controller.v = 0.0;
+    bomb.plant.c1 = 0.0;
+    bomb.plant.c2 = 0.0;
+    bomb.duration = 5000.0;
+    let runs: Vec<String> = (0..16).map(|i| format!("bomb{i}")).collect();
+    for run in &runs {
+        raw.hold(run);
+    }
+    for run in &runs {
+        let start = raw.start_message(&cid, run, &bomb, None);
+        raw.put(&protocol::controller_start("default", &cid), start.encode());
+    }
+    let (mut busy, mut budget) = (0, 0);
+    while busy + budget < runs.len() {
+        match raw.next(Duration::from_secs(120)) {
+            Some(Message::Error { code, .. }) if code == protocol::ErrorCode::Busy => busy += 1,
+            Some(Message::Error { code, .. }) if code == protocol::ErrorCode::Budget => {
+                budget += 1
+            }
+            Some(Message::Accepted { .. }) => {}
+            other => panic!("{busy} busy, {budget} over budget, then {other:?}"),
+        }
+    }
+    let rss = peak_rss_of(peer.id());
+    eprintln!("{busy} busy, {budget} over budget, peak {rss:.0} MiB");
+    assert!(rss < 200.0, "controller peak memory {rss:.0} MiB");
+    assert!(budget >= 1 && busy >= 1, "{busy} busy, {budget} over budget");
+}

@@ -54,6 +54,19 @@ pub const PLAN_MEMORY_MIB: u64 = 256;
 pub const SPIN_US: u32 = 0;
 pub use esaa_cosim::run::PLAN_BUDGET_S;
 
+/// The controller-wide memory budget by default, MiB: half of this machine's memory (4 GiB
+/// where it cannot be read).
+pub fn default_memory_mib() -> u64 {
+    let total_kib = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+        let line = m.lines().find(|l| l.starts_with("MemTotal:"))?;
+        line.split_whitespace().nth(1)?.parse::<u64>().ok()
+    });
+    total_kib.map_or(4096, |kib| (kib / 1024 / 2).max(256))
+}
+
+/// The smallest grant a plan is admitted with, bytes (unless `plan_memory` is smaller).
+const MIN_GRANT: usize = 8 << 20;
+
 /// Why the service stopped or could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum ServiceError {
@@ -71,6 +84,10 @@ pub struct ServiceOptions {
     pub plan_budget: Duration,
     /// Bytes one plan may keep of solved trackers, and separately of Kalman gains.
     pub plan_memory: usize,
+    /// Bytes all runs together may hold: a plan is admitted with a grant of its own within
+    /// what is left (at most `plan_memory` each for trackers and gains), a served run holds
+    /// what its controller keeps; a start that does not fit is answered `busy`.
+    pub memory: usize,
     /// A run with no message for this long is abandoned.
     pub idle_timeout: Duration,
     /// Serve this many runs, then return (None: forever).
@@ -86,6 +103,7 @@ impl Default for ServiceOptions {
             capacity: CAPACITY,
             plan_budget: Duration::from_secs_f64(PLAN_BUDGET_S),
             plan_memory: (PLAN_MEMORY_MIB as usize) << 20,
+            memory: (default_memory_mib() as usize) << 20,
             idle_timeout: Duration::from_secs_f64(IDLE_TIMEOUT_S),
             runs: None,
             spin: Duration::from_micros(SPIN_US.into()),
@@ -216,6 +234,9 @@ struct Service<'a> {
     busy: PerSecond,
     /// The start key's intake: who heard `busy`, what waits to be read.
     intake: Arc<Intake>,
+    /// Bytes each run holds against `opts.memory`: twice its grant while it plans, what its
+    /// controller keeps while it is served.
+    held: HashMap<Slot, usize>,
 }
 
 impl Service<'_> {
@@ -336,6 +357,16 @@ impl Service<'_> {
         }
     }
 
+    /// The memory a plan admitted now may keep of trackers, and of gains: at most
+    /// `plan_memory`, within half of what the runs leave of `memory`; None when less than
+    /// [`MIN_GRANT`] is left.
+    fn grant(&self) -> Option<usize> {
+        let held: usize = self.held.values().sum();
+        let free = self.opts.memory.saturating_sub(held);
+        let grant = self.opts.plan_memory.min(free / 2);
+        (grant >= MIN_GRANT.min(self.opts.plan_memory)).then_some(grant)
+    }
+
     /// Whether a refusal with `code` may go out now to `run`: at most [`REFUSALS_PER_S`] a
     /// second, `busy` at most [`BUSY_PER_S`] and once per run id in [`BUSY_REPEAT`].
     fn may_refuse(&mut self, run: &str, code: ErrorCode) -> bool {
@@ -362,6 +393,7 @@ impl Service<'_> {
         } = start;
         // A run its master has just stopped frees its place for this one.
         self.idle_runs();
+        let grant = self.grant();
         let refusal = match &what {
             Asked::Refuse(code, message) => Some((*code, message.clone())),
             Asked::Plan { .. }
@@ -376,6 +408,19 @@ impl Service<'_> {
                         self.cid,
                         self.opts.capacity,
                         self.intake.turned_away()
+                    ),
+                ))
+            }
+            Asked::Plan { .. } if grant.is_none() => {
+                self.intake.turn_away();
+                let held: usize = self.held.values().sum();
+                Some((
+                    ErrorCode::Busy,
+                    format!(
+                        "busy: controller {}'s runs hold {} MiB of its {} MiB memory budget",
+                        self.cid,
+                        held >> 20,
+                        self.opts.memory >> 20
                     ),
                 ))
             }
@@ -434,7 +479,7 @@ impl Service<'_> {
         };
         self.send(&run, &mut key, hello, &accepted);
         let (tx, budget) = (self.tx.clone(), self.opts.plan_budget);
-        let memory = self.opts.plan_memory;
+        let memory = grant.expect("admitted with a grant");
         let name = scenario.name.clone();
         let spawned = std::thread::Builder::new()
             .name(format!("plan-{}", &run[..run.len().min(8)]))
@@ -477,6 +522,7 @@ impl Service<'_> {
             ),
             Ok(_) => {
                 run_line(Level::Info, || format!("run {run} ({name}): planning"));
+                self.held.insert(slot.clone(), 2 * memory);
                 self.planning.insert(slot, key);
             }
         }
@@ -529,6 +575,7 @@ impl Service<'_> {
         let Some(mut key) = self.planning.remove(&slot) else {
             return Ok(());
         };
+        self.held.remove(&slot);
         let run = slot.run.clone();
         if self.abandoned.remove(&slot) || !self.masters.contains(&run) {
             self.ended += 1;
@@ -545,6 +592,8 @@ impl Service<'_> {
         };
         let publisher =
             transport::lockstep_publisher(&self.session, protocol::to_master(&self.ns, &run))?;
+        self.held
+            .insert(slot.clone(), planned.controller.held_bytes());
         let ready = Message::Ready {
             v: VERSION,
             run: run.clone(),
@@ -630,6 +679,7 @@ impl Service<'_> {
         let Some(served) = self.serving.remove(slot) else {
             return;
         };
+        self.held.remove(slot);
         let run = &slot.run;
         if served.on_lane {
             self.lanes
@@ -790,6 +840,7 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
         refusals: PerSecond::new(),
         busy: PerSecond::new(),
         intake,
+        held: HashMap::new(),
     };
     svc.run(&rx)
 }
