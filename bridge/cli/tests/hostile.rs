@@ -1040,10 +1040,14 @@ fn gain_bombs_at_once_stay_within_the_controllers_memory_budget() {
     let (mut busy, mut budget) = (0, 0);
     while busy + budget < runs.len() {
         match raw.next(Duration::from_secs(120)) {
-            Some(Message::Error { code, .. }) if code == protocol::ErrorCode::Busy => busy += 1,
-            Some(Message::Error { code, .. }) if code == protocol::ErrorCode::Budget => {
-                budget += 1
-            }
+            Some(Message::Error {
+                code: protocol::ErrorCode::Busy,
+                ..
+            }) => busy += 1,
+            Some(Message::Error {
+                code: protocol::ErrorCode::Budget,
+                ..
+            }) => budget += 1,
             Some(Message::Accepted { .. }) => {}
             other => panic!("{busy} busy, {budget} over budget, then {other:?}"),
         }
@@ -1051,5 +1055,8 @@ fn gain_bombs_at_once_stay_within_the_controllers_memory_budget() {
     let rss = peak_rss_of(peer.id());
     eprintln!("{busy} busy, {budget} over budget, peak {rss:.0} MiB");
     assert!(rss < 200.0, "controller peak memory {rss:.0} MiB");
-    assert!(budget >= 1 && busy >= 1, "{busy} busy, {budget} over budget");
+    assert!(
+        budget >= 1 && busy >= 1,
+        "{busy} busy, {budget} over budget"
+    );
 }
