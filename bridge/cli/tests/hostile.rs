@@ -26,20 +26,14 @@ fn lanes_answer_their_own_runs_in_one_message_and_nothing_else() {
     raw.listen(&protocol::lane_to_master("default", &cid, "L1"));
     raw.listen(&protocol::lane_to_master("default", &cid, "L2"));
     let on = |lane: &str| protocol::lane_to_controller("default", &cid, lane);
-    // One message for both runs of L1; the run on its own keys, the run of another lane, a
-    // repeat and an unknown run in it are not answered.
+    // One message for both runs of L1; the run on its own keys, the run of another lane and an
+    // unknown run in it are not answered. (A measurement of a step already answered, sealed
+    // anew, is its master's error: answered with an error that ends the run.)
     raw.put(
         &on("L1"),
         raw.measurements(
             "L1",
-            &[
-                ("ra", 0),
-                ("rb", 0),
-                ("rc", 0),
-                ("rd", 0),
-                ("ra", 0),
-                ("zz", 0),
-            ],
+            &[("ra", 0), ("rb", 0), ("rc", 0), ("rd", 0), ("zz", 0)],
         ),
     );
     let seen = replies_until(&raw, "rb", 0);
@@ -522,7 +516,11 @@ fn every_start_is_answered_and_a_bad_one_names_its_field() {
     let cid = raw.controller();
     /// A start's JSON spoiled one way.
     type Spoil = fn(&mut serde_json::Value);
-    let cases: [(&str, Spoil, &str); 6] = [
+    let cases: [(&str, Spoil, &str); 8] = [
+        // Issue 34: an extra top-level field was accepted and planned, and a plant that runs
+        // another number of steps was refused without naming `plant.steps`.
+        ("extra", |m| m["padding"] = 1.into(), "padding"),
+        ("count", |m| m["plant"]["steps"] = 9.into(), "plant.steps"),
         (
             "unknown",
             |m| m["scenario"]["plant"]["stiffness"] = 1.into(),
@@ -584,11 +582,22 @@ fn every_start_is_answered_and_a_bad_one_names_its_field() {
     let (code, message) = refusal(raw.next(PATIENCE).expect("an answer"));
     assert_eq!(code, protocol::ErrorCode::Other);
     assert!(message.contains("t = 5"), "{message}");
+    // A sealed error ends the run at both ends (issue 34: the controller answered on).
+    raw.measure("ok", 0);
+    assert_eq!(
+        raw.next(Duration::from_secs(2)),
+        None,
+        "the ended run answered"
+    );
+    assert!(matches!(
+        raw.start(&cid, "ok2", &short(0)),
+        Message::Ready { .. }
+    ));
     // Every command finite (as long as the state stays finite), else an error: never a `null`.
     for step in 0..100 {
         let m = Message::Measurement {
             v: VERSION,
-            run: "ok".into(),
+            run: "ok2".into(),
             step,
             t: step as f64 * 1e-3,
             y: 1e300,

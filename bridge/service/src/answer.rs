@@ -25,6 +25,9 @@ pub(crate) struct Stepping {
     /// Its master said the run is over (a `stop` that opened under the run's key: only its
     /// master can send one); the service ends it at its next turn.
     pub(crate) stopped: bool,
+    /// The error this controller sent, which ends the run at both ends: nothing more of the
+    /// run is answered, and the service ends it at its next turn.
+    pub(crate) failed: Option<String>,
     /// The command message, reused step after step.
     pub(crate) reply: Message,
     /// The run's key: opens its measurements, seals its answers.
@@ -45,14 +48,15 @@ impl Stepping {
     /// Tells the master why its message cannot be answered (it came under the run's key:
     /// the master's own, so it is told, not ignored).
     fn refuse(&mut self, id: &str, step: Option<u64>, message: String) -> Sealed {
-        run_line(Level::Warn, || format!("run {id}: {message}"));
-        self.seal(&Message::Error {
+        let sealed = self.seal(&Message::Error {
             v: VERSION,
             run: id.into(),
             step,
             code: ErrorCode::Other,
-            message,
-        })
+            message: message.clone(),
+        });
+        self.failed = Some(message);
+        sealed
     }
 }
 
@@ -64,6 +68,9 @@ pub(crate) fn advance(
     st: &mut Stepping,
     sealed: &Sealed,
 ) -> Result<Option<Sealed>, String> {
+    if st.failed.is_some() {
+        return Err("a message of a run ended by its error".into());
+    }
     // A master never sends fragments: one is refused unopened, never held (it could hold
     // 64 MiB per run for the idle timeout) and uses up no counter.
     let plain = st.key.open_whole(sealed).map_err(|e| e.to_string())?;

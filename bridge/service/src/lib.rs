@@ -27,7 +27,7 @@ use esaa_link::LinkError;
 use esaa_wire::seal::{public_key, transcript};
 use esaa_wire::{
     self as protocol, check_id, DecodeError, Direction, Envelope, Ephemeral, ErrorCode, Hello,
-    Message, PlantInfo, RunKey, VERSION,
+    Message, PlantInfo, RunKey, StartError, VERSION,
 };
 use intake::{Intake, PerSecond, BUSY_REPEAT};
 use log::Level;
@@ -178,12 +178,12 @@ enum Work {
 }
 
 /// Checks a `start` against the plant it describes: the one validation of scenarios, then the
-/// plant's inputs and step.
+/// plant's inputs and step. Each message names its field by its path in the start.
 fn check_start(plant: &PlantInfo, scenario: &Scenario) -> Result<(), String> {
-    scenario.validate().map_err(|e| e.to_string())?;
+    scenario.validate().map_err(|e| format!("scenario.{e}"))?;
     if plant.actuators != scenario.plant.actuators {
         return Err(format!(
-            "the plant has {} inputs, the scenario's model {} actuators",
+            "plant.actuators: the plant has {} inputs, scenario.plant.actuators {}",
             plant.actuators, scenario.plant.actuators
         ));
     }
@@ -191,13 +191,13 @@ fn check_start(plant: &PlantInfo, scenario: &Scenario) -> Result<(), String> {
     let close = (plant.dt - scenario.dt).abs() <= 1e-12 * scenario.dt;
     if !close {
         return Err(format!(
-            "plant step {} s differs from the scenario's dt {} s",
+            "plant.dt: the plant's step {} s differs from scenario.dt {} s",
             plant.dt, scenario.dt
         ));
     }
     if plant.steps != scenario.steps() {
         return Err(format!(
-            "the plant runs {} steps, the scenario {}",
+            "plant.steps: the plant runs {} steps, the scenario {} (round(duration / dt))",
             plant.steps,
             scenario.steps()
         ));
@@ -290,7 +290,7 @@ impl Service<'_> {
     }
 
     fn on_start(&mut self, bytes: &[u8]) {
-        let (run, key, what) = match Message::decode(bytes) {
+        let (run, key, what) = match protocol::decode_start(bytes) {
             Ok(Message::Start {
                 run,
                 key,
@@ -307,22 +307,20 @@ impl Service<'_> {
                     lane,
                 },
             ),
-            Ok(other) => return self.ignore(|| format!("a {} on the start key", other.kind())),
-            Err(DecodeError::Version {
+            Ok(_) => unreachable!("decode_start reads starts only"),
+            Err(StartError::Unreadable(DecodeError::Version {
                 got,
                 run: Some(run),
                 kind: Some(k),
-            }) if k == "start" => {
+            })) if k == "start" => {
                 return self.refuse_version(&run, got, false);
             }
-            Err(e) => match protocol::start_problem(bytes) {
-                Some((run, key, why)) => (
-                    run,
-                    key,
-                    Asked::Refuse(ErrorCode::BadScenario, format!("not a valid start: {why}")),
-                ),
-                None => return self.ignore(|| e.to_string()),
-            },
+            Err(StartError::Field { run, key, why }) => (
+                run,
+                key,
+                Asked::Refuse(ErrorCode::BadScenario, format!("not a valid start: {why}")),
+            ),
+            Err(StartError::Unreadable(e)) => return self.ignore(|| e.to_string()),
         };
         let Ok(master_key) = public_key(&key) else {
             // Nothing to seal an answer with.
@@ -428,7 +426,7 @@ impl Service<'_> {
                 plant, scenario, ..
             } => check_start(plant, scenario)
                 .err()
-                .map(|e| (ErrorCode::BadScenario, format!("scenario {e}"))),
+                .map(|e| (ErrorCode::BadScenario, format!("not a valid start: {e}"))),
         };
         if let Some((code, _)) = &refusal {
             if !self.may_refuse(&run, *code) {
@@ -618,6 +616,7 @@ impl Service<'_> {
             steps,
             last_activity: Instant::now(),
             stopped: false,
+            failed: None,
             key,
             dt,
             reply: Message::Command {
@@ -724,12 +723,15 @@ impl Service<'_> {
         }
     }
 
-    /// Ends the runs their masters stopped and those silent for the idle timeout.
+    /// Ends the runs their masters stopped, those its errors ended and those silent for the
+    /// idle timeout.
     fn idle_runs(&mut self) {
-        let (mut stopped, mut idle) = (Vec::new(), Vec::new());
+        let (mut stopped, mut idle, mut failed) = (Vec::new(), Vec::new(), Vec::new());
         for (slot, s) in &self.serving {
             let st = s.run.lock().unwrap_or_else(|p| p.into_inner());
-            if st.stopped {
+            if let Some(why) = &st.failed {
+                failed.push((slot.clone(), format!("ended by its error: {why}")));
+            } else if st.stopped {
                 stopped.push(slot.clone());
             } else if st.last_activity.elapsed() > self.opts.idle_timeout {
                 idle.push(slot.clone());
@@ -737,6 +739,9 @@ impl Service<'_> {
         }
         for slot in stopped {
             self.end(&slot, None);
+        }
+        for (slot, why) in failed {
+            self.end(&slot, Some(why));
         }
         for slot in idle {
             self.end(

@@ -694,24 +694,35 @@ impl Envelope {
     }
 }
 
-/// What is wrong with a `start` of this version that names its run and key but does not
-/// decode: (run, key, the field and why, bounded), so that it is answered `bad_scenario` rather
-/// than left unanswered. None for anything else (not a start, no run or key to answer).
-pub fn start_problem(bytes: &[u8]) -> Option<(String, String, String)> {
+/// Why [`decode_start`] took no start.
+#[derive(Debug)]
+pub enum StartError {
+    /// Not a start of this version naming its run and key: what [`Message::decode`] makes of it.
+    Unreadable(DecodeError),
+    /// A start of this version that names its run and key, with a field wrong or one no start
+    /// has (named with its path, bounded): answered `bad_scenario`.
+    Field {
+        run: String,
+        key: String,
+        why: String,
+    },
+}
+
+/// A `start` read in one parse, every field of it checked and none other allowed (a start of
+/// another version, or anything else, is read as [`Message::decode`] reads it).
+pub fn decode_start(bytes: &[u8]) -> Result<Message, StartError> {
     #[derive(Deserialize)]
     struct Named {
         #[serde(rename = "type")]
         kind: String,
-        v: u32,
         run: String,
         key: String,
     }
     #[derive(Deserialize)]
     #[serde(deny_unknown_fields)]
-    #[allow(dead_code)] // read only for its errors
     struct Fields {
         #[serde(rename = "type")]
-        kind: String,
+        _kind: String,
         v: u32,
         run: String,
         key: String,
@@ -720,26 +731,54 @@ pub fn start_problem(bytes: &[u8]) -> Option<(String, String, String)> {
         #[serde(default)]
         lane: Option<String>,
     }
-    if bytes.len() > MAX_MESSAGE {
-        return None;
+    let ours = bytes.len() <= MAX_MESSAGE
+        && Head::of(bytes)
+            .is_some_and(|h| h.kind.as_deref() == Some("start") && h.v == Some(VERSION));
+    if !ours {
+        return Err(StartError::Unreadable(Message::decode(bytes).map_or_else(
+            |e| e,
+            |m| DecodeError::Malformed {
+                reason: format!("a {} on the start key", m.kind()),
+                head: bounded_head(bytes),
+            },
+        )));
     }
-    let named: Named = serde_json::from_slice(bytes).ok()?;
-    if named.kind != "start" || named.v != VERSION || check_id(&named.run).is_err() {
-        return None;
-    }
-    let why = match serde_path_to_error::deserialize::<_, Fields>(
-        &mut serde_json::Deserializer::from_slice(bytes),
-    ) {
-        Ok(f) => match f.lane.as_deref().map(check_id) {
-            Some(Err(e)) => format!("lane: {e}"),
-            _ => return None,
-        },
+    let mut json = serde_json::Deserializer::from_slice(bytes);
+    let problem = match serde_path_to_error::deserialize::<_, Fields>(&mut json) {
+        Ok(f) => {
+            if let Err(e) = check_id(&f.run) {
+                return Err(StartError::Unreadable(DecodeError::Id(e)));
+            }
+            match f.lane.as_deref().map(check_id) {
+                Some(Err(e)) => format!("lane: {e}"),
+                _ => {
+                    return Ok(Message::Start {
+                        v: f.v,
+                        run: f.run,
+                        key: f.key,
+                        plant: f.plant,
+                        scenario: f.scenario,
+                        lane: f.lane,
+                    })
+                }
+            }
+        }
         Err(e) => {
             let path = e.path().to_string();
             format!("{}: {}", cut(&path), cut(&e.into_inner().to_string()))
         }
     };
-    Some((named.run, named.key, why))
+    match serde_json::from_slice::<Named>(bytes) {
+        Ok(n) if n.kind == "start" && check_id(&n.run).is_ok() => Err(StartError::Field {
+            run: n.run,
+            key: n.key,
+            why: problem,
+        }),
+        _ => Err(StartError::Unreadable(DecodeError::Malformed {
+            reason: problem,
+            head: bounded_head(bytes),
+        })),
+    }
 }
 
 /// The run id of a start of this version, read from its head alone (no scenario parsed): to
@@ -763,6 +802,47 @@ pub fn version_refusal(got: u32, run: &str, message: &str) -> Vec<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_start_is_read_in_one_parse_and_an_unknown_field_is_named() {
+        let start = Message::Start {
+            v: VERSION,
+            run: "r1".into(),
+            key: "k".into(),
+            plant: PlantInfo {
+                actuators: 10,
+                dt: 1e-3,
+                steps: 10,
+                model: "m".into(),
+            },
+            scenario: Box::default(),
+            lane: None,
+        };
+        let bytes = start.encode();
+        assert_eq!(decode_start(&bytes).unwrap(), start);
+        let mut json: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+        json["padding"] = 1.into();
+        match decode_start(&serde_json::to_vec(&json).unwrap()) {
+            Err(StartError::Field { run, why, .. }) => {
+                assert_eq!(run, "r1");
+                assert!(why.contains("padding"), "{why}");
+            }
+            other => panic!("{other:?}"),
+        }
+        let v2 = br#"{"type":"start","v":2,"run":"r1"}"#;
+        assert!(matches!(
+            decode_start(v2),
+            Err(StartError::Unreadable(DecodeError::Version { got: 2, .. }))
+        ));
+        let stop = Message::Stop {
+            v: VERSION,
+            run: "r1".into(),
+        };
+        assert!(matches!(
+            decode_start(&stop.encode()),
+            Err(StartError::Unreadable(DecodeError::Malformed { .. }))
+        ));
+    }
 
     #[test]
     fn a_starts_run_is_read_from_its_head_alone() {

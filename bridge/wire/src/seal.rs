@@ -248,9 +248,6 @@ impl RunKey {
         }
     }
 
-    /// Opens a fragment from the other end: the whole message once its last fragment is in,
-    /// None while more are to come. A fragment that does not open, repeats or precedes one
-    /// already taken is refused and changes nothing.
     /// As [`Self::open`] for a side that never sends fragments (a master, and a controller once
     /// its plan is sent): a fragment is refused before it is opened, so it is never held and
     /// uses up no counter. The `more` flag is outside the associated data (protocol version 3):
@@ -264,6 +261,9 @@ impl RunKey {
             .expect("a frame without `more` completes its message"))
     }
 
+    /// Opens a fragment from the other end: the whole message once its last fragment is in,
+    /// None while more are to come. A fragment that does not open, repeats or precedes one
+    /// already taken is refused and changes nothing.
     pub fn open(&mut self, s: &Sealed) -> Result<Option<Vec<u8>>, SealError> {
         let dir = match self.out {
             Direction::ToController => Direction::ToMaster,
