@@ -669,7 +669,8 @@ fn a_plan_too_long_for_one_message_reaches_the_master() {
 
 /// Finding 7 of the run-security issue: a fake controller that takes starts and never answers
 /// stalled a master for 301 s while an honest controller was up. Now a controller answers a
-/// start at once (`accepted`), and the master passes over one silent past `--answer-timeout`.
+/// start at once (`accepted`), and the master passes over one silent past `--answer-timeout`,
+/// asking the next meanwhile.
 #[test]
 fn a_silent_controller_is_passed_over_for_an_honest_one() {
     let dir = tempfile::tempdir().unwrap();
@@ -700,13 +701,9 @@ fn a_silent_controller_is_passed_over_for_an_honest_one() {
             .spawn()
             .unwrap(),
     );
+    // The honest one is asked while the silent one is still awaited (issue 34: hedged offers).
     let o = run.wait_with_output().unwrap();
     check(&o);
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("passed over"),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     let inproc = in_process(dir.path(), &file, "in");
     assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
     done_tx.send(()).unwrap();
@@ -1068,4 +1065,63 @@ fn gain_bombs_at_once_stay_within_the_controllers_memory_budget() {
         budget >= 1 && busy >= 1,
         "{busy} busy, {budget} over budget"
     );
+}
+
+/// Issue 34, finding 3: six silent fake controllers before the honest one delayed a run by 31 s
+/// (5 s each), and the offers never looked at the controller timeout. The search is now bounded
+/// by the controller timeout, and offers are hedged: while none has accepted, the next
+/// controller is asked every 250 ms. With an answer timeout longer than the whole search, the
+/// honest controller that comes up after six silent ones still takes the run (before: no
+/// controller, after the 20 s search spent on the first silent one).
+#[test]
+fn silent_controllers_cost_a_hedge_each_and_the_search_stays_within_its_timeout() {
+    let dir = tempfile::tempdir().unwrap();
+    let (started_tx, started) = mpsc::channel();
+    let (done_tx, done) = mpsc::channel::<()>();
+    // Six silent controllers on one session, alive until the test is done with them.
+    let (fakes_at, fakes) = hand_written_controller("silent0", move |session, rx| {
+        let mut tokens = Vec::new();
+        let mut subs = Vec::new();
+        let (tx, more) = mpsc::channel();
+        for i in 1..6 {
+            let name = format!("silent{i}");
+            tokens.push(
+                session
+                    .liveliness()
+                    .declare_token(protocol::controller_alive("default", &name))
+                    .wait()
+                    .unwrap(),
+            );
+            let key = protocol::controller_start("default", &name);
+            subs.push(transport::subscribe(session, &key, tx.clone()).unwrap());
+        }
+        let mut told = 0;
+        while matches!(done.try_recv(), Err(mpsc::TryRecvError::Empty)) {
+            let got = rx.recv_timeout(Duration::from_millis(50)).ok();
+            let got = got.or_else(|| more.try_recv().ok());
+            if let Some(Event::Message(_)) = got {
+                told += 1;
+                let _ = started_tx.send(told);
+            }
+        }
+    });
+    let file = case(dir.path(), 1, 1.0, false);
+    let out = dir.path().join("co");
+    let extra = ["--answer-timeout", "30", "--controller-timeout", "20"];
+    let run = master(&file, &fakes_at, &out, &extra);
+    started
+        .recv_timeout(PATIENCE)
+        .expect("a start reached a silent controller");
+    let _honest = Reap(
+        esaa()
+            .args(["controller", "--quiet", "--connect", &fakes_at])
+            .spawn()
+            .unwrap(),
+    );
+    let o = run.wait_with_output().unwrap();
+    check(&o);
+    let inproc = in_process(dir.path(), &file, "in");
+    assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
+    done_tx.send(()).unwrap();
+    fakes.join().unwrap();
 }

@@ -229,10 +229,92 @@ impl Drop for Registration {
 #[derive(Clone, Copy)]
 struct Offering<'a> {
     scenario: &'a Scenario,
+    /// The controller asked for, if one is.
+    choice: Option<&'a str>,
     timeouts: &'a Timeouts,
     lanes: Option<(&'a Lanes, usize)>,
     deadline: Instant,
 }
+
+/// What each controller asked answered, when none took the run.
+type Answers = Vec<(String, Offer)>;
+
+/// A controller asked, while its first answer is awaited.
+struct Candidate {
+    cid: String,
+    ours: Ephemeral,
+    seat: Option<Seat>,
+    /// Agreed from its hello, once an answer of its opened under it.
+    key: Option<RunKey>,
+    /// Why answers claiming to be its were not taken, for the message when none is.
+    refused: Option<String>,
+    asked_at: Instant,
+    /// Passed over if it has not answered by then.
+    answer_by: Instant,
+}
+
+/// The candidate `bytes` answer and what they say, if they open under a key agreed with it:
+/// from its hello (checked against the deployment's CA, if any), or the key already agreed.
+/// A hello that is refused, or an answer that does not open, changes nothing but `refused`.
+fn open_among(
+    hub: &Hub,
+    run: &str,
+    asking: &mut [Candidate],
+    bytes: &[u8],
+) -> Option<(usize, Message)> {
+    let envelope = Envelope::decode(bytes)
+        .ok()
+        .filter(|e| e.sealed.run == run)?;
+    if let Some(hello) = &envelope.hello {
+        let i = asking
+            .iter()
+            .position(|c| c.cid == hello.controller && c.key.is_none())?;
+        let c = &mut asking[i];
+        let agreed = (|| {
+            let theirs = public_key(&hello.key).map_err(|e| e.to_string())?;
+            let t = transcript(run, &c.cid, &c.ours.public_bytes(), &theirs);
+            if let Some(trust) = &hub.trust {
+                trust.check(hello, &t).map_err(|e| e.to_string())?;
+            }
+            let mut key = c
+                .ours
+                .agree(&theirs, &t, run, Direction::ToController)
+                .map_err(|e| e.to_string())?;
+            // Kept only if the answer opens under it: a forgery uses up nothing.
+            let plain = key.open(&envelope.sealed).map_err(|e| e.to_string())?;
+            Ok::<_, String>((key, plain))
+        })();
+        return match agreed {
+            Ok((key, Some(plain))) => {
+                c.key = Some(key);
+                match inner(&plain) {
+                    Ok(m) => Some((i, m)),
+                    Err(why) => {
+                        c.refused = Some(why);
+                        None
+                    }
+                }
+            }
+            Ok((key, None)) => {
+                c.key = Some(key); // the first fragment of a long answer
+                None
+            }
+            Err(why) => {
+                c.refused = Some(why);
+                None
+            }
+        };
+    }
+    asking.iter_mut().enumerate().find_map(|(i, c)| {
+        let plain = c.key.as_mut()?.open(&envelope.sealed).ok()??;
+        inner(&plain).ok().map(|m| (i, m))
+    })
+}
+
+/// While no controller asked has accepted, the next one is asked after this long: an honest
+/// controller accepts within milliseconds, so a hedge is rarely taken, and a silent one
+/// delays the run by this much instead of an answer timeout.
+const HEDGE: Duration = Duration::from_millis(250);
 
 /// Pause before offering a run again to controllers that were all busy.
 const BUSY_RETRY: Duration = Duration::from_millis(200);
@@ -351,17 +433,29 @@ impl RemoteController {
         // Tokens that came and went while a controller was being asked: looked at next.
         let mut seen: Vec<Event> = Vec::new();
         loop {
-            while let Some(cid) = waiting.pop() {
-                let asked = Offering {
-                    scenario,
-                    timeouts,
-                    lanes,
-                    deadline,
-                };
-                match self.offer(hub, &cid, &mut start, &asked, &mut seen)? {
-                    Offer::Planned(plan, _) => return Ok(plan),
+            let asked = Offering {
+                scenario,
+                choice,
+                timeouts,
+                lanes,
+                deadline,
+            };
+            let batch = std::mem::take(&mut waiting);
+            let (planned, answers) = if batch.is_empty() {
+                (None, Vec::new())
+            } else {
+                self.offer(hub, batch, &mut start, &asked, &mut seen)?
+            };
+            if let Some(plan) = planned {
+                return Ok(plan);
+            }
+            for (cid, offer) in answers {
+                match offer {
+                    Offer::Planned(..) => unreachable!("a plan is returned above"),
                     Offer::Busy(said) => {
-                        last_busy = Some(said);
+                        if !said.is_empty() {
+                            last_busy = Some(said);
+                        }
                         busy.push(cid);
                     }
                     // Offered again only if its token comes back.
@@ -437,44 +531,235 @@ impl RemoteController {
         }
     }
 
-    /// Offers the run to `cid` (on a lane seat when `lanes`) and waits for its answer; planned,
-    /// the run is `cid`'s from now on.
+    /// Offers the run to the controllers of `cids`, hedged: to the first now, and to the next
+    /// each [`HEDGE`] while none has accepted (each with a key of its own, on a lane seat when
+    /// `lanes`). An honest controller accepts within milliseconds, so mostly one is asked;
+    /// silent ones cost a hedge each, not an answer timeout each. The first to accept takes the
+    /// run: the others that answered are told `stop`, and one yet to answer plans a run nobody
+    /// steps until its idle timeout. Returns the plan (the run is then that controller's), or,
+    /// when none took it, what each answered.
     fn offer(
         &mut self,
         hub: &Hub,
-        cid: &str,
+        cids: Vec<String>,
         start: &mut Message,
         asked: &Offering<'_>,
         seen: &mut Vec<Event>,
-    ) -> Result<Offer, Failure> {
+    ) -> Result<(Option<PlanSummary>, Answers), Failure> {
         let Offering {
             scenario,
+            choice,
             timeouts,
             lanes,
             deadline,
         } = *asked;
+        let mut queue: std::collections::VecDeque<String> = cids.into();
+        let mut asking: Vec<Candidate> = Vec::new();
+        let mut next_ask = Instant::now();
+        let mut answers = Vec::new();
+        loop {
+            let now = Instant::now();
+            if now >= next_ask && now < deadline {
+                if let Some(cid) = queue.pop_front() {
+                    asking.push(self.send_start(hub, cid, start, lanes, timeouts, deadline)?);
+                    next_ask = now + HEDGE;
+                }
+            }
+            // Those silent past their answer timeout (or the search's end) are passed over.
+            let now = Instant::now();
+            let mut k = 0;
+            while k < asking.len() {
+                if asking[k].answer_by <= now {
+                    let c = asking.swap_remove(k);
+                    let why = c.refused.map_or_else(
+                        || {
+                            let waited = c.answer_by.saturating_duration_since(c.asked_at);
+                            format!("no answer within {:.1} s", waited.as_secs_f64())
+                        },
+                        |r| format!("its answers were refused: {r}"),
+                    );
+                    log::warn!("controller {} passed over: {why}", c.cid);
+                    answers.push((c.cid, Offer::Passed(why)));
+                } else {
+                    k += 1;
+                }
+            }
+            if asking.is_empty() && (queue.is_empty() || now >= deadline) {
+                break;
+            }
+            let wake = asking.iter().map(|c| c.answer_by).min().unwrap_or(deadline);
+            let wake = if queue.is_empty() {
+                wake
+            } else {
+                wake.min(next_ask)
+            };
+            let left = wake.saturating_duration_since(Instant::now());
+            let (i, first) = match self.events.recv_timeout(left) {
+                Ok(Event::Message(bytes)) => {
+                    match open_among(hub, &self.run, &mut asking, &bytes) {
+                        Some(answer) => answer,
+                        None => continue,
+                    }
+                }
+                Ok(Event::Gone(key)) => {
+                    let gone = asking
+                        .iter()
+                        .position(|c| protocol::controller_of(&key) == Some(c.cid.as_str()));
+                    match gone {
+                        Some(i) => {
+                            answers.push((asking.swap_remove(i).cid, Offer::Gone));
+                            next_ask = Instant::now();
+                        }
+                        None if seen.len() < MAX_SEEN => seen.push(Event::Gone(key)),
+                        None => {}
+                    }
+                    continue;
+                }
+                // A controller appearing meanwhile joins the queue (bounded: tokens come from
+                // the network).
+                Ok(Event::Alive(key)) => {
+                    let Some(cid) = protocol::controller_of(&key) else {
+                        continue;
+                    };
+                    let known =
+                        queue.iter().any(|q| q == cid) || asking.iter().any(|c| c.cid == cid);
+                    if choice.is_none_or(|c| c == cid) && !known && queue.len() < MAX_SEEN {
+                        queue.push_back(cid.to_owned());
+                    }
+                    continue;
+                }
+                Ok(_) | Err(_) => continue,
+            };
+            let c = asking.swap_remove(i);
+            if !matches!(first, Message::Accepted { .. } | Message::Ready { .. }) {
+                if let Some(offer) = self.answered(&c.cid, first, scenario)? {
+                    answers.push((c.cid, offer));
+                }
+                // Refused: the next one is asked at once.
+                next_ask = Instant::now();
+                continue;
+            }
+            for other in asking.drain(..) {
+                self.release(other);
+            }
+            self.key = c.key;
+            let offer = match self.answered(&c.cid, first, scenario)? {
+                Some(offer) => offer,
+                None => {
+                    self.wait_for_ready(hub, &c.ours, &c.cid, (scenario, timeouts, deadline), seen)?
+                }
+            };
+            if let Offer::Planned(plan, lane) = offer {
+                self.cid = c.cid;
+                // On the lane only if the controller says it serves it there.
+                self.seat = c.seat.filter(|s| lane.as_deref() == Some(s.lane()));
+                return Ok((Some(plan), answers));
+            }
+            answers.push((c.cid, offer));
+            break;
+        }
+        // Not asked yet: asked at the next round.
+        answers.extend(
+            queue
+                .into_iter()
+                .map(|cid| (cid, Offer::Busy(String::new()))),
+        );
+        self.key = None;
+        Ok((None, answers))
+    }
+
+    /// Sends the run's start to `cid`, with a fresh key (each controller asked agrees its own
+    /// run key) and a seat on a lane when `lanes`.
+    fn send_start(
+        &self,
+        hub: &Hub,
+        cid: String,
+        start: &mut Message,
+        lanes: Option<(&Lanes, usize)>,
+        timeouts: &Timeouts,
+        deadline: Instant,
+    ) -> Result<Candidate, Failure> {
         let seat = lanes
-            .map(|(lanes, size)| lanes.seat(cid, &self.run, size))
+            .map(|(lanes, size)| lanes.seat(&cid, &self.run, size))
             .transpose()?;
-        // A fresh key for each offer: each controller asked agrees its own run key.
         let ours = Ephemeral::new();
         if let Message::Start { lane, key, .. } = start {
             *lane = seat.as_ref().map(|s| s.lane().to_owned());
             *key = ours.public();
         }
-        self.key = None;
         transport::put(
             &self.session,
-            protocol::controller_start(&hub.ns, cid),
+            protocol::controller_start(&hub.ns, &cid),
             start.encode(),
         )?;
-        let offer = self.wait_for_ready(hub, &ours, cid, (scenario, timeouts, deadline), seen)?;
-        if let Offer::Planned(_, lane) = &offer {
-            self.cid = cid.to_owned();
-            // On the lane only if the controller says it serves it there.
-            self.seat = seat.filter(|s| lane.as_deref() == Some(s.lane()));
+        let asked_at = Instant::now();
+        Ok(Candidate {
+            cid,
+            ours,
+            seat,
+            key: None,
+            refused: None,
+            asked_at,
+            answer_by: (asked_at + duration(timeouts.answer)).min(deadline),
+        })
+    }
+
+    /// Tells a controller that answered, but was not taken, that the run is not its: a `stop`
+    /// sealed under its own key frees its place at once.
+    fn release(&self, c: Candidate) {
+        let Some(mut key) = c.key else { return };
+        let stop = Message::Stop {
+            v: VERSION,
+            run: self.run.clone(),
+        };
+        let frame = Envelope::from(key.seal_one(&stop.encode())).encode();
+        if let Err(e) = self.publisher.put(frame).wait() {
+            log::info!("controller {}: stop not sent: {e}", c.cid);
         }
-        Ok(offer)
+    }
+
+    /// What an answer of `cid` says: the offer it ends (a plan, `busy`, a refusal for the
+    /// budget), a failure for any other refusal, None for `accepted` (the plan follows).
+    fn answered(
+        &self,
+        cid: &str,
+        m: Message,
+        scenario: &Scenario,
+    ) -> Result<Option<Offer>, Failure> {
+        match m {
+            Message::Ready {
+                run,
+                controller,
+                plan,
+                lane,
+                ..
+            } if run == self.run && controller == cid => {
+                esaa_cosim::summary::plausible(&plan, scenario).map_err(|e| {
+                    Failure::Injection(format!("controller {cid}: an implausible plan: {e}"))
+                })?;
+                Ok(Some(Offer::Planned(plan, lane)))
+            }
+            Message::Error { code, message, .. } => {
+                if code == ErrorCode::Busy {
+                    let said = esaa_wire::bounded_reason(&message);
+                    log::info!("controller {cid}: {said}");
+                    return Ok(Some(Offer::Busy(said)));
+                }
+                let refused = Failure::Refused {
+                    code: code.name().into(),
+                    message: format!(
+                        "controller {cid} refused the run: {}",
+                        esaa_wire::bounded_reason(&message)
+                    ),
+                };
+                if code == ErrorCode::Budget {
+                    return Ok(Some(Offer::OverBudget(refused)));
+                }
+                Err(refused)
+            }
+            // `accepted` (or anything else that opened): the plan is awaited.
+            _ => Ok(None),
+        }
     }
 
     /// What `cid` made of the run's start: its plan and the lane it serves the run on, busy, or
@@ -513,41 +798,8 @@ impl RemoteController {
                             continue;
                         }
                     };
-                    match m {
-                        Message::Ready {
-                            run,
-                            controller,
-                            plan,
-                            lane,
-                            ..
-                        } if run == self.run && controller == cid => {
-                            esaa_cosim::summary::plausible(&plan, scenario).map_err(|e| {
-                                Failure::Injection(format!(
-                                    "controller {cid}: an implausible plan: {e}"
-                                ))
-                            })?;
-                            return Ok(Offer::Planned(plan, lane));
-                        }
-                        Message::Error { code, message, .. } => {
-                            if code == ErrorCode::Busy {
-                                let said = esaa_wire::bounded_reason(&message);
-                                log::info!("controller {cid}: {said}");
-                                return Ok(Offer::Busy(said));
-                            }
-                            let refused = Failure::Refused {
-                                code: code.name().into(),
-                                message: format!(
-                                    "controller {cid} refused the run: {}",
-                                    esaa_wire::bounded_reason(&message)
-                                ),
-                            };
-                            if code == ErrorCode::Budget {
-                                return Ok(Offer::OverBudget(refused));
-                            }
-                            return Err(refused);
-                        }
-                        // `accepted`: the controller is planning; wait for the plan.
-                        _ => continue,
+                    if let Some(offer) = self.answered(cid, m, scenario)? {
+                        return Ok(offer);
                     }
                 }
                 Ok(Event::Gone(key)) if protocol::controller_of(&key) == Some(cid) => {
