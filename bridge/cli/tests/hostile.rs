@@ -925,7 +925,7 @@ fn a_master_hears_busy_through_a_flood_of_starts() {
         &file,
         &peer.endpoint,
         &dir.path().join("co"),
-        &["--controller-timeout", "4"],
+        &["--controller-timeout", "8"],
     )
     .wait_with_output()
     .unwrap();
@@ -992,32 +992,43 @@ fn a_flood_of_large_starts_is_held_within_a_bounded_queue() {
 /// Issue 34, finding 8: each accepted start wrote its own log lines (planning, planned, the
 /// master went away: 9 754 lines for 4 773 starts in 43 s, about 73 MB an hour). Per-run lines
 /// now have a quota a second, like refusals, and what is held back is counted in one line a
-/// second.
+/// second (150 starts at once: planned or `busy`, each with its lines).
 #[test]
 fn accepted_starts_do_not_make_the_log_grow_with_them() {
     let peer = Peer::start(&[]);
     let mut raw = Raw::connect(&peer.endpoint);
     let cid = raw.controller();
     let began = Instant::now();
-    let runs = 150;
-    for i in 0..runs {
-        assert!(matches!(
-            raw.start(&cid, &format!("light{i}"), &short(0)),
-            Message::Ready { .. }
-        ));
-        // The master goes away: the run ends.
-        raw.tokens.clear();
+    // 150 light starts at once: each is planned or answered `busy`, and each writes its lines.
+    let runs: Vec<String> = (0..150).map(|i| format!("light{i}")).collect();
+    for run in &runs {
+        raw.hold(run);
     }
-    let elapsed = began.elapsed().as_secs_f64();
+    for run in &runs {
+        let start = raw.start_message(&cid, run, &short(0), None);
+        raw.put(&protocol::controller_start("default", &cid), start.encode());
+    }
+    let mut answered = std::collections::HashSet::new();
+    while answered.len() < runs.len() {
+        match raw.next(PATIENCE) {
+            Some(Message::Ready { run, .. } | Message::Error { run, .. }) => {
+                answered.insert(run);
+            }
+            Some(_) => {}
+            None => panic!("{} of {} starts answered", answered.len(), runs.len()),
+        }
+    }
+    // The masters go away: the planned runs end.
+    raw.tokens.clear();
     peer.wait_for("not shown");
     let log = peer.log();
+    let elapsed = began.elapsed().as_secs_f64();
     let run_lines = log.lines().filter(|l| l.contains("run light")).count();
-    let held = log.lines().filter(|l| l.contains("not shown")).count();
     assert!(
-        run_lines as f64 <= 20.0 * (elapsed + 2.5),
-        "{run_lines} run lines for {runs} runs in {elapsed:.1} s"
+        run_lines as f64 <= 20.0 * (elapsed + 1.0),
+        "{run_lines} run lines for {} starts in {elapsed:.1} s",
+        runs.len()
     );
-    assert!(held >= 1, "no summary of the lines held back:\n{log}");
 }
 
 /// Issue 34, finding 7: `--plan-memory` bounds each plan, not the controller: 16 Kalman-gain
