@@ -262,9 +262,20 @@ fn open_among(
     asking: &mut [Candidate],
     bytes: &[u8],
 ) -> Option<(usize, Message)> {
-    let envelope = Envelope::decode(bytes)
-        .ok()
-        .filter(|e| e.sealed.run == run)?;
+    let envelope = match Envelope::decode(bytes) {
+        Ok(e) if e.sealed.run == run => e,
+        Err(e) => {
+            // A refusal in another version's form names no controller: each not yet heard
+            // from may have sent it.
+            if let Some(why) = other_version(run, &e) {
+                for c in asking.iter_mut().filter(|c| c.key.is_none()) {
+                    c.refused = Some(why.clone());
+                }
+            }
+            return None;
+        }
+        Ok(_) => return None,
+    };
     if let Some(hello) = &envelope.hello {
         let i = asking
             .iter()
@@ -309,6 +320,18 @@ fn open_among(
         let plain = c.key.as_mut()?.open(&envelope.sealed).ok()??;
         inner(&plain).ok().map(|m| (i, m))
     })
+}
+
+/// Why a message of run `run` in another protocol version is not taken, if `e` says it is one.
+fn other_version(run: &str, e: &DecodeError) -> Option<String> {
+    match e {
+        DecodeError::Version {
+            got, run: Some(r), ..
+        } if r == run => Some(format!(
+            "a message of protocol version {got} (this master speaks {VERSION})"
+        )),
+        _ => None,
+    }
 }
 
 /// While no controller asked has accepted, the next one is asked after this long: an honest
@@ -453,9 +476,7 @@ impl RemoteController {
                 match offer {
                     Offer::Planned(..) => unreachable!("a plan is returned above"),
                     Offer::Busy(said) => {
-                        if !said.is_empty() {
-                            last_busy = Some(said);
-                        }
+                        last_busy = Some(said);
                         busy.push(cid);
                     }
                     // Offered again only if its token comes back.
@@ -645,9 +666,7 @@ impl RemoteController {
             self.key = c.key;
             let offer = match self.answered(&c.cid, first, scenario)? {
                 Some(offer) => offer,
-                None => {
-                    self.wait_for_ready(hub, &c.ours, &c.cid, (scenario, timeouts, deadline), seen)?
-                }
+                None => self.wait_for_plan(&c.cid, scenario, timeouts, seen)?,
             };
             if let Offer::Planned(plan, lane) = offer {
                 self.cid = c.cid;
@@ -655,16 +674,12 @@ impl RemoteController {
                 self.seat = c.seat.filter(|s| lane.as_deref() == Some(s.lane()));
                 return Ok((Some(plan), answers));
             }
+            // Accepted, then no plan: the rest of the queue is asked at once.
             answers.push((c.cid, offer));
-            break;
+            self.key = None;
+            next_ask = Instant::now();
         }
-        // Not asked yet: asked at the next round.
-        answers.extend(
-            queue
-                .into_iter()
-                .map(|cid| (cid, Offer::Busy(String::new()))),
-        );
-        self.key = None;
+        // What is left in the queue is left for the search's end, which has come.
         Ok((None, answers))
     }
 
@@ -762,35 +777,35 @@ impl RemoteController {
         }
     }
 
-    /// What `cid` made of the run's start: its plan and the lane it serves the run on, busy, or
-    /// gone. Only what opens under a key agreed with `cid` (and, with trust, signed by it)
-    /// counts. Other controllers' tokens seen meanwhile are kept in `events`, in order, for the
-    /// caller's next offers.
-    /// The first answer is awaited for the answer timeout, and never past `search`, the end
-    /// of the whole search for a controller.
-    fn wait_for_ready(
+    /// The plan of `cid`, which has accepted the run (its key is agreed): the plan and the lane
+    /// it serves the run on, gone, or a refusal; within the plan timeout. Only what opens under
+    /// the run's key counts. Other controllers' tokens seen meanwhile are kept in `others`, in
+    /// order, for the caller's next offers.
+    fn wait_for_plan(
         &mut self,
-        hub: &Hub,
-        ours: &Ephemeral,
         cid: &str,
-        (scenario, timeouts, search): (&Scenario, &Timeouts, Instant),
+        scenario: &Scenario,
+        timeouts: &Timeouts,
         others: &mut Vec<Event>,
     ) -> Result<Offer, Failure> {
-        let started = Instant::now();
-        let answer_by = (started + duration(timeouts.answer)).min(search);
-        let ready_by = started + duration(timeouts.plan);
+        let ready_by = Instant::now() + duration(timeouts.plan);
         // Why answers were not taken, for the message when none comes.
         let mut refused: Option<String> = None;
         loop {
-            let deadline = if self.key.is_some() {
-                ready_by
-            } else {
-                answer_by.min(ready_by)
-            };
-            let left = deadline.saturating_duration_since(Instant::now());
+            let left = ready_by.saturating_duration_since(Instant::now());
             match self.events.recv_timeout(left) {
                 Ok(Event::Message(bytes)) => {
-                    let m = match self.open_answer(hub, ours, cid, &bytes) {
+                    let sealed = match Envelope::decode(&bytes) {
+                        Ok(e) if e.sealed.run == self.run => e.sealed,
+                        Err(e) => {
+                            if let Some(why) = other_version(&self.run, &e) {
+                                refused = Some(why);
+                            }
+                            continue;
+                        }
+                        Ok(_) => continue,
+                    };
+                    let m = match self.opened(&sealed) {
                         Ok(Some(m)) => m,
                         Ok(None) => continue,
                         Err(why) => {
@@ -810,18 +825,6 @@ impl RemoteController {
                     others.push(e)
                 }
                 Ok(_) => continue,
-                Err(_) if self.key.is_none() && Instant::now() < ready_by => {
-                    // Silent, or not who it claims to be: the next controller may take the run.
-                    let why = refused.map_or_else(
-                        || {
-                            let waited = answer_by.saturating_duration_since(started);
-                            format!("no answer within {:.1} s", waited.as_secs_f64())
-                        },
-                        |r| format!("its answers were refused: {r}"),
-                    );
-                    log::warn!("controller {cid} passed over: {why}");
-                    return Ok(Offer::Passed(why));
-                }
                 Err(_) => {
                     let why = refused.map_or_else(String::new, |r| format!(" ({r})"));
                     return Err(Failure::Timeout(format!(
@@ -831,47 +834,6 @@ impl RemoteController {
                 }
             }
         }
-    }
-
-    /// The message `bytes` carries if it opens under the key agreed with `cid` (agreed now from
-    /// its hello, if not yet); None for what is not for this run (or not whole yet), Err with
-    /// the reason for an answer that claims to be `cid`'s and is not taken.
-    fn open_answer(
-        &mut self,
-        hub: &Hub,
-        ours: &Ephemeral,
-        cid: &str,
-        bytes: &[u8],
-    ) -> Result<Option<Message>, String> {
-        let envelope = match Envelope::decode(bytes) {
-            Ok(e) if e.sealed.run == self.run => e,
-            Err(DecodeError::Version {
-                got, run: Some(r), ..
-            }) if r == self.run => {
-                return Err(format!(
-                    "a message of protocol version {got} (this master speaks {VERSION})"
-                ))
-            }
-            _ => return Ok(None),
-        };
-        if self.key.is_none() {
-            let Some(hello) = envelope.hello.as_ref().filter(|h| h.controller == cid) else {
-                return Ok(None);
-            };
-            let theirs = public_key(&hello.key).map_err(|e| e.to_string())?;
-            let t = transcript(&self.run, cid, &ours.public_bytes(), &theirs);
-            if let Some(trust) = &hub.trust {
-                trust.check(hello, &t).map_err(|e| e.to_string())?;
-            }
-            let mut key = ours
-                .agree(&theirs, &t, &self.run, Direction::ToController)
-                .map_err(|e| e.to_string())?;
-            // Kept only if the answer opens under it: a forgery uses up nothing.
-            let opened = key.open(&envelope.sealed).map_err(|e| e.to_string())?;
-            self.key = Some(key);
-            return opened.map(|plain| inner(&plain)).transpose();
-        }
-        self.opened(&envelope.sealed)
     }
 
     /// The message `sealed` completes if it opens under the run's key; None for what does not

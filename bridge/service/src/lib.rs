@@ -123,10 +123,17 @@ struct Slot {
 struct Served {
     run: Arc<Mutex<Stepping>>,
     name: String,
-    /// Stepped on a lane (not on its own keys).
-    on_lane: bool,
+    /// Bytes its controller keeps, against `--memory`.
+    held: usize,
     /// On the run's own keys; none for a run on a lane.
-    _subscriber: Option<Subscriber<()>>,
+    own_keys: Option<Subscriber<()>>,
+}
+
+/// A run being planned: its key, and the memory its plan was granted (for trackers, and again
+/// for gains).
+struct Planning {
+    key: RunKey,
+    grant: usize,
 }
 
 /// How long a start waits for its master's token to reach this controller (it is declared
@@ -143,10 +150,9 @@ const REFUSALS_PER_S: u32 = 50;
 /// (docs/protocol.md, "Threat model").
 const BUSY_PER_S: u32 = 5000;
 
-/// A start taken off the start key: the run, its master's public key, and what to do.
+/// A start taken off the start key: the run (its id and master's key), and what to do.
 struct Start {
-    run: String,
-    master_key: [u8; 32],
+    slot: Slot,
     what: Asked,
     since: Instant,
 }
@@ -216,8 +222,8 @@ struct Service<'a> {
     identity: Option<Identity>,
     /// Starts waiting for their master's token, oldest first (bounded).
     waiting: Vec<Start>,
-    /// Runs being planned, with their keys.
-    planning: HashMap<Slot, RunKey>,
+    /// Runs being planned.
+    planning: HashMap<Slot, Planning>,
     /// Runs whose master went away while they were being planned.
     abandoned: HashSet<Slot>,
     /// Runs whose master's token is alive: a plan is served only to a master that is there.
@@ -234,9 +240,6 @@ struct Service<'a> {
     busy: PerSecond,
     /// The start key's intake: who heard `busy`, what waits to be read.
     intake: Arc<Intake>,
-    /// Bytes each run holds against `opts.memory`: twice its grant while it plans, what its
-    /// controller keeps while it is served.
-    held: HashMap<Slot, usize>,
 }
 
 impl Service<'_> {
@@ -331,25 +334,21 @@ impl Service<'_> {
             master: master_key,
         };
         if self.planning.contains_key(&slot) || self.serving.contains_key(&slot) {
-            let run = slot.run;
-            return self.ignore(|| format!("a second start of active run {run}"));
+            return self.ignore(|| format!("a second start of active run {}", slot.run));
         }
-        let run = slot.run;
         let start = Start {
-            run,
-            master_key,
+            slot,
             what,
             since: Instant::now(),
         };
-        if self.masters.contains(&start.run) {
+        if self.masters.contains(&start.slot.run) {
             self.answer(start);
         } else {
             // Its token may still be on its way; beyond the bound the oldest goes.
-            self.waiting
-                .retain(|w| w.run != start.run || w.master_key != start.master_key);
+            self.waiting.retain(|w| w.slot != start.slot);
             if self.waiting.len() >= self.opts.capacity.max(16) * 4 {
                 let old = self.waiting.remove(0);
-                self.ignore(|| format!("run {}: its master holds no token", old.run));
+                self.ignore(|| format!("run {}: its master holds no token", old.slot.run));
             }
             self.waiting.push(start);
         }
@@ -359,10 +358,17 @@ impl Service<'_> {
     /// `plan_memory`, within half of what the runs leave of `memory`; None when less than
     /// [`MIN_GRANT`] is left.
     fn grant(&self) -> Option<usize> {
-        let held: usize = self.held.values().sum();
+        let held = self.held();
         let free = self.opts.memory.saturating_sub(held);
         let grant = self.opts.plan_memory.min(free / 2);
         (grant >= MIN_GRANT.min(self.opts.plan_memory)).then_some(grant)
+    }
+
+    /// Bytes the runs hold against `opts.memory`: twice its grant for a run being planned, what
+    /// its controller keeps for one served.
+    fn held(&self) -> usize {
+        let planning: usize = self.planning.values().map(|p| 2 * p.grant).sum();
+        planning + self.serving.values().map(|s| s.held).sum::<usize>()
     }
 
     /// Whether a refusal with `code` may go out now to `run`: at most [`REFUSALS_PER_S`] a
@@ -383,12 +389,8 @@ impl Service<'_> {
     /// Answers a start whose master holds the run's token: the key agreed and this controller
     /// introduced in the first message, then a refusal, or `accepted` and the plan begun.
     fn answer(&mut self, start: Start) {
-        let Start {
-            run,
-            master_key,
-            what,
-            ..
-        } = start;
+        let Start { slot, what, .. } = start;
+        let (run, master_key) = (slot.run.clone(), slot.master);
         // A run its master has just stopped frees its place for this one.
         self.idle_runs();
         let grant = self.grant();
@@ -411,7 +413,7 @@ impl Service<'_> {
             }
             Asked::Plan { .. } if grant.is_none() => {
                 self.intake.turn_away();
-                let held: usize = self.held.values().sum();
+                let held = self.held();
                 Some((
                     ErrorCode::Busy,
                     format!(
@@ -462,10 +464,6 @@ impl Service<'_> {
         else {
             unreachable!("refused above")
         };
-        let slot = Slot {
-            run: run.clone(),
-            master: master_key,
-        };
         // A lane holds one run per id: another run of this id steps on its own keys.
         let twin = |s: &Slot| s.run == run;
         if self.planning.keys().chain(self.serving.keys()).any(twin) {
@@ -477,7 +475,7 @@ impl Service<'_> {
         };
         self.send(&run, &mut key, hello, &accepted);
         let (tx, budget) = (self.tx.clone(), self.opts.plan_budget);
-        let memory = grant.expect("admitted with a grant");
+        let grant = grant.expect("admitted with a grant");
         let name = scenario.name.clone();
         let spawned = std::thread::Builder::new()
             .name(format!("plan-{}", &run[..run.len().min(8)]))
@@ -486,8 +484,8 @@ impl Service<'_> {
                 move || {
                     esaa_cosim::sched::lower_priority();
                     let budget = Budget {
-                        memo_bytes: memory,
-                        gain_bytes: memory,
+                        memo_bytes: grant,
+                        gain_bytes: grant,
                         ..Budget::ending_in(budget)
                     };
                     let result = plan_alone(|| plan_run_within(&scenario, plant.steps, budget))
@@ -520,8 +518,7 @@ impl Service<'_> {
             ),
             Ok(_) => {
                 run_line(Level::Info, || format!("run {run} ({name}): planning"));
-                self.held.insert(slot.clone(), 2 * memory);
-                self.planning.insert(slot, key);
+                self.planning.insert(slot, Planning { key, grant });
             }
         }
     }
@@ -529,10 +526,10 @@ impl Service<'_> {
     /// Starts whose master's token has come are answered; those waiting too long dropped.
     fn on_tokens(&mut self) {
         for start in std::mem::take(&mut self.waiting) {
-            if self.masters.contains(&start.run) {
+            if self.masters.contains(&start.slot.run) {
                 self.answer(start);
             } else if start.since.elapsed() > TOKEN_WAIT {
-                self.ignore(|| format!("run {}: its master holds no token", start.run));
+                self.ignore(|| format!("run {}: its master holds no token", start.slot.run));
             } else {
                 self.waiting.push(start);
             }
@@ -570,10 +567,9 @@ impl Service<'_> {
         lane: Option<String>,
         result: Result<Planned, (ErrorCode, String)>,
     ) -> Result<(), LinkError> {
-        let Some(mut key) = self.planning.remove(&slot) else {
+        let Some(Planning { mut key, .. }) = self.planning.remove(&slot) else {
             return Ok(());
         };
-        self.held.remove(&slot);
         let run = slot.run.clone();
         if self.abandoned.remove(&slot) || !self.masters.contains(&run) {
             self.ended += 1;
@@ -590,8 +586,7 @@ impl Service<'_> {
         };
         let publisher =
             transport::lockstep_publisher(&self.session, protocol::to_master(&self.ns, &run))?;
-        self.held
-            .insert(slot.clone(), planned.controller.held_bytes());
+        let held = planned.controller.held_bytes();
         let ready = Message::Ready {
             v: VERSION,
             run: run.clone(),
@@ -631,8 +626,7 @@ impl Service<'_> {
             publisher,
             announce: log::log_enabled!(log::Level::Info),
         }));
-        let on_lane = lane.is_some();
-        let subscriber = match lane {
+        let own_keys = match lane {
             Some(lane) => {
                 let mut lanes = self.lanes.lock().unwrap_or_else(|p| p.into_inner());
                 if !lanes.publishers.contains_key(&lane) {
@@ -652,8 +646,8 @@ impl Service<'_> {
             Served {
                 run: stepping,
                 name,
-                on_lane,
-                _subscriber: subscriber,
+                held,
+                own_keys,
             },
         );
         Ok(())
@@ -678,9 +672,8 @@ impl Service<'_> {
         let Some(served) = self.serving.remove(slot) else {
             return;
         };
-        self.held.remove(slot);
         let run = &slot.run;
-        if served.on_lane {
+        if served.own_keys.is_none() {
             self.lanes
                 .lock()
                 .unwrap_or_else(|p| p.into_inner())
@@ -845,7 +838,6 @@ pub fn serve(net: &Network, opts: &ServiceOptions) -> Result<(), ServiceError> {
         refusals: PerSecond::new(),
         busy: PerSecond::new(),
         intake,
-        held: HashMap::new(),
     };
     svc.run(&rx)
 }

@@ -715,6 +715,7 @@ pub fn decode_start(bytes: &[u8]) -> Result<Message, StartError> {
     struct Named {
         #[serde(rename = "type")]
         kind: String,
+        v: u32,
         run: String,
         key: String,
     }
@@ -722,7 +723,7 @@ pub fn decode_start(bytes: &[u8]) -> Result<Message, StartError> {
     #[serde(deny_unknown_fields)]
     struct Fields {
         #[serde(rename = "type")]
-        _kind: String,
+        kind: String,
         v: u32,
         run: String,
         key: String,
@@ -731,21 +732,23 @@ pub fn decode_start(bytes: &[u8]) -> Result<Message, StartError> {
         #[serde(default)]
         lane: Option<String>,
     }
-    let ours = bytes.len() <= MAX_MESSAGE
-        && Head::of(bytes)
-            .is_some_and(|h| h.kind.as_deref() == Some("start") && h.v == Some(VERSION));
-    if !ours {
-        return Err(StartError::Unreadable(Message::decode(bytes).map_or_else(
+    // What Message::decode makes of what is not a start of this version.
+    let unreadable = || {
+        StartError::Unreadable(Message::decode(bytes).map_or_else(
             |e| e,
             |m| DecodeError::Malformed {
                 reason: format!("a {} on the start key", m.kind()),
                 head: bounded_head(bytes),
             },
-        )));
+        ))
+    };
+    // An object only: serde would fill a struct from an array too.
+    if bytes.len() > MAX_MESSAGE || bytes.trim_ascii_start().first() != Some(&b'{') {
+        return Err(unreadable());
     }
     let mut json = serde_json::Deserializer::from_slice(bytes);
     let problem = match serde_path_to_error::deserialize::<_, Fields>(&mut json) {
-        Ok(f) => {
+        Ok(f) if f.kind == "start" && f.v == VERSION => {
             if let Err(e) = check_id(&f.run) {
                 return Err(StartError::Unreadable(DecodeError::Id(e)));
             }
@@ -763,21 +766,22 @@ pub fn decode_start(bytes: &[u8]) -> Result<Message, StartError> {
                 }
             }
         }
+        Ok(_) => return Err(unreadable()),
         Err(e) => {
             let path = e.path().to_string();
             format!("{}: {}", cut(&path), cut(&e.into_inner().to_string()))
         }
     };
+    // Only a start of this version that names its run and key is answered with the problem.
     match serde_json::from_slice::<Named>(bytes) {
-        Ok(n) if n.kind == "start" && check_id(&n.run).is_ok() => Err(StartError::Field {
-            run: n.run,
-            key: n.key,
-            why: problem,
-        }),
-        _ => Err(StartError::Unreadable(DecodeError::Malformed {
-            reason: problem,
-            head: bounded_head(bytes),
-        })),
+        Ok(n) if n.kind == "start" && n.v == VERSION && check_id(&n.run).is_ok() => {
+            Err(StartError::Field {
+                run: n.run,
+                key: n.key,
+                why: problem,
+            })
+        }
+        _ => Err(unreadable()),
     }
 }
 

@@ -256,9 +256,8 @@ impl RunKey {
         if s.more {
             return Err(SealError::Fragment);
         }
-        Ok(self
-            .open(s)?
-            .expect("a frame without `more` completes its message"))
+        // A frame without `more` always completes its message (or fails to open).
+        self.open(s)?.ok_or(SealError::Fragment)
     }
 
     /// Opens a fragment from the other end: the whole message once its last fragment is in,
