@@ -499,9 +499,17 @@ fn cross_seeds(points: Vec<Point>, n: u64) -> Result<Vec<Point>, String> {
         .collect())
 }
 
+/// A dotted path through a section the scenario does not have.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: the scenario has no section {section}")]
+pub struct NoSection {
+    pub path: String,
+    pub section: String,
+}
+
 /// Sets the field a dotted `path` names (`controller.R`) in a scenario as a TOML table; its
 /// sections must exist. Checked by the scenario's validation afterwards, not here.
-pub fn set_at(scenario: &mut toml::Value, path: &str, v: toml::Value) -> Result<(), String> {
+pub fn set_at(scenario: &mut toml::Value, path: &str, v: toml::Value) -> Result<(), NoSection> {
     let (parents, field) = match path.rsplit_once('.') {
         Some((p, f)) => (p.split('.').collect::<Vec<_>>(), f),
         None => (Vec::new(), path),
@@ -510,7 +518,12 @@ pub fn set_at(scenario: &mut toml::Value, path: &str, v: toml::Value) -> Result<
     for key in parents {
         table = match table.get_mut(key) {
             Some(toml::Value::Table(t)) => t,
-            _ => return Err(format!("{path}: the scenario has no section {key}")),
+            _ => {
+                return Err(NoSection {
+                    path: path.into(),
+                    section: key.into(),
+                })
+            }
         };
     }
     table.insert(field.to_string(), v);
@@ -525,7 +538,7 @@ pub fn apply(
 ) -> Result<Scenario, String> {
     let mut value = toml::Value::try_from(base).map_err(|e| e.to_string())?;
     for (path, v) in point {
-        set_at(&mut value, path, v.clone())?;
+        set_at(&mut value, path, v.clone()).map_err(|e| e.to_string())?;
     }
     let mut s: Scenario = value
         .try_into()
