@@ -673,41 +673,61 @@ fn a_plan_too_long_for_one_message_reaches_the_master() {
 /// asking the next meanwhile.
 #[test]
 fn a_silent_controller_is_passed_over_for_an_honest_one() {
+    // The honest one is asked while the silent one is still awaited (issue 34: hedged offers).
+    honest_after_silent(1, &["--answer-timeout", "10"]);
+}
+
+/// A run of paper case 1 (1 s) whose master finds only `silent` silent controllers (tokens
+/// held, starts taken, nothing answered), started with `extra`; once a start has reached one of
+/// them, an honest controller comes up beside them. The run must equal the in-process run.
+fn honest_after_silent(silent: usize, extra: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let (started_tx, started) = mpsc::channel();
     let (done_tx, done) = mpsc::channel::<()>();
-    // Silent, and alive (its token held) until the test is done with it.
-    let (fake_at, fake) = hand_written_controller("silent", move |_, rx| {
-        let mut told = false;
+    // All on one session, alive until the test is done with them.
+    let (fakes_at, fakes) = hand_written_controller("silent0", move |session, rx| {
+        let (tx, more) = mpsc::channel();
+        let held: Vec<_> = (1..silent)
+            .map(|i| {
+                let name = format!("silent{i}");
+                let token = session
+                    .liveliness()
+                    .declare_token(protocol::controller_alive("default", &name))
+                    .wait()
+                    .unwrap();
+                let key = protocol::controller_start("default", &name);
+                (
+                    token,
+                    transport::subscribe(session, &key, tx.clone()).unwrap(),
+                )
+            })
+            .collect();
         while matches!(done.try_recv(), Err(mpsc::TryRecvError::Empty)) {
-            if let Ok(Event::Message(_)) = rx.recv_timeout(Duration::from_millis(100)) {
-                if !told {
-                    told = true;
-                    started_tx.send(()).unwrap();
-                }
+            let got = rx.recv_timeout(Duration::from_millis(50)).ok();
+            if let Some(Event::Message(_)) = got.or_else(|| more.try_recv().ok()) {
+                let _ = started_tx.send(());
             }
         }
+        drop(held);
     });
     let file = case(dir.path(), 1, 1.0, false);
     let out = dir.path().join("co");
-    let run = master(&file, &fake_at, &out, &["--answer-timeout", "10"]);
-    // The start went to the silent one, the only controller there is; then an honest one comes.
+    let run = master(&file, &fakes_at, &out, extra);
     started
         .recv_timeout(PATIENCE)
-        .expect("the start reached the silent controller");
+        .expect("a start reached a silent controller");
     let _honest = Reap(
         esaa()
-            .args(["controller", "--quiet", "--connect", &fake_at])
+            .args(["controller", "--quiet", "--connect", &fakes_at])
             .spawn()
             .unwrap(),
     );
-    // The honest one is asked while the silent one is still awaited (issue 34: hedged offers).
     let o = run.wait_with_output().unwrap();
     check(&o);
     let inproc = in_process(dir.path(), &file, "in");
     assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
     done_tx.send(()).unwrap();
-    fake.join().unwrap();
+    fakes.join().unwrap();
 }
 
 /// Finding 6 of the run-security issue: one session declaring 12 000 run tokens puts the
@@ -902,19 +922,21 @@ fn a_master_hears_busy_through_a_flood_of_starts() {
     for run in &runs {
         eve.hold(run);
     }
-    let flooding = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let (stop, stopped) = mpsc::channel::<()>();
     let flood = {
-        let (flooding, cid) = (flooding.clone(), cid.clone());
+        let cid = cid.clone();
         std::thread::spawn(move || {
             let mut sent = 0u64;
-            while flooding.load(std::sync::atomic::Ordering::Relaxed) {
+            // About 500 a second (one start per 2 ms until told to stop): ten times the
+            // refusal quota, and a rate this machine carries beside the master (flat out,
+            // the flood takes its cores).
+            while let Err(mpsc::RecvTimeoutError::Timeout) =
+                stopped.recv_timeout(Duration::from_millis(2))
+            {
                 let run = &runs[sent as usize % runs.len()];
                 let start = eve.start_message(&cid, run, &short(0), None);
                 eve.put(&protocol::controller_start("default", &cid), start.encode());
                 sent += 1;
-                // About 500 a second: ten times the refusal quota, and a rate this machine
-                // carries beside the master (flat out, the flood takes its cores).
-                std::thread::sleep(Duration::from_millis(2));
             }
             sent
         })
@@ -929,7 +951,7 @@ fn a_master_hears_busy_through_a_flood_of_starts() {
     )
     .wait_with_output()
     .unwrap();
-    flooding.store(false, std::sync::atomic::Ordering::Relaxed);
+    stop.send(()).unwrap();
     let sent = flood.join().unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
@@ -1086,53 +1108,5 @@ fn gain_bombs_at_once_stay_within_the_controllers_memory_budget() {
 /// controller, after the 20 s search spent on the first silent one).
 #[test]
 fn silent_controllers_cost_a_hedge_each_and_the_search_stays_within_its_timeout() {
-    let dir = tempfile::tempdir().unwrap();
-    let (started_tx, started) = mpsc::channel();
-    let (done_tx, done) = mpsc::channel::<()>();
-    // Six silent controllers on one session, alive until the test is done with them.
-    let (fakes_at, fakes) = hand_written_controller("silent0", move |session, rx| {
-        let mut tokens = Vec::new();
-        let mut subs = Vec::new();
-        let (tx, more) = mpsc::channel();
-        for i in 1..6 {
-            let name = format!("silent{i}");
-            tokens.push(
-                session
-                    .liveliness()
-                    .declare_token(protocol::controller_alive("default", &name))
-                    .wait()
-                    .unwrap(),
-            );
-            let key = protocol::controller_start("default", &name);
-            subs.push(transport::subscribe(session, &key, tx.clone()).unwrap());
-        }
-        let mut told = 0;
-        while matches!(done.try_recv(), Err(mpsc::TryRecvError::Empty)) {
-            let got = rx.recv_timeout(Duration::from_millis(50)).ok();
-            let got = got.or_else(|| more.try_recv().ok());
-            if let Some(Event::Message(_)) = got {
-                told += 1;
-                let _ = started_tx.send(told);
-            }
-        }
-    });
-    let file = case(dir.path(), 1, 1.0, false);
-    let out = dir.path().join("co");
-    let extra = ["--answer-timeout", "30", "--controller-timeout", "20"];
-    let run = master(&file, &fakes_at, &out, &extra);
-    started
-        .recv_timeout(PATIENCE)
-        .expect("a start reached a silent controller");
-    let _honest = Reap(
-        esaa()
-            .args(["controller", "--quiet", "--connect", &fakes_at])
-            .spawn()
-            .unwrap(),
-    );
-    let o = run.wait_with_output().unwrap();
-    check(&o);
-    let inproc = in_process(dir.path(), &file, "in");
-    assert!(max_difference(&trace(&inproc), &trace(&out)) <= 1e-9);
-    done_tx.send(()).unwrap();
-    fakes.join().unwrap();
+    honest_after_silent(6, &["--answer-timeout", "30", "--controller-timeout", "20"]);
 }

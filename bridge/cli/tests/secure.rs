@@ -52,6 +52,17 @@ fn router(certs: &Path, extra: &[&str]) -> (Logged, String) {
     (child, endpoint)
 }
 
+/// The honest controller `ctl` with the controller's certificate, on `network` (where it
+/// listens or connects, and any other option), straight to its peers (no router).
+fn ctl(certs: &Path, network: &[&str]) -> Logged {
+    Logged::spawn(
+        esaa()
+            .args(["controller", "--name", "ctl"])
+            .args(network)
+            .args(tls_args(certs, "controller")),
+    )
+}
+
 fn peer_config() -> String {
     format!("{}/docs/secure/peer.json5", root().display())
 }
@@ -321,20 +332,7 @@ fn a_squatting_controller_without_a_certificate_is_refused_on_plain_tcp() {
     };
     let dir = tempfile::tempdir().unwrap();
     let certs = certificates(dir.path());
-    let f = |name: &str| certs.join(name).to_string_lossy().into_owned();
-    let honest = Logged::spawn(esaa().args([
-        "controller",
-        "--name",
-        "ctl",
-        "--listen",
-        "tcp/127.0.0.1:0",
-        "--tls-cert",
-        &f("controller.pem"),
-        "--tls-key",
-        &f("controller.key"),
-        "--tls-ca",
-        &f("ca.pem"),
-    ]));
+    let honest = ctl(&certs, &["--listen", "tcp/127.0.0.1:0"]);
     let honest_at = format!("tcp/127.0.0.1:{}", port(&honest.endpoint("tcp")));
     let (fake_at, fake) = answering_controller("ctl", |m| match m {
         Message::Start { run, scenario, .. } => vec![Reply::Sealed(Message::Ready {
@@ -484,7 +482,6 @@ fn a_squatter_declared_before_the_honest_controller_does_not_refuse_its_runs() {
     };
     let dir = tempfile::tempdir().unwrap();
     let certs = certificates(dir.path());
-    let f = |name: &str| certs.join(name).to_string_lossy().into_owned();
     let (started_tx, started) = mpsc::channel();
     let (done_tx, done) = mpsc::channel::<()>();
     // Answers every start with a plan under an unsigned hello, until the test is done with it.
@@ -527,15 +524,7 @@ fn a_squatter_declared_before_the_honest_controller_does_not_refuse_its_runs() {
         .recv_timeout(Duration::from_secs(60))
         .expect("the start reached the squatter");
     // The honest ctl comes up while that master waits, its token a twin of the squatter's.
-    let _honest = Reap(
-        esaa()
-            .args(["controller", "--quiet", "--name", "ctl", "--connect"])
-            .arg(&squatter_at)
-            .args(["--tls-cert", &f("controller.pem"), "--tls-key"])
-            .args([f("controller.key"), "--tls-ca".into(), f("ca.pem")])
-            .spawn()
-            .unwrap(),
-    );
+    let _honest = ctl(&certs, &["--quiet", "--connect", &squatter_at]);
     let o = run.wait_with_output().unwrap();
     check(&o);
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -567,20 +556,7 @@ fn a_run_id_pre_emptor_leaves_every_secured_run_to_its_master() {
     use esaa_wire::{Ephemeral, PlantInfo};
     let dir = tempfile::tempdir().unwrap();
     let certs = certificates(dir.path());
-    let f = |name: &str| certs.join(name).to_string_lossy().into_owned();
-    let honest = Logged::spawn(esaa().args([
-        "controller",
-        "--name",
-        "ctl",
-        "--listen",
-        "tcp/127.0.0.1:0",
-        "--tls-cert",
-        &f("controller.pem"),
-        "--tls-key",
-        &f("controller.key"),
-        "--tls-ca",
-        &f("ca.pem"),
-    ]));
+    let honest = ctl(&certs, &["--listen", "tcp/127.0.0.1:0"]);
     let at = format!("tcp/127.0.0.1:{}", port(&honest.endpoint("tcp")));
     let session = transport::open(&Network {
         connect: vec![at.clone()],
