@@ -29,9 +29,9 @@ from cryptography.hazmat.primitives.ciphers.aead import ChaCha20Poly1305
 from cryptography.hazmat.primitives.kdf.hkdf import HKDF
 from fmpy.fmi2 import FMU2Slave
 
-VERSION = 3
+VERSION = 4
 TO_CONTROLLER, TO_MASTER = 0, 1
-FRAME = 0xE3  # the first byte of a sealed frame
+FRAME = 0xE4  # the first byte of a sealed frame
 
 
 def frame_encode(run, n, sealed, more=False):
@@ -99,7 +99,7 @@ def controller_of(key):
 def transcript(run, cid, master_key, controller_key):
     """What the run key is bound to: the protocol, run, controller and both public keys, each
     preceded by its length in one byte."""
-    out = b"esaa/3"
+    out = b"esaa/4"
     for part in (run.encode(), cid.encode(), master_key, controller_key):
         out += bytes([len(part)]) + part
     return out
@@ -112,24 +112,26 @@ class RunKey:
     def __init__(self, secret, master_key, controller_key, run, cid):
         shared = secret.exchange(X25519PublicKey.from_public_bytes(controller_key))
         t = transcript(run, cid, master_key, controller_key)
-        key = HKDF(algorithm=hashes.SHA256(), length=32, salt=b"esaa/3 run key", info=t).derive(shared)
+        key = HKDF(algorithm=hashes.SHA256(), length=32, salt=b"esaa/4 run key", info=t).derive(shared)
         self.aead, self.run, self.sent, self.seen, self.partial = ChaCha20Poly1305(key), run, 0, None, b""
 
-    def _nonce_ad(self, direction, n):
-        return bytes([direction, 0, 0, 0]) + n.to_bytes(8, "big"), self.run.encode() + bytes([direction]) + n.to_bytes(8, "big")
+    def _nonce_ad(self, direction, n, flags):
+        """The nonce, and the associated data: the frame's header as it travels, then the direction."""
+        header = struct.pack(">BBQB", FRAME, flags, n, len(self.run)) + self.run.encode()
+        return bytes([direction, 0, 0, 0]) + n.to_bytes(8, "big"), header + bytes([direction])
 
     def seal(self, plaintext):
-        nonce, ad = self._nonce_ad(TO_CONTROLLER, self.sent)
+        nonce, ad = self._nonce_ad(TO_CONTROLLER, self.sent, 0)
         frame = frame_encode(self.run, self.sent, self.aead.encrypt(nonce, plaintext, ad))
         self.sent += 1
         return frame
 
-    def open(self, n, more, sealed):
+    def open(self, n, more, hello, sealed):
         """The whole message once its last fragment is in; None for what does not open (not the
-        controller's), a replay, or a fragment with more to come."""
+        controller's, or re-marked), a replay, or a fragment with more to come."""
         if self.seen is not None and n <= self.seen:
             return None
-        nonce, ad = self._nonce_ad(TO_MASTER, n)
+        nonce, ad = self._nonce_ad(TO_MASTER, n, (1 if more else 0) | (2 if hello is not None else 0))
         try:
             plain = self.aead.decrypt(nonce, sealed, ad)
         except Exception:
@@ -232,12 +234,12 @@ class Link:
                 key = RunKey(self.secret, ours, theirs, self.run, cid)
             except Exception:
                 return None
-            plain = key.open(n, more, sealed)
+            plain = key.open(n, more, hello, sealed)
             if plain is None and key.seen is None:
                 return None  # did not open: not the controller's; the key is not kept
             self.key = key
         else:
-            plain = self.key.open(n, more, sealed)
+            plain = self.key.open(n, more, hello, sealed)
         if plain is None:
             return None
         try:

@@ -478,7 +478,7 @@ fn a_version_1_master_gets_a_clear_refusal() {
         m["message"]
             .as_str()
             .unwrap()
-            .contains("protocol version 3"),
+            .contains(&format!("protocol version {VERSION}")),
         "{m}"
     );
     // A version-2 master, likewise, in version 2's form on its run's key (refusals go out at
@@ -502,6 +502,29 @@ fn a_version_1_master_gets_a_clear_refusal() {
     assert_eq!(
         (&answer["v"], &answer["code"], &answer["run"]),
         (&2.into(), &"version".into(), &"v2run".into())
+    );
+    // A version-3 master reads a JSON message as the refusal of the version it names: this one.
+    raw.listen(&protocol::to_master("default", "v3run"));
+    let deadline = Instant::now() + PATIENCE;
+    let answer = loop {
+        assert!(
+            Instant::now() < deadline,
+            "no refusal for the version-3 start"
+        );
+        raw.put(
+            &protocol::controller_start("default", &cid),
+            br#"{"type":"start","v":3,"run":"v3run","key":"k","plant":{},"scenario":{}}"#.to_vec(),
+        );
+        if let Ok(Event::Message(bytes)) = raw.events.recv_timeout(Duration::from_millis(300)) {
+            let m = serde_json::from_slice::<serde_json::Value>(&bytes).unwrap();
+            if m["run"] == "v3run" {
+                break m; // not a late answer to one of the version-2 starts
+            }
+        }
+    };
+    assert_eq!(
+        (&answer["v"], &answer["code"], &answer["run"]),
+        (&VERSION.into(), &"version".into(), &"v3run".into())
     );
 }
 
@@ -864,7 +887,7 @@ fn a_start_that_takes_a_runs_id_first_does_not_take_its_place() {
     ));
 }
 
-/// Issue 34, findings on fragments: the `more` flag is outside the associated data (version 3),
+/// Issue 34, findings on fragments: the `more` flag was outside the associated data (version 3),
 /// so a copy of a master's sealed measurement re-marked `more` opened, was held as a fragment
 /// (up to 64 MiB a run, for the idle timeout) and used up its counter: the genuine measurement
 /// was then a replay and the run got no command. A master never sends fragments; the controller
@@ -896,6 +919,25 @@ fn a_measurement_re_marked_as_a_fragment_is_dropped_and_the_genuine_one_answered
         raw.next(PATIENCE),
         Some(Message::Command { step: 0, .. })
     ));
+}
+
+/// Issue 34, finding 10: the master takes fragments until its plan is in, and in version 3 a
+/// copy of the plan re-marked `more` (by someone on the path, ahead of the genuine frame) opened
+/// there, was held as a fragment, and made the genuine plan a replay: the master waited out its
+/// plan timeout. The flags are now authenticated: the re-marked copy does not open, and the
+/// genuine plan is read (here refused as implausible, as it should be).
+#[test]
+fn a_plan_re_marked_as_a_fragment_on_its_way_is_still_read_by_the_master() {
+    let (stderr, _dir) = master_against_fake(|m| {
+        implausible_ready(m)
+            .into_iter()
+            .map(|r| match r {
+                Reply::Sealed(m @ Message::Ready { .. }) => Reply::ReMarked(m),
+                r => r,
+            })
+            .collect()
+    });
+    assert!(stderr.contains("implausible plan"), "{stderr}");
 }
 
 /// Issue 34, finding 4: a peer holding a few run tokens and sending light starts as fast as it

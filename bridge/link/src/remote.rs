@@ -1,4 +1,4 @@
-//! The master's end of the Zenoh link (protocol version 3): a [`ControllerLink`] that picks a
+//! The master's end of the Zenoh link (protocol version 4): a [`ControllerLink`] that picks a
 //! controller (the first free one, or the one named), starts a run on it and exchanges
 //! measurement(k) -> command(k) on the run's own keys, noticing at once when the controller goes
 //! away (its liveliness token disappears) and within `command_timeout` when it goes silent.
@@ -292,7 +292,9 @@ fn open_among(
                 .agree(&theirs, &t, run, Direction::ToController)
                 .map_err(|e| e.to_string())?;
             // Kept only if the answer opens under it: a forgery uses up nothing.
-            let plain = key.open(&envelope.sealed).map_err(|e| e.to_string())?;
+            let plain = key
+                .open_with_hello(&envelope.sealed)
+                .map_err(|e| e.to_string())?;
             Ok::<_, String>((key, plain))
         })();
         return match agreed {

@@ -1,4 +1,4 @@
-//! The controller as a Zenoh service, protocol version 3 (docs/protocol.md): an identity in its
+//! The controller as a Zenoh service, protocol version 4 (docs/protocol.md): an identity in its
 //! liveliness token and start key, many runs at once up to a capacity, each planned by a worker
 //! thread on its own thread pool within a time and memory budget, then served on its own keys.
 //!
@@ -554,8 +554,11 @@ impl Service<'_> {
         } else {
             protocol::to_master(&self.ns, run)
         };
-        // In the master's own version, which is the form it reads.
-        let m = protocol::version_refusal(got, run, &message);
+        // In the form the master reads: a master of version 1 or 2 reads JSON of its own
+        // version; one of version 3 or later reads a JSON message as the refusal of the version
+        // it names (it cannot open a frame sealed as this version seals).
+        let form = if got < 3 { got } else { VERSION };
+        let m = protocol::version_refusal(form, run, &message);
         let _ = transport::put(&self.session, key, m);
     }
 

@@ -2,7 +2,8 @@
 //! serde, versioned, documented for other implementations (the Python master) in
 //! docs/protocol.md, with its threat model.
 //!
-//! Version 3 is addressed and sealed. Each controller has an identity `cid` in its liveliness
+//! Version 4 is addressed and sealed (version 3 left a frame's flags outside what its seal
+//! authenticates). Each controller has an identity `cid` in its liveliness
 //! token [`controller_alive`] and its start key [`controller_start`]; a master picks one, sends
 //! its `start` there, and from then on master and controller talk on the keys of that run alone
 //! ([`to_controller`], [`to_master`]), the master holding the run's token [`master_alive`].
@@ -19,7 +20,7 @@ pub use seal::{Direction, Ephemeral, RunKey, SealError, Sealed};
 use serde::{Deserialize, Serialize};
 
 /// Bumped on any change a peer of the previous version would misread.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 
 /// Largest message either side reads, bytes (a `start` with its scenario is about 2 KB).
 pub const MAX_MESSAGE: usize = 64 * 1024;
@@ -589,8 +590,8 @@ pub struct Envelope {
     pub hello: Option<Hello>,
 }
 
-/// The first byte of a sealed frame: "sealed, version 3".
-pub const FRAME: u8 = 0xE3;
+/// The first byte of a sealed frame: "sealed, version 4".
+pub const FRAME: u8 = 0xE4;
 
 impl From<Sealed> for Envelope {
     /// A step's message: no hello.
@@ -606,7 +607,7 @@ impl Envelope {
     /// `m` sealed under `key` as the frames that carry it on a run's own keys (several for a
     /// long message), `hello` in the first.
     pub fn frames(key: &mut RunKey, mut hello: Option<Hello>, m: &Message) -> Vec<Vec<u8>> {
-        key.seal(&m.encode())
+        key.seal_message(&m.encode(), hello.is_some())
             .into_iter()
             .map(|sealed| {
                 Envelope {
@@ -633,7 +634,7 @@ impl Envelope {
             16 + run.len() + sealed.len() + hello.as_ref().map_or(0, |h| h.len() + 2),
         );
         out.push(FRAME);
-        out.push(u8::from(*more) | if hello.is_some() { 2 } else { 0 });
+        out.push(seal::flags(*more, hello.is_some()));
         out.extend_from_slice(&n.to_be_bytes());
         // Run ids are checked ids, at most 64 bytes; a hello is a few kB at most.
         out.push(u8::try_from(run.len()).expect("a run id"));
@@ -661,7 +662,7 @@ impl Envelope {
         }
         let short = || malformed("a sealed frame cut short");
         let (&flags, rest) = bytes[1..].split_first().ok_or_else(short)?;
-        if flags & !3 != 0 {
+        if flags & !(seal::MORE | seal::HELLO) != 0 {
             return Err(malformed("unknown flags in a sealed frame"));
         }
         let (n, rest) = rest.split_first_chunk::<8>().ok_or_else(short)?;
@@ -669,7 +670,7 @@ impl Envelope {
         let (run, mut rest) = rest.split_at_checked(len.into()).ok_or_else(short)?;
         let run = std::str::from_utf8(run).map_err(|_| malformed("a run id not in UTF-8"))?;
         check_id(run).map_err(DecodeError::Id)?;
-        let hello = if flags & 2 != 0 {
+        let hello = if flags & seal::HELLO != 0 {
             let (len, after) = rest.split_first_chunk::<2>().ok_or_else(short)?;
             let (json, after) = after
                 .split_at_checked(u16::from_be_bytes(*len).into())
@@ -686,7 +687,7 @@ impl Envelope {
             sealed: Sealed {
                 run: run.to_owned(),
                 n: u64::from_be_bytes(*n),
-                more: flags & 1 != 0,
+                more: flags & seal::MORE != 0,
                 sealed: rest.to_vec(),
             },
             hello,
@@ -793,11 +794,11 @@ pub fn start_run(bytes: &[u8]) -> Option<String> {
     start.then(|| head.run.map(std::borrow::Cow::into_owned))?
 }
 
-/// The refusal of a start of protocol version `got`, in that version's own form (so that its
-/// master reads it): the only message sent unsealed besides a start.
-pub fn version_refusal(got: u32, run: &str, message: &str) -> Vec<u8> {
+/// The refusal of a start of another protocol version, as version `form`'s JSON error (the
+/// form its master reads): the only message sent unsealed besides a start.
+pub fn version_refusal(form: u32, run: &str, message: &str) -> Vec<u8> {
     serde_json::to_vec(&serde_json::json!({
-        "type": "error", "v": got, "run": run, "step": null, "code": "version",
+        "type": "error", "v": form, "run": run, "step": null, "code": "version",
         "message": message,
     }))
     .expect("plain data")
@@ -850,10 +851,10 @@ mod tests {
 
     #[test]
     fn a_starts_run_is_read_from_its_head_alone() {
-        let start = br#"{"type":"start","v":3,"run":"r1","scenario":{"not":"read"}}"#;
+        let start = br#"{"type":"start","v":4,"run":"r1","scenario":{"not":"read"}}"#;
         assert_eq!(start_run(start).as_deref(), Some("r1"));
         assert_eq!(start_run(br#"{"type":"start","v":2,"run":"r1"}"#), None);
-        assert_eq!(start_run(br#"{"type":"stop","v":3,"run":"r1"}"#), None);
+        assert_eq!(start_run(br#"{"type":"stop","v":4,"run":"r1"}"#), None);
         assert_eq!(start_run(b"\xe3garbage"), None);
     }
 
@@ -905,22 +906,22 @@ mod tests {
         }
         let m = r#""run":"r1","step":1,"t":0.5"#;
         for odd in [
-            format!(r#"{{"v":3,{m},"y":1.5,"type":"measurement"}}"#),
-            format!(r#"  {{"type":"measurement","v":3,{m},"y":1.5,"x":{{"a":[1]}}}}"#),
-            format!(r#"{{"type":"measurement","v":3,{m},"y":1.5,"y":2.5}}"#),
-            format!(r#"{{"type":"measurement","type":"measurement","v":3,{m},"y":1.5}}"#),
+            format!(r#"{{"v":4,{m},"y":1.5,"type":"measurement"}}"#),
+            format!(r#"  {{"type":"measurement","v":4,{m},"y":1.5,"x":{{"a":[1]}}}}"#),
+            format!(r#"{{"type":"measurement","v":4,{m},"y":1.5,"y":2.5}}"#),
+            format!(r#"{{"type":"measurement","type":"measurement","v":4,{m},"y":1.5}}"#),
             format!(r#"{{"type":"measurement","v":"2",{m},"y":1.5}}"#),
-            format!(r#"{{"type":"measurement","v":3,"v":3,{m},"y":1.5}}"#),
-            format!(r#"{{"type":"me\u0061surement","v":3,{m},"y":1.5}}"#),
-            format!(r#"{{"type":"measurement","v":3,{m}}}"#),
-            format!(r#"{{"type":"measurement","v":3,{m},"y":null}}"#),
+            format!(r#"{{"type":"measurement","v":4,"v":4,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"me\u0061surement","v":4,{m},"y":1.5}}"#),
+            format!(r#"{{"type":"measurement","v":4,{m}}}"#),
+            format!(r#"{{"type":"measurement","v":4,{m},"y":null}}"#),
             format!(r#"{{"type":"measurement","v":2,{m},"y":1.5}}"#),
             format!(r#"{{"type":"command","v":2,{m},"y":1.5}}"#),
-            format!(r#"{{"type":"measurement","v":3,{m},"y":1.5,"nonce":7}}"#),
-            r#"{"type":"measurement","v":3,"run":"r\u0031","step":1,"t":0.5,"y":1.5}"#.into(),
+            format!(r#"{{"type":"measurement","v":4,{m},"y":1.5,"nonce":7}}"#),
+            r#"{"type":"measurement","v":4,"run":"r\u0031","step":1,"t":0.5,"y":1.5}"#.into(),
             r#"["measurement",2,"r1",1,2,0.5,1.5]"#.into(),
-            r#"{"type":"commands","v":3,"lane":"l1","items":[{"run":"r1"}]}"#.into(),
-            r#"{"type":"measurements","v":3,"lane":"l1","items":[],"lane":"l2"}"#.into(),
+            r#"{"type":"commands","v":4,"lane":"l1","items":[{"run":"r1"}]}"#.into(),
+            r#"{"type":"measurements","v":4,"lane":"l1","items":[],"lane":"l2"}"#.into(),
             r#"{"lane":"l1","items":[],"type":"measurements","v":2}"#.into(),
         ] {
             payloads.push(odd);
@@ -952,7 +953,7 @@ mod tests {
         let bytes = m.encode();
         assert_eq!(
             String::from_utf8(bytes.clone()).unwrap(),
-            r#"{"type":"command","v":3,"run":"r1","step":7,"u":[0.5,-0.25],"active":[true,false],"y_hat":0.1,"y_ref":0.2}"#
+            r#"{"type":"command","v":4,"run":"r1","step":7,"u":[0.5,-0.25],"active":[true,false],"y_hat":0.1,"y_ref":0.2}"#
         );
         assert_eq!(Message::decode(&bytes).unwrap(), m);
         assert!(matches!(
@@ -970,14 +971,14 @@ mod tests {
         );
         assert_eq!(
             Message::decode(old).unwrap_err().to_string(),
-            "protocol version 1 received, this peer speaks version 3"
+            "protocol version 1 received, this peer speaks version 4"
         );
         let huge = vec![b' '; MAX_MESSAGE + 1];
         assert_eq!(
             Message::decode(&huge).unwrap_err(),
             DecodeError::TooLarge(MAX_MESSAGE + 1)
         );
-        let long_id = format!(r#"{{"type":"stop","v":3,"run":"{}"}}"#, "x".repeat(1000));
+        let long_id = format!(r#"{{"type":"stop","v":4,"run":"{}"}}"#, "x".repeat(1000));
         let err = Message::decode(long_id.as_bytes()).unwrap_err().to_string();
         assert!(err.starts_with("bad run id") && err.len() < 200, "{err}");
     }
@@ -998,13 +999,13 @@ mod tests {
         let bytes = b.encode();
         assert_eq!(
             String::from_utf8(bytes.clone()).unwrap(),
-            r#"{"type":"measurements","v":3,"lane":"l1","items":[{"run":"r1","n":3,"box":"AAAA"}]}"#
+            r#"{"type":"measurements","v":4,"lane":"l1","items":[{"run":"r1","n":3,"box":"AAAA"}]}"#
         );
         assert_eq!(Batch::decode(&bytes).unwrap(), b);
         let bad_run =
-            br#"{"type":"commands","v":3,"lane":"l1","items":[{"run":"a/b","n":0,"box":""}]}"#;
+            br#"{"type":"commands","v":4,"lane":"l1","items":[{"run":"a/b","n":0,"box":""}]}"#;
         assert!(matches!(Batch::decode(bad_run), Err(DecodeError::Id(_))));
-        let bad_lane = br#"{"type":"commands","v":3,"lane":"**","items":[]}"#;
+        let bad_lane = br#"{"type":"commands","v":4,"lane":"**","items":[]}"#;
         assert!(matches!(Batch::decode(bad_lane), Err(DecodeError::Id(_))));
         let other = br#"{"type":"commands","v":2,"lane":"l1","items":[]}"#;
         assert!(matches!(
@@ -1055,14 +1056,14 @@ mod tests {
         ));
         let as_json = |b: &[u8]| serde_json::from_slice::<serde_json::Value>(b).unwrap();
         assert_eq!(as_json(&version_refusal(2, "r1", "m")), as_json(v2));
-        let clear = br#"{"type":"command","v":3,"run":"r1","n":0,"box":""}"#;
+        let clear = br#"{"type":"command","v":4,"run":"r1","n":0,"box":""}"#;
         assert!(matches!(
             Envelope::decode(clear),
             Err(DecodeError::Malformed { .. })
         ));
         // serde's text quotes what it read: cut to the bound.
         let long = format!(
-            r#"{{"type":"measurements","v":3,"{}":1}}"#,
+            r#"{{"type":"measurements","v":4,"{}":1}}"#,
             "q".repeat(60_000)
         );
         let err = Batch::decode(long.as_bytes()).unwrap_err().to_string();

@@ -1,10 +1,11 @@
-//! End-to-end run keys (protocol version 3): a run belongs to its two ends, whatever carries it.
+//! End-to-end run keys (protocol version 4): a run belongs to its two ends, whatever carries it.
 //!
 //! The master's `start` holds a fresh X25519 public key; the controller answers with its own
 //! (in the `hello` of its first message) and both derive the run's key with HKDF-SHA256 over the
 //! [`transcript`] (run, controller, both public keys). Every later message of the run is sealed
-//! with ChaCha20-Poly1305 under that key, its counter `n` and direction in the nonce and the
-//! associated data: nobody else reads it, forges it, replays it or reflects it. A message too
+//! with ChaCha20-Poly1305 under that key, its counter `n` and direction in the nonce, and its
+//! frame's header (flags, counter, run) with the direction as the associated data: nobody else
+//! reads it, forges it, re-marks it, replays it or reflects it. A message too
 //! long for one sample travels as consecutive fragments (`more`), reassembled only after each
 //! fragment has been opened, so only the run's two ends can make the other side buffer.
 
@@ -24,7 +25,7 @@ pub const FRAGMENT: usize = 40_000;
 pub const MAX_SEALED: usize = 64 << 20;
 
 /// HKDF's salt: names the protocol and its version, so no other use of X25519 derives this key.
-const SALT: &[u8] = b"esaa/3 run key";
+const SALT: &[u8] = b"esaa/4 run key";
 
 /// Which way a message goes: in its nonce and associated data, so nobody can reflect a
 /// master's message back to it as the controller's.
@@ -53,6 +54,16 @@ pub enum SealError {
     Fragment,
 }
 
+/// A sealed frame's flags byte: more fragments follow.
+pub const MORE: u8 = 1;
+/// A sealed frame's flags byte: a hello follows the run id (only in a controller's first frame).
+pub const HELLO: u8 = 2;
+
+/// A sealed frame's flags byte.
+pub fn flags(more: bool, hello: bool) -> u8 {
+    (if more { MORE } else { 0 }) | (if hello { HELLO } else { 0 })
+}
+
 /// The bytes both ends bind a run key to, and a certificate holder signs: the protocol, the
 /// run, the controller and both public keys, each field length-prefixed.
 pub fn transcript(
@@ -61,7 +72,7 @@ pub fn transcript(
     master_key: &[u8],
     controller_key: &[u8],
 ) -> Vec<u8> {
-    let mut out = b"esaa/3".to_vec();
+    let mut out = b"esaa/4".to_vec();
     for part in [
         run.as_bytes(),
         controller.as_bytes(),
@@ -198,17 +209,28 @@ impl RunKey {
         Nonce::assume_unique_for_key(bytes)
     }
 
-    /// The associated data: the run, the direction and the counter.
-    fn aad(run: &str, dir: Direction, n: u64) -> Vec<u8> {
-        let mut ad = Vec::with_capacity(run.len() + 9);
+    /// The associated data: the frame's header as it travels (marker, flags, counter, the run
+    /// id with its length), then the direction. Every byte before a hello is authenticated:
+    /// nobody can re-mark a frame `more`, or add or strip the hello flag, and have it open.
+    fn aad(run: &str, dir: Direction, n: u64, flags: u8) -> Vec<u8> {
+        let mut ad = Vec::with_capacity(run.len() + 12);
+        ad.push(crate::FRAME);
+        ad.push(flags);
+        ad.extend_from_slice(&n.to_be_bytes());
+        ad.push(u8::try_from(run.len()).expect("run ids are at most 64 bytes"));
         ad.extend_from_slice(run.as_bytes());
         ad.push(dir as u8);
-        ad.extend_from_slice(&n.to_be_bytes());
         ad
     }
 
     /// Seals `plaintext` as one message: one fragment, or several if it is long.
     pub fn seal(&mut self, plaintext: &[u8]) -> Vec<Sealed> {
+        self.seal_message(plaintext, false)
+    }
+
+    /// As [`Self::seal`], the first fragment's frame carrying a hello when `hello` (the flag
+    /// is authenticated, so the frame must then carry one).
+    pub fn seal_message(&mut self, plaintext: &[u8], hello: bool) -> Vec<Sealed> {
         let chunks: Vec<&[u8]> = if plaintext.is_empty() {
             vec![plaintext]
         } else {
@@ -218,17 +240,17 @@ impl RunKey {
         chunks
             .into_iter()
             .enumerate()
-            .map(|(i, chunk)| self.seal_fragment(chunk, i < last))
+            .map(|(i, chunk)| self.seal_fragment(chunk, flags(i < last, hello && i == 0)))
             .collect()
     }
 
     /// Seals `plaintext`, short enough for one fragment (a step's message).
     pub fn seal_one(&mut self, plaintext: &[u8]) -> Sealed {
         debug_assert!(plaintext.len() <= FRAGMENT);
-        self.seal_fragment(plaintext, false)
+        self.seal_fragment(plaintext, 0)
     }
 
-    fn seal_fragment(&mut self, chunk: &[u8], more: bool) -> Sealed {
+    fn seal_fragment(&mut self, chunk: &[u8], flags: u8) -> Sealed {
         let n = self.sent;
         self.sent += 1;
         let mut buf = Vec::with_capacity(chunk.len() + CHACHA20_POLY1305.tag_len());
@@ -236,22 +258,21 @@ impl RunKey {
         self.key
             .seal_in_place_append_tag(
                 Self::nonce(self.out, n),
-                Aad::from(Self::aad(&self.run, self.out, n)),
+                Aad::from(Self::aad(&self.run, self.out, n, flags)),
                 &mut buf,
             )
             .expect("a fragment is far below ChaCha20-Poly1305's limit");
         Sealed {
             run: self.run.clone(),
             n,
-            more,
+            more: flags & MORE != 0,
             sealed: buf,
         }
     }
 
     /// As [`Self::open`] for a side that never sends fragments (a master, and a controller once
     /// its plan is sent): a fragment is refused before it is opened, so it is never held and
-    /// uses up no counter. The `more` flag is outside the associated data (protocol version 3):
-    /// a frame re-marked `more` by someone else is dropped here and its genuine copy opens.
+    /// uses up no counter.
     pub fn open_whole(&mut self, s: &Sealed) -> Result<Vec<u8>, SealError> {
         if s.more {
             return Err(SealError::Fragment);
@@ -260,10 +281,19 @@ impl RunKey {
         self.open(s)?.ok_or(SealError::Fragment)
     }
 
-    /// Opens a fragment from the other end: the whole message once its last fragment is in,
-    /// None while more are to come. A fragment that does not open, repeats or precedes one
-    /// already taken is refused and changes nothing.
+    /// Opens a fragment from the other end (one whose frame carries no hello): the whole
+    /// message once its last fragment is in, None while more are to come. A fragment that does
+    /// not open, repeats or precedes one already taken is refused and changes nothing.
     pub fn open(&mut self, s: &Sealed) -> Result<Option<Vec<u8>>, SealError> {
+        self.open_fragment(s, false)
+    }
+
+    /// As [`Self::open`] for the frame that carried the other end's hello (its first).
+    pub fn open_with_hello(&mut self, s: &Sealed) -> Result<Option<Vec<u8>>, SealError> {
+        self.open_fragment(s, true)
+    }
+
+    fn open_fragment(&mut self, s: &Sealed, hello: bool) -> Result<Option<Vec<u8>>, SealError> {
         let dir = match self.out {
             Direction::ToController => Direction::ToMaster,
             Direction::ToMaster => Direction::ToController,
@@ -281,7 +311,7 @@ impl RunKey {
             .key
             .open_in_place(
                 Self::nonce(dir, s.n),
-                Aad::from(Self::aad(&self.run, dir, s.n)),
+                Aad::from(Self::aad(&self.run, dir, s.n, flags(s.more, hello))),
                 &mut buf,
             )
             .map_err(|_| SealError::Open)?;
@@ -329,7 +359,7 @@ mod tests {
     }
 
     #[test]
-    fn a_frame_re_marked_as_a_fragment_is_refused_unopened_and_its_genuine_copy_opens() {
+    fn a_frame_re_marked_in_its_flags_does_not_open_and_its_genuine_copy_does() {
         let (mut master, mut controller) = pair();
         let genuine = master.seal_one(b"measurement 0");
         let re_marked = Sealed {
@@ -337,17 +367,25 @@ mod tests {
             ..genuine.clone()
         };
         assert_eq!(controller.open_whole(&re_marked), Err(SealError::Fragment));
-        assert_eq!(controller.open_whole(&genuine).unwrap(), b"measurement 0");
-        // Where fragments are taken, the flag is not authenticated (version 3): the re-marked
-        // copy opens and is held, and the genuine one is then a replay.
-        let (mut master, mut controller) = pair();
-        let genuine = master.seal_one(b"measurement 0");
-        let re_marked = Sealed {
+        // Where fragments are taken, the flag is authenticated: the re-marked copy does not
+        // open and uses up nothing, nor does the genuine one opened as if it carried a hello.
+        assert_eq!(controller.open(&re_marked), Err(SealError::Open));
+        assert_eq!(controller.open_with_hello(&genuine), Err(SealError::Open));
+        assert_eq!(
+            controller.open(&genuine).unwrap().unwrap(),
+            b"measurement 0"
+        );
+        // A long message's last fragment re-marked `more`: refused, and the genuine one ends it.
+        let text = vec![7u8; FRAGMENT + 1];
+        let parts = controller.seal_message(&text, true);
+        assert_eq!(master.open(&parts[0]), Err(SealError::Open));
+        assert_eq!(master.open_with_hello(&parts[0]), Ok(None));
+        let last = Sealed {
             more: true,
-            ..genuine.clone()
+            ..parts[1].clone()
         };
-        assert_eq!(controller.open(&re_marked), Ok(None));
-        assert!(controller.open(&genuine).is_err());
+        assert_eq!(master.open(&last), Err(SealError::Open));
+        assert_eq!(master.open(&parts[1]).unwrap().unwrap(), text);
     }
 
     #[test]

@@ -367,8 +367,13 @@ impl Raw {
                     .ok()?,
             );
         }
-        let plain = r.key.as_mut()?.open(sealed).ok()??;
-        Message::decode_opened(&plain).ok()
+        let key = r.key.as_mut()?;
+        let plain = if hello.is_some() {
+            key.open_with_hello(sealed)
+        } else {
+            key.open(sealed)
+        };
+        Message::decode_opened(&plain.ok()??).ok()
     }
 
     /// `m` sealed under the key of its run, one of this side's.
@@ -640,6 +645,8 @@ impl Answering {
 /// What a fake controller sends: a message sealed under the run's key, or raw bytes.
 pub enum Reply {
     Sealed(Message),
+    /// As `Sealed`, each frame first as a copy re-marked `more` (by someone on the path).
+    ReMarked(Message),
     Raw(Vec<u8>),
 }
 
@@ -676,6 +683,18 @@ pub fn answering_controller(
             for reply in answer(m) {
                 let out = match reply {
                     Reply::Sealed(m) => runs.get_mut(&run).unwrap().envelopes(&m),
+                    Reply::ReMarked(m) => {
+                        let frames = runs.get_mut(&run).unwrap().envelopes(&m);
+                        let re_mark = |b: &Vec<u8>| {
+                            let mut e = Envelope::decode(b).unwrap();
+                            e.sealed.more = true;
+                            e.encode()
+                        };
+                        frames
+                            .iter()
+                            .flat_map(|b| [re_mark(b), b.clone()])
+                            .collect()
+                    }
                     Reply::Raw(b) => vec![b],
                 };
                 for bytes in out {
