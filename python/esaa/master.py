@@ -14,6 +14,7 @@ import queue
 import secrets
 import struct
 import sys
+import threading
 import time
 
 try:
@@ -32,6 +33,7 @@ from fmpy.fmi2 import FMU2Slave
 VERSION = 4
 TO_CONTROLLER, TO_MASTER = 0, 1
 FRAME = 0xE4  # the first byte of a sealed frame
+BUSY_RETRY = 0.2  # s before a busy controller is asked again (its place in line lasts 1 s)
 
 
 def frame_encode(run, n, sealed, more=False):
@@ -179,7 +181,8 @@ class Link:
             raise ControllerGone(silence) from None
 
     def claim(self, start, timeout, plan_timeout):
-        """Offers the run to controllers as they appear until one answers `ready`."""
+        """Offers the run to controllers as they appear until one answers `ready`; a busy one
+        is asked again every BUSY_RETRY s, which keeps this run's turn for its next free place."""
         deadline = time.monotonic() + timeout
         while True:
             kind, cid = self._event(deadline, f"no free controller after {timeout} s")
@@ -197,6 +200,7 @@ class Link:
             if ready is not None:
                 self.cid = cid
                 return ready
+            threading.Timer(BUSY_RETRY, self.events.put, args=(("alive", cid),)).start()
 
     def _answer(self, cid, ours, timeout):
         deadline = time.monotonic() + timeout

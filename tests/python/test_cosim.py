@@ -69,3 +69,37 @@ def test_python_master_reports_a_dead_controller(esaa, fmu, tmp_path):
     p.wait()
     lines = (tmp_path / "py" / "trace.csv").read_text().splitlines()
     assert lines[0].startswith("t,y,y_ref") and len(lines) < 30001
+
+
+def test_python_masters_share_a_busy_controller_in_turn(esaa, fmu, tmp_path):
+    # Two masters at once on a controller of capacity 1: the second hears `busy` and must ask
+    # again until the first run's place frees (it never asked again, and failed after 20 s).
+    p, endpoint = start_controller(esaa, "--quiet", "--capacity", "1")
+    import threading
+    threading.Thread(target=lambda: [None for _ in p.stderr], daemon=True).start()
+    scenario = tmp_path / "s.toml"
+    scenario.write_text((ROOT / "scenarios" / "paper-case1.toml").read_text()
+                        .replace("duration = 30.0", "duration = 2.0").replace("noise = true", "noise = false"))
+    errors = []
+
+    def one(tag):
+        try:
+            esaa_master.run(str(scenario), fmu, [endpoint], str(tmp_path / tag))
+        except Exception as e:  # reported below, with the other master's
+            errors.append(f"{tag}: {e!r}")
+
+    masters = [threading.Thread(target=one, args=(tag,)) for tag in ("a", "b")]
+    try:
+        for m in masters:
+            m.start()
+        for m in masters:
+            m.join()
+    finally:
+        p.kill()
+        p.wait()
+    assert not errors, errors
+    subprocess.run([esaa, "run", "--in-process", scenario, "--out", tmp_path / "rs"], check=True,
+                   capture_output=True)
+    rs = read(tmp_path / "rs" / "trace.csv")
+    for tag in ("a", "b"):
+        assert np.max(np.abs(read(tmp_path / tag / "trace.csv") - rs)) <= 1e-9

@@ -531,7 +531,7 @@ fn a_squatter_declared_before_the_honest_controller_does_not_refuse_its_runs() {
     assert!(stderr.contains("passed over"), "{stderr}");
     assert!(max_difference(&inproc, &trace(&first)) <= 1e-9, "{stderr}");
     // With both up before the master, too.
-    for i in 0..3 {
+    for i in 1..tries() {
         let out = dir.path().join(format!("both-{i}"));
         let o = master(&file, &squatter_at, &out, &tls)
             .wait_with_output()
@@ -566,7 +566,7 @@ fn a_run_id_pre_emptor_leaves_every_secured_run_to_its_master() {
     let (tx, rx) = mpsc::channel();
     let _watch =
         transport::watch_liveliness(&session, &protocol::masters_alive("default"), tx).unwrap();
-    let tries = 5;
+    let tries = tries();
     let eve = std::thread::spawn(move || {
         let mut sent = 0;
         while sent < tries {
@@ -612,4 +612,74 @@ fn a_run_id_pre_emptor_leaves_every_secured_run_to_its_master() {
         );
     }
     assert_eq!(eve.join().unwrap(), tries, "eve raced every run");
+}
+
+/// Issue 34, finding 4, from outside: a peer holding four run tokens floods a controller of
+/// capacity 2 with light starts (about 500 a second); its runs are planned, never stepped, and
+/// end at the idle timeout, so a place frees about every second. Each `--tls-ca` master hears
+/// `busy`, offers again, gets a place as one frees (a flooding id reaches the controller at
+/// most once in 150 ms while it is full) and its run equals the in-process run.
+#[test]
+fn a_flood_of_starts_leaves_every_secured_master_its_run() {
+    use common::cosim::{case, check, in_process, master, max_difference, short, trace, Raw};
+    let dir = tempfile::tempdir().unwrap();
+    let certs = certificates(dir.path());
+    let honest = ctl(
+        &certs,
+        &[
+            "--quiet",
+            "--listen",
+            "tcp/127.0.0.1:0",
+            "--capacity",
+            "2",
+            "--idle-timeout",
+            "2",
+        ],
+    );
+    let at = format!("tcp/127.0.0.1:{}", port(&honest.endpoint("tcp")));
+    let mut eve = Raw::connect(&at);
+    let cid = eve.controller();
+    let runs: Vec<String> = (0..4).map(|i| format!("flood{i}")).collect();
+    for run in &runs {
+        eve.hold(run);
+    }
+    let (stop, stopped) = mpsc::channel::<()>();
+    let flood = std::thread::spawn(move || {
+        let mut sent = 0u64;
+        while let Err(mpsc::RecvTimeoutError::Timeout) =
+            stopped.recv_timeout(Duration::from_millis(2))
+        {
+            let run = &runs[sent as usize % runs.len()];
+            let start = eve.start_message(&cid, run, &short(0), None);
+            eve.put(&protocol::controller_start("default", &cid), start.encode());
+            sent += 1;
+        }
+        sent
+    });
+    let file = case(dir.path(), 1, 1.0, false);
+    let inproc = trace(&in_process(dir.path(), &file, "in"));
+    let mut tls = tls_args(&certs, "master");
+    tls.extend(["--controller-timeout".into(), "30".into()]);
+    let tls: Vec<&str> = tls.iter().map(String::as_str).collect();
+    for i in 0..tries() {
+        let out = dir.path().join(format!("co-{i}"));
+        let o = master(&file, &at, &out, &tls).wait_with_output().unwrap();
+        check(&o);
+        assert!(
+            max_difference(&inproc, &trace(&out)) <= 1e-9,
+            "try {i}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    stop.send(()).unwrap();
+    assert!(flood.join().unwrap() > 1000, "the flood ran");
+}
+
+/// How many times the tests that race an outsider try: 5, or `ESAA_TRIES` (the issue's figures
+/// are from 20).
+fn tries() -> usize {
+    std::env::var("ESAA_TRIES")
+        .ok()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(5)
 }
