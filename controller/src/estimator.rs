@@ -157,7 +157,7 @@ fn modal_gains(
     // Rows of X, Q and V in blocks, one for each thread of the pool where the steps are long
     // enough to share; every element is computed as on one thread, so the gains are the same.
     let blocks = if ns >= SHARED_FROM {
-        rayon::current_num_threads().clamp(1, ns)
+        rayon::current_num_threads().min(ns / BLOCK_ROWS).max(1)
     } else {
         1
     };
@@ -228,6 +228,10 @@ fn modal_gains(
 /// The state dimension from which a step's passes are shared among the pool's threads: below,
 /// a step (about 3 ns an element of X) is too short for the hand-over.
 const SHARED_FROM: usize = 128;
+
+/// The fewest rows of a block: on a pool of many threads, a step is not cut finer than the
+/// hand-over of its blocks is worth.
+const BLOCK_ROWS: usize = 64;
 
 /// A step's passes over the blocks, on one thread or the crew's: each block back with its
 /// rows of L.
