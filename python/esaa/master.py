@@ -36,9 +36,14 @@ FRAME = 0xE4  # the first byte of a sealed frame
 BUSY_RETRY = 0.2  # s before a busy controller is asked again (its place in line lasts 1 s)
 
 
+def header(run, n, flags):
+    """A sealed frame's header, as it travels and as its seal authenticates it."""
+    return struct.pack(">BBQB", FRAME, flags, n, len(run)) + run.encode()
+
+
 def frame_encode(run, n, sealed, more=False):
     """A sealed frame without hello (docs/protocol.md, "Sealing")."""
-    return struct.pack(">BBQB", FRAME, 1 if more else 0, n, len(run)) + run.encode() + sealed
+    return header(run, n, 1 if more else 0) + sealed
 
 
 def frame_decode(payload):
@@ -119,8 +124,7 @@ class RunKey:
 
     def _nonce_ad(self, direction, n, flags):
         """The nonce, and the associated data: the frame's header as it travels, then the direction."""
-        header = struct.pack(">BBQB", FRAME, flags, n, len(self.run)) + self.run.encode()
-        return bytes([direction, 0, 0, 0]) + n.to_bytes(8, "big"), header + bytes([direction])
+        return bytes([direction, 0, 0, 0]) + n.to_bytes(8, "big"), header(self.run, n, flags) + bytes([direction])
 
     def seal(self, plaintext):
         nonce, ad = self._nonce_ad(TO_CONTROLLER, self.sent, 0)

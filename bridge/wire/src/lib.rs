@@ -630,15 +630,13 @@ impl Envelope {
             .hello
             .as_ref()
             .map(|h| serde_json::to_vec(h).expect("plain data"));
-        let mut out = Vec::with_capacity(
-            16 + run.len() + sealed.len() + hello.as_ref().map_or(0, |h| h.len() + 2),
+        let mut out = seal::header(
+            run,
+            *n,
+            seal::flags(*more, hello.is_some()),
+            sealed.len() + hello.as_ref().map_or(0, |h| h.len() + 2),
         );
-        out.push(FRAME);
-        out.push(seal::flags(*more, hello.is_some()));
-        out.extend_from_slice(&n.to_be_bytes());
-        // Run ids are checked ids, at most 64 bytes; a hello is a few kB at most.
-        out.push(u8::try_from(run.len()).expect("a run id"));
-        out.extend_from_slice(run.as_bytes());
+        // A hello is a few kB at most.
         if let Some(h) = hello {
             out.extend_from_slice(&u16::try_from(h.len()).expect("a hello").to_be_bytes());
             out.extend_from_slice(&h);

@@ -64,6 +64,20 @@ pub fn flags(more: bool, hello: bool) -> u8 {
     (if more { MORE } else { 0 }) | (if hello { HELLO } else { 0 })
 }
 
+/// The header of a sealed frame, as it travels and as its seal authenticates it: the marker
+/// [`crate::FRAME`], the flags, the counter n (8 bytes big-endian), the run id's length (1 byte)
+/// and the run id; with room for `more` bytes after it.
+pub(crate) fn header(run: &str, n: u64, flags: u8, more: usize) -> Vec<u8> {
+    let mut out = Vec::with_capacity(11 + run.len() + more);
+    out.push(crate::FRAME);
+    out.push(flags);
+    out.extend_from_slice(&n.to_be_bytes());
+    // Run ids are checked ids, at most 64 bytes.
+    out.push(u8::try_from(run.len()).expect("run ids are at most 64 bytes"));
+    out.extend_from_slice(run.as_bytes());
+    out
+}
+
 /// The bytes both ends bind a run key to, and a certificate holder signs: the protocol, the
 /// run, the controller and both public keys, each field length-prefixed.
 pub fn transcript(
@@ -209,16 +223,11 @@ impl RunKey {
         Nonce::assume_unique_for_key(bytes)
     }
 
-    /// The associated data: the frame's header as it travels (marker, flags, counter, the run
-    /// id with its length), then the direction. Every byte before a hello is authenticated:
-    /// nobody can re-mark a frame `more`, or add or strip the hello flag, and have it open.
+    /// The associated data: the frame's header as it travels ([`header`]), then the direction.
+    /// Every byte before a hello is authenticated: nobody can re-mark a frame `more`, or add or
+    /// strip the hello flag, and have it open.
     fn aad(run: &str, dir: Direction, n: u64, flags: u8) -> Vec<u8> {
-        let mut ad = Vec::with_capacity(run.len() + 12);
-        ad.push(crate::FRAME);
-        ad.push(flags);
-        ad.extend_from_slice(&n.to_be_bytes());
-        ad.push(u8::try_from(run.len()).expect("run ids are at most 64 bytes"));
-        ad.extend_from_slice(run.as_bytes());
+        let mut ad = header(run, n, flags, 1);
         ad.push(dir as u8);
         ad
     }
