@@ -138,11 +138,8 @@ fn modal_gains(
     deadline: Option<Instant>,
 ) -> Result<KalmanGains, Stopped> {
     let ns = disc.ad.nrows();
-    let modal = dense::modal(&disc.ad, MAX_CONDITION).ok_or(Stopped::GaveUp)?;
-    let (v, v_inv, lambda) = (&modal.v, &modal.v_inv, &modal.values);
-    let qd = Mat::<c64>::from_fn(ns, ns, |i, j| c64::new(disc.qd[(i, j)], 0.0));
-    let q = v_inv * qd * v_inv.adjoint();
-    let x0 = v_inv * v_inv.adjoint();
+    let Frame { modal, q, x0 } = Frame::of(disc).ok_or(Stopped::GaveUp)?;
+    let (v, lambda) = (&modal.v, &modal.values);
     let x = |i: usize, j: usize| x0[(i, j)] * p0;
     let c: Vec<c64> = (0..ns).map(|i| v[(output, i)].conj()).collect();
     // g = X c, kept up to date by each step's pass over X.
@@ -223,6 +220,26 @@ fn modal_gains(
     with_crew(&work, |crew| {
         iterate(max_steps, deadline, || step(&|items| crew.map(items)))
     })
+}
+
+/// The recursion's frame: Ad = V Λ V⁻¹, and in its coordinates Q = V⁻¹ Qd V⁻ᴴ and X(0) / p0
+/// = V⁻¹ V⁻ᴴ; None when Ad has no well conditioned eigenbasis.
+struct Frame {
+    modal: dense::Modal,
+    q: Mat<c64>,
+    x0: Mat<c64>,
+}
+
+impl Frame {
+    fn of(disc: &Discrete) -> Option<Self> {
+        let ns = disc.ad.nrows();
+        let modal = dense::modal(&disc.ad, MAX_CONDITION)?;
+        let v_inv = &modal.v_inv;
+        let qd = Mat::<c64>::from_fn(ns, ns, |i, j| c64::new(disc.qd[(i, j)], 0.0));
+        let q = v_inv * qd * v_inv.adjoint();
+        let x0 = v_inv * v_inv.adjoint();
+        Some(Self { modal, q, x0 })
+    }
 }
 
 /// The state dimension from which a step's passes are shared among the pool's threads: below,
@@ -431,11 +448,8 @@ mod tests {
         deadline: Option<Instant>,
     ) -> Result<KalmanGains, Stopped> {
         let ns = disc.ad.nrows();
-        let modal = dense::modal(&disc.ad, MAX_CONDITION).ok_or(Stopped::GaveUp)?;
-        let (v, v_inv, lambda) = (&modal.v, &modal.v_inv, &modal.values);
-        let qd = Mat::<c64>::from_fn(ns, ns, |i, j| c64::new(disc.qd[(i, j)], 0.0));
-        let q = v_inv * qd * v_inv.adjoint();
-        let x0 = v_inv * v_inv.adjoint();
+        let Frame { modal, q, x0 } = Frame::of(disc).ok_or(Stopped::GaveUp)?;
+        let (v, lambda) = (&modal.v, &modal.values);
         // Column-major copies: the loop below walks columns.
         let q: Vec<c64> = (0..ns * ns).map(|k| q[(k % ns, k / ns)]).collect();
         let mut x: Vec<c64> = (0..ns * ns).map(|k| x0[(k % ns, k / ns)] * p0).collect();
