@@ -484,44 +484,37 @@ fn a_version_1_master_gets_a_clear_refusal() {
     // A version-2 master, likewise, in version 2's form on its run's key (refusals go out at
     // most once a second: it asks until one comes, as its retries would).
     let cid = raw.controller();
-    raw.listen(&protocol::to_master("default", "v2run"));
-    let deadline = Instant::now() + PATIENCE;
-    let answer = loop {
-        assert!(
-            Instant::now() < deadline,
-            "no refusal for the version-2 start"
-        );
-        raw.put(
-            &protocol::controller_start("default", &cid),
-            br#"{"type":"start","v":2,"run":"v2run","plant":{},"scenario":{}}"#.to_vec(),
-        );
-        if let Ok(Event::Message(bytes)) = raw.events.recv_timeout(Duration::from_millis(300)) {
-            break serde_json::from_slice::<serde_json::Value>(&bytes).unwrap();
+    // The first answer to `start` of `run` offered again every 300 ms, past late answers to
+    // the starts of the runs `before`.
+    let mut refusal = |run: &str, start: &[u8], before: &[&str]| {
+        raw.listen(&protocol::to_master("default", run));
+        let deadline = Instant::now() + PATIENCE;
+        loop {
+            assert!(Instant::now() < deadline, "no refusal for {run}");
+            raw.put(&protocol::controller_start("default", &cid), start.to_vec());
+            if let Ok(Event::Message(bytes)) = raw.events.recv_timeout(Duration::from_millis(300)) {
+                let m = serde_json::from_slice::<serde_json::Value>(&bytes).unwrap();
+                if !before.iter().any(|b| m["run"] == *b) {
+                    return m;
+                }
+            }
         }
     };
+    let answer = refusal(
+        "v2run",
+        br#"{"type":"start","v":2,"run":"v2run","plant":{},"scenario":{}}"#,
+        &[],
+    );
     assert_eq!(
         (&answer["v"], &answer["code"], &answer["run"]),
         (&2.into(), &"version".into(), &"v2run".into())
     );
     // A version-3 master reads a JSON message as the refusal of the version it names: this one.
-    raw.listen(&protocol::to_master("default", "v3run"));
-    let deadline = Instant::now() + PATIENCE;
-    let answer = loop {
-        assert!(
-            Instant::now() < deadline,
-            "no refusal for the version-3 start"
-        );
-        raw.put(
-            &protocol::controller_start("default", &cid),
-            br#"{"type":"start","v":3,"run":"v3run","key":"k","plant":{},"scenario":{}}"#.to_vec(),
-        );
-        if let Ok(Event::Message(bytes)) = raw.events.recv_timeout(Duration::from_millis(300)) {
-            let m = serde_json::from_slice::<serde_json::Value>(&bytes).unwrap();
-            if m["run"] == "v3run" {
-                break m; // not a late answer to one of the version-2 starts
-            }
-        }
-    };
+    let answer = refusal(
+        "v3run",
+        br#"{"type":"start","v":3,"run":"v3run","key":"k","plant":{},"scenario":{}}"#,
+        &["v2run"],
+    );
     assert_eq!(
         (&answer["v"], &answer["code"], &answer["run"]),
         (&VERSION.into(), &"version".into(), &"v3run".into())
@@ -960,29 +953,8 @@ fn a_master_hears_busy_through_a_flood_of_starts() {
             Message::Ready { .. }
         ));
     }
-    let runs: Vec<String> = (0..20).map(|i| format!("flood{i}")).collect();
-    for run in &runs {
-        eve.hold(run);
-    }
-    let (stop, stopped) = mpsc::channel::<()>();
-    let flood = {
-        let cid = cid.clone();
-        std::thread::spawn(move || {
-            let mut sent = 0u64;
-            // About 500 a second (one start per 2 ms until told to stop): ten times the
-            // refusal quota, and a rate this machine carries beside the master (flat out,
-            // the flood takes its cores).
-            while let Err(mpsc::RecvTimeoutError::Timeout) =
-                stopped.recv_timeout(Duration::from_millis(2))
-            {
-                let run = &runs[sent as usize % runs.len()];
-                let start = eve.start_message(&cid, run, &short(0), None);
-                eve.put(&protocol::controller_start("default", &cid), start.encode());
-                sent += 1;
-            }
-            sent
-        })
-    };
+    // Ten times the refusal quota.
+    let flood = eve.flood(&cid, (0..20).map(|i| format!("flood{i}")).collect());
     let dir = tempfile::tempdir().unwrap();
     let file = case(dir.path(), 1, 1.0, false);
     let o = master(
@@ -993,8 +965,7 @@ fn a_master_hears_busy_through_a_flood_of_starts() {
     )
     .wait_with_output()
     .unwrap();
-    stop.send(()).unwrap();
-    let sent = flood.join().unwrap();
+    let sent = flood.end();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(

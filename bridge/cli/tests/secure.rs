@@ -531,18 +531,14 @@ fn a_squatter_declared_before_the_honest_controller_does_not_refuse_its_runs() {
     assert!(stderr.contains("passed over"), "{stderr}");
     assert!(max_difference(&inproc, &trace(&first)) <= 1e-9, "{stderr}");
     // With both up before the master, too.
-    for i in 1..tries() {
-        let out = dir.path().join(format!("both-{i}"));
-        let o = master(&file, &squatter_at, &out, &tls)
-            .wait_with_output()
-            .unwrap();
-        check(&o);
-        assert!(
-            max_difference(&inproc, &trace(&out)) <= 1e-9,
-            "try {i}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    }
+    each_equal(
+        &inproc,
+        1..tries(),
+        (dir.path(), "both"),
+        &file,
+        &squatter_at,
+        &tls,
+    );
     done_tx.send(()).unwrap();
     squatter.join().unwrap();
 }
@@ -552,7 +548,7 @@ fn a_squatter_declared_before_the_honest_controller_does_not_refuse_its_runs() {
 /// still equals the in-process run (it failed 2 runs in 8 before, after 20 s).
 #[test]
 fn a_run_id_pre_emptor_leaves_every_secured_run_to_its_master() {
-    use common::cosim::{case, check, in_process, master, max_difference, short, trace};
+    use common::cosim::{case, in_process, short, trace};
     use esaa_wire::{Ephemeral, PlantInfo};
     let dir = tempfile::tempdir().unwrap();
     let certs = certificates(dir.path());
@@ -601,16 +597,7 @@ fn a_run_id_pre_emptor_leaves_every_secured_run_to_its_master() {
     let inproc = trace(&in_process(dir.path(), &file, "in"));
     let tls = tls_args(&certs, "master");
     let tls: Vec<&str> = tls.iter().map(String::as_str).collect();
-    for i in 0..tries {
-        let out = dir.path().join(format!("co-{i}"));
-        let o = master(&file, &at, &out, &tls).wait_with_output().unwrap();
-        check(&o);
-        assert!(
-            max_difference(&inproc, &trace(&out)) <= 1e-9,
-            "try {i}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    }
+    each_equal(&inproc, 0..tries, (dir.path(), "co"), &file, &at, &tls);
     assert_eq!(eve.join().unwrap(), tries, "eve raced every run");
 }
 
@@ -621,7 +608,7 @@ fn a_run_id_pre_emptor_leaves_every_secured_run_to_its_master() {
 /// most once in 150 ms while it is full) and its run equals the in-process run.
 #[test]
 fn a_flood_of_starts_leaves_every_secured_master_its_run() {
-    use common::cosim::{case, check, in_process, master, max_difference, short, trace, Raw};
+    use common::cosim::{case, in_process, trace, Raw};
     let dir = tempfile::tempdir().unwrap();
     let certs = certificates(dir.path());
     let honest = ctl(
@@ -639,40 +626,37 @@ fn a_flood_of_starts_leaves_every_secured_master_its_run() {
     let at = format!("tcp/127.0.0.1:{}", port(&honest.endpoint("tcp")));
     let mut eve = Raw::connect(&at);
     let cid = eve.controller();
-    let runs: Vec<String> = (0..4).map(|i| format!("flood{i}")).collect();
-    for run in &runs {
-        eve.hold(run);
-    }
-    let (stop, stopped) = mpsc::channel::<()>();
-    let flood = std::thread::spawn(move || {
-        let mut sent = 0u64;
-        while let Err(mpsc::RecvTimeoutError::Timeout) =
-            stopped.recv_timeout(Duration::from_millis(2))
-        {
-            let run = &runs[sent as usize % runs.len()];
-            let start = eve.start_message(&cid, run, &short(0), None);
-            eve.put(&protocol::controller_start("default", &cid), start.encode());
-            sent += 1;
-        }
-        sent
-    });
+    let flood = eve.flood(&cid, (0..4).map(|i| format!("flood{i}")).collect());
     let file = case(dir.path(), 1, 1.0, false);
     let inproc = trace(&in_process(dir.path(), &file, "in"));
     let mut tls = tls_args(&certs, "master");
     tls.extend(["--controller-timeout".into(), "30".into()]);
     let tls: Vec<&str> = tls.iter().map(String::as_str).collect();
-    for i in 0..tries() {
-        let out = dir.path().join(format!("co-{i}"));
-        let o = master(&file, &at, &out, &tls).wait_with_output().unwrap();
+    each_equal(&inproc, 0..tries(), (dir.path(), "co"), &file, &at, &tls);
+    assert!(flood.end() > 1000, "the flood ran");
+}
+
+/// Runs `file` through `at` as a master with `args`, once for each try of `tries` (into the
+/// folders TAG-i of `dir`): each run must equal the in-process trace `inproc`.
+fn each_equal(
+    inproc: &[Vec<f64>],
+    tries: std::ops::Range<usize>,
+    (dir, tag): (&Path, &str),
+    file: &Path,
+    at: &str,
+    args: &[&str],
+) {
+    use common::cosim::{check, master, max_difference, trace};
+    for i in tries {
+        let out = dir.join(format!("{tag}-{i}"));
+        let o = master(file, at, &out, args).wait_with_output().unwrap();
         check(&o);
         assert!(
-            max_difference(&inproc, &trace(&out)) <= 1e-9,
+            max_difference(inproc, &trace(&out)) <= 1e-9,
             "try {i}: {}",
             String::from_utf8_lossy(&o.stderr)
         );
     }
-    stop.send(()).unwrap();
-    assert!(flood.join().unwrap() > 1000, "the flood ran");
 }
 
 /// How many times the tests that race an outsider try: 5, or `ESAA_TRIES` (the figures

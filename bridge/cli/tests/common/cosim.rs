@@ -515,6 +515,46 @@ impl Raw {
         };
         Attack { stop, thread }
     }
+
+    /// A [`Flood`] of starts to `cid` from the ids `runs`, whose tokens she now holds, in turn:
+    /// about 500 a second (one per 2 ms until told to stop), a rate this machine carries beside
+    /// the master (flat out, the flood takes its cores).
+    pub fn flood(mut self, cid: &str, runs: Vec<String>) -> Flood {
+        for run in &runs {
+            self.hold(run);
+        }
+        let (stop, stopped) = mpsc::channel::<()>();
+        let key = protocol::controller_start("default", cid);
+        let cid = cid.to_owned();
+        let thread = std::thread::spawn(move || {
+            let mut sent = 0u64;
+            while let Err(mpsc::RecvTimeoutError::Timeout) =
+                stopped.recv_timeout(Duration::from_millis(2))
+            {
+                let run = &runs[sent as usize % runs.len()];
+                let start = self.start_message(&cid, run, &short(0), None);
+                self.put(&key, start.encode());
+                sent += 1;
+            }
+            sent
+        });
+        Flood { stop, thread }
+    }
+}
+
+/// Eve's flood of light starts (paper case 1, 1 s) to a controller, from run ids whose tokens she
+/// holds, until [`Flood::end`].
+pub struct Flood {
+    stop: mpsc::Sender<()>,
+    thread: std::thread::JoinHandle<u64>,
+}
+
+impl Flood {
+    /// Stops the flood; how many starts it sent.
+    pub fn end(self) -> u64 {
+        let _ = self.stop.send(());
+        self.thread.join().unwrap()
+    }
 }
 
 pub struct Attack {
