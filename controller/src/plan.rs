@@ -127,7 +127,13 @@ struct Trackers<'a> {
     budget: Budget,
     costs: HashMap<Vec<usize>, f64>,
     solved: HashMap<Vec<usize>, Tracker>,
+    /// Each union's bound on the costs of its members (as [`Solved::Union`]), by the greedy
+    /// set and the union: Phase 2's windows build the same sets again and again, and a union
+    /// costs a solve and a floor where its bound is all the search needs.
+    bounds: HashMap<(Vec<usize>, Vec<usize>), Option<f64>>,
     bytes: usize,
+    /// Sets and unions the crew has solved.
+    jobs: usize,
     /// Wall time of one tracker solve, as last measured (the forecast's unit).
     solve_s: Option<f64>,
     /// Greedy steps with at most this many candidates cost them all; larger ones search
@@ -164,15 +170,55 @@ struct Round<'r> {
     set: &'r [usize],
     /// The tracker of `set`, to bound the unions by.
     below: &'r Option<Arc<Tracker>>,
-    parts: Vec<Vec<usize>>,
+    parts: Vec<Part>,
     alongside: Option<Vec<usize>>,
     price: Price<'r>,
 }
 
-/// Candidates of a greedy step whose union with the greedy set is solved: each of them, added
-/// alone, costs at least `bound`.
-struct Union {
+/// Candidates of a greedy step, those of the actuators `lo..hi`.
+struct Part {
+    lo: usize,
+    hi: usize,
     members: Vec<usize>,
+}
+
+impl Part {
+    /// The members split at the middle of the index range, the range narrowed until both
+    /// halves hold some (a part has two members at least). A range splits the same way in every
+    /// greedy step, so Phase 2's windows, whose candidates differ only by the actuators still
+    /// resting, meet the same unions again, and find their bounds kept.
+    fn halves(self) -> [Part; 2] {
+        let (mut lo, mut hi) = (self.lo, self.hi);
+        loop {
+            let mid = lo + (hi - lo) / 2;
+            let (left, right): (Vec<usize>, Vec<usize>) =
+                self.members.iter().partition(|&&i| i < mid);
+            match (left.is_empty(), right.is_empty()) {
+                (false, false) => {
+                    return [
+                        Part {
+                            lo,
+                            hi: mid,
+                            members: left,
+                        },
+                        Part {
+                            lo: mid,
+                            hi,
+                            members: right,
+                        },
+                    ]
+                }
+                (true, _) => lo = mid,
+                (_, true) => hi = mid,
+            }
+        }
+    }
+}
+
+/// A part whose union with the greedy set is solved: each of its members, added alone, costs
+/// at least `bound`.
+struct Union {
+    part: Part,
     bound: f64,
 }
 
@@ -262,7 +308,9 @@ impl<'a> Trackers<'a> {
             budget,
             costs: HashMap::new(),
             solved: HashMap::new(),
+            bounds: HashMap::new(),
             bytes: 0,
+            jobs: 0,
             solve_s: None,
             costed_all: COSTED_ALL,
         }
@@ -359,7 +407,8 @@ impl<'a> Trackers<'a> {
     /// The candidate whose addition to `set` is priced least (the lowest index on a tie) and
     /// that price, the choice costing every candidate would make ([`BestAddition`]). Up to
     /// [`Self::costed_all`] candidates are costed in one batch. More are searched by unions,
-    /// best first: the candidates are halved, and the union of `set` with each half is solved.
+    /// best first: the candidates are halved by index ([`Part::halves`]), and the union of `set`
+    /// with each half is solved, or its bound found kept from an earlier step.
     /// Every candidate of a half then costs at least the larger of two bounds, and is priced
     /// at least the least price of a member at that cost. One is the union's
     /// Tr(Q~ P) ([`Tracker::tracking`]). The other is the floor over the sets between `set` and
@@ -389,7 +438,12 @@ impl<'a> Trackers<'a> {
         };
         let mut best: Option<(usize, f64)> = None;
         let mut open: Vec<Union> = Vec::new();
-        let mut parts = halves(candidates);
+        let all = Part {
+            lo: 0,
+            hi: self.problem.actuators(),
+            members: candidates.to_vec(),
+        };
+        let mut parts = all.halves().into();
         let mut alongside = alongside;
         loop {
             let round = Round {
@@ -402,14 +456,14 @@ impl<'a> Trackers<'a> {
             self.search_round(crew, round, &mut best, &mut open)?;
             // The union of least bound next: once it exceeds the best cost, so do all others.
             let next = (0..open.len()).min_by(|&a, &b| {
-                let key = |u: &Union| (u.bound, u.members[0]);
+                let key = |u: &Union| (u.bound, u.part.members[0]);
                 let ((ba, ia), (bb, ib)) = (key(&open[a]), key(&open[b]));
                 ba.total_cmp(&bb).then(ia.cmp(&ib))
             });
             let best_cost = best.map(|(_, cost)| cost);
             match next.map(|at| open.swap_remove(at)) {
                 Some(union) if !best_cost.is_some_and(|cost| union.bound > cost) => {
-                    parts = halves(&union.members);
+                    parts = union.part.halves().into();
                 }
                 _ => return Ok(best.expect("a candidate costed")),
             }
@@ -426,7 +480,7 @@ impl<'a> Trackers<'a> {
         open: &mut Vec<Union>,
     ) -> Result<(), PlanError> {
         // What each job is: `None` for the full set (kept for the floor), else its part.
-        let mut parts: Vec<Option<Vec<usize>>> = Vec::new();
+        let mut parts: Vec<Option<Part>> = Vec::new();
         let mut jobs = Vec::new();
         if let Some(all) = round.alongside.filter(|all| !self.costs.contains_key(all)) {
             parts.push(None);
@@ -436,37 +490,47 @@ impl<'a> Trackers<'a> {
                 below: None,
             });
         }
-        for members in round.parts {
-            let union = merged(round.set, &members);
-            if let ([i], Some(&cost)) = (members.as_slice(), self.costs.get(&union)) {
+        let bounded = |part: Part, cost: Option<f64>| {
+            let bound = cost.map_or(f64::NEG_INFINITY, |cost| {
+                part.members
+                    .iter()
+                    .map(|&i| (round.price)(i, cost))
+                    .fold(f64::INFINITY, f64::min)
+            });
+            Union { part, bound }
+        };
+        for part in round.parts {
+            let union = merged(round.set, &part.members);
+            if let ([i], Some(&cost)) = (part.members.as_slice(), self.costs.get(&union)) {
                 offer(best, *i, (round.price)(*i, cost));
                 continue;
             }
-            let is_union = members.len() > 1;
+            let is_union = part.members.len() > 1;
+            let key = (round.set.to_vec(), union);
+            if let Some(&cost) = is_union.then(|| self.bounds.get(&key)).flatten() {
+                open.push(bounded(part, cost));
+                continue;
+            }
             let below = is_union.then(|| round.below.clone()).flatten();
             jobs.push(Job {
-                set: union,
+                set: key.1,
                 union: is_union,
                 below,
             });
-            parts.push(Some(members));
+            parts.push(Some(part));
         }
         for (part, solved) in parts.into_iter().zip(self.solve_all(crew, jobs)?) {
             match (part, solved) {
                 (part, Solved::Set(t)) => {
-                    if let Some(&[i]) = part.as_deref() {
+                    if let Some(&[i]) = part.as_ref().map(|p| p.members.as_slice()) {
                         offer(best, i, (round.price)(i, t.cost));
                     }
                     self.keep(t);
                 }
-                (Some(members), Solved::Union(cost)) => {
-                    let bound = cost.map_or(f64::NEG_INFINITY, |cost| {
-                        members
-                            .iter()
-                            .map(|&i| (round.price)(i, cost))
-                            .fold(f64::INFINITY, f64::min)
-                    });
-                    open.push(Union { members, bound });
+                (Some(part), Solved::Union(cost)) => {
+                    let union = merged(round.set, &part.members);
+                    self.keep_bound(round.set, union, cost);
+                    open.push(bounded(part, cost));
                 }
                 // The full set is solved as a set, never as a union.
                 (None, Solved::Union(_)) => {}
@@ -485,6 +549,7 @@ impl<'a> Trackers<'a> {
             return Ok(Vec::new());
         }
         self.affordable(jobs.len())?;
+        self.jobs += jobs.len();
         let threads = rayon::current_num_threads().max(1);
         let (started, rounds) = (Instant::now(), jobs.len().div_ceil(threads));
         let solved = crew.map(jobs).into_iter().collect::<Result<Vec<_>, _>>()?;
@@ -546,6 +611,14 @@ impl<'a> Trackers<'a> {
         }
     }
 
+    fn keep_bound(&mut self, set: &[usize], union: Vec<usize>, cost: Option<f64>) {
+        let size = 8 * (set.len() + union.len() + 8);
+        if self.bytes + size <= self.budget.memo_bytes {
+            self.bytes += size;
+            self.bounds.insert((set.to_vec(), union), cost);
+        }
+    }
+
     /// The tracker of a set: kept, or solved (again).
     fn tracker(&mut self, set: &[usize]) -> Result<Tracker, PlanError> {
         if let Some(t) = self.solved.get(set) {
@@ -555,12 +628,6 @@ impl<'a> Trackers<'a> {
         self.keep(t.clone());
         Ok(t)
     }
-}
-
-/// `candidates` in two halves, the first the smaller.
-fn halves(candidates: &[usize]) -> Vec<Vec<usize>> {
-    let (a, b) = candidates.split_at(candidates.len() / 2);
-    vec![a.to_vec(), b.to_vec()]
 }
 
 /// Runs Phase 1 and Phase 2 and solves the tracker of every active set over [0, duration).
@@ -764,6 +831,58 @@ mod tests {
         // At n = 40 the search solves far fewer sets than the 40 + 39 + ... + 36 candidates.
         let solved = searched_as_costed(&paper(40), &sinusoid, 0.004, COSTED_ALL);
         assert!(solved < 100, "{solved} sets solved");
+    }
+
+    #[test]
+    fn a_part_splits_at_the_middle_of_its_range_narrowed_until_both_halves_hold_some() {
+        let halves = |lo, hi, members: &[usize]| {
+            let [a, b] = Part {
+                lo,
+                hi,
+                members: members.to_vec(),
+            }
+            .halves();
+            ((a.lo, a.hi, a.members), (b.lo, b.hi, b.members))
+        };
+        assert_eq!(
+            halves(0, 10, &[0, 1, 2, 5, 9]),
+            ((0, 5, vec![0, 1, 2]), (5, 10, vec![5, 9]))
+        );
+        // Both members high: [5, 10) then [7, 10) hold both, [7, 8) and [8, 10) split them.
+        assert_eq!(halves(0, 10, &[7, 9]), ((7, 8, vec![7]), (8, 10, vec![9])));
+        // The split of a range does not follow its members: one member less, the same ranges.
+        assert_eq!(
+            halves(0, 10, &[0, 2, 5, 9]),
+            ((0, 5, vec![0, 2]), (5, 10, vec![5, 9]))
+        );
+    }
+
+    #[test]
+    fn a_greedy_step_met_again_at_other_prices_solves_nothing_new() {
+        // Phase 2 meets a greedy step's set and candidates again in a later window, with the
+        // prices of more past use: the unions' bounds and the costs are kept, not solved again.
+        let problem = problem(12);
+        let mut memo = Trackers::new(&problem, Budget::default());
+        memo.costed_all = 1;
+        let candidates: Vec<usize> = (0..12).filter(|&i| i != 4 && i != 7).collect();
+        let once = |i: usize, j: f64| j + 0.004 * (i % 3) as f64;
+        let twice = |i: usize, j: f64| j + 0.004 * (i % 5) as f64;
+        let first = memo
+            .crewed(|m, crew| m.best_addition(crew, &[], &candidates, &once, None))
+            .unwrap();
+        assert!(!memo.bounds.is_empty(), "the step searched by unions");
+        let solved = memo.jobs;
+        let again = memo
+            .crewed(|m, crew| m.best_addition(crew, &[], &candidates, &once, None))
+            .unwrap();
+        assert_eq!((again, memo.jobs), (first, solved));
+        // Other prices may open other unions, once.
+        memo.crewed(|m, crew| m.best_addition(crew, &[], &candidates, &twice, None))
+            .unwrap();
+        let solved = memo.jobs;
+        memo.crewed(|m, crew| m.best_addition(crew, &[], &candidates, &twice, None))
+            .unwrap();
+        assert_eq!(memo.jobs, solved);
     }
 
     #[test]
