@@ -28,26 +28,18 @@ pub fn discretize(lti: &Lti, v: f64, h: f64) -> Discrete {
     m.view_mut((0, 0), (ns, ns)).copy_from(&lti.a);
     m.view_mut((0, ns), (ns, ni)).copy_from(&lti.b);
     m.view_mut((0, ns + ni), (ns, ns)).fill_diagonal(1.0);
-    let e = (m * h).exp();
+    // The two exponentials are independent: the Van Loan one on a thread of its own (at
+    // n = 100 each is half a second of one core, a tenth of the whole plan).
+    let (e, qd) = std::thread::scope(|scope| {
+        let qd = (v > 0.0).then(|| scope.spawn(|| van_loan(&lti.a, v, h)));
+        let e = (m * h).exp();
+        let qd = qd.map(|t| t.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        (e, qd)
+    });
     let ad = e.view((0, 0), (ns, ns)).into_owned();
     let bd = e.view((0, ns), (ns, ni)).into_owned();
     let gamma = e.view((0, ns + ni), (ns, ns)).into_owned();
-
-    let (qd, qd_factor) = if v > 0.0 {
-        let mut vl = DMatrix::zeros(2 * ns, 2 * ns);
-        vl.view_mut((0, 0), (ns, ns)).copy_from(&(-&lti.a));
-        vl.view_mut((0, ns), (ns, ns)).fill_diagonal(v);
-        vl.view_mut((ns, ns), (ns, ns))
-            .copy_from(&lti.a.transpose());
-        let f = (vl * h).exp();
-        let f22t = f.view((ns, ns), (ns, ns)).transpose();
-        let q = &f22t * f.view((0, ns), (ns, ns));
-        let q = (&q + q.transpose()) * 0.5;
-        let factor = psd_factor(&q);
-        (q, factor)
-    } else {
-        (DMatrix::zeros(ns, ns), DMatrix::zeros(ns, ns))
-    };
+    let (qd, qd_factor) = qd.unwrap_or_else(|| (DMatrix::zeros(ns, ns), DMatrix::zeros(ns, ns)));
     Discrete {
         h,
         ad,
@@ -56,6 +48,21 @@ pub fn discretize(lti: &Lti, v: f64, h: f64) -> Discrete {
         qd,
         qd_factor,
     }
+}
+
+/// Qd of intensity `v` I over `h` and its factor ([`psd_factor`]).
+fn van_loan(a: &DMatrix<f64>, v: f64, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let ns = a.nrows();
+    let mut vl = DMatrix::zeros(2 * ns, 2 * ns);
+    vl.view_mut((0, 0), (ns, ns)).copy_from(&(-a));
+    vl.view_mut((0, ns), (ns, ns)).fill_diagonal(v);
+    vl.view_mut((ns, ns), (ns, ns)).copy_from(&a.transpose());
+    let f = (vl * h).exp();
+    let f22t = f.view((ns, ns), (ns, ns)).transpose();
+    let q = &f22t * f.view((0, ns), (ns, ns));
+    let q = (&q + q.transpose()) * 0.5;
+    let factor = psd_factor(&q);
+    (q, factor)
 }
 
 /// L with L L' = Q for a symmetric positive semi-definite Q: Cholesky when it succeeds, else the
