@@ -241,6 +241,17 @@ pub fn write_fmu(actuators: usize, binary: &Path, out: &Path) -> Result<(), Pack
     plant(actuators)?.write(binary, out)
 }
 
+/// How an FMU's files are written into its archive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Packing {
+    /// Deflated: the FMU a user is given.
+    Deflated,
+    /// Stored as they are: an FMU that only esaa's own runs load, from a folder of their own.
+    /// Deflating the 7 MB library took 0.3 s of a sweep, and every run's unpacking inflated it
+    /// again.
+    Stored,
+}
+
 impl Package {
     /// Its shared library: `explicit` if given, else its environment variable's, else the file
     /// beside the running binary.
@@ -252,6 +263,16 @@ impl Package {
     /// renamed, and the partial file removed on any failure, so a failure never leaves a half
     /// FMU behind and never touches an FMU already at `out`.
     pub fn write(&self, binary: &Path, out: &Path) -> Result<(), PackageError> {
+        self.write_packed(binary, out, Packing::Deflated)
+    }
+
+    /// [`Self::write`], its files packed as `packing` says.
+    pub fn write_packed(
+        &self,
+        binary: &Path,
+        out: &Path,
+        packing: Packing,
+    ) -> Result<(), PackageError> {
         let io = |path: &Path| {
             let path = path.to_path_buf();
             move |source| PackageError::Io { path, source }
@@ -272,7 +293,7 @@ impl Package {
         let call = CALL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let partial = out.with_extension(format!("fmu.partial-{}-{call}", std::process::id()));
         let written = self
-            .write_zip(&library, &partial)
+            .write_zip(&library, &partial, packing)
             .and_then(|()| std::fs::rename(&partial, out).map_err(io(out)));
         if written.is_err() {
             let _ = std::fs::remove_file(&partial);
@@ -280,7 +301,7 @@ impl Package {
         written
     }
 
-    fn write_zip(&self, library: &[u8], path: &Path) -> Result<(), PackageError> {
+    fn write_zip(&self, library: &[u8], path: &Path, packing: Packing) -> Result<(), PackageError> {
         let io = |source| PackageError::Io {
             path: path.to_path_buf(),
             source,
@@ -292,7 +313,10 @@ impl Package {
         let file = std::fs::File::create(path).map_err(io)?;
         let mut zip = zip::ZipWriter::new(file);
         let options = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated)
+            .compression_method(match packing {
+                Packing::Deflated => zip::CompressionMethod::Deflated,
+                Packing::Stored => zip::CompressionMethod::Stored,
+            })
             .unix_permissions(0o644);
         let mut entries: Vec<(String, &[u8])> = vec![
             ("modelDescription.xml".into(), self.description.as_bytes()),

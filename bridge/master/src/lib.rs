@@ -638,7 +638,9 @@ impl Fmus {
         let out = dir.join("esaa_plant.fmu");
         let lib =
             esaa_fmu_package::plant_library(None).map_err(|e| Failure::Failed(e.to_string()))?;
-        esaa_fmu_package::write_fmu(n, &lib, &out).map_err(|e| Failure::Failed(e.to_string()))?;
+        esaa_fmu_package::plant(n)
+            .and_then(|p| p.write_packed(&lib, &out, esaa_fmu_package::Packing::Stored))
+            .map_err(|e| Failure::Failed(e.to_string()))?;
         packaged.insert(n, out.clone());
         Ok(out)
     }
