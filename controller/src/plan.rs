@@ -499,12 +499,21 @@ impl<'a> Trackers<'a> {
             });
             Union { part, bound }
         };
-        for part in round.parts {
-            let union = merged(round.set, &part.members);
-            if let ([i], Some(&cost)) = (part.members.as_slice(), self.costs.get(&union)) {
-                offer(best, *i, (round.price)(*i, cost));
+        for mut part in round.parts {
+            // Members costed already with this set (in an earlier window) are offered at their
+            // cost; only the others need a bound.
+            part.members
+                .retain(|&i| match self.costs.get(&with(round.set, i)) {
+                    Some(&cost) => {
+                        offer(best, i, (round.price)(i, cost));
+                        false
+                    }
+                    None => true,
+                });
+            if part.members.is_empty() {
                 continue;
             }
+            let union = merged(round.set, &part.members);
             let is_union = part.members.len() > 1;
             let key = (round.set.to_vec(), union);
             if let Some(&cost) = is_union.then(|| self.bounds.get(&key)).flatten() {
@@ -883,6 +892,19 @@ mod tests {
         memo.crewed(|m, crew| m.best_addition(crew, &[], &candidates, &twice, None))
             .unwrap();
         assert_eq!(memo.jobs, solved);
+        // Every candidate costed (as a window that met them all): new prices solve nothing.
+        let trials: Vec<Vec<usize>> = candidates.iter().map(|&i| vec![i]).collect();
+        memo.crewed(|m, crew| m.costs(crew, &trials, None)).unwrap();
+        let solved = memo.jobs;
+        let thrice = |i: usize, j: f64| j + 0.004 * (i % 7) as f64;
+        let choice = memo
+            .crewed(|m, crew| m.best_addition(crew, &[], &candidates, &thrice, None))
+            .unwrap();
+        assert_eq!(memo.jobs, solved);
+        let costed = candidates
+            .iter()
+            .map(|&i| (i, thrice(i, memo.costs[&vec![i]])));
+        assert_eq!(Some(choice), lowest(costed));
     }
 
     #[test]
