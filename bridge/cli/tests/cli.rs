@@ -293,7 +293,15 @@ fn fmu_and_replay_refuse_bad_input_clearly() {
 fn an_installed_binary_finds_the_plant_library_or_says_how_to_build_it() {
     let dir = tempfile::tempdir().unwrap();
     let bin = dir.path().join("esaa");
-    std::fs::copy(env!("CARGO_BIN_EXE_esaa"), &bin).unwrap();
+    // Copied by a child process: a copy written here is open for writing while the other tests
+    // of this process fork, and a child of theirs still holding it between its fork and its
+    // exec makes executing the copy fail with "Text file busy" (ETXTBSY).
+    let copied = Command::new("cp")
+        .arg(env!("CARGO_BIN_EXE_esaa"))
+        .arg(&bin)
+        .status()
+        .unwrap();
+    assert!(copied.success());
     let built = Path::new(env!("CARGO_BIN_EXE_esaa"))
         .parent()
         .unwrap()
