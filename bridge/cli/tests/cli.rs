@@ -478,6 +478,26 @@ fn a_fifo_as_scenario_schedule_or_sweep_is_refused_not_blocked_on() {
 }
 
 #[test]
+fn an_fmus_unpacked_files_stay_as_long_as_an_instance_of_it() {
+    // A master keeps the instance, not the opened archive (esaa's own kept only the plant):
+    // the FMU's files, its resources among them, must stay until the last instance is gone.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.fmu");
+    let o = esaa(&["fmu", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let fmu = esaa_fmi::Fmu::open(&out).unwrap_or_else(|e| panic!("{e}"));
+    let binary = fmu.binary().to_path_buf();
+    let instance = esaa_fmi::Instance::new(&fmu, "kept").unwrap_or_else(|e| panic!("{e}"));
+    drop(fmu);
+    assert!(binary.is_file(), "the unpacked FMU went with the archive");
+    drop(instance);
+    assert!(
+        !binary.exists(),
+        "the unpacked FMU outlived its last instance"
+    );
+}
+
+#[test]
 fn fmu_packaging_is_safe_against_a_second_packager_and_odd_targets() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("same.fmu");

@@ -46,7 +46,10 @@ pub fn platform() -> Result<(&'static str, &'static str), OpenError> {
 }
 
 pub struct Fmu {
-    dir: tempfile::TempDir,
+    /// The unpacked archive, shared with every [`Instance`](crate::Instance) made of it: an
+    /// instance may read its resources (or its binary's neighbours) as long as it lives, which
+    /// can be longer than this.
+    dir: std::sync::Arc<tempfile::TempDir>,
     pub description: ModelDescription,
     pub source: PathBuf,
     binary: PathBuf,
@@ -258,7 +261,7 @@ impl Fmu {
             });
         }
         Ok(Self {
-            dir,
+            dir: std::sync::Arc::new(dir),
             description,
             source: path.to_path_buf(),
             binary,
@@ -277,6 +280,11 @@ impl Fmu {
     /// The shared library for this platform (checked to exist in [`open`](Self::open)).
     pub fn binary(&self) -> &Path {
         &self.binary
+    }
+
+    /// The unpacked archive, for an instance to keep.
+    pub(crate) fn unpacked(&self) -> std::sync::Arc<tempfile::TempDir> {
+        self.dir.clone()
     }
 
     /// The `file:` URI of the resources folder, as fmi2Instantiate wants it.

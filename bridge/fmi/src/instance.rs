@@ -139,6 +139,8 @@ pub struct Instance {
     _env: Box<LogEnv>,
     _callbacks: Box<CallbackFunctions>,
     messages: Arc<Messages>,
+    /// The FMU's unpacked files, removed only after the instance and its library are gone.
+    _unpacked: Arc<tempfile::TempDir>,
 }
 
 // SAFETY: one thread drives an instance at a time (every call takes &mut self), as FMI
@@ -187,6 +189,7 @@ impl Instance {
             _env: env,
             _callbacks: callbacks,
             messages,
+            _unpacked: fmu.unpacked(),
         };
         if c.is_null() {
             return Err(FmiError::Call {
