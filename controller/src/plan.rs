@@ -620,6 +620,8 @@ impl<'a> Trackers<'a> {
         }
     }
 
+    /// Keeps a union's bound within the memo's bytes, as [`Self::keep`] keeps trackers: its two
+    /// sets' entries and about 64 bytes of entry (two vector headers and the bound).
     fn keep_bound(&mut self, set: &[usize], union: Vec<usize>, cost: Option<f64>) {
         let size = 8 * (set.len() + union.len() + 8);
         if self.bytes + size <= self.budget.memo_bytes {
