@@ -17,7 +17,5 @@ mod tracker;
 pub use plan::{plan, plan_phase1, plan_within, Budget, Plan, PlanError, Segment};
 pub use reference::Reference;
 pub use runtime::{Actuation, Controller, RestoreError, TickError, TickState};
-pub use settings::{
-    Design, InvalidSetting, Mode, Selection, MAX_R, MAX_THERMAL_ACTUATORS, MAX_WEIGHT,
-};
+pub use settings::{Design, InvalidSetting, Mode, Selection, MAX_R, MAX_WEIGHT};
 pub use tracker::{Tracker, TrackingProblem};

@@ -6,6 +6,9 @@ use crate::solvers::dense::spectral_radius;
 use crate::{Design, Mode, Plan, PlanError, Reference, Selection, TrackingProblem};
 use esaa_model::{discretize, Lti, Params, Thermal};
 use nalgebra::{DMatrix, DVector};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::{Arc, Condvar, Mutex, PoisonError};
+use std::time::{Duration, Instant};
 
 /// What the controller answers to measurement k.
 #[derive(Clone, Copy, Debug)]
@@ -55,6 +58,10 @@ pub struct TickState {
     /// Thermal mode: the weights of the gain in use.
     #[serde(default)]
     pub weights: Vec<f64>,
+    /// Thermal mode: the weights whose gain is being solved, to take effect at the end of the
+    /// period under way (empty: none).
+    #[serde(default)]
+    pub pending: Vec<f64>,
 }
 
 /// Why a [`TickState`] does not fit a controller ([`Controller::restore`]).
@@ -71,13 +78,14 @@ pub enum RestoreError {
 }
 
 /// The thermal mode ([`Mode::Thermal`]): the controller predicts every actuator's temperature
-/// from its own commands with the plant's thermal model, and every `every` steps re-solves the
-/// gain with R_i from [`Selection::thermal_weight`]. The new gain takes effect at the next
-/// step, so the gain sequence is a function of the commands alone: any master, in process or
-/// over the wire, gets the same one.
+/// from its own commands with the plant's thermal model, and at the end of every period of
+/// `every` steps asks for the gain with R_i from [`Selection::thermal_weight`]. That gain is
+/// solved on a thread of its own while the run goes on, and takes effect one period later
+/// (from the first step of the period after next), so the gain sequence is a function of the
+/// commands alone: any master, in process or over the wire, gets the same one.
 #[derive(Clone)]
 struct Reweighting {
-    problem: TrackingProblem,
+    solver: Arc<Solver>,
     selection: Selection,
     r: f64,
     heat: Thermal,
@@ -86,24 +94,27 @@ struct Reweighting {
     every: u64,
     temperatures: Vec<f64>,
     weights: Vec<f64>,
+    pending: Option<Pending>,
 }
 
-impl Reweighting {
+/// What a re-solve needs, shared with the thread that solves it.
+struct Solver {
+    problem: TrackingProblem,
+    ad: DMatrix<f64>,
+    bd: DMatrix<f64>,
+}
+
+impl Solver {
     /// The gain of every actuator under weights R = diag(`weights`), certified as
     /// [`Controller::new`] certifies the plan's: the sampled state feedback Ad - Bd K_z of
     /// spectral radius < 1.
-    fn gain(
-        &self,
-        weights: &[f64],
-        ad: &DMatrix<f64>,
-        bd: &DMatrix<f64>,
-    ) -> Result<DMatrix<f64>, String> {
+    fn gain(&self, weights: &[f64]) -> Result<DMatrix<f64>, String> {
         let all: Vec<usize> = (0..weights.len()).collect();
         let tracker = self
             .problem
             .solve_weighted(&all, weights)
             .map_err(|e| format!("did not solve: {e}"))?;
-        let closed = ad - bd * tracker.gain.columns(0, ad.nrows());
+        let closed = &self.ad - &self.bd * tracker.gain.columns(0, self.ad.nrows());
         match spectral_radius(&closed) {
             Some(r) if r < 1.0 => Ok(tracker.gain),
             r => Err(format!(
@@ -111,6 +122,80 @@ impl Reweighting {
                 r.unwrap_or(f64::NAN)
             )),
         }
+    }
+}
+
+/// A gain being solved: its weights, the step it was asked at, and the real-time instant by
+/// which the tick that puts it in must have it.
+#[derive(Clone)]
+struct Pending {
+    weights: Vec<f64>,
+    asked: u64,
+    deadline: Instant,
+    slot: Arc<Slot>,
+}
+
+/// Where the solving thread leaves its gain.
+#[derive(Default)]
+struct Slot {
+    gain: Mutex<Option<Result<DMatrix<f64>, String>>>,
+    ready: Condvar,
+}
+
+impl Reweighting {
+    /// The real time a re-solve has: the period it runs through.
+    fn period(&self) -> Duration {
+        Duration::from_secs_f64(self.every as f64 * self.h)
+    }
+
+    /// Starts solving the gain for `weights`, asked at `step`, on a thread of its own.
+    fn ask(&mut self, weights: Vec<f64>, step: u64) -> Result<(), String> {
+        let slot = Arc::new(Slot::default());
+        let (solver, into, w) = (self.solver.clone(), slot.clone(), weights.clone());
+        std::thread::Builder::new()
+            .name("esaa-reweigh".into())
+            .spawn(move || {
+                let gain = catch_unwind(AssertUnwindSafe(|| solver.gain(&w)))
+                    .unwrap_or_else(|_| Err("failed inside its solver".into()));
+                *into.gain.lock().unwrap_or_else(PoisonError::into_inner) = Some(gain);
+                into.ready.notify_all();
+            })
+            .map_err(|e| format!("could not be solved: no thread for it ({e})"))?;
+        self.pending = Some(Pending {
+            weights,
+            asked: step,
+            deadline: Instant::now() + self.period(),
+            slot,
+        });
+        Ok(())
+    }
+
+    /// The gain asked for one period ago, waited for at most until its deadline: a loop that
+    /// runs ahead of real time may wait here, one at real time finds it solved.
+    fn take(&self, p: &Pending) -> Result<DMatrix<f64>, String> {
+        let lock = p.slot.gain.lock().unwrap_or_else(PoisonError::into_inner);
+        let left = p.deadline.saturating_duration_since(Instant::now());
+        let (gain, _) = p
+            .slot
+            .ready
+            .wait_timeout_while(lock, left, |g| g.is_none())
+            .unwrap_or_else(PoisonError::into_inner);
+        gain.clone().unwrap_or_else(|| {
+            Err(format!(
+                "asked at step {} was not solved within the {} s of real time it had (one \
+                 reweight_period): this array needs a longer selection.reweight_period",
+                p.asked,
+                self.period().as_secs_f64()
+            ))
+        })
+    }
+
+    /// Whether `weights` are weights the law can give: one per actuator, each between R and
+    /// its cap.
+    fn lawful(&self, weights: &[f64]) -> bool {
+        let most = self.selection.thermal_weight(self.r, f64::INFINITY);
+        weights.len() == self.temperatures.len()
+            && weights.iter().all(|w| (self.r..=most).contains(w))
     }
 }
 
@@ -249,7 +334,11 @@ impl Controller {
         let reweighting = (plan.selection.mode == Mode::Thermal).then(|| {
             let heat = Thermal::of(plant);
             Reweighting {
-                problem: TrackingProblem::new(lti, reference, design),
+                solver: Arc::new(Solver {
+                    problem: TrackingProblem::new(lti, reference, design),
+                    ad: disc.ad.clone(),
+                    bd: disc.bd.clone(),
+                }),
                 selection: plan.selection.clone(),
                 r: design.r,
                 heat,
@@ -258,6 +347,7 @@ impl Controller {
                 every: ((plan.selection.reweight_period / h).round() as u64).max(1),
                 temperatures: vec![0.0; n],
                 weights: vec![design.r; n],
+                pending: None,
             }
         });
         Ok(Self {
@@ -328,8 +418,9 @@ impl Controller {
         })
     }
 
-    /// Thermal mode: advances the predicted temperatures by this step's command and, every
-    /// `every` steps, puts in the gain for the weights they call for (from the next step on).
+    /// Thermal mode: advances the predicted temperatures by this step's command and, at the
+    /// end of every period, puts in the gain asked for at the end of the last one, then asks
+    /// for the gain of the weights the temperatures now call for.
     fn reweigh(&mut self, step: u64) -> Result<(), TickError> {
         let Some(w) = self.reweighting.as_mut() else {
             return Ok(());
@@ -340,23 +431,28 @@ impl Controller {
         if !(step + 1).is_multiple_of(w.every) {
             return Ok(());
         }
+        if let Some(p) = w.pending.take() {
+            let gain = w.take(&p).map_err(|reason| TickError::Reweight {
+                step,
+                weights: p.weights.clone(),
+                reason,
+            })?;
+            w.weights = p.weights;
+            self.gains[self.segments[self.segment].gain] = gain;
+        }
         let weights: Vec<f64> = w
             .temperatures
             .iter()
             .map(|t| w.selection.thermal_weight(w.r, t - w.heat.t_amb))
             .collect();
-        if weights == w.weights {
-            return Ok(());
+        if weights != w.weights {
+            w.ask(weights.clone(), step)
+                .map_err(|reason| TickError::Reweight {
+                    step,
+                    weights,
+                    reason,
+                })?;
         }
-        let gain = w
-            .gain(&weights, &self.ad, &self.bd)
-            .map_err(|reason| TickError::Reweight {
-                step,
-                weights: weights.clone(),
-                reason,
-            })?;
-        w.weights = weights;
-        self.gains[self.segments[self.segment].gain] = gain;
         Ok(())
     }
 
@@ -366,6 +462,14 @@ impl Controller {
         self.reweighting
             .as_ref()
             .map_or((&[], &[]), |w| (&w.temperatures, &w.weights))
+    }
+
+    /// Thermal mode: the weights whose gain is being solved (empty when none is).
+    pub fn pending_weights(&self) -> &[f64] {
+        self.reweighting
+            .as_ref()
+            .and_then(|w| w.pending.as_ref())
+            .map_or(&[], |p| &p.weights)
     }
 
     /// The state between ticks.
@@ -379,6 +483,7 @@ impl Controller {
             u: self.u.as_slice().to_vec(),
             temperatures: temperatures.to_vec(),
             weights: weights.to_vec(),
+            pending: self.pending_weights().to_vec(),
         }
     }
 
@@ -400,7 +505,9 @@ impl Controller {
             });
         }
         let (temperatures, weights) = self.thermal();
-        if (s.temperatures.len(), s.weights.len()) != (temperatures.len(), weights.len()) {
+        if (s.temperatures.len(), s.weights.len()) != (temperatures.len(), weights.len())
+            || !(s.pending.is_empty() || s.pending.len() == weights.len())
+        {
             return Err(RestoreError::Shape);
         }
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
@@ -408,14 +515,26 @@ impl Controller {
             return Err(RestoreError::NonFinite);
         }
         if let Some(w) = self.reweighting.as_mut() {
+            let pending = !s.pending.is_empty();
+            if !(w.lawful(&s.weights) && (!pending || w.lawful(&s.pending))) {
+                return Err(RestoreError::Weights);
+            }
             if s.weights != w.weights {
                 let gain = w
-                    .gain(&s.weights, &self.ad, &self.bd)
+                    .solver
+                    .gain(&s.weights)
                     .map_err(|_| RestoreError::Weights)?;
                 self.gains[self.segments[s.segment].gain] = gain;
             }
             w.temperatures.copy_from_slice(&s.temperatures);
             w.weights.copy_from_slice(&s.weights);
+            w.pending = None;
+            if pending {
+                // Asked at the end of the period before the one of s.step.
+                let asked = (s.step / w.every * w.every).saturating_sub(1);
+                w.ask(s.pending.clone(), asked)
+                    .map_err(|_| RestoreError::Weights)?;
+            }
         }
         self.step = s.step;
         self.segment = s.segment;

@@ -17,10 +17,6 @@ pub const MAX_R: f64 = 1e9;
 /// the Riccati equations stay well scaled.
 pub const MAX_WEIGHT: f64 = 1e6;
 
-/// The thermal mode's largest array: its gains are re-solved inside the control tick, and a
-/// CARE of 4n states grows as n³ (about 0.6 ms at n = 10, 5 ms at n = 25 here).
-pub const MAX_THERMAL_ACTUATORS: usize = 50;
-
 /// Longest active or rest time, s.
 pub const MAX_SELECTION_TIME: f64 = 1e5;
 
@@ -185,16 +181,6 @@ impl Selection {
             (0.0..=most).contains(&t_hat),
             &format!("(T^, given or (T - T~)/2) between 0 and min(T, T~) = {most} s"),
         )?;
-        if self.mode == Mode::Thermal && actuators > MAX_THERMAL_ACTUATORS {
-            return Err(InvalidSetting {
-                field: "mode",
-                reason: format!(
-                    "\"thermal\" re-solves the gains inside the control tick, for at most \
-                     {MAX_THERMAL_ACTUATORS} actuators (about 5 ms at 25; {actuators} would \
-                     outlast the command timeout)"
-                ),
-            });
-        }
         within("temperature_scale", self.temperature_scale, 1e-9, 1e9, "")?;
         within("weight_exponent", self.weight_exponent, 0.0, 8.0, "")?;
         within(
@@ -221,6 +207,18 @@ impl Selection {
     pub fn thermal_weight(&self, r: f64, rise: f64) -> f64 {
         let factor = (1.0 + rise.max(0.0) / self.temperature_scale).powf(self.weight_exponent);
         (r * factor.min(MAX_WEIGHT)).min(MAX_R.max(r))
+    }
+
+    /// The longest, s, a controller of this selection may hold a command beyond its own work:
+    /// in the thermal mode the last step of a period waits up to one `reweight_period` of real
+    /// time for its re-solve when the loop runs ahead of real time (docs/thermal.md). A master
+    /// adds it to its command timeout.
+    pub fn hold(&self) -> f64 {
+        if self.mode == Mode::Thermal {
+            self.reweight_period
+        } else {
+            0.0
+        }
     }
 
     /// T^: the overlap of consecutive sets (0 without overlap).

@@ -2,7 +2,7 @@
 //! controller's predicted temperatures are the plant's, each period's weights are the law's
 //! for them, every force stays within the limit the controller knows, and the array runs
 //! cooler than with full actuation at the same R.
-use esaa_controller::{plan, Controller, Design, Mode, Reference, Selection};
+use esaa_controller::{plan, Controller, Design, Mode, Reference, Selection, TickError};
 use esaa_model::{Lti, Params, Plant};
 
 const H: f64 = 1e-3;
@@ -52,7 +52,9 @@ fn the_thermal_mode_predicts_the_plants_temperatures_weighs_by_them_and_keeps_th
     let every = (selection.reweight_period / H).round() as u64;
     let r = Design::default().r;
     let (mut limited, mut reweighed) = (0, 0);
-    let mut last = vec![r; params.actuators];
+    // The weights in use and those being solved, as the law gives them: the weights of one
+    // period's end take effect at the next period's end.
+    let (mut in_use, mut asked) = (vec![r; params.actuators], Vec::new());
     run(Mode::Thermal, &params, |c, plant, k, u| {
         let (predicted, weights) = c.thermal();
         // The prediction is the plant's own thermal model on the same forces: exact.
@@ -60,20 +62,24 @@ fn the_thermal_mode_predicts_the_plants_temperatures_weighs_by_them_and_keeps_th
         assert!(u.iter().all(|v| v.abs() <= 0.6), "step {k}: {u:?}");
         limited += u.iter().filter(|v| v.abs() == 0.6).count();
         if (k + 1).is_multiple_of(every) {
+            if !asked.is_empty() {
+                reweighed += 1;
+                in_use = std::mem::take(&mut asked);
+            }
             let law: Vec<f64> = predicted
                 .iter()
                 .map(|t| selection.thermal_weight(r, *t))
                 .collect();
-            assert_eq!(weights, &law[..], "step {k}");
-            reweighed += usize::from(weights != &last[..]);
-            last = weights.to_vec();
-        } else {
-            assert_eq!(
-                weights,
-                &last[..],
-                "step {k}: the weights changed between periods"
-            );
+            if law != in_use {
+                asked = law;
+            }
         }
+        assert_eq!(weights, &in_use[..], "step {k}: the weights in use");
+        assert_eq!(
+            c.pending_weights(),
+            &asked[..],
+            "step {k}: the weights asked for"
+        );
     });
     assert!(limited > 0, "the limit never bound: the test shows nothing");
     assert!(reweighed > 50, "the gains were re-solved {reweighed} times");
@@ -107,6 +113,7 @@ fn a_restored_thermal_controller_answers_as_the_original() {
     }
     let state = a.tick_state();
     assert!(state.weights.iter().any(|w| *w > 0.01), "cold: {state:?}");
+    assert!(!state.pending.is_empty(), "no gain being solved: {state:?}");
     let mut b = a.clone();
     let ahead: Vec<Vec<f64>> = (3_050..4_000)
         .map(|k| a.tick(k, y(k)).unwrap().u.to_vec())
@@ -125,13 +132,31 @@ fn a_restored_thermal_controller_answers_as_the_original() {
 }
 
 #[test]
-fn the_thermal_mode_is_refused_beyond_its_array_size_naming_the_field() {
+fn a_re_solve_not_done_within_its_period_of_real_time_fails_the_run_naming_the_step() {
+    // A period of one step gives each re-solve 1 ms of real time; at n = 50 one takes about
+    // 20 ms here, and no machine does it in 1.
+    let params = Params {
+        actuators: 50,
+        ..Params::default()
+    };
+    let lti = Lti::new(&params);
     let selection = Selection {
         mode: Mode::Thermal,
+        reweight_period: H,
         ..Selection::default()
     };
-    assert!(selection.validate(50).is_ok());
-    let e = selection.validate(51).unwrap_err();
-    assert_eq!(e.field, "mode");
-    assert!(e.reason.contains("at most 50"), "{e}");
+    let design = Design::default();
+    let p = plan(&lti, &sinusoid(), &design, &selection, 10.0 * H).unwrap();
+    let mut c = Controller::new(&p, &lti, &sinusoid(), &design, H, 10, &params).unwrap();
+    c.tick(0, 1.0).unwrap();
+    assert!(!c.pending_weights().is_empty(), "step 0 asked for no gain");
+    match c.tick(1, 1.0) {
+        Err(TickError::Reweight {
+            step: 1, reason, ..
+        }) => {
+            assert!(reason.contains("asked at step 0"), "{reason}");
+            assert!(reason.contains("reweight_period"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
 }

@@ -322,6 +322,11 @@ def run_scenario(scenario, name, fmu_path, connect, out_dir, namespace="default"
     u_refs = [vr[f"u[{i}]"].valueReference for i in range(1, n + 1)]
     out_refs = [vr["y"].valueReference, vr["y_true"].valueReference] + [vr[f"T[{i}]"].valueReference for i in range(1, n + 1)]
 
+    selection = scenario.get("selection", {})
+    if selection.get("mode") == "thermal":
+        # A thermal controller may hold a period's last command for up to one reweight_period
+        # of real time while its re-solve finishes (docs/thermal.md).
+        command_timeout += selection.get("reweight_period", 0.1)
     session = open_session(connect, tls=tls)
     link = Link(session, namespace, secrets.token_hex(16))
     rows, error = [], None

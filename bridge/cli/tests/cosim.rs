@@ -45,6 +45,53 @@ fn cosimulated_paper_cases_equal_the_in_process_loop() {
 }
 
 #[test]
+fn the_thermal_mode_beyond_fifty_actuators_over_the_wire_equals_the_in_process_loop() {
+    // n = 60 was refused while the re-solve ran inside the tick; now it runs beside the run,
+    // its gain in effect one period later on both sides. A re-solve takes about 35 ms here,
+    // and each has 0.5 s of real time.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(scenario(dir.path(), "thermal", 3.0, true)).unwrap();
+    let mut s: toml::Value = toml::from_str(&text).unwrap();
+    s["plant"]["actuators"] = 60.into();
+    s["selection"]["reweight_period"] = 0.5.into();
+    let file = dir.path().join("thermal-60.toml");
+    std::fs::write(&file, toml::to_string(&s).unwrap()).unwrap();
+    let (a, b) = (dir.path().join("in"), dir.path().join("co"));
+    for (out, extra) in [(&a, &["--in-process"][..]), (&b, &[][..])] {
+        check(
+            &esaa()
+                .arg("run")
+                .args(extra)
+                .arg(&file)
+                .arg("--out")
+                .arg(out)
+                .output()
+                .unwrap(),
+        );
+    }
+    let (ta, tb) = (trace(&a), trace(&b));
+    let d = max_difference(&ta, &tb);
+    assert!(d <= 1e-9, "thermal n = 60: traces differ by {d:e}");
+    // The weights did change the gain: the run differs from full actuation.
+    s["selection"]["mode"] = "full".into();
+    std::fs::write(&file, toml::to_string(&s).unwrap()).unwrap();
+    let full = dir.path().join("full");
+    check(
+        &esaa()
+            .args(["run", "--in-process"])
+            .arg(&file)
+            .arg("--out")
+            .arg(&full)
+            .output()
+            .unwrap(),
+    );
+    assert!(
+        max_difference(&ta, &trace(&full)) > 1e-6,
+        "the thermal run is full actuation"
+    );
+}
+
+#[test]
 fn three_controllers_serve_six_concurrent_masters_each_equal_to_in_process() {
     let dir = tempfile::tempdir().unwrap();
     let a = Peer::start(&["--capacity", "2", "--name", "ctl-a"]);
