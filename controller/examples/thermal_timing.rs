@@ -12,7 +12,10 @@ const H: f64 = 1e-3;
 
 fn main() {
     for arg in std::env::args().skip(1) {
-        let f: Vec<f64> = arg.split(':').map(|v| v.parse().expect("n:period:seconds")).collect();
+        let f: Vec<f64> = arg
+            .split(':')
+            .map(|v| v.parse().expect("n:period:seconds"))
+            .collect();
         let [n, period, seconds] = f[..] else {
             panic!("n:period:seconds, got {arg}")
         };
@@ -51,7 +54,7 @@ fn main() {
                     break;
                 }
                 times.push(t.elapsed().as_secs_f64() * 1e6);
-                if c.thermal().1 != weights[..] {
+                if c.thermal().1 != &weights[..] {
                     changes += 1;
                     weights = c.thermal().1.to_vec();
                 }

@@ -31,12 +31,33 @@ pub enum TickError {
     NonFinite { step: u64, value: f64 },
     /// The thermal mode's gain for new weights did not solve, or would not hold the sampled
     /// loop stable: the run stops rather than go on with a gain it cannot vouch for.
-    #[error("step {step}: the gain for the weights R = {weights:?} {reason}")]
+    #[error(
+        "step {step}: the gain for the weights R = {} {reason}",
+        Weights(weights)
+    )]
     Reweight {
         step: u64,
         weights: Vec<f64>,
         reason: String,
     },
+}
+
+/// Weights as an error shows them: every one for a small array, their range for a large one.
+struct Weights<'a>(&'a [f64]);
+
+impl std::fmt::Display for Weights<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let w = self.0;
+        if w.len() <= 10 {
+            return write!(f, "{w:?}");
+        }
+        let (lo, hi) = w
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+                (l.min(x), h.max(x))
+            });
+        write!(f, "[{} actuators, from {lo} to {hi}]", w.len())
+    }
 }
 
 /// What evolves in a [`Controller`] from tick to tick: with the same plan, a controller restored

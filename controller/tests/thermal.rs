@@ -150,13 +150,18 @@ fn a_re_solve_not_done_within_its_period_of_real_time_fails_the_run_naming_the_s
     let mut c = Controller::new(&p, &lti, &sinusoid(), &design, H, 10, &params).unwrap();
     c.tick(0, 1.0).unwrap();
     assert!(!c.pending_weights().is_empty(), "step 0 asked for no gain");
-    match c.tick(1, 1.0) {
-        Err(TickError::Reweight {
-            step: 1, reason, ..
-        }) => {
-            assert!(reason.contains("asked at step 0"), "{reason}");
-            assert!(reason.contains("reweight_period"), "{reason}");
-        }
-        other => panic!("{other:?}"),
-    }
+    let e = c.tick(1, 1.0).unwrap_err();
+    let TickError::Reweight {
+        step: 1, reason, ..
+    } = &e
+    else {
+        panic!("{e:?}")
+    };
+    assert!(reason.contains("asked at step 0"), "{reason}");
+    assert!(reason.contains("reweight_period"), "{reason}");
+    // Fifty weights are shown by their range, not one by one.
+    assert!(
+        e.to_string().contains("R = [50 actuators, from 0.01"),
+        "{e}"
+    );
 }
