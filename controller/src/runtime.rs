@@ -250,8 +250,9 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// Bytes it holds for its run (the Kalman gains, the tracker gains and the model), to
-    /// within the allocator's rounding: what a service that admits runs by memory counts.
+    /// Bytes it holds for its run (the Kalman gains, the tracker gains, the model and, in the
+    /// thermal mode, what its re-solves keep), to within the allocator's rounding: what a
+    /// service that admits runs by memory counts.
     pub fn held_bytes(&self) -> usize {
         let f = std::mem::size_of::<f64>();
         let matrix = |m: &DMatrix<f64>| m.len() * f;
@@ -259,10 +260,14 @@ impl Controller {
         let overhead = self.kalman.gains.len() * std::mem::size_of::<DVector<f64>>();
         let trackers: usize = self.gains.iter().map(matrix).sum();
         let segments: usize = self.segments.iter().map(|s| s.mask.len() + 24).sum();
+        let solver = self.reweighting.as_ref().map_or(0, |w| {
+            w.solver.problem.held_bytes() + matrix(&w.solver.ad) + matrix(&w.solver.bd)
+        });
         gains
             + overhead
             + trackers
             + segments
+            + solver
             + matrix(&self.ad)
             + matrix(&self.bd)
             + matrix(&self.fd)

@@ -57,6 +57,22 @@ pub struct Tracker {
 }
 
 impl TrackingProblem {
+    /// Bytes of the matrices it keeps between solves: what a controller that re-solves it
+    /// (the thermal mode) holds for it.
+    pub fn held_bytes(&self) -> usize {
+        let real = |m: &DMatrix<f64>| m.len() * std::mem::size_of::<f64>();
+        let complex = |m: &DMatrix<Complex<f64>>| m.len() * std::mem::size_of::<Complex<f64>>();
+        let side = self.reference_side.as_ref().map_or(0, |(small, shifted)| {
+            small.held_bytes()
+                + shifted
+                    .iter()
+                    .map(|s| complex(&s.inv) + complex(&s.b_inv))
+                    .sum::<usize>()
+        });
+        let own = [&self.a_g, &self.b, &self.c, &self.f_g, &self.h];
+        self.plant.held_bytes() + side + own.into_iter().map(real).sum::<usize>()
+    }
+
     pub fn new(lti: &Lti, reference: &Reference, design: &Design) -> Self {
         let shift = design.gamma / 2.0;
         let ns = lti.states();

@@ -93,6 +93,27 @@ fn the_thermal_mode_predicts_the_plants_temperatures_weighs_by_them_and_keeps_th
 }
 
 #[test]
+fn a_thermal_controller_counts_what_its_re_solves_keep() {
+    let params = Params::default();
+    let (full, _) = controller(Mode::Full, &params);
+    let (thermal, _) = controller(Mode::Thermal, &params);
+    let lti = Lti::new(&params);
+    let problem = esaa_controller::TrackingProblem::new(&lti, &sinusoid(), &Design::default());
+    // The problem with its shifted inverses, and its own copy of the sampled model.
+    let ns = lti.states();
+    let model = (ns * ns + ns * params.actuators) * 8;
+    assert!(
+        problem.held_bytes() > 2 * ns * ns * 8,
+        "{}",
+        problem.held_bytes()
+    );
+    assert_eq!(
+        thermal.held_bytes(),
+        full.held_bytes() + problem.held_bytes() + model
+    );
+}
+
+#[test]
 fn the_thermal_mode_runs_cooler_than_full_actuation() {
     let params = Params::default();
     let full = run(Mode::Full, &params, |_, _, _, _| {});

@@ -186,6 +186,12 @@ pub struct CareFamily {
 }
 
 impl CareFamily {
+    /// Bytes of the matrices it keeps: what a controller that keeps it for its re-solves holds.
+    pub fn held_bytes(&self) -> usize {
+        let kept = self.a.len() + self.q.len();
+        kept * std::mem::size_of::<f64>() + self.cayley.as_ref().map_or(0, Cayley::held_bytes)
+    }
+
     pub fn new(a: DMatrix<f64>, q: DMatrix<f64>) -> Self {
         Self::build(a, q, None)
     }

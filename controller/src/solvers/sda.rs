@@ -38,6 +38,12 @@ enum QSide {
 }
 
 impl Cayley {
+    /// Bytes of the matrices it keeps.
+    pub(crate) fn held_bytes(&self) -> usize {
+        let (QSide::Factor(side) | QSide::Dense(side)) = &self.q_side;
+        (self.am_inv.len() + side.len()) * std::mem::size_of::<f64>()
+    }
+
     /// `None` when A or A - gI is singular. `factor` is F with Q = F'F, if known.
     pub(crate) fn new(
         a: &DMatrix<f64>,

@@ -98,6 +98,12 @@ struct Block {
 }
 
 impl SmallSide {
+    /// Bytes of what it keeps.
+    pub(crate) fn held_bytes(&self) -> usize {
+        (self.u.len() + self.t.len()) * std::mem::size_of::<f64>()
+            + self.blocks.len() * std::mem::size_of::<Block>()
+    }
+
     /// `None` when B's Schur iteration fails or a 2x2 block is not a complex pair.
     pub(crate) fn new(b: &DMatrix<f64>) -> Option<Self> {
         let p = b.nrows();
