@@ -20,8 +20,10 @@ from conftest import start_controller  # noqa: E402
 ESAA = ROOT / "target" / "release" / "esaa"
 CASE4 = ROOT / "scenarios" / "paper-case4.toml"
 STEPS = 30000
-# The controller FMU's spin_us ($SPIN_US, else its default).
+# The controller FMU's spin_us ($SPIN_US, else its default); with $SPIN_US_TOO, each remote
+# master also runs with that spin beside it, alternated in the same rounds.
 SPIN_US = int(__import__("os").environ.get("SPIN_US", "5000"))
+SPIN_US_TOO = __import__("os").environ.get("SPIN_US_TOO")
 
 
 def esaa_run(work, endpoint):
@@ -31,7 +33,7 @@ def esaa_run(work, endpoint):
     return json.loads((out / "metrics.json").read_text())["wall_time_s"] / STEPS
 
 
-def libcosim(work, endpoint):
+def libcosim(work, endpoint, spin=SPIN_US):
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 
@@ -40,19 +42,19 @@ def libcosim(work, endpoint):
     c = execution.slave_index_from_instance_name("controller")
     names = {v.name.decode(): v.reference for v in execution.slave_variables(c)}
     execution.string_initial_value(c, names["endpoint"], endpoint)
-    execution.integer_initial_value(c, names["spin_us"], SPIN_US)
+    execution.integer_initial_value(c, names["spin_us"], spin)
     assert execution.step(1)  # initialisation (the plan) happens at the first step
     started = time.perf_counter()
     assert execution.step(STEPS - 1)
     return (time.perf_counter() - started) / (STEPS - 1)
 
 
-def ecos(work, endpoint):
+def ecos(work, endpoint, spin=SPIN_US):
     from ecospy import EcosSimulation
 
     with EcosSimulation(ssp_path=str(work / "ssp"), step_size=1e-3) as sim:
         sim.set_string("controller::endpoint", endpoint)
-        sim.set_integer("controller::spin_us", SPIN_US)
+        sim.set_integer("controller::spin_us", spin)
         sim.init()
         started = time.perf_counter()
         sim.step(STEPS)
@@ -83,6 +85,10 @@ def main(rounds):
             "libcosim, local": lambda: libcosim(work, ""),
             "ECOS, local": lambda: ecos(work, ""),
         }
+        if SPIN_US_TOO is not None:
+            spin = int(SPIN_US_TOO)
+            masters[f"libcosim, remote, spin {spin}"] = lambda: libcosim(work, endpoint, spin)
+            masters[f"ECOS, remote, spin {spin}"] = lambda: ecos(work, endpoint, spin)
         times = {name: [] for name in masters}
         for r in range(rounds):
             for name, run in masters.items():

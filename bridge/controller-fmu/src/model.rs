@@ -289,6 +289,9 @@ impl ControllerFmu {
             // A master inside someone's tool connects; it offers nobody a port.
             listen_nowhere: true,
         };
+        // As esaa's own master steps: zenoh's I/O on one thread, which wakes no other thread
+        // in a round trip (docs/benchmarks.md, "The controller FMU's one I/O thread").
+        transport::one_io_thread_in_library();
         let session = transport::open(&net).map_err(|e| remote(&e))?;
         let trust = Trust::load(&net.security).map_err(|e| remote(&e))?;
         if trust.is_none() {

@@ -191,7 +191,7 @@ fn open_as(net: &Network, mode: &str) -> Result<Session, LinkError> {
             serde_json::to_string(&net.listen).expect("strings"),
         )?;
     }
-    if std::env::var(ZENOH_RUNTIME).as_deref() == Ok(ONE_IO_THREAD) {
+    if one_io() {
         set(
             &mut config,
             "transport/link/tx/queue/size/data",
@@ -347,6 +347,22 @@ pub fn one_io_thread() {
     if esaa_cosim::sched::cpus() == 1 {
         esaa_cosim::sched::take_turns();
     }
+}
+
+/// As [`one_io_thread`], for a library inside another program's process (the controller FMU in
+/// a host): zenoh's I/O on one thread for this library's own copy of zenoh, without touching
+/// the process's environment, which is the host's (vendor/zenoh-runtime/PATCH.md). For a
+/// library whose callbacks never block, as a master's do not: it publishes from its caller's
+/// thread. A ZENOH_RUNTIME of the user's is kept; once this copy of zenoh has started, nothing
+/// changes. True if its I/O is then on one thread.
+pub fn one_io_thread_in_library() -> bool {
+    zenoh_runtime::prefer_param(ONE_IO_THREAD) || one_io()
+}
+
+/// Whether this copy of zenoh has its I/O on one thread (its runtime parameters are read here,
+/// as zenoh reads them).
+fn one_io() -> bool {
+    *zenoh_runtime::ZENOH_RUNTIME_ENV_STRING == ONE_IO_THREAD
 }
 
 /// The endpoints `session` listens on, as zenoh reports them (a port 0 listener's with the

@@ -1,0 +1,37 @@
+//! A library's copy of zenoh takes one I/O thread without the process's environment
+//! (vendor/zenoh-runtime/PATCH.md): a test binary of its own, so that no other test has started
+//! zenoh's runtimes first.
+use esaa_link::transport::{self, Network};
+
+/// The names of this process's threads.
+fn threads() -> Vec<String> {
+    std::fs::read_dir("/proc/self/task")
+        .unwrap()
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("comm")).ok())
+        .map(|c| c.trim().to_owned())
+        .collect()
+}
+
+#[test]
+fn a_library_puts_its_zenoh_io_on_one_thread_without_the_environment() {
+    if std::env::var_os("ZENOH_RUNTIME").is_some() {
+        // The user's own parameters win, and this test has nothing to show.
+        assert!(!transport::one_io_thread_in_library());
+        return;
+    }
+    assert!(transport::one_io_thread_in_library());
+    assert!(transport::one_io_thread_in_library(), "asked again");
+    let net = Network {
+        listen_nowhere: true,
+        ..Network::default()
+    };
+    let session = transport::open(&net).unwrap();
+    let names = threads();
+    // Every runtime handed over to tx: zenoh's rx, net, acc and app pools never start.
+    assert!(names.iter().any(|n| n.starts_with("tx-")), "{names:?}");
+    for pool in ["rx-", "net-", "acc-", "app-"] {
+        assert!(!names.iter().any(|n| n.starts_with(pool)), "{pool}: {names:?}");
+    }
+    assert!(std::env::var_os("ZENOH_RUNTIME").is_none(), "the environment was set");
+    drop(session);
+}
