@@ -30,8 +30,14 @@ fn a_library_puts_its_zenoh_io_on_one_thread_without_the_environment() {
     // Every runtime handed over to tx: zenoh's rx, net, acc and app pools never start.
     assert!(names.iter().any(|n| n.starts_with("tx-")), "{names:?}");
     for pool in ["rx-", "net-", "acc-", "app-"] {
-        assert!(!names.iter().any(|n| n.starts_with(pool)), "{pool}: {names:?}");
+        assert!(
+            !names.iter().any(|n| n.starts_with(pool)),
+            "{pool}: {names:?}"
+        );
     }
-    assert!(std::env::var_os("ZENOH_RUNTIME").is_none(), "the environment was set");
+    assert!(
+        std::env::var_os("ZENOH_RUNTIME").is_none(),
+        "the environment was set"
+    );
     drop(session);
 }
