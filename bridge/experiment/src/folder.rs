@@ -83,12 +83,26 @@ const OURS: [&str; 8] = [
     DONE,
 ];
 
+/// The revision of what esaa computes from a scenario and its inputs: raised whenever the same
+/// scenario and files give other results, so that a folder of an older esaa is not taken for a
+/// finished run of this one. 1: folders written before it was recorded. 2: the thermal mode's
+/// gains take effect one period after their weights (docs/thermal.md).
+pub const RESULTS: u32 = 2;
+
+/// The revision of folders written before [`RESULTS`] was recorded.
+fn first_results() -> u32 {
+    1
+}
+
 /// The content of `done.json`.
 #[derive(Debug, serde::Serialize, serde::Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 struct Done {
     /// SHA-256 of the scenario as TOML.
     scenario: String,
+    /// The [`RESULTS`] revision of the esaa that wrote it.
+    #[serde(default = "first_results")]
+    results: u32,
     /// The files the run read beyond its scenario (the FMU, preloaded libraries): path ->
     /// SHA-256. Absent in folders of esaa before it recorded them: none read.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
@@ -110,12 +124,14 @@ pub enum State {
     Damaged(String),
 }
 
-/// What a run's results depend on: its scenario (hashed as TOML) and every file it reads
-/// beyond it (the `[fmu]` plant and its preloaded libraries, hashed). A folder of another FMU's
-/// run is not a finished run of this one.
+/// What a run's results depend on: its scenario (hashed as TOML), every file it reads beyond it
+/// (the `[fmu]` plant and its preloaded libraries, hashed) and the [`RESULTS`] revision of esaa.
+/// A folder of another FMU's run, or of an esaa that computes otherwise, is not a finished run
+/// of this one.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Identity {
     scenario: String,
+    results: u32,
     inputs: BTreeMap<String, String>,
 }
 
@@ -151,6 +167,7 @@ impl Identity {
                     .expect("a scenario serialises")
                     .as_bytes(),
             ),
+            results: RESULTS,
             inputs,
         })
     }
@@ -335,6 +352,12 @@ pub fn state(dir: &Path, identity: &Identity) -> State {
     if done.scenario != identity.scenario {
         return State::Foreign;
     }
+    if done.results != identity.results {
+        return State::Damaged(format!(
+            "made by an esaa whose results differ (results revision {}, this one's {})",
+            done.results, identity.results
+        ));
+    }
     if done.inputs != identity.inputs {
         return State::Damaged("made from other input files (an FMU or library changed)".into());
     }
@@ -507,6 +530,7 @@ impl Staging {
         }
         let done = Done {
             scenario: identity.scenario.clone(),
+            results: identity.results,
             inputs: identity.inputs.clone(),
             files,
         };
@@ -725,6 +749,7 @@ mod tests {
         std::fs::write(s.path().join("metrics.json"), "{}").unwrap();
         let id = |name: &str| Identity {
             scenario: sha256(name.as_bytes()),
+            results: RESULTS,
             inputs: BTreeMap::new(),
         };
         s.commit(&id("a"), &dest).unwrap();
@@ -735,6 +760,18 @@ mod tests {
             .inputs
             .insert("p.fmu".into(), sha256(b"another plant"));
         assert!(matches!(state(&dest, &other_fmu), State::Damaged(_)));
+        // A folder of an esaa that computed otherwise is not a finished run of this one: its
+        // done.json as an esaa before the revision wrote it.
+        let done = std::fs::read_to_string(dest.join(DONE)).unwrap();
+        let mut old: serde_json::Value = serde_json::from_str(&done).unwrap();
+        old.as_object_mut().unwrap().remove("results").unwrap();
+        std::fs::write(dest.join(DONE), old.to_string()).unwrap();
+        match state(&dest, &id("a")) {
+            State::Damaged(why) => assert!(why.contains("results revision 1"), "{why}"),
+            other => panic!("{other:?}"),
+        }
+        std::fs::write(dest.join(DONE), done).unwrap();
+        assert_eq!(state(&dest, &id("a")), State::Finished);
         std::fs::write(dest.join("metrics.json"), "{").unwrap();
         assert!(matches!(state(&dest, &id("a")), State::Damaged(_)));
         assert_eq!(state(&dir.path().join("none"), &id("x")), State::Absent);
@@ -790,6 +827,7 @@ mod tests {
         let s = Staging::beside(&dest).unwrap();
         let id = Identity {
             scenario: sha256(b"a"),
+            results: RESULTS,
             inputs: BTreeMap::new(),
         };
         assert!(replace(s, &id, &dest).is_err());
