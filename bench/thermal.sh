@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The thermal mode at scale: scenarios/thermal.toml on N actuators for S seconds with a
 # reweight_period of P s, run in process and over Zenoh (esaa's master, its own controller
-# child); prints both wall times, the re-solves put in, and the largest difference of the
+# child); prints both wall times and the largest difference of the
 # two traces (the tests ask 1e-9).
 # Usage: bench/thermal.sh N:P:S...    e.g. bench/thermal.sh 100:0.5:5 200:2.5:10
 set -euo pipefail
@@ -25,7 +25,6 @@ import csv, sys
 a, b = (list(csv.reader(open(f))) for f in sys.argv[1:3])
 assert a[0] == b[0] and len(a) == len(b), "the traces differ in shape"
 d = max(abs(float(x) - float(y)) for ra, rb in zip(a[1:], b[1:]) for x, y in zip(ra, rb))
-u = [i for i, c in enumerate(a[0]) if c.startswith("u")]
 print(f"  {len(a) - 1} steps, largest difference in process / over Zenoh: {d:.3g}")
 PY
 done

@@ -121,6 +121,11 @@ struct Reweighting {
 /// What a re-solve needs, shared with the thread that solves it.
 struct Solver {
     problem: TrackingProblem,
+    sampled: Arc<Sampled>,
+}
+
+/// The sampled plant x+ = Ad x + Bd u: the tick's prediction, and a re-solve's certificate.
+struct Sampled {
     ad: DMatrix<f64>,
     bd: DMatrix<f64>,
 }
@@ -135,7 +140,8 @@ impl Solver {
             .problem
             .solve_weighted(&all, weights)
             .map_err(|e| format!("did not solve: {e}"))?;
-        let closed = &self.ad - &self.bd * tracker.gain.columns(0, self.ad.nrows());
+        let Sampled { ad, bd } = &*self.sampled;
+        let closed = ad - bd * tracker.gain.columns(0, ad.nrows());
         match spectral_radius(&closed) {
             Some(r) if r < 1.0 => Ok(tracker.gain),
             r => Err(format!(
@@ -230,8 +236,7 @@ struct Segment {
 /// The controller of one run, with everything prepared by [`Plan`].
 #[derive(Clone)]
 pub struct Controller {
-    ad: DMatrix<f64>,
-    bd: DMatrix<f64>,
+    sampled: Arc<Sampled>,
     output: usize,
     kalman: KalmanGains,
     fd: DMatrix<f64>,
@@ -260,16 +265,14 @@ impl Controller {
         let overhead = self.kalman.gains.len() * std::mem::size_of::<DVector<f64>>();
         let trackers: usize = self.gains.iter().map(matrix).sum();
         let segments: usize = self.segments.iter().map(|s| s.mask.len() + 24).sum();
-        let solver = self.reweighting.as_ref().map_or(0, |w| {
-            w.solver.problem.held_bytes() + matrix(&w.solver.ad) + matrix(&w.solver.bd)
-        });
+        let solver = (self.reweighting.as_ref()).map_or(0, |w| w.solver.problem.held_bytes());
         gains
             + overhead
             + trackers
             + segments
             + solver
-            + matrix(&self.ad)
-            + matrix(&self.bd)
+            + matrix(&self.sampled.ad)
+            + matrix(&self.sampled.bd)
             + matrix(&self.fd)
     }
 
@@ -357,20 +360,23 @@ impl Controller {
                 spectral_radius(&closed),
             )?;
         }
+        let sampled = Arc::new(Sampled {
+            ad: disc.ad,
+            bd: disc.bd,
+        });
         let reweighting = (plan.selection.mode == Mode::Thermal).then(|| {
             let heat = Thermal::of(plant);
             Reweighting {
                 solver: Arc::new(Solver {
                     problem: TrackingProblem::new(lti, reference, design),
-                    ad: disc.ad.clone(),
-                    bd: disc.bd.clone(),
+                    sampled: sampled.clone(),
                 }),
                 selection: plan.selection.clone(),
                 r: design.r,
                 heat,
                 h,
                 decay: heat.decay(h),
-                every: ((plan.selection.reweight_period / h).round() as u64).max(1),
+                every: plan.selection.reweight_steps(h),
                 temperatures: vec![0.0; n],
                 weights: vec![design.r; n],
                 pending: None,
@@ -378,8 +384,7 @@ impl Controller {
         });
         Ok(Self {
             fd: (reference.f() * h).exp(),
-            ad: disc.ad,
-            bd: disc.bd,
+            sampled,
             output,
             kalman,
             gains: plan.trackers.iter().map(|t| t.gain.clone()).collect(),
@@ -430,8 +435,9 @@ impl Controller {
         self.reweigh(step)?;
 
         // Prediction to the next sample with the force actually applied; aug still holds z^.
-        self.zhat.gemv(1.0, &self.ad, &self.aug.rows(0, ns), 0.0);
-        self.zhat.gemv(1.0, &self.bd, &self.u, 1.0);
+        self.zhat
+            .gemv(1.0, &self.sampled.ad, &self.aug.rows(0, ns), 0.0);
+        self.zhat.gemv(1.0, &self.sampled.bd, &self.u, 1.0);
         self.r_next.gemv(1.0, &self.fd, &self.r, 0.0);
         std::mem::swap(&mut self.r, &mut self.r_next);
         self.step += 1;

@@ -209,13 +209,18 @@ impl Selection {
         (r * factor.min(MAX_WEIGHT)).min(MAX_R.max(r))
     }
 
-    /// The longest, s, a controller of this selection may hold a command beyond its own work:
-    /// in the thermal mode the last step of a period waits up to one `reweight_period` of real
-    /// time for its re-solve when the loop runs ahead of real time (docs/thermal.md). A master
-    /// adds it to its command timeout.
-    pub fn hold(&self) -> f64 {
+    /// The thermal mode's period in steps of `h`: `reweight_period` rounded, at least one.
+    pub fn reweight_steps(&self, h: f64) -> u64 {
+        ((self.reweight_period / h).round() as u64).max(1)
+    }
+
+    /// The longest, s, a controller of this selection stepped every `h` may hold a command
+    /// beyond its own work: in the thermal mode the last step of a period waits up to one
+    /// period of real time for its re-solve when the loop runs ahead of real time
+    /// (docs/thermal.md). A master adds it to its command timeout.
+    pub fn hold(&self, h: f64) -> f64 {
         if self.mode == Mode::Thermal {
-            self.reweight_period
+            self.reweight_steps(h) as f64 * h
         } else {
             0.0
         }

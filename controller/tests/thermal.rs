@@ -99,9 +99,8 @@ fn a_thermal_controller_counts_what_its_re_solves_keep() {
     let (thermal, _) = controller(Mode::Thermal, &params);
     let lti = Lti::new(&params);
     let problem = esaa_controller::TrackingProblem::new(&lti, &sinusoid(), &Design::default());
-    // The problem with its shifted inverses, and its own copy of the sampled model.
+    // The problem with its shifted inverses; the sampled model is the tick's, shared.
     let ns = lti.states();
-    let model = (ns * ns + ns * params.actuators) * 8;
     assert!(
         problem.held_bytes() > 2 * ns * ns * 8,
         "{}",
@@ -109,7 +108,7 @@ fn a_thermal_controller_counts_what_its_re_solves_keep() {
     );
     assert_eq!(
         thermal.held_bytes(),
-        full.held_bytes() + problem.held_bytes() + model
+        full.held_bytes() + problem.held_bytes()
     );
 }
 

@@ -324,9 +324,9 @@ def run_scenario(scenario, name, fmu_path, connect, out_dir, namespace="default"
 
     selection = scenario.get("selection", {})
     if selection.get("mode") == "thermal":
-        # A thermal controller may hold a period's last command for up to one reweight_period
-        # of real time while its re-solve finishes (docs/thermal.md).
-        command_timeout += selection.get("reweight_period", 0.1)
+        # A thermal controller may hold a period's last command for up to one period of real
+        # time while its re-solve finishes (docs/thermal.md; Selection::hold in Rust).
+        command_timeout += max(1, round(selection.get("reweight_period", 0.1) / dt)) * dt
     session = open_session(connect, tls=tls)
     link = Link(session, namespace, secrets.token_hex(16))
     rows, error = [], None

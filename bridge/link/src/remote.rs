@@ -411,7 +411,7 @@ impl RemoteController {
             cid: String::new(),
             events,
             publisher,
-            command_timeout: duration(timeouts.command + scenario.selection.hold()),
+            command_timeout: duration(timeouts.command + scenario.selection.hold(scenario.dt)),
             spin: spin_window(timeouts.spin_us),
             windows: Vec::new(),
             dt: scenario.dt,
