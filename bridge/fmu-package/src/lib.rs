@@ -236,11 +236,6 @@ fn check(actuators: usize) -> Result<(), PackageError> {
     }
 }
 
-/// Writes the plant FMU for `actuators` to `out` with the shared library `binary`.
-pub fn write_fmu(actuators: usize, binary: &Path, out: &Path) -> Result<(), PackageError> {
-    plant(actuators)?.write(binary, out)
-}
-
 /// How an FMU's files are written into its archive.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Packing {
@@ -349,11 +344,11 @@ mod tests {
         let lib = dir.path().join("lib.so");
         std::fs::write(&lib, b"not really a library").unwrap();
         let out = dir.path().join("x.fmu");
-        let err = write_fmu(10, &lib, &out).unwrap_err();
+        let err = plant(10).unwrap().write(&lib, &out).unwrap_err();
         assert!(matches!(err, PackageError::NotALibrary { .. }), "{err}");
         // This test's own executable is an ELF object, but exports no FMI function.
         let exe = std::env::current_exe().unwrap();
-        let err = write_fmu(10, &exe, &out).unwrap_err();
+        let err = plant(10).unwrap().write(&exe, &out).unwrap_err();
         assert!(matches!(err, PackageError::NotALibrary { .. }), "{err}");
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
