@@ -1,7 +1,8 @@
 //! The plant's modelDescription.xml and GUID, generated from its variable table.
 
-use crate::variables::esaa_variables;
+use crate::variables::{esaa_variables, ARRAYS};
 use esaa_fmi_export::description::{self, Description};
+use esaa_fmi_export::variables::Fmi;
 
 /// modelIdentifier: the binary is `binaries/linux64/esaa_plant.so`.
 pub const MODEL_IDENTIFIER: &str = "esaa_plant";
@@ -16,17 +17,28 @@ fn describe(n: usize, f: impl FnOnce(&Description) -> String) -> String {
         step: 0.001,
         categories: &[],
         variables: &esaa_variables(n),
+        arrays: ARRAYS,
     })
 }
 
 /// The GUID of the FMU for `n` actuators (any change of the table gives a new one).
 pub fn guid(n: usize) -> String {
-    describe(n, description::guid)
+    guid_as(n, Fmi::V2)
+}
+
+/// [`guid`] of the FMU as `fmi` (FMI 3.0: its instantiation token).
+pub fn guid_as(n: usize, fmi: Fmi) -> String {
+    describe(n, |d| description::guid(d, fmi))
 }
 
 /// The complete modelDescription.xml for `n` actuators.
 pub fn model_description(n: usize) -> String {
-    describe(n, description::model_description)
+    model_description_as(n, Fmi::V2)
+}
+
+/// [`model_description`] of the FMU as `fmi`.
+pub fn model_description_as(n: usize, fmi: Fmi) -> String {
+    describe(n, |d| description::model_description(d, fmi))
 }
 
 #[cfg(test)]

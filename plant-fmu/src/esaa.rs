@@ -1,7 +1,8 @@
 //! The ESAA plant of esaa-model behind the [`Model`] contract.
 
-use crate::description::guid;
+use crate::description::guid_as;
 use crate::variables::{esaa_variables, index, vr, Variable, MAX_ACTUATORS};
+use esaa_fmi_export::variables::{Array, Fmi};
 use esaa_fmi_export::{Log, Model, ModelError};
 use esaa_model::{Params, Plant, Snapshot, StepError};
 use serde::{Deserialize, Serialize};
@@ -82,8 +83,10 @@ impl Model for EsaaPlant {
         Self::new(n)
     }
 
-    fn guid(&self) -> String {
-        guid(self.n)
+    const ARRAYS: &'static [Array] = crate::variables::ARRAYS;
+
+    fn guid(&self, fmi: Fmi) -> String {
+        guid_as(self.n, fmi)
     }
 
     fn variables(&self) -> &[Variable] {

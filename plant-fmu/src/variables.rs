@@ -32,6 +32,26 @@ pub mod vr {
     pub const VEL: u32 = 5000;
 }
 
+/// The arrays of FMI 3.0 (each of n or 2n elements of the table).
+pub const ARRAYS: &[Array] = &[
+    Array {
+        name: "T",
+        description: "Temperatures of the actuators",
+    },
+    Array {
+        name: "u",
+        description: "Forces of the actuators; > 0 contracts one",
+    },
+    Array {
+        name: "x",
+        description: "Displacements of the masses towards the wall",
+    },
+    Array {
+        name: "v",
+        description: "Velocities of the masses",
+    },
+];
+
 /// The ESAA plant's variables for `n` actuators (1 <= n <= MAX_ACTUATORS), in the order of
 /// modelDescription.xml. Start values are esaa-model's defaults.
 pub fn esaa_variables(n: usize) -> Vec<Variable> {

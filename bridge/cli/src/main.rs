@@ -11,6 +11,7 @@ use esaa_cosim::scenario::{paper_case, PAPER_CASES};
 use esaa_cosim::Scenario;
 use esaa_experiment::results::RunError;
 use esaa_experiment::{claims, folder, results, sweep};
+use esaa_fmu_package::Fmi;
 use esaa_master::{Coupling, Runs};
 use link::LinkArgs;
 use std::path::{Path, PathBuf};
@@ -117,6 +118,11 @@ enum Action {
         /// modelDescription/modelDescription.xml), no FMU.
         #[arg(long)]
         description: Option<PathBuf>,
+        /// The FMI version: 2 (FMI 2.0) or 3 (FMI 3.0, its arrays as arrays; the library is
+        /// libesaa_plant3.so, libesaa_control3.so, or $ESAA_PLANT3_LIBRARY,
+        /// $ESAA_CONTROLLER3_LIBRARY) [default: esaa_plant_fmi3.fmu, esaa_controller_fmi3.fmu].
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
+        fmi: u8,
     },
     /// Step the plant alone through a force schedule (CSV time,u[1..n]); prints
     /// time,y,y_true,T[1..n] every DT and at each schedule change.
@@ -259,11 +265,19 @@ fn main() -> ExitCode {
             out,
             binary,
             description,
+            fmi,
         } => {
+            let fmi = if fmi == 3 { Fmi::V3 } else { Fmi::V2 };
             let package = if controller {
-                controller_package(scenario.as_deref(), actuators, &set, identifier.as_deref())
+                controller_package(
+                    scenario.as_deref(),
+                    actuators,
+                    &set,
+                    identifier.as_deref(),
+                    fmi,
+                )
             } else {
-                esaa_fmu_package::plant(actuators.unwrap_or(10)).map_err(|e| e.to_string())
+                esaa_fmu_package::plant_as(actuators.unwrap_or(10), fmi).map_err(|e| e.to_string())
             };
             match package {
                 Ok(p) => fmu(
@@ -380,6 +394,7 @@ fn controller_package(
     actuators: Option<usize>,
     set: &[String],
     identifier: Option<&str>,
+    fmi: Fmi,
 ) -> Result<esaa_fmu_package::Package, String> {
     let mut parameters = std::collections::BTreeMap::new();
     for s in set {
@@ -399,7 +414,7 @@ fn controller_package(
         s.validate()
             .map_err(|e| format!("{} with --actuators {n}: {e}", name.display()))?;
     }
-    esaa_fmu_package::controller(&s, parameters, identifier).map_err(|e| e.to_string())
+    esaa_fmu_package::controller_as(&s, parameters, identifier, fmi).map_err(|e| e.to_string())
 }
 
 fn fmu(

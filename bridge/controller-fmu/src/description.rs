@@ -1,8 +1,9 @@
 //! The controller FMU's modelDescription.xml and GUID, generated from its variable table.
 
 use crate::model::Config;
-use crate::variables::controller_variables;
+use crate::variables::{controller_variables, ARRAYS};
 use esaa_fmi_export::description::{self, Description};
+use esaa_fmi_export::variables::Fmi;
 
 /// modelIdentifier: the binary is `binaries/linux64/esaa_control.so`.
 pub const MODEL_IDENTIFIER: &str = "esaa_control";
@@ -29,15 +30,16 @@ fn describe(c: &Config, f: impl FnOnce(&Description) -> String) -> String {
         step: c.step,
         categories: CATEGORIES,
         variables: &controller_variables(c.actuators, &c.parameters),
+        arrays: ARRAYS,
     })
 }
 
 /// The GUID of the controller FMU packaged with `c`.
-pub fn guid(c: &Config) -> String {
-    describe(c, description::guid)
+pub fn guid(c: &Config, fmi: Fmi) -> String {
+    describe(c, |d| description::guid(d, fmi))
 }
 
 /// The complete modelDescription.xml of the controller FMU packaged with `c`.
-pub fn model_description(c: &Config) -> String {
-    describe(c, description::model_description)
+pub fn model_description(c: &Config, fmi: Fmi) -> String {
+    describe(c, |d| description::model_description(d, fmi))
 }

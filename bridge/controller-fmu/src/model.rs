@@ -11,6 +11,7 @@ use esaa_cosim::contract::{ControllerLink, Reply};
 use esaa_cosim::run::{plan_run_within, PLAN_BUDGET_S};
 use esaa_cosim::scenario::limits::{MAX_FILE, MAX_PATH};
 use esaa_cosim::Scenario;
+use esaa_fmi_export::variables::{Array, Fmi};
 use esaa_fmi_export::{Log, Model, ModelError, Status};
 use esaa_link::identity::Trust;
 use esaa_link::remote::{Hub, RemoteController, Timeouts};
@@ -363,8 +364,10 @@ impl Model for ControllerFmu {
         Self::new(config, Some(dir.to_path_buf()))
     }
 
-    fn guid(&self) -> String {
-        guid(&self.config)
+    const ARRAYS: &'static [Array] = crate::variables::ARRAYS;
+
+    fn guid(&self, fmi: Fmi) -> String {
+        guid(&self.config, fmi)
     }
 
     fn variables(&self) -> &[Variable] {

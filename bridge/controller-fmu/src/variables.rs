@@ -256,6 +256,18 @@ pub fn controller_variables(
     v
 }
 
+/// The arrays of FMI 3.0 (each of n elements of the table).
+pub const ARRAYS: &[Array] = &[
+    Array {
+        name: "u",
+        description: "Forces of the actuators: the command answering the y of the last doStep (docs/controller-fmu.md, timing)",
+    },
+    Array {
+        name: "g",
+        description: "1 for each actuator in the active set of the last command, else 0",
+    },
+];
+
 /// Start values a packager may give String parameters: any but `scenario` (the packaged file),
 /// each at most `MAX_PATH` bytes.
 pub fn check_starts(starts: &std::collections::BTreeMap<String, String>) -> Result<(), BadStart> {

@@ -14,6 +14,7 @@
 
 use crate::instance::{Instance, Log, State, Status};
 use crate::model::Model;
+use crate::variables::Fmi;
 use std::collections::HashSet;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -86,29 +87,29 @@ impl Log for HostLog {
 }
 
 /// Tag of a live instance ("ESAALIVE"), the first word of every [`Component`].
-const LIVE: u64 = u64::from_be_bytes(*b"ESAALIVE");
+pub(crate) const LIVE: u64 = u64::from_be_bytes(*b"ESAALIVE");
 /// Tag of a freed one ("ESAAFREE"): its shell stays allocated so later calls are logged.
-const FREED: u64 = u64::from_be_bytes(*b"ESAAFREE");
+pub(crate) const FREED: u64 = u64::from_be_bytes(*b"ESAAFREE");
 
 /// An instance as the host sees it: the FMI instance and the FMU states it handed out. After
 /// fmi2FreeInstance only the tag and the host's logger remain (a few dozen bytes, never
 /// reused), so a call on a freed handle is reported instead of touching freed memory.
 #[repr(C)]
-struct Component<M: Model> {
-    tag: u64,
-    live: Option<Live<M>>,
+pub(crate) struct Component<M: Model> {
+    pub(crate) tag: u64,
+    pub(crate) live: Option<Live<M>>,
     /// The logger of a freed instance.
-    freed: Option<Box<dyn Log>>,
+    pub(crate) freed: Option<Box<dyn Log>>,
 }
 
-struct Live<M: Model> {
-    instance: Instance<M>,
-    states: HashSet<usize>,
+pub(crate) struct Live<M: Model> {
+    pub(crate) instance: Instance<M>,
+    pub(crate) states: HashSet<usize>,
     /// What the last fmi2GetString returned: valid until the next call, as FMI 2.0 allows.
-    strings: Vec<CString>,
+    pub(crate) strings: Vec<CString>,
 }
 
-fn status(s: Status) -> fmi2Status {
+pub(crate) fn status(s: Status) -> fmi2Status {
     s as fmi2Status
 }
 
@@ -123,7 +124,7 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// Runs `f` on the live component `c`: NULL or a freed handle is refused (a freed one with a
 /// logged reason); a panic is logged and becomes fmi2Fatal (the instance is then in error).
 /// A pointer this FMU never returned is the host's undefined behaviour, as everywhere in FMI.
-fn with<M: Model>(
+pub(crate) fn with<M: Model>(
     c: fmi2Component,
     function: &str,
     f: impl FnOnce(&mut Live<M>) -> Status,
@@ -166,7 +167,7 @@ fn with<M: Model>(
 }
 
 /// A slice from a C array, or `None` when the pointer is null with a non-zero length.
-unsafe fn slice<'a, T>(ptr: *const T, len: usize) -> Option<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(ptr: *const T, len: usize) -> Option<&'a [T]> {
     if len == 0 {
         Some(&[])
     } else if ptr.is_null() {
@@ -177,7 +178,7 @@ unsafe fn slice<'a, T>(ptr: *const T, len: usize) -> Option<&'a [T]> {
     }
 }
 
-unsafe fn slice_mut<'a, T>(ptr: *mut T, len: usize) -> Option<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(ptr: *mut T, len: usize) -> Option<&'a mut [T]> {
     if len == 0 {
         Some(&mut [])
     } else if ptr.is_null() {
@@ -188,7 +189,7 @@ unsafe fn slice_mut<'a, T>(ptr: *mut T, len: usize) -> Option<&'a mut [T]> {
     }
 }
 
-unsafe fn string(ptr: fmi2String) -> Option<String> {
+pub(crate) unsafe fn string(ptr: fmi2String) -> Option<String> {
     (!ptr.is_null()).then(|| {
         // SAFETY: the caller passes a NUL-terminated C string (FMI's contract); not NULL.
         unsafe { CStr::from_ptr(ptr) }
@@ -284,7 +285,7 @@ pub unsafe fn fmi2Instantiate<M: Model>(
                 return fail(log, "fmi2Instantiate: fmuGUID must not be NULL");
             };
             let resources = string(fmuResourceLocation).and_then(|uri| resource_path(&uri));
-            match Instance::<M>::new(&guid, resources.as_deref(), log) {
+            match Instance::<M>::new(&guid, resources.as_deref(), log, Fmi::V2) {
                 Ok(instance) => {
                     // Errors and warnings are always logged; the verbose logCalls category waits
                     // for fmi2SetDebugLogging, so a host's loggingOn does not flood its log.
@@ -310,9 +311,14 @@ pub unsafe fn fmi2Instantiate<M: Model>(
 /// Frees the instance and every FMU state it handed out; the handle's shell stays, tagged as
 /// freed, so a second call (or any call) on it is logged and ignored.
 pub unsafe fn fmi2FreeInstance<M: Model>(c: fmi2Component) {
-    // SAFETY: the host keeps FMI 2.0's contract for `c`: every non-NULL pointer is valid
-    // for what the call reads or writes (NULL is checked before use), and a component is one
-    // this library returned (`with` checks that it is live).
+    // SAFETY: the host keeps FMI 2.0's contract (as free_instance's).
+    unsafe { free_instance::<M>(c, "fmi2FreeInstance") }
+}
+
+/// fmi2FreeInstance, fmi3FreeInstance.
+pub(crate) unsafe fn free_instance<M: Model>(c: *mut c_void, function: &'static str) {
+    // SAFETY: the host keeps the FMI contract for `c`: NULL or a handle this library returned
+    // (it stays allocated after a free, so its tag can be read).
     unsafe {
         let _ = catch_unwind(AssertUnwindSafe(|| {
             if c.is_null() {
@@ -334,7 +340,7 @@ pub unsafe fn fmi2FreeInstance<M: Model>(c: fmi2Component) {
                         log.log(
                             Status::Error,
                             "logStatusError",
-                            "fmi2FreeInstance: the instance has already been freed",
+                            &format!("{function}: the instance has already been freed"),
                         );
                     }
                 }
@@ -624,72 +630,21 @@ pub unsafe fn fmi2GetFMUstate<M: Model>(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    // SAFETY: the host keeps FMI 2.0's contract for `c`, `FMUstate`: every non-NULL pointer is valid
-    // for what the call reads or writes (NULL is checked before use), and a component is one
-    // this library returned (`with` checks that it is live).
-    unsafe {
-        with::<M>(c, "fmi2GetFMUstate", |comp| {
-            if FMUstate.is_null() {
-                return comp.instance.error("fmi2GetFMUstate: FMUstate is NULL");
-            }
-            let bytes = comp.instance.save();
-            let existing = *FMUstate as usize;
-            if existing != 0 {
-                if !comp.states.contains(&existing) {
-                    return comp.instance.error(
-                        "fmi2GetFMUstate: *FMUstate is not NULL and not a state of this instance",
-                    );
-                }
-                *(existing as *mut Vec<u8>) = bytes;
-            } else {
-                let ptr = Box::into_raw(Box::new(bytes)) as usize;
-                comp.states.insert(ptr);
-                *FMUstate = ptr as fmi2FMUstate;
-            }
-            Status::Ok
-        })
-    }
+    // SAFETY: the host keeps FMI 2.0's contract (as get_state's).
+    unsafe { get_state::<M>(c, "fmi2GetFMUstate", FMUstate) }
 }
 
 pub unsafe fn fmi2SetFMUstate<M: Model>(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    // SAFETY: the host keeps FMI 2.0's contract for `c`, `FMUstate`: every non-NULL pointer is valid
-    // for what the call reads or writes (NULL is checked before use), and a component is one
-    // this library returned (`with` checks that it is live).
-    unsafe {
-        with::<M>(c, "fmi2SetFMUstate", |comp| {
-            if !comp.states.contains(&(FMUstate as usize)) {
-                return comp
-                    .instance
-                    .error("fmi2SetFMUstate: not a state of this instance");
-            }
-            let bytes = &*(FMUstate as *const Vec<u8>);
-            comp.instance.load("fmi2SetFMUstate", bytes)
-        })
-    }
+    // SAFETY: the host keeps FMI 2.0's contract (as set_state's).
+    unsafe { set_state::<M>(c, "fmi2SetFMUstate", FMUstate) }
 }
 
 pub unsafe fn fmi2FreeFMUstate<M: Model>(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    // SAFETY: the host keeps FMI 2.0's contract for `c`, `FMUstate`: every non-NULL pointer is valid
-    // for what the call reads or writes (NULL is checked before use), and a component is one
-    // this library returned (`with` checks that it is live).
-    unsafe {
-        with::<M>(c, "fmi2FreeFMUstate", |comp| {
-            if FMUstate.is_null() || (*FMUstate).is_null() {
-                return Status::Ok;
-            }
-            if !comp.states.remove(&(*FMUstate as usize)) {
-                return comp
-                    .instance
-                    .error("fmi2FreeFMUstate: not a state of this instance (freed already?)");
-            }
-            drop(Box::from_raw(*FMUstate as *mut Vec<u8>));
-            *FMUstate = std::ptr::null_mut();
-            Status::Ok
-        })
-    }
+    // SAFETY: the host keeps FMI 2.0's contract (as free_state's).
+    unsafe { free_state::<M>(c, "fmi2FreeFMUstate", FMUstate) }
 }
 
 pub unsafe fn fmi2SerializedFMUstateSize<M: Model>(
@@ -697,18 +652,8 @@ pub unsafe fn fmi2SerializedFMUstateSize<M: Model>(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    // SAFETY: the host keeps FMI 2.0's contract for `c`, `FMUstate`, `size`: every non-NULL pointer is valid
-    // for what the call reads or writes (NULL is checked before use), and a component is one
-    // this library returned (`with` checks that it is live).
-    unsafe {
-        with::<M>(c, "fmi2SerializedFMUstateSize", |comp| {
-            if size.is_null() || !comp.states.contains(&(FMUstate as usize)) {
-                return comp.instance.error("fmi2SerializedFMUstateSize: size is NULL or FMUstate is not a state of this instance");
-            }
-            *size = (*(FMUstate as *const Vec<u8>)).len();
-            Status::Ok
-        })
-    }
+    // SAFETY: the host keeps FMI 2.0's contract (as state_size's).
+    unsafe { state_size::<M>(c, "fmi2SerializedFMUstateSize", FMUstate, size) }
 }
 
 pub unsafe fn fmi2SerializeFMUstate<M: Model>(
@@ -717,31 +662,15 @@ pub unsafe fn fmi2SerializeFMUstate<M: Model>(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    // SAFETY: the host keeps FMI 2.0's contract for `c`, `FMUstate`, `serializedState`: every non-NULL pointer is valid
-    // for what the call reads or writes (NULL is checked before use), and a component is one
-    // this library returned (`with` checks that it is live).
+    // SAFETY: the host keeps FMI 2.0's contract (as serialize's).
     unsafe {
-        with::<M>(c, "fmi2SerializeFMUstate", |comp| {
-            if !comp.states.contains(&(FMUstate as usize)) {
-                return comp
-                    .instance
-                    .error("fmi2SerializeFMUstate: not a state of this instance");
-            }
-            let bytes = &*(FMUstate as *const Vec<u8>);
-            let Some(out) = slice_mut(serializedState as *mut u8, size) else {
-                return comp
-                    .instance
-                    .error("fmi2SerializeFMUstate: serializedState is NULL");
-            };
-            if out.len() < bytes.len() {
-                return comp.instance.error(&format!(
-                    "fmi2SerializeFMUstate: buffer of {size} bytes, the state needs {}",
-                    bytes.len()
-                ));
-            }
-            out[..bytes.len()].copy_from_slice(bytes);
-            Status::Ok
-        })
+        serialize::<M>(
+            c,
+            "fmi2SerializeFMUstate",
+            FMUstate,
+            serializedState as *mut u8,
+            size,
+        )
     }
 }
 
@@ -751,28 +680,182 @@ pub unsafe fn fmi2DeSerializeFMUstate<M: Model>(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    // SAFETY: the host keeps FMI 2.0's contract for `c`, `serializedState`, `FMUstate`: every non-NULL pointer is valid
-    // for what the call reads or writes (NULL is checked before use), and a component is one
-    // this library returned (`with` checks that it is live).
+    // SAFETY: the host keeps FMI 2.0's contract (as deserialize's).
     unsafe {
-        with::<M>(c, "fmi2DeSerializeFMUstate", |comp| {
-            let Some(bytes) = slice(serializedState as *const u8, size) else {
+        deserialize::<M>(
+            c,
+            "fmi2DeSerializeFMUstate",
+            serializedState as *const u8,
+            size,
+            FMUstate,
+        )
+    }
+}
+
+// The FMU-state functions of both versions (their signatures are the same but for names).
+
+/// fmi2GetFMUstate, fmi3GetFMUState.
+pub(crate) unsafe fn get_state<M: Model>(
+    c: *mut c_void,
+    function: &'static str,
+    FMUstate: *mut *mut c_void,
+) -> c_int {
+    // SAFETY: the host keeps the FMI contract for `c`, `FMUstate`: every non-NULL pointer is
+    // valid for what the call reads or writes (NULL is checked before use), and a component is
+    // one this library returned (`with` checks that it is live).
+    unsafe {
+        with::<M>(c, function, |comp| {
+            if FMUstate.is_null() {
                 return comp
                     .instance
-                    .error("fmi2DeSerializeFMUstate: serializedState is NULL");
+                    .error(&format!("{function}: FMUstate is NULL"));
+            }
+            let bytes = comp.instance.save();
+            let existing = *FMUstate as usize;
+            if existing != 0 {
+                if !comp.states.contains(&existing) {
+                    return comp.instance.error(&format!(
+                        "{function}: *FMUstate is not NULL and not a state of this instance"
+                    ));
+                }
+                *(existing as *mut Vec<u8>) = bytes;
+            } else {
+                let ptr = Box::into_raw(Box::new(bytes)) as usize;
+                comp.states.insert(ptr);
+                *FMUstate = ptr as *mut c_void;
+            }
+            Status::Ok
+        })
+    }
+}
+
+/// fmi2SetFMUstate, fmi3SetFMUState.
+pub(crate) unsafe fn set_state<M: Model>(
+    c: *mut c_void,
+    function: &'static str,
+    FMUstate: *mut c_void,
+) -> c_int {
+    // SAFETY: as get_state's; a state is dereferenced only once found among this instance's.
+    unsafe {
+        with::<M>(c, function, |comp| {
+            if !comp.states.contains(&(FMUstate as usize)) {
+                return comp
+                    .instance
+                    .error(&format!("{function}: not a state of this instance"));
+            }
+            let bytes = &*(FMUstate as *const Vec<u8>);
+            comp.instance.load(function, bytes)
+        })
+    }
+}
+
+/// fmi2FreeFMUstate, fmi3FreeFMUState.
+pub(crate) unsafe fn free_state<M: Model>(
+    c: *mut c_void,
+    function: &'static str,
+    FMUstate: *mut *mut c_void,
+) -> c_int {
+    // SAFETY: as get_state's.
+    unsafe {
+        with::<M>(c, function, |comp| {
+            if FMUstate.is_null() || (*FMUstate).is_null() {
+                return Status::Ok;
+            }
+            if !comp.states.remove(&(*FMUstate as usize)) {
+                return comp.instance.error(&format!(
+                    "{function}: not a state of this instance (freed already?)"
+                ));
+            }
+            drop(Box::from_raw(*FMUstate as *mut Vec<u8>));
+            *FMUstate = std::ptr::null_mut();
+            Status::Ok
+        })
+    }
+}
+
+/// fmi2SerializedFMUstateSize, fmi3SerializedFMUStateSize.
+pub(crate) unsafe fn state_size<M: Model>(
+    c: *mut c_void,
+    function: &'static str,
+    FMUstate: *mut c_void,
+    size: *mut usize,
+) -> c_int {
+    // SAFETY: as set_state's.
+    unsafe {
+        with::<M>(c, function, |comp| {
+            if size.is_null() || !comp.states.contains(&(FMUstate as usize)) {
+                return comp.instance.error(&format!(
+                    "{function}: size is NULL or FMUstate is not a state of this instance"
+                ));
+            }
+            *size = (*(FMUstate as *const Vec<u8>)).len();
+            Status::Ok
+        })
+    }
+}
+
+/// fmi2SerializeFMUstate, fmi3SerializeFMUState.
+pub(crate) unsafe fn serialize<M: Model>(
+    c: *mut c_void,
+    function: &'static str,
+    FMUstate: *mut c_void,
+    serializedState: *mut u8,
+    size: usize,
+) -> c_int {
+    // SAFETY: as set_state's; `serializedState` holds `size` bytes (FMI's contract).
+    unsafe {
+        with::<M>(c, function, |comp| {
+            if !comp.states.contains(&(FMUstate as usize)) {
+                return comp
+                    .instance
+                    .error(&format!("{function}: not a state of this instance"));
+            }
+            let bytes = &*(FMUstate as *const Vec<u8>);
+            let Some(out) = slice_mut(serializedState, size) else {
+                return comp
+                    .instance
+                    .error(&format!("{function}: serializedState is NULL"));
+            };
+            if out.len() < bytes.len() {
+                return comp.instance.error(&format!(
+                    "{function}: buffer of {size} bytes, the state needs {}",
+                    bytes.len()
+                ));
+            }
+            out[..bytes.len()].copy_from_slice(bytes);
+            Status::Ok
+        })
+    }
+}
+
+/// fmi2DeSerializeFMUstate, fmi3DeserializeFMUState.
+pub(crate) unsafe fn deserialize<M: Model>(
+    c: *mut c_void,
+    function: &'static str,
+    serializedState: *const u8,
+    size: usize,
+    FMUstate: *mut *mut c_void,
+) -> c_int {
+    // SAFETY: as get_state's; `serializedState` holds `size` bytes (FMI's contract).
+    unsafe {
+        with::<M>(c, function, |comp| {
+            let Some(bytes) = slice(serializedState, size) else {
+                return comp
+                    .instance
+                    .error(&format!("{function}: serializedState is NULL"));
             };
             if FMUstate.is_null() {
                 return comp
                     .instance
-                    .error("fmi2DeSerializeFMUstate: FMUstate is NULL");
+                    .error(&format!("{function}: FMUstate is NULL"));
             }
             // Check the bytes now, so a bad buffer is refused here: load them, then go back.
             let current = comp.instance.save();
-            let s = comp.instance.load("fmi2DeSerializeFMUstate", bytes);
+            let s = comp.instance.load(function, bytes);
             if s != Status::Ok {
                 return s; // a refused load changes nothing
             }
-            let _ = comp.instance.load("fmi2DeSerializeFMUstate", &current);
+            let _ = comp.instance.load(function, &current);
             let trial = bytes.to_vec();
             let existing = *FMUstate as usize;
             if existing != 0 && comp.states.contains(&existing) {
@@ -780,7 +863,7 @@ pub unsafe fn fmi2DeSerializeFMUstate<M: Model>(
             } else {
                 let ptr = Box::into_raw(Box::new(trial)) as usize;
                 comp.states.insert(ptr);
-                *FMUstate = ptr as fmi2FMUstate;
+                *FMUstate = ptr as *mut c_void;
             }
             Status::Ok
         })
@@ -1029,7 +1112,7 @@ mod tests {
                 refuse: r.is_some_and(|p| p.ends_with("refuse")),
             })
         }
-        fn guid(&self) -> String {
+        fn guid(&self, _: Fmi) -> String {
             "probe".into()
         }
         fn variables(&self) -> &[Variable] {

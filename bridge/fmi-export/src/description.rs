@@ -1,6 +1,8 @@
 //! modelDescription.xml and the GUID of a model, both generated from its variable table.
 
-use crate::variables::{Causality, Initial, Value, Variability, Variable, UNITS};
+use crate::variables::{
+    self, Array, Causality, Fmi, Initial, Item, Value, Variability, Variable, UNITS,
+};
 use std::fmt::Write;
 
 /// Log categories every esaa FMU declares, each with what it carries.
@@ -28,18 +30,28 @@ pub struct Description<'a> {
     /// Categories beyond [`LOG_CATEGORIES`].
     pub categories: &'a [(&'a str, &'a str)],
     pub variables: &'a [Variable],
+    /// The table's runs of elements that FMI 3.0 declares as arrays.
+    pub arrays: &'a [Array],
 }
 
-/// The GUID: a 128-bit FNV-1a hash of the model description (with the GUID itself blanked),
-/// so any change of the table gives a new GUID.
-pub fn guid(d: &Description) -> String {
-    guid_of(&render(d, GUID_PLACEHOLDER))
+/// The GUID (FMI 3.0: the instantiation token): a 128-bit FNV-1a hash of the model description
+/// (with the GUID itself blanked), so any change of the table gives a new GUID, and the two
+/// versions' descriptions give two.
+pub fn guid(d: &Description, fmi: Fmi) -> String {
+    guid_of(&render_as(d, fmi, GUID_PLACEHOLDER))
 }
 
 /// The complete modelDescription.xml.
-pub fn model_description(d: &Description) -> String {
-    let body = render(d, GUID_PLACEHOLDER);
+pub fn model_description(d: &Description, fmi: Fmi) -> String {
+    let body = render_as(d, fmi, GUID_PLACEHOLDER);
     body.replacen(GUID_PLACEHOLDER, &guid_of(&body), 1)
+}
+
+fn render_as(d: &Description, fmi: Fmi, guid: &str) -> String {
+    match fmi {
+        Fmi::V2 => render(d, guid),
+        Fmi::V3 => render3(d, guid),
+    }
 }
 
 fn guid_of(text: &str) -> String {
@@ -90,26 +102,7 @@ fn render(d: &Description, guid: &str) -> String {
         r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
         d.identifier
     );
-    let _ = writeln!(w, "  <UnitDefinitions>");
-    for (name, [kg, m, s], factor) in UNITS {
-        let mut base = String::new();
-        for (sym, e) in [("kg", kg), ("m", m), ("s", s)] {
-            if *e != 0 {
-                let _ = write!(base, r#" {sym}="{e}""#);
-            }
-        }
-        let factor = if *factor == 1.0 {
-            String::new()
-        } else {
-            format!(r#" factor="{}""#, real(*factor))
-        };
-        let _ = writeln!(
-            w,
-            r#"    <Unit name="{}"><BaseUnit{base}{factor}/></Unit>"#,
-            escape(name)
-        );
-    }
-    let _ = writeln!(w, "  </UnitDefinitions>");
+    units(w);
     let _ = writeln!(w, "  <LogCategories>");
     for (name, desc) in LOG_CATEGORIES.iter().chain(d.categories) {
         let _ = writeln!(w, r#"    <Category name="{name}" description="{desc}"/>"#);
@@ -205,4 +198,187 @@ fn scalar_variable(v: &Variable) -> String {
         v.vr,
         escape(&v.description)
     )
+}
+
+/// The value reference of FMI 3.0's independent variable, `time` (every table leaves 0 free).
+pub const TIME_VR: u32 = 0;
+
+/// modelDescription.xml of FMI 3.0: the same table, with its [`Array`]s as arrays of a fixed
+/// dimension, `time` as the independent variable, and the 3.0 Co-Simulation capabilities
+/// (no event mode, no early return, no intermediate update).
+fn render3(d: &Description, token: &str) -> String {
+    let items = variables::items(d.variables, d.arrays).expect("a well-formed variable table");
+    let mut x = String::new();
+    let w = &mut x;
+    // Writing to a String cannot fail.
+    let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        w,
+        r#"<fmiModelDescription fmiVersion="3.0" modelName="{id}" instantiationToken="{token}" description="{}" author="esaa" version="{v}" generationTool="{} {v}" variableNamingConvention="structured">"#,
+        escape(&d.description),
+        escape(d.tool),
+        id = d.identifier,
+        v = d.version,
+    );
+    let _ = writeln!(
+        w,
+        r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>"#,
+        d.identifier
+    );
+    units(w);
+    let _ = writeln!(w, "  <LogCategories>");
+    for (name, desc) in LOG_CATEGORIES.iter().chain(d.categories) {
+        let desc = desc
+            .replace("fmi2SetupExperiment", "fmi3EnterInitializationMode")
+            .replace("fmi2", "fmi3");
+        let _ = writeln!(
+            w,
+            r#"    <Category name="{name}" description="{}"/>"#,
+            escape(&desc)
+        );
+    }
+    let _ = writeln!(w, "  </LogCategories>");
+    let _ = writeln!(
+        w,
+        r#"  <DefaultExperiment startTime="0.0" stopTime="{}" stepSize="{}"/>"#,
+        real(d.stop),
+        real(d.step)
+    );
+    let _ = writeln!(w, "  <ModelVariables>");
+    let _ = writeln!(
+        w,
+        r#"    <Float64 name="time" valueReference="{TIME_VR}" causality="independent" variability="continuous" description="Simulation time" unit="s"/>"#
+    );
+    let mut outputs = Vec::new();
+    for item in &items {
+        let (v, vr, description, dimension) = match *item {
+            Item::Scalar(v) => (v, v.vr, v.description.as_str(), None),
+            Item::Array {
+                array,
+                vr,
+                elements,
+            } => (&elements[0], vr, array.description, Some(elements)),
+        };
+        if v.causality == Causality::Output {
+            outputs.push(vr);
+        }
+        let _ = writeln!(w, "{}", variable3(v, vr, description, dimension));
+    }
+    let _ = writeln!(w, "  </ModelVariables>");
+    // Every output is a function of the state alone (no direct feedthrough of an input): an
+    // empty dependency list, where no list would mean "depends on every known".
+    let _ = writeln!(w, "  <ModelStructure>");
+    for vr in &outputs {
+        let _ = writeln!(w, r#"    <Output valueReference="{vr}" dependencies=""/>"#);
+    }
+    for vr in &outputs {
+        let _ = writeln!(
+            w,
+            r#"    <InitialUnknown valueReference="{vr}" dependencies=""/>"#
+        );
+    }
+    let _ = writeln!(w, "  </ModelStructure>");
+    let _ = writeln!(w, "</fmiModelDescription>");
+    x
+}
+
+fn units(w: &mut String) {
+    let _ = writeln!(w, "  <UnitDefinitions>");
+    for (name, [kg, m, s], factor) in UNITS {
+        let mut base = String::new();
+        for (sym, e) in [("kg", kg), ("m", m), ("s", s)] {
+            if *e != 0 {
+                let _ = write!(base, r#" {sym}="{e}""#);
+            }
+        }
+        let factor = if *factor == 1.0 {
+            String::new()
+        } else {
+            format!(r#" factor="{}""#, real(*factor))
+        };
+        let _ = writeln!(
+            w,
+            r#"    <Unit name="{}"><BaseUnit{base}{factor}/></Unit>"#,
+            escape(name)
+        );
+    }
+    let _ = writeln!(w, "  </UnitDefinitions>");
+}
+
+/// One variable of FMI 3.0: the scalar `v`, or the array of `elements` (of `v`'s kind), whose
+/// start values are listed in order.
+fn variable3(v: &Variable, vr: u32, description: &str, elements: Option<&[Variable]>) -> String {
+    let causality = match v.causality {
+        Causality::Parameter => "parameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    };
+    let variability = match v.variability {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    };
+    // Inputs take no `initial` attribute (their start is exact by definition).
+    let initial = match (v.causality, v.initial) {
+        (Causality::Input, _) => "",
+        (_, Initial::Exact) => r#" initial="exact""#,
+        (_, Initial::Calculated) => r#" initial="calculated""#,
+    };
+    let unit = v
+        .unit
+        .map(|u| format!(r#" unit="{}""#, escape(u)))
+        .unwrap_or_default();
+    let all = elements.unwrap_or(std::slice::from_ref(v));
+    let starts: Option<Vec<String>> = all
+        .iter()
+        .map(|e| match &e.value {
+            Value::Real(s) => s.map(real),
+            Value::Integer(s) => s.map(|s| s.to_string()),
+            Value::Boolean(s) => s.map(|s| s.to_string()),
+            Value::String(s) => s.clone(),
+        })
+        .collect();
+    let (element, unit) = match &v.value {
+        Value::Real(_) => ("Float64", unit),
+        Value::Integer(_) => ("Int32", String::new()),
+        Value::Boolean(_) => ("Boolean", String::new()),
+        Value::String(_) => ("String", String::new()),
+    };
+    let head = format!(
+        r#"    <{element} name="{}" valueReference="{vr}" description="{}" causality="{causality}" variability="{variability}"{initial}{unit}"#,
+        escape(if elements.is_some() {
+            array_name(&v.name)
+        } else {
+            &v.name
+        }),
+        escape(description),
+    );
+    let dimension = elements.map(|e| format!(r#"<Dimension start="{}"/>"#, e.len()));
+    match (&v.value, starts, dimension) {
+        // FMI 3.0 gives a String its start values as elements.
+        (Value::String(_), Some(starts), dimension) => {
+            let mut body = String::new();
+            for s in starts {
+                let _ = write!(body, r#"<Start value="{}"/>"#, escape(&s));
+            }
+            format!("{head}>{}{body}</{element}>", dimension.unwrap_or_default())
+        }
+        (_, starts, dimension) => {
+            let start = starts
+                .map(|s| format!(r#" start="{}""#, s.join(" ")))
+                .unwrap_or_default();
+            match dimension {
+                Some(d) => format!("{head}{start}>{d}</{element}>"),
+                None => format!("{head}{start}/>"),
+            }
+        }
+    }
+}
+
+/// `u` of `u[1]`.
+fn array_name(element: &str) -> &str {
+    element.split('[').next().unwrap_or(element)
 }

@@ -3,7 +3,7 @@
 //! the C ABI in `ffi` only converts pointers and calls these methods.
 
 use crate::model::{Model, ModelError};
-use crate::variables::{Causality, Value, Variability, Variable};
+use crate::variables::{self, Causality, Fmi, Item, Value, Variability, Variable};
 use std::collections::HashMap;
 
 /// fmi2Status, with the standard's values.
@@ -62,6 +62,8 @@ pub trait Log: Send {
     fn log(&self, status: Status, category: &str, message: &str);
 }
 
+use crate::description::TIME_VR;
+
 /// Relative tolerance for a communication point to match the instance's time.
 const TIME_TOLERANCE: f64 = 1e-9;
 
@@ -73,6 +75,9 @@ pub struct Instance<M: Model> {
     log: Box<dyn Log>,
     log_calls: bool,
     by_vr: HashMap<(u8, u32), usize>,
+    fmi: Fmi,
+    /// FMI 3.0's arrays: the value references of each one's elements, by its own.
+    arrays: HashMap<(u8, u32), Vec<u32>>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -84,13 +89,40 @@ enum Kind {
 }
 
 impl Kind {
-    fn name(self) -> &'static str {
-        match self {
-            Kind::Real => "Real",
-            Kind::Integer => "Integer",
-            Kind::Boolean => "Boolean",
-            Kind::String => "String",
+    fn name(self, fmi: Fmi) -> &'static str {
+        match (self, fmi) {
+            (Kind::Real, Fmi::V2) => "Real",
+            (Kind::Real, Fmi::V3) => "Float64",
+            (Kind::Integer, Fmi::V2) => "Integer",
+            (Kind::Integer, Fmi::V3) => "Int32",
+            (Kind::Boolean, _) => "Boolean",
+            (Kind::String, _) => "String",
         }
+    }
+}
+
+/// The name, in `fmi`, of the function that FMI 2.0 calls `f2`: messages name what the host
+/// called.
+fn named(fmi: Fmi, f2: &'static str) -> &'static str {
+    if fmi == Fmi::V2 {
+        return f2;
+    }
+    match f2 {
+        "fmi2Instantiate" => "fmi3InstantiateCoSimulation",
+        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => "fmi3EnterInitializationMode",
+        "fmi2ExitInitializationMode" => "fmi3ExitInitializationMode",
+        "fmi2SetDebugLogging" => "fmi3SetDebugLogging",
+        "fmi2Terminate" => "fmi3Terminate",
+        "fmi2DoStep" => "fmi3DoStep",
+        "fmi2GetReal" => "fmi3GetFloat64",
+        "fmi2SetReal" => "fmi3SetFloat64",
+        "fmi2GetInteger" => "fmi3GetInt32",
+        "fmi2SetInteger" => "fmi3SetInt32",
+        "fmi2GetBoolean" => "fmi3GetBoolean",
+        "fmi2SetBoolean" => "fmi3SetBoolean",
+        "fmi2GetString" => "fmi3GetString",
+        "fmi2SetString" => "fmi3SetString",
+        other => other,
     }
 }
 
@@ -104,23 +136,39 @@ fn kind(v: &Variable) -> Kind {
 }
 
 impl<M: Model> Instance<M> {
-    /// fmi2Instantiate after the ABI checks: builds the model and checks the GUID.
+    /// fmi2Instantiate (or fmi3InstantiateCoSimulation) after the ABI checks: builds the model
+    /// and checks the GUID (the instantiation token) of `fmi`'s description.
     pub fn new(
         guid: &str,
         resources: Option<&std::path::Path>,
         log: Box<dyn Log>,
+        fmi: Fmi,
     ) -> Result<Self, (Box<dyn Log>, String)> {
+        let function = named(fmi, "fmi2Instantiate");
         let model = match M::instantiate(resources) {
             Ok(m) => m,
-            Err(e) => return Err((log, format!("fmi2Instantiate: {e}"))),
+            Err(e) => return Err((log, format!("{function}: {e}"))),
         };
-        if model.guid() != guid {
-            let expected = model.guid();
+        if model.guid(fmi) != guid {
+            let expected = model.guid(fmi);
             return Err((
                 log,
-                format!("fmi2Instantiate: GUID {guid} does not match this binary's {expected} (modelDescription.xml and binary of different builds?)"),
+                format!("{function}: GUID {guid} does not match this binary's {expected} (modelDescription.xml and binary of different builds?)"),
             ));
         }
+        let arrays = match variables::items(model.variables(), M::ARRAYS) {
+            Ok(items) => items
+                .into_iter()
+                .filter_map(|it| match it {
+                    Item::Array { vr, elements, .. } => Some((
+                        (kind(&elements[0]) as u8, vr),
+                        elements.iter().map(|e| e.vr).collect(),
+                    )),
+                    Item::Scalar(_) => None,
+                })
+                .collect(),
+            Err(e) => return Err((log, format!("{function}: the model's variable table: {e}"))),
+        };
         let by_vr = model
             .variables()
             .iter()
@@ -135,7 +183,14 @@ impl<M: Model> Instance<M> {
             log,
             log_calls: false,
             by_vr,
+            fmi,
+            arrays,
         })
+    }
+
+    /// `f2`'s name in this instance's FMI version.
+    fn name(&self, f2: &'static str) -> &'static str {
+        named(self.fmi, f2)
     }
 
     /// After a caught panic: nothing but reset, free or a saved state may follow.
@@ -187,7 +242,8 @@ impl<M: Model> Instance<M> {
             .collect();
         if let Some(bad) = categories.iter().find(|c| !known.contains(&c.as_str())) {
             return self.error(&format!(
-                "fmi2SetDebugLogging: unknown log category {bad:?} (known: {})",
+                "{}: unknown log category {bad:?} (known: {})",
+                self.name("fmi2SetDebugLogging"),
                 known.join(", ")
             ));
         }
@@ -197,22 +253,31 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
-        if let Err(s) = self.allowed("fmi2SetupExperiment", &[State::Instantiated]) {
+        if let Err(s) = self.allowed(self.name("fmi2SetupExperiment"), &[State::Instantiated]) {
             return s;
         }
         if !start.is_finite() || stop.is_some_and(|t| !(t.is_finite() && t >= start)) {
             return self.error(&format!(
-                "fmi2SetupExperiment: start time {start} and stop time {stop:?} must be finite with stop >= start"
+                "{}: start time {start} and stop time {stop:?} must be finite with stop >= start",
+                self.name("fmi2SetupExperiment")
             ));
         }
-        self.trace(|| format!("fmi2SetupExperiment(start {start}, stop {stop:?})"));
+        self.trace(|| {
+            format!(
+                "{}(start {start}, stop {stop:?})",
+                self.name("fmi2SetupExperiment")
+            )
+        });
         self.start = start;
         self.stop = stop;
         Status::Ok
     }
 
     pub fn enter_initialization_mode(&mut self) -> Status {
-        if let Err(s) = self.allowed("fmi2EnterInitializationMode", &[State::Instantiated]) {
+        if let Err(s) = self.allowed(
+            self.name("fmi2EnterInitializationMode"),
+            &[State::Instantiated],
+        ) {
             return s;
         }
         self.state = State::InitializationMode;
@@ -220,21 +285,24 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn exit_initialization_mode(&mut self) -> Status {
-        if let Err(s) = self.allowed("fmi2ExitInitializationMode", &[State::InitializationMode]) {
+        if let Err(s) = self.allowed(
+            self.name("fmi2ExitInitializationMode"),
+            &[State::InitializationMode],
+        ) {
             return s;
         }
         if let Err(e) = self.model.initialize(&*self.log) {
             // FMI 2.0 (2.1.3): an fmi2Error leaves only reset, free or a saved state; a second
             // attempt must not succeed as if the first had not failed.
             self.state = State::Error;
-            return self.error(&format!("fmi2ExitInitializationMode: {e}"));
+            return self.error(&format!("{}: {e}", self.name("fmi2ExitInitializationMode")));
         }
         self.state = State::StepComplete;
         Status::Ok
     }
 
     pub fn terminate(&mut self) -> Status {
-        if let Err(s) = self.allowed("fmi2Terminate", &[State::StepComplete]) {
+        if let Err(s) = self.allowed(self.name("fmi2Terminate"), &[State::StepComplete]) {
             return s;
         }
         self.model.terminate();
@@ -265,12 +333,12 @@ impl<M: Model> Instance<M> {
                     Some(v) => format!(
                         "{function}: value reference {vr} is {}, a variable of type {}, not {}",
                         v.name,
-                        kind(v).name(),
-                        k.name()
+                        kind(v).name(self.fmi),
+                        k.name(self.fmi)
                     ),
                     None => format!(
                         "{function}: {vr} is not the value reference of a {} variable",
-                        k.name()
+                        k.name(self.fmi)
                     ),
                 }))
             }
@@ -319,25 +387,39 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        self.get("fmi2GetReal", Kind::Real, vrs, out, |m, vr| m.get_real(vr))
+        self.get(self.name("fmi2GetReal"), Kind::Real, vrs, out, |m, vr| {
+            m.get_real(vr)
+        })
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        self.get("fmi2GetInteger", Kind::Integer, vrs, out, |m, vr| {
-            m.get_integer(vr)
-        })
+        self.get(
+            self.name("fmi2GetInteger"),
+            Kind::Integer,
+            vrs,
+            out,
+            |m, vr| m.get_integer(vr),
+        )
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
-        self.get("fmi2GetBoolean", Kind::Boolean, vrs, out, |m, vr| {
-            m.get_boolean(vr)
-        })
+        self.get(
+            self.name("fmi2GetBoolean"),
+            Kind::Boolean,
+            vrs,
+            out,
+            |m, vr| m.get_boolean(vr),
+        )
     }
 
     pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> Status {
-        self.get("fmi2GetString", Kind::String, vrs, out, |m, vr| {
-            m.get_string(vr)
-        })
+        self.get(
+            self.name("fmi2GetString"),
+            Kind::String,
+            vrs,
+            out,
+            |m, vr| m.get_string(vr),
+        )
     }
 
     fn get<T>(
@@ -364,27 +446,43 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        self.set("fmi2SetReal", Kind::Real, vrs, values, |m, vr, v| {
-            m.set_real(vr, v)
-        })
+        self.set(
+            self.name("fmi2SetReal"),
+            Kind::Real,
+            vrs,
+            values,
+            |m, vr, v| m.set_real(vr, v),
+        )
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        self.set("fmi2SetInteger", Kind::Integer, vrs, values, |m, vr, v| {
-            m.set_integer(vr, v)
-        })
+        self.set(
+            self.name("fmi2SetInteger"),
+            Kind::Integer,
+            vrs,
+            values,
+            |m, vr, v| m.set_integer(vr, v),
+        )
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
-        self.set("fmi2SetBoolean", Kind::Boolean, vrs, values, |m, vr, v| {
-            m.set_boolean(vr, v)
-        })
+        self.set(
+            self.name("fmi2SetBoolean"),
+            Kind::Boolean,
+            vrs,
+            values,
+            |m, vr, v| m.set_boolean(vr, v),
+        )
     }
 
     pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Status {
-        self.set("fmi2SetString", Kind::String, vrs, values, |m, vr, v| {
-            m.set_string(vr, &v)
-        })
+        self.set(
+            self.name("fmi2SetString"),
+            Kind::String,
+            vrs,
+            values,
+            |m, vr, v| m.set_string(vr, &v),
+        )
     }
 
     /// All checks come before any change, so a refused call sets nothing.
@@ -424,29 +522,181 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
+    /// FMI 3.0's value references as the table's: an array's become its elements, in order;
+    /// the count must be the host's `nValues`.
+    fn expand(
+        &self,
+        function: &str,
+        k: Kind,
+        vrs: &[u32],
+        values: usize,
+    ) -> Result<Vec<u32>, Status> {
+        let mut out = Vec::with_capacity(values);
+        for &vr in vrs {
+            match self.arrays.get(&(k as u8, vr)) {
+                Some(elements) => out.extend_from_slice(elements),
+                None => out.push(vr),
+            }
+        }
+        if out.len() != values {
+            return Err(self.error(&format!(
+                "{function}: the {} value references hold {} values, but nValues is {values}",
+                vrs.len(),
+                out.len()
+            )));
+        }
+        Ok(out)
+    }
+
+    /// fmi3GetFloat64: scalars, arrays and `time`.
+    pub fn get_float64(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        let f = "fmi3GetFloat64";
+        let vrs = match self.expand(f, Kind::Real, vrs, out.len()) {
+            Ok(v) => v,
+            Err(s) => return s,
+        };
+        if !vrs.contains(&TIME_VR) {
+            return self.get(f, Kind::Real, &vrs, out, |m, vr| m.get_real(vr));
+        }
+        for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
+            let s = if vr == TIME_VR {
+                self.check_get(f)
+                    .map(|()| *slot = self.time())
+                    .err()
+                    .unwrap_or(Status::Ok)
+            } else {
+                self.get(f, Kind::Real, &[vr], std::slice::from_mut(slot), |m, vr| {
+                    m.get_real(vr)
+                })
+            };
+            if s != Status::Ok {
+                return s;
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        let f = "fmi3SetFloat64";
+        if vrs.contains(&TIME_VR) {
+            return self.error(&format!("{f}: time is the independent variable; it advances by fmi3DoStep and cannot be set"));
+        }
+        match self.expand(f, Kind::Real, vrs, values.len()) {
+            Ok(vrs) => self.set(f, Kind::Real, &vrs, values, |m, vr, v| m.set_real(vr, v)),
+            Err(s) => s,
+        }
+    }
+
+    pub fn get_int32(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
+        let f = "fmi3GetInt32";
+        match self.expand(f, Kind::Integer, vrs, out.len()) {
+            Ok(vrs) => self.get(f, Kind::Integer, &vrs, out, |m, vr| m.get_integer(vr)),
+            Err(s) => s,
+        }
+    }
+
+    pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        let f = "fmi3SetInt32";
+        match self.expand(f, Kind::Integer, vrs, values.len()) {
+            Ok(vrs) => self.set(f, Kind::Integer, &vrs, values, |m, vr, v| {
+                m.set_integer(vr, v)
+            }),
+            Err(s) => s,
+        }
+    }
+
+    pub fn get_boolean3(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
+        let f = "fmi3GetBoolean";
+        match self.expand(f, Kind::Boolean, vrs, out.len()) {
+            Ok(vrs) => self.get(f, Kind::Boolean, &vrs, out, |m, vr| m.get_boolean(vr)),
+            Err(s) => s,
+        }
+    }
+
+    pub fn set_boolean3(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+        let f = "fmi3SetBoolean";
+        match self.expand(f, Kind::Boolean, vrs, values.len()) {
+            Ok(vrs) => self.set(f, Kind::Boolean, &vrs, values, |m, vr, v| {
+                m.set_boolean(vr, v)
+            }),
+            Err(s) => s,
+        }
+    }
+
+    pub fn get_string3(&mut self, vrs: &[u32], out: &mut [String]) -> Status {
+        let f = "fmi3GetString";
+        match self.expand(f, Kind::String, vrs, out.len()) {
+            Ok(vrs) => self.get(f, Kind::String, &vrs, out, |m, vr| m.get_string(vr)),
+            Err(s) => s,
+        }
+    }
+
+    pub fn set_string3(&mut self, vrs: &[u32], values: &[String]) -> Status {
+        let f = "fmi3SetString";
+        match self.expand(f, Kind::String, vrs, values.len()) {
+            Ok(vrs) => self.set(f, Kind::String, &vrs, values, |m, vr, v| {
+                m.set_string(vr, &v)
+            }),
+            Err(s) => s,
+        }
+    }
+
+    /// A get or set of a type no variable of this FMU has (fmi3GetFloat32, fmi3SetUInt64, ...):
+    /// refused, naming what each value reference is.
+    pub fn no_such_type(&self, function: &str, vrs: &[u32]) -> Status {
+        let what: Vec<String> = vrs
+            .iter()
+            .take(3)
+            .map(
+                |&vr| match self.model.variables().iter().find(|v| v.vr == vr) {
+                    Some(v) => format!("{vr} is {}, of type {}", v.name, kind(v).name(self.fmi)),
+                    None if vr == TIME_VR => format!("{vr} is time, of type Float64"),
+                    None => match self.arrays.keys().find(|(_, a)| *a == vr) {
+                        Some(&(k, _)) => format!(
+                            "{vr} is an array of type {}",
+                            [Kind::Real, Kind::Integer, Kind::Boolean, Kind::String]
+                                .into_iter()
+                                .find(|x| *x as u8 == k)
+                                .map_or("?", |x| x.name(self.fmi))
+                        ),
+                        None => format!("{vr} is no variable's"),
+                    },
+                },
+            )
+            .collect();
+        self.error(&format!(
+            "{function}: this FMU has no variable of that type{}{}",
+            if what.is_empty() { "" } else { "; " },
+            what.join("; ")
+        ))
+    }
+
     pub fn do_step(&mut self, point: f64, h: f64) -> Status {
-        if let Err(s) = self.allowed("fmi2DoStep", &[State::StepComplete]) {
+        if let Err(s) = self.allowed(self.name("fmi2DoStep"), &[State::StepComplete]) {
             return s;
         }
         if !(h.is_finite() && h > 0.0) {
             return self.error(&format!(
-                "fmi2DoStep: communicationStepSize must be finite and > 0, got {h}"
+                "{}: communicationStepSize must be finite and > 0, got {h}",
+                self.name("fmi2DoStep")
             ));
         }
         let now = self.time();
         if !point.is_finite() || (point - now).abs() > TIME_TOLERANCE * now.abs().max(1.0) {
             return self.error(&format!(
-                "fmi2DoStep: currentCommunicationPoint {point} is not the instance's time {now}"
+                "{}: currentCommunicationPoint {point} is not the instance's time {now}",
+                self.name("fmi2DoStep")
             ));
         }
         if let Some(stop) = self.stop {
             if now + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
                 return self.error(&format!(
-                    "fmi2DoStep: a step of {h} from {now} ends after the stop time {stop}"
+                    "{}: a step of {h} from {now} ends after the stop time {stop}",
+                    self.name("fmi2DoStep")
                 ));
             }
         }
-        self.trace(|| format!("fmi2DoStep({point}, {h})"));
+        self.trace(|| format!("{}({point}, {h})", self.name("fmi2DoStep")));
         match self.model.do_step(h) {
             Ok(()) => {}
             // The instance stays where it was (fmi2LastSuccessfulTime is its time).
@@ -454,13 +704,13 @@ impl<M: Model> Instance<M> {
                 self.log.log(
                     Status::Discard,
                     "logStatusDiscard",
-                    &format!("fmi2DoStep: {e}"),
+                    &format!("{}: {e}", self.name("fmi2DoStep")),
                 );
                 return Status::Discard;
             }
             Err(ModelError::Error(e)) => {
                 self.state = State::Error;
-                return self.error(&format!("fmi2DoStep: {e}"));
+                return self.error(&format!("{}: {e}", self.name("fmi2DoStep")));
             }
         }
         Status::Ok

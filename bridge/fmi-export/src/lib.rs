@@ -11,6 +11,7 @@
 #![allow(unsafe_code)]
 
 pub mod abi;
+pub mod abi3;
 pub mod description;
 pub mod instance;
 pub mod model;

@@ -4,7 +4,7 @@
 //! logs its message and answers with that status.
 
 use crate::instance::Log;
-use crate::variables::Variable;
+use crate::variables::{Array, Fmi, Variable};
 use std::path::Path;
 
 /// Why a model refused a call, as the standard distinguishes it.
@@ -32,8 +32,11 @@ pub trait Model: Sized + Send + 'static {
     const CATEGORIES: &'static [(&'static str, &'static str)] = &[];
     /// Builds the model, reading its configuration from the FMU's resources folder if given.
     fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError>;
-    /// The GUID of the model description this model implements.
-    fn guid(&self) -> String;
+    /// The runs of table elements that FMI 3.0 exports as arrays.
+    const ARRAYS: &'static [Array] = &[];
+    /// The GUID (FMI 3.0: instantiation token) of the model description this model implements
+    /// exported as `fmi`.
+    fn guid(&self, fmi: Fmi) -> String;
     /// The variable table; the layer only passes value references of the right type from it.
     fn variables(&self) -> &[Variable];
     fn get_real(&mut self, vr: u32) -> Result<f64, ModelError>;

@@ -9,7 +9,8 @@
 //! documented order (an explicit path, its environment variable, beside the running binary) and
 //! otherwise says which command builds it.
 
-use esaa_plant::description::{guid, model_description, MODEL_IDENTIFIER};
+pub use esaa_fmi_export::variables::Fmi;
+use esaa_plant::description::{guid_as, model_description_as, MODEL_IDENTIFIER};
 use esaa_plant::esaa::{Config, CONFIG_FILE};
 pub use esaa_plant::variables::MAX_ACTUATORS;
 use std::io::Write;
@@ -17,8 +18,17 @@ use std::path::{Path, PathBuf};
 
 /// The environment variable naming the plant library.
 pub const LIBRARY_VAR: &str = "ESAA_PLANT_LIBRARY";
+/// The environment variable naming the FMI 3.0 plant library.
+pub const LIBRARY3_VAR: &str = "ESAA_PLANT3_LIBRARY";
+/// The build artifact of the FMI 3.0 plant (`libesaa_plant3.so`; in the FMU it is
+/// `esaa_plant.so`, after its modelIdentifier).
+pub const PLANT3_ARTIFACT: &str = "esaa_plant3";
 /// The environment variable naming the controller FMU's library.
 pub const CONTROLLER_LIBRARY_VAR: &str = "ESAA_CONTROLLER_LIBRARY";
+/// The environment variable naming the controller FMU's FMI 3.0 library.
+pub const CONTROLLER_LIBRARY3_VAR: &str = "ESAA_CONTROLLER3_LIBRARY";
+/// The build artifact of the FMI 3.0 controller FMU (`libesaa_control3.so`).
+pub const CONTROLLER3_ARTIFACT: &str = "esaa_control3";
 
 /// An FMU to write.
 pub struct Package {
@@ -33,24 +43,37 @@ pub struct Package {
     pub file: &'static str,
     /// The array size it is made for.
     pub actuators: usize,
+    /// The FMI version of its description and library.
+    pub fmi: Fmi,
     pub description: String,
     pub guid: String,
     /// (path under resources/, bytes).
     pub resources: Vec<(String, Vec<u8>)>,
 }
 
-/// The plant FMU for `actuators`.
+/// The FMI 2.0 plant FMU for `actuators`.
 pub fn plant(actuators: usize) -> Result<Package, PackageError> {
+    plant_as(actuators, Fmi::V2)
+}
+
+/// The plant FMU for `actuators`, as FMI version `fmi`: the same model, variables and
+/// resources; in 3.0 its arrays are arrays.
+pub fn plant_as(actuators: usize, fmi: Fmi) -> Result<Package, PackageError> {
     check(actuators)?;
     let config = serde_json::to_vec(&Config { actuators }).expect("plain data");
+    let (artifact, library_var, file) = match fmi {
+        Fmi::V2 => (MODEL_IDENTIFIER, LIBRARY_VAR, "esaa_plant.fmu"),
+        Fmi::V3 => (PLANT3_ARTIFACT, LIBRARY3_VAR, "esaa_plant_fmi3.fmu"),
+    };
     Ok(Package {
         identifier: MODEL_IDENTIFIER.into(),
-        artifact: MODEL_IDENTIFIER,
-        library_var: LIBRARY_VAR,
-        file: "esaa_plant.fmu",
+        artifact,
+        library_var,
+        file,
         actuators,
-        description: model_description(actuators),
-        guid: guid(actuators),
+        fmi,
+        description: model_description_as(actuators, fmi),
+        guid: guid_as(actuators, fmi),
         resources: vec![(CONFIG_FILE.into(), config)],
     })
 }
@@ -64,6 +87,16 @@ pub fn controller(
     scenario: &esaa_cosim::Scenario,
     parameters: std::collections::BTreeMap<String, String>,
     identifier: Option<&str>,
+) -> Result<Package, PackageError> {
+    controller_as(scenario, parameters, identifier, Fmi::V2)
+}
+
+/// [`controller`] as FMI version `fmi`.
+pub fn controller_as(
+    scenario: &esaa_cosim::Scenario,
+    parameters: std::collections::BTreeMap<String, String>,
+    identifier: Option<&str>,
+    fmi: Fmi,
 ) -> Result<Package, PackageError> {
     use esaa_controller_fmu::{description, variables, Config, CONFIG_FILE, SCENARIO_FILE};
     check(scenario.plant.actuators)?;
@@ -90,12 +123,22 @@ pub fn controller(
         identifier: identifier
             .unwrap_or(description::MODEL_IDENTIFIER)
             .to_owned(),
-        artifact: description::MODEL_IDENTIFIER,
-        library_var: CONTROLLER_LIBRARY_VAR,
-        file: "esaa_controller.fmu",
+        artifact: match fmi {
+            Fmi::V2 => description::MODEL_IDENTIFIER,
+            Fmi::V3 => CONTROLLER3_ARTIFACT,
+        },
+        library_var: match fmi {
+            Fmi::V2 => CONTROLLER_LIBRARY_VAR,
+            Fmi::V3 => CONTROLLER_LIBRARY3_VAR,
+        },
+        file: match fmi {
+            Fmi::V2 => "esaa_controller.fmu",
+            Fmi::V3 => "esaa_controller_fmi3.fmu",
+        },
         actuators: config.actuators,
-        description: description::model_description(&config),
-        guid: description::guid(&config),
+        fmi,
+        description: description::model_description(&config, fmi),
+        guid: description::guid(&config, fmi),
         resources: vec![
             (
                 CONFIG_FILE.into(),
@@ -143,8 +186,12 @@ pub enum PackageError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("{path}: not an FMI 2.0 Co-Simulation library: {reason}")]
-    NotALibrary { path: PathBuf, reason: String },
+    #[error("{path}: not an FMI {version} Co-Simulation library: {reason}")]
+    NotALibrary {
+        path: PathBuf,
+        version: &'static str,
+        reason: String,
+    },
     #[error("{0}: exists and is not a regular file; the FMU is written only to a new path or over a file")]
     NotAFile(PathBuf),
     #[error("{path}: {source}")]
@@ -154,12 +201,25 @@ pub enum PackageError {
     },
 }
 
-/// Checks that `bytes` (read from `path`) are a shared library exporting every FMI 2.0
-/// Co-Simulation function, read from its symbol table, without loading it.
-fn check_library(path: &Path, bytes: &[u8]) -> Result<(), PackageError> {
+/// The folder of the binaries for this platform: FMI 2.0 names it `linux64`, FMI 3.0 by its
+/// platform tuple.
+pub fn platform(fmi: Fmi) -> &'static str {
+    match fmi {
+        Fmi::V2 => "linux64",
+        Fmi::V3 => "x86_64-linux",
+    }
+}
+
+/// Checks that `bytes` (read from `path`) are a shared library exporting every Co-Simulation
+/// function of `fmi`, read from its symbol table, without loading it.
+fn check_library(path: &Path, bytes: &[u8], fmi: Fmi) -> Result<(), PackageError> {
     use object::{Object, ObjectKind, ObjectSymbol};
     let bad = |reason: String| PackageError::NotALibrary {
         path: path.into(),
+        version: match fmi {
+            Fmi::V2 => "2.0",
+            Fmi::V3 => "3.0",
+        },
         reason,
     };
     let file = object::File::parse(bytes).map_err(|e| bad(e.to_string()))?;
@@ -174,14 +234,18 @@ fn check_library(path: &Path, bytes: &[u8]) -> Result<(), PackageError> {
         .filter(|s| s.is_definition() && s.is_global())
         .filter_map(|s| s.name_bytes().ok())
         .collect();
-    let missing: Vec<&str> = (esaa_fmi::library::FUNCTIONS.iter().copied())
+    let functions = match fmi {
+        Fmi::V2 => esaa_fmi::library::FUNCTIONS,
+        Fmi::V3 => esaa_fmi::library::FUNCTIONS3,
+    };
+    let missing: Vec<&str> = (functions.iter().copied())
         .filter(|f| !exported.contains(f.as_bytes()))
         .collect();
     if !missing.is_empty() {
         return Err(bad(format!(
             "{} of the {} functions are not exported ({}{})",
             missing.len(),
-            esaa_fmi::library::FUNCTIONS.len(),
+            functions.len(),
             missing[..missing.len().min(5)].join(", "),
             if missing.len() > 5 { ", ..." } else { "" }
         )));
@@ -273,7 +337,7 @@ impl Package {
             move |source| PackageError::Io { path, source }
         };
         let library = std::fs::read(binary).map_err(io(binary))?;
-        check_library(binary, &library)?;
+        check_library(binary, &library, self.fmi)?;
         // A device node, FIFO, folder or symlink at `out` is never replaced.
         match std::fs::symlink_metadata(out) {
             Ok(m) if !m.file_type().is_file() => return Err(PackageError::NotAFile(out.into())),
@@ -315,7 +379,10 @@ impl Package {
             .unix_permissions(0o644);
         let mut entries: Vec<(String, &[u8])> = vec![
             ("modelDescription.xml".into(), self.description.as_bytes()),
-            (format!("binaries/linux64/{}.so", self.identifier), library),
+            (
+                format!("binaries/{}/{}.so", platform(self.fmi), self.identifier),
+                library,
+            ),
         ];
         for (name, bytes) in &self.resources {
             entries.push((format!("resources/{name}"), bytes));
