@@ -34,6 +34,14 @@ def fmu(tmp_path_factory, esaa) -> str:
     return str(out)
 
 
+@pytest.fixture(scope="session")
+def fmu3(tmp_path_factory, esaa) -> str:
+    """The FMI 3.0 plant for n = 10 (`esaa fmu --fmi 3`)."""
+    out = tmp_path_factory.mktemp("fmu3") / "esaa_plant_fmi3.fmu"
+    subprocess.run([esaa, "fmu", "--fmi", "3", "--out", out], check=True, cwd=ROOT)
+    return str(out)
+
+
 def schedule(seed: int = 0):
     """Forces that change at irregular times (off the 1 ms grid): [(t, [u1..u10]), ...]."""
     rng = np.random.default_rng(seed)

@@ -51,6 +51,20 @@ def controller_fmu(tmp_path_factory, esaa):
 
 
 @pytest.fixture(scope="module")
+def controller_fmu3(tmp_path_factory, esaa):
+    out = tmp_path_factory.mktemp("cfmu3") / "esaa_controller_fmi3.fmu"
+    subprocess.run([esaa, "fmu", "--controller", "--fmi", "3", "--out", out], check=True,
+                   cwd=ROOT, capture_output=True)
+    return str(out)
+
+
+@pytest.fixture
+def pair(request, fmu, fmu3, controller_fmu, controller_fmu3):
+    """(plant, controller) of the FMI version the test is parametrised with (`fmi`)."""
+    return {2: (fmu, controller_fmu), 3: (fmu3, controller_fmu3)}[request.param]
+
+
+@pytest.fixture(scope="module")
 def references(tmp_path_factory, esaa, cases):
     """(case, input delay) -> the in-process trace (columns by name)."""
     done = {}
@@ -107,15 +121,16 @@ def test_fmpy_validates_the_controller_fmu(controller_fmu):
     assert validate_fmu(controller_fmu) == []
 
 
+@pytest.mark.parametrize("pair", [2, 3], indirect=True, ids=["fmi2", "fmi3"])
 @pytest.mark.parametrize("mode", ["local", "remote"])
 @pytest.mark.parametrize("case", ["case4", "quiet", "thermal"])
-def test_fmpy_gauss_seidel_equals_the_in_process_run(fmu, controller_fmu, cases, references,
-                                                     service, mode, case):
+def test_fmpy_gauss_seidel_equals_the_in_process_run(pair, cases, references, service, mode,
+                                                     case):
     scenario, plant = cases[case]
     strings = {"scenario": str(scenario)}
     if mode == "remote":
         strings["endpoint"] = service
-    rows = cosimulate.run(fmu, controller_fmu, STEPS, strings, plant)
+    rows = cosimulate.run(*pair, STEPS, strings, plant)
     assert_gauss_seidel(rows, references(case, 0))
 
 
@@ -131,9 +146,9 @@ def test_a_controller_fmu_packaged_with_its_endpoint_runs_remote_without_setting
     assert "run on controller" in capfd.readouterr().out  # the remote mode, not the local
 
 
-def test_fmpy_jacobi_equals_the_in_process_run_with_a_step_of_delay(fmu, controller_fmu, cases,
-                                                                    references):
-    rows = np.array(cosimulate.run(fmu, controller_fmu, STEPS, order="jacobi"))
+@pytest.mark.parametrize("pair", [2, 3], indirect=True, ids=["fmi2", "fmi3"])
+def test_fmpy_jacobi_equals_the_in_process_run_with_a_step_of_delay(pair, cases, references):
+    rows = np.array(cosimulate.run(*pair, STEPS, order="jacobi"))
     ref = references("case4", 1)
     assert np.max(np.abs(rows[:, 1] - ref["y"])) <= 1e-9
     assert np.max(np.abs(rows[:, 2] - ref["y_true"])) <= 1e-9

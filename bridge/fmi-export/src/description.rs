@@ -228,13 +228,10 @@ fn render3(d: &Description, token: &str) -> String {
     units(w);
     let _ = writeln!(w, "  <LogCategories>");
     for (name, desc) in LOG_CATEGORIES.iter().chain(d.categories) {
-        let desc = desc
-            .replace("fmi2SetupExperiment", "fmi3EnterInitializationMode")
-            .replace("fmi2", "fmi3");
         let _ = writeln!(
             w,
             r#"    <Category name="{name}" description="{}"/>"#,
-            escape(&desc)
+            escape(&in_fmi3(desc))
         );
     }
     let _ = writeln!(w, "  </LogCategories>");
@@ -354,7 +351,7 @@ fn variable3(v: &Variable, vr: u32, description: &str, elements: Option<&[Variab
         } else {
             &v.name
         }),
-        escape(description),
+        escape(&in_fmi3(description)),
     );
     let dimension = elements.map(|e| format!(r#"<Dimension start="{}"/>"#, e.len()));
     match (&v.value, starts, dimension) {
@@ -376,6 +373,12 @@ fn variable3(v: &Variable, vr: u32, description: &str, elements: Option<&[Variab
             }
         }
     }
+}
+
+/// A description written for FMI 2.0 in FMI 3.0's names.
+fn in_fmi3(text: &str) -> String {
+    text.replace("fmi2SetupExperiment", "fmi3EnterInitializationMode")
+        .replace("fmi2", "fmi3")
 }
 
 /// `u` of `u[1]`.
