@@ -19,14 +19,16 @@ from maturin import *  # noqa: F401,F403  (every hook maturin offers, then ours 
 
 PACKAGE = Path(__file__).resolve().parent.parent
 ROOT = PACKAGE.parent
-BUNDLED = ["esaa", "libesaa_plant.so", "libesaa_control.so"]
+BUNDLED = ["esaa", "libesaa_plant.so", "libesaa_control.so", "libesaa_plant3.so",
+           "libesaa_control3.so"]
 
 
 def _bundle():
     if not os.environ.get("ESAA_PREBUILT"):
         subprocess.run(
             ["cargo", "build", "--release", "--locked", "-p", "esaa", "-p", "esaa-plant-fmu",
-             "-p", "esaa-controller-fmu-library"],
+             "-p", "esaa-controller-fmu-library", "-p", "esaa-plant-fmu3",
+             "-p", "esaa-controller-fmu-library3"],
             cwd=ROOT, check=True, stdout=sys.stderr)
     target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release"
     bin_dir = PACKAGE / "esaa" / "bin"

@@ -385,25 +385,30 @@ def kalman(scenario):
     return _native.kalman(_scenario(scenario)._native)
 
 
-def fmu(path, *, actuators=None, controller=False, scenario=None, set=None, identifier=None):
-    """Writes an FMI 2.0 Co-Simulation FMU to `path` (as ``esaa fmu``) and returns its GUID:
-    the plant's of `actuators` actuators (default 10), or with ``controller=True`` the
+def fmu(path, *, actuators=None, controller=False, scenario=None, set=None, identifier=None,
+        fmi=2):
+    """Writes a Co-Simulation FMU to `path` (as ``esaa fmu``) and returns its GUID: the
+    plant's of `actuators` actuators (default 10), or with ``controller=True`` the
     controller's of `scenario` (default paper-case4; ``actuators`` resizes its array), with
-    ``set`` the start values of its String parameters."""
+    ``set`` the start values of its String parameters; ``fmi=3`` for FMI 3.0 (its arrays as
+    arrays), else FMI 2.0."""
     path = os.fspath(path)
+    if fmi not in (2, 3) or isinstance(fmi, bool):
+        raise BadInput(f"fmi: {fmi!r}; 2 (FMI 2.0) or 3 (FMI 3.0)")
+    suffix = "3" if fmi == 3 else ""
     if not controller:
         if scenario is not None or set or identifier is not None:
             raise BadInput("scenario, set and identifier: for controller=True only")
         n = 10 if actuators is None else actuators
         if isinstance(n, bool) or not isinstance(n, int):
             raise BadInput(f"actuators: {n!r} is not a whole number")
-        return _native.fmu_plant(path, n, str(binary("libesaa_plant.so")))
+        return _native.fmu_plant(path, n, str(binary(f"libesaa_plant{suffix}.so")), fmi)
     s = _scenario("paper-case4" if scenario is None else scenario)
     if actuators is not None:
         s = s.replace(**{"plant.actuators": actuators})
     values = {str(k): str(v) for k, v in (set or {}).items()}
-    return _native.fmu_controller(path, s._native, str(binary("libesaa_control.so")), values,
-                                  identifier)
+    return _native.fmu_controller(path, s._native, str(binary(f"libesaa_control{suffix}.so")),
+                                  values, identifier, fmi)
 
 
 def cosim(scenario, *, fmu, connect, out, tls=None, namespace="default", command_timeout=1.0,

@@ -22,7 +22,9 @@ def use_bundled_libraries():
     """Points the Rust side at the FMU libraries the package carries (unless the environment
     names others): what it packages into FMUs when a run or `fmu()` needs one."""
     for variable, name in [("ESAA_PLANT_LIBRARY", "libesaa_plant.so"),
-                           ("ESAA_CONTROLLER_LIBRARY", "libesaa_control.so")]:
+                           ("ESAA_CONTROLLER_LIBRARY", "libesaa_control.so"),
+                           ("ESAA_PLANT3_LIBRARY", "libesaa_plant3.so"),
+                           ("ESAA_CONTROLLER3_LIBRARY", "libesaa_control3.so")]:
         if (BIN / name).is_file():
             os.environ.setdefault(variable, str(BIN / name))
 

@@ -646,25 +646,37 @@ fn phase1(py: Python<'_>, scenario: &Scenario) -> PyResult<String> {
 
 /// Writes the plant FMU of `actuators` actuators to `out` from `binary` (the plant library).
 #[pyfunction]
-fn fmu_plant(out: PathBuf, actuators: usize, binary: PathBuf) -> PyResult<String> {
-    let package = esaa_fmu_package::plant(actuators).map_err(bad)?;
+#[pyo3(signature = (out, actuators, binary, fmi = 2))]
+fn fmu_plant(out: PathBuf, actuators: usize, binary: PathBuf, fmi: u8) -> PyResult<String> {
+    let package = esaa_fmu_package::plant_as(actuators, version(fmi)?).map_err(bad)?;
     write_package(&package, &out, &binary)
 }
 
 /// Writes the controller FMU of `scenario` to `out` from `binary` (the controller library),
 /// with start values for its String parameters and its own modelIdentifier if given.
 #[pyfunction]
-#[pyo3(signature = (out, scenario, binary, set = BTreeMap::new(), identifier = None))]
+#[pyo3(signature = (out, scenario, binary, set = BTreeMap::new(), identifier = None, fmi = 2))]
 fn fmu_controller(
     out: PathBuf,
     scenario: &Scenario,
     binary: PathBuf,
     set: BTreeMap<String, String>,
     identifier: Option<String>,
+    fmi: u8,
 ) -> PyResult<String> {
     let package =
-        esaa_fmu_package::controller(&scenario.inner, set, identifier.as_deref()).map_err(bad)?;
+        esaa_fmu_package::controller_as(&scenario.inner, set, identifier.as_deref(), version(fmi)?)
+            .map_err(bad)?;
     write_package(&package, &out, &binary)
+}
+
+/// FMI version 2 or 3.
+fn version(fmi: u8) -> PyResult<esaa_fmu_package::Fmi> {
+    match fmi {
+        2 => Ok(esaa_fmu_package::Fmi::V2),
+        3 => Ok(esaa_fmu_package::Fmi::V3),
+        _ => Err(bad(format!("fmi: {fmi}; 2 (FMI 2.0) or 3 (FMI 3.0)"))),
+    }
 }
 
 fn write_package(

@@ -161,3 +161,17 @@ def test_the_fmi3_header_compiles_with_the_official_fmi3_headers_and_links(fmu3,
     )
     out = subprocess.run([exe], check=True, capture_output=True, text=True).stdout
     assert out.strip() == "3.0 75 functions"
+
+
+def test_the_python_package_writes_both_fmi3_fmus(tmp_path):
+    import esaa
+
+    plant, controller = tmp_path / "p.fmu", tmp_path / "c.fmu"
+    token = esaa.fmu(plant, actuators=4, fmi=3)
+    assert esaa.fmu(controller, controller=True, fmi=3)
+    for path in (plant, controller):
+        assert validate_fmu(str(path)) == []
+    md = read_model_description(str(plant))
+    assert (md.fmiVersion, md.instantiationToken) == ("3.0", token)
+    with pytest.raises(esaa.BadInput, match="fmi: 4"):
+        esaa.fmu(tmp_path / "x.fmu", fmi=4)
