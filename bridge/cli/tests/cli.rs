@@ -762,3 +762,38 @@ fn the_controller_fmu_is_packaged_from_its_scenario_and_bad_input_is_refused_cle
         assert!(zip.by_name(name).is_ok(), "{name}");
     }
 }
+
+#[test]
+fn an_fmi3_plant_over_zenoh_gives_the_trace_of_the_fmi2_plant() {
+    // The importer reads the version from the description; the scenario names the same
+    // variables (u[{i}], T[{i}]: elements of FMI 3.0's arrays u and T).
+    let dir = tempfile::tempdir().unwrap();
+    let mut traces = Vec::new();
+    for fmi in ["2", "3"] {
+        let fmu = dir.path().join(format!("plant{fmi}.fmu"));
+        let o = esaa(&["fmu", "--fmi", fmi, "--out", fmu.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = format!(
+            "name = \"p{fmi}\"\nduration = 1.0\n[fmu]\npath = \"{}\"\n",
+            fmu.display()
+        );
+        let file = write(dir.path(), &format!("p{fmi}.toml"), &text);
+        let out = dir.path().join(format!("out{fmi}"));
+        let o = esaa(&["run", &file, "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        traces.push(std::fs::read(out.join("trace.csv")).unwrap());
+    }
+    assert!(traces[0] == traces[1], "the FMI 3.0 plant's trace differs");
+    // An array named whole is not a scalar input.
+    let fmu = dir.path().join("plant3.fmu");
+    let text = format!(
+        "name = \"q\"\nduration = 0.1\n[fmu]\npath = \"{}\"\ninput = \"u\"\n",
+        fmu.display()
+    );
+    let file = write(dir.path(), "q.toml", &text);
+    let out = dir.path().join("q");
+    refused(
+        &["run", &file, "--out", out.to_str().unwrap()],
+        &["fmu.input"],
+    );
+}

@@ -14,7 +14,7 @@ pub enum OpenError {
     Zip { path: PathBuf, reason: String },
     #[error("{path}: modelDescription.xml: {reason}")]
     Description { path: PathBuf, reason: String },
-    #[error("{path}: FMI version {version} (this importer reads 2.0)")]
+    #[error("{path}: FMI version {version} (this importer reads 2.0 and 3.0)")]
     Version { path: PathBuf, version: String },
     #[error("{path}: no CoSimulation interface")]
     NotCoSimulation { path: PathBuf },
@@ -25,7 +25,7 @@ pub enum OpenError {
         file: String,
         has: String,
     },
-    #[error("this importer has no FMI 2.0 platform name for {os}/{arch}")]
+    #[error("this importer has no FMI platform name for {os}/{arch}")]
     Platform {
         os: &'static str,
         arch: &'static str,
@@ -41,6 +41,22 @@ pub fn platform() -> Result<(&'static str, &'static str), OpenError> {
         ("macos", _) => ("darwin64", "dylib"),
         ("windows", "x86_64") => ("win64", "dll"),
         ("windows", "x86") => ("win32", "dll"),
+        (os, arch) => return Err(OpenError::Platform { os, arch }),
+    })
+}
+
+/// The FMI 3.0 platform folder (`binaries/<arch>-<os>`, its platform tuple) and library suffix
+/// of this host.
+pub fn platform3() -> Result<(&'static str, &'static str), OpenError> {
+    use std::env::consts::{ARCH, OS};
+    Ok(match (OS, ARCH) {
+        ("linux", "x86_64") => ("x86_64-linux", "so"),
+        ("linux", "aarch64") => ("aarch64-linux", "so"),
+        ("linux", "x86") => ("x86-linux", "so"),
+        ("macos", "x86_64") => ("x86_64-darwin", "dylib"),
+        ("macos", "aarch64") => ("aarch64-darwin", "dylib"),
+        ("windows", "x86_64") => ("x86_64-windows", "dll"),
+        ("windows", "x86") => ("x86-windows", "dll"),
         (os, arch) => return Err(OpenError::Platform { os, arch }),
     })
 }
@@ -226,8 +242,8 @@ impl Fmu {
         // Unpacked as a regular file above, so its size is bounded and reading it cannot block.
         let xml = std::fs::read_to_string(dir.path().join(DESCRIPTION))
             .map_err(|e| described(e.to_string()))?;
-        let description = ModelDescription::parse(&xml).map_err(|e| described(e.to_string()))?;
-        if description.fmi_version != "2.0" {
+        let description = ModelDescription::parse(&xml).map_err(described)?;
+        if description.fmi_version != "2.0" && description.fmi_version != "3.0" {
             return Err(OpenError::Version {
                 path: path.into(),
                 version: description.fmi_version,
@@ -236,7 +252,11 @@ impl Fmu {
         let Some(cs) = &description.co_simulation else {
             return Err(OpenError::NotCoSimulation { path: path.into() });
         };
-        let (platform, suffix) = platform()?;
+        let (platform, suffix) = if description.is_fmi3() {
+            platform3()?
+        } else {
+            platform()?
+        };
         let file = format!("{}.{suffix}", cs.model_identifier);
         let binary = dir.path().join("binaries").join(platform).join(&file);
         if !binary.is_file() {
@@ -285,6 +305,12 @@ impl Fmu {
     /// The unpacked archive, for an instance to keep.
     pub(crate) fn unpacked(&self) -> std::sync::Arc<tempfile::TempDir> {
         self.dir.clone()
+    }
+
+    /// The resources folder as fmi3InstantiateCoSimulation wants it: a path ending in a
+    /// separator.
+    pub fn resource_path(&self) -> String {
+        format!("{}/", self.dir.path().join("resources").display())
     }
 
     /// The `file:` URI of the resources folder, as fmi2Instantiate wants it.

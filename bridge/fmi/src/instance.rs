@@ -1,17 +1,20 @@
-//! A safe, typed FMI 2.0 Co-Simulation instance over any FMU's binary: raw statuses become
-//! results carrying the FMU's own logged reason, every array is length-checked before the call,
-//! and the lifecycle ends by itself: fmi2Terminate (when initialised) and fmi2FreeInstance on
-//! drop. fmi2Warning answers go to the `log` facade with what the FMU logged.
+//! A safe, typed FMI 2.0 or 3.0 Co-Simulation instance over any FMU's binary (the version its
+//! description names): raw statuses become results carrying the FMU's own logged reason, every
+//! array is length-checked before the call, and the lifecycle ends by itself: terminate (when
+//! initialised) and free on drop. Warnings go to the `log` facade with what the FMU logged.
+//! The same calls drive both versions; [`Access`] reads and writes scalars that may be
+//! elements of FMI 3.0 arrays.
 
 use super::archive::Fmu;
-use super::library::{Api, CallbackFunctions, Component, Status};
+use super::library::{Api, Api3, CallbackFunctions, Component, Status};
+use super::schema::ScalarVariable;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::sync::{Arc, Mutex};
 
 /// A refused or failed FMI call.
 #[derive(Debug, thiserror::Error)]
 pub enum FmiError {
-    #[error("{function} returned {status}{}", if log.is_empty() { String::new() } else { format!(": {log}") })]
+    #[error("{function} returned {}{}", status.named(function), if log.is_empty() { String::new() } else { format!(": {log}") })]
     Call {
         function: &'static str,
         status: Returned,
@@ -23,6 +26,12 @@ pub enum FmiError {
     /// A name, GUID or resource URI that C cannot carry (it holds a NUL).
     #[error("{0:?} contains a NUL")]
     Nul(String),
+    /// A write through an [`Access`] that leaves part of an FMI 3.0 array out (an array is
+    /// written whole).
+    #[error(
+        "an FMI 3.0 array is written whole: the scalars to set leave some of its elements out"
+    )]
+    Partial,
     #[error("{function}: {references} value references but {values} values")]
     Length {
         function: &'static str,
@@ -68,6 +77,17 @@ impl Returned {
             4 => Self::Fatal,
             5 => Self::Pending,
             other => Self::Unknown(other),
+        }
+    }
+}
+
+impl Returned {
+    /// As FMI names it in the version of `function` (fmi3OK for an fmi3 function).
+    pub fn named(&self, function: &str) -> String {
+        let name = self.to_string();
+        match function.strip_prefix("fmi3") {
+            Some(_) => name.replacen("fmi2", "fmi3", 1),
+            None => name,
         }
     }
 }
@@ -130,12 +150,84 @@ extern "C" fn sink(
     });
 }
 
+/// The binary's functions, of the FMU's version (boxed: one instance holds one table).
+enum Functions {
+    V2(Box<Api>),
+    V3(Box<Api3>),
+}
+
+/// Scalars to read or write in one call: plain variables, or elements of FMI 3.0 arrays (an
+/// array is read whole and written whole, so a write must give every element of each array it
+/// touches). Made once from the description, used every step.
+#[derive(Clone, Debug)]
+pub struct Access {
+    /// The value references passed, each once, in the order first named.
+    vrs: Vec<u32>,
+    /// How many values they hold (an array all its elements).
+    values: usize,
+    /// Where each scalar asked for is among those values.
+    slots: Vec<usize>,
+    /// Every value is one of the scalars asked for, once: the access may write.
+    whole: bool,
+}
+
+impl Access {
+    /// The access to `scalars` (of one description), in their order.
+    pub fn of(scalars: &[&ScalarVariable]) -> Self {
+        let mut vrs: Vec<u32> = Vec::new();
+        let mut offsets: Vec<usize> = Vec::new();
+        let mut values = 0usize;
+        let mut slots = Vec::with_capacity(scalars.len());
+        for v in scalars {
+            let (index, len) = v.element.map_or((0, 1), |e| (e.index, e.len));
+            let at = match vrs.iter().position(|&r| r == v.value_reference) {
+                Some(k) => offsets[k],
+                None => {
+                    vrs.push(v.value_reference);
+                    offsets.push(values);
+                    values += len;
+                    values - len
+                }
+            };
+            slots.push(at + index);
+        }
+        let mut seen = vec![false; values];
+        let mut whole = slots.len() == values;
+        for &s in &slots {
+            whole &= !std::mem::replace(&mut seen[s], true);
+        }
+        Self {
+            vrs,
+            values,
+            slots,
+            whole,
+        }
+    }
+
+    /// The scalars are the values themselves, in order (every FMI 2.0 access).
+    fn direct(&self) -> bool {
+        self.vrs.len() == self.values && self.slots.iter().enumerate().all(|(i, &s)| i == s)
+    }
+
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+}
+
 pub struct Instance {
     // Field order is drop order: the instance is freed (in Drop) before the library unloads.
     c: Component,
-    /// Initialised and not yet terminated: Drop then calls fmi2Terminate first.
+    /// Initialised and not yet terminated: Drop then terminates first.
     running: bool,
-    api: Api,
+    api: Functions,
+    /// FMI 3.0 takes the experiment's times when it enters initialisation mode.
+    experiment: (f64, Option<f64>),
+    /// Values of the arrays an [`Access`] reads or writes, reused.
+    scratch: Vec<f64>,
     _env: Box<LogEnv>,
     _callbacks: Box<CallbackFunctions>,
     messages: Arc<Messages>,
@@ -149,8 +241,12 @@ pub struct Instance {
 unsafe impl Send for Instance {}
 
 impl Instance {
-    /// Loads the FMU's binary and instantiates it for Co-Simulation.
+    /// Loads the FMU's binary and instantiates it for Co-Simulation, as the FMI version its
+    /// description names.
     pub fn new(fmu: &Fmu, name: &str) -> Result<Self, FmiError> {
+        if fmu.description.is_fmi3() {
+            return Self::new3(fmu, name);
+        }
         let api = Api::load(fmu.binary()).map_err(FmiError::Load)?;
         let messages: Arc<Messages> = Arc::default();
         let env = Box::new(LogEnv {
@@ -185,7 +281,9 @@ impl Instance {
         let mut instance = Self {
             c,
             running: false,
-            api,
+            api: Functions::V2(Box::new(api)),
+            experiment: (0.0, None),
+            scratch: Vec::new(),
             _env: env,
             _callbacks: callbacks,
             messages,
@@ -194,6 +292,69 @@ impl Instance {
         if c.is_null() {
             return Err(FmiError::Call {
                 function: "fmi2Instantiate",
+                status: Returned::Null,
+                log: instance.take_log(),
+            });
+        }
+        instance.take_log();
+        Ok(instance)
+    }
+
+    /// [`new`](Self::new) of an FMI 3.0 FMU: no event mode, no early return, no intermediate
+    /// update; the FMU's messages come through logMessage (no varargs, no C shim).
+    fn new3(fmu: &Fmu, name: &str) -> Result<Self, FmiError> {
+        let api = Api3::load(fmu.binary()).map_err(FmiError::Load)?;
+        let messages: Arc<Messages> = Arc::default();
+        // Unused in 3.0 (the environment is the messages themselves), kept for one layout.
+        let env = Box::new(LogEnv {
+            sink,
+            ctx: Arc::as_ptr(&messages),
+        });
+        let callbacks = Box::new(CallbackFunctions {
+            logger: None,
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: std::ptr::null(),
+            component_environment: std::ptr::null_mut(),
+        });
+        let cstr = |s: &str| CString::new(s).map_err(|_| FmiError::Nul(s.into()));
+        let (name_c, token, resources) = (
+            cstr(name)?,
+            cstr(&fmu.description.guid)?,
+            cstr(&fmu.resource_path())?,
+        );
+        // SAFETY: valid C strings, a callback whose environment (the messages) outlives the
+        // instance, no intermediate variables (a NULL array of 0) and no update callback.
+        let c = unsafe {
+            (api.fmi3InstantiateCoSimulation)(
+                name_c.as_ptr(),
+                token.as_ptr(),
+                resources.as_ptr(),
+                false,
+                false,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                Arc::as_ptr(&messages) as *mut c_void,
+                Some(log_message),
+                std::ptr::null(),
+            )
+        };
+        let mut instance = Self {
+            c,
+            running: false,
+            api: Functions::V3(Box::new(api)),
+            experiment: (0.0, None),
+            scratch: Vec::new(),
+            _env: env,
+            _callbacks: callbacks,
+            messages,
+            _unpacked: fmu.unpacked(),
+        };
+        if c.is_null() {
+            return Err(FmiError::Call {
+                function: "fmi3InstantiateCoSimulation",
                 status: Returned::Null,
                 log: instance.take_log(),
             });
@@ -228,11 +389,17 @@ impl Instance {
         }
     }
 
+    /// The experiment's start and stop: fmi2SetupExperiment, or kept for FMI 3.0's
+    /// fmi3EnterInitializationMode.
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), FmiError> {
+        let Functions::V2(api) = &self.api else {
+            self.experiment = (start, stop);
+            return Ok(());
+        };
         // SAFETY: self.c is this instance's live component (freed only in Drop), and the FMU's
         // functions are called from one thread at a time (&mut self), as FMI requires.
         let s = unsafe {
-            (self.api.fmi2SetupExperiment)(
+            (api.fmi2SetupExperiment)(
                 self.c,
                 0,
                 0.0,
@@ -245,17 +412,45 @@ impl Instance {
     }
 
     pub fn enter_initialization_mode(&mut self) -> Result<(), FmiError> {
-        // SAFETY: self.c is this instance's live component (freed only in Drop), and the FMU's
-        // functions are called from one thread at a time (&mut self), as FMI requires.
-        let s = unsafe { (self.api.fmi2EnterInitializationMode)(self.c) };
-        self.check("fmi2EnterInitializationMode", s)
+        let (start, stop) = self.experiment;
+        // SAFETY: as in setup_experiment.
+        let (function, s) = unsafe {
+            match &self.api {
+                Functions::V2(api) => (
+                    "fmi2EnterInitializationMode",
+                    (api.fmi2EnterInitializationMode)(self.c),
+                ),
+                Functions::V3(api) => (
+                    "fmi3EnterInitializationMode",
+                    (api.fmi3EnterInitializationMode)(
+                        self.c,
+                        false,
+                        0.0,
+                        start,
+                        stop.is_some(),
+                        stop.unwrap_or(0.0),
+                    ),
+                ),
+            }
+        };
+        self.check(function, s)
     }
 
     pub fn exit_initialization_mode(&mut self) -> Result<(), FmiError> {
-        // SAFETY: self.c is this instance's live component (freed only in Drop), and the FMU's
-        // functions are called from one thread at a time (&mut self), as FMI requires.
-        let s = unsafe { (self.api.fmi2ExitInitializationMode)(self.c) };
-        self.check("fmi2ExitInitializationMode", s)?;
+        // SAFETY: as in setup_experiment.
+        let (function, s) = unsafe {
+            match &self.api {
+                Functions::V2(api) => (
+                    "fmi2ExitInitializationMode",
+                    (api.fmi2ExitInitializationMode)(self.c),
+                ),
+                Functions::V3(api) => (
+                    "fmi3ExitInitializationMode",
+                    (api.fmi3ExitInitializationMode)(self.c),
+                ),
+            }
+        };
+        self.check(function, s)?;
         self.running = true;
         Ok(())
     }
@@ -263,61 +458,243 @@ impl Instance {
     /// Ends the simulation (also done on drop); the values stay readable.
     pub fn terminate(&mut self) -> Result<(), FmiError> {
         self.running = false;
-        // SAFETY: self.c is this instance's live component (freed only in Drop), and the FMU's
-        // functions are called from one thread at a time (&mut self), as FMI requires.
-        let s = unsafe { (self.api.fmi2Terminate)(self.c) };
-        self.check("fmi2Terminate", s)
+        // SAFETY: as in setup_experiment.
+        let (function, s) = unsafe {
+            match &self.api {
+                Functions::V2(api) => ("fmi2Terminate", (api.fmi2Terminate)(self.c)),
+                Functions::V3(api) => ("fmi3Terminate", (api.fmi3Terminate)(self.c)),
+            }
+        };
+        self.check(function, s)
     }
 
+    /// One communication step. An FMI 3.0 FMU that asks to end the simulation, for event
+    /// handling, or returns early (none of which it was offered) fails the step.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmiError> {
-        // SAFETY: self.c is this instance's live component (freed only in Drop), and the FMU's
-        // functions are called from one thread at a time (&mut self), as FMI requires.
-        let s = unsafe { (self.api.fmi2DoStep)(self.c, t, h, 1) };
-        self.check("fmi2DoStep", s)
+        let api = match &self.api {
+            Functions::V2(api) => {
+                // SAFETY: as in setup_experiment.
+                let s = unsafe { (api.fmi2DoStep)(self.c, t, h, 1) };
+                return self.check("fmi2DoStep", s);
+            }
+            Functions::V3(api) => api,
+        };
+        let (mut event, mut terminate, mut early, mut last) = (false, false, false, t);
+        // SAFETY: as in setup_experiment; the four outputs are locals that outlive the call.
+        let s = unsafe {
+            (api.fmi3DoStep)(
+                self.c,
+                t,
+                h,
+                true,
+                &mut event,
+                &mut terminate,
+                &mut early,
+                &mut last,
+            )
+        };
+        self.check("fmi3DoStep", s)?;
+        if terminate || early || event {
+            let why = if terminate {
+                "asked to terminate the simulation".to_string()
+            } else if early {
+                format!("returned early at {last}, which it was not allowed to")
+            } else {
+                "asked for event handling, which it was not offered (no event mode)".to_string()
+            };
+            return Err(FmiError::Call {
+                function: "fmi3DoStep",
+                status: Returned::Ok,
+                log: format!("the FMU {why}"),
+            });
+        }
+        Ok(())
     }
 
+    /// Reals of scalar variables (FMI 3.0: Float64, none of them an array).
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmiError> {
         lengths("fmi2GetReal", vrs.len(), out.len())?;
-        // SAFETY: as for every call on self.c (see setup_experiment); the two arrays have the
-        // same length, checked just above, and live across the call.
-        let s =
-            unsafe { (self.api.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        self.check("fmi2GetReal", s)
+        // SAFETY: as in setup_experiment; the two arrays have the same length, checked just
+        // above, and live across the call.
+        let (function, s) = unsafe {
+            match &self.api {
+                Functions::V2(api) => (
+                    "fmi2GetReal",
+                    (api.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
+                ),
+                Functions::V3(api) => (
+                    "fmi3GetFloat64",
+                    (api.fmi3GetFloat64)(
+                        self.c,
+                        vrs.as_ptr(),
+                        vrs.len(),
+                        out.as_mut_ptr(),
+                        out.len(),
+                    ),
+                ),
+            }
+        };
+        self.check(function, s)
     }
 
+    /// Reals of scalar variables, as [`get_real`](Self::get_real).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
         lengths("fmi2SetReal", vrs.len(), values.len())?;
-        // SAFETY: as for every call on self.c (see setup_experiment); the two arrays have the
-        // same length, checked just above, and live across the call.
-        let s = unsafe { (self.api.fmi2SetReal)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.check("fmi2SetReal", s)
+        // SAFETY: as in get_real.
+        let (function, s) = unsafe {
+            match &self.api {
+                Functions::V2(api) => (
+                    "fmi2SetReal",
+                    (api.fmi2SetReal)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()),
+                ),
+                Functions::V3(api) => (
+                    "fmi3SetFloat64",
+                    (api.fmi3SetFloat64)(
+                        self.c,
+                        vrs.as_ptr(),
+                        vrs.len(),
+                        values.as_ptr(),
+                        values.len(),
+                    ),
+                ),
+            }
+        };
+        self.check(function, s)
+    }
+
+    /// The reals `access` names, into `out` (one per scalar).
+    pub fn get_reals(&mut self, access: &Access, out: &mut [f64]) -> Result<(), FmiError> {
+        lengths("get_reals", access.len(), out.len())?;
+        if access.direct() {
+            return self.get_real(&access.vrs, out);
+        }
+        let mut scratch = std::mem::take(&mut self.scratch);
+        scratch.resize(access.values, 0.0);
+        let got = self.get_values(&access.vrs, &mut scratch);
+        if got.is_ok() {
+            for (o, &s) in out.iter_mut().zip(&access.slots) {
+                *o = scratch[s];
+            }
+        }
+        self.scratch = scratch;
+        got
+    }
+
+    /// The reals `access` names, from `values` (one per scalar); it must cover each array it
+    /// touches whole.
+    pub fn set_reals(&mut self, access: &Access, values: &[f64]) -> Result<(), FmiError> {
+        lengths("set_reals", access.len(), values.len())?;
+        if access.direct() {
+            return self.set_real(&access.vrs, values);
+        }
+        if !access.whole {
+            return Err(FmiError::Partial);
+        }
+        let Functions::V3(api) = &self.api else {
+            unreachable!("an FMI 2.0 access is direct")
+        };
+        let mut scratch = std::mem::take(&mut self.scratch);
+        scratch.resize(access.values, 0.0);
+        for (&v, &s) in values.iter().zip(&access.slots) {
+            scratch[s] = v;
+        }
+        // SAFETY: as in get_real; `scratch` holds the values the references name.
+        let s = unsafe {
+            (api.fmi3SetFloat64)(
+                self.c,
+                access.vrs.as_ptr(),
+                access.vrs.len(),
+                scratch.as_ptr(),
+                scratch.len(),
+            )
+        };
+        self.scratch = scratch;
+        self.check("fmi3SetFloat64", s)
+    }
+
+    /// fmi3GetFloat64 of whole arrays into `out` (its length the values they hold).
+    fn get_values(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmiError> {
+        let Functions::V3(api) = &self.api else {
+            unreachable!("an FMI 2.0 access is direct")
+        };
+        // SAFETY: as in get_real; `out` holds the values the references name.
+        let s = unsafe {
+            (api.fmi3GetFloat64)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len())
+        };
+        self.check("fmi3GetFloat64", s)
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError> {
         lengths("fmi2GetInteger", vrs.len(), out.len())?;
-        // SAFETY: as for every call on self.c (see setup_experiment); the two arrays have the
-        // same length, checked just above, and live across the call.
-        let s =
-            unsafe { (self.api.fmi2GetInteger)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        self.check("fmi2GetInteger", s)
+        // SAFETY: as in get_real.
+        let (function, s) = unsafe {
+            match &self.api {
+                Functions::V2(api) => (
+                    "fmi2GetInteger",
+                    (api.fmi2GetInteger)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
+                ),
+                Functions::V3(api) => (
+                    "fmi3GetInt32",
+                    (api.fmi3GetInt32)(
+                        self.c,
+                        vrs.as_ptr(),
+                        vrs.len(),
+                        out.as_mut_ptr(),
+                        out.len(),
+                    ),
+                ),
+            }
+        };
+        self.check(function, s)
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
         lengths("fmi2SetInteger", vrs.len(), values.len())?;
-        // SAFETY: as for every call on self.c (see setup_experiment); the two arrays have the
-        // same length, checked just above, and live across the call.
-        let s =
-            unsafe { (self.api.fmi2SetInteger)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.check("fmi2SetInteger", s)
+        // SAFETY: as in get_real.
+        let (function, s) = unsafe {
+            match &self.api {
+                Functions::V2(api) => (
+                    "fmi2SetInteger",
+                    (api.fmi2SetInteger)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()),
+                ),
+                Functions::V3(api) => (
+                    "fmi3SetInt32",
+                    (api.fmi3SetInt32)(
+                        self.c,
+                        vrs.as_ptr(),
+                        vrs.len(),
+                        values.as_ptr(),
+                        values.len(),
+                    ),
+                ),
+            }
+        };
+        self.check(function, s)
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmiError> {
         lengths("fmi2SetBoolean", vrs.len(), values.len())?;
         let raw: Vec<c_int> = values.iter().map(|&b| b as c_int).collect();
-        // SAFETY: as for every call on self.c (see setup_experiment); the two arrays have the
-        // same length, checked just above, and live across the call.
-        let s = unsafe { (self.api.fmi2SetBoolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_ptr()) };
-        self.check("fmi2SetBoolean", s)
+        // SAFETY: as in get_real (FMI 3.0's booleans are C bools, as Rust's).
+        let (function, s) = unsafe {
+            match &self.api {
+                Functions::V2(api) => (
+                    "fmi2SetBoolean",
+                    (api.fmi2SetBoolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_ptr()),
+                ),
+                Functions::V3(api) => (
+                    "fmi3SetBoolean",
+                    (api.fmi3SetBoolean)(
+                        self.c,
+                        vrs.as_ptr(),
+                        vrs.len(),
+                        values.as_ptr(),
+                        values.len(),
+                    ),
+                ),
+            }
+        };
+        self.check(function, s)
     }
 }
 
@@ -329,8 +706,38 @@ impl Drop for Instance {
             }
         }
         // SAFETY: our live instance, freed once.
-        unsafe { (self.api.fmi2FreeInstance)(self.c) }
+        unsafe {
+            match &self.api {
+                Functions::V2(api) => (api.fmi2FreeInstance)(self.c),
+                Functions::V3(api) => (api.fmi3FreeInstance)(self.c),
+            }
+        }
     }
+}
+
+/// FMI 3.0's logMessage: the environment is the instance's [`Messages`].
+unsafe extern "C" fn log_message(
+    env: *mut c_void,
+    status: Status,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    let _ = std::panic::catch_unwind(|| {
+        // SAFETY: `env` is the Messages the instance owns (it outlives the instance); the
+        // strings are the FMU's, valid for the call, NULL checked.
+        let messages = unsafe { &*(env as *const Messages) };
+        let text = |p: *const c_char| {
+            if p.is_null() {
+                String::new()
+            } else {
+                // SAFETY: as above.
+                unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+            }
+        };
+        if let Ok(mut m) = messages.lock() {
+            m.push((status, text(category), text(message)));
+        }
+    });
 }
 
 extern "C" {

@@ -1,4 +1,4 @@
-//! An FMI 2.0 Co-Simulation importer for any FMU, in layers: [`archive`] unpacks it and maps
+//! An FMI 2.0 and 3.0 Co-Simulation importer for any FMU, in layers: [`archive`] unpacks it and maps
 //! this platform to its binary folder, [`schema`] reads modelDescription.xml (causality and
 //! variability as enums), [`library`] is the one table of the binary's symbols, and
 //! [`instance`] is the safe, typed instance: statuses become `Result`s carrying the FMU's own
@@ -13,6 +13,6 @@ pub mod instance;
 pub mod library;
 pub mod schema;
 
-pub use archive::{platform, Fmu, OpenError};
-pub use instance::{FmiError, Instance, Returned};
-pub use schema::{Causality, Kind, ModelDescription, ScalarVariable, Variability};
+pub use archive::{platform, platform3, Fmu, OpenError};
+pub use instance::{Access, FmiError, Instance, Returned};
+pub use schema::{Causality, Element, Kind, ModelDescription, ScalarVariable, Variability};

@@ -43,23 +43,23 @@ pub enum LoadError {
 }
 
 macro_rules! api {
-    ($($name:ident: fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
-        /// The names of every FMI 2.0 function a Co-Simulation binary exports (the common
-        /// ones, then co-simulation's): what [`Api::load`] resolves.
-        pub const FUNCTIONS: &[&str] = &[$(stringify!($name)),*];
+    ($version:literal $functions:ident $api:ident; $($name:ident: fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
+        #[doc = concat!("The names of every FMI ", $version, " function a Co-Simulation binary exports (the common")]
+        #[doc = concat!("ones, then co-simulation's): what [`", stringify!($api), "::load`] resolves.")]
+        pub const $functions: &[&str] = &[$(stringify!($name)),*];
 
-        /// The functions of the binary, with the library kept alive beside them.
-        pub struct Api {
+        #[doc = concat!("The FMI ", $version, " functions of the binary, with the library kept alive beside them.")]
+        pub struct $api {
             _lib: Library,
             $(pub $name: unsafe extern "C" fn($($arg),*) $(-> $ret)?,)*
         }
 
-        impl Api {
+        impl $api {
             /// Loads `path` and resolves every function a Co-Simulation master calls; a missing
             /// one is an error naming it.
             pub fn load(path: &Path) -> Result<Self, LoadError> {
                 // SAFETY: loading runs the library's initialisers, as any FMI host must; each
-                // symbol is given the signature of the FMI 2.0 standard.
+                // symbol is given the signature of its version of the standard.
                 unsafe {
                     let lib = Library::new(path).map_err(|e| LoadError::Open {
                         path: path.into(),
@@ -82,6 +82,7 @@ macro_rules! api {
 }
 
 api! {
+    "2.0" FUNCTIONS Api;
     fmi2GetTypesPlatform: fn() -> *const c_char;
     fmi2GetVersion: fn() -> *const c_char;
     fmi2SetDebugLogging: fn(Component, c_int, usize, *const *const c_char) -> Status;
@@ -127,69 +128,73 @@ pub fn preload(path: &Path) -> Result<libloading::os::unix::Library, libloading:
     unsafe { Library::open(Some(path), RTLD_NOW | RTLD_GLOBAL) }
 }
 
-/// The functions of FMI 3.0's common and Co-Simulation API, which a 3.0 Co-Simulation FMU
-/// exports (a packager checks a library for them without loading it).
-pub const FUNCTIONS3: &[&str] = &[
-    "fmi3GetVersion",
-    "fmi3SetDebugLogging",
-    "fmi3InstantiateCoSimulation",
-    "fmi3FreeInstance",
-    "fmi3EnterInitializationMode",
-    "fmi3ExitInitializationMode",
-    "fmi3EnterEventMode",
-    "fmi3Terminate",
-    "fmi3Reset",
-    "fmi3GetFloat32",
-    "fmi3GetFloat64",
-    "fmi3GetInt8",
-    "fmi3GetUInt8",
-    "fmi3GetInt16",
-    "fmi3GetUInt16",
-    "fmi3GetInt32",
-    "fmi3GetUInt32",
-    "fmi3GetInt64",
-    "fmi3GetUInt64",
-    "fmi3GetBoolean",
-    "fmi3GetString",
-    "fmi3GetBinary",
-    "fmi3GetClock",
-    "fmi3SetFloat32",
-    "fmi3SetFloat64",
-    "fmi3SetInt8",
-    "fmi3SetUInt8",
-    "fmi3SetInt16",
-    "fmi3SetUInt16",
-    "fmi3SetInt32",
-    "fmi3SetUInt32",
-    "fmi3SetInt64",
-    "fmi3SetUInt64",
-    "fmi3SetBoolean",
-    "fmi3SetString",
-    "fmi3SetBinary",
-    "fmi3SetClock",
-    "fmi3GetNumberOfVariableDependencies",
-    "fmi3GetVariableDependencies",
-    "fmi3GetFMUState",
-    "fmi3SetFMUState",
-    "fmi3FreeFMUState",
-    "fmi3SerializedFMUStateSize",
-    "fmi3SerializeFMUState",
-    "fmi3DeserializeFMUState",
-    "fmi3GetDirectionalDerivative",
-    "fmi3GetAdjointDerivative",
-    "fmi3EnterConfigurationMode",
-    "fmi3ExitConfigurationMode",
-    "fmi3GetIntervalDecimal",
-    "fmi3GetIntervalFraction",
-    "fmi3GetShiftDecimal",
-    "fmi3GetShiftFraction",
-    "fmi3SetIntervalDecimal",
-    "fmi3SetIntervalFraction",
-    "fmi3SetShiftDecimal",
-    "fmi3SetShiftFraction",
-    "fmi3EvaluateDiscreteStates",
-    "fmi3UpdateDiscreteStates",
-    "fmi3EnterStepMode",
-    "fmi3GetOutputDerivatives",
-    "fmi3DoStep",
-];
+/// fmi3LogMessageCallback: (environment, status, category, message).
+pub type LogMessage = unsafe extern "C" fn(*mut c_void, Status, *const c_char, *const c_char);
+
+// FMI 3.0's common and Co-Simulation functions, which a 3.0 Co-Simulation FMU exports (a
+// packager checks a library for them without loading it). fmi3Boolean is C's bool: one byte.
+api! {
+    "3.0" FUNCTIONS3 Api3;
+    fmi3GetVersion: fn() -> *const c_char;
+    fmi3SetDebugLogging: fn(Component, bool, usize, *const *const c_char) -> Status;
+    fmi3InstantiateCoSimulation: fn(*const c_char, *const c_char, *const c_char, bool, bool, bool, bool, *const u32, usize, *mut c_void, Option<LogMessage>, *const c_void) -> Component;
+    fmi3FreeInstance: fn(Component);
+    fmi3EnterInitializationMode: fn(Component, bool, f64, f64, bool, f64) -> Status;
+    fmi3ExitInitializationMode: fn(Component) -> Status;
+    fmi3EnterEventMode: fn(Component) -> Status;
+    fmi3Terminate: fn(Component) -> Status;
+    fmi3Reset: fn(Component) -> Status;
+    fmi3GetFloat32: fn(Component, *const u32, usize, *mut f32, usize) -> Status;
+    fmi3GetFloat64: fn(Component, *const u32, usize, *mut f64, usize) -> Status;
+    fmi3GetInt8: fn(Component, *const u32, usize, *mut i8, usize) -> Status;
+    fmi3GetUInt8: fn(Component, *const u32, usize, *mut u8, usize) -> Status;
+    fmi3GetInt16: fn(Component, *const u32, usize, *mut i16, usize) -> Status;
+    fmi3GetUInt16: fn(Component, *const u32, usize, *mut u16, usize) -> Status;
+    fmi3GetInt32: fn(Component, *const u32, usize, *mut i32, usize) -> Status;
+    fmi3GetUInt32: fn(Component, *const u32, usize, *mut u32, usize) -> Status;
+    fmi3GetInt64: fn(Component, *const u32, usize, *mut i64, usize) -> Status;
+    fmi3GetUInt64: fn(Component, *const u32, usize, *mut u64, usize) -> Status;
+    fmi3GetBoolean: fn(Component, *const u32, usize, *mut bool, usize) -> Status;
+    fmi3GetString: fn(Component, *const u32, usize, *mut *const c_char, usize) -> Status;
+    fmi3GetBinary: fn(Component, *const u32, usize, *mut usize, *mut *const u8, usize) -> Status;
+    fmi3GetClock: fn(Component, *const u32, usize, *mut bool) -> Status;
+    fmi3SetFloat32: fn(Component, *const u32, usize, *const f32, usize) -> Status;
+    fmi3SetFloat64: fn(Component, *const u32, usize, *const f64, usize) -> Status;
+    fmi3SetInt8: fn(Component, *const u32, usize, *const i8, usize) -> Status;
+    fmi3SetUInt8: fn(Component, *const u32, usize, *const u8, usize) -> Status;
+    fmi3SetInt16: fn(Component, *const u32, usize, *const i16, usize) -> Status;
+    fmi3SetUInt16: fn(Component, *const u32, usize, *const u16, usize) -> Status;
+    fmi3SetInt32: fn(Component, *const u32, usize, *const i32, usize) -> Status;
+    fmi3SetUInt32: fn(Component, *const u32, usize, *const u32, usize) -> Status;
+    fmi3SetInt64: fn(Component, *const u32, usize, *const i64, usize) -> Status;
+    fmi3SetUInt64: fn(Component, *const u32, usize, *const u64, usize) -> Status;
+    fmi3SetBoolean: fn(Component, *const u32, usize, *const bool, usize) -> Status;
+    fmi3SetString: fn(Component, *const u32, usize, *const *const c_char, usize) -> Status;
+    fmi3SetBinary: fn(Component, *const u32, usize, *const usize, *const *const u8, usize) -> Status;
+    fmi3SetClock: fn(Component, *const u32, usize, *const bool) -> Status;
+    fmi3GetNumberOfVariableDependencies: fn(Component, u32, *mut usize) -> Status;
+    fmi3GetVariableDependencies: fn(Component, u32, *mut usize, *mut u32, *mut usize, *mut c_int, usize) -> Status;
+    fmi3GetFMUState: fn(Component, *mut FmuState) -> Status;
+    fmi3SetFMUState: fn(Component, FmuState) -> Status;
+    fmi3FreeFMUState: fn(Component, *mut FmuState) -> Status;
+    fmi3SerializedFMUStateSize: fn(Component, FmuState, *mut usize) -> Status;
+    fmi3SerializeFMUState: fn(Component, FmuState, *mut u8, usize) -> Status;
+    fmi3DeserializeFMUState: fn(Component, *const u8, usize, *mut FmuState) -> Status;
+    fmi3GetDirectionalDerivative: fn(Component, *const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize) -> Status;
+    fmi3GetAdjointDerivative: fn(Component, *const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize) -> Status;
+    fmi3EnterConfigurationMode: fn(Component) -> Status;
+    fmi3ExitConfigurationMode: fn(Component) -> Status;
+    fmi3GetIntervalDecimal: fn(Component, *const u32, usize, *mut f64, *mut c_int) -> Status;
+    fmi3GetIntervalFraction: fn(Component, *const u32, usize, *mut u64, *mut u64, *mut c_int) -> Status;
+    fmi3GetShiftDecimal: fn(Component, *const u32, usize, *mut f64) -> Status;
+    fmi3GetShiftFraction: fn(Component, *const u32, usize, *mut u64, *mut u64) -> Status;
+    fmi3SetIntervalDecimal: fn(Component, *const u32, usize, *const f64) -> Status;
+    fmi3SetIntervalFraction: fn(Component, *const u32, usize, *const u64, *const u64) -> Status;
+    fmi3SetShiftDecimal: fn(Component, *const u32, usize, *const f64) -> Status;
+    fmi3SetShiftFraction: fn(Component, *const u32, usize, *const u64, *const u64) -> Status;
+    fmi3EvaluateDiscreteStates: fn(Component) -> Status;
+    fmi3UpdateDiscreteStates: fn(Component, *mut bool, *mut bool, *mut bool, *mut bool, *mut bool, *mut f64) -> Status;
+    fmi3EnterStepMode: fn(Component) -> Status;
+    fmi3GetOutputDerivatives: fn(Component, *const u32, usize, *const i32, *mut f64, usize) -> Status;
+    fmi3DoStep: fn(Component, f64, f64, bool, *mut bool, *mut bool, *mut bool, *mut f64) -> Status;
+}

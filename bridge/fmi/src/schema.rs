@@ -1,4 +1,7 @@
-//! The parts of modelDescription.xml a Co-Simulation master needs, by serde (quick-xml).
+//! The parts of modelDescription.xml a Co-Simulation master needs, by serde (quick-xml), of
+//! FMI 2.0 and 3.0 alike: a 3.0 description's typed variables become the same
+//! [`ScalarVariable`]s, and each of its arrays one per element (`u[1]`, `u[2]`, ...; `a[1,2]`
+//! row-major), each naming the array and its place in it.
 
 use serde::Deserialize;
 
@@ -8,6 +11,7 @@ pub struct ModelDescription {
     pub fmi_version: String,
     #[serde(rename = "@modelName")]
     pub model_name: String,
+    /// FMI 2.0's guid; FMI 3.0's instantiationToken.
     #[serde(rename = "@guid")]
     pub guid: String,
     #[serde(rename = "CoSimulation")]
@@ -54,6 +58,17 @@ pub struct ScalarVariable {
     pub integer: Option<Typed>,
     #[serde(rename = "Boolean")]
     pub boolean: Option<Typed>,
+    /// This scalar's place in an FMI 3.0 array (whose value reference it has).
+    #[serde(skip)]
+    pub element: Option<Element>,
+}
+
+/// An element of an FMI 3.0 array: its 0-based index in the array's values (row-major), and
+/// how many values the array holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Element {
+    pub index: usize,
+    pub len: usize,
 }
 
 /// FMI 2.0 causality (default `local`).
@@ -67,6 +82,8 @@ pub enum Causality {
     #[default]
     Local,
     Independent,
+    /// FMI 3.0.
+    StructuralParameter,
 }
 
 /// FMI 2.0 variability (default `continuous`).
@@ -111,9 +128,31 @@ impl ScalarVariable {
     }
 }
 
+/// Most scalars one description may declare, arrays counted element by element: a hostile
+/// Dimension (say, start = 10^12) is refused instead of expanded.
+pub const MAX_SCALARS: usize = 1 << 20;
+
 impl ModelDescription {
-    pub fn parse(xml: &str) -> Result<Self, quick_xml::DeError> {
-        quick_xml::de::from_str(xml)
+    /// Parses a description of FMI 2.0 or 3.0 (by its `fmiVersion`); another version parses
+    /// as 2.0 would, for the caller to refuse by its version.
+    pub fn parse(xml: &str) -> Result<Self, String> {
+        #[derive(Deserialize)]
+        struct Version {
+            #[serde(rename = "@fmiVersion")]
+            fmi_version: String,
+        }
+        let version: Version = quick_xml::de::from_str(xml).map_err(|e| e.to_string())?;
+        if version.fmi_version.starts_with("3.") {
+            return quick_xml::de::from_str::<v3::Description>(xml)
+                .map_err(|e| e.to_string())?
+                .flatten();
+        }
+        quick_xml::de::from_str(xml).map_err(|e| e.to_string())
+    }
+
+    /// Whether this is an FMI 3.0 description.
+    pub fn is_fmi3(&self) -> bool {
+        self.fmi_version.starts_with("3.")
     }
 
     pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
@@ -121,6 +160,205 @@ impl ModelDescription {
             .variables
             .iter()
             .find(|v| v.name == name)
+    }
+}
+
+/// FMI 3.0's modelDescription.xml, as it is written, then [flattened](v3::Description::flatten).
+mod v3 {
+    use super::{
+        Causality, CoSimulation, DefaultExperiment, Element, ModelDescription, ModelVariables,
+        ScalarVariable, Typed, Variability, MAX_SCALARS,
+    };
+    use serde::Deserialize;
+
+    #[derive(Deserialize)]
+    pub(super) struct Description {
+        #[serde(rename = "@fmiVersion")]
+        fmi_version: String,
+        #[serde(rename = "@modelName")]
+        model_name: String,
+        #[serde(rename = "@instantiationToken")]
+        token: String,
+        #[serde(rename = "CoSimulation")]
+        co_simulation: Option<CoSimulation>,
+        #[serde(rename = "DefaultExperiment")]
+        default_experiment: Option<DefaultExperiment>,
+        #[serde(rename = "ModelVariables", default)]
+        model_variables: Variables,
+    }
+
+    #[derive(Default, Deserialize)]
+    struct Variables {
+        #[serde(rename = "$value", default)]
+        variables: Vec<Variable>,
+    }
+
+    /// A variable by its type element.
+    #[derive(Deserialize)]
+    enum Variable {
+        Float32(Attributes),
+        Float64(Attributes),
+        Int8(Attributes),
+        UInt8(Attributes),
+        Int16(Attributes),
+        UInt16(Attributes),
+        Int32(Attributes),
+        UInt32(Attributes),
+        Int64(Attributes),
+        UInt64(Attributes),
+        Boolean(Attributes),
+        String(Attributes),
+        Binary(Attributes),
+        Enumeration(Attributes),
+        Clock(Attributes),
+        #[serde(other)]
+        Other,
+    }
+
+    #[derive(Deserialize)]
+    struct Attributes {
+        #[serde(rename = "@name")]
+        name: String,
+        #[serde(rename = "@valueReference")]
+        value_reference: u32,
+        #[serde(rename = "@causality", default)]
+        causality: Causality,
+        #[serde(rename = "@variability", default)]
+        variability: Variability,
+        #[serde(rename = "@start")]
+        start: Option<String>,
+        #[serde(rename = "Dimension", default)]
+        dimensions: Vec<Dimension>,
+    }
+
+    #[derive(Deserialize)]
+    struct Dimension {
+        #[serde(rename = "@start")]
+        start: Option<u64>,
+        #[serde(rename = "@valueReference")]
+        value_reference: Option<u32>,
+    }
+
+    /// esaa's kinds: Float64 is Real, Int32 Integer, Boolean Boolean; every other type is a
+    /// variable a master may name but not drive.
+    enum Kind {
+        Real,
+        Integer,
+        Boolean,
+        Other,
+    }
+
+    impl Description {
+        /// The description with every array as its elements; a dimension that names no
+        /// structural parameter with a start, or more than [`MAX_SCALARS`] scalars in all, is
+        /// refused.
+        pub(super) fn flatten(self) -> Result<ModelDescription, String> {
+            let vars = self.model_variables.variables;
+            let parts: Vec<(Kind, &Attributes)> = vars
+                .iter()
+                .filter_map(|v| {
+                    Some(match v {
+                        Variable::Float64(a) => (Kind::Real, a),
+                        Variable::Int32(a) => (Kind::Integer, a),
+                        Variable::Boolean(a) => (Kind::Boolean, a),
+                        Variable::Float32(a)
+                        | Variable::Int8(a)
+                        | Variable::UInt8(a)
+                        | Variable::Int16(a)
+                        | Variable::UInt16(a)
+                        | Variable::UInt32(a)
+                        | Variable::Int64(a)
+                        | Variable::UInt64(a)
+                        | Variable::String(a)
+                        | Variable::Binary(a)
+                        | Variable::Enumeration(a)
+                        | Variable::Clock(a) => (Kind::Other, a),
+                        Variable::Other => return None,
+                    })
+                })
+                .collect();
+            // A structural parameter's size is its start value.
+            let size_of = |vr: u32| -> Option<u64> {
+                parts
+                    .iter()
+                    .find(|(_, a)| a.value_reference == vr)
+                    .and_then(|(_, a)| a.start.as_deref()?.trim().parse().ok())
+            };
+            let mut out = Vec::new();
+            for (kind, a) in &parts {
+                let mut sizes = Vec::with_capacity(a.dimensions.len());
+                for d in &a.dimensions {
+                    let size = match (d.start, d.value_reference) {
+                        (Some(s), _) => s,
+                        (None, Some(vr)) => size_of(vr).ok_or_else(|| {
+                            format!("{}: its Dimension names value reference {vr}, which has no start value", a.name)
+                        })?,
+                        (None, None) => {
+                            return Err(format!("{}: a Dimension with neither start nor valueReference", a.name))
+                        }
+                    };
+                    sizes.push(size);
+                }
+                let len = sizes
+                    .iter()
+                    .try_fold(1u64, |n, &s| n.checked_mul(s))
+                    .filter(|&n| n <= (MAX_SCALARS - out.len().min(MAX_SCALARS)) as u64)
+                    .ok_or_else(|| {
+                        format!(
+                            "{}: more than the {MAX_SCALARS} scalars this importer reads",
+                            a.name
+                        )
+                    })? as usize;
+                let scalar = |name: String, element: Option<Element>| {
+                    let typed = || Some(Typed { start: None });
+                    ScalarVariable {
+                        name,
+                        value_reference: a.value_reference,
+                        causality: a.causality,
+                        variability: a.variability,
+                        real: matches!(kind, Kind::Real).then(typed).flatten(),
+                        integer: matches!(kind, Kind::Integer).then(typed).flatten(),
+                        boolean: matches!(kind, Kind::Boolean).then(typed).flatten(),
+                        element,
+                    }
+                };
+                if sizes.is_empty() {
+                    let mut v = scalar(a.name.clone(), None);
+                    let start = || {
+                        Some(Typed {
+                            start: a.start.clone(),
+                        })
+                    };
+                    v.real = v.real.and_then(|_| start());
+                    v.integer = v.integer.and_then(|_| start());
+                    v.boolean = v.boolean.and_then(|_| start());
+                    out.push(v);
+                    continue;
+                }
+                for index in 0..len {
+                    // Row-major: the last dimension's index varies fastest.
+                    let mut rest = index;
+                    let mut at = vec![0u64; sizes.len()];
+                    for (k, &s) in sizes.iter().enumerate().rev() {
+                        at[k] = (rest as u64 % s) + 1;
+                        rest /= s as usize;
+                    }
+                    let at: Vec<String> = at.iter().map(u64::to_string).collect();
+                    out.push(scalar(
+                        format!("{}[{}]", a.name, at.join(",")),
+                        Some(Element { index, len }),
+                    ));
+                }
+            }
+            Ok(ModelDescription {
+                fmi_version: self.fmi_version,
+                model_name: self.model_name,
+                guid: self.token,
+                co_simulation: self.co_simulation,
+                default_experiment: self.default_experiment,
+                model_variables: ModelVariables { variables: out },
+            })
+        }
     }
 }
 
@@ -146,5 +384,61 @@ mod tests {
         assert_eq!(md.variable("k1").unwrap().variability, Variability::Fixed);
         assert_eq!(md.variable("noise").unwrap().kind(), Kind::Boolean);
         assert!(ModelDescription::parse("<fmiModelDescription/>").is_err());
+    }
+
+    fn fmi3(variables: &str) -> Result<ModelDescription, String> {
+        ModelDescription::parse(&format!(
+            r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="{{t}}"><CoSimulation modelIdentifier="m"/><ModelVariables>{variables}</ModelVariables></fmiModelDescription>"#
+        ))
+    }
+
+    #[test]
+    fn an_fmi3_description_reads_as_scalars_its_arrays_as_elements() {
+        let md = fmi3(
+            r#"<Float64 name="time" valueReference="0" causality="independent"/>
+            <UInt64 name="n" valueReference="1" causality="structuralParameter" variability="tunable" start="3"/>
+            <Float64 name="u" valueReference="10" causality="input" start="0 0 0"><Dimension valueReference="1"/></Float64>
+            <Float64 name="A" valueReference="11" causality="parameter" variability="tunable"><Dimension start="2"/><Dimension start="3"/></Float64>
+            <Int32 name="seed" valueReference="12" causality="parameter" variability="fixed" start="7"/>
+            <Boolean name="on" valueReference="13" causality="parameter" variability="fixed" start="true"/>"#,
+        )
+        .unwrap();
+        assert!(md.is_fmi3());
+        assert_eq!(md.guid, "{t}");
+        let u2 = md.variable("u[2]").unwrap();
+        assert_eq!(
+            (u2.value_reference, u2.causality, u2.kind(), u2.element),
+            (
+                10,
+                Causality::Input,
+                Kind::Real,
+                Some(Element { index: 1, len: 3 })
+            )
+        );
+        assert!(md.variable("u").is_none() && md.variable("u[4]").is_none());
+        // Row-major, the last index fastest.
+        let a = md.variable("A[2,1]").unwrap();
+        assert_eq!(a.element, Some(Element { index: 3, len: 6 }));
+        assert_eq!(md.variable("seed").unwrap().kind(), Kind::Integer);
+        assert_eq!(md.variable("on").unwrap().kind(), Kind::Boolean);
+        assert_eq!(md.variable("n").unwrap().kind(), Kind::Other);
+        assert_eq!(
+            md.variable("time").unwrap().causality,
+            Causality::Independent
+        );
+    }
+
+    #[test]
+    fn an_fmi3_dimension_too_large_or_unknown_is_refused_naming_the_variable() {
+        let e = fmi3(r#"<Float64 name="big" valueReference="1"><Dimension start="1000000"/><Dimension start="1000000"/></Float64>"#)
+            .unwrap_err();
+        assert!(e.contains("big") && e.contains("scalars"), "{e}");
+        let e = fmi3(
+            r#"<Float64 name="x" valueReference="1"><Dimension valueReference="9"/></Float64>"#,
+        )
+        .unwrap_err();
+        assert!(e.contains("x") && e.contains("value reference 9"), "{e}");
+        let e = fmi3(r#"<Float64 name="y" valueReference="1"><Dimension/></Float64>"#).unwrap_err();
+        assert!(e.contains("y"), "{e}");
     }
 }

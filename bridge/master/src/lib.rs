@@ -7,7 +7,7 @@ use esaa_cosim::contract::{Failure, PlantLink, Sample};
 use esaa_cosim::run::Report;
 use esaa_cosim::scenario::FmuSection;
 use esaa_cosim::Scenario;
-use esaa_fmi::{Causality, Fmu, Instance, Kind};
+use esaa_fmi::{Access, Causality, Fmu, Instance, Kind, ScalarVariable};
 use esaa_link::identity::Trust;
 use esaa_link::lane::Lanes;
 use esaa_link::remote::{Hub, RemoteController, Timeouts};
@@ -23,12 +23,13 @@ pub struct FmuPlant {
     instance: Instance,
     /// Libraries preloaded for the FMU's binary; unloaded after the instance (field order).
     _preloaded: Vec<libloading::os::unix::Library>,
-    inputs: Vec<u32>,
-    true_output: Option<u32>,
-    temperatures: Option<Vec<u32>>,
+    /// u[1..n] (FMI 3.0: of an array, written whole in one call per step).
+    inputs: Access,
+    true_output: bool,
+    temperatures: bool,
     saturations: Option<u32>,
     /// y, y_true (if mapped), T[1..n] (if mapped): read in one call per step.
-    outputs: Vec<u32>,
+    outputs: Access,
     outputs_buf: Vec<f64>,
 }
 
@@ -53,12 +54,13 @@ fn parameter_values(p: &Params) -> Vec<(String, f64)> {
         .collect()
 }
 
-/// Where the loop's signals are in an FMU: the value references the `[fmu]` section names.
+/// Where the loop's signals are in an FMU: the variables the `[fmu]` section names (scalars,
+/// or elements of FMI 3.0 arrays).
 struct Mapping {
-    inputs: Vec<u32>,
-    output: u32,
-    true_output: Option<u32>,
-    temperatures: Option<Vec<u32>>,
+    inputs: Vec<ScalarVariable>,
+    output: ScalarVariable,
+    true_output: Option<ScalarVariable>,
+    temperatures: Option<Vec<ScalarVariable>>,
     saturations: Option<u32>,
 }
 
@@ -69,22 +71,23 @@ impl Mapping {
         let md = &fmu.description;
         let bad =
             |e: &dyn std::fmt::Display| Failure::BadInput(format!("{}: {e}", fmu.source.display()));
-        let real = |field: &str, name: &str, causality: &[Causality]| -> Result<u32, Failure> {
-            let v = md
-                .variable(name)
-                .ok_or_else(|| bad(&format!("fmu.{field}: the FMU has no variable {name:?}")))?;
-            if v.kind() != Kind::Real || !causality.contains(&v.causality) {
-                let names: Vec<String> = causality
-                    .iter()
-                    .map(|c| format!("{c:?}").to_lowercase())
-                    .collect();
-                return Err(bad(&format!(
-                    "fmu.{field}: {name:?} must be a Real {}",
-                    names.join(" or ")
-                )));
-            }
-            Ok(v.value_reference)
-        };
+        let real =
+            |field: &str, name: &str, causality: &[Causality]| -> Result<ScalarVariable, Failure> {
+                let v = md.variable(name).ok_or_else(|| {
+                    bad(&format!("fmu.{field}: the FMU has no variable {name:?}"))
+                })?;
+                if v.kind() != Kind::Real || !causality.contains(&v.causality) {
+                    let names: Vec<String> = causality
+                        .iter()
+                        .map(|c| format!("{c:?}").to_lowercase())
+                        .collect();
+                    return Err(bad(&format!(
+                        "fmu.{field}: {name:?} must be a Real {}",
+                        names.join(" or ")
+                    )));
+                }
+                Ok(v.clone())
+            };
         let outputs = [Causality::Output, Causality::Local];
         let inputs = (1..=n)
             .map(|i| real("input", &pattern(&section.input, i), &[Causality::Input]))
@@ -102,7 +105,7 @@ impl Mapping {
             .transpose()?;
         let saturations = md
             .variable("saturations")
-            .filter(|v| v.kind() == Kind::Integer)
+            .filter(|v| v.kind() == Kind::Integer && v.element.is_none())
             .map(|v| v.value_reference);
         Ok(Self {
             inputs,
@@ -174,7 +177,7 @@ impl FmuPlant {
             for (name, value) in parameter_values(params) {
                 let Some(v) = md
                     .variable(&name)
-                    .filter(|v| v.causality == Causality::Parameter)
+                    .filter(|v| v.causality == Causality::Parameter && v.element.is_none())
                 else {
                     continue;
                 };
@@ -189,15 +192,18 @@ impl FmuPlant {
             }
         }
         instance.exit_initialization_mode().map_err(|e| plant(&e))?;
-        let mut outputs = vec![output];
-        outputs.extend(true_output);
+        let mut outputs = vec![&output];
+        outputs.extend(&true_output);
         outputs.extend(temperatures.iter().flatten());
+        let inputs: Vec<&ScalarVariable> = inputs.iter().collect();
+        let inputs = Access::of(&inputs);
+        let outputs = Access::of(&outputs);
         Ok(Self {
             instance,
             _preloaded: preloaded,
             inputs,
-            true_output,
-            temperatures,
+            true_output: true_output.is_some(),
+            temperatures: temperatures.is_some(),
             saturations,
             outputs_buf: vec![0.0; outputs.len()],
             outputs,
@@ -223,25 +229,25 @@ impl PlantLink for FmuPlant {
     fn sample(&mut self, out: &mut Sample) -> Result<(), Failure> {
         let values = &mut self.outputs_buf[..self.outputs.len()];
         self.instance
-            .get_real(&self.outputs, values)
+            .get_reals(&self.outputs, values)
             .map_err(|e| Failure::Plant(e.to_string()))?;
         out.y = values[0];
         let rest = &values[1..];
         let (y_true, temps) = match self.true_output {
-            Some(_) => (rest[0], &rest[1..]),
-            None => (out.y, rest),
+            true => (rest[0], &rest[1..]),
+            false => (out.y, rest),
         };
         out.y_true = y_true;
         match self.temperatures {
-            Some(_) => out.temperatures.copy_from_slice(temps),
-            None => out.temperatures.fill(0.0),
+            true => out.temperatures.copy_from_slice(temps),
+            false => out.temperatures.fill(0.0),
         }
         Ok(())
     }
 
     fn step(&mut self, t: f64, h: f64, u: &[f64]) -> Result<(), Failure> {
         let plant = |e: esaa_fmi::FmiError| Failure::Plant(e.to_string());
-        self.instance.set_real(&self.inputs, u).map_err(plant)?;
+        self.instance.set_reals(&self.inputs, u).map_err(plant)?;
         self.instance.do_step(t, h).map_err(plant)
     }
 }
