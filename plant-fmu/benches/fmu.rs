@@ -1,109 +1,126 @@
-//! fmi2DoStep through the real C ABI (libesaa_plant.so by libloading), n = 10, h = 1 ms; and one
-//! whole master exchange: fmi2SetReal of the 10 forces, fmi2DoStep, fmi2GetReal of y.
-// This test drives a C ABI (or the OS) directly; each unsafe block says why it is sound.
+//! The plant's step through the real C ABI of both FMI versions, side by side in one run
+//! (libesaa_plant.so and libesaa_plant3.so by the importer's symbol tables), n = 10, h = 1 ms:
+//! doStep alone, and one whole master exchange: the 10 forces set, doStep, y got.
+// This bench drives a C ABI directly; each unsafe block says why it is sound.
 #![allow(unsafe_code)]
-#![allow(non_snake_case)]
 use criterion::{criterion_group, criterion_main, Criterion};
-use esaa_plant::description::guid;
-use esaa_plant::variables::vr;
-use libloading::Library;
-use std::ffi::{c_char, c_int, c_void, CString};
+use esaa_fmi::library::{Api, Api3, CallbackFunctions};
+use esaa_plant::description::{guid, guid_as};
+use esaa_plant::variables::{vr, Fmi};
+use std::ffi::CString;
 use std::hint::black_box;
+use std::path::PathBuf;
 
-type Comp = *mut c_void;
-
-#[repr(C)]
-struct Callbacks([*const c_void; 5]);
-
-fn library() -> Library {
+/// `name` beside the bench binary or in target/release, where `cargo build --release` puts it.
+fn library(name: &str) -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     let deps = exe.parent().unwrap().to_path_buf();
-    let path = [
-        deps.join("libesaa_plant.so"),
-        deps.parent().unwrap().join("libesaa_plant.so"),
-    ]
-    .into_iter()
-    .find(|p| p.exists())
-    .expect("libesaa_plant.so: run `cargo build --release -p esaa-plant-fmu` first");
-    // SAFETY: the plant library under benchmark, called as FMI 2.0 prescribes: symbols of its signatures, valid pointers, a live instance.
-    unsafe { Library::new(path).unwrap() }
+    [deps.join(name), deps.parent().unwrap().join(name)]
+        .into_iter()
+        .find(|p| p.exists())
+        .unwrap_or_else(|| panic!("{name}: run `cargo build --release` first"))
 }
 
 fn bench(c: &mut Criterion) {
-    let lib = library();
-    // SAFETY: the plant library under benchmark, called as FMI 2.0 prescribes: symbols of its signatures, valid pointers, a live instance.
+    let api = Api::load(&library("libesaa_plant.so")).unwrap();
+    let api3 = Api3::load(&library("libesaa_plant3.so")).unwrap();
+    let name = CString::new("bench").unwrap();
+    let (g2, g3) = (
+        CString::new(guid(10)).unwrap(),
+        CString::new(guid_as(10, Fmi::V3)).unwrap(),
+    );
+    let h = 1e-3;
+    let inputs: Vec<u32> = (1..=10).map(|i| vr::U + i).collect();
+    let u = [0.3; 10];
+    let mut group = c.benchmark_group("plant");
+    // SAFETY: each library called as its FMI version prescribes: symbols of its signatures
+    // (the importer's tables), valid pointers and lengths, a live instance, one thread.
     unsafe {
-        let instantiate = *lib
-            .get::<unsafe extern "C" fn(
-                *const c_char,
-                c_int,
-                *const c_char,
-                *const c_char,
-                *const Callbacks,
-                c_int,
-                c_int,
-            ) -> Comp>(b"fmi2Instantiate\0")
-            .unwrap();
-        let enter = *lib
-            .get::<unsafe extern "C" fn(Comp) -> c_int>(b"fmi2EnterInitializationMode\0")
-            .unwrap();
-        let exit = *lib
-            .get::<unsafe extern "C" fn(Comp) -> c_int>(b"fmi2ExitInitializationMode\0")
-            .unwrap();
-        let do_step = *lib
-            .get::<unsafe extern "C" fn(Comp, f64, f64, c_int) -> c_int>(b"fmi2DoStep\0")
-            .unwrap();
-        let set_real = *lib
-            .get::<unsafe extern "C" fn(Comp, *const u32, usize, *const f64) -> c_int>(
-                b"fmi2SetReal\0",
-            )
-            .unwrap();
-        let get_real = *lib
-            .get::<unsafe extern "C" fn(Comp, *const u32, usize, *mut f64) -> c_int>(
-                b"fmi2GetReal\0",
-            )
-            .unwrap();
-        let free = *lib
-            .get::<unsafe extern "C" fn(Comp)>(b"fmi2FreeInstance\0")
-            .unwrap();
-        let callbacks = Callbacks([std::ptr::null(); 5]);
-        let (name, g) = (
-            CString::new("bench").unwrap(),
-            CString::new(guid(10)).unwrap(),
-        );
-        let c_ = instantiate(
+        let callbacks = CallbackFunctions {
+            logger: None,
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: std::ptr::null(),
+            component_environment: std::ptr::null_mut(),
+        };
+        let c2 = (api.fmi2Instantiate)(
             name.as_ptr(),
             1,
-            g.as_ptr(),
+            g2.as_ptr(),
             std::ptr::null(),
             &callbacks,
             0,
             0,
         );
-        assert!(!c_.is_null());
-        assert_eq!(enter(c_), 0);
-        assert_eq!(exit(c_), 0);
-        let h = 1e-3;
-        let mut k = 0u64;
-        c.bench_function("fmi2DoStep/n=10", |b| {
+        assert!(!c2.is_null());
+        assert_eq!((api.fmi2EnterInitializationMode)(c2), 0);
+        assert_eq!((api.fmi2ExitInitializationMode)(c2), 0);
+        let c3 = (api3.fmi3InstantiateCoSimulation)(
+            name.as_ptr(),
+            g3.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            false,
+            false,
+            std::ptr::null(),
+            0,
+            std::ptr::null_mut(),
+            None,
+            std::ptr::null(),
+        );
+        assert!(!c3.is_null());
+        assert_eq!(
+            (api3.fmi3EnterInitializationMode)(c3, false, 0.0, 0.0, false, 0.0),
+            0
+        );
+        assert_eq!((api3.fmi3ExitInitializationMode)(c3), 0);
+        let (mut k2, mut k3) = (0u64, 0u64);
+        let step3 = |k: &mut u64| {
+            let (mut e, mut t, mut r, mut last) = (false, false, false, 0.0);
+            let s = (api3.fmi3DoStep)(
+                c3,
+                *k as f64 * h,
+                h,
+                true,
+                &mut e,
+                &mut t,
+                &mut r,
+                &mut last,
+            );
+            *k += 1;
+            s
+        };
+        group.bench_function("fmi2DoStep/n=10", |b| {
             b.iter(|| {
-                assert_eq!(do_step(c_, k as f64 * h, h, 0), 0);
-                k += 1;
+                assert_eq!((api.fmi2DoStep)(c2, k2 as f64 * h, h, 0), 0);
+                k2 += 1;
             })
         });
-        let vrs: Vec<u32> = (1..=10).map(|i| vr::U + i).collect();
-        let u = [0.3; 10];
+        group.bench_function("fmi3DoStep/n=10", |b| {
+            b.iter(|| assert_eq!(step3(&mut k3), 0))
+        });
         let mut y = 0.0;
-        c.bench_function("exchange(set 10 u, doStep, get y)/n=10", |b| {
+        group.bench_function("fmi2 exchange (set 10 u, doStep, get y)/n=10", |b| {
             b.iter(|| {
-                assert_eq!(set_real(c_, vrs.as_ptr(), 10, u.as_ptr()), 0);
-                assert_eq!(do_step(c_, k as f64 * h, h, 0), 0);
-                assert_eq!(get_real(c_, &vr::Y, 1, &mut y), 0);
-                k += 1;
+                assert_eq!((api.fmi2SetReal)(c2, inputs.as_ptr(), 10, u.as_ptr()), 0);
+                assert_eq!((api.fmi2DoStep)(c2, k2 as f64 * h, h, 0), 0);
+                assert_eq!((api.fmi2GetReal)(c2, &vr::Y, 1, &mut y), 0);
+                k2 += 1;
                 black_box(y)
             })
         });
-        free(c_);
+        group.bench_function("fmi3 exchange (set u[10], doStep, get y)/n=10", |b| {
+            b.iter(|| {
+                assert_eq!((api3.fmi3SetFloat64)(c3, &vr::U, 1, u.as_ptr(), 10), 0);
+                assert_eq!(step3(&mut k3), 0);
+                assert_eq!((api3.fmi3GetFloat64)(c3, &vr::Y, 1, &mut y, 1), 0);
+                black_box(y)
+            })
+        });
+        group.finish();
+        (api.fmi2FreeInstance)(c2);
+        (api3.fmi3FreeInstance)(c3);
     }
 }
 

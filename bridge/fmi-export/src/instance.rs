@@ -64,6 +64,25 @@ pub trait Log: Send {
 
 use crate::description::TIME_VR;
 
+/// FMI 3.0 value references as the table's, by [`Instance::expand`].
+enum Expanded {
+    /// As given: scalars only.
+    Given,
+    /// One array's elements.
+    Array(std::sync::Arc<[u32]>),
+    Many(Vec<u32>),
+}
+
+impl Expanded {
+    fn of<'a>(&'a self, given: &'a [u32]) -> &'a [u32] {
+        match self {
+            Expanded::Given => given,
+            Expanded::Array(a) => a,
+            Expanded::Many(v) => v,
+        }
+    }
+}
+
 /// Relative tolerance for a communication point to match the instance's time.
 const TIME_TOLERANCE: f64 = 1e-9;
 
@@ -76,8 +95,9 @@ pub struct Instance<M: Model> {
     log_calls: bool,
     by_vr: HashMap<(u8, u32), usize>,
     fmi: Fmi,
-    /// FMI 3.0's arrays: the value references of each one's elements, by its own.
-    arrays: HashMap<(u8, u32), Vec<u32>>,
+    /// FMI 3.0's arrays (a few): (kind, its value reference, its elements'), scanned on
+    /// every get and set, where a hash lookup cost a tenth of a step.
+    arrays: Vec<(u8, u32, std::sync::Arc<[u32]>)>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -103,7 +123,7 @@ impl Kind {
 
 /// The name, in `fmi`, of the function that FMI 2.0 calls `f2`: messages name what the host
 /// called.
-fn named(fmi: Fmi, f2: &'static str) -> &'static str {
+fn named(fmi: Fmi, f2: &str) -> &str {
     if fmi == Fmi::V2 {
         return f2;
     }
@@ -161,8 +181,9 @@ impl<M: Model> Instance<M> {
                 .into_iter()
                 .filter_map(|it| match it {
                     Item::Array { vr, elements, .. } => Some((
-                        (kind(&elements[0]) as u8, vr),
-                        elements.iter().map(|e| e.vr).collect(),
+                        kind(&elements[0]) as u8,
+                        vr,
+                        elements.iter().map(|e| e.vr).collect::<Vec<_>>().into(),
                     )),
                     Item::Scalar(_) => None,
                 })
@@ -189,7 +210,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// `f2`'s name in this instance's FMI version.
-    fn name(&self, f2: &'static str) -> &'static str {
+    fn name<'a>(&self, f2: &'a str) -> &'a str {
         named(self.fmi, f2)
     }
 
@@ -223,13 +244,15 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// `Ok` when `function` may be called in the current state, else the logged error.
+    /// `Ok` when `function` (named as FMI 2.0 names it, renamed only for the message: this is
+    /// on every step's path) may be called in the current state, else the logged error.
     fn allowed(&self, function: &str, states: &[State]) -> Result<(), Status> {
         if states.contains(&self.state) {
             Ok(())
         } else {
             Err(self.error(&format!(
-                "{function} must not be called in {}",
+                "{} must not be called in {}",
+                self.name(function),
                 self.state.name()
             )))
         }
@@ -253,7 +276,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
-        if let Err(s) = self.allowed(self.name("fmi2SetupExperiment"), &[State::Instantiated]) {
+        if let Err(s) = self.allowed("fmi2SetupExperiment", &[State::Instantiated]) {
             return s;
         }
         if !start.is_finite() || stop.is_some_and(|t| !(t.is_finite() && t >= start)) {
@@ -302,7 +325,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn terminate(&mut self) -> Status {
-        if let Err(s) = self.allowed(self.name("fmi2Terminate"), &[State::StepComplete]) {
+        if let Err(s) = self.allowed("fmi2Terminate", &[State::StepComplete]) {
             return s;
         }
         self.model.terminate();
@@ -524,25 +547,41 @@ impl<M: Model> Instance<M> {
 
     /// FMI 3.0's value references as the table's: an array's become its elements, in order;
     /// the count must be the host's `nValues`.
+    /// Without an allocation in the per-step cases: scalars only, or one array.
     fn expand(
         &self,
         function: &str,
         k: Kind,
         vrs: &[u32],
         values: usize,
-    ) -> Result<Vec<u32>, Status> {
-        let mut out = Vec::with_capacity(values);
-        for &vr in vrs {
-            match self.arrays.get(&(k as u8, vr)) {
-                Some(elements) => out.extend_from_slice(elements),
-                None => out.push(vr),
+    ) -> Result<Expanded, Status> {
+        let array = |vr: &u32| {
+            (self.arrays.iter())
+                .find(|(kind, a, _)| *kind == k as u8 && a == vr)
+                .map(|(.., elements)| elements)
+        };
+        let out = match vrs {
+            [one] => match array(one) {
+                Some(elements) => Expanded::Array(elements.clone()),
+                None => Expanded::Given,
+            },
+            _ if !vrs.iter().any(|vr| array(vr).is_some()) => Expanded::Given,
+            _ => {
+                let mut out = Vec::with_capacity(values);
+                for vr in vrs {
+                    match array(vr) {
+                        Some(elements) => out.extend_from_slice(elements),
+                        None => out.push(*vr),
+                    }
+                }
+                Expanded::Many(out)
             }
-        }
-        if out.len() != values {
+        };
+        let len = out.of(vrs).len();
+        if len != values {
             return Err(self.error(&format!(
-                "{function}: the {} value references hold {} values, but nValues is {values}",
+                "{function}: the {} value references hold {len} values, but nValues is {values}",
                 vrs.len(),
-                out.len()
             )));
         }
         Ok(out)
@@ -551,10 +590,11 @@ impl<M: Model> Instance<M> {
     /// fmi3GetFloat64: scalars, arrays and `time`.
     pub fn get_float64(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
         let f = "fmi3GetFloat64";
-        let vrs = match self.expand(f, Kind::Real, vrs, out.len()) {
+        let expanded = match self.expand(f, Kind::Real, vrs, out.len()) {
             Ok(v) => v,
             Err(s) => return s,
         };
+        let vrs = expanded.of(vrs);
         if !vrs.contains(&TIME_VR) {
             return self.get(f, Kind::Real, &vrs, out, |m, vr| m.get_real(vr));
         }
@@ -582,7 +622,7 @@ impl<M: Model> Instance<M> {
             return self.error(&format!("{f}: time is the independent variable; it advances by fmi3DoStep and cannot be set"));
         }
         match self.expand(f, Kind::Real, vrs, values.len()) {
-            Ok(vrs) => self.set(f, Kind::Real, &vrs, values, |m, vr, v| m.set_real(vr, v)),
+            Ok(e) => self.set(f, Kind::Real, e.of(vrs), values, |m, vr, v| m.set_real(vr, v)),
             Err(s) => s,
         }
     }
@@ -590,7 +630,7 @@ impl<M: Model> Instance<M> {
     pub fn get_int32(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
         let f = "fmi3GetInt32";
         match self.expand(f, Kind::Integer, vrs, out.len()) {
-            Ok(vrs) => self.get(f, Kind::Integer, &vrs, out, |m, vr| m.get_integer(vr)),
+            Ok(e) => self.get(f, Kind::Integer, e.of(vrs), out, |m, vr| m.get_integer(vr)),
             Err(s) => s,
         }
     }
@@ -598,7 +638,7 @@ impl<M: Model> Instance<M> {
     pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> Status {
         let f = "fmi3SetInt32";
         match self.expand(f, Kind::Integer, vrs, values.len()) {
-            Ok(vrs) => self.set(f, Kind::Integer, &vrs, values, |m, vr, v| {
+            Ok(e) => self.set(f, Kind::Integer, e.of(vrs), values, |m, vr, v| {
                 m.set_integer(vr, v)
             }),
             Err(s) => s,
@@ -608,7 +648,7 @@ impl<M: Model> Instance<M> {
     pub fn get_boolean3(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
         let f = "fmi3GetBoolean";
         match self.expand(f, Kind::Boolean, vrs, out.len()) {
-            Ok(vrs) => self.get(f, Kind::Boolean, &vrs, out, |m, vr| m.get_boolean(vr)),
+            Ok(e) => self.get(f, Kind::Boolean, e.of(vrs), out, |m, vr| m.get_boolean(vr)),
             Err(s) => s,
         }
     }
@@ -616,7 +656,7 @@ impl<M: Model> Instance<M> {
     pub fn set_boolean3(&mut self, vrs: &[u32], values: &[bool]) -> Status {
         let f = "fmi3SetBoolean";
         match self.expand(f, Kind::Boolean, vrs, values.len()) {
-            Ok(vrs) => self.set(f, Kind::Boolean, &vrs, values, |m, vr, v| {
+            Ok(e) => self.set(f, Kind::Boolean, e.of(vrs), values, |m, vr, v| {
                 m.set_boolean(vr, v)
             }),
             Err(s) => s,
@@ -626,7 +666,7 @@ impl<M: Model> Instance<M> {
     pub fn get_string3(&mut self, vrs: &[u32], out: &mut [String]) -> Status {
         let f = "fmi3GetString";
         match self.expand(f, Kind::String, vrs, out.len()) {
-            Ok(vrs) => self.get(f, Kind::String, &vrs, out, |m, vr| m.get_string(vr)),
+            Ok(e) => self.get(f, Kind::String, e.of(vrs), out, |m, vr| m.get_string(vr)),
             Err(s) => s,
         }
     }
@@ -634,7 +674,7 @@ impl<M: Model> Instance<M> {
     pub fn set_string3(&mut self, vrs: &[u32], values: &[String]) -> Status {
         let f = "fmi3SetString";
         match self.expand(f, Kind::String, vrs, values.len()) {
-            Ok(vrs) => self.set(f, Kind::String, &vrs, values, |m, vr, v| {
+            Ok(e) => self.set(f, Kind::String, e.of(vrs), values, |m, vr, v| {
                 m.set_string(vr, &v)
             }),
             Err(s) => s,
@@ -651,8 +691,8 @@ impl<M: Model> Instance<M> {
                 |&vr| match self.model.variables().iter().find(|v| v.vr == vr) {
                     Some(v) => format!("{vr} is {}, of type {}", v.name, kind(v).name(self.fmi)),
                     None if vr == TIME_VR => format!("{vr} is time, of type Float64"),
-                    None => match self.arrays.keys().find(|(_, a)| *a == vr) {
-                        Some(&(k, _)) => format!(
+                    None => match self.arrays.iter().find(|(_, a, _)| *a == vr) {
+                        Some(&(k, ..)) => format!(
                             "{vr} is an array of type {}",
                             [Kind::Real, Kind::Integer, Kind::Boolean, Kind::String]
                                 .into_iter()
@@ -672,7 +712,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn do_step(&mut self, point: f64, h: f64) -> Status {
-        if let Err(s) = self.allowed(self.name("fmi2DoStep"), &[State::StepComplete]) {
+        if let Err(s) = self.allowed("fmi2DoStep", &[State::StepComplete]) {
             return s;
         }
         if !(h.is_finite() && h > 0.0) {
