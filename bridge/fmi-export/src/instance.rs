@@ -596,7 +596,7 @@ impl<M: Model> Instance<M> {
         };
         let vrs = expanded.of(vrs);
         if !vrs.contains(&TIME_VR) {
-            return self.get(f, Kind::Real, &vrs, out, |m, vr| m.get_real(vr));
+            return self.get(f, Kind::Real, vrs, out, |m, vr| m.get_real(vr));
         }
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
             let s = if vr == TIME_VR {
