@@ -622,7 +622,9 @@ impl<M: Model> Instance<M> {
             return self.error(&format!("{f}: time is the independent variable; it advances by fmi3DoStep and cannot be set"));
         }
         match self.expand(f, Kind::Real, vrs, values.len()) {
-            Ok(e) => self.set(f, Kind::Real, e.of(vrs), values, |m, vr, v| m.set_real(vr, v)),
+            Ok(e) => self.set(f, Kind::Real, e.of(vrs), values, |m, vr, v| {
+                m.set_real(vr, v)
+            }),
             Err(s) => s,
         }
     }
