@@ -139,6 +139,27 @@ enum Action {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Simulate any FMI 2.0 or 3.0 Co-Simulation FMU alone at a fixed communication step: CSV
+    /// of time, every output and the variables --record names, in fmpy's columns (an FMI 3.0
+    /// array in one column of space-separated values), at every communication point.
+    Simulate {
+        fmu: PathBuf,
+        /// Stop time [default: the FMU's DefaultExperiment, else start + 1 s].
+        #[arg(long)]
+        stop: Option<f64>,
+        /// Communication step [default: the FMU's DefaultExperiment, else a 500th of the run].
+        #[arg(long)]
+        step: Option<f64>,
+        /// A start value set before initialisation, NAME=VALUE (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// A variable recorded besides the outputs (repeatable; an FMI 3.0 array by its name).
+        #[arg(long, value_name = "NAME")]
+        record: Vec<String>,
+        /// Output CSV [default: stdout].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Phase 1 of the plan a run makes: the greedy sets, their costs and K*. The whole plan is
     /// made and certified as `run` makes it, so phase1 refuses exactly what run refuses.
     Phase1 {
@@ -289,6 +310,14 @@ fn main() -> ExitCode {
                 Err(e) => fail(BAD_INPUT, &e),
             }
         }
+        Action::Simulate {
+            fmu,
+            stop,
+            step,
+            set,
+            record,
+            out,
+        } => simulate(&fmu, stop, step, &set, record, out.as_deref()),
         Action::Replay {
             schedule,
             set,
@@ -454,6 +483,78 @@ fn fmu(
             | PackageError::NotAFile(_)),
         ) => fail(BAD_INPUT, &e),
         Err(e) => fail(RUN_FAILED, &e),
+    }
+}
+
+/// `esaa simulate FMU`: the FMU alone, its outputs as CSV (to `out`, written whole or not at
+/// all, else stdout). A bad option, archive or start value is bad input; the FMU failing a
+/// call once it runs is a failed run.
+fn simulate(
+    path: &Path,
+    stop: Option<f64>,
+    step: Option<f64>,
+    set: &[String],
+    record: Vec<String>,
+    out: Option<&Path>,
+) -> ExitCode {
+    use esaa_fmi::simulate::{Options, SimulateError};
+    let mut pairs = Vec::new();
+    for s in set {
+        match s.split_once('=') {
+            Some((name, value)) if !name.is_empty() => pairs.push((name.into(), value.into())),
+            _ => return fail(BAD_INPUT, &format!("--set {s}: NAME=VALUE")),
+        }
+    }
+    let options = Options {
+        stop,
+        step,
+        set: pairs,
+        record,
+    };
+    if let Some(out) = out {
+        if let Err(e) = folder::check_output(out) {
+            return fail(io_code(&e), &e);
+        }
+    }
+    let fmu = match esaa_fmi::Fmu::open(path) {
+        Ok(f) => f,
+        Err(e) => return fail(BAD_INPUT, &e),
+    };
+    let bar = indicatif::ProgressBar::new(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "simulate [{bar:30}] {percent}% {elapsed} elapsed, ETA {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    let mut progress = |f: f64| bar.set_position((f * 1000.0) as u64);
+    let result = match out {
+        Some(file) => folder::write_atomic_with(file, |w| {
+            esaa_fmi::simulate::simulate(&fmu, &options, w, &mut progress).map(drop)
+        }),
+        None => {
+            let stdout = std::io::stdout();
+            let mut w = std::io::BufWriter::new(stdout.lock());
+            esaa_fmi::simulate::simulate(&fmu, &options, &mut w, &mut progress)
+                .and_then(|_| Ok(std::io::Write::flush(&mut w)?))
+        }
+    };
+    bar.finish_and_clear();
+    let at = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    match result {
+        Ok(()) => {
+            if let Some(file) = out {
+                eprintln!("wrote {}", file.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e @ SimulateError::Input(_)) => fail(BAD_INPUT, &at(&e)),
+        // Refused before it ran (instantiation, start values, initialisation): the FMU or the
+        // values given are at fault, not a run.
+        Err(e @ SimulateError::Fmu { at: None, .. }) => fail(BAD_INPUT, &at(&e)),
+        Err(SimulateError::Io(e)) => fail(io_code(&e), &e),
+        Err(e) => fail(RUN_FAILED, &at(&e)),
     }
 }
 

@@ -672,6 +672,60 @@ impl Instance {
         self.check(function, s)
     }
 
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), FmiError> {
+        lengths("fmi2GetBoolean", vrs.len(), out.len())?;
+        let mut raw = vec![0 as c_int; out.len()];
+        let mut bytes = vec![0u8; out.len()];
+        // SAFETY: as in get_real; FMI 3.0's bools are read as bytes (any non-zero is true),
+        // never as Rust bools an FMU might have written another byte into.
+        let (function, s) = unsafe {
+            match &self.api {
+                Functions::V2(api) => (
+                    "fmi2GetBoolean",
+                    (api.fmi2GetBoolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()),
+                ),
+                Functions::V3(api) => (
+                    "fmi3GetBoolean",
+                    (api.fmi3GetBoolean)(
+                        self.c,
+                        vrs.as_ptr(),
+                        vrs.len(),
+                        bytes.as_mut_ptr() as *mut bool,
+                        bytes.len(),
+                    ),
+                ),
+            }
+        };
+        self.check(function, s)?;
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = raw[i] != 0 || bytes[i] != 0;
+        }
+        Ok(())
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmiError> {
+        lengths("fmi2SetString", vrs.len(), values.len())?;
+        let owned = values
+            .iter()
+            .map(|v| CString::new(*v).map_err(|_| FmiError::Nul((*v).into())))
+            .collect::<Result<Vec<_>, _>>()?;
+        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: as in get_real; the strings live across the call.
+        let (function, s) = unsafe {
+            match &self.api {
+                Functions::V2(api) => (
+                    "fmi2SetString",
+                    (api.fmi2SetString)(self.c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()),
+                ),
+                Functions::V3(api) => (
+                    "fmi3SetString",
+                    (api.fmi3SetString)(self.c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr(), ptrs.len()),
+                ),
+            }
+        };
+        self.check(function, s)
+    }
+
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmiError> {
         lengths("fmi2SetBoolean", vrs.len(), values.len())?;
         let raw: Vec<c_int> = values.iter().map(|&b| b as c_int).collect();

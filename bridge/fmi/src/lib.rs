@@ -12,6 +12,7 @@ pub mod archive;
 pub mod instance;
 pub mod library;
 pub mod schema;
+pub mod simulate;
 
 pub use archive::{platform, platform3, Fmu, OpenError};
 pub use instance::{Access, FmiError, Instance, Returned};

@@ -32,6 +32,10 @@ pub struct CoSimulation {
 
 #[derive(Clone, Debug, Deserialize)]
 pub struct DefaultExperiment {
+    #[serde(rename = "@startTime")]
+    pub start_time: Option<f64>,
+    #[serde(rename = "@stopTime")]
+    pub stop_time: Option<f64>,
     #[serde(rename = "@stepSize")]
     pub step_size: Option<f64>,
 }
@@ -58,6 +62,8 @@ pub struct ScalarVariable {
     pub integer: Option<Typed>,
     #[serde(rename = "Boolean")]
     pub boolean: Option<Typed>,
+    #[serde(rename = "String")]
+    pub string: Option<Typed>,
     /// This scalar's place in an FMI 3.0 array (whose value reference it has).
     #[serde(skip)]
     pub element: Option<Element>,
@@ -111,6 +117,7 @@ pub enum Kind {
     Real,
     Integer,
     Boolean,
+    String,
     Other,
 }
 
@@ -122,6 +129,8 @@ impl ScalarVariable {
             Kind::Integer
         } else if self.boolean.is_some() {
             Kind::Boolean
+        } else if self.string.is_some() {
+            Kind::String
         } else {
             Kind::Other
         }
@@ -245,6 +254,7 @@ mod v3 {
         Real,
         Integer,
         Boolean,
+        String,
         Other,
     }
 
@@ -261,6 +271,7 @@ mod v3 {
                         Variable::Float64(a) => (Kind::Real, a),
                         Variable::Int32(a) => (Kind::Integer, a),
                         Variable::Boolean(a) => (Kind::Boolean, a),
+                        Variable::String(a) => (Kind::String, a),
                         Variable::Float32(a)
                         | Variable::Int8(a)
                         | Variable::UInt8(a)
@@ -269,7 +280,6 @@ mod v3 {
                         | Variable::UInt32(a)
                         | Variable::Int64(a)
                         | Variable::UInt64(a)
-                        | Variable::String(a)
                         | Variable::Binary(a)
                         | Variable::Enumeration(a)
                         | Variable::Clock(a) => (Kind::Other, a),
@@ -319,6 +329,7 @@ mod v3 {
                         real: matches!(kind, Kind::Real).then(typed).flatten(),
                         integer: matches!(kind, Kind::Integer).then(typed).flatten(),
                         boolean: matches!(kind, Kind::Boolean).then(typed).flatten(),
+                        string: matches!(kind, Kind::String).then(typed).flatten(),
                         element,
                     }
                 };
@@ -332,6 +343,7 @@ mod v3 {
                     v.real = v.real.and_then(|_| start());
                     v.integer = v.integer.and_then(|_| start());
                     v.boolean = v.boolean.and_then(|_| start());
+                    v.string = v.string.and_then(|_| start());
                     out.push(v);
                     continue;
                 }

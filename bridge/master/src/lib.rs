@@ -186,7 +186,7 @@ impl FmuPlant {
                     Kind::Real => instance.set_real(&vr, &[value]),
                     Kind::Integer => instance.set_integer(&vr, &[value as i32]),
                     Kind::Boolean => instance.set_boolean(&vr, &[value != 0.0]),
-                    Kind::Other => continue,
+                    Kind::String | Kind::Other => continue,
                 };
                 result.map_err(|e| plant(&format!("setting {name}: {e}")))?;
             }
