@@ -529,21 +529,33 @@ fn simulate(
         .progress_chars("=> "),
     );
     let mut progress = |f: f64| bar.set_position((f * 1000.0) as u64);
+    let mut skipped = Vec::new();
+    let mut ended = None;
+    let mut run = |w: &mut dyn std::io::Write| {
+        esaa_fmi::simulate::simulate(&fmu, &options, w, &mut progress, &mut skipped)
+            .map(|(_, at)| ended = at)
+    };
     let result = match out {
-        Some(file) => folder::write_atomic_with(file, |w| {
-            esaa_fmi::simulate::simulate(&fmu, &options, w, &mut progress).map(drop)
-        }),
+        Some(file) => folder::write_atomic_with(file, |w| run(w)),
         None => {
             let stdout = std::io::stdout();
             let mut w = std::io::BufWriter::new(stdout.lock());
-            esaa_fmi::simulate::simulate(&fmu, &options, &mut w, &mut progress)
-                .and_then(|_| Ok(std::io::Write::flush(&mut w)?))
+            run(&mut w).and_then(|()| Ok(std::io::Write::flush(&mut w)?))
         }
     };
     bar.finish_and_clear();
     let at = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    if !skipped.is_empty() {
+        eprintln!(
+            "not recorded (fmpy records no variable of these types either): {}",
+            skipped.join(", ")
+        );
+    }
     match result {
         Ok(()) => {
+            if let Some(t) = ended {
+                eprintln!("the FMU ended the simulation at t = {t}");
+            }
             if let Some(file) = out {
                 eprintln!("wrote {}", file.display());
             }

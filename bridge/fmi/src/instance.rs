@@ -26,6 +26,14 @@ pub enum FmiError {
     /// A name, GUID or resource URI that C cannot carry (it holds a NUL).
     #[error("{0:?} contains a NUL")]
     Nul(String),
+    /// The FMU ended the simulation in a step (FMI 2.0: fmi2Discard with fmi2Terminated;
+    /// 3.0: terminateSimulation), at `at`: its last successful time (2.0) or the step's end
+    /// (3.0), as fmpy records it.
+    #[error("{function}: the FMU ended the simulation at t = {at}")]
+    Terminated { function: &'static str, at: f64 },
+    /// A type [`Instance::get_numbers`] does not read.
+    #[error("variables of type {0} are not read by this importer")]
+    Type(String),
     /// A write through an [`Access`] that leaves part of an FMI 3.0 array out (an array is
     /// written whole).
     #[error(
@@ -154,6 +162,15 @@ extern "C" fn sink(
 enum Functions {
     V2(Box<Api>),
     V3(Box<Api3>),
+}
+
+/// A value of any numeric type FMI has (integers of every width fit an i128).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Number {
+    F32(f32),
+    F64(f64),
+    Int(i128),
+    Bool(bool),
 }
 
 /// Scalars to read or write in one call: plain variables, or elements of FMI 3.0 arrays (an
@@ -468,13 +485,33 @@ impl Instance {
         self.check(function, s)
     }
 
-    /// One communication step. An FMI 3.0 FMU that asks to end the simulation, for event
-    /// handling, or returns early (none of which it was offered) fails the step.
+    /// One communication step. An FMU that ends the simulation is [`FmiError::Terminated`];
+    /// an FMI 3.0 FMU that returns early (it was not allowed to) fails the step; its
+    /// eventHandlingNeeded is ignored, as FMI 3.0 says it is without event mode.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmiError> {
         let api = match &self.api {
             Functions::V2(api) => {
                 // SAFETY: as in setup_experiment.
                 let s = unsafe { (api.fmi2DoStep)(self.c, t, h, 1) };
+                if Returned::of(s) != Returned::Discard {
+                    return self.check("fmi2DoStep", s);
+                }
+                const TERMINATED: c_int = 3;
+                const LAST_SUCCESSFUL_TIME: c_int = 2;
+                let (mut ended, mut at) = (0 as c_int, t);
+                // SAFETY: as in setup_experiment; the outputs are locals.
+                let asked = unsafe {
+                    (api.fmi2GetBooleanStatus)(self.c, TERMINATED, &mut ended) == 0
+                        && ended != 0
+                        && (api.fmi2GetRealStatus)(self.c, LAST_SUCCESSFUL_TIME, &mut at) == 0
+                };
+                if asked {
+                    self.take_log();
+                    return Err(FmiError::Terminated {
+                        function: "fmi2DoStep",
+                        at,
+                    });
+                }
                 return self.check("fmi2DoStep", s);
             }
             Functions::V3(api) => api,
@@ -494,18 +531,18 @@ impl Instance {
             )
         };
         self.check("fmi3DoStep", s)?;
-        if terminate || early || event {
-            let why = if terminate {
-                "asked to terminate the simulation".to_string()
-            } else if early {
-                format!("returned early at {last}, which it was not allowed to")
-            } else {
-                "asked for event handling, which it was not offered (no event mode)".to_string()
-            };
+        let _ = event;
+        if early {
             return Err(FmiError::Call {
                 function: "fmi3DoStep",
                 status: Returned::Ok,
-                log: format!("the FMU {why}"),
+                log: format!("the FMU returned early at {last}, which it was not allowed to"),
+            });
+        }
+        if terminate {
+            return Err(FmiError::Terminated {
+                function: "fmi3DoStep",
+                at: t + h,
             });
         }
         Ok(())
@@ -670,6 +707,85 @@ impl Instance {
             }
         };
         self.check(function, s)
+    }
+
+    /// `values` values of type `ty` (the variables' type element, [`ScalarVariable::fmi_type`])
+    /// for `vrs`: FMI 3.0's arrays by their own reference, holding all their elements.
+    pub fn get_numbers(
+        &mut self,
+        ty: &str,
+        vrs: &[u32],
+        values: usize,
+    ) -> Result<Vec<Number>, FmiError> {
+        let unknown = || FmiError::Type(ty.to_string());
+        let Functions::V3(api) = &self.api else {
+            return match ty {
+                "Real" => {
+                    let mut v = vec![0.0; vrs.len()];
+                    self.get_real(vrs, &mut v)?;
+                    Ok(v.into_iter().map(Number::F64).collect())
+                }
+                "Integer" | "Enumeration" => {
+                    let mut v = vec![0; vrs.len()];
+                    self.get_integer(vrs, &mut v)?;
+                    Ok(v.into_iter().map(|x| Number::Int(x.into())).collect())
+                }
+                "Boolean" => {
+                    let mut v = vec![false; vrs.len()];
+                    self.get_boolean(vrs, &mut v)?;
+                    Ok(v.into_iter().map(Number::Bool).collect())
+                }
+                _ => Err(unknown()),
+            };
+        };
+        /// One fmi3Get* into a buffer of `values` T, each made a Number.
+        macro_rules! get {
+            ($f:ident, $t:ty, $name:literal, $into:expr) => {{
+                let mut out: Vec<$t> = vec![<$t>::default(); values];
+                // SAFETY: as in get_real; `out` holds the `values` values the references name.
+                let s =
+                    unsafe { (api.$f)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), values) };
+                self.check($name, s)?;
+                Ok(out.into_iter().map($into).collect())
+            }};
+        }
+        match ty {
+            "Float32" => get!(fmi3GetFloat32, f32, "fmi3GetFloat32", Number::F32),
+            "Float64" => get!(fmi3GetFloat64, f64, "fmi3GetFloat64", Number::F64),
+            "Int8" => get!(fmi3GetInt8, i8, "fmi3GetInt8", |x| Number::Int(x.into())),
+            "UInt8" => get!(fmi3GetUInt8, u8, "fmi3GetUInt8", |x| Number::Int(x.into())),
+            "Int16" => get!(fmi3GetInt16, i16, "fmi3GetInt16", |x| Number::Int(x.into())),
+            "UInt16" => get!(fmi3GetUInt16, u16, "fmi3GetUInt16", |x| Number::Int(
+                x.into()
+            )),
+            "Int32" => get!(fmi3GetInt32, i32, "fmi3GetInt32", |x| Number::Int(x.into())),
+            "UInt32" => get!(fmi3GetUInt32, u32, "fmi3GetUInt32", |x| Number::Int(
+                x.into()
+            )),
+            "Int64" | "Enumeration" => {
+                get!(fmi3GetInt64, i64, "fmi3GetInt64", |x| Number::Int(x.into()))
+            }
+            "UInt64" => get!(fmi3GetUInt64, u64, "fmi3GetUInt64", |x| Number::Int(
+                x.into()
+            )),
+            // Read as bytes: any non-zero is true.
+            "Boolean" => {
+                let mut out = vec![0u8; values];
+                // SAFETY: as in get_real; `out` holds `values` C bools, read as bytes.
+                let s = unsafe {
+                    (api.fmi3GetBoolean)(
+                        self.c,
+                        vrs.as_ptr(),
+                        vrs.len(),
+                        out.as_mut_ptr() as *mut bool,
+                        values,
+                    )
+                };
+                self.check("fmi3GetBoolean", s)?;
+                Ok(out.into_iter().map(|x| Number::Bool(x != 0)).collect())
+            }
+            _ => Err(unknown()),
+        }
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), FmiError> {

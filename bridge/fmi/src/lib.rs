@@ -15,5 +15,5 @@ pub mod schema;
 pub mod simulate;
 
 pub use archive::{platform, platform3, Fmu, OpenError};
-pub use instance::{Access, FmiError, Instance, Returned};
+pub use instance::{Access, FmiError, Instance, Number, Returned};
 pub use schema::{Causality, Element, Kind, ModelDescription, ScalarVariable, Variability};

@@ -64,6 +64,11 @@ pub struct ScalarVariable {
     pub boolean: Option<Typed>,
     #[serde(rename = "String")]
     pub string: Option<Typed>,
+    #[serde(rename = "Enumeration")]
+    pub enumeration: Option<Typed>,
+    /// FMI 3.0's type element (Float32, Int64, ...); FMI 2.0's follows from the fields above.
+    #[serde(skip)]
+    pub ty: Option<&'static str>,
     /// This scalar's place in an FMI 3.0 array (whose value reference it has).
     #[serde(skip)]
     pub element: Option<Element>,
@@ -122,6 +127,22 @@ pub enum Kind {
 }
 
 impl ScalarVariable {
+    /// The name of its type element: Real, Integer, Boolean, String or Enumeration in FMI 2.0,
+    /// Float64, Int32, ... in 3.0.
+    pub fn fmi_type(&self) -> &'static str {
+        if let Some(t) = self.ty {
+            return t;
+        }
+        match self.kind() {
+            Kind::Real => "Real",
+            Kind::Integer => "Integer",
+            Kind::Boolean => "Boolean",
+            Kind::String => "String",
+            Kind::Other if self.enumeration.is_some() => "Enumeration",
+            Kind::Other => "Other",
+        }
+    }
+
     pub fn kind(&self) -> Kind {
         if self.real.is_some() {
             Kind::Real
@@ -238,6 +259,15 @@ mod v3 {
         start: Option<String>,
         #[serde(rename = "Dimension", default)]
         dimensions: Vec<Dimension>,
+        /// Other names of the same variable (FMI 3.0 declares them inside it).
+        #[serde(rename = "Alias", default)]
+        aliases: Vec<Alias>,
+    }
+
+    #[derive(Deserialize)]
+    struct Alias {
+        #[serde(rename = "@name")]
+        name: String,
     }
 
     #[derive(Deserialize)]
@@ -258,16 +288,41 @@ mod v3 {
         Other,
     }
 
+    impl Variable {
+        /// Its type element's name (None for one this importer does not know).
+        fn name(&self) -> Option<&'static str> {
+            Some(match self {
+                Variable::Float32(_) => "Float32",
+                Variable::Float64(_) => "Float64",
+                Variable::Int8(_) => "Int8",
+                Variable::UInt8(_) => "UInt8",
+                Variable::Int16(_) => "Int16",
+                Variable::UInt16(_) => "UInt16",
+                Variable::Int32(_) => "Int32",
+                Variable::UInt32(_) => "UInt32",
+                Variable::Int64(_) => "Int64",
+                Variable::UInt64(_) => "UInt64",
+                Variable::Boolean(_) => "Boolean",
+                Variable::String(_) => "String",
+                Variable::Binary(_) => "Binary",
+                Variable::Enumeration(_) => "Enumeration",
+                Variable::Clock(_) => "Clock",
+                Variable::Other => return None,
+            })
+        }
+    }
+
     impl Description {
         /// The description with every array as its elements; a dimension that names no
         /// structural parameter with a start, or more than [`MAX_SCALARS`] scalars in all, is
         /// refused.
         pub(super) fn flatten(self) -> Result<ModelDescription, String> {
             let vars = self.model_variables.variables;
-            let parts: Vec<(Kind, &Attributes)> = vars
+            let parts: Vec<(Kind, &Attributes, &'static str)> = vars
                 .iter()
                 .filter_map(|v| {
-                    Some(match v {
+                    let ty = v.name()?;
+                    let (kind, a) = match v {
                         Variable::Float64(a) => (Kind::Real, a),
                         Variable::Int32(a) => (Kind::Integer, a),
                         Variable::Boolean(a) => (Kind::Boolean, a),
@@ -284,18 +339,20 @@ mod v3 {
                         | Variable::Enumeration(a)
                         | Variable::Clock(a) => (Kind::Other, a),
                         Variable::Other => return None,
-                    })
+                    };
+                    Some((kind, a, ty))
                 })
                 .collect();
             // A structural parameter's size is its start value.
             let size_of = |vr: u32| -> Option<u64> {
                 parts
                     .iter()
-                    .find(|(_, a)| a.value_reference == vr)
-                    .and_then(|(_, a)| a.start.as_deref()?.trim().parse().ok())
+                    .find(|(_, a, _)| a.value_reference == vr)
+                    .and_then(|(_, a, _)| a.start.as_deref()?.trim().parse().ok())
             };
             let mut out = Vec::new();
-            for (kind, a) in &parts {
+            let mut aliases = Vec::new();
+            for (kind, a, ty) in &parts {
                 let mut sizes = Vec::with_capacity(a.dimensions.len());
                 for d in &a.dimensions {
                     let size = match (d.start, d.value_reference) {
@@ -330,38 +387,60 @@ mod v3 {
                         integer: matches!(kind, Kind::Integer).then(typed).flatten(),
                         boolean: matches!(kind, Kind::Boolean).then(typed).flatten(),
                         string: matches!(kind, Kind::String).then(typed).flatten(),
+                        enumeration: None,
+                        ty: Some(ty),
                         element,
                     }
                 };
-                if sizes.is_empty() {
-                    let mut v = scalar(a.name.clone(), None);
-                    let start = || {
-                        Some(Typed {
-                            start: a.start.clone(),
-                        })
-                    };
-                    v.real = v.real.and_then(|_| start());
-                    v.integer = v.integer.and_then(|_| start());
-                    v.boolean = v.boolean.and_then(|_| start());
-                    v.string = v.string.and_then(|_| start());
-                    out.push(v);
-                    continue;
-                }
-                for index in 0..len {
-                    // Row-major: the last dimension's index varies fastest.
-                    let mut rest = index;
-                    let mut at = vec![0u64; sizes.len()];
-                    for (k, &s) in sizes.iter().enumerate().rev() {
-                        at[k] = (rest as u64 % s) + 1;
-                        rest /= s as usize;
+                // The variable under its own name here, under each alias (the same value
+                // references) after every variable, as fmpy lists them.
+                let names = std::iter::once((&a.name, false))
+                    .chain(a.aliases.iter().map(|x| (&x.name, true)));
+                for (name, alias) in names {
+                    let used = out.len() + aliases.len();
+                    let out = if alias { &mut aliases } else { &mut out };
+                    if sizes.is_empty() {
+                        let mut v = scalar(name.clone(), None);
+                        let start = || {
+                            Some(Typed {
+                                start: a.start.clone(),
+                            })
+                        };
+                        v.real = v.real.and_then(|_| start());
+                        v.integer = v.integer.and_then(|_| start());
+                        v.boolean = v.boolean.and_then(|_| start());
+                        v.string = v.string.and_then(|_| start());
+                        out.push(v);
+                        continue;
                     }
-                    let at: Vec<String> = at.iter().map(u64::to_string).collect();
-                    out.push(scalar(
-                        format!("{}[{}]", a.name, at.join(",")),
-                        Some(Element { index, len }),
+                    if used + len > MAX_SCALARS {
+                        return Err(format!(
+                            "{name}: more than the {MAX_SCALARS} scalars this importer reads"
+                        ));
+                    }
+                    for index in 0..len {
+                        // Row-major: the last dimension's index varies fastest.
+                        let mut rest = index;
+                        let mut at = vec![0u64; sizes.len()];
+                        for (k, &s) in sizes.iter().enumerate().rev() {
+                            at[k] = (rest as u64 % s) + 1;
+                            rest /= s as usize;
+                        }
+                        let at: Vec<String> = at.iter().map(u64::to_string).collect();
+                        out.push(scalar(
+                            format!("{name}[{}]", at.join(",")),
+                            Some(Element { index, len }),
+                        ));
+                    }
+                }
+                if out.len() + aliases.len() > MAX_SCALARS {
+                    return Err(format!(
+                        "{}: more than the {MAX_SCALARS} scalars this importer reads",
+                        a.name
                     ));
                 }
             }
+            out.append(&mut aliases);
             Ok(ModelDescription {
                 fmi_version: self.fmi_version,
                 model_name: self.model_name,

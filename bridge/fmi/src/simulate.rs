@@ -5,7 +5,7 @@
 //! holds one row in memory.
 
 use crate::archive::Fmu;
-use crate::instance::{Access, FmiError, Instance};
+use crate::instance::{FmiError, Instance, Number};
 use crate::schema::{Causality, Kind, ModelDescription, ScalarVariable};
 use std::io::Write;
 
@@ -39,73 +39,106 @@ pub enum SimulateError {
     Io(#[from] std::io::Error),
 }
 
-/// A recorded column: a scalar, or all the elements of an FMI 3.0 array.
+/// A recorded column: a scalar variable, or an FMI 3.0 array whole.
 struct Column {
     name: String,
-    kind: Kind,
-    /// The scalars, in order (one unless an array).
-    scalars: Vec<ScalarVariable>,
+    vr: u32,
+    /// Values it holds (an array's elements).
+    len: usize,
+    array: bool,
 }
 
-/// The columns: every output, then the variables named (arrays whole in 3.0, by name).
-fn columns(md: &ModelDescription, record: &[String]) -> Result<Vec<Column>, SimulateError> {
+/// The columns of one type, read in one call a row.
+struct Group {
+    ty: &'static str,
+    columns: Vec<Column>,
+    values: usize,
+}
+
+/// The types fmpy records, in the order of its columns.
+const TYPES2: &[&str] = &["Real", "Integer", "Boolean"];
+const TYPES3: &[&str] = &[
+    "Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64",
+    "Boolean",
+];
+
+/// fmpy's columns: the outputs and the variables named, grouped by type in fmpy's order of
+/// types, each group in the description's order; an FMI 3.0 array is one column. A variable
+/// of a type fmpy does not record (String, Binary, Clock) is left out and said on `skipped`.
+fn groups(
+    md: &ModelDescription,
+    record: &[String],
+    skipped: &mut Vec<String>,
+) -> Result<Vec<Group>, SimulateError> {
     let vars = &md.model_variables.variables;
-    let array = |v: &ScalarVariable| -> Option<String> {
-        v.element
-            .map(|_| v.name[..v.name.find('[').unwrap_or(v.name.len())].to_string())
-    };
-    let mut out: Vec<Column> = Vec::new();
-    let push = |name: String, v: &ScalarVariable, out: &mut Vec<Column>| match out
-        .iter_mut()
-        .find(|c| c.name == name)
-    {
-        Some(c) if c.scalars.len() > 1 || v.element.is_some() => {
-            if !c.scalars.iter().any(|s| s.name == v.name) {
-                c.scalars.push(v.clone())
-            }
+    let base = |v: &ScalarVariable| -> String {
+        match v.element {
+            Some(_) => v.name[..v.name.find('[').unwrap_or(v.name.len())].to_string(),
+            None => v.name.clone(),
         }
-        Some(_) => {}
-        None => out.push(Column {
-            name,
-            kind: v.kind(),
-            scalars: vec![v.clone()],
-        }),
     };
-    for v in vars.iter().filter(|v| v.causality == Causality::Output) {
-        push(array(v).unwrap_or_else(|| v.name.clone()), v, &mut out);
-    }
     for name in record {
-        let whole: Vec<&ScalarVariable> = vars
+        if !vars.iter().any(|v| base(v) == *name || v.name == *name) {
+            return Err(SimulateError::Input(format!(
+                "--record {name}: the FMU has no such variable"
+            )));
+        }
+    }
+    let wanted = |v: &ScalarVariable| {
+        v.causality == Causality::Output || record.iter().any(|r| *r == base(v) || *r == v.name)
+    };
+    let mut columns: Vec<(&'static str, Column)> = Vec::new();
+    for v in vars.iter().filter(|v| wanted(v) && v.name != "time") {
+        let name = base(v);
+        if let Some((_, c)) = columns.iter_mut().find(|(_, c)| c.name == name) {
+            c.len = v.element.map_or(1, |e| e.len);
+            continue;
+        }
+        let ty = v.fmi_type();
+        columns.push((
+            ty,
+            Column {
+                name,
+                vr: v.value_reference,
+                len: v.element.map_or(1, |e| e.len),
+                array: v.element.is_some(),
+            },
+        ));
+    }
+    let order = if md.is_fmi3() { TYPES3 } else { TYPES2 };
+    let read_as = |ty: &'static str| match ty {
+        "Enumeration" if md.is_fmi3() => "Int64",
+        "Enumeration" => "Integer",
+        t => t,
+    };
+    let mut out: Vec<Group> = Vec::new();
+    for &ty in order {
+        let of: Vec<Column> = columns
             .iter()
-            .filter(|v| array(v).as_deref() == Some(name.as_str()))
+            .filter(|(t, _)| read_as(t) == ty)
+            .map(|(_, c)| Column {
+                name: c.name.clone(),
+                ..*c
+            })
             .collect();
-        if !whole.is_empty() {
-            for v in whole {
-                push(name.clone(), v, &mut out);
-            }
-        } else {
-            let v = md.variable(name).ok_or_else(|| {
-                SimulateError::Input(format!("--record {name}: the FMU has no such variable"))
-            })?;
-            push(name.clone(), v, &mut out);
+        if !of.is_empty() {
+            let values = of.iter().map(|c| c.len).sum();
+            out.push(Group {
+                ty,
+                columns: of,
+                values,
+            });
         }
     }
-    for c in &out {
-        match c.kind {
-            Kind::Real => {}
-            Kind::Integer | Kind::Boolean if c.scalars.len() == 1 => {}
-            _ => {
-                return Err(SimulateError::Input(format!(
-                    "{}: only Float64/Real variables, and Int32/Integer and Boolean scalars, are recorded",
-                    c.name
-                )))
-            }
+    for (ty, c) in &columns {
+        if !order.contains(&read_as(ty)) {
+            skipped.push(format!("{} ({ty})", c.name));
         }
     }
-    let total: usize = out.iter().map(|c| c.scalars.len()).sum();
+    let total: usize = out.iter().map(|g| g.values).sum();
     if total > MAX_RECORDED {
         return Err(SimulateError::Input(format!(
-            "{total} scalars to record, at most {MAX_RECORDED}"
+            "{total} values to record a row, at most {MAX_RECORDED}"
         )));
     }
     Ok(out)
@@ -215,23 +248,26 @@ fn set_start(
     }
 }
 
-/// Simulates `fmu` as `options` say, writing the CSV to `out`; returns the rows written.
-/// `progress` is called with the fraction done now and then.
+/// Simulates `fmu` as `options` say, writing the CSV to `out`. Returns the rows written and
+/// the time the FMU ended the simulation at, if it did before the stop time (then the last row
+/// is that time's, as fmpy writes it). `progress` is called with the fraction done now and
+/// then; `skipped` learns the outputs of types fmpy does not record either.
 pub fn simulate(
     fmu: &Fmu,
     options: &Options,
     out: &mut dyn Write,
     progress: &mut dyn FnMut(f64),
-) -> Result<u64, SimulateError> {
+    skipped: &mut Vec<String>,
+) -> Result<(u64, Option<f64>), SimulateError> {
     let md = &fmu.description;
     let (start, stop, step, steps) = experiment(md, options)?;
-    let columns = columns(md, &options.record)?;
+    let groups = groups(md, &options.record, skipped)?;
     let fmu_err = |at: Option<f64>| move |error| SimulateError::Fmu { at, error };
     let mut instance = Instance::new(fmu, "simulate").map_err(fmu_err(None))?;
     instance
         .setup_experiment(start, Some(stop))
         .map_err(fmu_err(None))?;
-    // Parameters first, in the instantiated state, where every version allows them.
+    // Start values in the instantiated state, where every version allows them.
     for (name, value) in &options.set {
         set_start(&mut instance, md, name, value)?;
     }
@@ -239,69 +275,99 @@ pub fn simulate(
         .enter_initialization_mode()
         .map_err(fmu_err(None))?;
     instance.exit_initialization_mode().map_err(fmu_err(None))?;
-    let reals: Vec<&ScalarVariable> = columns
-        .iter()
-        .filter(|c| c.kind == Kind::Real)
-        .flat_map(|c| &c.scalars)
-        .collect();
-    let access = Access::of(&reals);
-    let mut values = vec![0.0; access.len()];
-    let header: Vec<String> = std::iter::once("time".to_string())
-        .chain(columns.iter().map(|c| c.name.clone()))
-        .map(|n| format!("\"{}\"", n.replace('"', "\"\"")))
+    let header: Vec<String> = std::iter::once("time")
+        .chain(
+            groups
+                .iter()
+                .flat_map(|g| g.columns.iter().map(|c| c.name.as_str())),
+        )
+        .map(|n| format!("\"{n}\""))
         .collect();
     writeln!(out, "{}", header.join(","))?;
-    let mut row =
-        |instance: &mut Instance, t: f64, out: &mut dyn Write| -> Result<(), SimulateError> {
-            instance
-                .get_reals(&access, &mut values)
+    let vrs: Vec<Vec<u32>> = groups
+        .iter()
+        .map(|g| g.columns.iter().map(|c| c.vr).collect())
+        .collect();
+    let row = |instance: &mut Instance, t: f64, out: &mut dyn Write| -> Result<(), SimulateError> {
+        let mut line = python_float(t);
+        for (g, vrs) in groups.iter().zip(&vrs) {
+            let values = instance
+                .get_numbers(g.ty, vrs, g.values)
                 .map_err(fmu_err(Some(t)))?;
-            let mut line = python_float(t);
             let mut next = values.iter();
-            for c in &columns {
+            for c in &g.columns {
                 line.push(',');
-                match c.kind {
-                    Kind::Real if c.scalars.len() > 1 || c.scalars[0].element.is_some() => {
-                        let texts: Vec<String> = (0..c.scalars.len())
-                            .map(|_| g16(*next.next().expect("one value a scalar")))
-                            .collect();
-                        line.push_str(&texts.join(" "));
-                    }
-                    Kind::Real => {
-                        line.push_str(&python_float(*next.next().expect("one value a scalar")))
-                    }
-                    Kind::Integer => {
-                        let mut v = [0];
-                        instance
-                            .get_integer(&[c.scalars[0].value_reference], &mut v)
-                            .map_err(fmu_err(Some(t)))?;
-                        line.push_str(&v[0].to_string());
-                    }
-                    _ => {
-                        let mut v = [false];
-                        instance
-                            .get_boolean(&[c.scalars[0].value_reference], &mut v)
-                            .map_err(fmu_err(Some(t)))?;
-                        line.push_str(if v[0] { "True" } else { "False" });
-                    }
+                if c.array {
+                    let texts: Vec<String> = (0..c.len)
+                        .filter_map(|_| next.next())
+                        .map(|v| in_array(*v))
+                        .collect();
+                    line.push_str(&texts.join(" "));
+                } else if let Some(v) = next.next() {
+                    line.push_str(&scalar(*v));
                 }
             }
-            writeln!(out, "{line}")?;
-            Ok(())
-        };
+        }
+        writeln!(out, "{line}")?;
+        Ok(())
+    };
     row(&mut instance, start, out)?;
     for k in 0..steps {
         // Drift-free points; the last step ends at stop exactly.
         let t = start + k as f64 * step;
         let h = (start + (k + 1) as f64 * step).min(stop) - t;
-        instance.do_step(t, h).map_err(fmu_err(Some(t)))?;
-        row(&mut instance, t + h, out)?;
+        match instance.do_step(t, h) {
+            Ok(()) => row(&mut instance, t + h, out)?,
+            Err(FmiError::Terminated { at, .. }) => {
+                row(&mut instance, at, out)?;
+                return Ok((k + 2, Some(at)));
+            }
+            Err(e) => return Err(fmu_err(Some(t))(e)),
+        }
         if k % 4096 == 0 {
             progress(k as f64 / steps as f64);
         }
     }
     instance.terminate().map_err(fmu_err(Some(stop)))?;
-    Ok(steps + 1)
+    Ok((steps + 1, None))
+}
+
+/// A scalar's text as fmpy writes it (`str` of the NumPy scalar).
+fn scalar(v: Number) -> String {
+    match v {
+        Number::F64(x) => python_float(x),
+        Number::F32(x) => python_float32(x),
+        Number::Int(i) => i.to_string(),
+        Number::Bool(b) => if b { "True" } else { "False" }.into(),
+    }
+}
+
+/// An array element's text as fmpy writes it (`%.16g`).
+fn in_array(v: Number) -> String {
+    match v {
+        Number::F64(x) => g16(x),
+        Number::F32(x) => g16(f64::from(x)),
+        Number::Int(i) => i.to_string(),
+        Number::Bool(b) => if b { "1" } else { "0" }.into(),
+    }
+}
+
+/// NumPy's `str` of a float32: its shortest digits, in Python's exponent form.
+fn python_float32(v: f32) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return python_float(f64::from(v));
+    }
+    let a = v.abs();
+    if !(1e-4..1e16).contains(&a) {
+        let text = format!("{v:e}");
+        let (mantissa, exponent) = text.split_once('e').expect("an exponent");
+        let (sign, digits) = match exponent.strip_prefix('-') {
+            Some(d) => ("-", d),
+            None => ("+", exponent),
+        };
+        return format!("{mantissa}e{sign}{digits:0>2}");
+    }
+    format!("{v:?}")
 }
 
 /// C's `%.16g`, as fmpy writes the values of an array.
