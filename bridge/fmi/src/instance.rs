@@ -742,9 +742,9 @@ impl Instance {
         macro_rules! get {
             ($f:ident, $t:ty, $name:literal, $into:expr) => {{
                 let mut out: Vec<$t> = vec![<$t>::default(); values];
+                let (c, n, p) = (self.c, vrs.len(), vrs.as_ptr());
                 // SAFETY: as in get_real; `out` holds the `values` values the references name.
-                let s =
-                    unsafe { (api.$f)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), values) };
+                let s = unsafe { (api.$f)(c, p, n, out.as_mut_ptr(), values) };
                 self.check($name, s)?;
                 Ok(out.into_iter().map($into).collect())
             }};
