@@ -83,8 +83,8 @@ enum Action {
         #[command(flatten)]
         args: ControllerArgs,
     },
-    /// Package the plant (or, with --controller, the controller) as an FMI 2.0 Co-Simulation
-    /// FMU from its library (beside this binary, $ESAA_PLANT_LIBRARY /
+    /// Package the plant (or, with --controller, the controller) as an FMI 2.0 (or, with --fmi
+    /// 3, 3.0) Co-Simulation FMU from its library (beside this binary, $ESAA_PLANT_LIBRARY /
     /// $ESAA_CONTROLLER_LIBRARY or --binary).
     Fmu {
         /// Number of actuators n of the FMU [default: 10; with --controller, the scenario's].
@@ -156,6 +156,10 @@ enum Action {
         /// A variable recorded besides the outputs (repeatable; an FMI 3.0 array by its name).
         #[arg(long, value_name = "NAME")]
         record: Vec<String>,
+        /// Wall-time budget in seconds, checked between steps; past it the simulation fails
+        /// (exit 1) and nothing is written [default: 600].
+        #[arg(long, value_name = "SECONDS")]
+        timeout: Option<f64>,
         /// Output CSV [default: stdout].
         #[arg(long)]
         out: Option<PathBuf>,
@@ -316,8 +320,9 @@ fn main() -> ExitCode {
             step,
             set,
             record,
+            timeout,
             out,
-        } => simulate(&fmu, stop, step, &set, record, out.as_deref()),
+        } => simulate(&fmu, (stop, step, timeout), &set, record, out.as_deref()),
         Action::Replay {
             schedule,
             set,
@@ -491,8 +496,7 @@ fn fmu(
 /// call once it runs is a failed run.
 fn simulate(
     path: &Path,
-    stop: Option<f64>,
-    step: Option<f64>,
+    (stop, step, timeout): (Option<f64>, Option<f64>, Option<f64>),
     set: &[String],
     record: Vec<String>,
     out: Option<&Path>,
@@ -505,12 +509,31 @@ fn simulate(
             _ => return fail(BAD_INPUT, &format!("--set {s}: NAME=VALUE")),
         }
     }
+    let timeout = match timeout.map(std::time::Duration::try_from_secs_f64) {
+        None => None,
+        Some(Ok(d)) if !d.is_zero() => Some(d),
+        Some(_) => {
+            return fail(
+                BAD_INPUT,
+                &format!(
+                    "--timeout {}: seconds, finite and > 0",
+                    timeout.unwrap_or_default()
+                ),
+            )
+        }
+    };
     let options = Options {
         stop,
         step,
         set: pairs,
         record,
+        timeout,
     };
+    watchdog(
+        path,
+        out,
+        timeout.unwrap_or(esaa_fmi::simulate::DEFAULT_TIMEOUT),
+    );
     if let Some(out) = out {
         if let Err(e) = folder::check_output(out) {
             return fail(io_code(&e), &e);
@@ -568,6 +591,33 @@ fn simulate(
         Err(SimulateError::Io(e)) => fail(io_code(&e), &e),
         Err(e) => fail(RUN_FAILED, &at(&e)),
     }
+}
+
+/// The budget is checked between steps; a step that never returns is stopped here, a few
+/// seconds past it: the process exits 1 (the FMU's call cannot be interrupted), its partial
+/// output removed.
+fn watchdog(fmu: &Path, out: Option<&Path>, budget: std::time::Duration) {
+    const GRACE: std::time::Duration = std::time::Duration::from_secs(5);
+    let (fmu, out) = (fmu.to_path_buf(), out.map(Path::to_path_buf));
+    std::thread::spawn(move || {
+        std::thread::sleep(budget + GRACE);
+        if let Some(out) = out {
+            let name = out.file_name().unwrap_or_default().to_string_lossy();
+            let partial = format!(".{name}.partial-{}-", std::process::id());
+            let dir = out.parent().filter(|d| !d.as_os_str().is_empty());
+            let dir = dir.unwrap_or(Path::new("."));
+            for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+                if entry.file_name().to_string_lossy().starts_with(&partial) {
+                    let _ = std::fs::remove_file(entry.path());
+                }
+            }
+        }
+        eprintln!(
+            "esaa: error: {}: a step ran past the wall-time budget of {budget:?} and has not returned; stopped, nothing written (raise --timeout)",
+            fmu.display()
+        );
+        std::process::exit(RUN_FAILED.into());
+    });
 }
 
 fn replay(schedule: &Path, set: &[String], dt: f64, stop: f64, out: Option<&Path>) -> ExitCode {

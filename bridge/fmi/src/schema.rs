@@ -114,6 +114,11 @@ pub enum Variability {
 pub struct Typed {
     #[serde(rename = "@start")]
     pub start: Option<String>,
+    /// The declared range, where there is one (numbers only).
+    #[serde(rename = "@min")]
+    pub min: Option<f64>,
+    #[serde(rename = "@max")]
+    pub max: Option<f64>,
 }
 
 /// The FMI type of a variable.
@@ -141,6 +146,12 @@ impl ScalarVariable {
             Kind::Other if self.enumeration.is_some() => "Enumeration",
             Kind::Other => "Other",
         }
+    }
+
+    /// The declared (min, max) of a number, where it declares them.
+    pub fn range(&self) -> (Option<f64>, Option<f64>) {
+        let t = self.real.as_ref().or(self.integer.as_ref());
+        (t.and_then(|t| t.min), t.and_then(|t| t.max))
     }
 
     pub fn kind(&self) -> Kind {
@@ -257,6 +268,10 @@ mod v3 {
         variability: Variability,
         #[serde(rename = "@start")]
         start: Option<String>,
+        #[serde(rename = "@min")]
+        min: Option<String>,
+        #[serde(rename = "@max")]
+        max: Option<String>,
         #[serde(rename = "Dimension", default)]
         dimensions: Vec<Dimension>,
         /// Other names of the same variable (FMI 3.0 declares them inside it).
@@ -376,8 +391,16 @@ mod v3 {
                             a.name
                         )
                     })? as usize;
+                let number = |t: &Option<String>| t.as_deref().and_then(|x| x.trim().parse().ok());
+                let (min, max) = (number(&a.min), number(&a.max));
                 let scalar = |name: String, element: Option<Element>| {
-                    let typed = || Some(Typed { start: None });
+                    let typed = || {
+                        Some(Typed {
+                            start: None,
+                            min,
+                            max,
+                        })
+                    };
                     ScalarVariable {
                         name,
                         value_reference: a.value_reference,
@@ -404,6 +427,8 @@ mod v3 {
                         let start = || {
                             Some(Typed {
                                 start: a.start.clone(),
+                                min,
+                                max,
                             })
                         };
                         v.real = v.real.and_then(|_| start());

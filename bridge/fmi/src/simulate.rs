@@ -24,7 +24,14 @@ pub struct Options {
     pub set: Vec<(String, String)>,
     /// Variables recorded besides the outputs.
     pub record: Vec<String>,
+    /// Wall time the simulation may take, checked between steps ([`DEFAULT_TIMEOUT`] if
+    /// `None`): a model may be arbitrarily slow (the Reference-FMUs' Roberts, stopTime 1e8 s at
+    /// an internal step of 1 ms, would run for days).
+    pub timeout: Option<std::time::Duration>,
 }
+
+/// The wall time a simulation may take by default.
+pub const DEFAULT_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(600);
 
 /// Why a simulation could not run or stopped.
 #[derive(Debug, thiserror::Error)]
@@ -37,6 +44,15 @@ pub enum SimulateError {
     Fmu { at: Option<f64>, error: FmiError },
     #[error("writing the results: {0}")]
     Io(#[from] std::io::Error),
+    /// Past its wall-time budget, at simulation time `at`.
+    #[error(
+        "stopped at t = {at} of {stop}: past its wall-time budget of {budget:?} (raise --timeout)"
+    )]
+    Timeout {
+        at: f64,
+        stop: f64,
+        budget: std::time::Duration,
+    },
 }
 
 /// A recorded column: a scalar variable, or an FMI 3.0 array whole.
@@ -220,12 +236,24 @@ fn set_start(
             "an element of an FMI 3.0 array; arrays are not set one element at a time".into(),
         ));
     }
+    // The declared range is checked here: many FMUs (the Reference-FMUs among them) take any
+    // value and would run on it.
+    let in_range = |x: f64| -> Result<(), SimulateError> {
+        match v.range() {
+            (Some(lo), _) if x < lo => Err(bad(format!("below its minimum {lo}"))),
+            (_, Some(hi)) if x > hi => Err(bad(format!("above its maximum {hi}"))),
+            _ => Ok(()),
+        }
+    };
     match v.kind() {
         Kind::Real => {
             let x: f64 = text
                 .trim()
                 .parse()
-                .map_err(|_| bad("not a number".into()))?;
+                .ok()
+                .filter(|x: &f64| x.is_finite())
+                .ok_or_else(|| bad("not a finite number".into()))?;
+            in_range(x)?;
             instance.set_real(&vr, &[x]).map_err(fmu)
         }
         Kind::Integer => {
@@ -233,6 +261,7 @@ fn set_start(
                 .trim()
                 .parse()
                 .map_err(|_| bad("not a 32-bit integer".into()))?;
+            in_range(f64::from(x))?;
             instance.set_integer(&vr, &[x]).map_err(fmu)
         }
         Kind::Boolean => {
@@ -262,6 +291,8 @@ pub fn simulate(
     let md = &fmu.description;
     let (start, stop, step, steps) = experiment(md, options)?;
     let groups = groups(md, &options.record, skipped)?;
+    let budget = options.timeout.unwrap_or(DEFAULT_TIMEOUT);
+    let deadline = std::time::Instant::now() + budget;
     let fmu_err = |at: Option<f64>| move |error| SimulateError::Fmu { at, error };
     let mut instance = Instance::new(fmu, "simulate").map_err(fmu_err(None))?;
     instance
@@ -323,6 +354,13 @@ pub fn simulate(
                 return Ok((k + 2, Some(at)));
             }
             Err(e) => return Err(fmu_err(Some(t))(e)),
+        }
+        if std::time::Instant::now() > deadline {
+            return Err(SimulateError::Timeout {
+                at: t + h,
+                stop,
+                budget,
+            });
         }
         if k % 4096 == 0 {
             progress(k as f64 / steps as f64);
