@@ -1,14 +1,10 @@
 """An external plant for esaa, not made by esaa's Rust code: the ESAA chain with stiffening
-springs, F = k (d + kappa d^3) on every link, integrated by RK4 in Python, packaged as an FMI
-2.0 Co-Simulation FMU by pythonfmu (scripts/build-external-fmu.sh). Same signal names as the
-esaa plant FMU: inputs u[1..10] (cN), outputs y (measured, noisy), y_true (cm), T[1..10]."""
-
-import math
-import random
+springs (stiff_chain_model.py) packaged as an FMI 2.0 Co-Simulation FMU by pythonfmu
+(scripts/build-external-fmu.sh). Same signal names as the esaa plant FMU: inputs u[1..10] (cN),
+outputs y (measured, noisy), y_true (cm), T[1..10]."""
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
-
-N = 10
+from stiff_chain_model import N, PARAMETERS, Chain
 
 
 class stiff_chain(Fmi2Slave):
@@ -17,79 +13,29 @@ class stiff_chain(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.k1, self.k2, self.c1, self.c2, self.m = 4.0, 0.343, 0.318, 0.053, 2.94e-3
-        self.kappa = 0.5  # 1/cm^2: the spring force grows by half at 1 cm of stretch
-        self.W, self.a, self.b = 0.01, 0.1, 1.0
-        self.seed, self.noise = 1, True
-        self.y = self.y_true = 0.0
-        self.x = [0.0] * (4 * N)
-        self.rng = None
-        for name, causality, variability in [("k1", "p", "f"), ("k2", "p", "f"), ("c1", "p", "f"),
-                                             ("c2", "p", "f"), ("m", "p", "f"), ("kappa", "p", "f"),
-                                             ("W", "p", "f"), ("a", "p", "f"), ("b", "p", "f")]:
-            self.register_variable(Real(name, causality=Fmi2Causality.parameter,
-                                        variability=Fmi2Variability.fixed))
-        self.register_variable(Integer("seed", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed))
-        self.register_variable(Boolean("noise", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed))
+        self.chain = c = Chain()
+        fixed = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
+        for name in PARAMETERS:
+            self.register_variable(Real(name, getter=lambda n=name: getattr(c, n),
+                                        setter=lambda v, n=name: setattr(c, n, v), **fixed))
+        self.register_variable(Integer("seed", getter=lambda: c.seed,
+                                       setter=lambda v: setattr(c, "seed", v), **fixed))
+        self.register_variable(Boolean("noise", getter=lambda: c.noise,
+                                       setter=lambda v: setattr(c, "noise", v), **fixed))
         for i in range(1, N + 1):
-            setattr(self, f"u_{i}", 0.0)
             self.register_variable(Real(f"u[{i}]", causality=Fmi2Causality.input, start=0.0,
-                                        getter=lambda i=i: getattr(self, f"u_{i}"),
-                                        setter=lambda v, i=i: setattr(self, f"u_{i}", v)))
-        self.register_variable(Real("y", causality=Fmi2Causality.output))
-        self.register_variable(Real("y_true", causality=Fmi2Causality.output))
-        self.temps = [0.0] * N
+                                        getter=lambda i=i: c.u[i - 1],
+                                        setter=lambda v, i=i: c.u.__setitem__(i - 1, v)))
+        self.register_variable(Real("y", causality=Fmi2Causality.output, getter=lambda: c.y))
+        self.register_variable(Real("y_true", causality=Fmi2Causality.output,
+                                    getter=lambda: c.y_true))
         for i in range(1, N + 1):
             self.register_variable(Real(f"T[{i}]", causality=Fmi2Causality.output,
-                                        getter=lambda i=i: self.temps[i - 1]))
+                                        getter=lambda i=i: c.temps[i - 1]))
 
     def exit_initialization_mode(self):
-        self.rng = random.Random(self.seed)
-        self._measure()
-
-    def _forces(self, pos, vel, u):
-        """Force on each of the 2N masses: links wall-1, (1,2) internal, (2,3) external, ..."""
-        f = [0.0] * (2 * N)
-        for j in range(2 * N):
-            prev_x = pos[j - 1] if j > 0 else 0.0
-            prev_v = vel[j - 1] if j > 0 else 0.0
-            internal = j % 2 == 1  # the link to mass j from mass j-1 inside one actuator
-            k, c = (self.k2, self.c2) if internal else (self.k1, self.c1)
-            d, dv = pos[j] - prev_x, vel[j] - prev_v
-            link = k * (d + self.kappa * d ** 3) + c * dv
-            f[j] -= link
-            if j > 0:
-                f[j - 1] += link
-        for i in range(N):
-            f[2 * i] -= u[i]
-            f[2 * i + 1] += u[i]
-        return f
-
-    def _deriv(self, s, u):
-        pos, vel = s[:2 * N], s[2 * N:]
-        f = self._forces(pos, vel, u)
-        return vel + [fj / self.m for fj in f]
-
-    def _measure(self):
-        self.y_true = self.x[2 * N - 1]
-        noise = self.rng.gauss(0.0, math.sqrt(self.W)) if self.noise and self.W > 0 else 0.0
-        self.y = self.y_true + noise
+        self.chain.start()
 
     def do_step(self, current_time, step_size):
-        u = [getattr(self, f"u_{i}") for i in range(1, N + 1)]
-        sub = 4
-        h = step_size / sub
-        s = self.x
-        for _ in range(sub):
-            k1 = self._deriv(s, u)
-            k2 = self._deriv([a + h / 2 * b for a, b in zip(s, k1)], u)
-            k3 = self._deriv([a + h / 2 * b for a, b in zip(s, k2)], u)
-            k4 = self._deriv([a + h * b for a, b in zip(s, k3)], u)
-            s = [a + h / 6 * (p + 2 * q + 2 * r + w) for a, p, q, r, w in zip(s, k1, k2, k3, k4)]
-        self.x = s
-        decay = math.exp(-self.a * step_size)
-        for i in range(N):
-            steady = self.b * u[i] ** 2 / self.a
-            self.temps[i] = steady + (self.temps[i] - steady) * decay
-        self._measure()
+        self.chain.step(step_size)
         return True

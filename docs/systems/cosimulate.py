@@ -17,6 +17,16 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
 
+def load(path, name):
+    """An instantiated FMU (fmpy's slave of its version) and its value references by name."""
+    md = read_model_description(path)
+    cls = FMU3Slave if md.fmiVersion.startswith("3") else FMU2Slave
+    fmu = cls(guid=md.guid, unzipDirectory=extract(path), instanceName=name,
+              modelIdentifier=md.coSimulation.modelIdentifier)
+    fmu.instantiate()
+    return fmu, {v.name: v.valueReference for v in md.modelVariables}
+
+
 class Fmu:
     """An instantiated FMU of either version, its values got and set by variable name (an
     FMI 3.0 array by its name, an FMI 2.0 one element by element)."""
@@ -24,15 +34,12 @@ class Fmu:
     def __init__(self, path, name):
         md = read_model_description(path)
         self.v3 = md.fmiVersion.startswith("3")
-        cls = FMU3Slave if self.v3 else FMU2Slave
-        self.fmu = cls(guid=md.guid, unzipDirectory=extract(path), instanceName=name,
-                       modelIdentifier=md.coSimulation.modelIdentifier)
-        self.fmu.instantiate()
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.fmu, self.vr = load(path, name)
         self.size = {v.name: int(v.dimensions[0].start) if v.dimensions else 1
                      for v in md.modelVariables}
-        self.dt = float(md.defaultExperiment.stepSize)
-        self.stop = float(md.defaultExperiment.stopTime)
+        d = md.defaultExperiment
+        self.dt = float(d.stepSize) if d and d.stepSize else None
+        self.stop = float(d.stopTime) if d and d.stopTime else None
 
     def names(self, array):
         """The names to get or set all of `array`."""

@@ -21,6 +21,29 @@ def test_the_stiffening_plant_fmu_runs_to_the_end_and_is_tracked(esaa, tmp_path)
     assert metrics["mse_true_cm2"] < 0.005
 
 
+def test_an_fmi3_plant_esaa_did_not_make_runs_as_its_fmi2_twin(esaa, tmp_path):
+    """The same external model packaged by pythonfmu3 as FMI 3.0 (plants/stiff_chain3.py):
+    `esaa run` over Zenoh gives the 2.0 pythonfmu plant's trace to the byte; the importer found
+    the version in the description, the scenario changed nothing but the path."""
+    scenario = subprocess.run([ROOT / "scripts" / "build-external-fmu.sh"], check=True, cwd=ROOT,
+                              capture_output=True, text=True).stdout.strip()
+    three = ROOT / "target" / "fmus" / "external-stiff-chain3.toml"
+    traces = []
+    for file, name in [(ROOT / scenario, "fmi2"), (three, "fmi3")]:
+        short = tmp_path / f"{name}.toml"
+        text = (ROOT / file).read_text().replace("duration = 10.0", "duration = 2.0")
+        short.write_text(text.replace('path = "stiff_chain', f'path = "{ROOT}/target/fmus/stiff_chain'))
+        out = tmp_path / name
+        subprocess.run([esaa, "run", short, "--out", out], check=True, cwd=ROOT,
+                       capture_output=True)
+        traces.append((out / "trace.csv").read_bytes())
+    import zipfile
+
+    with zipfile.ZipFile(ROOT / "target" / "fmus" / "stiff_chain3.fmu") as z:
+        assert 'fmiVersion="3.0"' in z.read("modelDescription.xml").decode()
+    assert traces[0] == traces[1]
+
+
 def test_the_controller_fmu_drives_the_external_plant_in_every_master(esaa, tmp_path):
     """The controller FMU packaged with the external scenario beside the pythonfmu plant: fmpy
     (controller first) gives `esaa run`'s trace; libcosim and ECOS (Jacobi) give fmpy's in

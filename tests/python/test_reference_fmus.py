@@ -113,7 +113,7 @@ def test_the_reference_fmus_error_paths_are_clear(esaa, reference_fmus, fmu, tmp
                       "no CoSimulation interface"))
         cases.append(("a model too slow for its budget (Roberts)",
                       [built / "Roberts.fmu", "--timeout", "1", "--step", "1e-3", "--stop",
-                       "1e3"], 1, "past its wall-time budget"))
+                       "1e4"], 1, "past its wall-time budget"))
     for what, args, code, message in cases:
         out = tmp_path / "x.csv"
         p = subprocess.run([esaa, "simulate", *args, "--out", out], capture_output=True,
