@@ -356,15 +356,35 @@ pub unsafe fn fmi2SetDebugLogging<M: Model>(
     nCategories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    // SAFETY: the host keeps FMI 2.0's contract for `c`, `categories`: every non-NULL pointer is valid
-    // for what the call reads or writes (NULL is checked before use), and a component is one
-    // this library returned (`with` checks that it is live).
+    // SAFETY: the host keeps FMI 2.0's contract (as debug_logging's).
     unsafe {
-        with::<M>(c, "fmi2SetDebugLogging", |comp| {
+        debug_logging::<M>(
+            c,
+            "fmi2SetDebugLogging",
+            loggingOn != 0,
+            nCategories,
+            categories,
+        )
+    }
+}
+
+/// fmi2SetDebugLogging, fmi3SetDebugLogging: the categories copied, then set.
+pub(crate) unsafe fn debug_logging<M: Model>(
+    c: *mut c_void,
+    function: &'static str,
+    on: bool,
+    nCategories: usize,
+    categories: *const *const c_char,
+) -> c_int {
+    // SAFETY: the host keeps the FMI contract for `c`, `categories`: NULL (checked) or
+    // `nCategories` strings, each NULL (checked) or NUL-terminated; a component is one this
+    // library returned (`with` checks that it is live).
+    unsafe {
+        with::<M>(c, function, |comp| {
             let Some(cats) = slice(categories, nCategories) else {
                 return comp
                     .instance
-                    .error("fmi2SetDebugLogging: categories is NULL");
+                    .error(&format!("{function}: categories is NULL"));
             };
             let mut names = Vec::with_capacity(cats.len());
             for &p in cats {
@@ -373,11 +393,11 @@ pub unsafe fn fmi2SetDebugLogging<M: Model>(
                     None => {
                         return comp
                             .instance
-                            .error("fmi2SetDebugLogging: a category is NULL")
+                            .error(&format!("{function}: a category is NULL"))
                     }
                 }
             }
-            comp.instance.set_debug_logging(loggingOn != 0, &names)
+            comp.instance.set_debug_logging(on, &names)
         })
     }
 }

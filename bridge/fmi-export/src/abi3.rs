@@ -14,8 +14,8 @@
 )]
 
 use crate::abi::{
-    deserialize, free_instance, free_state, get_state, serialize, set_state, slice, slice_mut,
-    state_size, string, with, Component, Live, LIVE,
+    debug_logging, deserialize, free_instance, free_state, get_state, serialize, set_state, slice,
+    slice_mut, state_size, string, with, Component, Live, LIVE,
 };
 use crate::instance::{Instance, Log, Status};
 use crate::model::Model;
@@ -257,28 +257,15 @@ pub unsafe fn fmi3SetDebugLogging<M: Model>(
     nCategories: usize,
     categories: *const fmi3String,
 ) -> fmi3Status {
-    // SAFETY: the host keeps FMI 3.0's contract for `categories`: NULL (checked) or
-    // `nCategories` strings, each NULL (checked) or NUL-terminated.
+    // SAFETY: the host keeps FMI 3.0's contract (as debug_logging's).
     unsafe {
-        with::<M>(instance, "fmi3SetDebugLogging", |comp| {
-            let Some(cats) = slice(categories, nCategories) else {
-                return comp
-                    .instance
-                    .error("fmi3SetDebugLogging: categories is NULL");
-            };
-            let mut names = Vec::with_capacity(cats.len());
-            for &p in cats {
-                match string(p) {
-                    Some(s) => names.push(s),
-                    None => {
-                        return comp
-                            .instance
-                            .error("fmi3SetDebugLogging: a category is NULL")
-                    }
-                }
-            }
-            comp.instance.set_debug_logging(loggingOn, &names)
-        })
+        debug_logging::<M>(
+            instance,
+            "fmi3SetDebugLogging",
+            loggingOn,
+            nCategories,
+            categories,
+        )
     }
 }
 

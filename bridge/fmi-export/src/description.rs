@@ -142,19 +142,7 @@ fn render(d: &Description, guid: &str) -> String {
 }
 
 fn scalar_variable(v: &Variable) -> String {
-    let causality = match v.causality {
-        Causality::Parameter => "parameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
-    };
-    let variability = match v.variability {
-        Variability::Constant => "constant",
-        Variability::Fixed => "fixed",
-        Variability::Tunable => "tunable",
-        Variability::Discrete => "discrete",
-        Variability::Continuous => "continuous",
-    };
+    let (causality, variability) = attributes(v);
     // Inputs take no `initial` attribute in FMI 2.0; the others state theirs.
     let initial = match (v.causality, v.initial) {
         (Causality::Input, _) => String::new(),
@@ -305,19 +293,7 @@ fn units(w: &mut String) {
 /// One variable of FMI 3.0: the scalar `v`, or the array of `elements` (of `v`'s kind), whose
 /// start values are listed in order.
 fn variable3(v: &Variable, vr: u32, description: &str, elements: Option<&[Variable]>) -> String {
-    let causality = match v.causality {
-        Causality::Parameter => "parameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
-    };
-    let variability = match v.variability {
-        Variability::Constant => "constant",
-        Variability::Fixed => "fixed",
-        Variability::Tunable => "tunable",
-        Variability::Discrete => "discrete",
-        Variability::Continuous => "continuous",
-    };
+    let (causality, variability) = attributes(v);
     // Inputs take no `initial` attribute (their start is exact by definition).
     let initial = match (v.causality, v.initial) {
         (Causality::Input, _) => "",
@@ -379,6 +355,24 @@ fn variable3(v: &Variable, vr: u32, description: &str, elements: Option<&[Variab
 fn in_fmi3(text: &str) -> String {
     text.replace("fmi2SetupExperiment", "fmi3EnterInitializationMode")
         .replace("fmi2", "fmi3")
+}
+
+/// The causality and variability attributes of `v`, as both versions spell them.
+fn attributes(v: &Variable) -> (&'static str, &'static str) {
+    let causality = match v.causality {
+        Causality::Parameter => "parameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    };
+    let variability = match v.variability {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    };
+    (causality, variability)
 }
 
 /// `u` of `u[1]`.
