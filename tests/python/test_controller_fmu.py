@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
@@ -155,6 +156,51 @@ def test_fmpy_jacobi_equals_the_in_process_run_with_a_step_of_delay(pair, cases,
     # The plant was given command(k - 1) over step k (nothing at step 0).
     u = np.stack([ref[f"u{i}"] for i in range(1, N + 1)], axis=1)
     assert np.max(np.abs(rows[1:, 3:] - u[:-1])) <= 1e-9 and not rows[0, 3:].any()
+
+
+def toolbox(tool, *args, cwd):
+    """A command of the FMU Manipulation Toolbox (installed beside this interpreter): its log.
+    It must succeed."""
+    p = subprocess.run([Path(sys.executable).parent / tool, *map(str, args)], cwd=cwd,
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stdout + p.stderr
+    return p.stdout + p.stderr
+
+
+@pytest.mark.parametrize("pair", [2, 3], indirect=True, ids=["fmi2", "fmi3"])
+def test_the_fmu_manipulation_toolbox_finds_both_fmus_compliant(pair, tmp_path):
+    for path in pair:
+        log = toolbox("fmutool", "-input", path, "-check", cwd=tmp_path)
+        version = read_model_description(path).fmiVersion[0]
+        assert f"This FMU seems to be compliant with FMI-{version}.0." in log, log
+        assert f"No semantic error against the FMI-{version} standard." in log, log
+
+
+@pytest.mark.parametrize("plant,controller,container,sequential,delay", [
+    (3, 3, 3, False, 1),  # its parallel mode is Jacobi: one step of delay
+    (3, 3, 3, True, 0),   # its sequential mode, controller first: Gauss-Seidel
+    (2, 3, 3, False, 1),  # a 2.0 plant's u[1..n] linked to the 3.0 controller's array u
+    (2, 2, 2, False, 1),  # a 2.0 container exposes no array aggregate: y alone
+], ids=["fmi3", "fmi3-sequential", "fmi2-plant-fmi3-controller", "fmi2"])
+def test_a_toolbox_container_of_both_fmus_equals_the_in_process_run(
+        tmp_path, fmu, fmu3, controller_fmu, controller_fmu3, references, plant, controller,
+        container, sequential, delay):
+    """docs/systems/container.csv: the two FMUs in one FMU by `fmucontainer`, which fmpy runs."""
+    shutil.copy({2: fmu, 3: fmu3}[plant], tmp_path / "plant.fmu")
+    shutil.copy({2: controller_fmu, 3: controller_fmu3}[controller], tmp_path / "controller.fmu")
+    shutil.copy(SYSTEMS / "container.csv", tmp_path)
+    toolbox("fmucontainer", "-container", "container.csv:0.001", "-fmi", container,
+            "-no-auto-input", "-no-auto-output", *["-sequential"] * sequential, cwd=tmp_path)
+    outputs = ["y", "y_true"] + ["u"] * (container == 3)
+    res = simulate_fmu(str(tmp_path / "container.fmu"), stop_time=STEPS * 1e-3,
+                       step_size=1e-3, output_interval=1e-3, output=outputs)
+    ref = references("case4", delay)
+    assert len(res) == STEPS + 1  # t = 0 .. 30 s
+    for name in ("y", "y_true"):
+        assert np.max(np.abs(res[name][:-1] - ref[name])) <= 1e-9
+    if container == 3:  # the controller's u, read after the step that made it
+        u = np.stack([ref[f"u{i}"] for i in range(1, N + 1)], axis=1)
+        assert np.max(np.abs(res["u"][1:] - u)) <= 1e-9
 
 
 def system(tmp_path, fmu, controller_fmu):
