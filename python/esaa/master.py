@@ -22,13 +22,13 @@ try:
 except ImportError:  # Python < 3.11
     import tomli as tomllib
 
-import fmpy
 import zenoh
 from cryptography.hazmat.primitives import hashes
 from cryptography.hazmat.primitives.asymmetric.x25519 import X25519PrivateKey, X25519PublicKey
 from cryptography.hazmat.primitives.ciphers.aead import ChaCha20Poly1305
 from cryptography.hazmat.primitives.kdf.hkdf import HKDF
-from fmpy.fmi2 import FMU2Slave
+
+from .slave import Slave
 
 VERSION = 4
 TO_CONTROLLER, TO_MASTER = 0, 1
@@ -67,9 +67,6 @@ def frame_decode(payload):
             return None
         rest = rest[2 + h:]
     return run.decode("ascii", "replace"), n, bool(flags & 1), hello, rest
-# The scenario's [plant] keys the esaa FMU has as parameters of the same name.
-INTEGER_PARAMETERS = {"seed"}
-BOOLEAN_PARAMETERS = {"noise"}
 
 
 class ControllerGone(Exception):
@@ -301,26 +298,15 @@ def run_scenario(scenario, name, fmu_path, connect, out_dir, namespace="default"
     scenario.setdefault("name", name)
     scenario.pop("fmu", None)  # the master's own paths stay here
 
-    md = fmpy.read_model_description(fmu_path)
-    vr = {v.name: v for v in md.modelVariables}
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(fmu_path),
-                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plant")
-    slave.instantiate()
-    slave.setupExperiment(startTime=0.0, stopTime=steps * dt)
-    slave.enterInitializationMode()
-    for name, value in plant.items():
-        v = vr.get(name)
-        if v is None or v.causality != "parameter":
-            continue
-        if name in BOOLEAN_PARAMETERS:
-            slave.setBoolean([v.valueReference], [bool(value)])
-        elif name in INTEGER_PARAMETERS:
-            slave.setInteger([v.valueReference], [int(value)])
-        else:
-            slave.setReal([v.valueReference], [float(value)])
-    slave.exitInitializationMode()
-    u_refs = [vr[f"u[{i}]"].valueReference for i in range(1, n + 1)]
-    out_refs = [vr["y"].valueReference, vr["y_true"].valueReference] + [vr[f"T[{i}]"].valueReference for i in range(1, n + 1)]
+    slave = Slave(fmu_path, "plant")
+    try:
+        starts = {name: value for name, value in plant.items()
+                  if name in slave.variables and slave.variables[name].causality == "parameter"}
+        slave.initialize(0.0, steps * dt, starts)
+        inputs, outputs = slave.names("u"), ["y", "y_true"] + slave.names("T")
+    except BaseException:
+        slave.free()
+        raise
 
     selection = scenario.get("selection", {})
     if selection.get("mode") == "thermal":
@@ -331,17 +317,17 @@ def run_scenario(scenario, name, fmu_path, connect, out_dir, namespace="default"
     link = Link(session, namespace, secrets.token_hex(16))
     rows, error = [], None
     try:
-        link.claim({"plant": {"actuators": n, "dt": dt, "steps": steps, "model": md.modelName},
+        link.claim({"plant": {"actuators": n, "dt": dt, "steps": steps, "model": slave.model},
                     "scenario": scenario}, 20.0, 300.0)
         for k in range(steps):
             t = k * dt
-            y, y_true, *temps = slave.getReal(out_refs)
+            y, y_true, *temps = slave.get(outputs)
             c = link.command(k, t, y, command_timeout)
             if len(c["u"]) != n or len(c["active"]) != n:
                 raise ValueError(f"the command of step {k} has {len(c['u'])} forces for {n} actuators")
             rows.append([t, y, c["y_ref"], y_true, c["y_hat"], *c["u"], *[int(g) for g in c["active"]], *temps])
-            slave.setReal(u_refs, c["u"])
-            slave.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
+            slave.set(inputs, c["u"])
+            slave.step(t, dt)
             if progress is not None:
                 progress(k + 1)
         link.stop()
@@ -349,7 +335,7 @@ def run_scenario(scenario, name, fmu_path, connect, out_dir, namespace="default"
         error = e
     finally:
         slave.terminate()
-        slave.freeInstance()
+        slave.free()
         session.close()
     os.makedirs(out_dir, exist_ok=True)
     with open(os.path.join(out_dir, "trace.csv"), "w") as f:

@@ -103,3 +103,16 @@ def test_python_masters_share_a_busy_controller_in_turn(esaa, fmu, tmp_path):
     rs = read(tmp_path / "rs" / "trace.csv")
     for tag in ("a", "b"):
         assert np.max(np.abs(read(tmp_path / tag / "trace.csv") - rs)) <= 1e-9
+
+
+@pytest.mark.parametrize("case", ["paper-case4", "thermal"])
+def test_python_master_steps_the_fmi3_plant_to_the_fmi2_plants_trace(fmu, fmu3, controller,
+                                                                      tmp_path, case):
+    """esaa.master drives a plant of either FMI version (esaa.slave): the same bytes."""
+    text = (ROOT / "scenarios" / f"{case}.toml").read_text()
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(text.replace("duration = 30.0", "duration = 2.0"))
+    for tag, plant in (("fmi2", fmu), ("fmi3", fmu3)):
+        esaa_master.run(str(scenario), plant, [controller], str(tmp_path / tag))
+    two, three = ((tmp_path / tag / "trace.csv").read_bytes() for tag in ("fmi2", "fmi3"))
+    assert len(two.splitlines()) == 2001 and two == three
