@@ -92,3 +92,30 @@ def test_the_controller_fmu_drives_the_external_plant_in_every_master(esaa, tmp_
             got.append([sim.get_real("plant::y"), sim.get_real("plant::y_true")])
         sim.terminate()
     assert np.max(np.abs(np.array(got)[:-1] - jacobi[1:, 1:3])) <= 1e-9
+
+
+def test_esaa_simulate_runs_a_pythonfmu_plant_with_its_preload_as_fmpy_does(esaa, tmp_path):
+    """A pythonfmu binary links no libpython; `esaa simulate --preload` loads it first (as a
+    scenario's fmu.preload), and its CSV is fmpy's to the byte. Without it: exit 2, and the
+    hint names the option."""
+    import tomllib
+
+    import fmpy
+    from fmpy.util import write_csv
+
+    scenario = subprocess.run([ROOT / "scripts" / "build-external-fmu.sh"], check=True, cwd=ROOT,
+                              capture_output=True, text=True).stdout.strip()
+    preload = tomllib.loads((ROOT / scenario).read_text())["fmu"]["preload"]
+    assert preload
+    for fmu in (ROOT / "target" / "fmus" / n for n in ("stiff_chain.fmu", "stiff_chain3.fmu")):
+        mine, theirs = tmp_path / f"{fmu.stem}.csv", tmp_path / f"{fmu.stem}-fmpy.csv"
+        alone = subprocess.run([esaa, "simulate", fmu, "--stop", "0.2", "--out", mine],
+                               capture_output=True, text=True)
+        assert alone.returncode == 2 and "--preload" in alone.stderr, alone.stderr
+        assert not mine.exists()
+        subprocess.run([esaa, "simulate", fmu, "--stop", "0.2", "--step", "0.001",
+                        *(a for p in preload for a in ("--preload", p)), "--out", mine],
+                       check=True, capture_output=True)
+        write_csv(theirs, fmpy.simulate_fmu(str(fmu), stop_time=0.2, step_size=0.001,
+                                            output_interval=0.001))
+        assert mine.read_text() == theirs.read_text()

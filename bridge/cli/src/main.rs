@@ -160,6 +160,10 @@ enum Action {
         /// (exit 1) and nothing is written [default: 600].
         #[arg(long, value_name = "SECONDS")]
         timeout: Option<f64>,
+        /// A library loaded with its symbols global before the FMU's binary (repeatable):
+        /// libpython3.X.so for a pythonfmu FMU, as a scenario's fmu.preload.
+        #[arg(long, value_name = "LIBRARY")]
+        preload: Vec<PathBuf>,
         /// Output CSV [default: stdout].
         #[arg(long)]
         out: Option<PathBuf>,
@@ -321,8 +325,15 @@ fn main() -> ExitCode {
             set,
             record,
             timeout,
+            preload,
             out,
-        } => simulate(&fmu, (stop, step, timeout), &set, record, out.as_deref()),
+        } => simulate(
+            &fmu,
+            (stop, step, timeout),
+            &set,
+            (record, &preload),
+            out.as_deref(),
+        ),
         Action::Replay {
             schedule,
             set,
@@ -498,10 +509,17 @@ fn simulate(
     path: &Path,
     (stop, step, timeout): (Option<f64>, Option<f64>, Option<f64>),
     set: &[String],
-    record: Vec<String>,
+    (record, preload): (Vec<String>, &[PathBuf]),
     out: Option<&Path>,
 ) -> ExitCode {
+    use esaa_cosim::scenario::limits::MAX_PRELOAD;
     use esaa_fmi::simulate::{Options, SimulateError};
+    if preload.len() > MAX_PRELOAD {
+        return fail(
+            BAD_INPUT,
+            &format!("--preload: at most {MAX_PRELOAD} libraries"),
+        );
+    }
     let mut pairs = Vec::new();
     for s in set {
         match s.split_once('=') {
@@ -537,6 +555,14 @@ fn simulate(
     if let Some(out) = out {
         if let Err(e) = folder::check_output(out) {
             return fail(io_code(&e), &e);
+        }
+    }
+    // Loaded before the FMU's binary, dropped after it (declared first).
+    let mut _preloaded = Vec::with_capacity(preload.len());
+    for lib in preload {
+        match esaa_fmi::library::preload(lib) {
+            Ok(l) => _preloaded.push(l),
+            Err(e) => return fail(BAD_INPUT, &format!("--preload {}: {e}", lib.display())),
         }
     }
     let fmu = match esaa_fmi::Fmu::open(path) {
@@ -587,7 +613,15 @@ fn simulate(
         Err(e @ SimulateError::Input(_)) => fail(BAD_INPUT, &at(&e)),
         // Refused before it ran (instantiation, start values, initialisation): the FMU or the
         // values given are at fault, not a run.
-        Err(e @ SimulateError::Fmu { at: None, .. }) => fail(BAD_INPUT, &at(&e)),
+        Err(e @ SimulateError::Fmu { at: None, .. }) => {
+            let text = e.to_string();
+            let hint = if esaa_fmi::library::wants_libpython(&text) {
+                " (a pythonfmu FMU: --preload <path of libpython3.X.so>)"
+            } else {
+                ""
+            };
+            fail(BAD_INPUT, &at(&format!("{text}{hint}")))
+        }
         Err(SimulateError::Io(e)) => fail(io_code(&e), &e),
         Err(e) => fail(RUN_FAILED, &at(&e)),
     }

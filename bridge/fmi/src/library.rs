@@ -128,6 +128,12 @@ pub fn preload(path: &Path) -> Result<libloading::os::unix::Library, libloading:
     unsafe { Library::open(Some(path), RTLD_NOW | RTLD_GLOBAL) }
 }
 
+/// Whether an error loading an FMU's binary is a pythonfmu binary's missing libpython: such a
+/// binary links none and takes the host's, which a host that is not Python must [`preload`].
+pub fn wants_libpython(error: &str) -> bool {
+    error.contains("undefined symbol: _Py") || error.contains("undefined symbol: Py")
+}
+
 /// fmi3LogMessageCallback: (environment, status, category, message).
 pub type LogMessage = unsafe extern "C" fn(*mut c_void, Status, *const c_char, *const c_char);
 

@@ -160,7 +160,7 @@ impl FmuPlant {
         }
         let mut instance = Instance::new(fmu, "plant").map_err(|e| {
             let text = e.to_string();
-            let hint = if text.contains("undefined symbol: _Py") || text.contains("undefined symbol: Py") {
+            let hint = if esaa_fmi::library::wants_libpython(&text) {
                 " (a pythonfmu FMU: set fmu.preload = [\"<path of libpython3.X.so>\"] in the scenario)"
             } else {
                 ""
