@@ -32,11 +32,11 @@ pub struct CoSimulation {
 
 #[derive(Clone, Debug, Deserialize)]
 pub struct DefaultExperiment {
-    #[serde(rename = "@startTime")]
+    #[serde(rename = "@startTime", default, deserialize_with = "attr::start_time")]
     pub start_time: Option<f64>,
-    #[serde(rename = "@stopTime")]
+    #[serde(rename = "@stopTime", default, deserialize_with = "attr::stop_time")]
     pub stop_time: Option<f64>,
-    #[serde(rename = "@stepSize")]
+    #[serde(rename = "@stepSize", default, deserialize_with = "attr::step_size")]
     pub step_size: Option<f64>,
 }
 
@@ -50,7 +50,7 @@ pub struct ModelVariables {
 pub struct ScalarVariable {
     #[serde(rename = "@name")]
     pub name: String,
-    #[serde(rename = "@valueReference")]
+    #[serde(rename = "@valueReference", deserialize_with = "attr::value_reference")]
     pub value_reference: u32,
     #[serde(rename = "@causality", default)]
     pub causality: Causality,
@@ -115,9 +115,9 @@ pub struct Typed {
     #[serde(rename = "@start")]
     pub start: Option<String>,
     /// The declared range, where there is one (numbers only).
-    #[serde(rename = "@min")]
+    #[serde(rename = "@min", default, deserialize_with = "attr::min")]
     pub min: Option<f64>,
-    #[serde(rename = "@max")]
+    #[serde(rename = "@max", default, deserialize_with = "attr::max")]
     pub max: Option<f64>,
 }
 
@@ -204,6 +204,48 @@ impl ModelDescription {
     }
 }
 
+/// Numeric attributes read from their text, so that an error names the attribute and its value
+/// (serde's own message says only "expected u32").
+mod attr {
+    use serde::{de::Error, Deserialize, Deserializer};
+
+    fn parse<'de, D: Deserializer<'de>, T: std::str::FromStr>(
+        d: D,
+        name: &str,
+        what: &str,
+    ) -> Result<T, D::Error> {
+        let text = String::deserialize(d)?;
+        text.trim()
+            .parse()
+            .map_err(|_| D::Error::custom(format!("{name}=\"{text}\": not {what}")))
+    }
+
+    const REFERENCE: &str = "a value reference (a whole number below 2^32)";
+
+    pub(super) fn value_reference<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+        parse(d, "valueReference", REFERENCE)
+    }
+
+    /// Optional attributes (absent is `None` by the field's `default`).
+    macro_rules! optional {
+        ($($f:ident: $ty:ty = $name:literal, $what:expr;)*) => {$(
+            pub(super) fn $f<'de, D: Deserializer<'de>>(d: D) -> Result<Option<$ty>, D::Error> {
+                parse::<D, $ty>(d, $name, $what).map(Some)
+            }
+        )*};
+    }
+
+    optional! {
+        dimension_reference: u32 = "Dimension valueReference", REFERENCE;
+        dimension: u64 = "Dimension start", "a whole number of elements";
+        min: f64 = "min", "a number";
+        max: f64 = "max", "a number";
+        start_time: f64 = "startTime", "a number";
+        stop_time: f64 = "stopTime", "a number";
+        step_size: f64 = "stepSize", "a number";
+    }
+}
+
 /// FMI 3.0's modelDescription.xml, as it is written, then [flattened](v3::Description::flatten).
 mod v3 {
     use super::{
@@ -260,7 +302,10 @@ mod v3 {
     struct Attributes {
         #[serde(rename = "@name")]
         name: String,
-        #[serde(rename = "@valueReference")]
+        #[serde(
+            rename = "@valueReference",
+            deserialize_with = "super::attr::value_reference"
+        )]
         value_reference: u32,
         #[serde(rename = "@causality", default)]
         causality: Causality,
@@ -287,9 +332,17 @@ mod v3 {
 
     #[derive(Deserialize)]
     struct Dimension {
-        #[serde(rename = "@start")]
+        #[serde(
+            rename = "@start",
+            default,
+            deserialize_with = "super::attr::dimension"
+        )]
         start: Option<u64>,
-        #[serde(rename = "@valueReference")]
+        #[serde(
+            rename = "@valueReference",
+            default,
+            deserialize_with = "super::attr::dimension_reference"
+        )]
         value_reference: Option<u32>,
     }
 
@@ -500,6 +553,39 @@ mod tests {
         assert_eq!(md.variable("k1").unwrap().variability, Variability::Fixed);
         assert_eq!(md.variable("noise").unwrap().kind(), Kind::Boolean);
         assert!(ModelDescription::parse("<fmiModelDescription/>").is_err());
+    }
+
+    #[test]
+    fn a_bad_number_is_named_with_its_attribute_and_text() {
+        let fmi2 = |variable: &str| {
+            ModelDescription::parse(&format!(
+                r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="{{g}}"><ModelVariables>{variable}</ModelVariables></fmiModelDescription>"#
+            ))
+            .unwrap_err()
+        };
+        for (variable, expected) in [
+            (
+                r#"<ScalarVariable name="a" valueReference="x"><Real/></ScalarVariable>"#,
+                r#"valueReference="x": not a value reference"#,
+            ),
+            (
+                r#"<ScalarVariable name="a" valueReference="4294967296"><Real/></ScalarVariable>"#,
+                r#"valueReference="4294967296": not a value reference"#,
+            ),
+            (
+                r#"<ScalarVariable name="a" valueReference="1"><Real min="low"/></ScalarVariable>"#,
+                r#"min="low": not a number"#,
+            ),
+        ] {
+            let e = fmi2(variable);
+            assert!(e.contains(expected), "{e}");
+        }
+        let e = fmi3(r#"<Float64 name="a" valueReference="1"><Dimension start="-1"/></Float64>"#)
+            .unwrap_err();
+        assert!(
+            e.contains(r#"Dimension start="-1": not a whole number"#),
+            "{e}"
+        );
     }
 
     fn fmi3(variables: &str) -> Result<ModelDescription, String> {
