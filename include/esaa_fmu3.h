@@ -141,6 +141,9 @@ fmi3Status fmi3GetInt64(fmi3Instance instance,
                         fmi3Int64 *values,
                         size_t nValues);
 
+/*
+ The structural parameter, if the model has one (else refused as a type it has not).
+ */
 fmi3Status fmi3GetUInt64(fmi3Instance instance,
                          const fmi3ValueReference *valueReferences,
                          size_t nValueReferences,
@@ -231,6 +234,9 @@ fmi3Status fmi3SetInt64(fmi3Instance instance,
                         const fmi3Int64 *values,
                         size_t nValues);
 
+/*
+ The structural parameter, in configuration mode.
+ */
 fmi3Status fmi3SetUInt64(fmi3Instance instance,
                          const fmi3ValueReference *valueReferences,
                          size_t nValueReferences,

@@ -1,6 +1,6 @@
 //! The plant's modelDescription.xml and GUID, generated from its variable table.
 
-use crate::variables::{esaa_variables, ARRAYS};
+use crate::variables::{esaa_variables, ARRAYS, STRUCTURAL};
 use esaa_fmi_export::description::{self, Description};
 use esaa_fmi_export::variables::Fmi;
 
@@ -18,6 +18,7 @@ fn describe(n: usize, f: impl FnOnce(&Description) -> String) -> String {
         categories: &[],
         variables: &esaa_variables(n),
         arrays: ARRAYS,
+        structural: Some(STRUCTURAL),
     })
 }
 

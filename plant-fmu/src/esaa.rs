@@ -2,7 +2,7 @@
 
 use crate::description::guid_as;
 use crate::variables::{esaa_variables, index, vr, Variable, MAX_ACTUATORS};
-use esaa_fmi_export::variables::{Array, Fmi};
+use esaa_fmi_export::variables::{Array, Fmi, Structural};
 use esaa_fmi_export::{Log, Model, ModelError};
 use esaa_model::{Params, Plant, Snapshot, StepError};
 use serde::{Deserialize, Serialize};
@@ -19,6 +19,8 @@ pub struct Config {
 
 pub struct EsaaPlant {
     n: usize,
+    /// The size it was instantiated with (its description's, and its GUID's).
+    instantiated: usize,
     vars: Vec<Variable>,
     params: Params,
     inputs: Vec<f64>,
@@ -43,6 +45,7 @@ impl EsaaPlant {
         }
         Ok(Self {
             n,
+            instantiated: n,
             vars: esaa_variables(n),
             params: Params {
                 actuators: n,
@@ -84,9 +87,24 @@ impl Model for EsaaPlant {
     }
 
     const ARRAYS: &'static [Array] = crate::variables::ARRAYS;
+    const STRUCTURAL: Option<Structural> = Some(crate::variables::STRUCTURAL);
+
+    /// The parameters set so far stay; the forces start at 0, and the plant is built at
+    /// initialisation.
+    fn resize(&mut self, n: usize) -> Result<(), ModelError> {
+        let params = Params {
+            actuators: n,
+            ..self.params.clone()
+        };
+        let instantiated = self.instantiated;
+        *self = Self::new(n)?;
+        self.params = params;
+        self.instantiated = instantiated;
+        Ok(())
+    }
 
     fn guid(&self, fmi: Fmi) -> String {
-        guid_as(self.n, fmi)
+        guid_as(self.instantiated, fmi)
     }
 
     fn variables(&self) -> &[Variable] {
@@ -208,7 +226,7 @@ impl Model for EsaaPlant {
     }
 
     fn reset(&mut self) {
-        *self = Self::new(self.n).expect("n was valid at instantiation");
+        *self = Self::new(self.instantiated).expect("n was valid at instantiation");
     }
 
     fn save(&self) -> Vec<u8> {

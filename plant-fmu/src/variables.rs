@@ -32,25 +32,39 @@ pub mod vr {
     pub const VEL: u32 = 5000;
 }
 
-/// The arrays of FMI 3.0 (each of n or 2n elements of the table).
+/// The arrays of FMI 3.0: T and u of n elements, x and v of n rows of 2 (the two masses of
+/// each actuator, as the table numbers them).
 pub const ARRAYS: &[Array] = &[
     Array {
         name: "T",
         description: "Temperatures of the actuators",
+        columns: 1,
     },
     Array {
         name: "u",
         description: "Forces of the actuators; > 0 contracts one",
+        columns: 1,
     },
     Array {
         name: "x",
-        description: "Displacements of the masses towards the wall",
+        description: "Displacements of the masses towards the wall, two a row: an actuator's",
+        columns: 2,
     },
     Array {
         name: "v",
-        description: "Velocities of the masses",
+        description: "Velocities of the masses, two a row: an actuator's",
+        columns: 2,
     },
 ];
+
+/// FMI 3.0's structural parameter: `actuators`, the row count of every array.
+pub const STRUCTURAL: Structural = Structural {
+    vr: vr::ACTUATORS,
+    min: 1,
+    max: MAX_ACTUATORS as u64,
+    description:
+        "Number of actuators n: the arrays' size, which a master may set in configuration mode",
+};
 
 /// The ESAA plant's variables for `n` actuators (1 <= n <= MAX_ACTUATORS), in the order of
 /// modelDescription.xml. Start values are esaa-model's defaults.

@@ -25,9 +25,15 @@ def test_fmpy_validates_the_fmi3_fmus(esaa, tmp_path, kind, n):
     assert validate_fmu(str(out)) == []
     md = read_model_description(str(out))
     assert md.fmiVersion == "3.0"
-    arrays = {v.name: int(v.dimensions[0].start) for v in md.modelVariables if v.dimensions}
-    assert arrays["u"] == n
-    assert arrays.get("T" if kind == "plant" else "g") == n
+    arrays = {v.name: [int(d.start if d.start is not None else d.variable.start)
+                       for d in v.dimensions] for v in md.modelVariables if v.dimensions}
+    assert arrays["u"] == [n]
+    assert arrays.get("T" if kind == "plant" else "g") == [n]
+    if kind == "plant":  # the structural parameter counts the rows of every array
+        structural = next(v for v in md.modelVariables if v.name == "actuators")
+        assert (structural.type, structural.causality, structural.start) == (
+            "UInt64", "structuralParameter", str(n))
+        assert arrays["x"] == arrays["v"] == [n, 2]
 
 
 def bits(a):
@@ -45,16 +51,22 @@ def test_fmpy_simulates_the_fmi3_plant_as_the_fmi2_plant_to_the_bit(fmu, fmu3):
 
 
 class Plant:
-    """The plant FMU of either version in step mode, u and (y, y_true, T) by name."""
+    """The plant FMU of either version in step mode, u and (y, y_true, T) by name; a 3.0 one
+    re-sized to `n` actuators in configuration mode if given."""
 
-    def __init__(self, path, tmp_path, name="p"):
+    def __init__(self, path, tmp_path, name="p", n=None):
         md = read_model_description(path)
         self.v3 = md.fmiVersion == "3.0"
         cls = FMU3Slave if self.v3 else FMU2Slave
         self.fmu = cls(guid=md.guid, unzipDirectory=extract(path, str(tmp_path / name)),
                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.n = n or sum(1 for v in md.modelVariables if v.name.startswith("u[")) or N
         self.fmu.instantiate()
+        if n is not None:
+            self.fmu.enterConfigurationMode()
+            self.fmu.setUInt64([self.vr["actuators"]], [n])
+            self.fmu.exitConfigurationMode()
         if self.v3:
             self.fmu.enterInitializationMode(startTime=0.0)
         else:
@@ -66,19 +78,85 @@ class Plant:
         if self.v3:
             self.fmu.setFloat64([self.vr["u"]], list(u))
         else:
-            self.fmu.setReal([self.vr[f"u[{i}]"] for i in range(1, N + 1)], list(u))
+            self.fmu.setReal([self.vr[f"u[{i}]"] for i in range(1, self.n + 1)], list(u))
         self.fmu.doStep(t, 1e-3)
 
     def outputs(self):
         if self.v3:
             return self.fmu.getFloat64([self.vr["y"], self.vr["y_true"], self.vr["T"]],
-                                       nValues=2 + N)
+                                       nValues=2 + self.n)
         return self.fmu.getReal([self.vr[n] for n in ["y", "y_true"]]
-                                + [self.vr[f"T[{i}]"] for i in range(1, N + 1)])
+                                + [self.vr[f"T[{i}]"] for i in range(1, self.n + 1)])
 
 
-def forces(k):
-    return [np.sin(0.01 * k + i) for i in range(N)]
+def forces(k, n=N):
+    return [np.sin(0.01 * k + i) for i in range(n)]
+
+
+@pytest.mark.parametrize("n", [1, 3, 25])
+def test_the_fmi3_plant_resized_in_configuration_mode_is_the_fmi2_plant_made_for_that_size(
+        esaa, fmu3, tmp_path, n):
+    """`actuators` is a structural parameter (as the Reference-FMUs' StateSpace has them): the
+    FMU made for 10 actuators, set to n in configuration mode, steps as the 2.0 plant
+    packaged for n, to the bit, and its arrays hold n values (x and v n rows of 2)."""
+    made = tmp_path / f"fmi2-{n}.fmu"
+    subprocess.run([esaa, "fmu", "--actuators", str(n), "--out", made], check=True,
+                   capture_output=True)
+    p2, p3 = Plant(str(made), tmp_path, "p2"), Plant(fmu3, tmp_path, "p3", n=n)
+    assert list(p3.fmu.getUInt64([p3.vr["actuators"]], nValues=1)) == [n]
+    a, b = [], []
+    for k in range(300):
+        p2.step(k * 1e-3, forces(k, n))
+        p3.step(k * 1e-3, forces(k, n))
+        a.append(p2.outputs())
+        b.append(p3.outputs())
+    assert (bits(a) == bits(b)).all()
+    x = p3.fmu.getFloat64([p3.vr["x"]], nValues=2 * n)
+    x2 = p2.fmu.getReal([p2.vr[f"x[{j}]"] for j in range(1, 2 * n + 1)])
+    assert (bits(x) == bits(x2)).all()
+    for p in (p2, p3):
+        p.fmu.terminate()
+        p.fmu.freeInstance()
+
+
+def test_the_fmi3_plant_refuses_a_bad_size_and_a_size_outside_configuration_mode(
+        fmu3, tmp_path, capfd):
+    md = read_model_description(fmu3)
+    s = FMU3Slave(guid=md.guid, unzipDirectory=extract(fmu3, str(tmp_path / "x")),
+                  modelIdentifier="esaa_plant", instanceName="p")
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    size = [vr["actuators"]]
+    s.instantiate()
+    with pytest.raises(Exception):  # not in configuration mode
+        s.setUInt64(size, [5])
+    s.enterConfigurationMode()
+    for bad in (0, 201):
+        with pytest.raises(Exception):
+            s.setUInt64(size, [bad])
+    with pytest.raises(Exception):  # only the structural parameter in configuration mode
+        s.setFloat64([vr["k1"]], [5.0])
+    with pytest.raises(Exception):  # the structural parameter is a UInt64
+        s.setInt32(size, [5])
+    s.exitConfigurationMode()
+    s.enterInitializationMode(startTime=0.0)
+    s.exitInitializationMode()
+    assert list(s.getUInt64(size, nValues=1)) == [N]  # the refusals changed nothing
+    logged = capfd.readouterr().out
+    for message in ["set only in configuration mode", "actuators = 0, must be 1..=200",
+                    "actuators = 201, must be 1..=200", "k1 cannot be set",
+                    "the structural parameter, a variable of type UInt64"]:
+        assert message in logged, message
+    # fmi3Reset returns to the size the FMU was made with.
+    s.reset()
+    s.enterConfigurationMode()
+    s.setUInt64(size, [4])
+    s.exitConfigurationMode()
+    s.reset()
+    s.enterInitializationMode(startTime=0.0)
+    s.exitInitializationMode()
+    assert list(s.getUInt64(size, nValues=1)) == [N]
+    s.terminate()
+    s.freeInstance()
 
 
 def test_the_fmi3_plant_stepped_with_forces_and_restored_from_a_serialized_state_is_the_fmi2_plant(

@@ -31,6 +31,7 @@ fn describe(c: &Config, f: impl FnOnce(&Description) -> String) -> String {
         categories: CATEGORIES,
         variables: &controller_variables(c.actuators, &c.parameters),
         arrays: ARRAYS,
+        structural: None,
     })
 }
 

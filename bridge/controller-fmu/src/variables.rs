@@ -261,10 +261,12 @@ pub const ARRAYS: &[Array] = &[
     Array {
         name: "u",
         description: "Forces of the actuators: the command answering the y of the last doStep (docs/controller-fmu.md, timing)",
+        columns: 1,
     },
     Array {
         name: "g",
         description: "1 for each actuator in the active set of the last command, else 0",
+        columns: 1,
     },
 ];
 

@@ -426,6 +426,58 @@ pub unsafe fn fmi3SetInt32<M: Model>(
     }
 }
 
+/// The structural parameter, if the model has one (else refused as a type it has not).
+pub unsafe fn fmi3GetUInt64<M: Model>(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    values: *mut fmi3UInt64,
+    nValues: usize,
+) -> fmi3Status {
+    // SAFETY: FMI 3.0's contract, as get_values's.
+    unsafe {
+        get_values::<M, _>(
+            instance,
+            "fmi3GetUInt64",
+            (valueReferences, nValueReferences),
+            (values, nValues),
+            |c, v, o| c.instance.get_uint64(v, o),
+        )
+    }
+}
+
+/// The structural parameter, in configuration mode.
+pub unsafe fn fmi3SetUInt64<M: Model>(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    values: *const fmi3UInt64,
+    nValues: usize,
+) -> fmi3Status {
+    // SAFETY: FMI 3.0's contract, as set_values's.
+    unsafe {
+        set_values::<M, _>(
+            instance,
+            "fmi3SetUInt64",
+            (valueReferences, nValueReferences),
+            (values, nValues),
+            |c, v, x| c.instance.set_uint64(v, x),
+        )
+    }
+}
+
+pub unsafe fn fmi3EnterConfigurationMode<M: Model>(instance: fmi3Instance) -> fmi3Status {
+    with::<M>(instance, "fmi3EnterConfigurationMode", |comp| {
+        comp.instance.enter_configuration_mode()
+    })
+}
+
+pub unsafe fn fmi3ExitConfigurationMode<M: Model>(instance: fmi3Instance) -> fmi3Status {
+    with::<M>(instance, "fmi3ExitConfigurationMode", |comp| {
+        comp.instance.exit_configuration_mode()
+    })
+}
+
 /// Booleans travel as bytes, written 0 or 1 and read as non-zero.
 pub unsafe fn fmi3GetBoolean<M: Model>(
     instance: fmi3Instance,
@@ -595,7 +647,6 @@ no_such_types! {
     fmi3GetUInt16 fmi3SetUInt16 fmi3UInt16;
     fmi3GetUInt32 fmi3SetUInt32 fmi3UInt32;
     fmi3GetInt64 fmi3SetInt64 fmi3Int64;
-    fmi3GetUInt64 fmi3SetUInt64 fmi3UInt64;
 }
 
 pub unsafe fn fmi3GetBinary<M: Model>(
@@ -786,8 +837,6 @@ refused_functions! {
     fmi3GetVariableDependencies(dependent: fmi3ValueReference, elementIndicesOfDependent: *mut usize, independents: *mut fmi3ValueReference, elementIndicesOfIndependents: *mut usize, dependencyKinds: *mut fmi3DependencyKind, nDependencies: usize) "not provided; modelDescription.xml lists the dependencies (providesPerElementDependencies = false)";
     fmi3GetDirectionalDerivative(unknowns: *const fmi3ValueReference, nUnknowns: usize, knowns: *const fmi3ValueReference, nKnowns: usize, seed: *const fmi3Float64, nSeed: usize, sensitivity: *mut fmi3Float64, nSensitivity: usize) "not provided (providesDirectionalDerivatives = false)";
     fmi3GetAdjointDerivative(unknowns: *const fmi3ValueReference, nUnknowns: usize, knowns: *const fmi3ValueReference, nKnowns: usize, seed: *const fmi3Float64, nSeed: usize, sensitivity: *mut fmi3Float64, nSensitivity: usize) "not provided (providesAdjointDerivatives = false)";
-    fmi3EnterConfigurationMode() "this FMU has no structural parameters to configure: its array size is fixed when it is generated";
-    fmi3ExitConfigurationMode() "this FMU has no structural parameters to configure: its array size is fixed when it is generated";
     fmi3GetIntervalDecimal(valueReferences: *const fmi3ValueReference, nValueReferences: usize, intervals: *mut fmi3Float64, qualifiers: *mut fmi3IntervalQualifier) "this FMU has no clocks";
     fmi3GetIntervalFraction(valueReferences: *const fmi3ValueReference, nValueReferences: usize, counters: *mut fmi3UInt64, resolutions: *mut fmi3UInt64, qualifiers: *mut fmi3IntervalQualifier) "this FMU has no clocks";
     fmi3GetShiftDecimal(valueReferences: *const fmi3ValueReference, nValueReferences: usize, shifts: *mut fmi3Float64) "this FMU has no clocks";

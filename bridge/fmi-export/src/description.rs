@@ -1,7 +1,7 @@
 //! modelDescription.xml and the GUID of a model, both generated from its variable table.
 
 use crate::variables::{
-    self, Array, Causality, Fmi, Initial, Item, Value, Variability, Variable, UNITS,
+    self, Array, Causality, Fmi, Initial, Item, Structural, Value, Variability, Variable, UNITS,
 };
 use std::fmt::Write;
 
@@ -32,6 +32,8 @@ pub struct Description<'a> {
     pub variables: &'a [Variable],
     /// The table's runs of elements that FMI 3.0 declares as arrays.
     pub arrays: &'a [Array],
+    /// The parameter that counts the arrays' rows, where the model can be re-sized.
+    pub structural: Option<Structural>,
 }
 
 /// The GUID (FMI 3.0: the instantiation token): a 128-bit FNV-1a hash of the model description
@@ -236,18 +238,22 @@ fn render3(d: &Description, token: &str) -> String {
     );
     let mut outputs = Vec::new();
     for item in &items {
-        let (v, vr, description, dimension) = match *item {
+        let (v, vr, description, array) = match *item {
             Item::Scalar(v) => (v, v.vr, v.description.as_str(), None),
             Item::Array {
                 array,
                 vr,
                 elements,
-            } => (&elements[0], vr, array.description, Some(elements)),
+            } => (&elements[0], vr, array.description, Some((array, elements))),
         };
         if v.causality == Causality::Output {
             outputs.push(vr);
         }
-        let _ = writeln!(w, "{}", variable3(v, vr, description, dimension));
+        let line = match d.structural.filter(|s| s.vr == vr) {
+            Some(s) => structural3(v, &s),
+            None => variable3(v, vr, description, array, d.structural),
+        };
+        let _ = writeln!(w, "{line}");
     }
     let _ = writeln!(w, "  </ModelVariables>");
     // Every output is a function of the state alone (no direct feedthrough of an input): an
@@ -290,9 +296,33 @@ fn units(w: &mut String) {
     let _ = writeln!(w, "  </UnitDefinitions>");
 }
 
-/// One variable of FMI 3.0: the scalar `v`, or the array of `elements` (of `v`'s kind), whose
-/// start values are listed in order.
-fn variable3(v: &Variable, vr: u32, description: &str, elements: Option<&[Variable]>) -> String {
+/// The structural parameter `s`, the table's `v`: a UInt64 of its range, set in configuration
+/// mode only (`fixed`), its start the table's.
+fn structural3(v: &Variable, s: &Structural) -> String {
+    let start = match v.value {
+        Value::Integer(Some(n)) => n.to_string(),
+        _ => unreachable!("a structural parameter is an Integer with a start"),
+    };
+    format!(
+        r#"    <UInt64 name="{}" valueReference="{}" description="{}" causality="structuralParameter" variability="fixed" start="{start}" min="{}" max="{}"/>"#,
+        escape(&v.name),
+        s.vr,
+        escape(s.description),
+        s.min,
+        s.max
+    )
+}
+
+/// One variable of FMI 3.0: the scalar `v`, or the array (with its `elements`, of `v`'s kind,
+/// whose start values are listed in order), its rows counted by `structural` if given.
+fn variable3(
+    v: &Variable,
+    vr: u32,
+    description: &str,
+    array: Option<(Array, &[Variable])>,
+    structural: Option<Structural>,
+) -> String {
+    let elements = array.map(|(_, e)| e);
     let (causality, variability) = attributes(v);
     // Inputs take no `initial` attribute (their start is exact by definition).
     let initial = match (v.causality, v.initial) {
@@ -329,7 +359,16 @@ fn variable3(v: &Variable, vr: u32, description: &str, elements: Option<&[Variab
         }),
         escape(&in_fmi3(description)),
     );
-    let dimension = elements.map(|e| format!(r#"<Dimension start="{}"/>"#, e.len()));
+    let dimension = array.map(|(a, elements)| {
+        let rows = match structural {
+            Some(s) => format!(r#"<Dimension valueReference="{}"/>"#, s.vr),
+            None => format!(r#"<Dimension start="{}"/>"#, elements.len() / a.columns),
+        };
+        match a.columns {
+            1 => rows,
+            c => format!(r#"{rows}<Dimension start="{c}"/>"#),
+        }
+    });
     match (&v.value, starts, dimension) {
         // FMI 3.0 gives a String its start values as elements.
         (Value::String(_), Some(starts), dimension) => {

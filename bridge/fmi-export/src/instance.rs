@@ -3,7 +3,7 @@
 //! the C ABI in `ffi` only converts pointers and calls these methods.
 
 use crate::model::{Model, ModelError};
-use crate::variables::{self, Causality, Fmi, Item, Value, Variability, Variable};
+use crate::variables::{self, Causality, Fmi, Item, Structural, Value, Variability, Variable};
 use std::collections::HashMap;
 
 /// fmi2Status, with the standard's values.
@@ -27,6 +27,8 @@ pub enum State {
     Terminated,
     /// After a failed step (or a fatal error): only reset, free or a saved state help.
     Error,
+    /// FMI 3.0's configuration mode: the structural parameter may be set.
+    Configuration,
 }
 
 impl State {
@@ -37,6 +39,7 @@ impl State {
             State::StepComplete => "step-complete mode",
             State::Terminated => "the terminated state",
             State::Error => "the error state",
+            State::Configuration => "configuration mode",
         }
     }
 
@@ -51,6 +54,7 @@ impl State {
             State::StepComplete,
             State::Terminated,
             State::Error,
+            State::Configuration,
         ]
         .into_iter()
         .find(|s| s.code() == c)
@@ -98,6 +102,37 @@ pub struct Instance<M: Model> {
     /// FMI 3.0's arrays (a few): (kind, its value reference, its elements'), scanned on
     /// every get and set, where a hash lookup cost a tenth of a step.
     arrays: Vec<(u8, u32, std::sync::Arc<[u32]>)>,
+    /// FMI 3.0's structural parameter (a UInt64, set in configuration mode), if the model
+    /// has one; FMI 2.0 has none.
+    structural: Option<Structural>,
+}
+
+/// The lookups an instance derives from its model's table: (kind, value reference) -> index,
+/// and FMI 3.0's arrays. Rebuilt whenever the table changes (a re-size, a reset).
+type Tables = (
+    HashMap<(u8, u32), usize>,
+    Vec<(u8, u32, std::sync::Arc<[u32]>)>,
+);
+
+fn tables<M: Model>(model: &M) -> Result<Tables, String> {
+    let arrays = variables::items(model.variables(), M::ARRAYS)?
+        .into_iter()
+        .filter_map(|it| match it {
+            Item::Array { vr, elements, .. } => Some((
+                kind(&elements[0]) as u8,
+                vr,
+                elements.iter().map(|e| e.vr).collect::<Vec<_>>().into(),
+            )),
+            Item::Scalar(_) => None,
+        })
+        .collect();
+    let by_vr = model
+        .variables()
+        .iter()
+        .enumerate()
+        .map(|(i, v)| ((kind(v) as u8, v.vr), i))
+        .collect();
+    Ok((by_vr, arrays))
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -176,26 +211,10 @@ impl<M: Model> Instance<M> {
                 format!("{function}: GUID {guid} does not match this binary's {expected} (modelDescription.xml and binary of different builds?)"),
             ));
         }
-        let arrays = match variables::items(model.variables(), M::ARRAYS) {
-            Ok(items) => items
-                .into_iter()
-                .filter_map(|it| match it {
-                    Item::Array { vr, elements, .. } => Some((
-                        kind(&elements[0]) as u8,
-                        vr,
-                        elements.iter().map(|e| e.vr).collect::<Vec<_>>().into(),
-                    )),
-                    Item::Scalar(_) => None,
-                })
-                .collect(),
+        let (by_vr, arrays) = match tables(&model) {
+            Ok(t) => t,
             Err(e) => return Err((log, format!("{function}: the model's variable table: {e}"))),
         };
-        let by_vr = model
-            .variables()
-            .iter()
-            .enumerate()
-            .map(|(i, v)| ((kind(v) as u8, v.vr), i))
-            .collect();
         Ok(Self {
             model,
             state: State::Instantiated,
@@ -206,7 +225,14 @@ impl<M: Model> Instance<M> {
             by_vr,
             fmi,
             arrays,
+            structural: M::STRUCTURAL.filter(|_| fmi == Fmi::V3),
         })
+    }
+
+    /// After the model's table changed.
+    fn rebuild(&mut self) -> Result<(), String> {
+        (self.by_vr, self.arrays) = tables(&self.model)?;
+        Ok(())
     }
 
     /// `f2`'s name in this instance's FMI version.
@@ -338,10 +364,133 @@ impl<M: Model> Instance<M> {
         self.state = State::Instantiated;
         self.start = 0.0;
         self.stop = None;
+        if self.structural.is_some() {
+            if let Err(e) = self.rebuild() {
+                self.state = State::Error;
+                return self.error(&format!("fmi3Reset: the model's variable table: {e}"));
+            }
+        }
         Status::Ok
     }
 
+    /// fmi3EnterConfigurationMode: from the instantiated state, where the model has a
+    /// structural parameter.
+    pub fn enter_configuration_mode(&mut self) -> Status {
+        let f = "fmi3EnterConfigurationMode";
+        if self.structural.is_none() {
+            return self.error(&format!(
+                "{f}: this FMU has no structural parameters to configure: its array size is fixed when it is generated"
+            ));
+        }
+        if let Err(s) = self.allowed(f, &[State::Instantiated]) {
+            return s;
+        }
+        self.state = State::Configuration;
+        Status::Ok
+    }
+
+    pub fn exit_configuration_mode(&mut self) -> Status {
+        if let Err(s) = self.allowed("fmi3ExitConfigurationMode", &[State::Configuration]) {
+            return s;
+        }
+        self.state = State::Instantiated;
+        Status::Ok
+    }
+
+    /// fmi3GetUInt64: the structural parameter, the only UInt64.
+    pub fn get_uint64(&mut self, vrs: &[u32], out: &mut [u64]) -> Status {
+        let f = "fmi3GetUInt64";
+        let Some(s) = self.structural else {
+            return self.no_such_type(f, vrs);
+        };
+        if vrs.len() != out.len() {
+            return self.error(&format!(
+                "{f}: {} value references of scalars, but nValues is {}",
+                vrs.len(),
+                out.len()
+            ));
+        }
+        if let Some(vr) = vrs.iter().find(|&&vr| vr != s.vr) {
+            return self.no_such_type(f, std::slice::from_ref(vr));
+        }
+        if self.state == State::Instantiated {
+            return self.error(&format!("{f} must not be called in {}", self.state.name()));
+        }
+        for slot in out.iter_mut() {
+            match self.model.get_integer(s.vr) {
+                Ok(n) => *slot = u64::try_from(n).unwrap_or(0),
+                Err(e) => return self.error(&format!("{f}: {e}")),
+            }
+        }
+        Status::Ok
+    }
+
+    /// fmi3SetUInt64: the structural parameter, in configuration mode, within its range. The
+    /// model is re-sized at once, so every later call sees the new arrays.
+    pub fn set_uint64(&mut self, vrs: &[u32], values: &[u64]) -> Status {
+        let f = "fmi3SetUInt64";
+        let Some(s) = self.structural else {
+            return self.no_such_type(f, vrs);
+        };
+        if vrs.len() != values.len() {
+            return self.error(&format!(
+                "{f}: {} value references of scalars, but nValues is {}",
+                vrs.len(),
+                values.len()
+            ));
+        }
+        if let Some(vr) = vrs.iter().find(|&&vr| vr != s.vr) {
+            return self.no_such_type(f, std::slice::from_ref(vr));
+        }
+        let name = self.model.variables()[self.by_vr[&(Kind::Integer as u8, s.vr)]]
+            .name
+            .clone();
+        if self.state != State::Configuration {
+            return self.error(&format!(
+                "{f}: {name} is a structural parameter, set only in configuration mode (fmi3EnterConfigurationMode), not in {}",
+                self.state.name()
+            ));
+        }
+        let Some(&n) = values.last() else {
+            return Status::Ok;
+        };
+        if let Some(bad) = values.iter().find(|v| !(s.min..=s.max).contains(v)) {
+            return self.error(&format!(
+                "{f}: {name} = {bad}, must be {}..={}",
+                s.min, s.max
+            ));
+        }
+        self.trace(|| format!("{f}({name} = {n})"));
+        let (before, old) = (self.model.save(), self.size());
+        let rows = usize::try_from(n).expect("at most max, a usize");
+        let resized = self.model.resize(rows).map_err(|e| e.to_string());
+        if let Err(e) = resized.and_then(|()| self.rebuild()) {
+            // As it was: the old size's table and values.
+            let restored = self.model.resize(old).is_ok()
+                && self.model.load(&before).is_ok()
+                && self.rebuild().is_ok();
+            if !restored {
+                self.state = State::Error;
+            }
+            return self.error(&format!("{f}: {name} = {n}: {e}"));
+        }
+        Status::Ok
+    }
+
+    /// The structural parameter's value now (the model's row count).
+    fn size(&mut self) -> usize {
+        self.structural
+            .and_then(|s| self.model.get_integer(s.vr).ok())
+            .and_then(|n| usize::try_from(n).ok())
+            .unwrap_or(0)
+    }
+
     fn variable(&self, function: &str, k: Kind, vr: u32) -> Result<&Variable, Status> {
+        if k == Kind::Integer && self.structural.is_some_and(|s| s.vr == vr) {
+            return Err(self.error(&format!(
+                "{function}: value reference {vr} is the structural parameter, a variable of type UInt64, not Int32"
+            )));
+        }
         match self.by_vr.get(&(k as u8, vr)) {
             Some(&i) => Ok(&self.model.variables()[i]),
             None => {
@@ -372,7 +521,10 @@ impl<M: Model> Instance<M> {
     fn check_set(&self, function: &str, v: &Variable) -> Result<(), Status> {
         let settable = match (v.causality, v.variability) {
             (_, Variability::Constant) => false,
-            (Causality::Input, _) => self.state != State::Terminated && self.state != State::Error,
+            (Causality::Input, _) => !matches!(
+                self.state,
+                State::Terminated | State::Error | State::Configuration
+            ),
             (Causality::Parameter, Variability::Tunable) => {
                 matches!(
                     self.state,

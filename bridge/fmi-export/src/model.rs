@@ -4,7 +4,7 @@
 //! logs its message and answers with that status.
 
 use crate::instance::Log;
-use crate::variables::{Array, Fmi, Variable};
+use crate::variables::{Array, Fmi, Structural, Variable};
 use std::path::Path;
 
 /// Why a model refused a call, as the standard distinguishes it.
@@ -34,6 +34,16 @@ pub trait Model: Sized + Send + 'static {
     fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError>;
     /// The runs of table elements that FMI 3.0 exports as arrays.
     const ARRAYS: &'static [Array] = &[];
+    /// The parameter that counts the arrays' rows, if the model can be re-sized (FMI 3.0's
+    /// configuration mode then [`resize`](Model::resize)s it).
+    const STRUCTURAL: Option<Structural> = None;
+    /// Rebuilds the model for `rows` (within the structural parameter's range), before
+    /// initialisation: its table, arrays and start values follow; the GUID stays the one it was
+    /// instantiated with.
+    fn resize(&mut self, rows: usize) -> Result<(), ModelError> {
+        let _ = rows;
+        Err(ModelError::Error("this model's size is fixed".into()))
+    }
     /// The GUID (FMI 3.0: instantiation token) of the model description this model implements
     /// exported as `fmi`.
     fn guid(&self, fmi: Fmi) -> String;
@@ -61,7 +71,7 @@ pub trait Model: Sized + Send + 'static {
     fn do_step(&mut self, h: f64) -> Result<(), ModelError>;
     /// Time advanced since initialisation, s (kept drift-free by the model).
     fn elapsed(&self) -> f64;
-    /// Back to the start values.
+    /// Back to the start values (the size it was instantiated with among them).
     fn reset(&mut self);
     /// Everything that evolves, as bytes (an explicit format, never a memory image).
     fn save(&self) -> Vec<u8>;

@@ -86,6 +86,22 @@ pub struct Array {
     pub name: &'static str,
     /// Of the whole array (each element has its own in the table).
     pub description: &'static str,
+    /// Elements per row: 1 for a vector; more for a matrix of that many columns (row-major:
+    /// the table's `x[1]`, `x[2]` are row 1's), whose rows a [`Structural`] parameter counts.
+    pub columns: usize,
+}
+
+/// The Integer parameter that sizes a model's arrays, where the model can be re-sized: FMI
+/// 3.0 exports it as a structural parameter (a UInt64, every array's row count), which a
+/// master may set in configuration mode. FMI 2.0 has no such thing: there the table's variable
+/// (a constant) states the size the FMU was made with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Structural {
+    pub vr: u32,
+    pub min: u64,
+    pub max: u64,
+    /// Of the parameter in FMI 3.0 (the table's describes FMI 2.0's constant).
+    pub description: &'static str,
 }
 
 /// A variable as FMI 3.0 sees the table: a scalar, or an [`Array`] of its elements.

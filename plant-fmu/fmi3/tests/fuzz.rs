@@ -315,6 +315,14 @@ fn call(rng: &mut ChaCha8Rng, f: &mut Instance) {
                     (a.fmi3GetInt32)(c, vrs.as_ptr(), vrs.len(), i.as_mut_ptr(), vrs.len()),
                     "getInt32",
                 );
+                let mut n = vec![0u64; vrs.len()];
+                if check(
+                    (a.fmi3GetUInt64)(c, vrs.as_ptr(), vrs.len(), n.as_mut_ptr(), vrs.len()),
+                    "getUInt64",
+                ) == OK
+                {
+                    assert!(n.iter().all(|&n| (1..=200).contains(&n)), "a size: {n:?}");
+                }
             }
             13 => {
                 // Bytes that are not 0 or 1 for C bools: read as non-zero, never trusted.
@@ -333,7 +341,26 @@ fn call(rng: &mut ChaCha8Rng, f: &mut Instance) {
                     "getInt64",
                 );
                 check((a.fmi3EnterEventMode)(c), "enterEventMode");
-                check((a.fmi3EnterConfigurationMode)(c), "enterConfigurationMode");
+                // A re-size, mostly to a valid size, now and then to any.
+                if check((a.fmi3EnterConfigurationMode)(c), "enterConfigurationMode") == OK {
+                    let size = [if rng.random_bool(0.8) {
+                        rng.random_range(1..=12u64)
+                    } else {
+                        rng.random()
+                    }];
+                    let vrs = [if rng.random_bool(0.9) {
+                        vr::ACTUATORS
+                    } else {
+                        reference(rng)
+                    }];
+                    check(
+                        (a.fmi3SetUInt64)(c, vrs.as_ptr(), 1, size.as_ptr(), 1),
+                        "setUInt64",
+                    );
+                    if rng.random_bool(0.9) {
+                        check((a.fmi3ExitConfigurationMode)(c), "exitConfigurationMode");
+                    }
+                }
             }
             _ => {
                 check((a.fmi3EnterStepMode)(c), "enterStepMode");
