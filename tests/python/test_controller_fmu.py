@@ -177,11 +177,11 @@ def test_the_fmu_manipulation_toolbox_finds_both_fmus_compliant(pair, tmp_path):
 
 
 @pytest.mark.parametrize("plant,controller,container,sequential,delay", [
-    (3, 3, 3, False, 1),  # its parallel mode is Jacobi: one step of delay
-    (3, 3, 3, True, 0),   # its sequential mode, controller first: Gauss-Seidel
-    (2, 3, 3, False, 1),  # a 2.0 plant's u[1..n] linked to the 3.0 controller's array u
+    # The 2.0 plant's u[1..n] linked to the 3.0 controller's array u, in a 3.0 container:
+    (2, 3, 3, False, 1),  # its parallel mode is Jacobi: one step of delay
+    (2, 3, 3, True, 0),   # its sequential mode, controller first: Gauss-Seidel
     (2, 2, 2, False, 1),  # a 2.0 container exposes no array aggregate: y alone
-], ids=["fmi3", "fmi3-sequential", "fmi2-plant-fmi3-controller", "fmi2"])
+], ids=["fmi2-plant-fmi3-controller", "fmi2-plant-fmi3-controller-sequential", "fmi2"])
 def test_a_toolbox_container_of_both_fmus_equals_the_in_process_run(
         tmp_path, fmu, fmu3, controller_fmu, controller_fmu3, references, plant, controller,
         container, sequential, delay):
@@ -201,6 +201,21 @@ def test_a_toolbox_container_of_both_fmus_equals_the_in_process_run(
     if container == 3:  # the controller's u, read after the step that made it
         u = np.stack([ref[f"u{i}"] for i in range(1, N + 1)], axis=1)
         assert np.max(np.abs(res["u"][1:] - u)) <= 1e-9
+
+
+def test_the_toolbox_refuses_the_fmi3_plant_whose_arrays_a_structural_parameter_sizes(
+        tmp_path, fmu3, controller_fmu3):
+    """The Toolbox 2.0 links no port sized by a structural parameter (its `size()` says so);
+    the 3.0 plant's arrays are (docs/fmi3.md), so it refuses the container, saying why."""
+    shutil.copy(fmu3, tmp_path / "plant.fmu")
+    shutil.copy(controller_fmu3, tmp_path / "controller.fmu")
+    shutil.copy(SYSTEMS / "container.csv", tmp_path)
+    p = subprocess.run([Path(sys.executable).parent / "fmucontainer", "-container",
+                        "container.csv:0.001", "-fmi", "3", "-no-auto-input", "-no-auto-output"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert p.returncode != 0
+    assert "failed to connect Port controller.fmu/u to Port plant.fmu/u" in p.stdout + p.stderr
+    assert not (tmp_path / "container.fmu").exists()
 
 
 def system(tmp_path, fmu, controller_fmu):
