@@ -111,6 +111,12 @@ def test_the_reference_fmus_error_paths_are_clear(esaa, reference_fmus, fmu, tmp
     if version == "3":
         cases.append(("a model without Co-Simulation (Clocks)", [built / "Clocks.fmu"], 2,
                       "no CoSimulation interface"))
+        # v0.0.41's StateSpace checks nValues after moving its index past the value, so it
+        # refuses every structural size a master sets (configuration mode reached: the
+        # refusal is its fmi3SetUInt64's).
+        cases.append(("a structural parameter StateSpace refuses (n: its nValues check)",
+                      [built / "StateSpace.fmu", "--set", "n=2"], 2,
+                      "fmi3SetUInt64 returned fmi3Error"))
         cases.append(("a model too slow for its budget (Roberts)",
                       [built / "Roberts.fmu", "--timeout", "1", "--step", "1e-3", "--stop",
                        "1e4"], 1, "past its wall-time budget"))

@@ -288,6 +288,24 @@ impl Fmu {
         })
     }
 
+    /// The same FMU, its description as it stands once a master has set the structural
+    /// parameters of `sizes` (value reference, value) in FMI 3.0's configuration mode: its
+    /// arrays sized by those values, bounded as in [`open`](Self::open).
+    pub fn resized(&self, sizes: &[(u32, u64)]) -> Result<Self, OpenError> {
+        let described = |reason: String| OpenError::Description {
+            path: self.source.clone(),
+            reason,
+        };
+        let xml = std::fs::read_to_string(self.dir.path().join(DESCRIPTION))
+            .map_err(|e| described(e.to_string()))?;
+        Ok(Self {
+            dir: self.dir.clone(),
+            description: ModelDescription::parse_sized(&xml, sizes).map_err(described)?,
+            source: self.source.clone(),
+            binary: self.binary.clone(),
+        })
+    }
+
     pub fn model_identifier(&self) -> &str {
         &self
             .description

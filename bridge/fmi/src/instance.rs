@@ -428,6 +428,40 @@ impl Instance {
         self.check("fmi2SetupExperiment", s)
     }
 
+    /// FMI 3.0's configuration mode, from the instantiated state: the structural parameters
+    /// of `sizes` (value reference, value; UInt64s) set, then back to the instantiated state.
+    /// An FMI 2.0 FMU has none to set.
+    pub fn configure(&mut self, sizes: &[(u32, u64)]) -> Result<(), FmiError> {
+        let Functions::V3(api) = &self.api else {
+            return Err(FmiError::Type(
+                "UInt64 (a structural parameter, which FMI 2.0 has not)".into(),
+            ));
+        };
+        let (vrs, values): (Vec<u32>, Vec<u64>) = sizes.iter().copied().unzip();
+        let (enter, set, exit) = (
+            api.fmi3EnterConfigurationMode,
+            api.fmi3SetUInt64,
+            api.fmi3ExitConfigurationMode,
+        );
+        // SAFETY: as in setup_experiment.
+        let s = unsafe { enter(self.c) };
+        self.check("fmi3EnterConfigurationMode", s)?;
+        // SAFETY: as above; `vrs` and `values` hold their lengths' elements.
+        let s = unsafe {
+            set(
+                self.c,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+                values.len(),
+            )
+        };
+        self.check("fmi3SetUInt64", s)?;
+        // SAFETY: as above.
+        let s = unsafe { exit(self.c) };
+        self.check("fmi3ExitConfigurationMode", s)
+    }
+
     pub fn enter_initialization_mode(&mut self) -> Result<(), FmiError> {
         let (start, stop) = self.experiment;
         // SAFETY: as in setup_experiment.

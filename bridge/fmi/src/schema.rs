@@ -177,6 +177,13 @@ impl ModelDescription {
     /// Parses a description of FMI 2.0 or 3.0 (by its `fmiVersion`); another version parses
     /// as 2.0 would, for the caller to refuse by its version.
     pub fn parse(xml: &str) -> Result<Self, String> {
+        Self::parse_sized(xml, &[])
+    }
+
+    /// As [`parse`](Self::parse), FMI 3.0's arrays sized with the structural parameters of
+    /// `sizes` (value reference, value) at those values instead of their start values: the
+    /// description as it stands after a master set them in configuration mode.
+    pub fn parse_sized(xml: &str, sizes: &[(u32, u64)]) -> Result<Self, String> {
         #[derive(Deserialize)]
         struct Version {
             #[serde(rename = "@fmiVersion")]
@@ -186,7 +193,7 @@ impl ModelDescription {
         if version.fmi_version.starts_with("3.") {
             return quick_xml::de::from_str::<v3::Description>(xml)
                 .map_err(|e| e.to_string())?
-                .flatten();
+                .flatten(sizes);
         }
         quick_xml::de::from_str(xml).map_err(|e| e.to_string())
     }
@@ -384,7 +391,7 @@ mod v3 {
         /// The description with every array as its elements; a dimension that names no
         /// structural parameter with a start, or more than [`MAX_SCALARS`] scalars in all, is
         /// refused.
-        pub(super) fn flatten(self) -> Result<ModelDescription, String> {
+        pub(super) fn flatten(self, sizes: &[(u32, u64)]) -> Result<ModelDescription, String> {
             let vars = self.model_variables.variables;
             let parts: Vec<(Kind, &Attributes, &'static str)> = vars
                 .iter()
@@ -411,8 +418,11 @@ mod v3 {
                     Some((kind, a, ty))
                 })
                 .collect();
-            // A structural parameter's size is its start value.
+            // A structural parameter's size is the one set, else its start value.
             let size_of = |vr: u32| -> Option<u64> {
+                if let Some(&(_, n)) = sizes.iter().find(|(r, _)| *r == vr) {
+                    return Some(n);
+                }
                 parts
                     .iter()
                     .find(|(_, a, _)| a.value_reference == vr)

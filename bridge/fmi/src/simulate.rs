@@ -219,6 +219,31 @@ fn experiment(
 }
 
 /// Sets the start value `text` of `name`, parsed by the variable's type.
+/// The structural parameters among `set` (FMI 3.0's, set in configuration mode): (value
+/// reference, value).
+fn structural(
+    md: &ModelDescription,
+    set: &[(String, String)],
+) -> Result<Vec<(u32, u64)>, SimulateError> {
+    let mut sizes: Vec<(u32, u64)> = Vec::new();
+    for (name, text) in set {
+        let Some(v) = md
+            .variable(name)
+            .filter(|v| v.causality == Causality::StructuralParameter)
+        else {
+            continue;
+        };
+        let n: u64 = text.trim().parse().map_err(|_| {
+            SimulateError::Input(format!(
+                "--set {name}={text}: a structural parameter: not a whole number >= 0"
+            ))
+        })?;
+        sizes.retain(|(vr, _)| *vr != v.value_reference);
+        sizes.push((v.value_reference, n));
+    }
+    Ok(sizes)
+}
+
 fn set_start(
     instance: &mut Instance,
     md: &ModelDescription,
@@ -288,6 +313,17 @@ pub fn simulate(
     progress: &mut dyn FnMut(f64),
     skipped: &mut Vec<String>,
 ) -> Result<(u64, Option<f64>), SimulateError> {
+    // Structural parameters first: they size the arrays the rest is read by.
+    let sizes = structural(&fmu.description, &options.set)?;
+    let resized;
+    let fmu = if sizes.is_empty() {
+        fmu
+    } else {
+        resized = fmu
+            .resized(&sizes)
+            .map_err(|e| SimulateError::Input(format!("--set: {e}")))?;
+        &resized
+    };
     let md = &fmu.description;
     let (start, stop, step, steps) = experiment(md, options)?;
     let groups = groups(md, &options.record, skipped)?;
@@ -298,9 +334,17 @@ pub fn simulate(
     instance
         .setup_experiment(start, Some(stop))
         .map_err(fmu_err(None))?;
+    if !sizes.is_empty() {
+        instance.configure(&sizes).map_err(fmu_err(None))?;
+    }
     // Start values in the instantiated state, where every version allows them.
     for (name, value) in &options.set {
-        set_start(&mut instance, md, name, value)?;
+        if !sizes
+            .iter()
+            .any(|&(vr, _)| md.variable(name).is_some_and(|v| v.value_reference == vr))
+        {
+            set_start(&mut instance, md, name, value)?;
+        }
     }
     instance
         .enter_initialization_mode()
