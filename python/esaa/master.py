@@ -300,9 +300,13 @@ def run_scenario(scenario, name, fmu_path, connect, out_dir, namespace="default"
 
     slave = Slave(fmu_path, "plant")
     try:
-        starts = {name: value for name, value in plant.items()
-                  if name in slave.variables and slave.variables[name].causality == "parameter"}
-        slave.initialize(0.0, steps * dt, starts)
+        causality = {name: slave.variables[name].causality for name in plant
+                     if name in slave.variables}
+        # FMI 3.0's structural parameters of [plant] names (actuators): in configuration mode.
+        slave.configure({name: plant[name] for name, c in causality.items()
+                         if c == "structuralParameter"})
+        slave.initialize(0.0, steps * dt, {name: plant[name] for name, c in causality.items()
+                                            if c == "parameter"})
         inputs, outputs = slave.names("u"), ["y", "y_true"] + slave.names("T")
     except BaseException:
         slave.free()

@@ -28,7 +28,7 @@ class Slave:
         self.v3 = md.fmiVersion.startswith("3")
         self.model = md.modelName
         self.variables = {v.name: v for v in md.modelVariables}
-        self.size = {v.name: _size(v) for v in md.modelVariables}
+        self.size = {v.name: _size(v, {}) for v in md.modelVariables}
         d = md.defaultExperiment
         self.dt = float(d.stepSize) if d and d.stepSize else None
         self.stop = float(d.stopTime) if d and d.stopTime else None
@@ -79,6 +79,20 @@ class Slave:
         cast = cast or (float if setter.startswith("setFloat") or setter == "setReal" else int)
         getattr(self.fmu, setter)([v.valueReference], [cast(value)])
 
+    def configure(self, sizes):
+        """FMI 3.0's configuration mode, from the instantiated state: the structural parameters
+        of `sizes` {name: value} set, and the arrays they size re-counted."""
+        if not sizes:
+            return
+        if not self.v3:
+            raise ValueError("an FMI 2.0 FMU has no structural parameters")
+        refs = self._refs(list(sizes))
+        self.fmu.enterConfigurationMode()
+        self.fmu.setUInt64(refs, [int(v) for v in sizes.values()])
+        self.fmu.exitConfigurationMode()
+        by_ref = dict(zip(refs, (int(v) for v in sizes.values())))
+        self.size = {v.name: _size(v, by_ref) for v in self.variables.values()}
+
     def initialize(self, start=0.0, stop=None, starts=None):
         """Enters initialisation mode at `start` (and `stop`), sets `starts` {name: value}, and
         exits it."""
@@ -101,10 +115,14 @@ class Slave:
         self.fmu.freeInstance()
 
 
-def _size(v):
+def _size(v, set_sizes):
     """The number of elements of an FMI 3.0 variable (1 for a scalar): the product of its
-    dimensions, each a start or its structural parameter's start."""
+    dimensions, each a start or its structural parameter's value (`set_sizes` by value
+    reference, else its start)."""
     size = 1
     for d in getattr(v, "dimensions", None) or []:
-        size *= int(d.start if d.start is not None else d.variable.start)
+        if d.start is not None:
+            size *= int(d.start)
+        else:
+            size *= set_sizes.get(d.valueReference, int(d.variable.start))
     return size

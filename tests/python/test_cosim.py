@@ -116,3 +116,18 @@ def test_python_master_steps_the_fmi3_plant_to_the_fmi2_plants_trace(fmu, fmu3, 
         esaa_master.run(str(scenario), plant, [controller], str(tmp_path / tag))
     two, three = ((tmp_path / tag / "trace.csv").read_bytes() for tag in ("fmi2", "fmi3"))
     assert len(two.splitlines()) == 2001 and two == three
+
+
+def test_python_master_resizes_the_fmi3_plant_to_the_scenarios_actuators(esaa, fmu3, controller,
+                                                                         tmp_path):
+    """The 3.0 plant made for 10 in a scenario of 4 actuators: its structural parameter set in
+    configuration mode (esaa.slave), the trace of the 2.0 plant made for 4, to the byte."""
+    scenario = tmp_path / "four.toml"
+    scenario.write_text("name = \"four\"\nduration = 1.0\n[plant]\nactuators = 4\n")
+    four = tmp_path / "four.fmu"
+    subprocess.run([esaa, "fmu", "--actuators", "4", "--out", four], check=True,
+                   capture_output=True)
+    for tag, plant in (("fmi2", str(four)), ("fmi3", fmu3)):
+        esaa_master.run(str(scenario), plant, [controller], str(tmp_path / tag))
+    two, three = ((tmp_path / tag / "trace.csv").read_bytes() for tag in ("fmi2", "fmi3"))
+    assert len(two.splitlines()) == 1001 and two == three

@@ -784,6 +784,36 @@ fn an_fmi3_plant_over_zenoh_gives_the_trace_of_the_fmi2_plant() {
         traces.push(std::fs::read(out.join("trace.csv")).unwrap());
     }
     assert!(traces[0] == traces[1], "the FMI 3.0 plant's trace differs");
+    // The 3.0 plant made for 10, in a scenario of 4 actuators: the master sets its structural
+    // parameter `actuators` (a [plant] name) in configuration mode, and the run is the one of
+    // the 2.0 plant made for 4.
+    let mut traces = Vec::new();
+    for (fmi, made) in [("2", "4"), ("3", "10")] {
+        let fmu = dir.path().join(format!("four{fmi}.fmu"));
+        let o = esaa(&[
+            "fmu",
+            "--fmi",
+            fmi,
+            "--actuators",
+            made,
+            "--out",
+            fmu.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = format!(
+            "name = \"f{fmi}\"\nduration = 0.5\n[plant]\nactuators = 4\n[fmu]\npath = \"{}\"\n",
+            fmu.display()
+        );
+        let file = write(dir.path(), &format!("f{fmi}.toml"), &text);
+        let out = dir.path().join(format!("four{fmi}"));
+        let o = esaa(&["run", &file, "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        traces.push(std::fs::read(out.join("trace.csv")).unwrap());
+    }
+    assert!(
+        traces[0] == traces[1],
+        "the re-sized FMI 3.0 plant's trace differs"
+    );
     // An array named whole is not a scalar input.
     let fmu = dir.path().join("plant3.fmu");
     let text = format!(

@@ -141,10 +141,32 @@ impl FmuPlant {
         section: &FmuSection,
         stop: f64,
     ) -> Result<Self, Failure> {
-        let md = &fmu.description;
         let at = |e: &dyn std::fmt::Display| format!("{}: {e}", fmu.source.display());
         let bad = |e: &dyn std::fmt::Display| Failure::BadInput(at(e));
         let plant = |e: &dyn std::fmt::Display| Failure::Plant(at(e));
+        // FMI 3.0's structural parameters of the `[plant]` names (the plant's `actuators`), set
+        // in configuration mode; the variables are mapped at the sizes set.
+        let sizes: Vec<(u32, u64)> = if section.parameters {
+            let md = &fmu.description;
+            parameter_values(params)
+                .into_iter()
+                .filter_map(|(name, value)| {
+                    let v = md.variable(&name)?;
+                    (v.causality == Causality::StructuralParameter && value >= 0.0)
+                        .then_some((v.value_reference, value as u64))
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let resized;
+        let fmu = if sizes.is_empty() {
+            fmu
+        } else {
+            resized = fmu.resized(&sizes).map_err(|e| bad(&e))?;
+            &resized
+        };
+        let md = &fmu.description;
         let Mapping {
             inputs,
             output,
@@ -167,6 +189,9 @@ impl FmuPlant {
             };
             bad(&format!("{text}{hint}"))
         })?;
+        if !sizes.is_empty() {
+            instance.configure(&sizes).map_err(|e| bad(&e))?;
+        }
         instance
             .setup_experiment(0.0, Some(stop))
             .map_err(|e| plant(&e))?;
