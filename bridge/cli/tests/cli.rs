@@ -768,28 +768,10 @@ fn an_fmi3_plant_over_zenoh_gives_the_trace_of_the_fmi2_plant() {
     // The importer reads the version from the description; the scenario names the same
     // variables (u[{i}], T[{i}]: elements of FMI 3.0's arrays u and T).
     let dir = tempfile::tempdir().unwrap();
-    let mut traces = Vec::new();
-    for fmi in ["2", "3"] {
-        let fmu = dir.path().join(format!("plant{fmi}.fmu"));
-        let o = esaa(&["fmu", "--fmi", fmi, "--out", fmu.to_str().unwrap()]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let text = format!(
-            "name = \"p{fmi}\"\nduration = 1.0\n[fmu]\npath = \"{}\"\n",
-            fmu.display()
-        );
-        let file = write(dir.path(), &format!("p{fmi}.toml"), &text);
-        let out = dir.path().join(format!("out{fmi}"));
-        let o = esaa(&["run", &file, "--out", out.to_str().unwrap()]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        traces.push(std::fs::read(out.join("trace.csv")).unwrap());
-    }
-    assert!(traces[0] == traces[1], "the FMI 3.0 plant's trace differs");
-    // The 3.0 plant made for 10, in a scenario of 4 actuators: the master sets its structural
-    // parameter `actuators` (a [plant] name) in configuration mode, and the run is the one of
-    // the 2.0 plant made for 4.
-    let mut traces = Vec::new();
-    for (fmi, made) in [("2", "4"), ("3", "10")] {
-        let fmu = dir.path().join(format!("four{fmi}.fmu"));
+    // The trace of `esaa run` with the plant packaged as FMI `fmi` for `made` actuators, in
+    // a scenario of 1 s with `plant` as its [plant] section.
+    let trace = |tag: &str, fmi: &str, made: &str, plant: &str| {
+        let fmu = dir.path().join(format!("{tag}.fmu"));
         let o = esaa(&[
             "fmu",
             "--fmi",
@@ -801,17 +783,25 @@ fn an_fmi3_plant_over_zenoh_gives_the_trace_of_the_fmi2_plant() {
         ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let text = format!(
-            "name = \"f{fmi}\"\nduration = 0.5\n[plant]\nactuators = 4\n[fmu]\npath = \"{}\"\n",
+            "name = \"{tag}\"\nduration = 1.0\n[plant]\n{plant}\n[fmu]\npath = \"{}\"\n",
             fmu.display()
         );
-        let file = write(dir.path(), &format!("f{fmi}.toml"), &text);
-        let out = dir.path().join(format!("four{fmi}"));
+        let file = write(dir.path(), &format!("{tag}.toml"), &text);
+        let out = dir.path().join(tag);
         let o = esaa(&["run", &file, "--out", out.to_str().unwrap()]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        traces.push(std::fs::read(out.join("trace.csv")).unwrap());
-    }
+        std::fs::read(out.join("trace.csv")).unwrap()
+    };
     assert!(
-        traces[0] == traces[1],
+        trace("plant2", "2", "10", "") == trace("plant3", "3", "10", ""),
+        "the FMI 3.0 plant's trace differs"
+    );
+    // The 3.0 plant made for 10, in a scenario of 4 actuators: the master sets its structural
+    // parameter `actuators` (a [plant] name) in configuration mode, and the run is the one of
+    // the 2.0 plant made for 4.
+    let four = "actuators = 4";
+    assert!(
+        trace("four2", "2", "4", four) == trace("four3", "3", "10", four),
         "the re-sized FMI 3.0 plant's trace differs"
     );
     // An array named whole is not a scalar input.

@@ -397,22 +397,31 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
+    /// The structural parameter a UInt64 get or set `f` of `values` values names in `vrs`
+    /// (only it, a scalar), or the logged refusal.
+    fn structural_call(&self, f: &str, vrs: &[u32], values: usize) -> Result<Structural, Status> {
+        let Some(s) = self.structural else {
+            return Err(self.no_such_type(f, vrs));
+        };
+        if vrs.len() != values {
+            return Err(self.error(&format!(
+                "{f}: {} value references of scalars, but nValues is {values}",
+                vrs.len()
+            )));
+        }
+        match vrs.iter().find(|&&vr| vr != s.vr) {
+            Some(vr) => Err(self.no_such_type(f, std::slice::from_ref(vr))),
+            None => Ok(s),
+        }
+    }
+
     /// fmi3GetUInt64: the structural parameter, the only UInt64.
     pub fn get_uint64(&mut self, vrs: &[u32], out: &mut [u64]) -> Status {
         let f = "fmi3GetUInt64";
-        let Some(s) = self.structural else {
-            return self.no_such_type(f, vrs);
+        let s = match self.structural_call(f, vrs, out.len()) {
+            Ok(s) => s,
+            Err(status) => return status,
         };
-        if vrs.len() != out.len() {
-            return self.error(&format!(
-                "{f}: {} value references of scalars, but nValues is {}",
-                vrs.len(),
-                out.len()
-            ));
-        }
-        if let Some(vr) = vrs.iter().find(|&&vr| vr != s.vr) {
-            return self.no_such_type(f, std::slice::from_ref(vr));
-        }
         if self.state == State::Instantiated {
             return self.error(&format!("{f} must not be called in {}", self.state.name()));
         }
@@ -429,22 +438,15 @@ impl<M: Model> Instance<M> {
     /// model is re-sized at once, so every later call sees the new arrays.
     pub fn set_uint64(&mut self, vrs: &[u32], values: &[u64]) -> Status {
         let f = "fmi3SetUInt64";
-        let Some(s) = self.structural else {
-            return self.no_such_type(f, vrs);
+        let s = match self.structural_call(f, vrs, values.len()) {
+            Ok(s) => s,
+            Err(status) => return status,
         };
-        if vrs.len() != values.len() {
-            return self.error(&format!(
-                "{f}: {} value references of scalars, but nValues is {}",
-                vrs.len(),
-                values.len()
-            ));
-        }
-        if let Some(vr) = vrs.iter().find(|&&vr| vr != s.vr) {
-            return self.no_such_type(f, std::slice::from_ref(vr));
-        }
-        let name = self.model.variables()[self.by_vr[&(Kind::Integer as u8, s.vr)]]
-            .name
-            .clone();
+        let name = (self.by_vr.get(&(Kind::Integer as u8, s.vr)))
+            .map_or("the structural parameter", |&i| {
+                &self.model.variables()[i].name
+            })
+            .to_string();
         if self.state != State::Configuration {
             return self.error(&format!(
                 "{f}: {name} is a structural parameter, set only in configuration mode (fmi3EnterConfigurationMode), not in {}",
