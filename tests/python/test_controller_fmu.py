@@ -20,6 +20,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from conftest import N, ROOT, start_controller
+from esaa.slave import Slave
 
 sys.path.insert(0, str(ROOT / "docs" / "systems"))
 import cosimulate  # noqa: E402
@@ -79,6 +80,12 @@ def references(tmp_path_factory, esaa, cases):
         return done[case, delay]
 
     return get
+
+
+def load(path, name):
+    """An instantiated FMU (fmpy's slave of its version) and its value references by name."""
+    s = Slave(path, name)
+    return s.fmu, {n: v.valueReference for n, v in s.variables.items()}
 
 
 def drained(p):
@@ -376,9 +383,7 @@ def test_a_bad_scenario_parameter_fails_initialisation_naming_the_field(fmu, con
 
 
 def test_fmu_states_restore_the_local_controller_exactly(controller_fmu):
-    from fmpy.fmi2 import FMU2Slave  # noqa: F401 (cosimulate.load makes one)
-
-    c, v = cosimulate.load(controller_fmu, "c")
+    c, v = load(controller_fmu, "c")
     c.setupExperiment(startTime=0.0)
     c.enterInitializationMode()
     c.exitInitializationMode()
@@ -418,8 +423,8 @@ def test_a_controller_service_lost_mid_run_fails_the_next_step_within_the_comman
     drained(p)
     rows = []
     took = None
-    plant, pv = cosimulate.load(fmu, "plant")
-    c, cv = cosimulate.load(controller_fmu, "controller")
+    plant, pv = load(fmu, "plant")
+    c, cv = load(controller_fmu, "controller")
     try:
         c.setString([cv["endpoint"]], [endpoint])
         for f in (plant, c):
@@ -466,7 +471,7 @@ def test_terminate_ends_the_run_on_the_service(esaa, fmu, controller_fmu):
     instances = []
     try:
         for name in ("first", "second"):
-            c, cv = cosimulate.load(controller_fmu, name)
+            c, cv = load(controller_fmu, name)
             instances.append(c)
             c.setString([cv["endpoint"]], [endpoint])
             c.setReal([cv["controller_timeout"]], [10.0])
@@ -618,7 +623,7 @@ def test_a_controller_fmu_without_a_valid_certificate_reaches_no_controller_and_
     strings = secure_strings(certs, endpoint, "intruder")
     if role == "none":
         del strings["tls_cert"], strings["tls_key"]
-    c, cv = cosimulate.load(controller_fmu, "controller")
+    c, cv = load(controller_fmu, "controller")
     try:
         for name, value in strings.items():
             c.setString([cv[name]], [value])
