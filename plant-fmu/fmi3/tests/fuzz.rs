@@ -19,16 +19,13 @@ use std::ffi::{c_char, c_int, c_void, CString};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
+#[path = "../../tests/hostile/mod.rs"]
+mod hostile;
+use hostile::{env, real, step};
+
 type Status = c_int;
 const OK: Status = 0;
 const N: usize = 10;
-
-fn env(name: &str, default: u64) -> u64 {
-    std::env::var(name)
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
 
 /// This package's cdylib, in the target folder the test runs from.
 fn api() -> &'static Api3 {
@@ -58,38 +55,6 @@ unsafe extern "C" fn log(
     assert!(!category.is_null() && !message.is_null());
     // SAFETY: `env` is the counter this test passed, alive for the instance.
     unsafe { *(env as *mut u64) += 1 }
-}
-
-fn real(rng: &mut ChaCha8Rng) -> f64 {
-    const ODD: [f64; 8] = [
-        0.0,
-        -0.0,
-        f64::NAN,
-        f64::INFINITY,
-        -f64::INFINITY,
-        1e308,
-        5e-324,
-        f64::MAX,
-    ];
-    match rng.random_range(0..4) {
-        0 => ODD[rng.random_range(0..ODD.len())],
-        1 => rng.random_range(-1e3..1e3),
-        _ => rng.random_range(-1.0..1.0),
-    }
-}
-
-fn step(rng: &mut ChaCha8Rng) -> f64 {
-    const H: [f64; 8] = [
-        1e-3,
-        1.0000000000000002e-3,
-        7e-4,
-        5e-2,
-        0.0,
-        -1e-3,
-        f64::NAN,
-        1e300,
-    ];
-    H[rng.random_range(0..H.len())]
 }
 
 /// A value reference: the arrays, the scalars, time, or one that is none of them.
