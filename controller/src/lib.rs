@@ -7,6 +7,7 @@
 mod crew;
 pub mod estimator;
 mod plan;
+pub mod prediction;
 mod reference;
 mod runtime;
 pub mod selection;

@@ -168,6 +168,15 @@ enum Action {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// What full actuation with the scenario's uniform weight R does in expectation, computed
+    /// from the exact sampled-loop covariances (docs/thermal.md): the expected peak temperature
+    /// of each actuator and the expected MSE of the true output.
+    ThermalBound {
+        file: PathBuf,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Phase 1 of the plan a run makes: the greedy sets, their costs and K*. The whole plan is
     /// made and certified as `run` makes it, so phase1 refuses exactly what run refuses.
     Phase1 {
@@ -285,6 +294,7 @@ fn main() -> ExitCode {
             Err(e) => fail(e.code(), &e),
         },
         Action::Phase1 { file, json } => phase1(&file, json),
+        Action::ThermalBound { file, json } => thermal_bound(&file, json),
         Action::Fmu {
             actuators,
             controller,
@@ -838,6 +848,35 @@ fn print_table(reports: &[Report]) {
             r.metrics.mean_temperature,
             r.metrics.u_rms
         );
+    }
+}
+
+fn thermal_bound(file: &Path, json: bool) -> ExitCode {
+    let s = match Scenario::load(file) {
+        Ok(s) => s,
+        Err(e) => return fail(BAD_INPUT, &e),
+    };
+    let weights = vec![s.controller.r; s.plant.actuators];
+    match run::predict_full_actuation(&s, &weights) {
+        Ok(p) => {
+            if json {
+                let out = serde_json::json!({
+                    "weights": weights,
+                    "peak": p.peak,
+                    "mse_true_cm2": p.mse,
+                    "stationary_from_step": p.stationary_from,
+                });
+                println!("{out}");
+            } else {
+                println!("{:>3} {:>10} {:>12}", "i", "R_i", "peak E[T_i]");
+                for (i, (r, t)) in weights.iter().zip(&p.peak).enumerate() {
+                    println!("{:>3} {:>10.4} {:>12.5}", i + 1, r, t);
+                }
+                println!("expected MSE of the true output: {:.6e} cm2", p.mse);
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(RUN_FAILED, &format!("{}: cannot predict: {e}", file.display())),
     }
 }
 

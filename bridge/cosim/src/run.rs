@@ -172,6 +172,24 @@ pub fn phase1(s: &Scenario) -> Result<summary::Phase1, PlanError> {
     plan_run_within(s, s.steps(), Budget::ending_in(default_budget())).map(|p| p.summary.phase1)
 }
 
+/// What full actuation with the force weights `weights` does in `s`'s run, in expectation
+/// (esaa_controller::prediction).
+pub fn predict_full_actuation(
+    s: &Scenario,
+    weights: &[f64],
+) -> Result<esaa_controller::prediction::Prediction, esaa_controller::prediction::PredictionError>
+{
+    esaa_controller::prediction::full_actuation(
+        &Lti::new(&s.plant),
+        &s.reference,
+        &s.controller,
+        &s.plant,
+        s.dt,
+        s.steps() as usize,
+        weights,
+    )
+}
+
 /// The in-process planning budget, [`PLAN_BUDGET_S`].
 fn default_budget() -> std::time::Duration {
     std::time::Duration::from_secs_f64(PLAN_BUDGET_S)
