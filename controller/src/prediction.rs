@@ -19,7 +19,7 @@
 
 use crate::estimator::{kalman_gains, KalmanGains};
 use crate::solvers::SolveError;
-use crate::{Design, Reference, TrackingProblem};
+use crate::{Design, Reference, TrackingProblem, MAX_R};
 use esaa_model::{discretize, Discrete, Lti, Params, Thermal};
 use nalgebra::{DMatrix, DVector};
 
@@ -30,8 +30,17 @@ pub enum PredictionError {
     Tracker(#[from] SolveError),
     #[error("dt = {dt} s is not a whole number of the plant's noise intervals of {noise_step} s")]
     NoiseGrid { dt: f64, noise_step: f64 },
-    #[error("weights: {0} for {1} actuators")]
+    #[error("weights: {0} values for {1} actuators")]
     Weights(usize, usize),
+    #[error("weights: R_{index} = {value} is not in [1e-9, {MAX_R:e}] (the range of R)")]
+    Weight { index: usize, value: f64 },
+}
+
+impl PredictionError {
+    /// Whether the weights asked for are at fault (not the design).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, Self::Weights(..) | Self::Weight { .. })
+    }
 }
 
 /// The prediction of a run of `steps` steps of `h` in which every actuator is on with the force
@@ -50,13 +59,25 @@ pub fn full_actuation(
     if weights.len() != n {
         return Err(PredictionError::Weights(weights.len(), n));
     }
+    if let Some((i, &value)) =
+        (weights.iter().enumerate()).find(|(_, r)| !(1e-9..=MAX_R).contains(*r))
+    {
+        return Err(PredictionError::Weight {
+            index: i + 1,
+            value,
+        });
+    }
     let all: Vec<usize> = (0..n).collect();
     let tracker = TrackingProblem::new(lti, reference, design).solve_weighted(&all, weights)?;
     let disc = discretize(lti, design.v, h);
     let output = lti.states() / 2 - 1;
-    let kalman = kalman_gains(&disc, output, design.w, design.p0, steps.max(1), None)
-        .expect("no deadline");
-    let (v, w) = if plant.noise { (plant.v, plant.w) } else { (0.0, 0.0) };
+    let kalman =
+        kalman_gains(&disc, output, design.w, design.p0, steps.max(1), None).expect("no deadline");
+    let (v, w) = if plant.noise {
+        (plant.v, plant.w)
+    } else {
+        (0.0, 0.0)
+    };
     let fine = discretize(lti, 0.0, plant.noise_step);
     let process = process_noise(&fine, v, h).ok_or(PredictionError::NoiseGrid {
         dt: h,
@@ -171,13 +192,17 @@ pub fn predict(l: &Loop<'_>) -> Prediction {
             let next_ee = &g * &see * g.transpose() + &ad_l * ad_l.transpose() * w + l.process;
             let next_ed = (&g * cov_em - &ad_l * lk.transpose() * w) * closed.transpose();
             let next_dd = &closed * &m * closed.transpose();
-            let change = (&next_ee - &see).amax() + (&next_ed - &sed).amax() + (&next_dd - &sdd).amax();
+            let change =
+                (&next_ee - &see).amax() + (&next_ed - &sed).amax() + (&next_dd - &sdd).amax();
             let size = next_ee.amax() + next_ed.amax() + next_dd.amax();
-            let converged = l.kalman.converged && k + 1 >= l.kalman.gains.len();
+            // The gains settled: converged, or changing by less than the tolerance.
+            let next_l = l.kalman.at(k + 1);
+            let settled = (k + 1 >= l.kalman.gains.len() && l.kalman.converged)
+                || (next_l - lk).amax() <= STATIONARY * lk.amax();
             see = next_ee;
             sed = next_ed;
             sdd = next_dd;
-            if converged && change <= STATIONARY * size {
+            if settled && change <= STATIONARY * size {
                 held = true;
                 stationary_from = k + 1;
             }

@@ -168,11 +168,15 @@ enum Action {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// What full actuation with the scenario's uniform weight R does in expectation, computed
-    /// from the exact sampled-loop covariances (docs/thermal.md): the expected peak temperature
-    /// of each actuator and the expected MSE of the true output.
-    ThermalBound {
+    /// What full actuation does in expectation, computed from the exact mean and covariance of
+    /// the sampled loop from rest (docs/thermal.md): each actuator's expected peak
+    /// temperature and the expected MSE of the true output, for the scenario's uniform R or
+    /// the force weights given.
+    Predict {
         file: PathBuf,
+        /// The force weights R_1,..,R_n (R = diag) [default: the scenario's R for every force].
+        #[arg(long, value_delimiter = ',', value_name = "R1,..,Rn")]
+        weights: Option<Vec<f64>>,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
@@ -294,7 +298,11 @@ fn main() -> ExitCode {
             Err(e) => fail(e.code(), &e),
         },
         Action::Phase1 { file, json } => phase1(&file, json),
-        Action::ThermalBound { file, json } => thermal_bound(&file, json),
+        Action::Predict {
+            file,
+            weights,
+            json,
+        } => predict(&file, weights, json),
         Action::Fmu {
             actuators,
             controller,
@@ -851,12 +859,13 @@ fn print_table(reports: &[Report]) {
     }
 }
 
-fn thermal_bound(file: &Path, json: bool) -> ExitCode {
+fn predict(file: &Path, weights: Option<Vec<f64>>, json: bool) -> ExitCode {
     let s = match Scenario::load(file) {
         Ok(s) => s,
         Err(e) => return fail(BAD_INPUT, &e),
     };
-    let weights = vec![s.controller.r; s.plant.actuators];
+    let n = s.plant.actuators;
+    let weights = weights.unwrap_or_else(|| vec![s.controller.r; n]);
     match run::predict_full_actuation(&s, &weights) {
         Ok(p) => {
             if json {
@@ -876,7 +885,11 @@ fn thermal_bound(file: &Path, json: bool) -> ExitCode {
             }
             ExitCode::SUCCESS
         }
-        Err(e) => fail(RUN_FAILED, &format!("{}: cannot predict: {e}", file.display())),
+        Err(e) if e.is_bad_input() => fail(BAD_INPUT, &format!("--{e}")),
+        Err(e) => fail(
+            RUN_FAILED,
+            &format!("{}: cannot predict: {e}", file.display()),
+        ),
     }
 }
 

@@ -817,3 +817,63 @@ fn an_fmi3_plant_over_zenoh_gives_the_trace_of_the_fmi2_plant() {
         &["fmu.input"],
     );
 }
+
+#[test]
+fn the_predicted_full_actuation_run_is_what_twenty_seeded_runs_average_to() {
+    // `esaa predict` computes the expected run; 20 seeds of the same scenario in process
+    // average to it: the MSE within three standard errors of their mean, every actuator's peak
+    // temperature within 5% (the peak of the mean temperature, where the runs average their
+    // peaks: the realised ones are higher by the noise on T, about 1% here).
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = |seed: u32| {
+        format!(
+            "name = \"full\"\nduration = 10.0\ndt = 0.001\n[plant]\nactuators = 10\nnoise = true\nseed = {seed}\n\
+             [reference]\nkind = \"sinusoid\"\namplitude = 1.0\nfrequency = 0.2\n[controller]\nR = 0.3\n\
+             [selection]\nmode = \"full\"\n"
+        )
+    };
+    let file = write(dir.path(), "p.toml", &scenario(1));
+    let o = esaa(&["predict", &file, "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (mse, peak) = (p["mse_true_cm2"].as_f64().unwrap(), &p["peak"]);
+    let (mut mses, mut peaks) = (Vec::new(), vec![Vec::new(); 10]);
+    for seed in 1..=20 {
+        let file = write(dir.path(), &format!("s{seed}.toml"), &scenario(seed));
+        let out = dir.path().join(format!("o{seed}"));
+        let o = esaa(&["run", "--in-process", &file, "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let m: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("metrics.json")).unwrap()).unwrap();
+        mses.push(m["mse_true_cm2"].as_f64().unwrap());
+        let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+        let head: Vec<&str> = trace.lines().next().unwrap().split(',').collect();
+        for (i, p) in peaks.iter_mut().enumerate() {
+            let col = head
+                .iter()
+                .position(|h| *h == format!("T{}", i + 1))
+                .unwrap();
+            let max = trace
+                .lines()
+                .skip(1)
+                .map(|l| l.split(',').nth(col).unwrap().parse::<f64>().unwrap())
+                .fold(f64::MIN, f64::max);
+            p.push(max);
+        }
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (m, k) = (mean(&mses), mses.len() as f64);
+    let se = (mses.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (k - 1.0) / k).sqrt();
+    assert!(
+        (mse - m).abs() <= 3.0 * se,
+        "MSE predicted {mse}, simulated {m} +- {se}"
+    );
+    for (i, realised) in peaks.iter().enumerate() {
+        let (predicted, realised) = (peak[i].as_f64().unwrap(), mean(realised));
+        assert!(
+            (predicted - realised).abs() <= 0.05 * realised,
+            "actuator {}: peak predicted {predicted}, simulated {realised}",
+            i + 1
+        );
+    }
+}

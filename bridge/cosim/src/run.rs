@@ -177,8 +177,7 @@ pub fn phase1(s: &Scenario) -> Result<summary::Phase1, PlanError> {
 pub fn predict_full_actuation(
     s: &Scenario,
     weights: &[f64],
-) -> Result<esaa_controller::prediction::Prediction, esaa_controller::prediction::PredictionError>
-{
+) -> Result<esaa_controller::prediction::Prediction, esaa_controller::prediction::PredictionError> {
     esaa_controller::prediction::full_actuation(
         &Lti::new(&s.plant),
         &s.reference,
