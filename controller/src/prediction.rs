@@ -30,6 +30,8 @@ pub enum PredictionError {
     Tracker(#[from] SolveError),
     #[error("dt = {dt} s is not a whole number of the plant's noise intervals of {noise_step} s")]
     NoiseGrid { dt: f64, noise_step: f64 },
+    #[error("u_max = {0} clips the forces: the loop is then not linear, and no prediction of it is exact")]
+    Clipped(f64),
     #[error("weights: {0} values for {1} actuators")]
     Weights(usize, usize),
     #[error("weights: R_{index} = {value} is not in [1e-9, {MAX_R:e}] (the range of R)")]
@@ -66,6 +68,9 @@ pub fn full_actuation(
             index: i + 1,
             value,
         });
+    }
+    if let Some(limit) = plant.u_max {
+        return Err(PredictionError::Clipped(limit));
     }
     let all: Vec<usize> = (0..n).collect();
     let tracker = TrackingProblem::new(lti, reference, design).solve_weighted(&all, weights)?;

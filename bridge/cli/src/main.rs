@@ -866,7 +866,16 @@ fn predict(file: &Path, weights: Option<Vec<f64>>, json: bool) -> ExitCode {
     };
     let n = s.plant.actuators;
     let weights = weights.unwrap_or_else(|| vec![s.controller.r; n]);
-    match run::predict_full_actuation(&s, &weights) {
+    let Some(predicted) = run::predict_full_actuation(&s, &weights) else {
+        return fail(
+            BAD_INPUT,
+            &format!(
+                "{}: fmu.path: the prediction is of esaa's own plant, not of an [fmu] one",
+                file.display()
+            ),
+        );
+    };
+    match predicted {
         Ok(p) => {
             if json {
                 let out = serde_json::json!({

@@ -833,6 +833,26 @@ fn the_predicted_full_actuation_run_is_what_twenty_seeded_runs_average_to() {
         )
     };
     let file = write(dir.path(), "p.toml", &scenario(1));
+    refused(
+        &["predict", &file, "--weights", "1,2"],
+        &["--weights: 2 values for 10"],
+    );
+    refused(
+        &["predict", &file, "--weights", "1,1,1,1,1,1,1,1,1,0"],
+        &["R_10 = 0"],
+    );
+    let clipped = write(
+        dir.path(),
+        "c.toml",
+        &scenario(1).replace("[plant]\n", "[plant]\nu_max = 3.0\n"),
+    );
+    let o = esaa(&["predict", &clipped]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "a clipped loop has no exact prediction"
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("u_max = 3 clips the forces"));
     let o = esaa(&["predict", &file, "--json"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

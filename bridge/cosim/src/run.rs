@@ -173,12 +173,18 @@ pub fn phase1(s: &Scenario) -> Result<summary::Phase1, PlanError> {
 }
 
 /// What full actuation with the force weights `weights` does in `s`'s run, in expectation
-/// (esaa_controller::prediction).
+/// (esaa_controller::prediction). `None` for a scenario whose plant is an `[fmu]`: the
+/// prediction is of esaa's own plant model.
 pub fn predict_full_actuation(
     s: &Scenario,
     weights: &[f64],
-) -> Result<esaa_controller::prediction::Prediction, esaa_controller::prediction::PredictionError> {
-    esaa_controller::prediction::full_actuation(
+) -> Option<
+    Result<esaa_controller::prediction::Prediction, esaa_controller::prediction::PredictionError>,
+> {
+    if !s.fmu.path.is_empty() {
+        return None;
+    }
+    Some(esaa_controller::prediction::full_actuation(
         &Lti::new(&s.plant),
         &s.reference,
         &s.controller,
@@ -186,7 +192,7 @@ pub fn predict_full_actuation(
         s.dt,
         s.steps() as usize,
         weights,
-    )
+    ))
 }
 
 /// The in-process planning budget, [`PLAN_BUDGET_S`].
