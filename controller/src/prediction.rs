@@ -111,9 +111,9 @@ pub struct Loop<'a> {
     /// Index of the measured output in the state.
     pub output: usize,
     pub kalman: &'a KalmanGains,
-    /// u = -gain [ẑ; r] (n x (states + reference)).
+    /// `u = -gain [ẑ; r]` (n x (states + reference)).
     pub gain: &'a DMatrix<f64>,
-    /// The reference generator over one step, and its start; y_ref = r[0].
+    /// The reference generator over one step, and its start; `y_ref = r[0]`.
     pub fd: &'a DMatrix<f64>,
     pub r0: &'a DVector<f64>,
     /// The plant's process noise accumulated over one step, and its measurement-noise variance.
