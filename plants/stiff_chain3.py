@@ -4,7 +4,7 @@ signals scalars (u[1]..u[10], T[1]..T[10]) so that the FMU needs nothing beyond 
 library of the Python that hosts it."""
 
 from pythonfmu3 import Boolean, Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64, Int32
-from stiff_chain_model import N, PARAMETERS, Chain
+from stiff_chain_model import Chain, register
 
 
 class stiff_chain3(Fmi3Slave):
@@ -13,28 +13,11 @@ class stiff_chain3(Fmi3Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.chain = c = Chain()
+        self.chain = Chain()
         self.register_variable(Float64("time", causality=Fmi3Causality.independent,
                                        variability=Fmi3Variability.continuous))
         self.time = 0.0
-        fixed = dict(causality=Fmi3Causality.parameter, variability=Fmi3Variability.fixed)
-        for name in PARAMETERS:
-            self.register_variable(Float64(name, getter=lambda n=name: getattr(c, n),
-                                           setter=lambda v, n=name: setattr(c, n, v), **fixed))
-        self.register_variable(Int32("seed", getter=lambda: c.seed,
-                                     setter=lambda v: setattr(c, "seed", v), **fixed))
-        self.register_variable(Boolean("noise", getter=lambda: c.noise,
-                                       setter=lambda v: setattr(c, "noise", v), **fixed))
-        for i in range(1, N + 1):
-            self.register_variable(Float64(f"u[{i}]", causality=Fmi3Causality.input, start=0.0,
-                                           getter=lambda i=i: c.u[i - 1],
-                                           setter=lambda v, i=i: c.u.__setitem__(i - 1, v)))
-        self.register_variable(Float64("y", causality=Fmi3Causality.output, getter=lambda: c.y))
-        self.register_variable(Float64("y_true", causality=Fmi3Causality.output,
-                                       getter=lambda: c.y_true))
-        for i in range(1, N + 1):
-            self.register_variable(Float64(f"T[{i}]", causality=Fmi3Causality.output,
-                                           getter=lambda i=i: c.temps[i - 1]))
+        register(self, self.chain, Float64, Int32, Boolean, Fmi3Causality, Fmi3Variability)
 
     def exit_initialization_mode(self):
         self.chain.start()

@@ -71,3 +71,27 @@ class Chain:
             steady = self.b * u[i] ** 2 / self.a
             self.temps[i] = steady + (self.temps[i] - steady) * decay
         self._measure()
+
+
+def register(slave, chain, real, integer, boolean, causality, variability):
+    """Registers `chain`'s variables on a pythonfmu or pythonfmu3 `slave`, given that library's
+    Real (Float64), Integer (Int32) and Boolean types and its causality and variability enums:
+    the parameters, then u[1..N] (inputs), y, y_true and T[1..N] (outputs), in that order."""
+    c = chain
+    fixed = dict(causality=causality.parameter, variability=variability.fixed)
+    for name in PARAMETERS:
+        slave.register_variable(real(name, getter=lambda n=name: getattr(c, n),
+                                     setter=lambda v, n=name: setattr(c, n, v), **fixed))
+    slave.register_variable(integer("seed", getter=lambda: c.seed,
+                                    setter=lambda v: setattr(c, "seed", v), **fixed))
+    slave.register_variable(boolean("noise", getter=lambda: c.noise,
+                                    setter=lambda v: setattr(c, "noise", v), **fixed))
+    for i in range(1, N + 1):
+        slave.register_variable(real(f"u[{i}]", causality=causality.input, start=0.0,
+                                     getter=lambda i=i: c.u[i - 1],
+                                     setter=lambda v, i=i: c.u.__setitem__(i - 1, v)))
+    slave.register_variable(real("y", causality=causality.output, getter=lambda: c.y))
+    slave.register_variable(real("y_true", causality=causality.output, getter=lambda: c.y_true))
+    for i in range(1, N + 1):
+        slave.register_variable(real(f"T[{i}]", causality=causality.output,
+                                     getter=lambda i=i: c.temps[i - 1]))
