@@ -2,6 +2,7 @@
 //! the binary for this platform.
 
 use super::schema::ModelDescription;
+use std::borrow::Cow;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -61,6 +62,7 @@ pub fn platform3() -> Result<(&'static str, &'static str), OpenError> {
     })
 }
 
+#[derive(Clone)]
 pub struct Fmu {
     /// The unpacked archive, shared with every [`Instance`](crate::Instance) made of it: an
     /// instance may read its resources (or its binary's neighbours) as long as it lives, which
@@ -290,20 +292,22 @@ impl Fmu {
 
     /// The same FMU, its description as it stands once a master has set the structural
     /// parameters of `sizes` (value reference, value) in FMI 3.0's configuration mode: its
-    /// arrays sized by those values, bounded as in [`open`](Self::open).
-    pub fn resized(&self, sizes: &[(u32, u64)]) -> Result<Self, OpenError> {
+    /// arrays sized by those values, bounded as in [`open`](Self::open). This one itself when
+    /// `sizes` is empty.
+    pub fn sized(&self, sizes: &[(u32, u64)]) -> Result<Cow<'_, Self>, OpenError> {
+        if sizes.is_empty() {
+            return Ok(Cow::Borrowed(self));
+        }
         let described = |reason: String| OpenError::Description {
             path: self.source.clone(),
             reason,
         };
         let xml = std::fs::read_to_string(self.dir.path().join(DESCRIPTION))
             .map_err(|e| described(e.to_string()))?;
-        Ok(Self {
-            dir: self.dir.clone(),
+        Ok(Cow::Owned(Self {
             description: ModelDescription::parse_sized(&xml, sizes).map_err(described)?,
-            source: self.source.clone(),
-            binary: self.binary.clone(),
-        })
+            ..self.clone()
+        }))
     }
 
     pub fn model_identifier(&self) -> &str {

@@ -183,7 +183,7 @@ impl ModelDescription {
     /// As [`parse`](Self::parse), FMI 3.0's arrays sized with the structural parameters of
     /// `sizes` (value reference, value) at those values instead of their start values: the
     /// description as it stands after a master set them in configuration mode.
-    pub fn parse_sized(xml: &str, sizes: &[(u32, u64)]) -> Result<Self, String> {
+    pub(crate) fn parse_sized(xml: &str, sizes: &[(u32, u64)]) -> Result<Self, String> {
         #[derive(Deserialize)]
         struct Version {
             #[serde(rename = "@fmiVersion")]

@@ -218,7 +218,6 @@ fn experiment(
     Ok((start, stop, step, steps as u64))
 }
 
-/// Sets the start value `text` of `name`, parsed by the variable's type.
 /// The structural parameters among `set` (FMI 3.0's, set in configuration mode): (value
 /// reference, value).
 fn structural(
@@ -244,6 +243,7 @@ fn structural(
     Ok(sizes)
 }
 
+/// Sets the start value `text` of `name`, parsed by the variable's type.
 fn set_start(
     instance: &mut Instance,
     md: &ModelDescription,
@@ -315,22 +315,16 @@ pub fn simulate(
 ) -> Result<(u64, Option<f64>), SimulateError> {
     // Structural parameters first: they size the arrays the rest is read by.
     let sizes = structural(&fmu.description, &options.set)?;
-    let resized;
-    let fmu = if sizes.is_empty() {
-        fmu
-    } else {
-        resized = fmu
-            .resized(&sizes)
-            .map_err(|e| SimulateError::Input(format!("--set: {e}")))?;
-        &resized
-    };
+    let fmu = fmu
+        .sized(&sizes)
+        .map_err(|e| SimulateError::Input(format!("--set: {e}")))?;
     let md = &fmu.description;
     let (start, stop, step, steps) = experiment(md, options)?;
     let groups = groups(md, &options.record, skipped)?;
     let budget = options.timeout.unwrap_or(DEFAULT_TIMEOUT);
     let deadline = std::time::Instant::now() + budget;
     let fmu_err = |at: Option<f64>| move |error| SimulateError::Fmu { at, error };
-    let mut instance = Instance::new(fmu, "simulate").map_err(fmu_err(None))?;
+    let mut instance = Instance::new(&fmu, "simulate").map_err(fmu_err(None))?;
     instance
         .setup_experiment(start, Some(stop))
         .map_err(fmu_err(None))?;
@@ -339,9 +333,9 @@ pub fn simulate(
     }
     // Start values in the instantiated state, where every version allows them.
     for (name, value) in &options.set {
-        if !sizes
-            .iter()
-            .any(|&(vr, _)| md.variable(name).is_some_and(|v| v.value_reference == vr))
+        if !md
+            .variable(name)
+            .is_some_and(|v| v.causality == Causality::StructuralParameter)
         {
             set_start(&mut instance, md, name, value)?;
         }

@@ -159,13 +159,7 @@ impl FmuPlant {
         } else {
             Vec::new()
         };
-        let resized;
-        let fmu = if sizes.is_empty() {
-            fmu
-        } else {
-            resized = fmu.resized(&sizes).map_err(|e| bad(&e))?;
-            &resized
-        };
+        let fmu = fmu.sized(&sizes).map_err(|e| bad(&e))?;
         let md = &fmu.description;
         let Mapping {
             inputs,
@@ -173,14 +167,14 @@ impl FmuPlant {
             true_output,
             temperatures,
             saturations,
-        } = Mapping::of(fmu, n, section)?;
+        } = Mapping::of(&fmu, n, section)?;
         let mut preloaded = Vec::new();
         for lib in &section.preload {
             let l = esaa_fmi::library::preload(Path::new(lib))
                 .map_err(|e| Failure::BadInput(format!("fmu.preload {lib}: {e}")))?;
             preloaded.push(l);
         }
-        let mut instance = Instance::new(fmu, "plant").map_err(|e| {
+        let mut instance = Instance::new(&fmu, "plant").map_err(|e| {
             let text = e.to_string();
             let hint = if esaa_fmi::library::wants_libpython(&text) {
                 " (a pythonfmu FMU: set fmu.preload = [\"<path of libpython3.X.so>\"] in the scenario)"
