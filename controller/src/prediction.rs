@@ -192,9 +192,11 @@ pub fn predict(l: &Loop<'_>) -> Prediction {
             }
             var_y = sdd[(o, o)] + 2.0 * sed[(o, o)] + see[(o, o)];
             // Cov(e, m) = Σed + Σee C' L' ; then the step.
-            let g = ad - (ad * lk) * unit_row(ns, o);
             let cov_em = &sed + &see_c * lk.transpose();
+            // G = Ad (I - L C): C picks the output, so only Ad's column o changes.
             let ad_l = ad * lk;
+            let mut g = ad.clone();
+            g.column_mut(o).axpy(-1.0, &ad_l, 1.0);
             // The n³ products by faer's kernels (a 30 s run at n = 25: 20 s against nalgebra's 35).
             let mut next_ee = l.process + &ad_l * ad_l.transpose() * w;
             mul_to(
@@ -244,11 +246,4 @@ pub fn predict(l: &Loop<'_>) -> Prediction {
         mse: se / l.steps.max(1) as f64,
         stationary_from,
     }
-}
-
-/// The 1 x n row with a 1 at `i`.
-fn unit_row(n: usize, i: usize) -> DMatrix<f64> {
-    let mut c = DMatrix::zeros(1, n);
-    c[(0, i)] = 1.0;
-    c
 }
